@@ -1,0 +1,57 @@
+# TARS build. The top-level Makefile drives this (see docs/build.md).
+cmake_minimum_required(VERSION 3.25)
+project(tars C CXX)
+
+set(CMAKE_C_STANDARD 11)
+set(CMAKE_C_STANDARD_REQUIRED ON)
+set(CMAKE_C_EXTENSIONS OFF)
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+
+option(TARS_ASAN "Build with AddressSanitizer and UBSan" OFF)
+
+# Our own code: warnings are errors. Generated LCM code gets the same flags.
+set(TARS_WARNINGS -Wall -Wextra -Werror -Wshadow -Wformat=2 -Wno-unused-parameter)
+add_compile_options(${TARS_WARNINGS})
+# glibc: expose POSIX/GNU interfaces (clock_nanosleep, ppoll, memfd_create...)
+add_compile_definitions(_GNU_SOURCE)
+if(TARS_ASAN)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LCM REQUIRED IMPORTED_TARGET lcm)
+pkg_check_modules(CHECK REQUIRED IMPORTED_TARGET check)
+pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
+pkg_check_modules(EIGEN REQUIRED IMPORTED_TARGET eigen3)
+pkg_check_modules(YAMLCPP REQUIRED IMPORTED_TARGET yaml-cpp)
+pkg_check_modules(TURBOJPEG REQUIRED IMPORTED_TARGET libturbojpeg)
+pkg_check_modules(LIBUSB REQUIRED IMPORTED_TARGET libusb-1.0)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
+find_package(Threads REQUIRED)
+
+# tars_check_test(NAME SOURCES... LIBS ...): a Check suite, built into
+# build/tests/NAME and listed in build/tests/suites.txt for tests/run_all.sh.
+set(TARS_TEST_DIR ${CMAKE_BINARY_DIR}/tests)
+file(WRITE ${TARS_TEST_DIR}/suites.txt "")
+function(tars_check_test name)
+  cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE ${T_LIBS} PkgConfig::CHECK Threads::Threads)
+  set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${TARS_TEST_DIR})
+  file(APPEND ${TARS_TEST_DIR}/suites.txt "${name}\n")
+endfunction()
+
+add_subdirectory(proto)
+add_subdirectory(firmware_shims)
+add_subdirectory(server)
+add_subdirectory(client)
+add_subdirectory(tests)

@@ -1,0 +1,4 @@
+# Emulated hardware: the same wire protocols the real devices speak.
+add_subdirectory(v4l2emu)   # LD_PRELOAD V4L2 camera emulator
+add_subdirectory(puma_emu)  # PUMA controller on a pseudo-terminal
+add_subdirectory(lab)       # tars-lab: emulators + server in one command
