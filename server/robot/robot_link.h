@@ -1,0 +1,98 @@
+/* The server's link to a robot controller over a serial line speaking the
+ * TARS wire protocol (docs/serial_protocol.md).
+ *
+ * Single-threaded by design: the robot thread owns the link, polls
+ * robot_link_fd(), calls robot_link_on_readable() when it is readable and
+ * robot_link_tick() at least every few milliseconds. Functions return 0 or
+ * -errno; create returns NULL with a one-line reason in err
+ * (docs/conventions.md).
+ *
+ *   char err[256];
+ *   robot_link_t *l = robot_link_create("serial:/dev/ttyUSB0?baud=115200", err, sizeof err);
+ *   if (!l) { fprintf(stderr, "tars-server: robot %s\n", err); return 1; }
+ *   robot_state_t st[16]; int n;
+ *   // poll(robot_link_fd(l)) readable:
+ *   robot_link_on_readable(l, st, 16, &n);   // n new states, oldest first
+ *   robot_link_tick(l, now_us);              // CONNECTING / OK / FAULT
+ */
+#ifndef TARS_ROBOT_LINK_H
+#define TARS_ROBOT_LINK_H
+
+#include <stdbool.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#define ROBOT_JOINTS 6
+
+/* Link states: the values of tars_joint_state_t LINK_* (proto/joint_state_t.lcm). */
+#define ROBOT_LINK_CONNECTING 0
+#define ROBOT_LINK_OK 1
+#define ROBOT_LINK_FAULT 2
+
+/* One controller STATE, in SI units. flags are WIRE_FLAG_* of wire.h; the
+ * low three bits equal tars_joint_state_t FLAG_*. */
+typedef struct {
+    double q[ROBOT_JOINTS];  /* rad */
+    double qd[ROBOT_JOINTS]; /* rad/s */
+    double gripper;          /* 0 closed .. 1 open */
+    uint32_t flags;
+    int64_t controller_us;   /* controller clock, unwrapped from its 32-bit counter */
+    uint32_t seq;            /* controller frame seq, unwrapped from 16 bits */
+    uint16_t setpoint_seq;   /* last of our SETPOINTs the controller applied */
+    int64_t host_us;         /* CLOCK_MONOTONIC µs when the frame was read */
+} robot_state_t;
+
+typedef struct {
+    uint64_t frames_ok;     /* every valid frame, any type */
+    uint64_t states;        /* valid STATE frames */
+    uint64_t crc_errors;
+    uint64_t resyncs;       /* frames discarded for any reason */
+    uint64_t bytes_dropped;
+    uint64_t seq_gaps;      /* controller frames lost (gaps in its seq) */
+    uint64_t states_overflowed; /* states dropped because `max` was too small */
+    uint64_t acks, naks;
+    uint16_t last_nak_seq;  /* our seq the last NAK refers to */
+    uint8_t last_nak_status; /* its WIRE_STATUS_* */
+    uint16_t firmware;      /* from VERSION, 0 until one arrived */
+    uint16_t state_rate_hz; /* from VERSION, 0 until one arrived */
+} robot_link_stats_t;
+
+typedef struct robot_link robot_link_t;
+
+/* spec: "serial:PATH" or "serial:PATH?baud=N" (N a standard rate, default
+ * 115200). Opens PATH O_NOCTTY|O_NONBLOCK, makes it raw, and says HELLO. */
+robot_link_t *robot_link_create(const char *spec, char *err, size_t errlen);
+void robot_link_destroy(robot_link_t *link);
+
+int robot_link_fd(const robot_link_t *link);
+const char *robot_link_name(const robot_link_t *link); /* the spec, for log lines */
+
+/* Drain the fd and decode. Up to `max` new STATEs are stored in out[],
+ * oldest first (when more arrived, the newest `max` are kept). Returns 0,
+ * or -EIO / -ENODEV when the device went away (the caller recreates the
+ * link), or another -errno from read(). */
+int robot_link_on_readable(robot_link_t *link, robot_state_t *out, int max, int *n_out);
+
+/* Commands. 0, -EAGAIN when the tty's output buffer is full (the frame is
+ * not sent; for setpoints the next one supersedes it), or -errno. */
+int robot_link_send_setpoint(robot_link_t *link, const double q[ROBOT_JOINTS], double gripper);
+int robot_link_send_stop(robot_link_t *link);
+int robot_link_send_enable(robot_link_t *link, bool enable);
+/* Seq the next frame we send will carry (to match it with setpoint_seq / NAKs). */
+uint16_t robot_link_next_seq(const robot_link_t *link);
+
+/* State machine. CONNECTING until the first STATE (FAULT if none within
+ * 1 s); OK while STATEs keep coming; FAULT when none arrived for 3 state
+ * periods (period learnt from the controller's timestamps, floored at 10 ms);
+ * OK again as soon as they resume. Returns the state (ROBOT_LINK_*). */
+int robot_link_tick(robot_link_t *link, int64_t now_us);
+int robot_link_state(const robot_link_t *link);
+/* The current FAULT timeout in µs (3 periods, floored). */
+int64_t robot_link_timeout_us(const robot_link_t *link);
+
+void robot_link_stats(const robot_link_t *link, robot_link_stats_t *out);
+
+/* CLOCK_MONOTONIC in µs, the time base of host_us and robot_link_tick. */
+int64_t robot_now_us(void);
+
+#endif

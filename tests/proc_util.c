@@ -1,0 +1,123 @@
+#include "proc_util.h"
+
+#include <errno.h>
+#include <fcntl.h>
+#include <poll.h>
+#include <signal.h>
+#include <stdio.h>
+#include <string.h>
+#include <sys/prctl.h>
+#include <sys/wait.h>
+#include <time.h>
+#include <unistd.h>
+
+static long long mono_ms(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (long long)ts.tv_sec * 1000 + ts.tv_nsec / 1000000;
+}
+
+int test_proc_start(test_proc_t *p, char *const argv[], char *const envp[], int capture)
+{
+    int fds[2] = {-1, -1};
+    memset(p, 0, sizeof *p);
+    p->out_fd = -1;
+    if (capture && pipe2(fds, O_CLOEXEC) < 0)
+        return -errno;
+    pid_t parent = getpid();
+    pid_t pid = fork();
+    if (pid < 0)
+        return -errno;
+    if (pid == 0) {
+        prctl(PR_SET_PDEATHSIG, SIGKILL);
+        if (getppid() != parent)
+            _exit(127);
+        if (capture) {
+            dup2(fds[1], STDOUT_FILENO);
+            if (capture & TEST_PROC_MERGE_STDERR)
+                dup2(fds[1], STDERR_FILENO);
+        }
+        extern char **environ;
+        execve(argv[0], argv, envp ? envp : environ);
+        fprintf(stderr, "exec %s: %s\n", argv[0], strerror(errno));
+        _exit(127);
+    }
+    p->pid = pid;
+    if (capture) {
+        close(fds[1]);
+        p->out_fd = fds[0];
+    }
+    return 0;
+}
+
+int test_proc_wait_line(test_proc_t *p, const char *needle, int timeout_ms, char *line,
+                        size_t linelen)
+{
+    long long deadline = mono_ms() + timeout_ms;
+    for (;;) {
+        char *nl;
+        while ((nl = memchr(p->buf, '\n', p->len)) != NULL) {
+            *nl = '\0';
+            int hit = strstr(p->buf, needle) != NULL;
+            if (hit && line)
+                snprintf(line, linelen, "%s", p->buf);
+            size_t used = (size_t)(nl - p->buf) + 1;
+            memmove(p->buf, p->buf + used, p->len - used);
+            p->len -= used;
+            if (hit)
+                return 0;
+        }
+        if (p->len == sizeof p->buf)
+            p->len = 0; /* an over-long line: drop it */
+        long long left = deadline - mono_ms();
+        if (left <= 0)
+            return -ETIMEDOUT;
+        struct pollfd pfd = {.fd = p->out_fd, .events = POLLIN};
+        int n = poll(&pfd, 1, (int)left);
+        if (n < 0 && errno != EINTR)
+            return -errno;
+        if (n <= 0)
+            continue;
+        ssize_t r = read(p->out_fd, p->buf + p->len, sizeof p->buf - p->len);
+        if (r == 0)
+            return -EPIPE;
+        if (r > 0)
+            p->len += (size_t)r;
+    }
+}
+
+int test_proc_wait(test_proc_t *p, int timeout_ms)
+{
+    long long deadline = mono_ms() + timeout_ms;
+    if (p->pid <= 0)
+        return -ECHILD;
+    for (;;) {
+        int status;
+        pid_t r = waitpid(p->pid, &status, WNOHANG);
+        if (r == p->pid) {
+            p->pid = 0;
+            if (p->out_fd >= 0)
+                close(p->out_fd);
+            p->out_fd = -1;
+            return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+        }
+        if (mono_ms() >= deadline)
+            return -ETIMEDOUT;
+        struct timespec ts = {0, 5 * 1000 * 1000};
+        nanosleep(&ts, NULL);
+    }
+}
+
+int test_proc_stop(test_proc_t *p, int grace_ms)
+{
+    if (p->pid <= 0)
+        return -ECHILD;
+    kill(p->pid, SIGTERM);
+    int rc = test_proc_wait(p, grace_ms);
+    if (rc == -ETIMEDOUT) {
+        kill(p->pid, SIGKILL);
+        rc = test_proc_wait(p, 5000);
+    }
+    return rc;
+}
