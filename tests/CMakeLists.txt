@@ -13,6 +13,10 @@ function(tars_bench name)
   file(APPEND ${TARS_BENCH_DIR}/benches.txt "${name}\n")
 endfunction()
 
+# Child-process helpers shared by the suites that start built binaries.
+add_library(tars_test_proc STATIC ${CMAKE_CURRENT_SOURCE_DIR}/proc_util.c)
+target_include_directories(tars_test_proc PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+
 file(GLOB TARS_TEST_PARTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cmake)
 foreach(part ${TARS_TEST_PARTS})
   include(${part})

@@ -6,9 +6,8 @@ target_compile_definitions(test_wire PRIVATE
   TARS_SERIAL_DOC="${PROJECT_SOURCE_DIR}/docs/serial_protocol.md")
 
 tars_check_test(test_robot_link
-  SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/test_robot_link.c ${CMAKE_CURRENT_SOURCE_DIR}/proc_util.c
-  LIBS tars_robot m)
-target_include_directories(test_robot_link PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/test_robot_link.c
+  LIBS tars_robot tars_test_proc m)
 target_compile_definitions(test_robot_link PRIVATE
   TARS_PUMA_EMU="$<TARGET_FILE:tars-puma-emu>")
 add_dependencies(test_robot_link tars-puma-emu)
