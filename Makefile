@@ -12,7 +12,7 @@ NINJA_OPT ?=
 DEB_PACKAGES := build-essential cmake ninja-build pkg-config iproute2 util-linux \
 	liblcm-dev liblcm-bin libglib2.0-dev libopencv-dev libeigen3-dev \
 	libosmesa6-dev libusb-1.0-0-dev libv4l-dev check libturbojpeg0-dev \
-	libyaml-cpp-dev
+	libyaml-cpp-dev libsodium-dev
 
 .PHONY: all deps deps-if-missing test test-asan demo bench asan clean compile_commands.json
 

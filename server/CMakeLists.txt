@@ -1,4 +1,6 @@
 # tars-server (C11): the hardware daemon.
 add_subdirectory(capture)   # V4L2 cameras, pairing, double buffer
 add_subdirectory(robot)     # serial link to the robot controller
+add_subdirectory(auth)      # keys, HMAC signing/verification, replay protection
+add_subdirectory(plan)      # whole-plan validation and interpolation
 add_subdirectory(app)       # tars-server main: config, threads, LCM
