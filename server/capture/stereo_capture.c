@@ -1,0 +1,478 @@
+/* stereo_capture.c — the capture thread: one poll loop, pairing, triple
+ * buffer hand-off to the publisher. See stereo_capture.h for the design.
+ */
+#include "stereo_capture.h"
+
+#include "pairing.h"
+
+#include <errno.h>
+#include <poll.h>
+#include <pthread.h>
+#include <signal.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/eventfd.h>
+#include <time.h>
+#include <unistd.h>
+
+#define NSLOTS 3
+#define POLL_TICK_MS 100 /* watchdog granularity when no frame arrives */
+
+struct slot {
+    stereo_pair_t pair;
+    uint8_t *buf[2];  /* image storage per eye, cap[eye] bytes */
+};
+
+struct stereo_capture {
+    camera_t *cam[2];
+    stereo_config_t cfg;
+    int64_t tolerance_us;
+    size_t cap[2];
+    struct slot slots[NSLOTS];
+
+    /* Capture-thread private: no lock. */
+    pairer_t pairer;
+    int fill;          /* slot being written */
+    int64_t next_pair_id;
+    stereo_stats_t local; /* the thread's counters, published to `shared` */
+
+    /* Shared between the capture thread and the publisher/stat readers:
+     * everything below is guarded by mu. */
+    pthread_mutex_t mu;
+    pthread_cond_t cond;   /* signalled when `ready` is set or the thread ends */
+    int ready;             /* slot index of the newest untaken pair, -1 none */
+    int held;              /* slot index the publisher holds, -1 none */
+    bool running;
+    int64_t dropped;
+    int64_t taken;
+    stereo_stats_t shared;
+
+    int stop_fd;           /* eventfd: a write stops the thread */
+    pthread_t thread;
+    bool thread_started;
+    bool stopped;
+};
+
+void stereo_config_default(stereo_config_t *cfg)
+{
+    cfg->tolerance_us = 0;
+    cfg->watchdog_ms = 1000;
+}
+
+static void timing_add(stereo_timing_t *t, int64_t us)
+{
+    t->last_us = us;
+    if (us > t->max_us)
+        t->max_us = us;
+    t->count++;
+    t->mean_us += ((double)us - t->mean_us) / (double)t->count;
+}
+
+/* Records an error of the thread for stereo_capture_stats (thread-private
+ * copy; published with the next stats update). */
+static void note_error(stereo_capture_t *sc, int err, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
+static void note_error(stereo_capture_t *sc, int err, const char *fmt, ...)
+{
+    sc->local.error = err;
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(sc->local.error_msg, sizeof sc->local.error_msg, fmt, ap);
+    va_end(ap);
+}
+
+/* Copies the thread's counters into the shared snapshot; mu held. */
+static void snapshot_locked(stereo_capture_t *sc)
+{
+    camera_get_stats(sc->cam[0], &sc->local.left);
+    camera_get_stats(sc->cam[1], &sc->local.right);
+    sc->local.pairs = sc->pairer.pairs;
+    sc->local.unpaired[0] = sc->pairer.unpaired[0];
+    sc->local.unpaired[1] = sc->pairer.unpaired[1];
+    sc->shared = sc->local;
+}
+
+static void publish_stats(stereo_capture_t *sc)
+{
+    pthread_mutex_lock(&sc->mu);
+    snapshot_locked(sc);
+    pthread_mutex_unlock(&sc->mu);
+}
+
+/* Hands the filled slot to the publisher side (latest-pair policy). */
+static void hand_off(stereo_capture_t *sc)
+{
+    pthread_mutex_lock(&sc->mu);
+    int next;
+    if (sc->ready >= 0) {
+        /* The publisher has not taken the previous pair: it is stale now.
+         * Recycle its slot rather than queueing it. */
+        sc->dropped++;
+        next = sc->ready;
+    } else {
+        /* The one slot that is neither being filled nor held. */
+        next = 0;
+        while (next == sc->fill || next == sc->held)
+            next++;
+    }
+    sc->slots[sc->fill].pair.dropped = sc->dropped;
+    /* Snapshot with the pair, not at the end of the loop pass, so a reader
+     * never sees a pair taken that the counters do not include yet. */
+    snapshot_locked(sc);
+    sc->ready = sc->fill;
+    sc->fill = next;
+    pthread_cond_signal(&sc->cond);
+    pthread_mutex_unlock(&sc->mu);
+}
+
+/* Copies a kept frame into the FILL slot and gives the buffer back. */
+static int64_t copy_into_fill(stereo_capture_t *sc, int eye, const camera_frame_t *f)
+{
+    struct slot *s = &sc->slots[sc->fill];
+    stereo_image_t *img = eye == PAIR_LEFT ? &s->pair.left : &s->pair.right;
+    size_t n = f->bytesused <= sc->cap[eye] ? f->bytesused : sc->cap[eye];
+    int64_t t0 = camera_now_us();
+    memcpy(s->buf[eye], f->data, n);
+    int64_t t1 = camera_now_us();
+    timing_add(&sc->local.copy, t1 - t0);
+    img->data = s->buf[eye];
+    img->size = n;
+    img->width = f->width;
+    img->height = f->height;
+    img->stride = f->stride;
+    img->fourcc = f->fourcc;
+    img->capture_us = f->capture_us;
+    img->dequeue_us = f->dequeue_us;
+    img->sequence = f->sequence;
+    return t1;
+}
+
+/* One dequeued frame through the pairer; the V4L2 buffer is requeued before
+ * this returns whatever the verdict. */
+static void process_frame(stereo_capture_t *sc, int eye, const camera_frame_t *f)
+{
+    int64_t skew = 0;
+    pair_verdict_t v = pairer_offer(&sc->pairer, eye, f->capture_us, &skew);
+    int64_t copied_us = 0;
+    if (v != PAIR_DISCARD)
+        copied_us = copy_into_fill(sc, eye, f);
+    int r = camera_requeue(sc->cam[eye], f);
+    if (r)
+        note_error(sc, r, "%s camera %s: QBUF: %s", camera_name(sc->cam[eye]), camera_spec(sc->cam[eye]),
+                   strerror(-r));
+    if (v != PAIR_MATCH)
+        return;
+
+    struct slot *s = &sc->slots[sc->fill];
+    stereo_pair_t *p = &s->pair;
+    p->paired_us = copied_us;
+    p->skew_us = skew;
+    p->pair_id = ++sc->next_pair_id;
+    int64_t last_dq = p->left.dequeue_us > p->right.dequeue_us ? p->left.dequeue_us : p->right.dequeue_us;
+    int64_t first_cap = p->left.capture_us < p->right.capture_us ? p->left.capture_us : p->right.capture_us;
+    timing_add(&sc->local.dequeue_to_ready, p->paired_us - last_dq);
+    timing_add(&sc->local.capture_to_ready, p->paired_us - first_cap);
+    sc->local.skew_us_last = skew;
+    int64_t a = skew < 0 ? -skew : skew;
+    if (a > sc->local.skew_us_max)
+        sc->local.skew_us_max = a;
+    hand_off(sc);
+}
+
+/* After a DQBUF error the camera's fd usually stays readable (POLLERR), so
+ * retrying at once would spin. A transient error (EIO: signal loss, USB
+ * hiccup) takes the camera out of the poll set for a short pause; a
+ * permanent one (ENODEV: unplugged; EINVAL/EBADF: not streaming any more)
+ * for good. Reopening a GONE camera with backoff plugs in here: it is the
+ * same "resume at" time, with camera_reopen + camera_start when it comes. */
+#define RETRY_PAUSE_US 10000
+#define SUSPENDED_FOREVER INT64_MAX
+
+static bool permanent_error(int r)
+{
+    return r == -ENODEV || r == -EINVAL || r == -EBADF || r == -ENOTTY || r == -ENXIO;
+}
+
+static void *capture_thread(void *arg)
+{
+    stereo_capture_t *sc = arg;
+    struct pollfd pfd[3];
+    int64_t resume_us[2] = {0, 0}; /* 0: in the poll set */
+    for (int e = 0; e < 2; e++)
+        pfd[e] = (struct pollfd){.fd = camera_fd(sc->cam[e]), .events = POLLIN};
+    pfd[2] = (struct pollfd){.fd = sc->stop_fd, .events = POLLIN};
+    int64_t watchdog_us = (int64_t)sc->cfg.watchdog_ms * 1000;
+
+    for (;;) {
+        int timeout_ms = POLL_TICK_MS;
+        int64_t now = camera_now_us();
+        for (int e = 0; e < 2; e++) {
+            if (!resume_us[e] || resume_us[e] == SUSPENDED_FOREVER)
+                continue;
+            if (now >= resume_us[e]) {
+                resume_us[e] = 0;
+                pfd[e].fd = camera_fd(sc->cam[e]);
+            } else if ((resume_us[e] - now) / 1000 + 1 < timeout_ms) {
+                timeout_ms = (int)((resume_us[e] - now) / 1000 + 1);
+            }
+        }
+        int n = poll(pfd, 3, timeout_ms);
+        if (n < 0) {
+            if (errno == EINTR)
+                continue;
+            note_error(sc, -errno, "capture thread: poll: %s", strerror(errno));
+            break;
+        }
+        if (pfd[2].revents)
+            break; /* stop requested */
+
+        camera_frame_t f[2];
+        bool got[2] = {false, false};
+        for (int e = 0; e < 2; e++) {
+            if (pfd[e].fd < 0 || !pfd[e].revents)
+                continue;
+            int r = camera_dequeue(sc->cam[e], &f[e]);
+            if (r == 0) {
+                got[e] = true;
+            } else if (r != -EAGAIN) {
+                note_error(sc, r, "%s camera %s: DQBUF: %s", camera_name(sc->cam[e]),
+                           camera_spec(sc->cam[e]), strerror(-r));
+                pfd[e].fd = -1; /* poll ignores negative fds */
+                resume_us[e] = permanent_error(r) ? SUSPENDED_FOREVER : camera_now_us() + RETRY_PAUSE_US;
+                if (permanent_error(r))
+                    pairer_flush(&sc->pairer);
+            }
+        }
+        /* Offer the older frame first: the pairer assumes timestamp order
+         * across both cameras when both have a frame at hand. */
+        if (got[0] && got[1] && f[1].capture_us < f[0].capture_us) {
+            process_frame(sc, PAIR_RIGHT, &f[1]);
+            process_frame(sc, PAIR_LEFT, &f[0]);
+        } else {
+            for (int e = 0; e < 2; e++)
+                if (got[e])
+                    process_frame(sc, e, &f[e]);
+        }
+
+        now = camera_now_us();
+        for (int e = 0; e < 2; e++)
+            camera_watchdog(sc->cam[e], now, watchdog_us);
+        publish_stats(sc);
+    }
+
+    pthread_mutex_lock(&sc->mu);
+    sc->running = false;
+    pthread_cond_broadcast(&sc->cond);
+    pthread_mutex_unlock(&sc->mu);
+    publish_stats(sc);
+    return NULL;
+}
+
+static void free_slots(stereo_capture_t *sc)
+{
+    for (int i = 0; i < NSLOTS; i++)
+        for (int e = 0; e < 2; e++)
+            free(sc->slots[i].buf[e]);
+}
+
+stereo_capture_t *stereo_capture_create(camera_t *left, camera_t *right, const stereo_config_t *cfg,
+                                        char *err, size_t errlen)
+{
+    if (err && errlen)
+        err[0] = '\0';
+    if (!left || !right || left == right) {
+        snprintf(err, errlen, "stereo capture: needs two distinct cameras");
+        return NULL;
+    }
+    camera_t *cams[2] = {left, right};
+    for (int e = 0; e < 2; e++) {
+        if (camera_state(cams[e]) != CAMERA_READY) {
+            snprintf(err, errlen, "stereo capture: %s camera %s: is %s, expected ready", camera_name(cams[e]),
+                     camera_spec(cams[e]), camera_state_name(camera_state(cams[e])));
+            return NULL;
+        }
+    }
+
+    stereo_capture_t *sc = calloc(1, sizeof *sc);
+    if (!sc) {
+        snprintf(err, errlen, "stereo capture: %s", strerror(ENOMEM));
+        return NULL;
+    }
+    sc->cam[0] = left;
+    sc->cam[1] = right;
+    if (cfg)
+        sc->cfg = *cfg;
+    else
+        stereo_config_default(&sc->cfg);
+    if (sc->cfg.watchdog_ms <= 0)
+        sc->cfg.watchdog_ms = 1000;
+    sc->stop_fd = -1;
+    sc->ready = -1;
+    sc->held = -1;
+    sc->fill = 0;
+
+    camera_format_t fmt[2];
+    for (int e = 0; e < 2; e++) {
+        camera_get_format(cams[e], &fmt[e]);
+        sc->cap[e] = fmt[e].frame_bytes;
+        for (int i = 0; i < NSLOTS; i++) {
+            sc->slots[i].buf[e] = malloc(sc->cap[e]);
+            if (!sc->slots[i].buf[e]) {
+                snprintf(err, errlen, "stereo capture: pair buffers (%zu bytes): %s", sc->cap[e], strerror(ENOMEM));
+                goto fail_slots;
+            }
+        }
+    }
+    sc->tolerance_us = sc->cfg.tolerance_us > 0 ? sc->cfg.tolerance_us
+                                                : pairer_default_tolerance_us(fmt[0].fps, fmt[1].fps);
+    pairer_init(&sc->pairer, sc->tolerance_us);
+    sc->local.tolerance_us = sc->tolerance_us;
+
+    pthread_condattr_t ca;
+    pthread_condattr_init(&ca);
+    /* The wait deadline is on CLOCK_MONOTONIC like every other time here. */
+    pthread_condattr_setclock(&ca, CLOCK_MONOTONIC);
+    pthread_cond_init(&sc->cond, &ca);
+    pthread_condattr_destroy(&ca);
+    pthread_mutex_init(&sc->mu, NULL);
+
+    sc->stop_fd = eventfd(0, EFD_CLOEXEC | EFD_NONBLOCK);
+    if (sc->stop_fd < 0) {
+        snprintf(err, errlen, "stereo capture: eventfd: %s", strerror(errno));
+        goto fail_sync;
+    }
+    for (int e = 0; e < 2; e++) {
+        int r = camera_start(cams[e]);
+        if (r) {
+            snprintf(err, errlen, "%s camera %s: STREAMON: %s", camera_name(cams[e]), camera_spec(cams[e]),
+                     strerror(-r));
+            if (e == 1)
+                camera_stop(cams[0]);
+            goto fail_fd;
+        }
+    }
+
+    sc->running = true;
+    /* Block every signal in the capture thread: handlers are the caller's
+     * business and run on the caller's threads, never mid-dequeue here. */
+    sigset_t all, old;
+    sigfillset(&all);
+    pthread_sigmask(SIG_SETMASK, &all, &old);
+    int r = pthread_create(&sc->thread, NULL, capture_thread, sc);
+    pthread_sigmask(SIG_SETMASK, &old, NULL);
+    if (r) {
+        snprintf(err, errlen, "stereo capture: pthread_create: %s", strerror(r));
+        camera_stop(cams[0]);
+        camera_stop(cams[1]);
+        goto fail_fd;
+    }
+    sc->thread_started = true;
+    return sc;
+
+fail_fd:
+    close(sc->stop_fd);
+fail_sync:
+    pthread_mutex_destroy(&sc->mu);
+    pthread_cond_destroy(&sc->cond);
+fail_slots:
+    free_slots(sc);
+    free(sc);
+    return NULL;
+}
+
+int stereo_capture_wait(stereo_capture_t *sc, int timeout_ms, const stereo_pair_t **out)
+{
+    struct timespec deadline;
+    clock_gettime(CLOCK_MONOTONIC, &deadline);
+    if (timeout_ms > 0) {
+        deadline.tv_sec += timeout_ms / 1000;
+        deadline.tv_nsec += (long)(timeout_ms % 1000) * 1000000L;
+        if (deadline.tv_nsec >= 1000000000L) {
+            deadline.tv_sec++;
+            deadline.tv_nsec -= 1000000000L;
+        }
+    }
+    int ret = 0;
+    pthread_mutex_lock(&sc->mu);
+    if (sc->held >= 0) {
+        ret = -EBUSY;
+        goto out;
+    }
+    while (sc->ready < 0 && sc->running && timeout_ms != 0) {
+        int r = timeout_ms < 0 ? pthread_cond_wait(&sc->cond, &sc->mu)
+                               : pthread_cond_timedwait(&sc->cond, &sc->mu, &deadline);
+        if (r == ETIMEDOUT)
+            break;
+    }
+    if (sc->ready < 0) {
+        ret = sc->running ? -ETIMEDOUT : -ESHUTDOWN;
+        goto out;
+    }
+    sc->held = sc->ready;
+    sc->ready = -1;
+    sc->taken++;
+    *out = &sc->slots[sc->held].pair;
+out:
+    pthread_mutex_unlock(&sc->mu);
+    return ret;
+}
+
+int stereo_capture_release(stereo_capture_t *sc, const stereo_pair_t *pair)
+{
+    int ret = 0;
+    pthread_mutex_lock(&sc->mu);
+    if (sc->held < 0 || pair != &sc->slots[sc->held].pair)
+        ret = -EINVAL;
+    else
+        sc->held = -1;
+    pthread_mutex_unlock(&sc->mu);
+    return ret;
+}
+
+void stereo_capture_stats(stereo_capture_t *sc, stereo_stats_t *out)
+{
+    pthread_mutex_lock(&sc->mu);
+    *out = sc->shared;
+    out->dropped = sc->dropped;
+    out->taken = sc->taken;
+    out->running = sc->running;
+    out->tolerance_us = sc->tolerance_us;
+    pthread_mutex_unlock(&sc->mu);
+}
+
+void stereo_capture_stop(stereo_capture_t *sc)
+{
+    if (!sc || sc->stopped)
+        return;
+    sc->stopped = true;
+    if (sc->thread_started) {
+        uint64_t one = 1;
+        ssize_t w;
+        do {
+            w = write(sc->stop_fd, &one, sizeof one);
+        } while (w < 0 && errno == EINTR);
+        pthread_join(sc->thread, NULL);
+        sc->thread_started = false;
+    }
+    /* The thread is gone: the cameras are ours again to stop. A camera that
+     * went away (GONE) just reports an error here, which changes nothing. */
+    for (int e = 0; e < 2; e++)
+        (void)camera_stop(sc->cam[e]);
+    pthread_mutex_lock(&sc->mu);
+    sc->running = false;
+    pthread_cond_broadcast(&sc->cond);
+    pthread_mutex_unlock(&sc->mu);
+}
+
+void stereo_capture_destroy(stereo_capture_t *sc)
+{
+    if (!sc)
+        return;
+    stereo_capture_stop(sc);
+    close(sc->stop_fd);
+    pthread_mutex_destroy(&sc->mu);
+    pthread_cond_destroy(&sc->cond);
+    free_slots(sc);
+    free(sc);
+}
