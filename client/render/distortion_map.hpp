@@ -1,0 +1,49 @@
+// Lens distortion for the overlay. The renderer draws an ideal pinhole image
+// (same fx, fy, skew) that is larger than the camera image by a margin wide
+// enough to hold everything the distorted field of view sees; this map then
+// says, for every pixel of the distorted camera image, where it lies in that
+// pinhole render. Computed once per camera intrinsics, applied per frame
+// with cv::remap.
+#pragma once
+
+#include "render/camera_model.hpp"
+
+#include <opencv2/core.hpp>
+
+#include <Eigen/Core>
+
+#include <string>
+#include <vector>
+
+namespace tars::render {
+
+struct DistortionMap {
+    int out_width = 0, out_height = 0;       // the camera image
+    int pinhole_width = 0, pinhole_height = 0;
+    // K of the pinhole render: the camera's K with cx, cy shifted by the margin.
+    Eigen::Matrix3d K_pinhole = Eigen::Matrix3d::Identity();
+    bool identity = true; // no distortion: pinhole render == output image
+    // For cv::remap of the pinhole render into the camera image:
+    cv::Mat linear1, linear2; // CV_16SC2 + CV_16UC1, bilinear (colour)
+    cv::Mat nearest;          // CV_16SC2, rounded (label mask)
+    int invalid_pixels = 0;   // output pixels where undistortion did not converge
+    // The output image in kTile x kTile tiles; for each (row-major) the box
+    // of pinhole pixels its map reads (bilinear taps included), or an empty
+    // rect. Lets a frame clear/draw/decode/warp only where geometry is.
+    static constexpr int kTile = 16;
+    int tiles_x = 0, tiles_y = 0;
+    std::vector<cv::Rect> tile_src;
+};
+
+// Largest pinhole render accepted, per side, as a multiple of the image size;
+// a calibration needing more is rejected as unusable for overlays.
+constexpr double kMaxPinholeScale = 3.0;
+
+bool build_distortion_map(const CameraModel &cam, DistortionMap *out, std::string *err);
+
+// Applies plumb_bob distortion to normalized coordinates (x, y) -> (xd, yd).
+// Exposed for the map's round-trip check (and tests).
+void distort_normalized(const std::array<double, 5> &d, double x, double y, double *xd,
+                        double *yd);
+
+} // namespace tars::render

@@ -1,0 +1,197 @@
+// tars-render: draws the PUMA (and optional scene objects) at given joint
+// angles as seen by a calibrated camera, into a PNG (and a label mask).
+#include "kin/arm_geometry.hpp"
+#include "kin/robot_model.hpp"
+#include "render/camera_model.hpp"
+#include "render/renderer.hpp"
+#include "render/scene_file.hpp"
+
+#include <opencv2/imgcodecs.hpp>
+
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+#include <unistd.h>
+#include <vector>
+
+namespace {
+
+const char *kProg = "tars-render";
+
+void usage(FILE *f)
+{
+    std::fprintf(f,
+                 "usage: %s --camera CAM.yaml --pose POSE.yaml --joints q1,...,q6 --out OUT.png\n"
+                 "       [--scene SCENE.yaml] [--background IMG] [--segments N]\n"
+                 "       [--mode solid|wire] [--mask MASK.png] [--gripper OPEN]\n"
+                 "Renders the PUMA 560 at joint angles q (radians) over a calibrated camera.\n"
+                 "  --camera      ROS camera_info YAML (plumb_bob); sets the output size\n"
+                 "  --pose        YAML with T_camera_base (4x4 row-major, base -> camera, m)\n"
+                 "  --joints      six comma-separated joint angles in radians\n"
+                 "  --scene       YAML 'objects:' list (spheres, boxes, cylinders; base frame)\n"
+                 "  --background  image drawn under the overlay (must match the camera size);\n"
+                 "                without it the background is black\n"
+                 "  --segments    cylinder/sphere facets, 3..1024 (default 50)\n"
+                 "  --mode        solid (default) or wire\n"
+                 "  --gripper     gripper opening 0 (closed) .. 1 (open), default 0.5\n"
+                 "  --out         output PNG (BGR)\n"
+                 "  --mask        8-bit PNG: 0 background, 1-6 links, 7 gripper, object ids\n",
+                 kProg);
+}
+
+[[noreturn]] void die(const std::string &msg)
+{
+    std::fprintf(stderr, "%s: %s\n", kProg, msg.c_str());
+    std::exit(1);
+}
+
+bool parse_double(const std::string &s, double *out)
+{
+    if (s.empty())
+        return false;
+    char *end = nullptr;
+    errno = 0;
+    double v = std::strtod(s.c_str(), &end);
+    if (errno != 0 || *end != '\0' || !std::isfinite(v))
+        return false;
+    *out = v;
+    return true;
+}
+
+// Writes via a temporary file in the same directory and renames it, so a
+// failure never leaves a half-written image behind.
+bool write_png_atomic(const std::string &path, const cv::Mat &img, std::string *err)
+{
+    std::string tmp = path + ".tmp." + std::to_string(getpid()) + ".png";
+    bool ok = false;
+    try {
+        ok = cv::imwrite(tmp, img);
+    } catch (const cv::Exception &e) {
+        *err = path + ": " + e.what();
+        std::remove(tmp.c_str());
+        return false;
+    }
+    if (!ok) {
+        *err = path + ": cannot write PNG";
+        std::remove(tmp.c_str());
+        return false;
+    }
+    if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+        *err = path + ": rename: " + std::strerror(errno);
+        std::remove(tmp.c_str());
+        return false;
+    }
+    return true;
+}
+
+} // namespace
+
+int main(int argc, char **argv)
+{
+    std::string cam_path, pose_path, joints, scene_path, bg_path, out_path, mask_path;
+    std::string mode = "solid";
+    int segments = 50;
+    double gripper = 0.5;
+    for (int i = 1; i < argc; ++i) {
+        std::string a = argv[i];
+        if (a == "--help" || a == "-h") {
+            usage(stdout);
+            return 0;
+        }
+        if (i + 1 >= argc)
+            die("option " + a + " needs a value (see --help)");
+        std::string v = argv[++i];
+        if (a == "--camera") cam_path = v;
+        else if (a == "--pose") pose_path = v;
+        else if (a == "--joints") joints = v;
+        else if (a == "--scene") scene_path = v;
+        else if (a == "--background") bg_path = v;
+        else if (a == "--out") out_path = v;
+        else if (a == "--mask") mask_path = v;
+        else if (a == "--mode") mode = v;
+        else if (a == "--segments") {
+            double s;
+            if (!parse_double(v, &s) || s != std::floor(s) || s < 3 || s > 1024)
+                die("--segments: '" + v + "' is not an integer in 3..1024");
+            segments = static_cast<int>(s);
+        } else if (a == "--gripper") {
+            if (!parse_double(v, &gripper) || gripper < 0 || gripper > 1)
+                die("--gripper: '" + v + "' is not a number in 0..1");
+        } else
+            die("unknown option " + a + " (see --help)");
+    }
+    if (cam_path.empty() || pose_path.empty() || joints.empty() || out_path.empty())
+        die("--camera, --pose, --joints and --out are required (see --help)");
+    if (mode != "solid" && mode != "wire")
+        die("--mode: '" + mode + "' is not solid or wire");
+
+    tars::kin::JointVector q;
+    {
+        std::vector<std::string> parts;
+        size_t start = 0;
+        while (true) {
+            size_t c = joints.find(',', start);
+            parts.push_back(joints.substr(start, c == std::string::npos ? c : c - start));
+            if (c == std::string::npos)
+                break;
+            start = c + 1;
+        }
+        if (parts.size() != 6)
+            die("--joints: expected 6 comma-separated angles, got " + std::to_string(parts.size()));
+        for (int k = 0; k < 6; ++k)
+            if (!parse_double(parts[k], &q[k]))
+                die("--joints: q" + std::to_string(k + 1) + " '" + parts[k] + "' is not a number");
+    }
+
+    std::string err;
+    tars::render::CameraModel cam;
+    if (!tars::render::load_camera(cam_path, pose_path, &cam, &err))
+        die(err);
+    tars::SceneGeometry scene;
+    if (!scene_path.empty() && !tars::render::load_scene_file(scene_path, &scene, &err))
+        die(err);
+
+    cv::Mat frame;
+    if (!bg_path.empty()) {
+        try {
+            frame = cv::imread(bg_path, cv::IMREAD_COLOR);
+        } catch (const cv::Exception &e) {
+            die(bg_path + ": " + e.what());
+        }
+        if (frame.empty())
+            die(bg_path + ": cannot read image");
+        if (frame.cols != cam.width || frame.rows != cam.height)
+            die(bg_path + ": background is " + std::to_string(frame.cols) + "x" +
+                std::to_string(frame.rows) + " but " + cam_path + " image_width/image_height is " +
+                std::to_string(cam.width) + "x" + std::to_string(cam.height));
+    } else {
+        frame = cv::Mat::zeros(cam.height, cam.width, CV_8UC3);
+    }
+
+    const tars::kin::RobotModel model = tars::kin::RobotModel::puma560();
+    const tars::SceneGeometry arm = tars::kin::arm_geometry(model, q, gripper);
+
+    auto ctx = tars::render::make_osmesa_context(cam.width, cam.height, &err);
+    if (!ctx)
+        die(err);
+    tars::render::Renderer renderer(std::move(ctx));
+    tars::render::DrawStyle arm_style = tars::render::DrawStyle::actual();
+    tars::render::DrawStyle scene_style = tars::render::DrawStyle::scene();
+    for (auto *s : {&arm_style, &scene_style}) {
+        s->segments = segments;
+        s->mode = mode == "wire" ? tars::render::DrawMode::Wire : tars::render::DrawMode::Solid;
+    }
+    tars::render::Overlay ov;
+    if (!renderer.draw(cam, {{&arm, arm_style}, {&scene, scene_style}}, &ov, &err))
+        die(cam_path + ": render: " + err);
+    if (!tars::render::composite(frame, ov, &err))
+        die(err);
+    if (!write_png_atomic(out_path, frame, &err))
+        die(err);
+    if (!mask_path.empty() && !write_png_atomic(mask_path, ov.mask, &err))
+        die(err);
+    return 0;
+}

@@ -1,0 +1,4 @@
+T_camera_base:
+  rows: 4
+  cols: 4
+  data: [1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, .inf, 0, 0, 0, 1]
