@@ -1,0 +1,394 @@
+// tars-client: the operator's side. This version runs headless: it receives
+// TARS_STEREO, draws the phantom PUMA at the joint state carried with each
+// pair into both images, and writes the composited pairs as PNG files.
+#include <getopt.h>
+#include <lcm/lcm-cpp.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <atomic>
+#include <cerrno>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <cstring>
+#include <ctime>
+#include <memory>
+#include <string>
+#include <sys/stat.h>
+#include <unistd.h>
+#include <vector>
+
+#include "frame_decode.hpp"
+#include "lcm_url.hpp"
+#include "pair_log.hpp"
+#include "stereo_overlay.hpp"
+#include "tars/joint_state_t.hpp"
+#include "tars/stereo_frame_t.hpp"
+
+namespace {
+
+const char *prog = "tars-client";
+std::atomic<bool> g_stop{false};
+
+void on_signal(int) { g_stop = true; }
+
+struct Options {
+    bool headless = false;
+    std::string lcm_url;
+    std::string calib_dir;
+    std::string left_camera, right_camera, left_pose, right_pose;
+    std::string robot_file;
+    std::string out_dir = "tars-client-out";
+    long count = 0;     // 0 = until stopped
+    long every = 1;
+    bool save_raw = false;
+    double timeout_s = 10.0;
+    tars::client::OverlayOptions overlay;
+};
+
+void usage(FILE *out)
+{
+    std::fprintf(out,
+        "usage: %s --headless [--lcm URL] (--calib DIR | --left-camera CAM.yaml\n"
+        "       --left-pose POSE.yaml --right-camera CAM.yaml --right-pose POSE.yaml)\n"
+        "       [--robot FILE] [--out DIR] [--count N] [--every K] [--timeout S]\n"
+        "       [--segments N] [--mode solid|wire] [--save-raw]\n"
+        "\n"
+        "Receives stereo pairs on TARS_STEREO, draws the phantom arm at the joint state\n"
+        "sampled at each pair's capture time into both images, and writes them as\n"
+        "DIR/pair_NNNNNN_left.png and _right.png (only --headless exists so far).\n"
+        "  --calib DIR     DIR/left.yaml, DIR/right.yaml (ROS camera_info) and\n"
+        "                  DIR/left_pose.yaml, DIR/right_pose.yaml (T_camera_base)\n"
+        "  --count N       exit 0 after writing N pairs (default: run until SIGINT)\n"
+        "  --every K       write every K-th rendered pair (default 1)\n"
+        "  --timeout S     exit 1 if no pair arrives for S seconds (default 10)\n"
+        "  --segments N    cylinder segments, 3..256 (default 50)\n"
+        "  --save-raw      also write the received video as pair_NNNNNN_left_raw.png ...\n"
+        "DIR/pairs.csv gets one line per written pair: its id, stage timestamps (us)\n"
+        "and the joint state drawn.\n"
+        "LCM URLs for stereo video need a receive buffer, e.g.\n"
+        "  udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304\n",
+        prog);
+}
+
+bool parse_long(const char *s, long lo, long hi, long *out)
+{
+    char *end;
+    errno = 0;
+    long v = std::strtol(s, &end, 10);
+    if (errno || end == s || *end || v < lo || v > hi)
+        return false;
+    *out = v;
+    return true;
+}
+
+int parse_args(int argc, char **argv, Options *o)
+{
+    enum { HEADLESS = 1000, LCM, CALIB, LCAM, RCAM, LPOSE, RPOSE, ROBOT, OUT, COUNT, EVERY,
+           TIMEOUT, SEGMENTS, MODE, SAVE_RAW, HELP };
+    static const option opts[] = {
+        {"headless", no_argument, nullptr, HEADLESS}, {"lcm", required_argument, nullptr, LCM},
+        {"calib", required_argument, nullptr, CALIB},
+        {"left-camera", required_argument, nullptr, LCAM},
+        {"right-camera", required_argument, nullptr, RCAM},
+        {"left-pose", required_argument, nullptr, LPOSE},
+        {"right-pose", required_argument, nullptr, RPOSE},
+        {"robot", required_argument, nullptr, ROBOT}, {"out", required_argument, nullptr, OUT},
+        {"count", required_argument, nullptr, COUNT}, {"every", required_argument, nullptr, EVERY},
+        {"timeout", required_argument, nullptr, TIMEOUT},
+        {"segments", required_argument, nullptr, SEGMENTS},
+        {"mode", required_argument, nullptr, MODE}, {"save-raw", no_argument, nullptr, SAVE_RAW},
+        {"help", no_argument, nullptr, HELP},
+        {nullptr, 0, nullptr, 0}};
+    int c;
+    long v;
+    while ((c = getopt_long(argc, argv, "", opts, nullptr)) != -1) {
+        switch (c) {
+        case HEADLESS: o->headless = true; break;
+        case LCM: o->lcm_url = optarg; break;
+        case CALIB: o->calib_dir = optarg; break;
+        case LCAM: o->left_camera = optarg; break;
+        case RCAM: o->right_camera = optarg; break;
+        case LPOSE: o->left_pose = optarg; break;
+        case RPOSE: o->right_pose = optarg; break;
+        case ROBOT: o->robot_file = optarg; break;
+        case OUT: o->out_dir = optarg; break;
+        case COUNT:
+            if (!parse_long(optarg, 1, 1000000000, &o->count)) {
+                std::fprintf(stderr, "%s: --count: '%s' is not a positive number\n", prog, optarg);
+                return 2;
+            }
+            break;
+        case EVERY:
+            if (!parse_long(optarg, 1, 1000000, &o->every)) {
+                std::fprintf(stderr, "%s: --every: '%s' is not a positive number\n", prog, optarg);
+                return 2;
+            }
+            break;
+        case TIMEOUT: {
+            char *end;
+            o->timeout_s = std::strtod(optarg, &end);
+            if (end == optarg || *end || !(o->timeout_s > 0) || o->timeout_s > 1e6) {
+                std::fprintf(stderr, "%s: --timeout: '%s' is not a time in seconds\n", prog, optarg);
+                return 2;
+            }
+            break;
+        }
+        case SEGMENTS:
+            if (!parse_long(optarg, 3, 256, &v)) {
+                std::fprintf(stderr, "%s: --segments: '%s' is not 3..256\n", prog, optarg);
+                return 2;
+            }
+            o->overlay.segments = static_cast<int>(v);
+            break;
+        case MODE:
+            if (!std::strcmp(optarg, "solid") || !std::strcmp(optarg, "wire")) {
+                o->overlay.wireframe = optarg[0] == 'w';
+            } else {
+                std::fprintf(stderr, "%s: --mode: '%s' is not solid or wire\n", prog, optarg);
+                return 2;
+            }
+            break;
+        case SAVE_RAW: o->save_raw = true; break;
+        case HELP: usage(stdout); std::exit(0);
+        default: usage(stderr); return 2;
+        }
+    }
+    if (optind < argc) {
+        std::fprintf(stderr, "%s: unexpected argument '%s' (see --help)\n", prog, argv[optind]);
+        return 2;
+    }
+    if (!o->headless) {
+        std::fprintf(stderr, "%s: the windowed client is not built yet; run with --headless "
+                             "(writes composited PNG pairs)\n", prog);
+        return 2;
+    }
+    if (!o->calib_dir.empty()) {
+        auto in = [&](std::string *f, const char *name) {
+            if (f->empty())
+                *f = o->calib_dir + "/" + name;
+        };
+        in(&o->left_camera, "left.yaml");
+        in(&o->right_camera, "right.yaml");
+        in(&o->left_pose, "left_pose.yaml");
+        in(&o->right_pose, "right_pose.yaml");
+    }
+    const char *missing = o->left_camera.empty()  ? "--left-camera"
+                          : o->right_camera.empty() ? "--right-camera"
+                          : o->left_pose.empty()    ? "--left-pose"
+                          : o->right_pose.empty()   ? "--right-pose"
+                                                    : nullptr;
+    if (missing) {
+        std::fprintf(stderr, "%s: no calibration: give --calib DIR or %s\n", prog, missing);
+        return 2;
+    }
+    return 0;
+}
+
+int64_t mono_us()
+{
+    timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return static_cast<int64_t>(ts.tv_sec) * 1000000 + ts.tv_nsec / 1000;
+}
+
+// Keeps only the newest pair: rendering and PNG writing are slower than the
+// camera, and a queue of stale pairs is worth less than the latest one.
+struct Receiver {
+    std::unique_ptr<tars::stereo_frame_t> latest;
+    tars::joint_state_t last_joints;
+    bool have_joints = false;
+    long received = 0, superseded = 0;
+
+    void on_stereo(const lcm::ReceiveBuffer *, const std::string &, const tars::stereo_frame_t *m)
+    {
+        received++;
+        if (latest)
+            superseded++;
+        latest = std::make_unique<tars::stereo_frame_t>(*m);
+    }
+    void on_joints(const lcm::ReceiveBuffer *, const std::string &, const tars::joint_state_t *m)
+    {
+        last_joints = *m;
+        have_joints = true;
+    }
+};
+
+// PNG written to a temporary name and renamed: a reader never sees half a file.
+bool write_png(const std::string &path, const cv::Mat &bgr, std::string *err)
+{
+    std::string tmp = path + ".tmp.png";
+    bool ok = false;
+    try {
+        ok = cv::imwrite(tmp, bgr);
+    } catch (const cv::Exception &e) {
+        *err = path + ": " + e.what();
+        return false;
+    }
+    if (!ok || std::rename(tmp.c_str(), path.c_str()) != 0) {
+        *err = path + ": cannot write (" + std::strerror(errno) + ")";
+        std::remove(tmp.c_str());
+        return false;
+    }
+    return true;
+}
+
+} // namespace
+
+int main(int argc, char **argv)
+{
+    Options o;
+    if (int rc = parse_args(argc, argv, &o))
+        return rc;
+
+    std::string err;
+    tars::kin::RobotModel robot = tars::kin::RobotModel::puma560();
+    if (!o.robot_file.empty()) {
+        auto loaded = tars::kin::load_robot_file(o.robot_file, &err);
+        if (!loaded) {
+            std::fprintf(stderr, "%s: %s\n", prog, err.c_str());
+            return 1;
+        }
+        robot = *loaded;
+    }
+    tars::render::CameraModel cam[2];
+    if (!tars::render::load_camera(o.left_camera, o.left_pose, &cam[0], &err) ||
+        !tars::render::load_camera(o.right_camera, o.right_pose, &cam[1], &err)) {
+        std::fprintf(stderr, "%s: %s\n", prog, err.c_str());
+        return 1;
+    }
+    auto overlay = tars::client::StereoOverlay::create(robot, cam[0], cam[1], o.overlay, &err);
+    if (!overlay) {
+        std::fprintf(stderr, "%s: %s\n", prog, err.c_str());
+        return 1;
+    }
+    if (mkdir(o.out_dir.c_str(), 0755) != 0 && errno != EEXIST) {
+        std::fprintf(stderr, "%s: --out %s: %s\n", prog, o.out_dir.c_str(), std::strerror(errno));
+        return 1;
+    }
+
+    tars::client::PairLog log;
+    if (!log.open(o.out_dir + "/pairs.csv", &err)) {
+        std::fprintf(stderr, "%s: %s\n", prog, err.c_str());
+        return 1;
+    }
+    std::string warning;
+    if (!tars::client::check_lcm_url(o.lcm_url, 2 * 640 * 480 * 3, &warning, &err)) {
+        std::fprintf(stderr, "%s: --lcm %s\n", prog, err.c_str());
+        return 2;
+    }
+    if (!warning.empty())
+        std::fprintf(stderr, "%s: warning: %s\n", prog, warning.c_str());
+    lcm::LCM lcm(o.lcm_url);
+    if (!lcm.good()) {
+        std::fprintf(stderr, "%s: --lcm '%s': cannot open this LCM URL\n", prog,
+                     o.lcm_url.c_str());
+        return 2;
+    }
+    Receiver rx;
+    lcm.subscribe("TARS_STEREO", &Receiver::on_stereo, &rx);
+    lcm.subscribe("TARS_JOINT_STATE", &Receiver::on_joints, &rx);
+
+    std::signal(SIGINT, on_signal);
+    std::signal(SIGTERM, on_signal);
+    long rendered = 0, written = 0, errors = 0, no_joints = 0;
+    std::vector<double> latency_ms;
+    int64_t last_rx = mono_us(), last_progress = 0;
+    std::fprintf(stderr, "%s: waiting for TARS_STEREO on %s\n", prog,
+                 o.lcm_url.empty() ? "LCM's default URL" : o.lcm_url.c_str());
+    int rc = 0;
+    while (!g_stop && (o.count == 0 || written < o.count)) {
+        // Drain everything queued, keeping the newest pair.
+        int h = lcm.handleTimeout(100);
+        while (h > 0)
+            h = lcm.handleTimeout(0);
+        if (h < 0) {
+            std::fprintf(stderr, "%s: LCM receive failed\n", prog);
+            rc = 1;
+            break;
+        }
+        if (!rx.latest) {
+            if ((mono_us() - last_rx) / 1e6 > o.timeout_s) {
+                std::fprintf(stderr, "%s: no TARS_STEREO pair for %.1f s on %s; is tars-server "
+                             "running there?\n", prog, o.timeout_s,
+                             o.lcm_url.empty() ? "LCM's default URL" : o.lcm_url.c_str());
+                rc = 1;
+                break;
+            }
+            continue;
+        }
+        last_rx = mono_us();
+        std::unique_ptr<tars::stereo_frame_t> f = std::move(rx.latest);
+        cv::Mat img[2];
+        if (!tars::client::decode_image(f->left, "left", &img[0], &err) ||
+            !tars::client::decode_image(f->right, "right", &img[1], &err)) {
+            if (errors++ < 5)
+                std::fprintf(stderr, "%s: pair %lld: %s\n", prog,
+                             static_cast<long long>(f->pair_id), err.c_str());
+            continue;
+        }
+        cv::Mat raw[2];
+        if (o.save_raw) {
+            raw[0] = img[0].clone();
+            raw[1] = img[1].clone();
+        }
+        const tars::joint_state_t *js = f->joints.num_joints == 6 ? &f->joints
+                                        : rx.have_joints && rx.last_joints.num_joints == 6
+                                            ? &rx.last_joints : nullptr;
+        if (js) {
+            tars::kin::JointVector q;
+            for (int i = 0; i < 6; i++)
+                q[i] = js->q[i];
+            if (!overlay->compose(q, js->gripper, img[0], img[1], &err)) {
+                std::fprintf(stderr, "%s: pair %lld: %s\n", prog,
+                             static_cast<long long>(f->pair_id), err.c_str());
+                rc = 1;
+                break;
+            }
+        } else {
+            no_joints++;
+        }
+        rendered++;
+        // Same host only: capture_us is the server's CLOCK_MONOTONIC.
+        int64_t composited_us = mono_us();
+        latency_ms.push_back((composited_us - f->left.capture_us) / 1000.0);
+        if ((rendered - 1) % o.every)
+            continue;
+        char name[64];
+        bool ok = true;
+        for (int e = 0; e < 2 && ok; e++) {
+            std::snprintf(name, sizeof name, "/pair_%06lld_%s.png",
+                          static_cast<long long>(f->pair_id), e ? "right" : "left");
+            ok = write_png(o.out_dir + name, img[e], &err);
+            if (ok && o.save_raw) {
+                std::snprintf(name, sizeof name, "/pair_%06lld_%s_raw.png",
+                              static_cast<long long>(f->pair_id), e ? "right" : "left");
+                ok = write_png(o.out_dir + name, raw[e], &err);
+            }
+        }
+        if (ok)
+            ok = log.append(*f, js, composited_us, &err);
+        if (!ok) {
+            std::fprintf(stderr, "%s: %s\n", prog, err.c_str());
+            rc = 1;
+            break;
+        }
+        written++;
+        if (mono_us() - last_progress > 1000000 || written == o.count) {
+            last_progress = mono_us();
+            std::fprintf(stderr, "%s: wrote %ld%s%s pairs (latest pair %lld)\n", prog, written,
+                         o.count ? "/" : "", o.count ? std::to_string(o.count).c_str() : "",
+                         static_cast<long long>(f->pair_id));
+        }
+    }
+    std::sort(latency_ms.begin(), latency_ms.end());
+    double med = latency_ms.empty() ? 0 : latency_ms[latency_ms.size() / 2];
+    std::fprintf(stderr, "%s: received %ld pairs, rendered %ld, wrote %ld to %s; skipped %ld "
+                 "(newer pair arrived), %ld without joint state, %ld undecodable; "
+                 "capture->composited median %.1f ms\n",
+                 prog, rx.received, rendered, written, o.out_dir.c_str(), rx.superseded,
+                 no_joints, errors, med);
+    return rc;
+}

@@ -1,0 +1,53 @@
+#include "pair_log.hpp"
+
+#include <cerrno>
+#include <cstring>
+
+namespace tars::client {
+
+PairLog::~PairLog()
+{
+    if (f_)
+        std::fclose(f_);
+}
+
+bool PairLog::open(const std::string &path, std::string *err)
+{
+    f_ = std::fopen(path.c_str(), "w");
+    path_ = path;
+    if (!f_) {
+        *err = path + ": " + std::strerror(errno);
+        return false;
+    }
+    std::fprintf(f_, "pair_id,left_capture_us,right_capture_us,left_sequence,right_sequence,"
+                     "skew_us,paired_us,publish_us,composited_us,joints_sample_us,"
+                     "q1,q2,q3,q4,q5,q6,gripper\n");
+    return std::fflush(f_) == 0;
+}
+
+bool PairLog::append(const tars::stereo_frame_t &f, const tars::joint_state_t *js,
+                     int64_t composited_us, std::string *err)
+{
+    std::fprintf(f_, "%lld,%lld,%lld,%d,%d,%d,%lld,%lld,%lld,", static_cast<long long>(f.pair_id),
+                 static_cast<long long>(f.left.capture_us),
+                 static_cast<long long>(f.right.capture_us), f.left.sequence, f.right.sequence,
+                 f.skew_us, static_cast<long long>(f.paired_us),
+                 static_cast<long long>(f.publish_us), static_cast<long long>(composited_us));
+    if (js) {
+        std::fprintf(f_, "%lld", static_cast<long long>(js->sample_us));
+        for (int i = 0; i < 6; i++)
+            std::fprintf(f_, ",%.17g", js->q[i]);
+        std::fprintf(f_, ",%.17g\n", js->gripper);
+    } else {
+        std::fprintf(f_, ",,,,,,,\n");
+    }
+    // Flushed per line: the file is complete up to the last pair even when
+    // the client is stopped by a signal.
+    if (std::fflush(f_) != 0) {
+        *err = path_ + ": " + std::strerror(errno);
+        return false;
+    }
+    return true;
+}
+
+} // namespace tars::client

@@ -1,0 +1,11 @@
+add_executable(tars-lab tars_lab.c)
+# tars-lab starts these, so building it builds them. Deferred to the end of
+# configuration: tars-server is defined in a directory added after this one.
+function(tars_lab_dependencies)
+  foreach(t tars-server tars-puma-emu tars_v4l2emu)
+    if(TARGET ${t})
+      add_dependencies(tars-lab ${t})
+    endif()
+  endforeach()
+endfunction()
+cmake_language(DEFER DIRECTORY ${CMAKE_SOURCE_DIR} CALL tars_lab_dependencies)

@@ -1,0 +1,341 @@
+/* tars-lab: the whole robot site on one machine. Starts the PUMA controller
+ * emulator on a pseudo-terminal and tars-server with the V4L2 camera emulator
+ * preloaded, wired together, publishing on one LCM URL; runs until SIGINT or
+ * SIGTERM (or until a child dies) and then stops everything it started.
+ * Tests, `make demo` and the benchmarks use it. */
+#include <errno.h>
+#include <fcntl.h>
+#include <getopt.h>
+#include <libgen.h>
+#include <limits.h>
+#include <poll.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/prctl.h>
+#include <sys/signalfd.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <time.h>
+#include <unistd.h>
+
+static const char *prog = "tars-lab";
+
+typedef struct lab_options {
+    const char *lcm, *motion, *format, *bindir, *libdir, *emu_config;
+    int width, height, fps;
+} lab_options_t;
+
+static void usage(FILE *out)
+{
+    fprintf(out,
+            "usage: %s [--lcm URL] [--motion demo|hold] [--width W] [--height H] [--fps F]\n"
+            "       [--format YUYV|RGB24|GREY] [--cameras SPECS] [--bindir DIR] [--libdir DIR]\n"
+            "\n"
+            "Starts the emulated robot site: tars-puma-emu on a pseudo-terminal, two emulated\n"
+            "V4L2 cameras (/dev/video0 left, /dev/video1 right, via LD_PRELOAD of\n"
+            "libtars_v4l2emu.so) and tars-server wired to them, publishing on URL.\n"
+            "Prints 'tars-lab: ready' on stdout once everything runs. SIGINT/SIGTERM stop\n"
+            "it and everything it started; if a child dies, the rest is stopped too and\n"
+            "the exit status is non-zero.\n"
+            "  --motion demo    the emulated arm moves by itself (default: hold)\n"
+            "  --cameras SPECS  TARS_V4L2EMU device specs instead of the default pair\n"
+            "                   (docs/v4l2emu.md)\n"
+            "  --bindir/--libdir where tars-server, tars-puma-emu and libtars_v4l2emu.so\n"
+            "                   are (default: beside this program, ../lib)\n",
+            prog);
+}
+
+static int64_t mono_ms(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (int64_t)ts.tv_sec * 1000 + ts.tv_nsec / 1000000;
+}
+
+/* fork + exec with the lab's signals restored, dying with the lab (so a
+ * `kill -9` of tars-lab leaves nothing behind), stdout optionally a pipe. */
+static pid_t spawn(char *const argv[], char *const envp[], int *stdout_pipe)
+{
+    int p[2] = {-1, -1};
+    if (stdout_pipe && pipe2(p, O_CLOEXEC) < 0)
+        return -1;
+    pid_t parent = getpid();
+    pid_t pid = fork();
+    if (pid < 0)
+        return -1;
+    if (pid == 0) {
+        sigset_t none;
+        sigemptyset(&none);
+        sigprocmask(SIG_SETMASK, &none, NULL);
+        prctl(PR_SET_PDEATHSIG, SIGTERM);
+        if (getppid() != parent)
+            _exit(127);
+        if (stdout_pipe)
+            dup2(p[1], STDOUT_FILENO);
+        execve(argv[0], argv, envp);
+        fprintf(stderr, "%s: exec %s: %s\n", prog, argv[0], strerror(errno));
+        _exit(127);
+    }
+    if (stdout_pipe) {
+        close(p[1]);
+        *stdout_pipe = p[0];
+    }
+    return pid;
+}
+
+/* Reads the emulator's first line "pty /dev/pts/N" within timeout_ms. */
+static int read_pty_line(int fd, char *path, size_t len, int timeout_ms)
+{
+    char buf[256];
+    size_t n = 0;
+    int64_t deadline = mono_ms() + timeout_ms;
+    while (n < sizeof buf - 1) {
+        int left = (int)(deadline - mono_ms());
+        struct pollfd pfd = {.fd = fd, .events = POLLIN};
+        if (left <= 0 || poll(&pfd, 1, left) <= 0)
+            return -ETIMEDOUT;
+        ssize_t r = read(fd, buf + n, 1);
+        if (r <= 0)
+            return -EPIPE;
+        if (buf[n] == '\n') {
+            buf[n] = '\0';
+            if (strncmp(buf, "pty ", 4) != 0 || strlen(buf + 4) >= len)
+                return -EPROTO;
+            strcpy(path, buf + 4);
+            return 0;
+        }
+        n++;
+    }
+    return -EPROTO;
+}
+
+static int check_exec(const char *path)
+{
+    if (access(path, X_OK) != 0) {
+        fprintf(stderr, "%s: %s: %s (build it with `make`)\n", prog, path, strerror(errno));
+        return -1;
+    }
+    return 0;
+}
+
+/* SIGTERM, then SIGKILL after grace_ms; reaps. */
+static void stop_child(pid_t pid, const char *name, int grace_ms)
+{
+    if (pid <= 0)
+        return;
+    kill(pid, SIGTERM);
+    int64_t deadline = mono_ms() + grace_ms;
+    while (mono_ms() < deadline) {
+        if (waitpid(pid, NULL, WNOHANG) == pid)
+            return;
+        struct timespec ts = {0, 10 * 1000 * 1000};
+        nanosleep(&ts, NULL);
+    }
+    fprintf(stderr, "%s: %s did not stop within %d ms, killing it\n", prog, name, grace_ms);
+    kill(pid, SIGKILL);
+    waitpid(pid, NULL, 0);
+}
+
+static char *env_entry(const char *key, const char *value)
+{
+    size_t n = strlen(key) + strlen(value) + 2;
+    char *s = malloc(n);
+    if (s)
+        snprintf(s, n, "%s=%s", key, value);
+    return s;
+}
+
+int main(int argc, char **argv)
+{
+    static char self_dir[PATH_MAX], default_lib[PATH_MAX + 8];
+    lab_options_t o = {.lcm = NULL, .motion = "hold", .format = NULL, .width = 640,
+                       .height = 480, .fps = 30};
+    static const struct option opts[] = {
+        {"lcm", required_argument, 0, 'l'},    {"motion", required_argument, 0, 'm'},
+        {"width", required_argument, 0, 'w'},  {"height", required_argument, 0, 'h'},
+        {"fps", required_argument, 0, 'f'},    {"format", required_argument, 0, 'F'},
+        {"cameras", required_argument, 0, 'c'}, {"bindir", required_argument, 0, 'b'},
+        {"libdir", required_argument, 0, 'L'}, {"help", no_argument, 0, 'H'},
+        {0, 0, 0, 0}};
+    int c;
+    while ((c = getopt_long(argc, argv, "", opts, NULL)) != -1) {
+        switch (c) {
+        case 'l': o.lcm = optarg; break;
+        case 'm': o.motion = optarg; break;
+        case 'w': o.width = atoi(optarg); break;
+        case 'h': o.height = atoi(optarg); break;
+        case 'f': o.fps = atoi(optarg); break;
+        case 'F': o.format = optarg; break;
+        case 'c': o.emu_config = optarg; break;
+        case 'b': o.bindir = optarg; break;
+        case 'L': o.libdir = optarg; break;
+        case 'H': usage(stdout); return 0;
+        default: usage(stderr); return 2;
+        }
+    }
+    if (optind < argc) {
+        fprintf(stderr, "%s: unexpected argument '%s' (see --help)\n", prog, argv[optind]);
+        return 2;
+    }
+    if (strcmp(o.motion, "demo") && strcmp(o.motion, "hold")) {
+        fprintf(stderr, "%s: --motion: '%s' is not demo or hold\n", prog, o.motion);
+        return 2;
+    }
+    if (o.width < 16 || o.height < 16 || o.fps < 1 || o.fps > 1000) {
+        fprintf(stderr, "%s: --width/--height/--fps: %dx%d at %d fps is not a camera mode\n",
+                prog, o.width, o.height, o.fps);
+        return 2;
+    }
+    ssize_t n = readlink("/proc/self/exe", self_dir, sizeof self_dir - 1);
+    if (n <= 0) {
+        fprintf(stderr, "%s: /proc/self/exe: %s\n", prog, strerror(errno));
+        return 1;
+    }
+    self_dir[n] = '\0';
+    dirname(self_dir);
+    if (!o.bindir)
+        o.bindir = self_dir;
+    if (!o.libdir) {
+        snprintf(default_lib, sizeof default_lib, "%s/../lib", self_dir);
+        o.libdir = default_lib;
+    }
+
+    char server[PATH_MAX + 16], puma[PATH_MAX + 16], emu_lib[PATH_MAX + 32];
+    snprintf(server, sizeof server, "%s/tars-server", o.bindir);
+    snprintf(puma, sizeof puma, "%s/tars-puma-emu", o.bindir);
+    snprintf(emu_lib, sizeof emu_lib, "%s/libtars_v4l2emu.so", o.libdir);
+    if (check_exec(server) || check_exec(puma))
+        return 1;
+    if (access(emu_lib, R_OK) != 0) {
+        fprintf(stderr, "%s: %s: %s (build it with `make`)\n", prog, emu_lib, strerror(errno));
+        return 1;
+    }
+
+    /* Signals (and child deaths) arrive on one signalfd; nothing runs in a handler. */
+    sigset_t mask;
+    sigemptyset(&mask);
+    sigaddset(&mask, SIGINT);
+    sigaddset(&mask, SIGTERM);
+    sigaddset(&mask, SIGCHLD);
+    sigprocmask(SIG_BLOCK, &mask, NULL);
+    int sfd = signalfd(-1, &mask, SFD_CLOEXEC);
+    if (sfd < 0) {
+        fprintf(stderr, "%s: signalfd: %s\n", prog, strerror(errno));
+        return 1;
+    }
+
+    extern char **environ;
+    int rc = 1;
+    pid_t puma_pid = -1, server_pid = -1;
+    int puma_out = -1;
+    char pty[128];
+    char *puma_argv[] = {puma, "--motion", (char *)o.motion, NULL};
+    puma_pid = spawn(puma_argv, environ, &puma_out);
+    if (puma_pid < 0) {
+        fprintf(stderr, "%s: start %s: %s\n", prog, puma, strerror(errno));
+        goto out;
+    }
+    int e = read_pty_line(puma_out, pty, sizeof pty, 5000);
+    if (e) {
+        fprintf(stderr, "%s: %s did not report its pseudo-terminal: %s\n", prog, puma,
+                strerror(-e));
+        goto out;
+    }
+
+    /* Environment of the server: ours plus the camera emulator. */
+    char cams[1024];
+    if (o.emu_config)
+        snprintf(cams, sizeof cams, "%s", o.emu_config);
+    else
+        snprintf(cams, sizeof cams,
+                 "/dev/video0?width=%d&height=%d&fps=%d&name=tars-lab left&hue=0;"
+                 "/dev/video1?width=%d&height=%d&fps=%d&name=tars-lab right&hue=120"
+                 "&phase_us=%d",
+                 o.width, o.height, o.fps, o.width, o.height, o.fps, 1000000 / o.fps / 8);
+    size_t nenv = 0;
+    while (environ[nenv])
+        nenv++;
+    char **env = calloc(nenv + 3, sizeof *env);
+    size_t k = 0;
+    for (size_t i = 0; i < nenv; i++)
+        if (strncmp(environ[i], "LD_PRELOAD=", 11) && strncmp(environ[i], "TARS_V4L2EMU", 12))
+            env[k++] = environ[i];
+    env[k++] = env_entry("LD_PRELOAD", emu_lib);
+    env[k++] = env_entry("TARS_V4L2EMU", cams);
+
+    char robot[160];
+    snprintf(robot, sizeof robot, "serial:%s", pty);
+    char w[16], h[16], f[16];
+    snprintf(w, sizeof w, "%d", o.width);
+    snprintf(h, sizeof h, "%d", o.height);
+    snprintf(f, sizeof f, "%d", o.fps);
+    char *server_argv[20] = {server, "--left", "v4l2:/dev/video0", "--right", "v4l2:/dev/video1",
+                             "--robot", robot, "--width", w, "--height", h, "--fps", f};
+    int a = 13;
+    if (o.lcm) {
+        server_argv[a++] = "--lcm";
+        server_argv[a++] = (char *)o.lcm;
+    }
+    if (o.format) {
+        server_argv[a++] = "--format";
+        server_argv[a++] = (char *)o.format;
+    }
+    server_argv[a] = NULL;
+    server_pid = spawn(server_argv, env, NULL);
+    if (server_pid < 0) {
+        fprintf(stderr, "%s: start %s: %s\n", prog, server, strerror(errno));
+        goto out;
+    }
+    /* The server fails fast on bad devices or a bad URL; give it a moment
+     * before saying ready, so a caller never waits on a dead lab. */
+    struct pollfd pfd = {.fd = sfd, .events = POLLIN};
+    int64_t settle = mono_ms() + 300;
+    int stopping = 0;
+    for (;;) {
+        int left = settle > 0 ? (int)(settle - mono_ms()) : -1;
+        if (settle > 0 && left <= 0) {
+            printf("%s: ready: robot %s, cameras /dev/video0 /dev/video1, LCM %s\n", prog, pty,
+                   o.lcm ? o.lcm : "(default)");
+            fflush(stdout);
+            settle = 0;
+            continue;
+        }
+        if (poll(&pfd, 1, left) <= 0)
+            continue;
+        struct signalfd_siginfo si;
+        if (read(sfd, &si, sizeof si) != sizeof si)
+            continue;
+        if (si.ssi_signo == SIGCHLD) {
+            int status;
+            pid_t p;
+            while ((p = waitpid(-1, &status, WNOHANG)) > 0) {
+                const char *name = p == server_pid ? "tars-server" : "tars-puma-emu";
+                if (WIFEXITED(status))
+                    fprintf(stderr, "%s: %s exited with status %d\n", prog, name,
+                            WEXITSTATUS(status));
+                else
+                    fprintf(stderr, "%s: %s killed by %s\n", prog, name,
+                            strsignal(WTERMSIG(status)));
+                if (p == server_pid)
+                    server_pid = -1;
+                else if (p == puma_pid)
+                    puma_pid = -1;
+                stopping = 1;
+            }
+            if (stopping)
+                break;
+            continue;
+        }
+        rc = 0;
+        break;
+    }
+out:
+    stop_child(server_pid, "tars-server", 3000);
+    stop_child(puma_pid, "tars-puma-emu", 3000);
+    if (puma_out >= 0)
+        close(puma_out);
+    close(sfd);
+    return rc;
+}

@@ -1,0 +1,35 @@
+/* tars-server configuration: a `key = value` file and/or command-line flags
+ * of the same names (flags win). See docs/server.md. */
+#ifndef TARS_SERVER_CONFIG_H
+#define TARS_SERVER_CONFIG_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#define SERVER_SPEC_MAX 256
+
+typedef struct server_config {
+    char left[SERVER_SPEC_MAX];   /* v4l2:/dev/video0, "" = no cameras */
+    char right[SERVER_SPEC_MAX];
+    char robot[SERVER_SPEC_MAX];  /* serial:/dev/ttyUSB0?baud=115200, "" = none */
+    char lcm[SERVER_SPEC_MAX];    /* LCM URL, "" = LCM's default */
+    int width, height, fps, buffers;
+    uint32_t fourcc;              /* preferred pixel format, 0 = first of YUYV, RGB24, GREY */
+    double status_hz;
+    int pair_tolerance_us;        /* 0 = half a frame period */
+} server_config_t;
+
+void server_config_defaults(server_config_t *cfg);
+
+/* Reads FILE into cfg. 0 or -errno / -EINVAL; err names file:line and key. */
+int server_config_load(server_config_t *cfg, const char *path, char *err, size_t errlen);
+
+/* Sets one key from a string, as in the file. 0 or -EINVAL with err naming
+ * the key and what it accepts. */
+int server_config_set(server_config_t *cfg, const char *key, const char *value, char *err,
+                      size_t errlen);
+
+/* Whole-config checks that no single key can make (left without right...). */
+int server_config_check(const server_config_t *cfg, char *err, size_t errlen);
+
+#endif

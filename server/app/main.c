@@ -1,0 +1,359 @@
+/* tars-server: the hardware daemon. Cameras -> stereo pairs -> TARS_STEREO,
+ * robot controller -> TARS_JOINT_STATE, health -> TARS_STATUS.
+ *
+ * Threads (docs/architecture.md):
+ *   main       signals (signalfd) + status timer; owns start-up and shutdown
+ *   capture    inside stereo_capture: one poll loop over both cameras
+ *   publisher  takes the latest pair, attaches the joint state at its capture
+ *              time, publishes (blocks for ms on big frames; never stalls capture)
+ *   robot      poll loop over the controller tty; history + TARS_JOINT_STATE */
+#include <errno.h>
+#include <getopt.h>
+#include <poll.h>
+#include <pthread.h>
+#include <signal.h>
+#include <stdatomic.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/eventfd.h>
+#include <sys/signalfd.h>
+#include <sys/timerfd.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <lcm/lcm.h>
+
+#include "config.h"
+#include "publish.h"
+#include "capture/camera.h"
+#include "capture/stereo_capture.h"
+#include "robot/robot_link.h"
+#include "robot/robot_history.h"
+
+static const char *prog = "tars-server";
+
+static void usage(FILE *out)
+{
+    fprintf(out,
+            "usage: %s [--config FILE] [--left v4l2:/dev/videoN --right v4l2:/dev/videoM]\n"
+            "       [--robot serial:/dev/ttyUSB0[?baud=115200]] [--lcm URL]\n"
+            "       [--width W] [--height H] [--fps F] [--format YUYV|RGB24|GREY|MJPEG]\n"
+            "       [--buffers N] [--pair-tolerance-us US] [--status-hz HZ]\n"
+            "\n"
+            "Captures a stereo camera pair and publishes it on TARS_STEREO, reads the robot\n"
+            "controller and publishes TARS_JOINT_STATE, and reports health on TARS_STATUS.\n"
+            "FILE holds 'key = value' lines with the flags' names (pair_tolerance_us,\n"
+            "status_hz); flags given after --config override it. SIGINT/SIGTERM stop it.\n"
+            "Example URL: udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304\n",
+            prog);
+}
+
+typedef struct server {
+    server_config_t cfg;
+    lcm_t *lcm;
+    camera_t *cam[2];
+    stereo_capture_t *stereo;
+    robot_link_t *robot;
+    robot_history_t *history;
+    int robot_stop_fd;          /* eventfd-like pipe: wakes the robot thread to exit */
+    atomic_int stop;
+    atomic_llong published;
+    pthread_t publisher_thread, robot_thread;
+    int publisher_started, robot_started;
+    int64_t start_us;
+} server_t;
+
+static int64_t now_us(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
+}
+
+static void *publisher_main(void *arg)
+{
+    server_t *s = arg;
+    while (!atomic_load(&s->stop)) {
+        const stereo_pair_t *pair = NULL;
+        int rc = stereo_capture_wait(s->stereo, 100, &pair);
+        if (rc == -ETIMEDOUT)
+            continue;
+        if (rc < 0) {
+            /* -ESHUTDOWN: capture ended (stop, or a camera error it reported). */
+            stereo_stats_t st;
+            stereo_capture_stats(s->stereo, &st);
+            if (!atomic_load(&s->stop))
+                fprintf(stderr, "%s: stereo capture stopped: %s\n", prog,
+                        st.error ? st.error_msg : strerror(-rc));
+            break;
+        }
+        rc = publish_stereo_pair(s->lcm, pair, s->history);
+        stereo_capture_release(s->stereo, pair);
+        if (rc < 0)
+            fprintf(stderr, "%s: publish TARS_STEREO: %s\n", prog, strerror(-rc));
+        else
+            atomic_fetch_add(&s->published, 1);
+    }
+    return NULL;
+}
+
+static void *robot_main(void *arg)
+{
+    server_t *s = arg;
+    struct pollfd fds[2] = {{.fd = robot_link_fd(s->robot), .events = POLLIN},
+                            {.fd = s->robot_stop_fd, .events = POLLIN}};
+    robot_state_t states[32];
+    int last_link = -1;
+    while (!atomic_load(&s->stop)) {
+        int n = poll(fds, 2, 10);
+        if (n < 0 && errno != EINTR) {
+            fprintf(stderr, "%s: robot %s: poll: %s\n", prog, s->cfg.robot, strerror(errno));
+            break;
+        }
+        if (fds[1].revents)
+            break;
+        if (n > 0 && fds[0].revents) {
+            int got = 0;
+            int rc = robot_link_on_readable(s->robot, states, 32, &got);
+            if (rc < 0 && rc != -EAGAIN) {
+                fprintf(stderr, "%s: robot %s: read: %s\n", prog, s->cfg.robot, strerror(-rc));
+                /* The link state machine reports the fault; keep polling so a
+                 * reconnect (the tty coming back) is seen. */
+                fds[0].events = 0;
+            }
+            for (int i = 0; i < got; i++) {
+                robot_history_push(s->history, &states[i]);
+                publish_joint_state(s->lcm, &states[i], robot_link_state(s->robot));
+            }
+        }
+        robot_link_tick(s->robot, now_us());
+        int link = robot_link_state(s->robot);
+        if (link != last_link) {
+            static const char *names[] = {"connecting", "ok", "fault"};
+            fprintf(stderr, "%s: robot %s: link %s\n", prog, s->cfg.robot,
+                    link >= 0 && link <= 2 ? names[link] : "?");
+            last_link = link;
+        }
+    }
+    return NULL;
+}
+
+static int parse_args(server_t *s, int argc, char **argv)
+{
+    static const struct option opts[] = {
+        {"config", required_argument, 0, 'c'}, {"left", required_argument, 0, 'L'},
+        {"right", required_argument, 0, 'R'},  {"robot", required_argument, 0, 'r'},
+        {"lcm", required_argument, 0, 'l'},    {"width", required_argument, 0, 'w'},
+        {"height", required_argument, 0, 'h'}, {"fps", required_argument, 0, 'f'},
+        {"format", required_argument, 0, 'F'}, {"buffers", required_argument, 0, 'b'},
+        {"pair-tolerance-us", required_argument, 0, 't'},
+        {"status-hz", required_argument, 0, 's'}, {"help", no_argument, 0, 'H'},
+        {0, 0, 0, 0}};
+    static const struct { int opt; const char *key; } keys[] = {
+        {'L', "left"},    {'R', "right"},   {'r', "robot"},
+        {'l', "lcm"},     {'w', "width"},   {'h', "height"},
+        {'f', "fps"},     {'F', "format"},  {'b', "buffers"},
+        {'t', "pair_tolerance_us"}, {'s', "status_hz"}};
+    char err[512];
+    int c;
+    server_config_defaults(&s->cfg);
+    while ((c = getopt_long(argc, argv, "", opts, NULL)) != -1) {
+        if (c == 'H') {
+            usage(stdout);
+            exit(0);
+        }
+        if (c == '?') {
+            usage(stderr);
+            return -EINVAL;
+        }
+        if (c == 'c') {
+            if (server_config_load(&s->cfg, optarg, err, sizeof err)) {
+                fprintf(stderr, "%s: %s\n", prog, err);
+                return -EINVAL;
+            }
+            continue;
+        }
+        for (size_t i = 0; i < sizeof keys / sizeof keys[0]; i++) {
+            if (keys[i].opt == c && server_config_set(&s->cfg, keys[i].key, optarg, err,
+                                                      sizeof err)) {
+                fprintf(stderr, "%s: --%s\n", prog, err);
+                return -EINVAL;
+            }
+        }
+    }
+    if (optind < argc) {
+        fprintf(stderr, "%s: unexpected argument '%s' (see --help)\n", prog, argv[optind]);
+        return -EINVAL;
+    }
+    if (server_config_check(&s->cfg, err, sizeof err)) {
+        fprintf(stderr, "%s: %s\n", prog, err);
+        return -EINVAL;
+    }
+    return 0;
+}
+
+static int open_devices(server_t *s)
+{
+    char err[512];
+    const char *url = s->cfg.lcm[0] ? s->cfg.lcm : NULL;
+    s->lcm = lcm_create(url);
+    if (!s->lcm) {
+        fprintf(stderr, "%s: LCM URL '%s': cannot create (check the scheme, address, port "
+                        "and options)\n", prog, url ? url : "(default)");
+        return -EINVAL;
+    }
+    if (s->cfg.robot[0]) {
+        s->robot = robot_link_create(s->cfg.robot, err, sizeof err);
+        if (!s->robot) {
+            fprintf(stderr, "%s: robot %s\n", prog, err);
+            return -ENODEV;
+        }
+    }
+    s->history = robot_history_create(256);
+    if (!s->history)
+        return -ENOMEM;
+    if (s->cfg.left[0]) {
+        camera_config_t cc;
+        camera_config_default(&cc);
+        cc.width = (uint32_t)s->cfg.width;
+        cc.height = (uint32_t)s->cfg.height;
+        cc.fps = (uint32_t)s->cfg.fps;
+        cc.buffers = (uint32_t)s->cfg.buffers;
+        if (s->cfg.fourcc)
+            cc.fourcc[0] = s->cfg.fourcc, cc.fourcc[1] = 0;
+        const char *names[2] = {"left", "right"};
+        const char *specs[2] = {s->cfg.left, s->cfg.right};
+        for (int i = 0; i < 2; i++) {
+            s->cam[i] = camera_create(names[i], specs[i], &cc, err, sizeof err);
+            if (!s->cam[i]) {
+                fprintf(stderr, "%s: %s\n", prog, err);
+                return -ENODEV;
+            }
+        }
+        stereo_config_t sc;
+        stereo_config_default(&sc);
+        sc.tolerance_us = s->cfg.pair_tolerance_us;
+        s->stereo = stereo_capture_create(s->cam[0], s->cam[1], &sc, err, sizeof err);
+        if (!s->stereo) {
+            fprintf(stderr, "%s: stereo capture: %s\n", prog, err);
+            return -ENODEV;
+        }
+    }
+    return 0;
+}
+
+static int start_threads(server_t *s)
+{
+    int rc;
+    if (s->stereo) {
+        if ((rc = pthread_create(&s->publisher_thread, NULL, publisher_main, s)))
+            return -rc;
+        s->publisher_started = 1;
+    }
+    if (s->robot) {
+        if ((rc = pthread_create(&s->robot_thread, NULL, robot_main, s)))
+            return -rc;
+        s->robot_started = 1;
+    }
+    return 0;
+}
+
+static void shutdown_server(server_t *s)
+{
+    atomic_store(&s->stop, 1);
+    if (s->robot_stop_fd >= 0) {
+        uint64_t one = 1;
+        if (write(s->robot_stop_fd, &one, sizeof one) < 0) { /* thread also polls the flag */ }
+    }
+    if (s->stereo)
+        stereo_capture_stop(s->stereo);
+    if (s->publisher_started)
+        pthread_join(s->publisher_thread, NULL);
+    if (s->robot_started)
+        pthread_join(s->robot_thread, NULL);
+    stereo_capture_destroy(s->stereo);
+    camera_destroy(s->cam[0]);
+    camera_destroy(s->cam[1]);
+    robot_link_destroy(s->robot);
+    robot_history_destroy(s->history);
+    if (s->robot_stop_fd >= 0)
+        close(s->robot_stop_fd);
+    if (s->lcm)
+        lcm_destroy(s->lcm);
+}
+
+/* Main thread: wait for SIGINT/SIGTERM, publish TARS_STATUS on a timer. */
+static int run(server_t *s, int sig_fd)
+{
+    int tfd = timerfd_create(CLOCK_MONOTONIC, TFD_CLOEXEC);
+    if (tfd < 0)
+        return -errno;
+    long period_ns = (long)(1e9 / s->cfg.status_hz);
+    struct itimerspec its = {.it_interval = {period_ns / 1000000000, period_ns % 1000000000},
+                             .it_value = {period_ns / 1000000000, period_ns % 1000000000}};
+    timerfd_settime(tfd, 0, &its, NULL);
+    struct pollfd fds[2] = {{.fd = sig_fd, .events = POLLIN}, {.fd = tfd, .events = POLLIN}};
+    status_state_t st;
+    status_state_init(&st);
+    for (;;) {
+        if (poll(fds, 2, -1) < 0) {
+            if (errno == EINTR)
+                continue;
+            break;
+        }
+        if (fds[0].revents) {
+            struct signalfd_siginfo si;
+            if (read(sig_fd, &si, sizeof si) == sizeof si)
+                fprintf(stderr, "%s: %s, shutting down\n", prog, strsignal((int)si.ssi_signo));
+            break;
+        }
+        if (fds[1].revents) {
+            uint64_t ticks;
+            if (read(tfd, &ticks, sizeof ticks) < 0) { /* spurious wake-up */ }
+            publish_status(s->lcm, &st, now_us() - s->start_us, s->cam, s->stereo, s->robot,
+                           atomic_load(&s->published));
+        }
+    }
+    close(tfd);
+    return 0;
+}
+
+int main(int argc, char **argv)
+{
+    server_t s;
+    memset(&s, 0, sizeof s);
+    s.robot_stop_fd = -1;
+    s.start_us = now_us();
+    if (parse_args(&s, argc, argv))
+        return 2;
+
+    /* Block the signals in every thread; the main thread reads them from a
+     * signalfd, so no work runs in a handler. */
+    sigset_t mask;
+    sigemptyset(&mask);
+    sigaddset(&mask, SIGINT);
+    sigaddset(&mask, SIGTERM);
+    sigaddset(&mask, SIGPIPE);
+    pthread_sigmask(SIG_BLOCK, &mask, NULL);
+    sigdelset(&mask, SIGPIPE);
+    int sig_fd = signalfd(-1, &mask, SFD_CLOEXEC);
+    s.robot_stop_fd = eventfd(0, EFD_CLOEXEC);
+    if (sig_fd < 0 || s.robot_stop_fd < 0) {
+        fprintf(stderr, "%s: signalfd/eventfd: %s\n", prog, strerror(errno));
+        return 1;
+    }
+
+    int rc = open_devices(&s);
+    if (rc == 0 && (rc = start_threads(&s)) < 0)
+        fprintf(stderr, "%s: threads: %s\n", prog, strerror(-rc));
+    if (rc == 0) {
+        fprintf(stderr, "%s: running: cameras %s %s, robot %s, LCM %s\n", prog,
+                s.cfg.left[0] ? s.cfg.left : "-", s.cfg.right[0] ? s.cfg.right : "-",
+                s.cfg.robot[0] ? s.cfg.robot : "-", s.cfg.lcm[0] ? s.cfg.lcm : "(default)");
+        rc = run(&s, sig_fd);
+    }
+    shutdown_server(&s);
+    close(sig_fd);
+    return rc == 0 ? 0 : 1;
+}

@@ -1,0 +1,165 @@
+/* Building and publishing the server's LCM messages. */
+#include "publish.h"
+
+#include <errno.h>
+#include <linux/videodev2.h>
+#include <stdio.h>
+#include <string.h>
+#include <time.h>
+
+#include "tars_joint_state_t.h"
+#include "tars_server_status_t.h"
+#include "tars_stereo_frame_t.h"
+
+static int64_t wall_us(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_REALTIME, &ts);
+    return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
+}
+
+static int64_t mono_us(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
+}
+
+static int8_t lcm_format(uint32_t fourcc)
+{
+    switch (fourcc) {
+    case V4L2_PIX_FMT_RGB24: return TARS_IMAGE_T_FORMAT_RGB24;
+    case V4L2_PIX_FMT_YUYV: return TARS_IMAGE_T_FORMAT_YUYV;
+    case V4L2_PIX_FMT_GREY: return TARS_IMAGE_T_FORMAT_GREY;
+    case V4L2_PIX_FMT_MJPEG:
+    case V4L2_PIX_FMT_JPEG: return TARS_IMAGE_T_FORMAT_JPEG;
+    default: return 0;
+    }
+}
+
+static void fill_image(tars_image_t *im, const stereo_image_t *src)
+{
+    im->capture_us = src->capture_us;
+    im->dequeue_us = src->dequeue_us;
+    im->sequence = (int32_t)src->sequence;
+    im->width = (int16_t)src->width;
+    im->height = (int16_t)src->height;
+    im->format = lcm_format(src->fourcc);
+    im->stride = im->format == TARS_IMAGE_T_FORMAT_JPEG ? 0 : (int32_t)src->stride;
+    im->size = (int32_t)src->size;
+    im->data = (uint8_t *)src->data;
+}
+
+static void fill_joint_state(tars_joint_state_t *js, const robot_state_t *st, int link_state,
+                             double *q, double *qd)
+{
+    js->utime = wall_us();
+    js->sample_us = st->host_us;
+    js->controller_us = st->controller_us;
+    js->seq = (int32_t)st->seq;
+    js->link_state = (int8_t)link_state;
+    js->flags = (int32_t)st->flags;
+    js->num_joints = 6;
+    memcpy(q, st->q, 6 * sizeof *q);
+    memcpy(qd, st->qd, 6 * sizeof *qd);
+    js->q = q;
+    js->qd = qd;
+    js->gripper = st->gripper;
+}
+
+int publish_stereo_pair(lcm_t *lcm, const stereo_pair_t *pair, const robot_history_t *history)
+{
+    tars_stereo_frame_t f;
+    memset(&f, 0, sizeof f);
+    double q[6], qd[6];
+    f.pair_id = pair->pair_id;
+    f.paired_us = pair->paired_us;
+    f.skew_us = (int32_t)pair->skew_us;
+    f.dropped_pairs = (int32_t)pair->dropped;
+    fill_image(&f.left, &pair->left);
+    fill_image(&f.right, &pair->right);
+    robot_state_t st;
+    if (history && robot_history_sample(history, pair->left.capture_us, &st) == 0) {
+        fill_joint_state(&f.joints, &st, TARS_JOINT_STATE_T_LINK_OK, q, qd);
+    } else {
+        /* No robot (or no state yet): say so with zero joints. */
+        f.joints.link_state = TARS_JOINT_STATE_T_LINK_CONNECTING;
+        f.joints.q = q;
+        f.joints.qd = qd;
+    }
+    f.utime = wall_us();
+    f.publish_us = mono_us();
+    return tars_stereo_frame_t_publish(lcm, TARS_CHANNEL_STEREO, &f) == 0 ? 0 : -EIO;
+}
+
+int publish_joint_state(lcm_t *lcm, const robot_state_t *st, int link_state)
+{
+    tars_joint_state_t js;
+    double q[6], qd[6];
+    fill_joint_state(&js, st, link_state, q, qd);
+    return tars_joint_state_t_publish(lcm, TARS_CHANNEL_JOINT_STATE, &js) == 0 ? 0 : -EIO;
+}
+
+void status_state_init(status_state_t *st)
+{
+    memset(st, 0, sizeof *st);
+    st->last_us = mono_us();
+}
+
+int publish_status(lcm_t *lcm, status_state_t *st, int64_t uptime_us, camera_t *const cams[2],
+                   stereo_capture_t *stereo, robot_link_t *robot, int64_t published)
+{
+    tars_server_status_t s;
+    tars_camera_status_t cs[2];
+    char *faults[4];
+    char fault_text[4][300];
+    memset(&s, 0, sizeof s);
+    memset(cs, 0, sizeof cs);
+    int64_t now = mono_us();
+    double dt = (now - st->last_us) / 1e6;
+    s.utime = wall_us();
+    s.uptime_us = uptime_us;
+    s.faults = faults;
+    for (int i = 0; i < 2 && cams && cams[i]; i++) {
+        camera_stats_t cst;
+        camera_get_stats(cams[i], &cst);
+        cs[i].name = (char *)camera_name(cams[i]);
+        cs[i].device = (char *)camera_spec(cams[i]);
+        cs[i].state = (int8_t)camera_state(cams[i]);
+        cs[i].frames = (int64_t)cst.frames;
+        cs[i].error_frames = (int64_t)cst.error_frames;
+        cs[i].sequence_gaps = (int64_t)cst.sequence_gaps;
+        cs[i].fps = dt > 0 ? (float)((cst.frames - st->last_frames[i]) / dt) : 0.0f;
+        st->last_frames[i] = (int64_t)cst.frames;
+        s.num_cameras++;
+    }
+    s.cameras = cs;
+    if (stereo) {
+        stereo_stats_t ss;
+        stereo_capture_stats(stereo, &ss);
+        s.pairs = (int64_t)ss.pairs;
+        s.unpaired = ss.unpaired[0] + ss.unpaired[1];
+        s.skew_us_last = (int32_t)ss.skew_us_last;
+        s.skew_us_max = (int32_t)ss.skew_us_max;
+    }
+    s.published = published;
+    s.robot_link = robot ? (int8_t)robot_link_state(robot) : TARS_JOINT_STATE_T_LINK_CONNECTING;
+    if (robot && s.robot_link == TARS_JOINT_STATE_T_LINK_FAULT && s.num_faults < 4) {
+        snprintf(fault_text[s.num_faults], sizeof fault_text[0],
+                 "robot link: no valid state from the controller");
+        faults[s.num_faults] = fault_text[s.num_faults];
+        s.num_faults++;
+    }
+    if (stereo && s.num_faults < 4) {
+        stereo_stats_t ss;
+        stereo_capture_stats(stereo, &ss);
+        if (ss.error) {
+            snprintf(fault_text[s.num_faults], sizeof fault_text[0], "%s", ss.error_msg);
+            faults[s.num_faults] = fault_text[s.num_faults];
+            s.num_faults++;
+        }
+    }
+    s.master_link = 0;
+    st->last_us = now;
+    return tars_server_status_t_publish(lcm, TARS_CHANNEL_STATUS, &s) == 0 ? 0 : -EIO;
+}

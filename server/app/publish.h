@@ -1,0 +1,36 @@
+/* Building and publishing the server's LCM messages (see proto/). */
+#ifndef TARS_SERVER_PUBLISH_H
+#define TARS_SERVER_PUBLISH_H
+
+#include <lcm/lcm.h>
+#include <stdint.h>
+
+#include "capture/camera.h"
+#include "capture/stereo_capture.h"
+#include "robot/robot_history.h"
+#include "robot/robot_link.h"
+
+#define TARS_CHANNEL_STEREO "TARS_STEREO"
+#define TARS_CHANNEL_JOINT_STATE "TARS_JOINT_STATE"
+#define TARS_CHANNEL_STATUS "TARS_STATUS"
+
+/* TARS_STEREO: both images of the pair, and the joint state interpolated at
+ * the left image's capture time (none attached when the history is empty). */
+int publish_stereo_pair(lcm_t *lcm, const stereo_pair_t *pair, const robot_history_t *history);
+
+/* TARS_JOINT_STATE for one state received from the controller. */
+int publish_joint_state(lcm_t *lcm, const robot_state_t *st, int link_state);
+
+/* What TARS_STATUS needs to remember between periods (fps over the period). */
+typedef struct status_state {
+    int64_t last_us;
+    int64_t last_frames[2];
+} status_state_t;
+
+void status_state_init(status_state_t *st);
+
+/* TARS_STATUS from the current counters. Any of cams/stereo/robot may be NULL. */
+int publish_status(lcm_t *lcm, status_state_t *st, int64_t uptime_us, camera_t *const cams[2],
+                   stereo_capture_t *stereo, robot_link_t *robot, int64_t published);
+
+#endif

@@ -1,0 +1,60 @@
+#!/usr/bin/env bash
+# Runs every Check suite listed in BUILD/tests/suites.txt and prints one
+# closing line "N passed, N failed". Multicast tests need a loopback route:
+# as root we run inside a private network namespace (nothing can leave the
+# machine, parallel runs stay apart); otherwise in the host namespace, which
+# must then have `ip route add 224.0.0.0/4 dev lo` already.
+set -u
+build=${1:-build}
+build=$(cd "$build" && pwd) || { echo "run_all: no build tree at ${1:-build}"; exit 2; }
+list="$build/tests/suites.txt"
+[ -s "$list" ] || { echo "run_all: $list lists no test suites"; exit 2; }
+
+if [ -z "${TARS_IN_NETNS:-}" ] && [ "$(id -u)" = 0 ] && unshare -n true 2>/dev/null; then
+    exec unshare -n env TARS_IN_NETNS=1 bash -c '
+        ip link set lo up && ip link set lo multicast on &&
+        ip route add 224.0.0.0/4 dev lo || { echo "run_all: cannot set up loopback multicast"; exit 2; }
+        exec "$0" "$@"' "$0" "$@"
+fi
+if ! ip route show 224.0.0.0/4 2>/dev/null | grep -q .; then
+    echo "run_all: warning: no multicast route on this namespace; multicast tests may fail" \
+         "(as root: ip link set lo multicast on && ip route add 224.0.0.0/4 dev lo)"
+fi
+
+# Big frames need big socket buffers (LCM's recv_buf_size is capped by rmem_max).
+want=8388608
+have=$(cat /proc/sys/net/core/rmem_max 2>/dev/null || echo 0)
+if [ "$have" -lt "$want" ]; then
+    if [ "$(id -u)" = 0 ]; then sysctl -q -w net.core.rmem_max=$want 2>/dev/null || true; fi
+fi
+
+export CK_FORK=yes
+export TARS_BUILD="$build"
+# Check prints "NN%: Checks: C, Failures: F, Errors: E" per suite; we add
+# them up. A suite that dies without that line counts as one failed check.
+checks=0 bad=0 failed_names=()
+log=$(mktemp)
+trap 'rm -f "$log"' EXIT
+while read -r suite; do
+    [ -n "$suite" ] || continue
+    echo "=== $suite"
+    "$build/tests/$suite" 2>&1 | tee "$log"
+    rc=${PIPESTATUS[0]}
+    line=$(grep -E '^[0-9]+%: Checks: [0-9]+, Failures: [0-9]+, Errors: [0-9]+' "$log" | tail -n 1)
+    if [ -n "$line" ]; then
+        c=$(sed -E 's/.*Checks: ([0-9]+).*/\1/' <<<"$line")
+        f=$(sed -E 's/.*Failures: ([0-9]+), Errors: ([0-9]+).*/\1+\2/' <<<"$line")
+        checks=$((checks + c)); bad=$((bad + f))
+    else
+        checks=$((checks + 1)); bad=$((bad + 1))
+    fi
+    if [ "$rc" -ne 0 ]; then
+        failed_names+=("$suite")
+        [ -n "$line" ] && [ "$(sed -E 's/.*Failures: ([0-9]+), Errors: ([0-9]+).*/\1\2/' <<<"$line")" = 00 ] &&
+            bad=$((bad + 1))   # exited non-zero although every check passed
+    fi
+done < "$list"
+echo
+[ ${#failed_names[@]} -eq 0 ] || echo "failed suites: ${failed_names[*]}"
+echo "Checks: $((checks - bad)) passed, $bad failed"
+[ ${#failed_names[@]} -eq 0 ]

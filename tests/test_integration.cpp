@@ -1,0 +1,314 @@
+// End to end over real UDP multicast on loopback (tests/run_all.sh runs us in
+// a private network namespace): tars-lab (PUMA emulator on a pty, two
+// emulated V4L2 cameras, tars-server) -> LCM -> tars-client --headless.
+// The oracle shares none of the renderer's code: the calibration is read
+// here with yaml-cpp and the wrist centre projected with cv::projectPoints.
+// Also: the one-line errors a user gets for bad devices, files and URLs.
+#include <yaml-cpp/yaml.h>
+
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "kin/forward.hpp"
+#include "kin/robot_model.hpp"
+#include "proc_util.h"
+
+// Last: check.h defines macros (fail, ...) that clash with the C++ library.
+#include <check.h>
+
+#ifndef TARS_BIN_DIR
+#error "TARS_BIN_DIR must name build/bin"
+#endif
+#ifndef TARS_LAB_CALIB
+#error "TARS_LAB_CALIB must name firmware_shims/lab"
+#endif
+
+namespace {
+
+const char *kUrl = "udpm://239.255.76.67:7711?ttl=0&recv_buf_size=4194304";
+
+std::string bin(const char *name) { return std::string(TARS_BIN_DIR) + "/" + name; }
+
+std::string make_tmpdir()
+{
+    char tmpl[] = "/tmp/tars-it-XXXXXX";
+    char *d = mkdtemp(tmpl);
+    ck_assert_ptr_nonnull(d);
+    return d;
+}
+
+struct Camera {
+    cv::Mat K, dist, rvec, tvec;
+    int width = 0, height = 0;
+};
+
+std::vector<double> yaml_data(const YAML::Node &n, size_t count)
+{
+    std::vector<double> v = n["data"].as<std::vector<double>>();
+    ck_assert_uint_eq(v.size(), count);
+    return v;
+}
+
+Camera load_camera(const std::string &eye)
+{
+    Camera c;
+    YAML::Node info = YAML::LoadFile(std::string(TARS_LAB_CALIB) + "/" + eye + ".yaml");
+    YAML::Node pose = YAML::LoadFile(std::string(TARS_LAB_CALIB) + "/" + eye + "_pose.yaml");
+    c.width = info["image_width"].as<int>();
+    c.height = info["image_height"].as<int>();
+    c.K = cv::Mat(yaml_data(info["camera_matrix"], 9), true).reshape(1, 3);
+    c.dist = cv::Mat(yaml_data(info["distortion_coefficients"], 5), true).reshape(1, 1);
+    std::vector<double> T = yaml_data(pose["T_camera_base"], 16);
+    cv::Mat R = (cv::Mat_<double>(3, 3) << T[0], T[1], T[2], T[4], T[5], T[6], T[8], T[9], T[10]);
+    cv::Rodrigues(R, c.rvec);
+    c.tvec = (cv::Mat_<double>(3, 1) << T[3], T[7], T[11]);
+    return c;
+}
+
+cv::Point2d project(const Camera &c, const Eigen::Vector3d &p_base)
+{
+    std::vector<cv::Point3d> obj{{p_base.x(), p_base.y(), p_base.z()}};
+    std::vector<cv::Point2d> img;
+    cv::projectPoints(obj, c.rvec, c.tvec, c.K, c.dist, img);
+    return img[0];
+}
+
+std::vector<std::vector<std::string>> read_csv(const std::string &path)
+{
+    std::ifstream f(path);
+    ck_assert_msg(f.good(), "cannot open %s", path.c_str());
+    std::vector<std::vector<std::string>> rows;
+    std::string line;
+    std::getline(f, line); // header
+    while (std::getline(f, line)) {
+        std::vector<std::string> cols;
+        std::stringstream ss(line);
+        std::string cell;
+        while (std::getline(ss, cell, ','))
+            cols.push_back(cell);
+        rows.push_back(cols);
+    }
+    return rows;
+}
+
+// Sum over channels of |composited - raw| at one pixel.
+int pixel_change(const cv::Mat &a, const cv::Mat &b, int x, int y)
+{
+    cv::Vec3b p = a.at<cv::Vec3b>(y, x), q = b.at<cv::Vec3b>(y, x);
+    return std::abs(p[0] - q[0]) + std::abs(p[1] - q[1]) + std::abs(p[2] - q[2]);
+}
+
+} // namespace
+
+START_TEST(lab_to_client_wrist_centre_on_drawn_arm)
+{
+    std::string lab_bin = bin("tars-lab"), client_bin = bin("tars-client");
+    std::string out = make_tmpdir();
+    test_proc_t lab, client;
+    char *lab_argv[] = {lab_bin.data(), const_cast<char *>("--lcm"), const_cast<char *>(kUrl),
+                        const_cast<char *>("--motion"), const_cast<char *>("demo"), nullptr};
+    ck_assert_int_eq(test_proc_start(&lab, lab_argv, nullptr, TEST_PROC_STDOUT), 0);
+    char line[512];
+    int rc = test_proc_wait_line(&lab, "ready", 15000, line, sizeof line);
+    if (rc != 0) {
+        test_proc_stop(&lab, 3000);
+        ck_abort_msg("tars-lab did not become ready: %s", std::strerror(-rc));
+    }
+    std::string calib = TARS_LAB_CALIB;
+    char *client_argv[] = {client_bin.data(), const_cast<char *>("--headless"),
+                           const_cast<char *>("--lcm"), const_cast<char *>(kUrl),
+                           const_cast<char *>("--calib"), calib.data(),
+                           const_cast<char *>("--out"), out.data(),
+                           const_cast<char *>("--count"), const_cast<char *>("4"),
+                           const_cast<char *>("--every"), const_cast<char *>("8"),
+                           const_cast<char *>("--save-raw"), nullptr};
+    ck_assert_int_eq(test_proc_start(&client, client_argv, nullptr, 0), 0);
+    int client_rc = test_proc_wait(&client, 60000);
+    if (client_rc == -ETIMEDOUT)
+        test_proc_stop(&client, 2000);
+    int lab_rc = test_proc_stop(&lab, 5000);
+    ck_assert_msg(client_rc == 0, "tars-client exit %d", client_rc);
+    ck_assert_msg(lab_rc == 0, "tars-lab did not stop cleanly on SIGTERM: %d", lab_rc);
+
+    auto rows = read_csv(out + "/pairs.csv");
+    ck_assert_uint_eq(rows.size(), 4);
+    tars::kin::RobotModel robot = tars::kin::RobotModel::puma560();
+    Camera cams[2] = {load_camera("left"), load_camera("right")};
+    const char *eyes[2] = {"left", "right"};
+    std::vector<tars::kin::JointVector> qs;
+    for (const auto &r : rows) {
+        ck_assert_uint_eq(r.size(), 17);
+        ck_assert_msg(!r[10].empty(), "pair %s has no joint state", r[0].c_str());
+        long long cap_l = std::stoll(r[1]), cap_r = std::stoll(r[2]);
+        long long paired = std::stoll(r[6]), publish = std::stoll(r[7]),
+                  composited = std::stoll(r[8]);
+        // The stages happen in order on one clock (one host).
+        ck_assert(std::max(cap_l, cap_r) <= paired);
+        ck_assert(paired <= publish);
+        ck_assert(publish <= composited);
+        // Paired within half a frame period at 30 fps.
+        ck_assert_int_le(std::llabs(std::stoll(r[5])), 1000000 / 30 / 2);
+        tars::kin::JointVector q;
+        for (int i = 0; i < 6; i++)
+            q[i] = std::stod(r[10 + i]);
+        qs.push_back(q);
+        Eigen::Vector3d wrist = tars::kin::link_frames(robot, q)[4].translation();
+        for (int e = 0; e < 2; e++) {
+            char name[96];
+            std::snprintf(name, sizeof name, "/pair_%06lld_%s", std::stoll(r[0]), eyes[e]);
+            cv::Mat comp = cv::imread(out + name + ".png", cv::IMREAD_COLOR);
+            cv::Mat raw = cv::imread(out + name + "_raw.png", cv::IMREAD_COLOR);
+            ck_assert_msg(!comp.empty() && !raw.empty(), "missing %s PNGs", name);
+            ck_assert_int_eq(comp.cols, cams[e].width);
+            ck_assert_int_eq(comp.rows, cams[e].height);
+            cv::Point2d px = project(cams[e], wrist);
+            int x = static_cast<int>(std::lround(px.x)), y = static_cast<int>(std::lround(px.y));
+            ck_assert_msg(x >= 1 && y >= 1 && x < comp.cols - 1 && y < comp.rows - 1,
+                          "%s: wrist projects outside the image at (%.1f, %.1f)", name, px.x,
+                          px.y);
+            // The wrist centre and its 8 neighbours are covered by the drawn arm.
+            int covered = 0;
+            for (int dy = -1; dy <= 1; dy++)
+                for (int dx = -1; dx <= 1; dx++)
+                    covered += pixel_change(comp, raw, x + dx, y + dy) > 24;
+            ck_assert_msg(covered == 9, "%s: only %d of 9 pixels around the wrist (%d, %d) "
+                          "show the arm", name, covered, x, y);
+            // ...and the arm is an overlay, not a repaint of the whole frame.
+            cv::Mat diff;
+            cv::absdiff(comp, raw, diff);
+            cv::cvtColor(diff, diff, cv::COLOR_BGR2GRAY);
+            double changed = cv::countNonZero(diff > 8) / double(diff.total());
+            ck_assert_msg(changed > 0.002 && changed < 0.4, "%s: %.1f%% of pixels changed", name,
+                          100 * changed);
+        }
+    }
+    // The emulated robot moves (--motion demo) and the overlay follows it.
+    ck_assert_msg((qs.back() - qs.front()).cwiseAbs().maxCoeff() > 1e-3,
+                  "joint state did not change across %zu pairs", qs.size());
+    std::string cmd = "rm -rf '" + out + "'";
+    ck_assert_int_eq(std::system(cmd.c_str()), 0);
+}
+END_TEST
+
+// Runs a binary that must fail: exit status non-zero, its output one line
+// (or more) containing every needle.
+static void expect_error(std::vector<std::string> args, std::vector<std::string> needles)
+{
+    std::vector<char *> argv;
+    for (auto &a : args)
+        argv.push_back(a.data());
+    argv.push_back(nullptr);
+    test_proc_t p;
+    ck_assert_int_eq(test_proc_start(&p, argv.data(), nullptr,
+                                     TEST_PROC_STDOUT | TEST_PROC_MERGE_STDERR), 0);
+    std::string all;
+    char line[1024];
+    while (test_proc_wait_line(&p, "", 10000, line, sizeof line) == 0)
+        all += std::string(line) + "\n";
+    int rc = test_proc_wait(&p, 10000);
+    if (rc == -ETIMEDOUT)
+        test_proc_stop(&p, 1000);
+    ck_assert_msg(rc > 0 && rc < 128, "%s exited %d (want a non-zero exit): %s", args[0].c_str(),
+                  rc, all.c_str());
+    for (const auto &n : needles)
+        ck_assert_msg(all.find(n) != std::string::npos, "%s: output lacks '%s': %s",
+                      args[0].c_str(), n.c_str(), all.c_str());
+}
+
+START_TEST(server_missing_camera_named)
+{
+    expect_error({bin("tars-server"), "--left", "v4l2:/dev/video97", "--right",
+                  "v4l2:/dev/video98", "--lcm", kUrl},
+                 {"/dev/video97"});
+}
+END_TEST
+
+START_TEST(server_bad_specs_named)
+{
+    expect_error({bin("tars-server"), "--left", "usb:/dev/video0", "--right", "v4l2:/dev/video1"},
+                 {"left", "usb:/dev/video0"});
+    expect_error({bin("tars-server"), "--left", "v4l2:/dev/video0"}, {"--right"});
+    expect_error({bin("tars-server"), "--robot", "serial:/dev/ttyUSB97", "--lcm", kUrl},
+                 {"/dev/ttyUSB97"});
+    expect_error({bin("tars-server"), "--robot", "serial:/dev/null", "--lcm", "bogus://x"},
+                 {"bogus://x"});
+    expect_error({bin("tars-server"), "--fps", "abc", "--robot", "serial:/dev/null"}, {"fps"});
+}
+END_TEST
+
+START_TEST(server_config_file_errors_named)
+{
+    std::string dir = make_tmpdir(), path = dir + "/server.conf";
+    {
+        std::ofstream f(path);
+        f << "# a server config\nleft = v4l2:/dev/video0\nright = v4l2:/dev/video1\n"
+             "fsp = 30\n";
+    }
+    expect_error({bin("tars-server"), "--config", path}, {path + ":4", "fsp"});
+    expect_error({bin("tars-server"), "--config", dir + "/missing.conf"},
+                 {dir + "/missing.conf", "No such file"});
+    std::string cmd = "rm -rf '" + dir + "'";
+    ck_assert_int_eq(std::system(cmd.c_str()), 0);
+}
+END_TEST
+
+START_TEST(client_bad_calibration_named)
+{
+    std::string dir = make_tmpdir();
+    std::string calib = TARS_LAB_CALIB;
+    {
+        std::ofstream f(dir + "/left.yaml");
+        f << "image_width: 640\nimage_height: 480\ncamera_matrix: {rows: 3, cols: 3, "
+             "data: [600, 0, 320, 0, 600]}\n";
+    }
+    expect_error({bin("tars-client"), "--headless", "--left-camera", dir + "/left.yaml",
+                  "--left-pose", calib + "/left_pose.yaml", "--right-camera",
+                  calib + "/right.yaml", "--right-pose", calib + "/right_pose.yaml"},
+                 {dir + "/left.yaml", "camera_matrix"});
+    expect_error({bin("tars-client"), "--headless", "--calib", dir + "/nowhere"},
+                 {dir + "/nowhere/left.yaml"});
+    expect_error({bin("tars-client"), "--headless", "--calib", calib, "--lcm", "udpm://1.2.3.4:7667"},
+                 {"1.2.3.4"});
+    std::string cmd = "rm -rf '" + dir + "'";
+    ck_assert_int_eq(std::system(cmd.c_str()), 0);
+}
+END_TEST
+
+START_TEST(lab_bad_option_named)
+{
+    expect_error({bin("tars-lab"), "--motion", "dance"}, {"--motion", "dance"});
+}
+END_TEST
+
+int main()
+{
+    Suite *s = suite_create("integration");
+    TCase *lab = tcase_create("lab_to_client");
+    tcase_set_timeout(lab, 120);
+    tcase_add_test(lab, lab_to_client_wrist_centre_on_drawn_arm);
+    suite_add_tcase(s, lab);
+    TCase *bad = tcase_create("bad_input");
+    tcase_set_timeout(bad, 60);
+    tcase_add_test(bad, server_missing_camera_named);
+    tcase_add_test(bad, server_bad_specs_named);
+    tcase_add_test(bad, server_config_file_errors_named);
+    tcase_add_test(bad, client_bad_calibration_named);
+    tcase_add_test(bad, lab_bad_option_named);
+    suite_add_tcase(s, bad);
+    SRunner *sr = srunner_create(s);
+    srunner_run_all(sr, CK_NORMAL);
+    int failed = srunner_ntests_failed(sr);
+    srunner_free(sr);
+    return failed == 0 ? EXIT_SUCCESS : EXIT_FAILURE;
+}
