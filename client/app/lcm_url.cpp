@@ -30,12 +30,15 @@ bool parse_number(const std::string &s, long *out)
 
 } // namespace
 
-bool check_lcm_url(const std::string &url, long message_bytes, std::string *warning,
+bool check_lcm_url(const std::string &url_in, long message_bytes, std::string *warning,
                    std::string *err)
 {
     warning->clear();
-    if (url.empty())
-        return true; // LCM's default (or $LCM_DEFAULT_URL)
+    std::string url = url_in;
+    if (url.empty()) { // what LCM will use: $LCM_DEFAULT_URL or its built-in default
+        const char *env = std::getenv("LCM_DEFAULT_URL");
+        url = env && *env ? env : "udpm://239.255.76.67:7667?ttl=0";
+    }
     auto sep = url.find("://");
     if (sep == std::string::npos) {
         *err = "'" + url + "': not a URL (expected e.g. udpm://239.255.76.67:7667?ttl=0)";

@@ -264,16 +264,6 @@ int main(int argc, char **argv)
         std::fprintf(stderr, "%s: %s\n", prog, err.c_str());
         return 1;
     }
-    if (mkdir(o.out_dir.c_str(), 0755) != 0 && errno != EEXIST) {
-        std::fprintf(stderr, "%s: --out %s: %s\n", prog, o.out_dir.c_str(), std::strerror(errno));
-        return 1;
-    }
-
-    tars::client::PairLog log;
-    if (!log.open(o.out_dir + "/pairs.csv", &err)) {
-        std::fprintf(stderr, "%s: %s\n", prog, err.c_str());
-        return 1;
-    }
     std::string warning;
     if (!tars::client::check_lcm_url(o.lcm_url, 2 * 640 * 480 * 3, &warning, &err)) {
         std::fprintf(stderr, "%s: --lcm %s\n", prog, err.c_str());
@@ -286,6 +276,17 @@ int main(int argc, char **argv)
         std::fprintf(stderr, "%s: --lcm '%s': cannot open this LCM URL\n", prog,
                      o.lcm_url.c_str());
         return 2;
+    }
+    // Only now, with every input checked, touch the output folder.
+    if (mkdir(o.out_dir.c_str(), 0755) != 0 && errno != EEXIST) {
+        std::fprintf(stderr, "%s: --out %s: %s\n", prog, o.out_dir.c_str(), std::strerror(errno));
+        return 1;
+    }
+
+    tars::client::PairLog log;
+    if (!log.open(o.out_dir + "/pairs.csv", &err)) {
+        std::fprintf(stderr, "%s: %s\n", prog, err.c_str());
+        return 1;
     }
     Receiver rx;
     lcm.subscribe("TARS_STEREO", &Receiver::on_stereo, &rx);
