@@ -1,8 +1,8 @@
 # tars-lab left camera: the robot base frame in this camera's frame
 # (OpenCV camera axes: x right, y down, z forward; metres).
-# Camera centre in the base frame: [2.2749, -0.9545, 1.2500],
-# looking at [0.35, 0.0, 0.55]; stereo baseline 0.12 m.
+# Camera centre in the base frame: [1.9751, -0.8546, 1.1500],
+# looking at [0.25, 0.0, 0.72]; stereo baseline 0.12 m.
 T_camera_base:
   rows: 4
   cols: 4
-  data: [0.419058177, 0.907959385, 0.0, -0.086670362, 0.281366867, -0.129861631, -0.950772656, 0.424446557, -0.863262955, 0.398429056, -0.309889266, 2.731452530, 0.0, 0.0, 0.0, 1.000000000]
+  data: [0.415759760, 0.909474476, 0.0, -0.043939940, 0.198348699, -0.090673691, -0.975928315, 0.653081212, -0.887581892, 0.405751722, -0.218091551, 2.350570446, 0.0, 0.0, 0.0, 1.000000000]

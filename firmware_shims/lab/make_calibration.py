@@ -6,8 +6,8 @@ def norm(a):
     n=math.sqrt(sum(x*x for x in a)); return [x/n for x in a]
 def cross(a,b): return [a[1]*b[2]-a[2]*b[1], a[2]*b[0]-a[0]*b[2], a[0]*b[1]-a[1]*b[0]]
 def dot(a,b): return sum(a[i]*b[i] for i in range(3))
-target=[0.35,0.0,0.55]
-centre=[2.3,-0.9,1.25]   # midpoint between the two cameras, robot base frame
+target=[0.25,0.0,0.72]
+centre=[2.0,-0.8,1.15]   # midpoint between the two cameras, robot base frame
 up=[0,0,1]
 z=norm(sub(target,centre))          # camera forward
 x=norm(cross(z,up))                 # camera right  (z x up) -> right-handed with y down
