@@ -1,0 +1,198 @@
+// Robot description files: a standard-DH table in YAML (format and an
+// example in docs/kinematics.md). Every field is checked, unknown keys are
+// rejected (a typo like "offest" must not silently become 0), and yaml-cpp's
+// exceptions are caught here so none escape the module.
+#include "kin/robot_model.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+namespace tars::kin {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+// Carries the first error out of the nested readers.
+struct ParseError {
+    std::string msg;
+};
+
+class Reader {
+public:
+    Reader(std::string source, double angle_scale) : source_(std::move(source)), angle_(angle_scale) {}
+
+    [[noreturn]] void fail(const YAML::Node &n, const std::string &field,
+                           const std::string &why) const {
+        std::ostringstream os;
+        os << source_;
+        if (n.IsDefined() && n.Mark().line >= 0) os << ":" << n.Mark().line + 1;
+        os << ": " << field << ": " << why;
+        throw ParseError{os.str()};
+    }
+
+    double number(const YAML::Node &n, const std::string &field) const {
+        if (!n.IsDefined() || n.IsNull()) fail(n, field, "missing");
+        if (!n.IsScalar()) fail(n, field, "not a number");
+        double v = 0;
+        // yaml-cpp accepts ".inf"/".nan" as doubles; those are not geometry.
+        if (!YAML::convert<double>::decode(n, v)) fail(n, field, "not a number: '" + n.Scalar() + "'");
+        if (!std::isfinite(v)) fail(n, field, "not finite");
+        return v;
+    }
+    double number_or(const YAML::Node &map, const char *key, const std::string &field,
+                     double dflt) const {
+        YAML::Node n = map[key];
+        return n.IsDefined() ? number(n, field) : dflt;
+    }
+    double angle(const YAML::Node &n, const std::string &field) const { return number(n, field) * angle_; }
+    double angle_scale() const { return angle_; }
+
+    Eigen::Vector3d vec3(const YAML::Node &n, const std::string &field) const {
+        if (!n.IsSequence() || n.size() != 3) fail(n, field, "need a list of 3 numbers");
+        Eigen::Vector3d v;
+        for (size_t i = 0; i < 3; ++i) v[static_cast<int>(i)] = number(n[i], field + "[" + std::to_string(i) + "]");
+        return v;
+    }
+
+    void only_keys(const YAML::Node &map, const std::string &field,
+                   const std::set<std::string> &allowed) const {
+        if (!map.IsMap()) fail(map, field, "need a mapping");
+        for (const auto &kv : map) {
+            std::string k = kv.first.as<std::string>();
+            if (!allowed.count(k)) fail(kv.first, field.empty() ? k : field + "." + k, "unknown key");
+        }
+    }
+
+    // {xyz: [x, y, z], rpy: [roll, pitch, yaw]} with R = Rz(yaw) Ry(pitch) Rx(roll),
+    // the URDF convention, so transforms can be copied from a URDF by hand.
+    Eigen::Isometry3d transform(const YAML::Node &n, const std::string &field) const {
+        only_keys(n, field, {"xyz", "rpy"});
+        Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+        if (n["xyz"]) T.translation() = vec3(n["xyz"], field + ".xyz");
+        if (n["rpy"]) {
+            Eigen::Vector3d rpy = vec3(n["rpy"], field + ".rpy") * angle_;
+            T.linear() = (Eigen::AngleAxisd(rpy[2], Eigen::Vector3d::UnitZ()) *
+                          Eigen::AngleAxisd(rpy[1], Eigen::Vector3d::UnitY()) *
+                          Eigen::AngleAxisd(rpy[0], Eigen::Vector3d::UnitX()))
+                             .toRotationMatrix();
+        }
+        return T;
+    }
+
+private:
+    std::string source_;
+    double angle_;
+};
+
+RobotDescription parse(const YAML::Node &root, const std::string &source) {
+    Reader pre(source, 1.0);
+    if (!root.IsDefined() || root.IsNull()) pre.fail(root, "(document)", "empty robot file");
+    pre.only_keys(root, "", {"name", "convention", "angle_unit", "joints", "base", "tool", "gripper"});
+
+    YAML::Node conv = root["convention"];
+    if (!conv.IsDefined()) pre.fail(root, "convention", "missing (only 'standard_dh' is supported)");
+    if (!conv.IsScalar() || conv.Scalar() != "standard_dh")
+        pre.fail(conv, "convention", "unsupported '" + (conv.IsScalar() ? conv.Scalar() : std::string("?")) +
+                                         "' (only 'standard_dh')");
+    double scale = 1.0;
+    if (YAML::Node u = root["angle_unit"]) {
+        if (u.IsScalar() && u.Scalar() == "deg")
+            scale = kPi / 180.0;
+        else if (!(u.IsScalar() && u.Scalar() == "rad"))
+            pre.fail(u, "angle_unit", "need 'deg' or 'rad'");
+    }
+    Reader rd(source, scale);
+
+    RobotDescription d;
+    if (YAML::Node n = root["name"]) {
+        if (!n.IsScalar()) rd.fail(n, "name", "need a string");
+        d.name = n.Scalar();
+    }
+    YAML::Node joints = root["joints"];
+    if (!joints.IsDefined()) rd.fail(root, "joints", "missing");
+    if (!joints.IsSequence() || joints.size() != kJoints)
+        rd.fail(joints, "joints", "need a list of exactly 6 joints");
+    for (size_t i = 0; i < kJoints; ++i) {
+        const YAML::Node j = joints[i];
+        const std::string f = "joints[" + std::to_string(i) + "]";
+        rd.only_keys(j, f, {"a", "alpha", "d", "offset", "min", "max", "vel_max", "acc_max", "radius"});
+        DhRow &row = d.dh[i];
+        row.a = rd.number(j["a"], f + ".a");
+        row.alpha = rd.angle(j["alpha"], f + ".alpha");
+        row.d = rd.number(j["d"], f + ".d");
+        row.offset = rd.number_or(j, "offset", f + ".offset", 0.0) * scale;
+        JointLimits &l = d.limits[i];
+        l.min = rd.angle(j["min"], f + ".min");
+        l.max = rd.angle(j["max"], f + ".max");
+        if (!(l.min < l.max)) rd.fail(j["max"], f + ".max", "must be greater than min");
+        l.vel_max = rd.angle(j["vel_max"], f + ".vel_max");
+        l.acc_max = rd.angle(j["acc_max"], f + ".acc_max");
+        if (!(l.vel_max > 0)) rd.fail(j["vel_max"], f + ".vel_max", "must be > 0");
+        if (!(l.acc_max > 0)) rd.fail(j["acc_max"], f + ".acc_max", "must be > 0");
+        d.link_radius[i] = rd.number_or(j, "radius", f + ".radius", 0.05);
+        if (!(d.link_radius[i] > 0)) rd.fail(j["radius"], f + ".radius", "must be > 0");
+    }
+    if (YAML::Node b = root["base"]) {
+        d.T_base_0 = rd.transform(b, "base");
+        d.has_base_transform = true;
+    }
+    if (YAML::Node t = root["tool"]) {
+        d.T_flange_tool = rd.transform(t, "tool");
+        d.has_tool_transform = true;
+    }
+    if (YAML::Node g = root["gripper"]) {
+        rd.only_keys(g, "gripper",
+                     {"palm", "finger_length", "finger_width", "finger_thickness", "closed_gap", "stroke"});
+        GripperGeometry &gg = d.gripper;
+        if (g["palm"]) gg.palm_size = rd.vec3(g["palm"], "gripper.palm");
+        if ((gg.palm_size.array() <= 0).any()) rd.fail(g["palm"], "gripper.palm", "sizes must be > 0");
+        gg.finger_length = rd.number_or(g, "finger_length", "gripper.finger_length", gg.finger_length);
+        gg.finger_width = rd.number_or(g, "finger_width", "gripper.finger_width", gg.finger_width);
+        gg.finger_thickness =
+            rd.number_or(g, "finger_thickness", "gripper.finger_thickness", gg.finger_thickness);
+        gg.closed_gap = rd.number_or(g, "closed_gap", "gripper.closed_gap", gg.closed_gap);
+        gg.stroke = rd.number_or(g, "stroke", "gripper.stroke", gg.stroke);
+    }
+    return d;
+}
+
+} // namespace
+
+std::optional<RobotModel> load_robot_yaml(const std::string &text, const std::string &source,
+                                          std::string *err) {
+    try {
+        YAML::Node root = YAML::Load(text);
+        RobotDescription d = parse(root, source);
+        std::string why;
+        auto m = RobotModel::create(d, &why);
+        if (!m && err) *err = source + ": " + why;
+        return m;
+    } catch (const ParseError &e) {
+        if (err) *err = e.msg;
+    } catch (const YAML::Exception &e) {
+        // Syntax errors carry their own mark; report it in file:line form.
+        if (err) *err = source + ":" + std::to_string(e.mark.line + 1) + ": " + e.msg;
+    }
+    return std::nullopt;
+}
+
+std::optional<RobotModel> load_robot_file(const std::string &path, std::string *err) {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) {
+        if (err) *err = path + ": cannot open";
+        return std::nullopt;
+    }
+    std::ostringstream ss;
+    ss << in.rdbuf();
+    if (in.bad()) {
+        if (err) *err = path + ": read error";
+        return std::nullopt;
+    }
+    return load_robot_yaml(ss.str(), path, err);
+}
+
+} // namespace tars::kin

@@ -1,0 +1,3 @@
+name: bad
+convention: modified_dh
+joints: []
