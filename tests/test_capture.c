@@ -639,6 +639,13 @@ int main(int argc, char **argv)
          * mmap/poll, so set the environment and start over. */
         setenv("LD_PRELOAD", TARS_V4L2EMU_SO, 1);
         setenv("TARS_V4L2EMU", EMU_CONFIG, 1);
+        /* Under ASan the preloaded emulator links libasan but is not first
+         * in the library list; tell ASan that is fine. Harmless otherwise. */
+        const char *ao = getenv("ASAN_OPTIONS");
+        char opts[512];
+        snprintf(opts, sizeof opts, "%s%sverify_asan_link_order=0", ao ? ao : "",
+                 ao && *ao ? ":" : "");
+        setenv("ASAN_OPTIONS", opts, 1);
         execv("/proc/self/exe", argv);
         fprintf(stderr, "test_capture: re-exec with %s: %s\n", TARS_V4L2EMU_SO, strerror(errno));
         return 2;

@@ -257,13 +257,21 @@ int main(int argc, char **argv)
     size_t nenv = 0;
     while (environ[nenv])
         nenv++;
-    char **env = calloc(nenv + 3, sizeof *env);
+    char **env = calloc(nenv + 4, sizeof *env);
     size_t k = 0;
+    const char *asan = getenv("ASAN_OPTIONS");
+    char asan_opts[512];
+    snprintf(asan_opts, sizeof asan_opts, "%s%sverify_asan_link_order=0", asan ? asan : "",
+             asan && *asan ? ":" : "");
     for (size_t i = 0; i < nenv; i++)
-        if (strncmp(environ[i], "LD_PRELOAD=", 11) && strncmp(environ[i], "TARS_V4L2EMU", 12))
+        if (strncmp(environ[i], "LD_PRELOAD=", 11) && strncmp(environ[i], "TARS_V4L2EMU", 12) &&
+            strncmp(environ[i], "ASAN_OPTIONS=", 13))
             env[k++] = environ[i];
     env[k++] = env_entry("LD_PRELOAD", emu_lib);
     env[k++] = env_entry("TARS_V4L2EMU", cams);
+    /* In the asan build the preloaded emulator links libasan without coming
+     * first; tell ASan that is intended. Ignored by non-sanitized builds. */
+    env[k++] = env_entry("ASAN_OPTIONS", asan_opts);
 
     char robot[160];
     snprintf(robot, sizeof robot, "serial:%s", pty);
