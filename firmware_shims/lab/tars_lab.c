@@ -23,7 +23,7 @@
 static const char *prog = "tars-lab";
 
 typedef struct lab_options {
-    const char *lcm, *motion, *format, *bindir, *libdir, *emu_config;
+    const char *lcm, *motion, *format, *encoding, *jpeg_quality, *bindir, *libdir, *emu_config;
     int width, height, fps;
 } lab_options_t;
 
@@ -31,7 +31,8 @@ static void usage(FILE *out)
 {
     fprintf(out,
             "usage: %s [--lcm URL] [--motion demo|hold] [--width W] [--height H] [--fps F]\n"
-            "       [--format YUYV|RGB24|GREY] [--cameras SPECS] [--bindir DIR] [--libdir DIR]\n"
+            "       [--format YUYV|RGB24|GREY|MJPEG] [--encoding raw|jpeg] [--jpeg-quality Q]\n"
+            "       [--cameras SPECS] [--bindir DIR] [--libdir DIR]\n"
             "\n"
             "Starts the emulated robot site: tars-puma-emu on a pseudo-terminal, two emulated\n"
             "V4L2 cameras (/dev/video0 left, /dev/video1 right, via LD_PRELOAD of\n"
@@ -40,6 +41,7 @@ static void usage(FILE *out)
             "it and everything it started; if a child dies, the rest is stopped too and\n"
             "the exit status is non-zero.\n"
             "  --motion demo    the emulated arm moves by itself (default: hold)\n"
+            "  --format, --encoding, --jpeg-quality  passed to tars-server\n"
             "  --cameras SPECS  TARS_V4L2EMU device specs instead of the default pair\n"
             "                   (docs/v4l2emu.md)\n"
             "  --bindir/--libdir where tars-server, tars-puma-emu and libtars_v4l2emu.so\n"
@@ -157,6 +159,7 @@ int main(int argc, char **argv)
         {"width", required_argument, 0, 'w'},  {"height", required_argument, 0, 'h'},
         {"fps", required_argument, 0, 'f'},    {"format", required_argument, 0, 'F'},
         {"cameras", required_argument, 0, 'c'}, {"bindir", required_argument, 0, 'b'},
+        {"encoding", required_argument, 0, 'e'}, {"jpeg-quality", required_argument, 0, 'q'},
         {"libdir", required_argument, 0, 'L'}, {"help", no_argument, 0, 'H'},
         {0, 0, 0, 0}};
     int c;
@@ -169,6 +172,8 @@ int main(int argc, char **argv)
         case 'f': o.fps = atoi(optarg); break;
         case 'F': o.format = optarg; break;
         case 'c': o.emu_config = optarg; break;
+        case 'e': o.encoding = optarg; break;
+        case 'q': o.jpeg_quality = optarg; break;
         case 'b': o.bindir = optarg; break;
         case 'L': o.libdir = optarg; break;
         case 'H': usage(stdout); return 0;
@@ -250,8 +255,10 @@ int main(int argc, char **argv)
         snprintf(cams, sizeof cams, "%s", o.emu_config);
     else
         snprintf(cams, sizeof cams,
-                 "/dev/video0?width=%d&height=%d&fps=%d&name=tars-lab left&hue=0;"
+                 "/dev/video0?width=%d&height=%d&fps=%d&name=tars-lab left&hue=0"
+                 "&formats=YUYV,RGB24,GREY,MJPEG;"
                  "/dev/video1?width=%d&height=%d&fps=%d&name=tars-lab right&hue=120"
+                 "&formats=YUYV,RGB24,GREY,MJPEG"
                  "&phase_us=%d",
                  o.width, o.height, o.fps, o.width, o.height, o.fps, 1000000 / o.fps / 8);
     size_t nenv = 0;
@@ -289,6 +296,14 @@ int main(int argc, char **argv)
     if (o.format) {
         server_argv[a++] = "--format";
         server_argv[a++] = (char *)o.format;
+    }
+    if (o.encoding) {
+        server_argv[a++] = "--encoding";
+        server_argv[a++] = (char *)o.encoding;
+    }
+    if (o.jpeg_quality) {
+        server_argv[a++] = "--jpeg-quality";
+        server_argv[a++] = (char *)o.jpeg_quality;
     }
     server_argv[a] = NULL;
     server_pid = spawn(server_argv, env, NULL);

@@ -19,6 +19,7 @@ void server_config_defaults(server_config_t *cfg)
     cfg->fps = 30;
     cfg->buffers = 4;
     cfg->status_hz = 2.0;
+    cfg->jpeg_quality = 85;
 }
 
 static int parse_int(const char *s, int lo, int hi, int *out)
@@ -103,6 +104,21 @@ int server_config_set(server_config_t *cfg, const char *key, const char *value, 
         snprintf(err, errlen, "format: '%s' is not one of YUYV, RGB24, GREY, MJPEG", value);
         return -EINVAL;
     }
+    if (!strcmp(key, "encoding")) {
+        if (strcmp(value, "raw") && strcmp(value, "jpeg")) {
+            snprintf(err, errlen, "encoding: '%s' is not raw or jpeg", value);
+            return -EINVAL;
+        }
+        cfg->jpeg = value[0] == 'j';
+        return 0;
+    }
+    if (!strcmp(key, "jpeg_quality")) {
+        if (parse_int(value, 1, 100, &cfg->jpeg_quality)) {
+            snprintf(err, errlen, "jpeg_quality: '%s' is not 1..100", value);
+            return -EINVAL;
+        }
+        return 0;
+    }
     if (!strcmp(key, "status_hz")) {
         char *end;
         double hz = strtod(value, &end);
@@ -114,7 +130,7 @@ int server_config_set(server_config_t *cfg, const char *key, const char *value, 
         return 0;
     }
     snprintf(err, errlen, "unknown key '%s' (known: left, right, robot, lcm, width, height, "
-                          "fps, format, buffers, pair_tolerance_us, status_hz)", key);
+                          "fps, format, buffers, pair_tolerance_us, encoding, jpeg_quality, status_hz)", key);
     return -EINVAL;
 }
 

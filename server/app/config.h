@@ -16,6 +16,8 @@ typedef struct server_config {
     int width, height, fps, buffers;
     uint32_t fourcc;              /* preferred pixel format, 0 = first of YUYV, RGB24, GREY */
     double status_hz;
+    int jpeg;                     /* 1: publish JPEG (TurboJPEG) instead of raw */
+    int jpeg_quality;             /* 1..100 */
     int pair_tolerance_us;        /* 0 = half a frame period */
 } server_config_t;
 

@@ -40,11 +40,14 @@ static void usage(FILE *out)
             "       [--robot serial:/dev/ttyUSB0[?baud=115200]] [--lcm URL]\n"
             "       [--width W] [--height H] [--fps F] [--format YUYV|RGB24|GREY|MJPEG]\n"
             "       [--buffers N] [--pair-tolerance-us US] [--status-hz HZ]\n"
+            "       [--encoding raw|jpeg] [--jpeg-quality Q]\n"
             "\n"
             "Captures a stereo camera pair and publishes it on TARS_STEREO, reads the robot\n"
             "controller and publishes TARS_JOINT_STATE, and reports health on TARS_STATUS.\n"
             "FILE holds 'key = value' lines with the flags' names (pair_tolerance_us,\n"
-            "status_hz); flags given after --config override it. SIGINT/SIGTERM stop it.\n"
+            "status_hz, jpeg_quality); flags given after --config override it.\n"
+            "--encoding jpeg compresses raw camera formats with TurboJPEG (quality Q,\n"
+            "default 85); camera MJPEG is always passed through. SIGINT/SIGTERM stop it.\n"
             "Example URL: udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304\n",
             prog);
 }
@@ -56,6 +59,7 @@ typedef struct server {
     stereo_capture_t *stereo;
     robot_link_t *robot;
     robot_history_t *history;
+    encoder_t *encoder;         /* publisher thread only */
     int robot_stop_fd;          /* eventfd-like pipe: wakes the robot thread to exit */
     atomic_int stop;
     atomic_llong published;
@@ -88,7 +92,7 @@ static void *publisher_main(void *arg)
                         st.error ? st.error_msg : strerror(-rc));
             break;
         }
-        rc = publish_stereo_pair(s->lcm, pair, s->history);
+        rc = publish_stereo_pair(s->lcm, pair, s->history, s->encoder);
         stereo_capture_release(s->stereo, pair);
         if (rc < 0)
             fprintf(stderr, "%s: publish TARS_STEREO: %s\n", prog, strerror(-rc));
@@ -149,12 +153,14 @@ static int parse_args(server_t *s, int argc, char **argv)
         {"format", required_argument, 0, 'F'}, {"buffers", required_argument, 0, 'b'},
         {"pair-tolerance-us", required_argument, 0, 't'},
         {"status-hz", required_argument, 0, 's'}, {"help", no_argument, 0, 'H'},
+        {"encoding", required_argument, 0, 'e'}, {"jpeg-quality", required_argument, 0, 'q'},
         {0, 0, 0, 0}};
     static const struct { int opt; const char *key; } keys[] = {
         {'L', "left"},    {'R', "right"},   {'r', "robot"},
         {'l', "lcm"},     {'w', "width"},   {'h', "height"},
         {'f', "fps"},     {'F', "format"},  {'b', "buffers"},
-        {'t', "pair_tolerance_us"}, {'s', "status_hz"}};
+        {'t', "pair_tolerance_us"}, {'s', "status_hz"},
+        {'e', "encoding"}, {'q', "jpeg_quality"}};
     char err[512];
     int c;
     server_config_defaults(&s->cfg);
@@ -231,6 +237,12 @@ static int open_devices(server_t *s)
                 return -ENODEV;
             }
         }
+        s->encoder = encoder_create(s->cfg.jpeg ? ENCODING_JPEG : ENCODING_RAW,
+                                    s->cfg.jpeg_quality, err, sizeof err);
+        if (!s->encoder) {
+            fprintf(stderr, "%s: %s\n", prog, err);
+            return -EINVAL;
+        }
         stereo_config_t sc;
         stereo_config_default(&sc);
         sc.tolerance_us = s->cfg.pair_tolerance_us;
@@ -277,6 +289,7 @@ static void shutdown_server(server_t *s)
     camera_destroy(s->cam[1]);
     robot_link_destroy(s->robot);
     robot_history_destroy(s->history);
+    encoder_destroy(s->encoder);
     if (s->robot_stop_fd >= 0)
         close(s->robot_stop_fd);
     if (s->lcm)

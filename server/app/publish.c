@@ -37,17 +37,23 @@ static int8_t lcm_format(uint32_t fourcc)
     }
 }
 
-static void fill_image(tars_image_t *im, const stereo_image_t *src)
+static int fill_image(tars_image_t *im, const stereo_image_t *src, encoder_t *enc, int slot)
 {
+    encoded_image_t out;
+    int rc = encoder_encode(enc, slot, src->data, src->size, src->width, src->height,
+                            src->stride, src->fourcc, &out);
+    if (rc < 0)
+        return rc;
     im->capture_us = src->capture_us;
     im->dequeue_us = src->dequeue_us;
     im->sequence = (int32_t)src->sequence;
     im->width = (int16_t)src->width;
     im->height = (int16_t)src->height;
-    im->format = lcm_format(src->fourcc);
-    im->stride = im->format == TARS_IMAGE_T_FORMAT_JPEG ? 0 : (int32_t)src->stride;
-    im->size = (int32_t)src->size;
-    im->data = (uint8_t *)src->data;
+    im->format = out.jpeg ? TARS_IMAGE_T_FORMAT_JPEG : lcm_format(src->fourcc);
+    im->stride = out.jpeg ? 0 : (int32_t)src->stride;
+    im->size = (int32_t)out.size;
+    im->data = (uint8_t *)out.data;
+    return 0;
 }
 
 static void fill_joint_state(tars_joint_state_t *js, const robot_state_t *st, int link_state,
@@ -67,7 +73,8 @@ static void fill_joint_state(tars_joint_state_t *js, const robot_state_t *st, in
     js->gripper = st->gripper;
 }
 
-int publish_stereo_pair(lcm_t *lcm, const stereo_pair_t *pair, const robot_history_t *history)
+int publish_stereo_pair(lcm_t *lcm, const stereo_pair_t *pair, const robot_history_t *history,
+                        encoder_t *enc)
 {
     tars_stereo_frame_t f;
     memset(&f, 0, sizeof f);
@@ -76,8 +83,10 @@ int publish_stereo_pair(lcm_t *lcm, const stereo_pair_t *pair, const robot_histo
     f.paired_us = pair->paired_us;
     f.skew_us = (int32_t)pair->skew_us;
     f.dropped_pairs = (int32_t)pair->dropped;
-    fill_image(&f.left, &pair->left);
-    fill_image(&f.right, &pair->right);
+    int rc;
+    if ((rc = fill_image(&f.left, &pair->left, enc, 0)) < 0 ||
+        (rc = fill_image(&f.right, &pair->right, enc, 1)) < 0)
+        return rc;
     robot_state_t st;
     if (history && robot_history_sample(history, pair->left.capture_us, &st) == 0) {
         fill_joint_state(&f.joints, &st, TARS_JOINT_STATE_T_LINK_OK, q, qd);

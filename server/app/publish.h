@@ -9,14 +9,17 @@
 #include "capture/stereo_capture.h"
 #include "robot/robot_history.h"
 #include "robot/robot_link.h"
+#include "encode.h"
 
 #define TARS_CHANNEL_STEREO "TARS_STEREO"
 #define TARS_CHANNEL_JOINT_STATE "TARS_JOINT_STATE"
 #define TARS_CHANNEL_STATUS "TARS_STATUS"
 
-/* TARS_STEREO: both images of the pair, and the joint state interpolated at
- * the left image's capture time (none attached when the history is empty). */
-int publish_stereo_pair(lcm_t *lcm, const stereo_pair_t *pair, const robot_history_t *history);
+/* TARS_STEREO: both images of the pair (encoded by enc), and the joint state
+ * interpolated at the left image's capture time (none attached when the
+ * history is empty). */
+int publish_stereo_pair(lcm_t *lcm, const stereo_pair_t *pair, const robot_history_t *history,
+                        encoder_t *enc);
 
 /* TARS_JOINT_STATE for one state received from the controller. */
 int publish_joint_state(lcm_t *lcm, const robot_state_t *st, int link_state);
