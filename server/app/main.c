@@ -25,6 +25,7 @@
 #include <lcm/lcm.h>
 
 #include "config.h"
+#include "lcm_buffers.h"
 #include "publish.h"
 #include "capture/camera.h"
 #include "capture/stereo_capture.h"
@@ -78,6 +79,7 @@ static int64_t now_us(void)
 static void *publisher_main(void *arg)
 {
     server_t *s = arg;
+    pthread_setname_np(pthread_self(), "tars-publish");
     while (!atomic_load(&s->stop)) {
         const stereo_pair_t *pair = NULL;
         int rc = stereo_capture_wait(s->stereo, 100, &pair);
@@ -105,6 +107,7 @@ static void *publisher_main(void *arg)
 static void *robot_main(void *arg)
 {
     server_t *s = arg;
+    pthread_setname_np(pthread_self(), "tars-robot");
     struct pollfd fds[2] = {{.fd = robot_link_fd(s->robot), .events = POLLIN},
                             {.fd = s->robot_stop_fd, .events = POLLIN}};
     robot_state_t states[32];
@@ -237,6 +240,15 @@ static int open_devices(server_t *s)
                 return -ENODEV;
             }
         }
+        /* Said once, at start: the one place that knows the frame size. */
+        camera_format_t fl, fr;
+        camera_get_format(s->cam[0], &fl);
+        camera_get_format(s->cam[1], &fr);
+        char advice[400];
+        lcm_buffer_advice(s->cfg.lcm, fl.frame_bytes + fr.frame_bytes, -1, advice,
+                          sizeof advice);
+        if (advice[0])
+            fprintf(stderr, "%s: warning: %s\n", prog, advice);
         s->encoder = encoder_create(s->cfg.jpeg ? ENCODING_JPEG : ENCODING_RAW,
                                     s->cfg.jpeg_quality, err, sizeof err);
         if (!s->encoder) {

@@ -196,6 +196,8 @@ static bool permanent_error(int r)
 
 static void *capture_thread(void *arg)
 {
+    /* Named so top -H / perf / the benchmarks can attribute CPU per stage. */
+    pthread_setname_np(pthread_self(), "tars-capture");
     stereo_capture_t *sc = arg;
     struct pollfd pfd[3];
     int64_t resume_us[2] = {0, 0}; /* 0: in the poll set */
