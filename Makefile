@@ -14,7 +14,7 @@ DEB_PACKAGES := build-essential cmake ninja-build pkg-config iproute2 util-linux
 	libosmesa6-dev libusb-1.0-0-dev libv4l-dev check libturbojpeg0-dev \
 	libyaml-cpp-dev libsodium-dev
 
-.PHONY: all deps deps-if-missing test test-asan demo bench asan clean compile_commands.json
+.PHONY: all deps deps-if-missing test test-asan soak demo bench asan clean compile_commands.json
 
 all: $(BUILD)/build.ninja
 	ninja -C $(BUILD) $(NINJA_OPT)
@@ -42,6 +42,10 @@ deps-if-missing:
 
 test: all
 	tests/run_all.sh $(BUILD)
+
+# The transport test for 10 minutes instead of 30 s (DESIGN.md: 0 lost in 10 min).
+soak: all
+	TARS_TRANSPORT_SECONDS=600 TARS_SUITES=test_transport tests/run_all.sh $(BUILD)
 
 asan:
 	$(MAKE) --no-print-directory all BUILD=$(ASAN_DIR) CMAKE_OPT="-DCMAKE_BUILD_TYPE=Debug -DTARS_ASAN=ON"

@@ -35,8 +35,10 @@ export TARS_BUILD="$build"
 checks=0 bad=0 failed_names=()
 log=$(mktemp)
 trap 'rm -f "$log"' EXIT
+# TARS_SUITES="a b" runs only those suites (make soak).
 while read -r suite; do
     [ -n "$suite" ] || continue
+    if [ -n "${TARS_SUITES:-}" ] && ! grep -qw -- "$suite" <<<"$TARS_SUITES"; then continue; fi
     echo "=== $suite"
     "$build/tests/$suite" 2>&1 | tee "$log"
     rc=${PIPESTATUS[0]}

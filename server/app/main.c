@@ -23,6 +23,7 @@
 #include <unistd.h>
 
 #include <lcm/lcm.h>
+#include <linux/videodev2.h>
 
 #include "config.h"
 #include "lcm_buffers.h"
@@ -244,9 +245,14 @@ static int open_devices(server_t *s)
         camera_format_t fl, fr;
         camera_get_format(s->cam[0], &fl);
         camera_get_format(s->cam[1], &fr);
-        char advice[400];
-        lcm_buffer_advice(s->cfg.lcm, fl.frame_bytes + fr.frame_bytes, -1, advice,
-                          sizeof advice);
+        char advice[400] = "";
+        /* Compressed pairs are a fraction of the buffer size the driver
+         * reports (an upper bound), so only raw pairs get this advice. */
+        int compressed = s->cfg.jpeg || fl.fourcc == V4L2_PIX_FMT_MJPEG ||
+                         fl.fourcc == V4L2_PIX_FMT_JPEG;
+        if (!compressed)
+            lcm_buffer_advice(s->cfg.lcm, fl.frame_bytes + fr.frame_bytes, -1, advice,
+                              sizeof advice);
         if (advice[0])
             fprintf(stderr, "%s: warning: %s\n", prog, advice);
         s->encoder = encoder_create(s->cfg.jpeg ? ENCODING_JPEG : ENCODING_RAW,

@@ -1,0 +1,75 @@
+// Transport benchmark: sustained pairs/s and loss, raw and JPEG, stage
+// latencies and CPU per server thread, over real multicast on loopback.
+// Prints one flat JSON object (tests/bench/run_bench.sh merges them).
+#include <cstdio>
+#include <string>
+
+#include "transport_harness.hpp"
+
+#ifndef TARS_BIN_DIR
+#error "TARS_BIN_DIR must name build/bin"
+#endif
+
+using tars::test::percentile;
+
+int main()
+{
+    std::string lab = std::string(TARS_BIN_DIR) + "/tars-lab";
+    std::string out = "{";
+    auto put = [&](const std::string &k, double v) {
+        char buf[128];
+        std::snprintf(buf, sizeof buf, "%s\"%s\": %.6g", out.size() > 1 ? ", " : "", k.c_str(), v);
+        out += buf;
+    };
+
+    tars::test::TransportRun raw;
+    raw.lab_bin = lab;
+    raw.url = "udpm://239.255.76.67:7731?ttl=0&recv_buf_size=4194304";
+    raw.lab_args = {"--fps", "30", "--format", "YUYV"};
+    raw.duration_s = 20;
+    auto r = tars::test::run_transport(raw);
+    if (!r.ok) {
+        std::fprintf(stderr, "bench_transport: raw run: %s\n", r.error.c_str());
+        return 1;
+    }
+    put("transport_raw_vga30_pairs_per_s", r.received / r.seconds);
+    put("transport_raw_vga30_lost", static_cast<double>(r.total_lost()));
+    put("transport_raw_vga30_p50_ms", percentile(r.capture_to_receive_ms, 50));
+    put("transport_raw_vga30_p99_ms", percentile(r.capture_to_receive_ms, 99));
+    put("transport_raw_vga30_publish_p50_ms", percentile(r.capture_to_publish_ms, 50));
+    put("transport_raw_vga30_publish_p99_ms", percentile(r.capture_to_publish_ms, 99));
+    put("transport_raw_vga30_server_cpu_percent", r.cpu_server_percent);
+    for (const auto &[name, pct] : r.cpu_threads) {
+        if (name.rfind("tars-", 0) == 0) {
+            std::string key = name.substr(5);
+            put("transport_raw_vga30_cpu_" + key + "_percent", pct);
+        }
+    }
+
+    // JPEG: cameras at 120 fps, encoded by the server; what gets through
+    // per second with the latest-pair policy is the sustained rate.
+    tars::test::TransportRun jpeg = raw;
+    jpeg.url = "udpm://239.255.76.67:7732?ttl=0&recv_buf_size=4194304";
+    jpeg.lab_args = {"--fps", "120", "--format", "YUYV", "--encoding", "jpeg"};
+    jpeg.duration_s = 10;
+    auto j = tars::test::run_transport(jpeg);
+    if (!j.ok) {
+        std::fprintf(stderr, "bench_transport: jpeg run: %s\n", j.error.c_str());
+        return 1;
+    }
+    put("transport_jpeg_max_pairs_per_s", j.received / j.seconds);
+    put("transport_jpeg_lost_in_transport", static_cast<double>(j.lost_in_transport));
+    put("transport_jpeg_publish_p50_ms", percentile(j.capture_to_publish_ms, 50));
+    put("transport_jpeg_p99_ms", percentile(j.capture_to_receive_ms, 99));
+    // Baseline in the same process: raw at the same 120 fps camera rate.
+    tars::test::TransportRun raw120 = jpeg;
+    raw120.url = "udpm://239.255.76.67:7733?ttl=0&recv_buf_size=4194304";
+    raw120.lab_args = {"--fps", "120", "--format", "YUYV"};
+    auto b = tars::test::run_transport(raw120);
+    if (b.ok) {
+        put("transport_raw_120fps_pairs_per_s", b.received / b.seconds);
+        put("transport_jpeg_vs_raw_pairs_ratio", (j.received / j.seconds) / (b.received / b.seconds));
+    }
+    std::printf("%s}\n", out.c_str());
+    return 0;
+}

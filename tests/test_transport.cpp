@@ -1,0 +1,100 @@
+// Zero frames lost from two emulated VGA cameras at 30 fps, raw, through
+// tars-server and real UDP multicast on loopback, for 30 s (the issue's
+// figure; `make soak` runs the same for 10 minutes). Every kind of loss is
+// counted: camera sequence gaps, pairs the server replaced before
+// publishing, pairs published but not received.
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+
+#include "transport_harness.hpp"
+
+#include <check.h> // last: its macros clash with the C++ library
+
+#ifndef TARS_BIN_DIR
+#error "TARS_BIN_DIR must name build/bin"
+#endif
+
+namespace {
+
+double seconds_from_env(const char *name, double dflt)
+{
+    const char *v = std::getenv(name);
+    return v && *v ? std::atof(v) : dflt;
+}
+
+void report(const char *what, const tars::test::TransportResult &r)
+{
+    std::printf("%s: %ld pairs in %.1f s, lost: %ld in transport, %ld replaced by the server, "
+                "%ld camera frames; capture->received p50 %.2f ms p99 %.2f ms\n",
+                what, r.received, r.seconds, r.lost_in_transport, r.server_dropped,
+                r.sequence_gaps, tars::test::percentile(r.capture_to_receive_ms, 50),
+                tars::test::percentile(r.capture_to_receive_ms, 99));
+}
+
+} // namespace
+
+START_TEST(raw_vga30_stereo_zero_loss)
+{
+    tars::test::TransportRun run;
+    run.lab_bin = std::string(TARS_BIN_DIR) + "/tars-lab";
+    run.url = "udpm://239.255.76.67:7721?ttl=0&recv_buf_size=4194304";
+    run.lab_args = {"--fps", "30", "--width", "640", "--height", "480", "--format", "YUYV"};
+    run.duration_s = seconds_from_env("TARS_TRANSPORT_SECONDS", 30);
+    auto r = tars::test::run_transport(run);
+    report("raw VGA 30 fps", r);
+    ck_assert_msg(r.ok, "%s", r.error.c_str());
+    // 30 fps for the window, give or take the pairs at its edges.
+    ck_assert_msg(r.received >= static_cast<long>(30 * r.seconds) - 3,
+                  "only %ld pairs in %.1f s", r.received, r.seconds);
+    ck_assert_int_eq(r.lost_in_transport, 0);
+    ck_assert_int_eq(r.server_dropped, 0);
+    ck_assert_int_eq(r.sequence_gaps, 0);
+}
+END_TEST
+
+START_TEST(jpeg_path_end_to_end)
+{
+    tars::test::TransportRun run;
+    run.lab_bin = std::string(TARS_BIN_DIR) + "/tars-lab";
+    run.url = "udpm://239.255.76.67:7722?ttl=0&recv_buf_size=4194304";
+    run.lab_args = {"--fps", "30", "--encoding", "jpeg"};
+    run.duration_s = 3;
+    auto r = tars::test::run_transport(run);
+    report("JPEG (server-encoded)", r);
+    ck_assert_msg(r.ok, "%s", r.error.c_str());
+    ck_assert_int_eq(r.jpeg_pairs, r.received);
+    ck_assert_int_eq(r.lost_in_transport, 0);
+}
+END_TEST
+
+START_TEST(mjpeg_camera_passthrough)
+{
+    tars::test::TransportRun run;
+    run.lab_bin = std::string(TARS_BIN_DIR) + "/tars-lab";
+    run.url = "udpm://239.255.76.67:7723?ttl=0&recv_buf_size=4194304";
+    run.lab_args = {"--fps", "30", "--format", "MJPEG"};
+    run.duration_s = 3;
+    auto r = tars::test::run_transport(run);
+    report("camera MJPEG", r);
+    ck_assert_msg(r.ok, "%s", r.error.c_str());
+    ck_assert_int_eq(r.jpeg_pairs, r.received);
+    ck_assert_int_eq(r.lost_in_transport, 0);
+}
+END_TEST
+
+int main()
+{
+    Suite *s = suite_create("transport");
+    TCase *tc = tcase_create("multicast");
+    tcase_set_timeout(tc, 60 + seconds_from_env("TARS_TRANSPORT_SECONDS", 30) * 2);
+    tcase_add_test(tc, raw_vga30_stereo_zero_loss);
+    tcase_add_test(tc, jpeg_path_end_to_end);
+    tcase_add_test(tc, mjpeg_camera_passthrough);
+    suite_add_tcase(s, tc);
+    SRunner *sr = srunner_create(s);
+    srunner_run_all(sr, CK_NORMAL);
+    int failed = srunner_ntests_failed(sr);
+    srunner_free(sr);
+    return failed == 0 ? EXIT_SUCCESS : EXIT_FAILURE;
+}
