@@ -6,6 +6,8 @@
 #include <cstdio>
 #include <cstdlib>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "transport_harness.hpp"
 
@@ -23,6 +25,16 @@ double seconds_from_env(const char *name, double dflt)
     return v && *v ? std::atof(v) : dflt;
 }
 
+tars::test::TransportResult run_lab(int port, std::vector<std::string> args, double seconds)
+{
+    tars::test::TransportRun run;
+    run.lab_bin = std::string(TARS_BIN_DIR) + "/tars-lab";
+    run.url = "udpm://239.255.76.67:" + std::to_string(port) + "?ttl=0&recv_buf_size=4194304";
+    run.lab_args = std::move(args);
+    run.duration_s = seconds;
+    return tars::test::run_transport(run);
+}
+
 void report(const char *what, const tars::test::TransportResult &r)
 {
     std::printf("%s: %ld pairs in %.1f s, lost: %ld in transport, %ld replaced by the server, "
@@ -36,12 +48,8 @@ void report(const char *what, const tars::test::TransportResult &r)
 
 START_TEST(raw_vga30_stereo_zero_loss)
 {
-    tars::test::TransportRun run;
-    run.lab_bin = std::string(TARS_BIN_DIR) + "/tars-lab";
-    run.url = "udpm://239.255.76.67:7721?ttl=0&recv_buf_size=4194304";
-    run.lab_args = {"--fps", "30", "--width", "640", "--height", "480", "--format", "YUYV"};
-    run.duration_s = seconds_from_env("TARS_TRANSPORT_SECONDS", 30);
-    auto r = tars::test::run_transport(run);
+    auto r = run_lab(7721, {"--fps", "30", "--width", "640", "--height", "480", "--format", "YUYV"},
+                     seconds_from_env("TARS_TRANSPORT_SECONDS", 30));
     report("raw VGA 30 fps", r);
     ck_assert_msg(r.ok, "%s", r.error.c_str());
     // 30 fps for the window, give or take the pairs at its edges.
@@ -55,12 +63,7 @@ END_TEST
 
 START_TEST(jpeg_path_end_to_end)
 {
-    tars::test::TransportRun run;
-    run.lab_bin = std::string(TARS_BIN_DIR) + "/tars-lab";
-    run.url = "udpm://239.255.76.67:7722?ttl=0&recv_buf_size=4194304";
-    run.lab_args = {"--fps", "30", "--encoding", "jpeg"};
-    run.duration_s = 3;
-    auto r = tars::test::run_transport(run);
+    auto r = run_lab(7722, {"--fps", "30", "--encoding", "jpeg"}, 3);
     report("JPEG (server-encoded)", r);
     ck_assert_msg(r.ok, "%s", r.error.c_str());
     ck_assert_int_eq(r.jpeg_pairs, r.received);
@@ -70,12 +73,7 @@ END_TEST
 
 START_TEST(mjpeg_camera_passthrough)
 {
-    tars::test::TransportRun run;
-    run.lab_bin = std::string(TARS_BIN_DIR) + "/tars-lab";
-    run.url = "udpm://239.255.76.67:7723?ttl=0&recv_buf_size=4194304";
-    run.lab_args = {"--fps", "30", "--format", "MJPEG"};
-    run.duration_s = 3;
-    auto r = tars::test::run_transport(run);
+    auto r = run_lab(7723, {"--fps", "30", "--format", "MJPEG"}, 3);
     report("camera MJPEG", r);
     ck_assert_msg(r.ok, "%s", r.error.c_str());
     ck_assert_int_eq(r.jpeg_pairs, r.received);
