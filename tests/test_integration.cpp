@@ -18,6 +18,7 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <sys/stat.h>
 #include <vector>
 
 #include "kin/forward.hpp"
@@ -201,6 +202,118 @@ START_TEST(lab_to_client_wrist_centre_on_drawn_arm)
 }
 END_TEST
 
+// --layout side-by-side --scene: one 1280x480 PNG per pair whose halves carry
+// the same geometry as the separate layout (the wrist-centre check on each
+// half against that eye's raw image), the scene sphere drawn where
+// cv::projectPoints puts it, and the HUD darkening the top-left corner of
+// each half but not the raw images.
+START_TEST(lab_to_client_side_by_side_with_scene)
+{
+    const char *url = "udpm://239.255.76.67:7712?ttl=0&recv_buf_size=4194304";
+    std::string lab_bin = bin("tars-lab"), client_bin = bin("tars-client");
+    std::string out = make_tmpdir();
+    // tests/data/scenes/lab_objects.yaml, found from the lab calibration dir
+    // (firmware_shims/lab) so the suite needs no extra build definition.
+    std::string scene = std::string(TARS_LAB_CALIB) + "/../../tests/data/scenes/lab_objects.yaml";
+    const Eigen::Vector3d sphere(0.55, -0.45, 0.35); // objects[0] of that file
+    test_proc_t lab, client;
+    char *lab_argv[] = {lab_bin.data(), const_cast<char *>("--lcm"), const_cast<char *>(url),
+                        const_cast<char *>("--motion"), const_cast<char *>("demo"), nullptr};
+    ck_assert_int_eq(test_proc_start(&lab, lab_argv, nullptr, TEST_PROC_STDOUT), 0);
+    char line[512];
+    int rc = test_proc_wait_line(&lab, "ready", 15000, line, sizeof line);
+    if (rc != 0) {
+        test_proc_stop(&lab, 3000);
+        ck_abort_msg("tars-lab did not become ready: %s", std::strerror(-rc));
+    }
+    std::string calib = TARS_LAB_CALIB;
+    char *client_argv[] = {client_bin.data(), const_cast<char *>("--headless"),
+                           const_cast<char *>("--lcm"), const_cast<char *>(url),
+                           const_cast<char *>("--calib"), calib.data(),
+                           const_cast<char *>("--out"), out.data(),
+                           const_cast<char *>("--count"), const_cast<char *>("2"),
+                           const_cast<char *>("--every"), const_cast<char *>("8"),
+                           const_cast<char *>("--layout"), const_cast<char *>("side-by-side"),
+                           const_cast<char *>("--scene"), scene.data(),
+                           const_cast<char *>("--save-raw"), nullptr};
+    ck_assert_int_eq(test_proc_start(&client, client_argv, nullptr, 0), 0);
+    int client_rc = test_proc_wait(&client, 60000);
+    if (client_rc == -ETIMEDOUT)
+        test_proc_stop(&client, 2000);
+    int lab_rc = test_proc_stop(&lab, 5000);
+    ck_assert_msg(client_rc == 0, "tars-client exit %d", client_rc);
+    ck_assert_msg(lab_rc == 0, "tars-lab did not stop cleanly on SIGTERM: %d", lab_rc);
+
+    auto rows = read_csv(out + "/pairs.csv");
+    ck_assert_uint_eq(rows.size(), 2);
+    tars::kin::RobotModel robot = tars::kin::RobotModel::puma560();
+    Camera cams[2] = {load_camera("left"), load_camera("right")};
+    const char *eyes[2] = {"left", "right"};
+    for (const auto &r : rows) {
+        ck_assert_uint_eq(r.size(), 17);
+        ck_assert_msg(!r[10].empty(), "pair %s has no joint state", r[0].c_str());
+        tars::kin::JointVector q;
+        for (int i = 0; i < 6; i++)
+            q[i] = std::stod(r[10 + i]);
+        Eigen::Vector3d wrist = tars::kin::link_frames(robot, q)[4].translation();
+        char name[96];
+        std::snprintf(name, sizeof name, "/pair_%06lld", std::stoll(r[0]));
+        cv::Mat sbs = cv::imread(out + name + "_side-by-side.png", cv::IMREAD_COLOR);
+        ck_assert_msg(!sbs.empty(), "missing %s_side-by-side.png", name);
+        ck_assert_int_eq(sbs.cols, 2 * cams[0].width);
+        ck_assert_int_eq(sbs.rows, cams[0].height);
+        ck_assert_int_eq(sbs.cols, 1280);
+        ck_assert_int_eq(sbs.rows, 480);
+        // The separate files are not written in a combined layout.
+        struct stat st;
+        ck_assert(stat((out + name + "_left.png").c_str(), &st) != 0);
+        for (int e = 0; e < 2; e++) {
+            cv::Mat raw = cv::imread(out + name + "_" + eyes[e] + "_raw.png", cv::IMREAD_COLOR);
+            ck_assert_msg(!raw.empty(), "missing %s_%s_raw.png", name, eyes[e]);
+            cv::Mat half = sbs(cv::Rect(e * cams[e].width, 0, cams[e].width, cams[e].height));
+            ck_assert_int_eq(raw.cols, half.cols);
+            ck_assert_int_eq(raw.rows, half.rows);
+            cv::Point2d px = project(cams[e], wrist);
+            int x = static_cast<int>(std::lround(px.x)), y = static_cast<int>(std::lround(px.y));
+            ck_assert_msg(x >= 1 && y >= 80 && x < half.cols - 1 && y < half.rows - 1,
+                          "%s %s: wrist projects at (%.1f, %.1f), outside the image or under "
+                          "the HUD", name, eyes[e], px.x, px.y);
+            int covered = 0;
+            for (int dy = -1; dy <= 1; dy++)
+                for (int dx = -1; dx <= 1; dx++)
+                    covered += pixel_change(half, raw, x + dx, y + dy) > 24;
+            ck_assert_msg(covered == 9, "%s %s half: only %d of 9 pixels around the wrist "
+                          "(%d, %d) show the arm", name, eyes[e], covered, x, y);
+            // The scene sphere (r = 7 cm, ~15 px) around its projected centre.
+            cv::Point2d sp = project(cams[e], sphere);
+            int sx = static_cast<int>(std::lround(sp.x)), sy = static_cast<int>(std::lround(sp.y));
+            ck_assert_msg(sx >= 2 && sy >= 80 && sx < half.cols - 2 && sy < half.rows - 2,
+                          "%s %s: sphere projects at (%.1f, %.1f)", name, eyes[e], sp.x, sp.y);
+            covered = 0;
+            for (int dy = -2; dy <= 2; dy++)
+                for (int dx = -2; dx <= 2; dx++)
+                    covered += pixel_change(half, raw, sx + dx, sy + dy) > 24;
+            ck_assert_msg(covered == 25, "%s %s half: only %d of 25 pixels around the scene "
+                          "sphere (%d, %d) changed", name, eyes[e], covered, sx, sy);
+            // HUD (on by default): the box's padding at (8, 8) is the video
+            // darkened to 35%; the raw image there is the plain video.
+            cv::Vec3b h = half.at<cv::Vec3b>(8, 8), v = raw.at<cv::Vec3b>(8, 8);
+            for (int c = 0; c < 3; c++)
+                ck_assert_msg(std::abs(h[c] - std::lround(0.35 * v[c])) <= 2,
+                              "%s %s: HUD corner %d vs raw %d", name, eyes[e], h[c], v[c]);
+            cv::Mat diff;
+            cv::absdiff(half, raw, diff);
+            cv::cvtColor(diff, diff, cv::COLOR_BGR2GRAY);
+            double changed = cv::countNonZero(diff > 8) / double(diff.total());
+            ck_assert_msg(changed > 0.002 && changed < 0.5, "%s %s: %.1f%% of pixels changed",
+                          name, eyes[e], 100 * changed);
+        }
+    }
+    std::string cmd = "rm -rf '" + out + "'";
+    ck_assert_int_eq(std::system(cmd.c_str()), 0);
+}
+END_TEST
+
 // Runs a binary that must fail: exit status non-zero, its output one line
 // (or more) containing every needle.
 static void expect_error(std::vector<std::string> args, std::vector<std::string> needles)
@@ -297,6 +410,7 @@ int main()
     TCase *lab = tcase_create("lab_to_client");
     tcase_set_timeout(lab, 120);
     tcase_add_test(lab, lab_to_client_wrist_centre_on_drawn_arm);
+    tcase_add_test(lab, lab_to_client_side_by_side_with_scene);
     suite_add_tcase(s, lab);
     TCase *bad = tcase_create("bad_input");
     tcase_set_timeout(bad, 60);

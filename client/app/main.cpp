@@ -1,6 +1,7 @@
 // tars-client: the operator's side. This version runs headless: it receives
-// TARS_STEREO, draws the phantom PUMA at the joint state carried with each
-// pair into both images, and writes the composited pairs as PNG files.
+// TARS_STEREO, draws the PUMA at the joint state carried with each pair (and
+// optionally a fixed phantom and scene objects) into both images, adds the
+// HUD, packs the pair into a stereo layout and writes it as PNG files.
 #include <getopt.h>
 #include <lcm/lcm-cpp.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -10,6 +11,7 @@
 #include <atomic>
 #include <cerrno>
 #include <chrono>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <cstring>
@@ -23,6 +25,9 @@
 #include "frame_decode.hpp"
 #include "lcm_url.hpp"
 #include "pair_log.hpp"
+#include "render/hud.hpp"
+#include "render/layout.hpp"
+#include "render/scene_file.hpp"
 #include "stereo_overlay.hpp"
 #include "tars/joint_state_t.hpp"
 #include "tars/stereo_frame_t.hpp"
@@ -46,6 +51,9 @@ struct Options {
     bool save_raw = false;
     double timeout_s = 10.0;
     tars::client::OverlayOptions overlay;
+    tars::render::Layout layout = tars::render::Layout::Separate;
+    bool hud = true;
+    std::string scene_file;
 };
 
 void usage(FILE *out)
@@ -54,10 +62,11 @@ void usage(FILE *out)
         "usage: %s --headless [--lcm URL] (--calib DIR | --left-camera CAM.yaml\n"
         "       --left-pose POSE.yaml --right-camera CAM.yaml --right-pose POSE.yaml)\n"
         "       [--robot FILE] [--out DIR] [--count N] [--every K] [--timeout S]\n"
-        "       [--segments N] [--mode solid|wire] [--save-raw]\n"
+        "       [--segments N] [--mode solid|wire] [--save-raw] [--scene SCENE.yaml]\n"
+        "       [--phantom q1,...,q6] [--layout L] [--hud | --no-hud]\n"
         "\n"
-        "Receives stereo pairs on TARS_STEREO, draws the phantom arm at the joint state\n"
-        "sampled at each pair's capture time into both images, and writes them as\n"
+        "Receives stereo pairs on TARS_STEREO, draws the arm at the joint state sampled\n"
+        "at each pair's capture time into both images, and writes them as\n"
         "DIR/pair_NNNNNN_left.png and _right.png (only --headless exists so far).\n"
         "  --calib DIR     DIR/left.yaml, DIR/right.yaml (ROS camera_info) and\n"
         "                  DIR/left_pose.yaml, DIR/right_pose.yaml (T_camera_base)\n"
@@ -66,6 +75,18 @@ void usage(FILE *out)
         "  --timeout S     exit 1 if no pair arrives for S seconds (default 10)\n"
         "  --segments N    cylinder segments, 3..256 (default 50)\n"
         "  --save-raw      also write the received video as pair_NNNNNN_left_raw.png ...\n"
+        "                  (always separate eyes, without overlay or HUD)\n"
+        "  --scene FILE    scene objects (render::load_scene_file format), drawn green\n"
+        "  --phantom Q     a fixed phantom at six comma-separated joint angles (rad),\n"
+        "                  drawn orange besides the actual arm (blue); without it the\n"
+        "                  phantom follows the actual arm. Never clamped: links whose\n"
+        "                  joint is outside its limits are drawn red\n"
+        "  --layout L      separate (default): _left.png and _right.png; or one\n"
+        "                  pair_NNNNNN_L.png with L = side-by-side (L|R), above-below\n"
+        "                  (L on top, sync-doubling), interlaced (even rows L, odd R)\n"
+        "                  or anaglyph (red = left, green/blue = right)\n"
+        "  --hud, --no-hud joint values, mode, data age, pair id and link state in a box\n"
+        "                  at the top-left of each eye (default on)\n"
         "DIR/pairs.csv gets one line per written pair: its id, stage timestamps (us)\n"
         "and the joint state drawn.\n"
         "LCM URLs for stereo video need a receive buffer, e.g.\n"
@@ -84,10 +105,40 @@ bool parse_long(const char *s, long lo, long hi, long *out)
     return true;
 }
 
+// "q1,...,q6" in radians, exactly six finite numbers.
+bool parse_joints(const char *s, tars::kin::JointVector *q, std::string *why)
+{
+    int n = 0;
+    const char *p = s;
+    while (true) {
+        char *end;
+        errno = 0;
+        double v = std::strtod(p, &end);
+        if (end == p || errno || !std::isfinite(v) || (*end != ',' && *end != '\0')) {
+            *why = std::string("'") + s + "': q" + std::to_string(n + 1) +
+                   " is not a finite number (want six comma-separated angles in rad)";
+            return false;
+        }
+        if (n == 6) {
+            *why = std::string("'") + s + "': more than six joint angles";
+            return false;
+        }
+        (*q)[n++] = v;
+        if (*end == '\0')
+            break;
+        p = end + 1;
+    }
+    if (n != 6) {
+        *why = std::string("'") + s + "': " + std::to_string(n) + " joint angles, want six";
+        return false;
+    }
+    return true;
+}
+
 int parse_args(int argc, char **argv, Options *o)
 {
     enum { HEADLESS = 1000, LCM, CALIB, LCAM, RCAM, LPOSE, RPOSE, ROBOT, OUT, COUNT, EVERY,
-           TIMEOUT, SEGMENTS, MODE, SAVE_RAW, HELP };
+           TIMEOUT, SEGMENTS, MODE, SAVE_RAW, SCENE, PHANTOM, LAYOUT, HUD, NO_HUD, HELP };
     static const option opts[] = {
         {"headless", no_argument, nullptr, HEADLESS}, {"lcm", required_argument, nullptr, LCM},
         {"calib", required_argument, nullptr, CALIB},
@@ -100,6 +151,10 @@ int parse_args(int argc, char **argv, Options *o)
         {"timeout", required_argument, nullptr, TIMEOUT},
         {"segments", required_argument, nullptr, SEGMENTS},
         {"mode", required_argument, nullptr, MODE}, {"save-raw", no_argument, nullptr, SAVE_RAW},
+        {"scene", required_argument, nullptr, SCENE},
+        {"phantom", required_argument, nullptr, PHANTOM},
+        {"layout", required_argument, nullptr, LAYOUT}, {"hud", no_argument, nullptr, HUD},
+        {"no-hud", no_argument, nullptr, NO_HUD},
         {"help", no_argument, nullptr, HELP},
         {nullptr, 0, nullptr, 0}};
     int c;
@@ -152,6 +207,26 @@ int parse_args(int argc, char **argv, Options *o)
             }
             break;
         case SAVE_RAW: o->save_raw = true; break;
+        case SCENE: o->scene_file = optarg; break;
+        case PHANTOM: {
+            tars::kin::JointVector q;
+            std::string why;
+            if (!parse_joints(optarg, &q, &why)) {
+                std::fprintf(stderr, "%s: --phantom: %s\n", prog, why.c_str());
+                return 2;
+            }
+            o->overlay.phantom = q;
+            break;
+        }
+        case LAYOUT:
+            if (!tars::render::parse_layout(optarg, &o->layout)) {
+                std::fprintf(stderr, "%s: --layout: '%s' is not separate, side-by-side, "
+                             "above-below, interlaced or anaglyph\n", prog, optarg);
+                return 2;
+            }
+            break;
+        case HUD: o->hud = true; break;
+        case NO_HUD: o->hud = false; break;
         case HELP: usage(stdout); std::exit(0);
         default: usage(stderr); return 2;
         }
@@ -235,6 +310,43 @@ bool write_png(const std::string &path, const cv::Mat &bgr, std::string *err)
     return true;
 }
 
+tars::render::HudLink hud_link(int8_t link_state)
+{
+    switch (link_state) {
+    case tars::joint_state_t::LINK_CONNECTING: return tars::render::HudLink::Connecting;
+    case tars::joint_state_t::LINK_OK: return tars::render::HudLink::Ok;
+    case tars::joint_state_t::LINK_FAULT: return tars::render::HudLink::Fault;
+    default: return tars::render::HudLink::Unknown;
+    }
+}
+
+// What the HUD says for one pair; js is the joint state drawn (may be null).
+tars::render::HudState hud_state(const tars::kin::RobotModel &robot,
+                                 const tars::client::OverlayOptions &ov,
+                                 const tars::joint_state_t *js, int64_t pair_id, double age_ms)
+{
+    tars::render::HudState s;
+    s.pair_id = pair_id;
+    s.age_ms = age_ms;
+    if (js) {
+        tars::kin::JointVector q;
+        for (int i = 0; i < 6; i++)
+            q[i] = s.actual_q[static_cast<size_t>(i)] = js->q[i];
+        s.have_joints = true;
+        s.actual_out = tars::client::joints_out_of_limits(robot, q);
+        s.link = hud_link(js->link_state);
+        s.enabled = js->flags & tars::joint_state_t::FLAG_ENABLED;
+        s.estop = js->flags & tars::joint_state_t::FLAG_ESTOP;
+    }
+    if (ov.phantom) {
+        s.phantom_fixed = true;
+        for (int i = 0; i < 6; i++)
+            s.phantom_q[static_cast<size_t>(i)] = (*ov.phantom)[i];
+        s.phantom_out = tars::client::joints_out_of_limits(robot, *ov.phantom);
+    }
+    return s;
+}
+
 } // namespace
 
 int main(int argc, char **argv)
@@ -252,6 +364,24 @@ int main(int argc, char **argv)
             return 1;
         }
         robot = *loaded;
+    }
+    if (o.overlay.phantom) {
+        // Said once, loudly, and then drawn as given: the operator must see
+        // the pose they asked for, not a clamped one that looks reachable.
+        auto out = tars::client::joints_out_of_limits(robot, *o.overlay.phantom);
+        for (int i = 0; i < 6; i++) {
+            if (out[static_cast<size_t>(i)])
+                std::fprintf(stderr, "%s: warning: --phantom q%d = %.4f rad (%.1f deg) is "
+                             "outside %s's limits [%.1f, %.1f] deg; drawing that link red\n",
+                             prog, i + 1, (*o.overlay.phantom)[i],
+                             (*o.overlay.phantom)[i] * 180 / M_PI, robot.name().c_str(),
+                             robot.limits(i).min * 180 / M_PI, robot.limits(i).max * 180 / M_PI);
+        }
+    }
+    if (!o.scene_file.empty() &&
+        !tars::render::load_scene_file(o.scene_file, &o.overlay.scene, &err)) {
+        std::fprintf(stderr, "%s: --scene %s\n", prog, err.c_str());
+        return 1;
     }
     tars::render::CameraModel cam[2];
     if (!tars::render::load_camera(o.left_camera, o.left_pose, &cam[0], &err) ||
@@ -357,12 +487,37 @@ int main(int argc, char **argv)
         latency_ms.push_back((composited_us - f->left.capture_us) / 1000.0);
         if ((rendered - 1) % o.every)
             continue;
-        char name[64];
+        if (o.hud) {
+            // The older image's capture time: the age of the oldest data shown.
+            int64_t capture_us = std::min(f->left.capture_us, f->right.capture_us);
+            tars::render::HudState hud = hud_state(robot, o.overlay, js, f->pair_id,
+                                                   (composited_us - capture_us) / 1000.0);
+            bool drawn = true;
+            for (int e = 0; e < 2 && drawn; e++)
+                drawn = tars::render::draw_hud(img[e], hud, nullptr, &err);
+            if (!drawn) {
+                std::fprintf(stderr, "%s: pair %lld: %s\n", prog,
+                             static_cast<long long>(f->pair_id), err.c_str());
+                rc = 1;
+                break;
+            }
+        }
+        char name[96];
         bool ok = true;
+        if (o.layout != tars::render::Layout::Separate) {
+            cv::Mat packed;
+            ok = tars::render::combine_stereo(img[0], img[1], o.layout, &packed, &err);
+            std::snprintf(name, sizeof name, "/pair_%06lld_%s.png",
+                          static_cast<long long>(f->pair_id),
+                          tars::render::layout_name(o.layout));
+            if (ok)
+                ok = write_png(o.out_dir + name, packed, &err);
+        }
         for (int e = 0; e < 2 && ok; e++) {
             std::snprintf(name, sizeof name, "/pair_%06lld_%s.png",
                           static_cast<long long>(f->pair_id), e ? "right" : "left");
-            ok = write_png(o.out_dir + name, img[e], &err);
+            if (o.layout == tars::render::Layout::Separate)
+                ok = write_png(o.out_dir + name, img[e], &err);
             if (ok && o.save_raw) {
                 std::snprintf(name, sizeof name, "/pair_%06lld_%s_raw.png",
                               static_cast<long long>(f->pair_id), e ? "right" : "left");

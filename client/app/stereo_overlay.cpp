@@ -1,18 +1,70 @@
 #include "stereo_overlay.hpp"
 
 #include "kin/arm_geometry.hpp"
-#include "render/renderer.hpp"
 
 #include <cmath>
+#include <vector>
 
 namespace tars::client {
+
+std::array<bool, 6> joints_out_of_limits(const tars::kin::RobotModel &robot,
+                                         const tars::kin::JointVector &q)
+{
+    std::array<bool, 6> out{};
+    for (int i = 0; i < 6; i++) {
+        const auto &l = robot.limits(i);
+        // Written so that a NaN counts as outside.
+        out[static_cast<size_t>(i)] = !(q[i] >= l.min && q[i] <= l.max);
+    }
+    return out;
+}
+
+tars::render::DrawStyle limit_highlight_style()
+{
+    tars::render::DrawStyle s = tars::render::DrawStyle::phantom();
+    s.r = 255;
+    s.g = 30;
+    s.b = 30;
+    return s;
+}
+
+void split_violating_links(tars::SceneGeometry *g, const std::array<bool, 6> &out,
+                           tars::SceneGeometry *hot)
+{
+    hot->cylinders.clear();
+    hot->boxes.clear();
+    hot->spheres.clear();
+    auto is_hot = [&](uint8_t id) {
+        if (id == tars::kMaskGripper)
+            id = 6;
+        return id >= 1 && id <= 6 && out[static_cast<size_t>(id - 1)];
+    };
+    // Stable partition by hand: keeps the draw order, and no allocation once
+    // the vectors have grown to the arm's size.
+    auto move = [&](auto &from, auto &to) {
+        size_t keep = 0;
+        for (size_t k = 0; k < from.size(); k++) {
+            if (is_hot(from[k].id))
+                to.push_back(from[k]);
+            else
+                from[keep++] = from[k];
+        }
+        from.resize(keep);
+    };
+    move(g->cylinders, hot->cylinders);
+    move(g->boxes, hot->boxes);
+    move(g->spheres, hot->spheres);
+}
 
 struct StereoOverlay::Impl {
     tars::kin::RobotModel robot;
     tars::render::CameraModel cam[2];
-    tars::render::DrawStyle style;
+    OverlayOptions opt;
+    tars::render::DrawStyle actual_style, phantom_style, hot_style, scene_style;
     std::unique_ptr<tars::render::Renderer> renderer; // one for both eyes
     tars::render::Overlay overlay;                    // reused every frame
+    tars::SceneGeometry actual, phantom, hot;         // reused every frame
+    std::vector<tars::render::DrawItem> items;
 };
 
 StereoOverlay::StereoOverlay(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -23,10 +75,25 @@ std::unique_ptr<StereoOverlay> StereoOverlay::create(const tars::kin::RobotModel
                                                      const tars::render::CameraModel &right,
                                                      const OverlayOptions &opt, std::string *err)
 {
-    auto impl = std::make_unique<Impl>(Impl{robot, {left, right}, {}, nullptr, {}});
-    impl->style = tars::render::DrawStyle::phantom();
-    impl->style.segments = opt.segments;
-    impl->style.mode = opt.wireframe ? tars::render::DrawMode::Wire : tars::render::DrawMode::Solid;
+    if (opt.phantom) {
+        for (int i = 0; i < 6; i++) {
+            if (!std::isfinite((*opt.phantom)[i])) {
+                *err = "phantom joint " + std::to_string(i + 1) + " is not a finite number";
+                return nullptr;
+            }
+        }
+    }
+    auto impl = std::make_unique<Impl>(Impl{robot, {left, right}, opt, {}, {}, {}, {}, nullptr,
+                                            {}, {}, {}, {}, {}});
+    auto styled = [&](tars::render::DrawStyle s) {
+        s.segments = opt.segments;
+        s.mode = opt.wireframe ? tars::render::DrawMode::Wire : tars::render::DrawMode::Solid;
+        return s;
+    };
+    impl->actual_style = styled(tars::render::DrawStyle::actual());
+    impl->phantom_style = styled(tars::render::DrawStyle::phantom());
+    impl->hot_style = styled(limit_highlight_style());
+    impl->scene_style = styled(tars::render::DrawStyle::scene());
     auto ctx = tars::render::make_osmesa_context(left.width, left.height, err);
     if (!ctx)
         return nullptr;
@@ -51,19 +118,38 @@ bool StereoOverlay::compose(const tars::kin::JointVector &q, double gripper, cv:
             return false;
         }
     }
-    tars::SceneGeometry arm = tars::kin::arm_geometry(impl_->robot, q, gripper);
+    Impl &m = *impl_;
+    // The phantom is the fixed one, or else the actual state itself. Either
+    // way it is drawn where its joints say, in or out of the limits; links
+    // out of them change colour instead.
+    const tars::kin::JointVector &qp = m.opt.phantom ? *m.opt.phantom : q;
+    m.phantom = tars::kin::arm_geometry(m.robot, qp, gripper);
+    split_violating_links(&m.phantom, joints_out_of_limits(m.robot, qp), &m.hot);
+    m.items.clear();
+    if (m.opt.phantom) {
+        m.actual = tars::kin::arm_geometry(m.robot, q, gripper);
+        m.items.push_back({&m.actual, m.actual_style});
+    }
+    auto add = [&](const tars::SceneGeometry &g, const tars::render::DrawStyle &s) {
+        if (!g.cylinders.empty() || !g.boxes.empty() || !g.spheres.empty())
+            m.items.push_back({&g, s});
+    };
+    add(m.phantom, m.phantom_style);
+    add(m.hot, m.hot_style);
+    add(m.opt.scene, m.scene_style);
+
     cv::Mat *frames[2] = {&left_bgr, &right_bgr};
     static const char *eye[2] = {"left", "right"};
     for (int e = 0; e < 2; e++) {
-        const auto &c = impl_->cam[e];
+        const auto &c = m.cam[e];
         if (frames[e]->cols != c.width || frames[e]->rows != c.height) {
             *err = std::string(eye[e]) + " image is " + std::to_string(frames[e]->cols) + "x" +
                    std::to_string(frames[e]->rows) + " but its calibration " + c.info_path +
                    " is " + std::to_string(c.width) + "x" + std::to_string(c.height);
             return false;
         }
-        if (!impl_->renderer->draw(c, arm, impl_->style, &impl_->overlay, err) ||
-            !tars::render::composite(*frames[e], impl_->overlay, err))
+        if (!m.renderer->draw(c, m.items, &m.overlay, err) ||
+            !tars::render::composite(*frames[e], m.overlay, err))
             return false;
     }
     return true;

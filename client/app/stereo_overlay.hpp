@@ -1,20 +1,46 @@
 // The AR step of the client: the arm at a joint state drawn into both images
-// of a stereo pair, each eye with its own calibrated camera.
+// of a stereo pair, each eye with its own calibrated camera, together with
+// the scene objects and (optionally) a fixed phantom arm. Roles and colours
+// are in docs/rendering.md, "Layouts and HUD".
 #pragma once
 
+#include <array>
 #include <memory>
 #include <opencv2/core.hpp>
+#include <optional>
 #include <string>
 
 #include "kin/robot_model.hpp"
 #include "render/camera_model.hpp"
+#include "render/renderer.hpp"
+#include "scene/primitives.hpp"
 
 namespace tars::client {
 
 struct OverlayOptions {
     int segments = 50;      // cylinder segments (thesis: 8, 50, 100)
     bool wireframe = false;
+    // A fixed phantom (rad, drawn exactly as given, never clamped into the
+    // limits): the actual arm is then drawn in DrawStyle::actual() and the
+    // phantom here in DrawStyle::phantom(). Unset: the phantom follows the
+    // actual arm and is the only arm drawn (both would cover the same pixels).
+    std::optional<tars::kin::JointVector> phantom;
+    tars::SceneGeometry scene; // drawn with DrawStyle::scene(); may be empty
 };
+
+// Per joint: true when q_i is outside [min_i, max_i] or not finite.
+std::array<bool, 6> joints_out_of_limits(const tars::kin::RobotModel &robot,
+                                         const tars::kin::JointVector &q);
+
+// The colour of phantom links whose joint is outside its limits: the
+// phantom's alpha, red.
+tars::render::DrawStyle limit_highlight_style();
+
+// Moves the primitives of every link i with out[i-1] (mask id i) from *g into
+// *hot; the gripper (id 7) rides on link 6 and goes with it. Scene ids (>= 8)
+// stay. *hot is cleared first.
+void split_violating_links(tars::SceneGeometry *g, const std::array<bool, 6> &out,
+                           tars::SceneGeometry *hot);
 
 class StereoOverlay {
 public:
@@ -25,8 +51,11 @@ public:
                                                  const OverlayOptions &opt, std::string *err);
     ~StereoOverlay();
 
-    // Draws the arm at q (gripper 0..1) over both BGR frames in place. The
-    // frames must have their camera's calibrated size.
+    // Draws the arm at q (gripper 0..1; the actual state), the fixed phantom
+    // if any (with the same gripper opening) and the scene over both BGR
+    // frames in place, one Renderer::draw per eye. Phantom links whose joint
+    // is outside its limits are drawn in limit_highlight_style(). The frames
+    // must have their camera's calibrated size.
     bool compose(const tars::kin::JointVector &q, double gripper, cv::Mat &left_bgr,
                  cv::Mat &right_bgr, std::string *err);
 

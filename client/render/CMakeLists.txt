@@ -10,6 +10,7 @@ add_library(tars_render STATIC
   renderer.cpp
   composite.cpp
   scene_file.cpp
+  layout.cpp hud.cpp
 )
 target_include_directories(tars_render PUBLIC ${CMAKE_SOURCE_DIR}/client)
 target_link_libraries(tars_render
