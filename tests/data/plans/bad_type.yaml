@@ -1,0 +1,4 @@
+robot: puma560
+waypoints:
+  - {q: [0, 0, 0, 0, 0, 0], t: 0}
+  - {q: [0.1, 0, 0, 0, 0, 0], t: "one second"}
