@@ -85,6 +85,7 @@ cv::Point2d project(const Camera &c, const Eigen::Vector3d &p_base)
     return img[0];
 }
 
+// The rows of DIR/pairs.csv whose PNG files were written (last column png=1).
 std::vector<std::vector<std::string>> read_csv(const std::string &path)
 {
     std::ifstream f(path);
@@ -98,7 +99,10 @@ std::vector<std::vector<std::string>> read_csv(const std::string &path)
         std::string cell;
         while (std::getline(ss, cell, ','))
             cols.push_back(cell);
-        rows.push_back(cols);
+        ck_assert_msg(cols.size() == 18, "%s: %zu columns in '%s'", path.c_str(), cols.size(),
+                      line.c_str());
+        if (cols.back() == "1")
+            rows.push_back(cols);
     }
     return rows;
 }
@@ -149,7 +153,7 @@ START_TEST(lab_to_client_wrist_centre_on_drawn_arm)
     const char *eyes[2] = {"left", "right"};
     std::vector<tars::kin::JointVector> qs;
     for (const auto &r : rows) {
-        ck_assert_uint_eq(r.size(), 17);
+        ck_assert_uint_eq(r.size(), 18);
         ck_assert_msg(!r[10].empty(), "pair %s has no joint state", r[0].c_str());
         long long cap_l = std::stoll(r[1]), cap_r = std::stoll(r[2]);
         long long paired = std::stoll(r[6]), publish = std::stoll(r[7]),
@@ -250,7 +254,7 @@ START_TEST(lab_to_client_side_by_side_with_scene)
     Camera cams[2] = {load_camera("left"), load_camera("right")};
     const char *eyes[2] = {"left", "right"};
     for (const auto &r : rows) {
-        ck_assert_uint_eq(r.size(), 17);
+        ck_assert_uint_eq(r.size(), 18);
         ck_assert_msg(!r[10].empty(), "pair %s has no joint state", r[0].c_str());
         tars::kin::JointVector q;
         for (int i = 0; i < 6; i++)

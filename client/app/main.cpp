@@ -87,8 +87,8 @@ void usage(FILE *out)
         "                  or anaglyph (red = left, green/blue = right)\n"
         "  --hud, --no-hud joint values, mode, data age, pair id and link state in a box\n"
         "                  at the top-left of each eye (default on)\n"
-        "DIR/pairs.csv gets one line per written pair: its id, stage timestamps (us)\n"
-        "and the joint state drawn.\n"
+        "DIR/pairs.csv gets one line per rendered pair: its id, stage timestamps (us),\n"
+        "the joint state drawn, and png=1 when its PNG files were written.\n"
         "LCM URLs for stereo video need a receive buffer, e.g.\n"
         "  udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304\n",
         prog);
@@ -485,8 +485,15 @@ int main(int argc, char **argv)
         // Same host only: capture_us is the server's CLOCK_MONOTONIC.
         int64_t composited_us = mono_us();
         latency_ms.push_back((composited_us - f->left.capture_us) / 1000.0);
-        if ((rendered - 1) % o.every)
+        if ((rendered - 1) % o.every) {
+            // Logged all the same: latency statistics want every pair.
+            if (!log.append(*f, js, composited_us, false, &err)) {
+                std::fprintf(stderr, "%s: %s\n", prog, err.c_str());
+                rc = 1;
+                break;
+            }
             continue;
+        }
         if (o.hud) {
             // The older image's capture time: the age of the oldest data shown.
             int64_t capture_us = std::min(f->left.capture_us, f->right.capture_us);
@@ -525,7 +532,7 @@ int main(int argc, char **argv)
             }
         }
         if (ok)
-            ok = log.append(*f, js, composited_us, &err);
+            ok = log.append(*f, js, composited_us, true, &err);
         if (!ok) {
             std::fprintf(stderr, "%s: %s\n", prog, err.c_str());
             rc = 1;

@@ -1,5 +1,6 @@
-// DIR/pairs.csv: one line per written pair, so a user (or a test) can tie
-// each PNG to its stage timestamps and to the joint state that was drawn.
+// DIR/pairs.csv: one line per rendered pair, so a user (or a test) can tie
+// each PNG to its stage timestamps and to the joint state that was drawn,
+// and latency can be measured over every pair, written or not.
 #pragma once
 
 #include <cstdint>
@@ -19,9 +20,10 @@ public:
     ~PairLog();
     // Creates (truncates) the file and writes the header line.
     bool open(const std::string &path, std::string *err);
-    // js may be null (no joint state known: the q columns are empty).
+    // js may be null (no joint state known: the q columns are empty); png
+    // says whether this pair's PNG files were written.
     bool append(const tars::stereo_frame_t &f, const tars::joint_state_t *js,
-                int64_t composited_us, std::string *err);
+                int64_t composited_us, bool png, std::string *err);
 
 private:
     std::FILE *f_ = nullptr;
