@@ -13,6 +13,7 @@
 #include <chrono>
 #include <cmath>
 #include <csignal>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <ctime>
@@ -50,6 +51,7 @@ struct Options {
     long every = 1;
     bool save_raw = false;
     double timeout_s = 10.0;
+    double duration_s = 0; // 0 = no limit
     tars::client::OverlayOptions overlay;
     tars::render::Layout layout = tars::render::Layout::Separate;
     bool hud = true;
@@ -61,7 +63,7 @@ void usage(FILE *out)
     std::fprintf(out,
         "usage: %s --headless [--lcm URL] (--calib DIR | --left-camera CAM.yaml\n"
         "       --left-pose POSE.yaml --right-camera CAM.yaml --right-pose POSE.yaml)\n"
-        "       [--robot FILE] [--out DIR] [--count N] [--every K] [--timeout S]\n"
+        "       [--robot FILE] [--out DIR] [--count N] [--every K] [--timeout S] [--duration S]\n"
         "       [--segments N] [--mode solid|wire] [--save-raw] [--scene SCENE.yaml]\n"
         "       [--phantom q1,...,q6] [--layout L] [--hud | --no-hud]\n"
         "\n"
@@ -73,6 +75,7 @@ void usage(FILE *out)
         "  --count N       exit 0 after writing N pairs (default: run until SIGINT)\n"
         "  --every K       write every K-th rendered pair (default 1)\n"
         "  --timeout S     exit 1 if no pair arrives for S seconds (default 10)\n"
+        "  --duration S    exit 0 after S seconds (with --count: whichever comes first)\n"
         "  --segments N    cylinder segments, 3..256 (default 50)\n"
         "  --save-raw      also write the received video as pair_NNNNNN_left_raw.png ...\n"
         "                  (always separate eyes, without overlay or HUD)\n"
@@ -138,7 +141,7 @@ bool parse_joints(const char *s, tars::kin::JointVector *q, std::string *why)
 int parse_args(int argc, char **argv, Options *o)
 {
     enum { HEADLESS = 1000, LCM, CALIB, LCAM, RCAM, LPOSE, RPOSE, ROBOT, OUT, COUNT, EVERY,
-           TIMEOUT, SEGMENTS, MODE, SAVE_RAW, SCENE, PHANTOM, LAYOUT, HUD, NO_HUD, HELP };
+           TIMEOUT, DURATION, SEGMENTS, MODE, SAVE_RAW, SCENE, PHANTOM, LAYOUT, HUD, NO_HUD, HELP };
     static const option opts[] = {
         {"headless", no_argument, nullptr, HEADLESS}, {"lcm", required_argument, nullptr, LCM},
         {"calib", required_argument, nullptr, CALIB},
@@ -149,6 +152,7 @@ int parse_args(int argc, char **argv, Options *o)
         {"robot", required_argument, nullptr, ROBOT}, {"out", required_argument, nullptr, OUT},
         {"count", required_argument, nullptr, COUNT}, {"every", required_argument, nullptr, EVERY},
         {"timeout", required_argument, nullptr, TIMEOUT},
+        {"duration", required_argument, nullptr, DURATION},
         {"segments", required_argument, nullptr, SEGMENTS},
         {"mode", required_argument, nullptr, MODE}, {"save-raw", no_argument, nullptr, SAVE_RAW},
         {"scene", required_argument, nullptr, SCENE},
@@ -182,6 +186,16 @@ int parse_args(int argc, char **argv, Options *o)
                 return 2;
             }
             break;
+        case DURATION: {
+            char *end;
+            o->duration_s = std::strtod(optarg, &end);
+            if (end == optarg || *end || !(o->duration_s > 0) || o->duration_s > 1e7) {
+                std::fprintf(stderr, "%s: --duration: '%s' is not a time in seconds\n", prog,
+                             optarg);
+                return 2;
+            }
+            break;
+        }
         case TIMEOUT: {
             char *end;
             o->timeout_s = std::strtod(optarg, &end);
@@ -430,7 +444,9 @@ int main(int argc, char **argv)
     std::fprintf(stderr, "%s: waiting for TARS_STEREO on %s\n", prog,
                  o.lcm_url.empty() ? "LCM's default URL" : o.lcm_url.c_str());
     int rc = 0;
-    while (!g_stop && (o.count == 0 || written < o.count)) {
+    const int64_t stop_at = o.duration_s > 0 ? mono_us() + static_cast<int64_t>(o.duration_s * 1e6)
+                                             : INT64_MAX;
+    while (!g_stop && (o.count == 0 || written < o.count) && mono_us() < stop_at) {
         // Drain everything queued, keeping the newest pair.
         int h = lcm.handleTimeout(100);
         while (h > 0)
