@@ -5,15 +5,18 @@
  *
  * Emulated devices (EMU_CONFIG below): video0 "left" and video1 "right"
  * 640x480 30 fps YUYV/RGB24/GREY, right 4 ms behind left; video2 320x240
- * offering only RGB24 and GREY; video3 offering MJPEG. /dev/video7 is deliberately not configured.
+ * offering only RGB24 and GREY; video3 offering MJPEG; video4..9 with faults
+ * (FAULT_CONFIG). /dev/video7 is deliberately not configured.
  */
 #include <check.h>
 #include <errno.h>
 #include <linux/videodev2.h>
 #include <poll.h>
+#include <spawn.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/wait.h>
 #include <time.h>
 #include <unistd.h>
 
@@ -29,7 +32,20 @@
     "/dev/video1?fps=30&width=640&height=480&formats=YUYV,RGB24,GREY&name=right"    \
     "&phase_us=4000;"                                                               \
     "/dev/video2?fps=30&width=320&height=240&formats=RGB24,GREY&name=rgbgrey;"      \
-    "/dev/video3?fps=30&width=640&height=480&formats=MJPEG,YUYV&name=jpeg"
+    "/dev/video3?fps=30&width=640&height=480&formats=MJPEG,YUYV&name=jpeg;"         \
+    FAULT_CONFIG
+
+/* Faulty cameras (the emulator's fault keys, docs/v4l2emu.md): video4/5 a
+ * pair whose right camera is unplugged after 20 frames and back 300 ms
+ * later; video6 returns every 5th buffer flagged V4L2_BUF_FLAG_ERROR; video8
+ * delivers each frame 700 ms after its timestamp; video9 is a video output
+ * node, not a camera. */
+#define FAULT_CONFIG                                                                \
+    "/dev/video4?fps=30&name=uleft;"                                                \
+    "/dev/video5?fps=30&name=uright&phase_us=4000&unplug_after=20&replug_after_ms=300;" \
+    "/dev/video6?fps=60&name=err&error_every=5;"                                    \
+    "/dev/video8?fps=30&name=late&late_us=700000;"                                  \
+    "/dev/video9?caps=output&name=out"
 
 #define PERIOD_30FPS_US 33333
 
@@ -418,18 +434,23 @@ typedef struct rig {
     stereo_capture_t *sc;
 } rig_t;
 
-static void rig_open(rig_t *r, int64_t tolerance_us)
+static void rig_open_on(rig_t *r, const char *left, const char *right, const stereo_config_t *cfg)
 {
     char err[256];
-    r->left = open_cam("left", "v4l2:/dev/video0", 640, 480, NULL, err, sizeof err);
+    r->left = open_cam("left", left, 640, 480, NULL, err, sizeof err);
     ck_assert_msg(r->left != NULL, "%s", err);
-    r->right = open_cam("right", "v4l2:/dev/video1", 640, 480, NULL, err, sizeof err);
+    r->right = open_cam("right", right, 640, 480, NULL, err, sizeof err);
     ck_assert_msg(r->right != NULL, "%s", err);
+    r->sc = stereo_capture_create(r->left, r->right, cfg, err, sizeof err);
+    ck_assert_msg(r->sc != NULL, "%s", err);
+}
+
+static void rig_open(rig_t *r, int64_t tolerance_us)
+{
     stereo_config_t cfg;
     stereo_config_default(&cfg);
     cfg.tolerance_us = tolerance_us;
-    r->sc = stereo_capture_create(r->left, r->right, &cfg, err, sizeof err);
-    ck_assert_msg(r->sc != NULL, "%s", err);
+    rig_open_on(r, "v4l2:/dev/video0", "v4l2:/dev/video1", &cfg);
 }
 
 static void rig_close(rig_t *r)
@@ -582,6 +603,173 @@ START_TEST(stereo_needs_two_ready_cameras)
 }
 END_TEST
 
+/* ------------------------------------------------------------ faults (emu) */
+
+/* --probe-open: what a second process sees when it opens a camera. */
+static int probe_open(const char *path)
+{
+    char spec[300], err[256] = "";
+    snprintf(spec, sizeof spec, "v4l2:%s", path);
+    camera_t *cam = open_cam("probe", spec, 640, 480, NULL, err, sizeof err);
+    printf("%s\n", cam ? "opened" : err);
+    camera_destroy(cam);
+    return cam ? 0 : 1;
+}
+
+START_TEST(fault_not_a_capture_device_is_named)
+{
+    char err[256] = "";
+    ck_assert_ptr_null(open_cam("aux", "v4l2:/dev/video9", 640, 480, NULL, err, sizeof err));
+    ck_assert_str_eq(err, "aux camera v4l2:/dev/video9: QUERYCAP: out (tars-v4l2emu) is a video "
+                          "output device, not a camera");
+}
+END_TEST
+
+START_TEST(fault_busy_device_is_named)
+{
+    char err[256];
+    camera_t *cam = open_cam("left", "v4l2:/dev/video0", 640, 480, NULL, err, sizeof err);
+    ck_assert_msg(cam != NULL, "%s", err);
+    ck_assert_int_eq(camera_start(cam), 0);
+    /* another process opens the camera this one streams from */
+    int p[2];
+    ck_assert_int_eq(pipe(p), 0);
+    posix_spawn_file_actions_t fa;
+    posix_spawn_file_actions_init(&fa);
+    posix_spawn_file_actions_adddup2(&fa, p[1], 1);
+    posix_spawn_file_actions_addclose(&fa, p[0]);
+    char *argv[] = {"test_capture", "--probe-open", "/dev/video0", NULL};
+    extern char **environ;
+    pid_t pid;
+    ck_assert_int_eq(posix_spawn(&pid, "/proc/self/exe", &fa, NULL, argv, environ), 0);
+    posix_spawn_file_actions_destroy(&fa);
+    close(p[1]);
+    char out[300] = "";
+    ssize_t n = read(p[0], out, sizeof out - 1);
+    close(p[0]);
+    int st;
+    ck_assert_int_eq(waitpid(pid, &st, 0), pid);
+    ck_assert_int_gt(n, 0);
+    out[n] = '\0';
+    ck_assert_str_eq(out, "probe camera v4l2:/dev/video0: REQBUFS: busy: another process is "
+                          "streaming from it\n");
+    ck_assert(WIFEXITED(st) && WEXITSTATUS(st) == 1);
+    camera_destroy(cam);
+}
+END_TEST
+
+START_TEST(fault_error_frames_are_counted_and_skipped)
+{
+    char err[256];
+    camera_t *cam = open_cam("err", "v4l2:/dev/video6", 640, 480, NULL, err, sizeof err);
+    ck_assert_msg(cam != NULL, "%s", err);
+    ck_assert_int_eq(camera_start(cam), 0);
+    for (int i = 0; i < 20; i++) {
+        camera_frame_t f;
+        ck_assert_int_eq(next_frame(cam, &f), 0);
+        /* only whole, good frames are handed out */
+        ck_assert_uint_eq(f.bytesused, (size_t)f.stride * f.height);
+        assert_image_is_frame(f.data, f.bytesused, f.fourcc, f.width, f.height, f.stride, f.sequence,
+                              f.capture_us);
+        ck_assert_int_eq(camera_requeue(cam, &f), 0);
+    }
+    camera_stats_t st;
+    camera_get_stats(cam, &st);
+    ck_assert_int_eq(st.frames, 20);
+    /* buffers 5, 10, 15, 20 of the 24 that held those 20 frames were flagged */
+    ck_assert_int_eq(st.error_frames, 4);
+    ck_assert_int_eq(st.state, CAMERA_STREAMING);
+    camera_destroy(cam);
+}
+END_TEST
+
+START_TEST(fault_watchdog_marks_a_late_camera_stalled)
+{
+    rig_t r;
+    stereo_config_t cfg;
+    stereo_config_default(&cfg);
+    cfg.watchdog_ms = 300; /* the right camera's first frame comes 700 ms late */
+    rig_open_on(&r, "v4l2:/dev/video0", "v4l2:/dev/video8", &cfg);
+    stereo_stats_t st;
+    bool stalled = false, back = false;
+    for (int i = 0; i < 150 && !back; i++) {
+        struct timespec nap = {0, 20 * 1000000L};
+        nanosleep(&nap, NULL);
+        stereo_capture_stats(r.sc, &st);
+        ck_assert_int_eq(st.watchdog_us, 300000);
+        if (st.right.state == CAMERA_STALLED) {
+            stalled = true;
+            ck_assert_int_eq(st.error, -ETIMEDOUT);
+            ck_assert_str_eq(st.error_msg, "right camera v4l2:/dev/video8: stalled: no frame for 300 ms");
+            ck_assert_int_eq(st.left.state, CAMERA_STREAMING);
+        }
+        back = stalled && st.right.state == CAMERA_STREAMING;
+    }
+    ck_assert_msg(stalled, "the right camera was never reported stalled");
+    ck_assert_msg(back, "the right camera did not come back to streaming");
+    ck_assert_int_gt(st.right.frames, 0);
+    ck_assert_int_eq(st.error, 0); /* the fault is over */
+    ck_assert_str_eq(st.error_msg, "");
+    rig_close(&r);
+}
+END_TEST
+
+START_TEST(fault_unplugged_camera_is_reopened)
+{
+    rig_t r;
+    rig_open_on(&r, "v4l2:/dev/video4", "v4l2:/dev/video5", NULL);
+    const stereo_pair_t *p;
+    int64_t last_id = 0;
+    stereo_stats_t st, gone, last_gone;
+    stereo_capture_stats(r.sc, &st);
+    ck_assert_int_eq(st.watchdog_us, 1000000); /* 1 s > 3 periods at 30 fps */
+    /* pairs first; the right camera unplugs after 20 frames (~0.7 s) */
+    ck_assert_int_eq(stereo_capture_wait(r.sc, 2000, &p), 0);
+    last_id = p->pair_id;
+    ck_assert_int_eq(stereo_capture_release(r.sc, p), 0);
+    bool seen_gone = false, recovered = false;
+    for (int i = 0; i < 300 && !recovered; i++) {
+        if (stereo_capture_wait(r.sc, 20, &p) == 0) {
+            ck_assert_int_gt(p->pair_id, last_id);
+            last_id = p->pair_id;
+            ck_assert_int_eq(stereo_capture_release(r.sc, p), 0);
+        }
+        stereo_capture_stats(r.sc, &st);
+        ck_assert(st.running); /* the capture thread survives the unplug */
+        if (st.right.state == CAMERA_GONE) {
+            if (!seen_gone)
+                gone = st;
+            seen_gone = true;
+            last_gone = st;
+            ck_assert_int_eq(st.error, -ENODEV);
+            ck_assert_str_eq(st.error_msg, "right camera v4l2:/dev/video5: unplugged (ENODEV); reopening");
+            ck_assert_int_eq(st.left.state, CAMERA_STREAMING);
+        }
+        recovered = seen_gone && st.right.state == CAMERA_STREAMING && st.reopens[1] == 1;
+    }
+    ck_assert_msg(seen_gone, "the unplug was never reported");
+    ck_assert_msg(recovered, "the right camera was not reopened");
+    /* meanwhile the left camera kept streaming, its frames counted unpaired */
+    ck_assert_int_gt(last_gone.left.frames, gone.left.frames);
+    ck_assert_int_gt(last_gone.unpaired[0], gone.unpaired[0]);
+    ck_assert_int_eq(st.error, 0);
+    ck_assert_str_eq(st.error_msg, "");
+    ck_assert_int_eq(st.reopens[0], 0);
+    /* pairing resumes: ids keep increasing, skew back within tolerance */
+    for (int i = 0; i < 10; i++) {
+        ck_assert_int_eq(stereo_capture_wait(r.sc, 2000, &p), 0);
+        ck_assert_int_gt(p->pair_id, last_id);
+        last_id = p->pair_id;
+        ck_assert_int_le(llabs(p->skew_us), st.tolerance_us);
+        ck_assert_int_gt(p->skew_us, 0); /* 4 ms phase, as before the unplug */
+        assert_image_is_frame(p->right.data, p->right.size, p->right.fourcc, p->right.width,
+                              p->right.height, p->right.stride, p->right.sequence, p->right.capture_us);
+        ck_assert_int_eq(stereo_capture_release(r.sc, p), 0);
+    }
+    rig_close(&r);
+}
+END_TEST
+
 #endif /* TARS_V4L2EMU_SO */
 
 static Suite *capture_suite(bool with_emulator)
@@ -617,6 +805,15 @@ static Suite *capture_suite(bool with_emulator)
     tcase_add_test(tc, stereo_phase_beyond_tolerance_is_unpaired);
     tcase_add_test(tc, stereo_slow_publisher_gets_latest_pair);
     suite_add_tcase(s, tc);
+
+    tc = tcase_create("faults");
+    tcase_set_timeout(tc, 30);
+    tcase_add_test(tc, fault_not_a_capture_device_is_named);
+    tcase_add_test(tc, fault_busy_device_is_named);
+    tcase_add_test(tc, fault_error_frames_are_counted_and_skipped);
+    tcase_add_test(tc, fault_watchdog_marks_a_late_camera_stalled);
+    tcase_add_test(tc, fault_unplugged_camera_is_reopened);
+    suite_add_tcase(s, tc);
 #endif
     return s;
 }
@@ -627,18 +824,26 @@ int main(int argc, char **argv)
         printf("usage: %s\n"
                "Check suite of server/capture: pairing logic, V4L2 negotiation and stereo capture.\n"
                "Loads the V4L2 emulator itself (LD_PRELOAD + TARS_V4L2EMU) and re-executes;\n"
-               "CK_FORK, CK_RUN_CASE and CK_RUN_SUITE work as usual.\n",
+               "CK_FORK, CK_RUN_CASE and CK_RUN_SUITE work as usual.\n"
+               "--probe-open PATH (internal): camera_create on PATH in this process, print the error.\n",
                argv[0]);
         return 0;
     }
     bool with_emulator = false;
 #ifdef TARS_V4L2EMU_SO
+    if (argc == 3 && strcmp(argv[1], "--probe-open") == 0)
+        return probe_open(argv[2]);
     const char *pre = getenv("LD_PRELOAD");
     if (!pre || !strstr(pre, TARS_V4L2EMU_SO)) {
         /* The emulator must be loaded before main() to interpose open/ioctl/
          * mmap/poll, so set the environment and start over. */
         setenv("LD_PRELOAD", TARS_V4L2EMU_SO, 1);
         setenv("TARS_V4L2EMU", EMU_CONFIG, 1);
+        /* Our own camera namespace: a parallel run cannot make ours busy;
+         * the --probe-open children inherit it and share our cameras. */
+        char scope[64];
+        snprintf(scope, sizeof scope, "test_capture-%d", (int)getpid());
+        setenv("TARS_V4L2EMU_SCOPE", scope, 1);
         /* Under ASan the preloaded emulator links libasan but is not first
          * in the library list; tell ASan that is fine. Harmless otherwise. */
         const char *ao = getenv("ASAN_OPTIONS");

@@ -29,6 +29,7 @@
 
 #include "emu_config.h"
 #include "pattern_code.h"
+#include "test_v4l2emu.h"
 
 extern char **environ;
 
@@ -40,11 +41,12 @@ extern char **environ;
 #define TEST_CONFIG                                                                                \
     CAM0 "?width=640&height=480&fps=30&name=left&formats=YUYV,RGB24,GREY,MJPG&hue=0;" CAM1         \
          "?fps=30&name=right&phase_us=4000&hue=200;" CAM2                                          \
-         "?width=352&height=288&fps=25&formats=GREY&name=cif;" CAM_BAD "?fps=fast"
+         "?width=352&height=288&fps=25&formats=GREY&name=cif;" CAM_BAD "?fps=fast;"           \
+         TEST_FAULT_CONFIG
 
-/* ---- helpers ---------------------------------------------------------------- */
+/* ---- helpers (shared with test_v4l2emu_faults.c through test_v4l2emu.h) ---- */
 
-static int xioctl(int fd, unsigned long req, void *arg)
+int xioctl(int fd, unsigned long req, void *arg)
 {
     int r;
     do
@@ -53,25 +55,7 @@ static int xioctl(int fd, unsigned long req, void *arg)
     return r;
 }
 
-/* ioctl that must fail with err */
-#define ck_ioctl_err(fd, req, arg, err)                                                            \
-    do {                                                                                           \
-        errno = 0;                                                                                 \
-        ck_assert_int_eq(xioctl(fd, req, arg), -1);                                                \
-        ck_assert_int_eq(errno, err);                                                              \
-    } while (0)
-#define ck_ioctl_ok(fd, req, arg)                                                                  \
-    ck_assert_msg(xioctl(fd, req, arg) == 0, #req ": %s", strerror(errno))
-
-struct cam {
-    int fd;
-    struct v4l2_pix_format pix;
-    uint32_t nbuf;
-    void *map[8];
-    size_t len[8];
-};
-
-static void cam_open(struct cam *c, const char *path, int flags)
+void cam_open(struct cam *c, const char *path, int flags)
 {
     memset(c, 0, sizeof *c);
     c->fd = open(path, O_RDWR | flags);
@@ -81,7 +65,7 @@ static void cam_open(struct cam *c, const char *path, int flags)
     c->pix = f.fmt.pix;
 }
 
-static void cam_format(struct cam *c, uint32_t fourcc, uint32_t w, uint32_t h)
+void cam_format(struct cam *c, uint32_t fourcc, uint32_t w, uint32_t h)
 {
     struct v4l2_format f = {.type = V4L2_BUF_TYPE_VIDEO_CAPTURE};
     f.fmt.pix.pixelformat = fourcc;
@@ -92,7 +76,7 @@ static void cam_format(struct cam *c, uint32_t fourcc, uint32_t w, uint32_t h)
 }
 
 /* REQBUFS + QUERYBUF + mmap; queue them all when queue is set. */
-static void cam_buffers(struct cam *c, uint32_t n, int queue)
+void cam_buffers(struct cam *c, uint32_t n, int queue)
 {
     struct v4l2_requestbuffers r = {
         .count = n, .type = V4L2_BUF_TYPE_VIDEO_CAPTURE, .memory = V4L2_MEMORY_MMAP};
@@ -110,13 +94,13 @@ static void cam_buffers(struct cam *c, uint32_t n, int queue)
     }
 }
 
-static void cam_streamon(struct cam *c)
+void cam_streamon(struct cam *c)
 {
     int type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
     ck_ioctl_ok(c->fd, VIDIOC_STREAMON, &type);
 }
 
-static void cam_start(struct cam *c, const char *path, uint32_t fourcc, uint32_t w, uint32_t h,
+void cam_start(struct cam *c, const char *path, uint32_t fourcc, uint32_t w, uint32_t h,
                       uint32_t nbuf, int flags)
 {
     cam_open(c, path, flags);
@@ -125,7 +109,7 @@ static void cam_start(struct cam *c, const char *path, uint32_t fourcc, uint32_t
     cam_streamon(c);
 }
 
-static void cam_close(struct cam *c)
+void cam_close(struct cam *c)
 {
     int type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
     ck_ioctl_ok(c->fd, VIDIOC_STREAMOFF, &type);
@@ -170,7 +154,7 @@ static int wait_readable(int fd, enum wait_how how, int ms)
 }
 
 /* The frame code of buffer b, decoded from its pixels. */
-static int decode_code(const struct cam *c, const struct v4l2_buffer *b, struct tars_pcode *code)
+int decode_code(const struct cam *c, const struct v4l2_buffer *b, struct tars_pcode *code)
 {
     const uint8_t *p = c->map[b->index];
     if (c->pix.pixelformat != V4L2_PIX_FMT_MJPEG)
@@ -188,12 +172,12 @@ static int decode_code(const struct cam *c, const struct v4l2_buffer *b, struct 
     return rc;
 }
 
-static int64_t tv_us(struct timeval tv)
+int64_t tv_us(struct timeval tv)
 {
     return (int64_t)tv.tv_sec * 1000000 + tv.tv_usec;
 }
 
-static int64_t mono_us(void)
+int64_t mono_us(void)
 {
     struct timespec ts;
     clock_gettime(CLOCK_MONOTONIC, &ts);
@@ -264,7 +248,7 @@ static void stream_and_check(enum wait_how how, int n, double fps)
 }
 
 /* Runs this binary in a probe mode; returns its exit status. */
-static int run_probe(const char *mode, const char *path, char **env, int *errfd)
+int run_probe(const char *mode, const char *path, char **env, int *errfd)
 {
     char *argv[] = {"test_v4l2emu", (char *)mode, (char *)path, NULL};
     posix_spawn_file_actions_t fa;
@@ -1192,6 +1176,9 @@ static Suite *suite(void)
     tcase_add_test(t, test_pattern_code_every_format);
     tcase_add_test(t, test_pattern_code_rejects_garbage);
     suite_add_tcase(s, t);
+
+    suite_add_tcase(s, v4l2emu_faults_tcase());
+    suite_add_tcase(s, v4l2emu_image_tcase());
 
     t = tcase_create("config");
     tcase_set_timeout(t, 30);

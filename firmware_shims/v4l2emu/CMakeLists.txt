@@ -7,6 +7,7 @@ add_library(tars_v4l2emu SHARED
   producer.c
   pixfmt.c
   pattern.c
+  image_source.c
   font5x7.c
   emu_config.c)
 # Only the interposed libc functions and tars_v4l2emu_version are exported,

@@ -80,14 +80,28 @@ struct emu_device {
     int rendering;        /* the producer holds an ACTIVE buffer */
     int waiting_in_dqbuf; /* as vb2: one blocking DQBUF at a time */
     int thread_started;
+
+    /* Faults (docs/v4l2emu.md, "Faults"). */
+    struct emu_open *opens; /* every open of this device, for unplug */
+    uint64_t plug_gen;      /* bumped by an unplug: opens of an older generation are dead */
+    int unplugged;          /* gone: opens fail with ENOENT until replug_ns */
+    int unplug_done;        /* unplug_after acts once per process */
+    int64_t replug_ns;      /* CLOCK_MONOTONIC ns when opens work again; INT64_MAX never */
+    uint64_t buffers_done;  /* buffers handed out since STREAMON, for error_every */
 };
 
-/* One open() of an emulated path. fd is the read end of a pipe that holds one
- * byte per done buffer, so poll/select/epoll work on it natively. */
+/* One open() of an emulated path. fd is one end of a connected AF_UNIX
+ * stream socket pair whose other end (pipe_wr) writes one byte per done
+ * buffer, so poll/select/epoll work on it natively. A socket pair rather than
+ * a pipe because its end can also report what an unplugged V4L2 node
+ * reports: closing pipe_wr while it holds unread data (the sentinel byte
+ * sent from fd at open) gives fd POLLERR | POLLHUP. */
 struct emu_open {
     struct emu_device *dev;
+    struct emu_open *next; /* in dev->opens (device mutex) */
+    uint64_t plug_gen;     /* dev->plug_gen at open(): older means unplugged */
     int fd;      /* handed to the application */
-    int pipe_wr; /* producer side */
+    int pipe_wr; /* producer side; -1 once an unplug closed it */
     int closed;  /* close() called (device mutex) */
     int stale;   /* inherited across fork(): every call fails with ENODEV */
     int refs;    /* table reference + calls in flight (atomic builtins) */
@@ -120,6 +134,13 @@ void *emu_queue_mmap(struct emu_open *o, void *addr, size_t len, int prot, int f
                      int *err);
 /* In a fork child: forget buffers, ownership and the producer (mutex held). */
 void emu_queue_forget(struct emu_device *d);
+
+/* The device is gone (unplug_after): stops the stream, frees the buffers
+ * (mappings stay valid, orphaned), makes every open dead (ENODEV, POLLHUP)
+ * and opens fail with ENOENT until the replug time. Mutex held. */
+void emu_queue_unplug(struct emu_device *d);
+/* 1 if o belongs to an unplugged generation of its device (mutex held). */
+int emu_open_dead(const struct emu_open *o);
 
 /* ---- producer.c ---- */
 /* Starts the device's frame thread if it is not running (mutex held). */

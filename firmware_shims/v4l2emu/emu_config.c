@@ -263,14 +263,127 @@ static int key_hue(struct emu_dev_cfg *d, const char *v, char *err, size_t errle
 
 static int key_source(struct emu_dev_cfg *d, const char *v, char *err, size_t errlen)
 {
-    /* Only the built-in test pattern exists today; frame_source.h is the
-     * interface that image-file and rendered-scene sources will implement. */
-    if (strcmp(v, "pattern") != 0) {
-        snprintf(err, errlen, "unknown frame source \"%s\" (known: pattern)", v);
+    /* The parser does no I/O, so an image file is only checked for being
+     * named here; it is read when the stream starts (frame_source.h). */
+    if (strcmp(v, "pattern") == 0) {
+        snprintf(d->source, sizeof d->source, "%s", v);
+        return 0;
+    }
+    if (strncmp(v, "image:", 6) == 0) {
+        if (v[6] != '/') {
+            snprintf(err, errlen, "expected image:/absolute/path.{ppm,jpg}, got \"%s\"", v);
+            return -1;
+        }
+        if (strlen(v) >= sizeof d->source) {
+            snprintf(err, errlen, "image path longer than %d characters", EMU_SOURCE_MAX - 7);
+            return -1;
+        }
+        snprintf(d->source, sizeof d->source, "%s", v);
+        return 0;
+    }
+    snprintf(err, errlen, "unknown frame source \"%s\" (known: pattern, image:PATH)", v);
+    return -1;
+}
+
+static int key_caps(struct emu_dev_cfg *d, const char *v, char *err, size_t errlen)
+{
+    static const char *const names[] = {"capture", "output", "m2m", "meta"};
+    for (int i = 0; i < 4; i++) {
+        if (strcmp(v, names[i]) == 0) {
+            d->kind = (enum emu_kind)i;
+            return 0;
+        }
+    }
+    snprintf(err, errlen, "expected capture, output, m2m or meta, got \"%s\"", v);
+    return -1;
+}
+
+/* A probability in [0, 1] with up to 6 decimals, as parts per million. */
+static int key_drop(struct emu_dev_cfg *d, const char *v, char *err, size_t errlen)
+{
+    uint64_t ppm = 0;
+    int frac = -1;
+    const char *p = v;
+    for (; *p; p++) {
+        if (*p == '.' && frac < 0) {
+            frac = 0;
+            continue;
+        }
+        if (*p < '0' || *p > '9' || (frac >= 0 && ++frac > 6) || ppm > 10000000)
+            break;
+        ppm = ppm * 10 + (uint64_t)(*p - '0');
+    }
+    for (int f = frac < 0 ? 0 : frac; f < 6; f++)
+        ppm *= 10;
+    if (*p || p == v || ppm > 1000000) {
+        snprintf(err, errlen, "expected a probability in 0..1, at most 6 decimals, got \"%s\"", v);
         return -1;
     }
-    snprintf(d->source, sizeof d->source, "%s", v);
+    d->drop_ppm = (uint32_t)ppm;
     return 0;
+}
+
+/* Integer keys with their range and meaning, one helper for all of them. */
+static int int_key(const char *v, int64_t lo, int64_t hi, const char *what, int64_t *out, char *err,
+                   size_t errlen)
+{
+    if (parse_int(v, lo, hi, out)) {
+        snprintf(err, errlen, "expected %s in %" PRId64 "..%" PRId64 ", got \"%s\"", what, lo, hi, v);
+        return -1;
+    }
+    return 0;
+}
+
+static int key_drop_every(struct emu_dev_cfg *d, const char *v, char *err, size_t errlen)
+{
+    int64_t x;
+    if (int_key(v, 2, 1000000, "frames", &x, err, errlen))
+        return -1;
+    d->drop_every = (uint32_t)x;
+    return 0;
+}
+
+static int key_late_us(struct emu_dev_cfg *d, const char *v, char *err, size_t errlen)
+{
+    return int_key(v, 0, 10000000, "microseconds", &d->late_us, err, errlen);
+}
+
+static int key_jitter_us(struct emu_dev_cfg *d, const char *v, char *err, size_t errlen)
+{
+    return int_key(v, 0, 1000000, "microseconds", &d->jitter_us, err, errlen);
+}
+
+static int key_seed(struct emu_dev_cfg *d, const char *v, char *err, size_t errlen)
+{
+    int64_t x;
+    if (int_key(v, 0, 1000000000000LL, "a seed", &x, err, errlen))
+        return -1;
+    d->seed = (uint64_t)x;
+    return 0;
+}
+
+static int key_error_every(struct emu_dev_cfg *d, const char *v, char *err, size_t errlen)
+{
+    int64_t x;
+    if (int_key(v, 1, 1000000, "buffers", &x, err, errlen))
+        return -1;
+    d->error_every = (uint32_t)x;
+    return 0;
+}
+
+static int key_unplug_after(struct emu_dev_cfg *d, const char *v, char *err, size_t errlen)
+{
+    return int_key(v, 0, 1000000000, "frames", &d->unplug_after, err, errlen);
+}
+
+static int key_replug_after_ms(struct emu_dev_cfg *d, const char *v, char *err, size_t errlen)
+{
+    return int_key(v, 0, 3600000, "milliseconds", &d->replug_after_ms, err, errlen);
+}
+
+static int key_slow_dqbuf_us(struct emu_dev_cfg *d, const char *v, char *err, size_t errlen)
+{
+    return int_key(v, 0, 10000000, "microseconds", &d->slow_dqbuf_us, err, errlen);
 }
 
 static const struct {
@@ -279,8 +392,23 @@ static const struct {
 } keys[] = {
     {"width", key_width}, {"height", key_height},     {"fps", key_fps}, {"formats", key_formats},
     {"name", key_name},   {"phase_us", key_phase_us}, {"hue", key_hue}, {"source", key_source},
+    {"caps", key_caps},
+    /* fault injection */
+    {"drop", key_drop}, {"drop_every", key_drop_every}, {"late_us", key_late_us},
+    {"jitter_us", key_jitter_us}, {"seed", key_seed}, {"error_every", key_error_every},
+    {"unplug_after", key_unplug_after}, {"replug_after_ms", key_replug_after_ms},
+    {"slow_dqbuf_us", key_slow_dqbuf_us},
 };
 #define NKEYS (sizeof keys / sizeof keys[0])
+_Static_assert(NKEYS <= 32, "the parser keeps one bit per key in an unsigned");
+
+static size_t key_index(const char *key)
+{
+    size_t k = 0;
+    while (k < NKEYS && strcmp(keys[k].key, key) != 0)
+        k++;
+    return k;
+}
 
 /* ---- derived lists ------------------------------------------------------ */
 
@@ -348,6 +476,8 @@ int emu_config_parse_spec(const char *spec, size_t len, int index, struct emu_de
     out->hue = (index * 120) % 360;
     snprintf(out->name, sizeof out->name, "TARS emulated camera %d", index);
     snprintf(out->source, sizeof out->source, "pattern");
+    out->unplug_after = -1;
+    out->replug_after_ms = -1;
     key_formats(out, DEFAULT_FORMATS, err, errlen);
     err[0] = '\0';
 
@@ -404,6 +534,10 @@ int emu_config_parse_spec(const char *spec, size_t len, int index, struct emu_de
             return -EINVAL;
         }
         p = ie + 1;
+    }
+    if ((seen & (1u << key_index("replug_after_ms"))) && out->unplug_after < 0) {
+        snprintf(err, errlen, "key \"replug_after_ms\": needs unplug_after");
+        return -EINVAL;
     }
     finish(out);
     out->ok = 1;

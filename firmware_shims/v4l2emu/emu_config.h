@@ -18,12 +18,21 @@
 #define EMU_MAX_RATES 8
 #define EMU_PATH_MAX 256
 #define EMU_NAME_MAX 32 /* v4l2_capability.card is 32 bytes */
-#define EMU_SOURCE_MAX 64
+#define EMU_SOURCE_MAX 256 /* "image:" + an absolute file path */
 
 /* A frame interval (seconds per frame), as V4L2's struct v4l2_fract. */
 struct emu_interval {
     uint32_t num;
     uint32_t den;
+};
+
+/* What the node is, as QUERYCAP reports it (caps=). Only CAPTURE streams;
+ * the others exist so that users' "not a camera" errors can be tested. */
+enum emu_kind {
+    EMU_KIND_CAPTURE = 0, /* caps=capture (default): a camera */
+    EMU_KIND_OUTPUT,      /* caps=output: a video output device */
+    EMU_KIND_M2M,         /* caps=m2m: a memory-to-memory codec */
+    EMU_KIND_META,        /* caps=meta: a metadata capture node, as UVC's second node */
 };
 
 struct emu_size {
@@ -43,7 +52,19 @@ struct emu_dev_cfg {
     char name[EMU_NAME_MAX];     /* card name */
     int64_t phase_us;            /* offset of the frame grid on CLOCK_MONOTONIC */
     int hue;                     /* 0..359: background hue of the test pattern */
-    char source[EMU_SOURCE_MAX]; /* frame source: "pattern" */
+    char source[EMU_SOURCE_MAX]; /* frame source: "pattern" or "image:PATH" */
+    enum emu_kind kind;          /* what QUERYCAP says the node is (caps=) */
+
+    /* Fault injection (docs/v4l2emu.md, "Faults"); 0 = off unless noted. */
+    uint32_t drop_ppm;        /* drop=P: probability per frame, in parts per million */
+    uint32_t drop_every;      /* drop_every=N: frames N-1, 2N-1, ... of a stream are dropped */
+    int64_t late_us;          /* late_us=U: each frame is done U us after its timestamp */
+    int64_t jitter_us;        /* jitter_us=J: timestamp and delivery moved by uniform [-J, J] */
+    uint64_t seed;            /* seed=S: the random draws of drop and jitter */
+    uint32_t error_every;     /* error_every=N: every Nth buffer comes back V4L2_BUF_FLAG_ERROR */
+    int64_t unplug_after;     /* unplug_after=N: the device disappears instead of frame N; -1 never */
+    int64_t replug_after_ms;  /* replug_after_ms=M: opens work again M ms after the unplug; -1 never */
+    int64_t slow_dqbuf_us;    /* slow_dqbuf_us=U: a DQBUF that returns a buffer takes U us more */
 
     /* What ENUM_FRAMESIZES / ENUM_FRAMEINTERVALS list (filled by the parser:
      * the standard set plus the configured one, sorted). */

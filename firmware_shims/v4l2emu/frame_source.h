@@ -31,6 +31,7 @@ struct emu_source_ops {
 };
 
 extern const struct emu_source_ops emu_source_pattern;
+extern const struct emu_source_ops emu_source_image; /* image_source.c: "image:PATH" */
 
 /* The source for a `source=` value, or NULL. */
 const struct emu_source_ops *emu_source_lookup(const char *spec);

@@ -1,10 +1,10 @@
 /* libc entry points of libtars_v4l2emu.so (loaded with LD_PRELOAD).
  *
  * open()/openat() (and their 64-bit and _FORTIFY_SOURCE variants) of a
- * configured path return the read end of a pipe that stands for the device;
+ * configured path return one end of a socket pair that stands for the device;
  * close(), ioctl() and mmap() on such an fd go to the emulator, on any other
  * fd straight to the next definition (libc), found with dlsym(RTLD_NEXT).
- * Nothing else is intercepted: poll/select/epoll see the pipe, which holds
+ * Nothing else is intercepted: poll/select/epoll see the socket, which holds
  * one byte per done buffer, and munmap works on the memfd mappings as is.
  *
  * Early process start: nothing runs at load time. The configuration is read
@@ -26,6 +26,7 @@
 #include <string.h>
 #include <sys/ioctl.h>
 #include <sys/mman.h>
+#include <sys/socket.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -57,13 +58,15 @@ static struct {
 /* fd -> open emulated device (or NULL). Read without the lock on the fast path. */
 static struct emu_open *fdtab[EMU_MAX_FD];
 
-/* An emulated open also remembers its pipe's identity, so an fd number that
+/* An emulated open also remembers its sockets' identities, so an fd number that
  * the application reused behind our back (dup2() onto it, close_range())
  * is recognised as no longer ours. */
 struct emu_open_id {
     struct emu_open o;
     dev_t st_dev;
     ino_t st_ino;
+    dev_t wr_dev; /* the same for our end, pipe_wr */
+    ino_t wr_ino;
 };
 
 /* ---- the real functions ---------------------------------------------------- */
@@ -206,6 +209,12 @@ static int same_file(int fd, const struct emu_open_id *id)
     return fstat(fd, &st) == 0 && st.st_ino == id->st_ino && st.st_dev == id->st_dev;
 }
 
+static int same_writer(int fd, const struct emu_open_id *id)
+{
+    struct stat st;
+    return fd >= 0 && fstat(fd, &st) == 0 && st.st_ino == id->wr_ino && st.st_dev == id->wr_dev;
+}
+
 static void unref(struct emu_open *o)
 {
     if (__atomic_sub_fetch(&o->refs, 1, __ATOMIC_ACQ_REL) == 0)
@@ -228,14 +237,16 @@ static struct emu_open *detach(int fd)
     return o;
 }
 
-/* Ends an open: stops what it owns, closes the pipe. Returns close()'s result
+/* Ends an open: stops what it owns, closes our end of the socket pair. Returns close()'s result
  * for the application's fd, or 0 when close_app_fd is 0. */
 static int release(struct emu_open *o, int close_app_fd)
 {
     const struct emu_open_id *id = (const struct emu_open_id *)o;
     int rc = 0;
     emu_queue_release(o);
-    if (same_file(o->pipe_wr, id))
+    /* -1 when an unplug closed it already; another file when the application
+     * closed our fd behind our back (close_range) and the number was reused */
+    if (same_writer(o->pipe_wr, id))
         REAL(close)(o->pipe_wr);
     if (close_app_fd)
         rc = REAL(close)(o->fd);
@@ -265,6 +276,18 @@ static struct emu_open *lookup(int fd)
     return o;
 }
 
+/* Unplugged (unplug_after): ENOENT, as the node is gone from /dev, until
+ * the replug time; then the device is back, fresh. Mutex held. */
+static int plugged_in(struct emu_device *d)
+{
+    if (!d->unplugged)
+        return 1;
+    if (emu_now_ns() < d->replug_ns)
+        return 0;
+    d->unplugged = 0;
+    return 1;
+}
+
 static int open_device(struct emu_device *d, int flags)
 {
     int p[2];
@@ -273,7 +296,8 @@ static int open_device(struct emu_device *d, int flags)
     struct emu_open_id *id = calloc(1, sizeof *id);
     if (!id)
         return -ENOMEM;
-    if (pipe2(p, O_CLOEXEC) < 0) {
+    /* p[0] is the application's fd, p[1] ours (see struct emu_open) */
+    if (socketpair(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0, p) < 0) {
         int e = errno;
         free(id);
         return -e;
@@ -283,8 +307,9 @@ static int open_device(struct emu_device *d, int flags)
     if (!(flags & O_CLOEXEC))
         fcntl(p[0], F_SETFD, 0);
     fcntl(p[1], F_SETFL, O_NONBLOCK);
-    struct stat st;
-    if (p[0] >= EMU_MAX_FD || fstat(p[0], &st) != 0) {
+    struct stat st, wst;
+    if (p[0] >= EMU_MAX_FD || fstat(p[0], &st) != 0 || fstat(p[1], &wst) != 0 ||
+        send(p[0], "", 1, MSG_DONTWAIT | MSG_NOSIGNAL) != 1) {
         REAL(close)(p[0]);
         REAL(close)(p[1]);
         free(id);
@@ -292,10 +317,24 @@ static int open_device(struct emu_device *d, int flags)
     }
     id->st_dev = st.st_dev;
     id->st_ino = st.st_ino;
+    id->wr_dev = wst.st_dev;
+    id->wr_ino = wst.st_ino;
     id->o.dev = d;
     id->o.fd = p[0];
     id->o.pipe_wr = p[1];
     id->o.refs = 1;
+    pthread_mutex_lock(&d->mu);
+    if (!plugged_in(d)) {
+        pthread_mutex_unlock(&d->mu);
+        REAL(close)(p[0]);
+        REAL(close)(p[1]);
+        free(id);
+        return -ENOENT;
+    }
+    id->o.plug_gen = d->plug_gen;
+    id->o.next = d->opens;
+    d->opens = &id->o;
+    pthread_mutex_unlock(&d->mu);
     pthread_mutex_lock(&g.mu);
     struct emu_open *old = fdtab[p[0]]; /* closed behind our back */
     __atomic_store_n(&fdtab[p[0]], &id->o, __ATOMIC_RELEASE);

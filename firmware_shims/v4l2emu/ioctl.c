@@ -110,8 +110,24 @@ static int querycap(struct emu_device *d, struct v4l2_capability *cap)
     snprintf((char *)cap->card, sizeof cap->card, "%s", d->cfg->name);
     snprintf((char *)cap->bus_info, sizeof cap->bus_info, "platform:tars-emu-%d", d->cfg->index);
     cap->version = LINUX_VERSION_CODE;
-    cap->device_caps = V4L2_CAP_VIDEO_CAPTURE | V4L2_CAP_STREAMING;
-    cap->capabilities = cap->device_caps | V4L2_CAP_DEVICE_CAPS;
+    switch (d->cfg->kind) {
+    case EMU_KIND_OUTPUT:
+        cap->device_caps = V4L2_CAP_VIDEO_OUTPUT | V4L2_CAP_STREAMING;
+        break;
+    case EMU_KIND_M2M:
+        cap->device_caps = V4L2_CAP_VIDEO_M2M | V4L2_CAP_STREAMING;
+        break;
+    case EMU_KIND_META: /* UVC's second node: metadata, no video */
+        cap->device_caps = V4L2_CAP_META_CAPTURE | V4L2_CAP_STREAMING;
+        break;
+    default:
+        cap->device_caps = V4L2_CAP_VIDEO_CAPTURE | V4L2_CAP_STREAMING;
+        break;
+    }
+    /* capabilities is the whole physical device: a UVC camera's metadata
+     * node belongs to a device that also captures video. */
+    cap->capabilities = cap->device_caps | V4L2_CAP_DEVICE_CAPS |
+                        (d->cfg->kind == EMU_KIND_META ? V4L2_CAP_VIDEO_CAPTURE : 0);
     return 0;
 }
 
@@ -277,10 +293,14 @@ int emu_ioctl(struct emu_open *o, unsigned long request, void *arg)
     if (!arg) /* every ioctl we implement takes a pointer */
         return known_request(request) ? -EFAULT : -ENOTTY;
     pthread_mutex_lock(&d->mu);
-    if (o->stale)
-        rc = -ENODEV;
+    if (o->stale || emu_open_dead(o))
+        rc = -ENODEV; /* a fork child's copy, or the device was unplugged */
     else if (o->closed)
         rc = -EBADF;
+    else if (d->cfg->kind != EMU_KIND_CAPTURE && request != VIDIOC_QUERYCAP)
+        /* Not a camera: the capture buffer type every other call names is
+         * not supported (the calls the server makes all name it). */
+        rc = known_request(request) ? -EINVAL : -ENOTTY;
     else
         switch (request) {
         case VIDIOC_QUERYCAP:

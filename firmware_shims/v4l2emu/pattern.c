@@ -149,7 +149,7 @@ const struct emu_source_ops emu_source_pattern = {
     .stop = pattern_stop,
 };
 
-static const struct emu_source_ops *const sources[] = {&emu_source_pattern};
+static const struct emu_source_ops *const sources[] = {&emu_source_pattern, &emu_source_image};
 
 const struct emu_source_ops *emu_source_lookup(const char *spec)
 {

@@ -20,6 +20,7 @@
 #include <sys/mman.h>
 #include <sys/socket.h>
 #include <sys/un.h>
+#include <time.h>
 #include <unistd.h>
 #include <linux/videodev2.h>
 
@@ -225,6 +226,25 @@ static int nonblocking(const struct emu_open *o)
     return fl >= 0 && (fl & O_NONBLOCK);
 }
 
+/* slow_dqbuf_us: the call takes that much longer, as a driver syncing caches
+ * of a large buffer does. The mutex is released meanwhile so the producer
+ * keeps its schedule; the buffer is already the application's. */
+static void slow_dqbuf(struct emu_device *d, int64_t us)
+{
+    struct timespec dl;
+    clock_gettime(CLOCK_MONOTONIC, &dl);
+    dl.tv_sec += (time_t)(us / 1000000);
+    dl.tv_nsec += (long)(us % 1000000) * 1000;
+    if (dl.tv_nsec >= 1000000000L) {
+        dl.tv_sec++;
+        dl.tv_nsec -= 1000000000L;
+    }
+    pthread_mutex_unlock(&d->mu);
+    while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &dl, NULL) == EINTR)
+        ;
+    pthread_mutex_lock(&d->mu);
+}
+
 int emu_dqbuf(struct emu_open *o, void *arg)
 {
     struct v4l2_buffer *vb = arg;
@@ -232,8 +252,8 @@ int emu_dqbuf(struct emu_open *o, void *arg)
     if (vb->type != CAPTURE || vb->memory != V4L2_MEMORY_MMAP)
         return -EINVAL;
     for (;;) {
-        if (o->stale)
-            return -ENODEV;
+        if (o->stale || emu_open_dead(o))
+            return -ENODEV; /* uvcvideo after a disconnect */
         if (o->closed)
             return -EBADF;
         if (d->owner && d->owner != o)
@@ -251,6 +271,8 @@ int emu_dqbuf(struct emu_open *o, void *arg)
             d->ndone--;
             take_ready_byte(o);
             fill_buffer(d, (uint32_t)(pick - d->bufs), vb);
+            if (d->cfg->slow_dqbuf_us > 0)
+                slow_dqbuf(d, d->cfg->slow_dqbuf_us);
             return 0;
         }
         if (nonblocking(o))
@@ -279,6 +301,7 @@ int emu_streamon(struct emu_open *o, void *arg)
         return rc;
     d->streaming = 1;
     d->gen++;
+    d->buffers_done = 0;
     pthread_cond_broadcast(&d->prod_cv);
     return 0;
 }
@@ -301,6 +324,12 @@ void emu_queue_release(struct emu_open *o)
     struct emu_device *d = o->dev;
     pthread_mutex_lock(&d->mu);
     o->closed = 1;
+    for (struct emu_open **pp = &d->opens; *pp; pp = &(*pp)->next) {
+        if (*pp == o) {
+            *pp = o->next;
+            break;
+        }
+    }
     if (d->owner == o && !o->stale) {
         stop_streaming(d);
         free_buffers(d);
@@ -317,7 +346,7 @@ void *emu_queue_mmap(struct emu_open *o, void *addr, size_t len, int prot, int f
     struct emu_device *d = o->dev;
     void *p = MAP_FAILED;
     pthread_mutex_lock(&d->mu);
-    if (o->stale) {
+    if (o->stale || emu_open_dead(o)) {
         *err = ENODEV;
         goto out;
     }
@@ -343,6 +372,41 @@ void *emu_queue_mmap(struct emu_open *o, void *addr, size_t len, int prot, int f
 out:
     pthread_mutex_unlock(&d->mu);
     return p;
+}
+
+/* ---- unplug ------------------------------------------------------------- */
+
+int emu_open_dead(const struct emu_open *o)
+{
+    return o->plug_gen != o->dev->plug_gen;
+}
+
+void emu_queue_unplug(struct emu_device *d)
+{
+    struct timespec now;
+    stop_streaming(d);
+    /* The application's mappings are of the memfds and stay valid
+     * (orphaned), as vb2's do after a disconnect until munmap. */
+    free_buffers(d);
+    d->owner = NULL;
+    owner_lock_release(d); /* a replugged device is free for anyone */
+    d->unplugged = 1;
+    d->unplug_done = 1;
+    d->plug_gen++;
+    clock_gettime(CLOCK_MONOTONIC, &now);
+    d->replug_ns = d->cfg->replug_after_ms < 0
+                       ? INT64_MAX
+                       : (int64_t)now.tv_sec * 1000000000 + now.tv_nsec +
+                             d->cfg->replug_after_ms * 1000000;
+    /* Closing our end while it holds the unread sentinel byte makes the
+     * application's end report POLLERR | POLLHUP, as v4l2_poll does for an
+     * unregistered node. */
+    for (struct emu_open *o = d->opens; o; o = o->next) {
+        if (o->pipe_wr >= 0)
+            emu_real_close(o->pipe_wr);
+        o->pipe_wr = -1;
+    }
+    pthread_cond_broadcast(&d->cv); /* a blocked DQBUF returns ENODEV */
 }
 
 void emu_queue_forget(struct emu_device *d)

@@ -309,6 +309,11 @@ static int negotiate_format(camera_t *cam, char *err, size_t errlen)
     f.fmt.pix.pixelformat = want;
     f.fmt.pix.field = V4L2_FIELD_NONE; /* progressive: stereo matching wants whole frames */
     int r = xioctl(cam->fd, VIDIOC_S_FMT, &f);
+    if (r == -EBUSY) {
+        /* uvcvideo: another handle holds the streaming privilege */
+        cam_err(cam, err, errlen, "S_FMT", "busy: another process is streaming from it");
+        return r;
+    }
     if (r) {
         cam_err(cam, err, errlen, "S_FMT", "%s %ux%u: %s", camera_fourcc_str(want, fc), ask_w, ask_h,
                 strerror(-r));
@@ -404,6 +409,11 @@ static int map_buffers(camera_t *cam, char *err, size_t errlen)
     int r = xioctl(cam->fd, VIDIOC_REQBUFS, &rb);
     if (r == -EINVAL) {
         cam_err(cam, err, errlen, "REQBUFS", "the driver does not support mmap streaming");
+        return r;
+    }
+    if (r == -EBUSY) {
+        /* vb2: the queue belongs to another file handle */
+        cam_err(cam, err, errlen, "REQBUFS", "busy: another process is streaming from it");
         return r;
     }
     if (r) {
@@ -546,7 +556,12 @@ void camera_destroy(camera_t *cam)
 int camera_reopen(camera_t *cam, char *err, size_t errlen)
 {
     close_device(cam);
-    return open_device(cam, err, errlen);
+    int r = open_device(cam, err, errlen);
+    /* Still unplugged (the node is missing, or the driver is still tearing
+     * down): stay GONE, so the status says "unplugged", not "closed". */
+    if (r == -ENOENT || r == -ENODEV)
+        cam->state = CAMERA_GONE;
+    return r;
 }
 
 int camera_start(camera_t *cam)

@@ -96,7 +96,8 @@ int camera_stop(camera_t *cam);   /* STREAMOFF and requeue all: → READY */
 
 /* Closes the device and opens it again with the same configuration, ending in
  * READY. For unplug recovery (state GONE); the caller paces retries. On
- * failure the camera is CLOSED and err says why. */
+ * failure err says why and the camera is GONE when the device is still
+ * absent (-ENOENT, -ENODEV), CLOSED otherwise (e.g. -EBUSY). */
 int camera_reopen(camera_t *cam, char *err, size_t errlen);
 
 /* Non-blocking. 0 and a frame; -EAGAIN if none is ready; -ENODEV if the

@@ -20,6 +20,27 @@
 #define NSLOTS 3
 #define POLL_TICK_MS 100 /* watchdog granularity when no frame arrives */
 
+/* Unplug recovery: the first reopen 100 ms after the ENODEV (uvcvideo
+ * needs a moment to tear down and udev to create the node again), then
+ * doubling to a 2 s cap, so a camera that stays away costs one failed
+ * open() every 2 s and one that returns is streaming again within 2 s. */
+#define REOPEN_FIRST_US 100000
+#define REOPEN_MAX_US 2000000
+#define WATCHDOG_MIN_US 1000000
+#define RETRY_PAUSE_US 10000           /* after a transient DQBUF error (EIO) */
+#define SUSPENDED_FOREVER INT64_MAX    /* after a permanent one other than ENODEV */ /* default: 1 s or 3 frame periods, the larger */
+
+/* What the capture thread knows about one camera beyond camera_t. */
+struct eye_ctl {
+    int64_t resume_us;  /* 0: in the poll set; else when to retry (or SUSPENDED_FOREVER) */
+    int64_t backoff_us; /* delay before the next reopen attempt */
+    bool gone;          /* unplugged: resume_us is the next reopen attempt */
+    bool stalled;       /* the watchdog fault below is set */
+    int fault_err;      /* -errno of the camera's current fault, 0 = none */
+    char fault[200];    /* its one-line text, naming the camera */
+    int64_t reopens;    /* successful reopen + restart after an unplug */
+};
+
 struct slot {
     stereo_pair_t pair;
     uint8_t *buf[2];  /* image storage per eye, cap[eye] bytes */
@@ -33,6 +54,10 @@ struct stereo_capture {
     struct slot slots[NSLOTS];
 
     /* Capture-thread private: no lock. */
+    struct eye_ctl eye[2];
+    int64_t watchdog_us;
+    int thread_err;          /* last error not about one camera (poll) */
+    char thread_msg[200];
     pairer_t pairer;
     int fill;          /* slot being written */
     int64_t next_pair_id;
@@ -58,7 +83,7 @@ struct stereo_capture {
 void stereo_config_default(stereo_config_t *cfg)
 {
     cfg->tolerance_us = 0;
-    cfg->watchdog_ms = 1000;
+    cfg->watchdog_ms = 0; /* 1 s or 3 frame periods, whichever is larger */
 }
 
 static void timing_add(stereo_timing_t *t, int64_t us)
@@ -70,16 +95,42 @@ static void timing_add(stereo_timing_t *t, int64_t us)
     t->mean_us += ((double)us - t->mean_us) / (double)t->count;
 }
 
-/* Records an error of the thread for stereo_capture_stats (thread-private
- * copy; published with the next stats update). */
-static void note_error(stereo_capture_t *sc, int err, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
-static void note_error(stereo_capture_t *sc, int err, const char *fmt, ...)
+/* Sets (or with fmt NULL clears) the current fault of one camera. */
+static void set_fault(stereo_capture_t *sc, int eye, int err, const char *fmt, ...)
+    __attribute__((format(printf, 4, 5)));
+static void set_fault(stereo_capture_t *sc, int eye, int err, const char *fmt, ...)
 {
-    sc->local.error = err;
+    struct eye_ctl *c = &sc->eye[eye];
+    c->fault_err = fmt ? err : 0;
+    c->fault[0] = '\0';
+    if (!fmt)
+        return;
     va_list ap;
     va_start(ap, fmt);
-    vsnprintf(sc->local.error_msg, sizeof sc->local.error_msg, fmt, ap);
+    vsnprintf(c->fault, sizeof c->fault, fmt, ap);
     va_end(ap);
+}
+
+/* error/error_msg of the stats: the cameras' current faults (both, joined
+ * by "; "), else the thread's own last error. A fault that is over (camera
+ * back, frames flowing again) disappears from the status with it. */
+static void compose_error(stereo_capture_t *sc)
+{
+    stereo_stats_t *st = &sc->local;
+    st->error = 0;
+    st->error_msg[0] = '\0';
+    for (int e = 0; e < 2; e++) {
+        if (!sc->eye[e].fault_err)
+            continue;
+        size_t n = strlen(st->error_msg);
+        snprintf(st->error_msg + n, sizeof st->error_msg - n, "%s%s", n ? "; " : "", sc->eye[e].fault);
+        if (!st->error)
+            st->error = sc->eye[e].fault_err;
+    }
+    if (!st->error && sc->thread_err) {
+        st->error = sc->thread_err;
+        snprintf(st->error_msg, sizeof st->error_msg, "%s", sc->thread_msg);
+    }
 }
 
 /* Copies the thread's counters into the shared snapshot; mu held. */
@@ -90,6 +141,10 @@ static void snapshot_locked(stereo_capture_t *sc)
     sc->local.pairs = sc->pairer.pairs;
     sc->local.unpaired[0] = sc->pairer.unpaired[0];
     sc->local.unpaired[1] = sc->pairer.unpaired[1];
+    sc->local.reopens[0] = sc->eye[0].reopens;
+    sc->local.reopens[1] = sc->eye[1].reopens;
+    sc->local.watchdog_us = sc->watchdog_us;
+    compose_error(sc);
     sc->shared = sc->local;
 }
 
@@ -152,6 +207,17 @@ static int64_t copy_into_fill(stereo_capture_t *sc, int eye, const camera_frame_
  * this returns whatever the verdict. */
 static void process_frame(stereo_capture_t *sc, int eye, const camera_frame_t *f)
 {
+    const struct eye_ctl *other = &sc->eye[!eye];
+    if (other->gone || other->resume_us == SUSPENDED_FOREVER) {
+        /* The partner is unplugged or dead: no frame can pair, so skip the
+         * copy and count the frame unpaired; this camera keeps streaming. */
+        sc->pairer.unpaired[eye]++;
+        int r = camera_requeue(sc->cam[eye], f);
+        if (r)
+            set_fault(sc, eye, r, "%s camera %s: QBUF: %s", camera_name(sc->cam[eye]),
+                      camera_spec(sc->cam[eye]), strerror(-r));
+        return;
+    }
     int64_t skew = 0;
     pair_verdict_t v = pairer_offer(&sc->pairer, eye, f->capture_us, &skew);
     int64_t copied_us = 0;
@@ -159,8 +225,8 @@ static void process_frame(stereo_capture_t *sc, int eye, const camera_frame_t *f
         copied_us = copy_into_fill(sc, eye, f);
     int r = camera_requeue(sc->cam[eye], f);
     if (r)
-        note_error(sc, r, "%s camera %s: QBUF: %s", camera_name(sc->cam[eye]), camera_spec(sc->cam[eye]),
-                   strerror(-r));
+        set_fault(sc, eye, r, "%s camera %s: QBUF: %s", camera_name(sc->cam[eye]), camera_spec(sc->cam[eye]),
+                  strerror(-r));
     if (v != PAIR_MATCH)
         return;
 
@@ -182,16 +248,82 @@ static void process_frame(stereo_capture_t *sc, int eye, const camera_frame_t *f
 
 /* After a DQBUF error the camera's fd usually stays readable (POLLERR), so
  * retrying at once would spin. A transient error (EIO: signal loss, USB
- * hiccup) takes the camera out of the poll set for a short pause; a
- * permanent one (ENODEV: unplugged; EINVAL/EBADF: not streaming any more)
- * for good. Reopening a GONE camera with backoff plugs in here: it is the
- * same "resume at" time, with camera_reopen + camera_start when it comes. */
-#define RETRY_PAUSE_US 10000
-#define SUSPENDED_FOREVER INT64_MAX
-
+ * hiccup) takes the camera out of the poll set for a short pause; ENODEV
+ * (unplugged) until a reopen with backoff succeeds; any other permanent one
+ * (EINVAL/EBADF: not streaming any more) for good. */
 static bool permanent_error(int r)
 {
-    return r == -ENODEV || r == -EINVAL || r == -EBADF || r == -ENOTTY || r == -ENXIO;
+    return r == -EINVAL || r == -EBADF || r == -ENOTTY || r == -ENXIO;
+}
+
+static void camera_failed(stereo_capture_t *sc, int e, int r, struct pollfd *pfd, int64_t now)
+{
+    struct eye_ctl *c = &sc->eye[e];
+    camera_t *cam = sc->cam[e];
+    pfd->fd = -1; /* poll ignores negative fds */
+    c->stalled = false;
+    if (r == -ENODEV || camera_state(cam) == CAMERA_GONE) {
+        set_fault(sc, e, -ENODEV, "%s camera %s: unplugged (ENODEV); reopening", camera_name(cam),
+                  camera_spec(cam));
+        c->gone = true;
+        c->backoff_us = REOPEN_FIRST_US;
+        c->resume_us = now + c->backoff_us;
+        pairer_flush(&sc->pairer); /* its pending frame will never pair */
+        return;
+    }
+    set_fault(sc, e, r, "%s camera %s: DQBUF: %s", camera_name(cam), camera_spec(cam), strerror(-r));
+    c->resume_us = permanent_error(r) ? SUSPENDED_FOREVER : now + RETRY_PAUSE_US;
+    if (permanent_error(r))
+        pairer_flush(&sc->pairer);
+}
+
+/* One reopen attempt of an unplugged camera: camera_reopen + camera_start.
+ * On failure the next attempt waits twice as long (capped). */
+static void try_reopen(stereo_capture_t *sc, int e, struct pollfd *pfd, int64_t now)
+{
+    struct eye_ctl *c = &sc->eye[e];
+    camera_t *cam = sc->cam[e];
+    char err[200];
+    int r = camera_reopen(cam, err, sizeof err);
+    if (r == 0) {
+        r = camera_start(cam);
+        if (r)
+            snprintf(err, sizeof err, "%s camera %s: STREAMON: %s", camera_name(cam), camera_spec(cam),
+                     strerror(-r));
+    }
+    if (r == 0) {
+        c->gone = false;
+        c->resume_us = 0;
+        c->reopens++;
+        pfd->fd = camera_fd(cam);
+        set_fault(sc, e, 0, NULL);
+        return;
+    }
+    if (r == -ENOENT || r == -ENODEV)
+        set_fault(sc, e, -ENODEV, "%s camera %s: unplugged (ENODEV); reopening", camera_name(cam),
+                  camera_spec(cam));
+    else /* back, but unusable (another process took it, ...): say why, keep trying */
+        set_fault(sc, e, r, "%s; retrying", err);
+    c->backoff_us = c->backoff_us * 2 > REOPEN_MAX_US ? REOPEN_MAX_US : c->backoff_us * 2;
+    c->resume_us = now + c->backoff_us;
+}
+
+/* The dequeue watchdog, and the fault it raises and clears. */
+static void watch(stereo_capture_t *sc, int e, int64_t now)
+{
+    struct eye_ctl *c = &sc->eye[e];
+    camera_state_t st = camera_watchdog(sc->cam[e], now, sc->watchdog_us);
+    if (st == CAMERA_STALLED && !c->stalled && !c->fault_err) {
+        c->stalled = true;
+        set_fault(sc, e, -ETIMEDOUT, "%s camera %s: stalled: no frame for %lld ms",
+                  camera_name(sc->cam[e]), camera_spec(sc->cam[e]),
+                  (long long)(sc->watchdog_us / 1000));
+    } else if (st == CAMERA_STREAMING && c->stalled) {
+        c->stalled = false;
+        set_fault(sc, e, 0, NULL);
+    } else if (st == CAMERA_STREAMING && c->fault_err && !c->gone && c->resume_us == 0) {
+        set_fault(sc, e, 0, NULL); /* a transient DQBUF/QBUF error is over */
+    }
 }
 
 static void *capture_thread(void *arg)
@@ -200,30 +332,34 @@ static void *capture_thread(void *arg)
     pthread_setname_np(pthread_self(), "tars-capture");
     stereo_capture_t *sc = arg;
     struct pollfd pfd[3];
-    int64_t resume_us[2] = {0, 0}; /* 0: in the poll set */
     for (int e = 0; e < 2; e++)
         pfd[e] = (struct pollfd){.fd = camera_fd(sc->cam[e]), .events = POLLIN};
     pfd[2] = (struct pollfd){.fd = sc->stop_fd, .events = POLLIN};
-    int64_t watchdog_us = (int64_t)sc->cfg.watchdog_ms * 1000;
 
     for (;;) {
         int timeout_ms = POLL_TICK_MS;
         int64_t now = camera_now_us();
         for (int e = 0; e < 2; e++) {
-            if (!resume_us[e] || resume_us[e] == SUSPENDED_FOREVER)
+            struct eye_ctl *c = &sc->eye[e];
+            if (!c->resume_us || c->resume_us == SUSPENDED_FOREVER)
                 continue;
-            if (now >= resume_us[e]) {
-                resume_us[e] = 0;
-                pfd[e].fd = camera_fd(sc->cam[e]);
-            } else if ((resume_us[e] - now) / 1000 + 1 < timeout_ms) {
-                timeout_ms = (int)((resume_us[e] - now) / 1000 + 1);
+            if (now >= c->resume_us) {
+                if (c->gone) {
+                    try_reopen(sc, e, &pfd[e], now);
+                } else {
+                    c->resume_us = 0;
+                    pfd[e].fd = camera_fd(sc->cam[e]);
+                }
             }
+            if (c->resume_us && (c->resume_us - now) / 1000 + 1 < timeout_ms)
+                timeout_ms = (int)((c->resume_us - now) / 1000 + 1);
         }
         int n = poll(pfd, 3, timeout_ms);
         if (n < 0) {
             if (errno == EINTR)
                 continue;
-            note_error(sc, -errno, "capture thread: poll: %s", strerror(errno));
+            sc->thread_err = -errno;
+            snprintf(sc->thread_msg, sizeof sc->thread_msg, "capture thread: poll: %s", strerror(errno));
             break;
         }
         if (pfd[2].revents)
@@ -235,16 +371,10 @@ static void *capture_thread(void *arg)
             if (pfd[e].fd < 0 || !pfd[e].revents)
                 continue;
             int r = camera_dequeue(sc->cam[e], &f[e]);
-            if (r == 0) {
+            if (r == 0)
                 got[e] = true;
-            } else if (r != -EAGAIN) {
-                note_error(sc, r, "%s camera %s: DQBUF: %s", camera_name(sc->cam[e]),
-                           camera_spec(sc->cam[e]), strerror(-r));
-                pfd[e].fd = -1; /* poll ignores negative fds */
-                resume_us[e] = permanent_error(r) ? SUSPENDED_FOREVER : camera_now_us() + RETRY_PAUSE_US;
-                if (permanent_error(r))
-                    pairer_flush(&sc->pairer);
-            }
+            else if (r != -EAGAIN)
+                camera_failed(sc, e, r, &pfd[e], camera_now_us());
         }
         /* Offer the older frame first: the pairer assumes timestamp order
          * across both cameras when both have a frame at hand. */
@@ -259,7 +389,7 @@ static void *capture_thread(void *arg)
 
         now = camera_now_us();
         for (int e = 0; e < 2; e++)
-            camera_watchdog(sc->cam[e], now, watchdog_us);
+            watch(sc, e, now);
         publish_stats(sc);
     }
 
@@ -307,8 +437,6 @@ stereo_capture_t *stereo_capture_create(camera_t *left, camera_t *right, const s
         sc->cfg = *cfg;
     else
         stereo_config_default(&sc->cfg);
-    if (sc->cfg.watchdog_ms <= 0)
-        sc->cfg.watchdog_ms = 1000;
     sc->stop_fd = -1;
     sc->ready = -1;
     sc->held = -1;
@@ -329,6 +457,11 @@ stereo_capture_t *stereo_capture_create(camera_t *left, camera_t *right, const s
     sc->tolerance_us = sc->cfg.tolerance_us > 0 ? sc->cfg.tolerance_us
                                                 : pairer_default_tolerance_us(fmt[0].fps, fmt[1].fps);
     pairer_init(&sc->pairer, sc->tolerance_us);
+    /* The watchdog must not call a slow camera stalled between two frames. */
+    double slow_fps = fmt[0].fps > 0 && (fmt[1].fps <= 0 || fmt[0].fps < fmt[1].fps) ? fmt[0].fps : fmt[1].fps;
+    int64_t three_periods = slow_fps > 0 ? (int64_t)(3e6 / slow_fps) : 0;
+    sc->watchdog_us = sc->cfg.watchdog_ms > 0 ? (int64_t)sc->cfg.watchdog_ms * 1000
+                      : three_periods > WATCHDOG_MIN_US ? three_periods : WATCHDOG_MIN_US;
     sc->local.tolerance_us = sc->tolerance_us;
 
     pthread_condattr_t ca;
@@ -440,6 +573,7 @@ void stereo_capture_stats(stereo_capture_t *sc, stereo_stats_t *out)
     out->taken = sc->taken;
     out->running = sc->running;
     out->tolerance_us = sc->tolerance_us;
+    out->watchdog_us = sc->watchdog_us;
     pthread_mutex_unlock(&sc->mu);
 }
 

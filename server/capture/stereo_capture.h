@@ -46,7 +46,8 @@ typedef struct stereo_capture stereo_capture_t;
 
 typedef struct stereo_config {
     int64_t tolerance_us; /* max |right - left| capture time of a pair; 0 = half the frame period */
-    int watchdog_ms;      /* a camera without frames this long is STALLED; 0 = 1000 ms */
+    int watchdog_ms;      /* a camera without frames this long is STALLED;
+                             0 = 1 s or 3 frame periods of the slower camera, the larger */
 } stereo_config_t;
 
 void stereo_config_default(stereo_config_t *cfg);
@@ -89,9 +90,15 @@ typedef struct stereo_stats {
     stereo_timing_t copy;           /* copying one image into the pair slot */
     stereo_timing_t dequeue_to_ready; /* later DQBUF of the pair → pair ready */
     stereo_timing_t capture_to_ready; /* earlier capture timestamp → pair ready */
+    int64_t reopens[2];     /* cameras reopened and streaming again after an unplug */
+    int64_t watchdog_us;    /* the dequeue watchdog in force */
     bool running;           /* capture thread alive */
-    int error;              /* last -errno the thread met, 0 = none */
-    char error_msg[256];    /* its one-line description ("left camera ...: DQBUF: ...") */
+    int error;              /* -errno of the current fault, 0 = none (see error_msg) */
+    char error_msg[256];    /* the current faults, one line naming each camera:
+                               "right camera v4l2:/dev/video1: unplugged (ENODEV); reopening",
+                               "left camera ...: stalled: no frame for 1000 ms",
+                               "... DQBUF: ..."; both cameras' joined by "; ". Cleared when
+                               the fault is over; otherwise the thread's own last error */
 } stereo_stats_t;
 
 /* Starts both cameras (which must be READY, i.e. just created) and the
