@@ -129,28 +129,29 @@ int publish_status(lcm_t *lcm, status_state_t *st, int64_t uptime_us, camera_t *
     s.utime = wall_us();
     s.uptime_us = uptime_us;
     s.faults = faults;
-    for (int i = 0; i < 2 && cams && cams[i]; i++) {
-        camera_stats_t cst;
-        camera_get_stats(cams[i], &cst);
-        cs[i].name = (char *)camera_name(cams[i]);
-        cs[i].device = (char *)camera_spec(cams[i]);
-        cs[i].state = (int8_t)camera_state(cams[i]);
-        cs[i].frames = (int64_t)cst.frames;
-        cs[i].error_frames = (int64_t)cst.error_frames;
-        cs[i].sequence_gaps = (int64_t)cst.sequence_gaps;
-        cs[i].fps = dt > 0 ? (float)((cst.frames - st->last_frames[i]) / dt) : 0.0f;
-        st->last_frames[i] = (int64_t)cst.frames;
-        s.num_cameras++;
-    }
-    s.cameras = cs;
+    /* Camera counters come from the capture thread's snapshot: camera_t
+     * itself belongs to that thread (names and specs are immutable). */
+    stereo_stats_t ss;
     if (stereo) {
-        stereo_stats_t ss;
         stereo_capture_stats(stereo, &ss);
-        s.pairs = (int64_t)ss.pairs;
+        const camera_stats_t *cst[2] = {&ss.left, &ss.right};
+        for (int i = 0; i < 2 && cams && cams[i]; i++) {
+            cs[i].name = (char *)camera_name(cams[i]);
+            cs[i].device = (char *)camera_spec(cams[i]);
+            cs[i].state = (int8_t)cst[i]->state;
+            cs[i].frames = cst[i]->frames;
+            cs[i].error_frames = cst[i]->error_frames;
+            cs[i].sequence_gaps = cst[i]->sequence_gaps;
+            cs[i].fps = dt > 0 ? (float)((cst[i]->frames - st->last_frames[i]) / dt) : 0.0f;
+            st->last_frames[i] = cst[i]->frames;
+            s.num_cameras++;
+        }
+        s.pairs = ss.pairs;
         s.unpaired = ss.unpaired[0] + ss.unpaired[1];
         s.skew_us_last = (int32_t)ss.skew_us_last;
         s.skew_us_max = (int32_t)ss.skew_us_max;
     }
+    s.cameras = cs;
     s.published = published;
     s.robot_link = robot ? (int8_t)robot_link_state(robot) : TARS_JOINT_STATE_T_LINK_CONNECTING;
     if (robot && s.robot_link == TARS_JOINT_STATE_T_LINK_FAULT && s.num_faults < 4) {
@@ -160,8 +161,6 @@ int publish_status(lcm_t *lcm, status_state_t *st, int64_t uptime_us, camera_t *
         s.num_faults++;
     }
     if (stereo && s.num_faults < 4) {
-        stereo_stats_t ss;
-        stereo_capture_stats(stereo, &ss);
         if (ss.error) {
             snprintf(fault_text[s.num_faults], sizeof fault_text[0], "%s", ss.error_msg);
             faults[s.num_faults] = fault_text[s.num_faults];
