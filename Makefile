@@ -12,20 +12,21 @@ NINJA_OPT ?=
 DEB_PACKAGES := build-essential cmake ninja-build pkg-config iproute2 util-linux \
 	liblcm-dev liblcm-bin libglib2.0-dev libopencv-dev libeigen3-dev \
 	libosmesa6-dev libusb-1.0-0-dev libv4l-dev check libturbojpeg0-dev \
-	libyaml-cpp-dev libsodium-dev
+	libyaml-cpp-dev libsodium-dev umockdev libumockdev-dev
 
-.PHONY: all deps deps-if-missing test test-asan soak demo bench asan clean compile_commands.json
+.PHONY: all deps test test-asan soak demo bench asan clean compile_commands.json
 
-all: $(BUILD)/build.ninja
+all: deps $(BUILD)/build.ninja
 	ninja -C $(BUILD) $(NINJA_OPT)
 	@ln -sf $(BUILD)/compile_commands.json compile_commands.json
 
-$(BUILD)/build.ninja: | deps-if-missing
+$(BUILD)/build.ninja: | deps
 	cmake -S . -B $(BUILD) -G Ninja $(CMAKE_OPT)
 
 compile_commands.json: all
 
-# Installs only what is missing; quick when everything is there.
+# Installs only what is missing; quick (one dpkg-query) when everything is
+# there, so every build runs it and a newly added package is never missed.
 deps:
 	@missing=$$(dpkg-query -W -f='$${Package} $${Status}\n' $(DEB_PACKAGES) 2>/dev/null \
 		| awk '$$NF!="installed"{print $$1}'; \
@@ -36,9 +37,6 @@ deps:
 		echo "deps: run as root: apt-get update && apt-get install -y $$missing"; exit 1; fi; \
 	echo "deps: installing $$missing"; \
 	apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends $$missing
-
-deps-if-missing:
-	@command -v lcm-gen >/dev/null && pkg-config --exists lcm check osmesa yaml-cpp opencv4 2>/dev/null || $(MAKE) --no-print-directory deps
 
 test: all
 	tests/run_all.sh $(BUILD)
