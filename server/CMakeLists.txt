@@ -4,4 +4,5 @@ add_subdirectory(robot)     # serial link to the robot controller
 add_subdirectory(auth)      # keys, HMAC signing/verification, replay protection
 add_subdirectory(plan)      # whole-plan validation and interpolation
 add_subdirectory(master)    # the master arm over a USB DAQ (libusb) or serial
+add_subdirectory(exec)      # plan execution: executor, commands, lease, heartbeat
 add_subdirectory(app)       # tars-server main: config, threads, LCM
