@@ -118,6 +118,31 @@ static void stream_setpoint(const double q[6], int ms, states_t *out)
     }
 }
 
+/* Streams a ramp from the arm's current pose towards goal for ms, each
+ * joint at `speed` x its velocity limit, like a planner would (the
+ * controller refuses setpoints that jump further than a joint can go:
+ * WIRE_STATUS_JUMP). Steps are capped at 20 ms worth of motion so a stalled
+ * test process never sends a jump. Returns the last setpoint sent in q. */
+static void stream_ramp(const double goal[6], double speed, int ms, states_t *out,
+                        double q[6])
+{
+    static const double vmax[6] = {1.5, 1.5, 1.5, 3.0, 3.0, 3.0};
+    robot_state_t s = latest();
+    memcpy(q, s.q, sizeof(s.q));
+    int64_t end = robot_now_us() + (int64_t)ms * 1000, last = robot_now_us();
+    while (robot_now_us() < end) {
+        int64_t now = robot_now_us();
+        double dt = fmin((double)(now - last) * 1e-6, 0.02);
+        last = now;
+        for (int j = 0; j < 6; j++) {
+            double step = speed * vmax[j] * dt;
+            q[j] += fmax(-step, fmin(step, goal[j] - q[j]));
+        }
+        ck_assert_int_eq(robot_link_send_setpoint(link_, q, 0.5), 0);
+        pump(10, out, 0);
+    }
+}
+
 /* ------------------------------------------------------------ specs */
 
 static void expect_err(const char *spec, const char *want)
@@ -194,7 +219,9 @@ START_TEST(setpoints_converge_within_vel_and_acc_limits)
     q[0] += 0.8;  /* joint 1: vmax 1.5 rad/s, amax 3 rad/s^2 */
     q[1] -= 0.3;
     q[5] -= 1.0;  /* joint 6: vmax 3 rad/s, amax 6 rad/s^2 */
-    stream_setpoint(q, 2500, &got);
+    /* setpoints run ahead at 1.3 x vmax: the servo must cap them */
+    double sent[6];
+    stream_ramp(q, 1.3, 2500, &got, sent);
     ck_assert_int_gt(got.n, 50);
     robot_state_t s = got.s[got.n - 1];
     for (int j = 0; j < 6; j++)
@@ -229,7 +256,8 @@ START_TEST(watchdog_holds_when_setpoints_stop)
     open_link();
     double q[6];
     memcpy(q, QN, sizeof(q));
-    q[0] += 1.2;
+    q[0] += 0.2; /* as far as one setpoint may reach from rest (WIRE_STATUS_JUMP) */
+    latest();    /* link OK: setpoints are refused before */
     ck_assert_int_eq(robot_link_send_setpoint(link_, q, 0.0), 0);
     /* one setpoint, then silence: the arm must halt well short of it */
     ck_assert_msg(pump(3000, NULL, WIRE_FLAG_HOLD), "no HOLD after setpoints stopped");
@@ -238,7 +266,7 @@ START_TEST(watchdog_holds_when_setpoints_stop)
         s = latest();
     while (s.flags & WIRE_FLAG_MOVING);
     ck_assert_uint_eq(s.flags & WIRE_FLAG_HOLD, WIRE_FLAG_HOLD);
-    ck_assert_double_lt(fabs(s.q[0] - QN[0]), 0.6);
+    ck_assert_double_lt(fabs(s.q[0] - QN[0]), 0.1);
     ck_assert_double_gt(fabs(s.q[0] - QN[0]), 1e-4); /* it did start moving */
     /* stays held: nothing creeps on towards the stale target */
     pump(300, NULL, 0);
@@ -257,14 +285,15 @@ START_TEST(stop_latches_until_enable)
     double q[6];
     memcpy(q, QN, sizeof(q));
     q[3] += 1.0;
-    stream_setpoint(q, 200, NULL);
+    double sent[6];
+    stream_ramp(q, 1.0, 200, NULL, sent);
     ck_assert_int_eq(robot_link_send_stop(link_), 0);
     ck_assert(pump(2000, NULL, WIRE_FLAG_HOLD));
     robot_state_t s;
     do
         s = latest();
     while (s.flags & WIRE_FLAG_MOVING);
-    stream_setpoint(q, 300, NULL); /* refused while latched */
+    stream_setpoint(sent, 300, NULL); /* refused while latched */
     robot_state_t after = latest();
     ck_assert_double_eq_tol(after.q[3], s.q[3], 1e-5);
     ck_assert_double_gt(fabs(after.q[3] - q[3]), 0.1);
@@ -277,7 +306,8 @@ START_TEST(stop_latches_until_enable)
     ck_assert_int_eq(robot_link_send_enable(link_, true), 0);
     pump(100, NULL, 0);
     ck_assert_double_eq_tol(latest().q[3], s.q[3], 1e-5);
-    stream_setpoint(q, 2000, NULL);
+    stream_ramp(q, 1.0, 1500, NULL, sent);
+    stream_setpoint(q, 300, NULL);
     ck_assert_double_eq_tol(latest().q[3], q[3], 1e-3);
 }
 END_TEST

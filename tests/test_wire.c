@@ -520,6 +520,63 @@ START_TEST(decoder_overlong_frame_stays_in_buffer)
 }
 END_TEST
 
+START_TEST(decoder_resyncs_within_one_frame_exactly)
+{
+    /* For every garbage length 1..120 (random non-zero bytes, so no frame
+     * end hides in it) followed by frames A B C: exactly A is lost, the very
+     * first frame out is B, consumed exactly up to its own delimiter, and
+     * every dropped byte is accounted for (garbage + A's stuffed bytes).
+     * With a 0x00 appended to the garbage instead, nothing is lost. */
+    uint8_t stream[512], fa[WIRE_MAX_FRAME];
+    wire_msg_t a = sample_state(1), b = {.type = WIRE_MSG_STOP, .seq = 2}, c = sample_state(3);
+    size_t la = encode(&a, fa);
+    rng_state = 0x1234567u;
+    for (size_t g = 1; g <= 120; g++) {
+        for (int with_delim = 0; with_delim < 2; with_delim++) {
+            size_t n = 0;
+            for (size_t i = 0; i < g; i++)
+                stream[n++] = (uint8_t)(1 + rng() % 255);
+            if (with_delim)
+                stream[n++] = 0;
+            size_t a_at = n;
+            memcpy(stream + n, fa, la);
+            n += la;
+            size_t b_end = n + encode(&b, stream + n);
+            n = b_end + encode(&c, stream + b_end);
+
+            wire_decoder_t d;
+            uint8_t buf[WIRE_MAX_BODY];
+            wire_msg_t m;
+            size_t used;
+            wire_decoder_init(&d, buf, sizeof(buf));
+            ck_assert_int_eq(wire_decoder_feed(&d, stream, n, &used, &m), 1);
+            if (with_delim) {
+                ck_assert_uint_eq(m.seq, 1); /* A survives */
+                ck_assert_uint_eq(used, a_at + la);
+                ck_assert_uint_eq(d.stats.bytes_dropped, g);
+            } else {
+                ck_assert_msg(m.seq == 2 && m.type == WIRE_MSG_STOP,
+                              "garbage %zu: first frame out is seq %u, want B", g, m.seq);
+                ck_assert_uint_eq(used, b_end);
+                ck_assert_uint_eq(d.stats.bytes_dropped, g + la - 1);
+            }
+            ck_assert_uint_eq(d.stats.resyncs, 1);
+            /* and the stream goes on normally */
+            size_t off = used;
+            int more = 0;
+            while (off < n) {
+                if (wire_decoder_feed(&d, stream + off, n - off, &used, &m) == 1)
+                    more++;
+                off += used;
+            }
+            ck_assert_int_eq(more, with_delim ? 2 : 1);
+            ck_assert_uint_eq(m.seq, 3);
+            ck_assert_uint_eq(d.stats.resyncs, 1);
+        }
+    }
+}
+END_TEST
+
 START_TEST(decoder_random_garbage_never_lies)
 {
     /* 256 KiB of random bytes in random chunk sizes, with a valid frame
@@ -600,6 +657,7 @@ static Suite *wire_suite(void)
 
     c = tcase_create("decoder");
     tcase_add_test(c, decoder_garbage_before_frame);
+    tcase_add_test(c, decoder_resyncs_within_one_frame_exactly);
     tcase_add_test(c, decoder_corrupted_byte_counted_next_frame_ok);
     tcase_add_test(c, decoder_truncated_frame_then_good);
     tcase_add_test(c, decoder_one_byte_chunks);

@@ -1,3 +1,5 @@
-# tars-puma-emu: PUMA 560 controller emulator on a pseudo-terminal.
-add_executable(tars-puma-emu puma_emu.c servo.c pty.c)
+# tars-puma-emu: PUMA 560 controller emulator on a pseudo-terminal, with
+# line-fault injection, an e-stop input and a control socket for tests.
+add_executable(tars-puma-emu puma_emu.c emu_ctrl.c emu_args.c servo.c pty.c line_faults.c
+  control.c)
 target_link_libraries(tars-puma-emu PRIVATE tars_wire m)

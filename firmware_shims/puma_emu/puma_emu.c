@@ -2,57 +2,23 @@
  * TARS serial wire protocol (docs/serial_protocol.md). The host opens the
  * printed /dev/pts/N exactly as it would open /dev/ttyUSB0.
  *
- * One poll loop: signalfd, the pty master (while a host holds the slave)
- * and an absolute CLOCK_MONOTONIC deadline for the next STATE frame. */
+ * This file: main() and one poll loop over the signalfd, the pty master
+ * (while a host holds the slave), the control socket, and an absolute
+ * CLOCK_MONOTONIC deadline for the next STATE frame or delayed byte. Every
+ * byte between the pty and the frame codec passes the injected line faults
+ * (line_faults.h) in both directions; the controller itself is emu_ctrl.c. */
+#include "emu.h"
 #include "pty.h"
-#include "servo.h"
-#include "wire.h"
 
 #include <errno.h>
-#include <getopt.h>
-#include <math.h>
 #include <poll.h>
 #include <signal.h>
-#include <stdint.h>
-#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/signalfd.h>
 #include <sys/stat.h>
 #include <time.h>
 #include <unistd.h>
-
-#define PROG "tars-puma-emu"
-#define DEG (M_PI / 180.0)
-#define WATCHDOG_US 100000   /* setpoints older than this while moving: hold */
-#define NAK_MIN_GAP_US 100000 /* at most 10 NAK/s: they share the STATE budget */
-#define MAX_SIM_GAP_S 1.0    /* after SIGSTOP, do not simulate the lost time */
-#define GRIPPER_RATE 1.0     /* full stroke per second */
-#define FIRMWARE 0x0100
-
-typedef enum { MOTION_HOLD, MOTION_DEMO } motion_t;
-
-typedef struct {
-    int master;
-    char slave[64];
-    bool connected;
-    bool need_delim; /* a write was cut short: start the next with 0x00 */
-    wire_decoder_t dec;
-    uint8_t dec_buf[WIRE_MAX_BODY];
-    uint16_t tx_seq;
-
-    servo_limits_t lim;
-    servo_t servo;
-    double start[SERVO_JOINTS];
-    double gripper, gripper_target;
-    bool enabled, estop, stop_latched, hold;
-    bool host_driving; /* a host setpoint arrived: demo motion yields for good */
-    uint16_t setpoint_seq;
-    int64_t last_setpoint_us, last_nak_us, t0_us, sim_us;
-    motion_t motion;
-    int rate_hz;
-    uint32_t tx_dropped;
-} emu_t;
 
 static int64_t now_us(void)
 {
@@ -61,167 +27,73 @@ static int64_t now_us(void)
     return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
 }
 
-/* ---- output ------------------------------------------------------------ */
+/* ---- the line: frames out ----------------------------------------------- */
 
-static void send_msg(emu_t *e, wire_msg_t *m)
+/* Bytes that made it through the cable land in the pty. */
+static void line_write(emu_t *e, const uint8_t *b, size_t n)
 {
-    uint8_t frame[WIRE_MAX_FRAME + 1];
-    size_t n, off = 0;
-    if (!e->connected)
+    uint8_t buf[LINE_CHUNK_MAX + 1];
+    size_t off = 0;
+    if (!e->connected || n == 0)
         return; /* nobody listening: stale frames would greet the next host */
     if (e->need_delim)
-        frame[off++] = 0;
-    m->seq = e->tx_seq++;
-    if (wire_encode(m, frame + off, sizeof(frame) - off, &n) < 0)
-        return;
+        buf[off++] = 0;
+    memcpy(buf + off, b, n);
     n += off;
     ssize_t w;
     do
-        w = write(e->master, frame, n);
+        w = write(e->master, buf, n);
     while (w < 0 && errno == EINTR);
     /* A host that stops reading fills the pty buffer: drop frames like a UART
      * with nobody listening would, and resynchronise the receiver with a
      * leading delimiter if only part of a frame got through. */
     if (w < 0) {
-        e->tx_dropped++;
+        e->n.tx_dropped++;
         e->need_delim = false;
     } else {
         e->need_delim = (size_t)w < n;
         if (e->need_delim)
-            e->tx_dropped++;
+            e->n.tx_dropped++;
     }
 }
 
-static void send_reply(emu_t *e, uint8_t type, const wire_msg_t *req, uint8_t status)
+void emu_send(emu_t *e, wire_msg_t *m)
 {
-    wire_msg_t m = {.type = type};
-    m.u.ack.acked_seq = req->seq;
-    m.u.ack.acked_type = req->type;
-    m.u.ack.status = status;
-    send_msg(e, &m);
-}
-
-static uint8_t flags_of(const emu_t *e)
-{
-    uint8_t f = 0;
-    if (e->enabled)
-        f |= WIRE_FLAG_ENABLED;
-    if (e->estop)
-        f |= WIRE_FLAG_ESTOP;
-    if (servo_moving(&e->servo))
-        f |= WIRE_FLAG_MOVING;
-    if (e->hold)
-        f |= WIRE_FLAG_HOLD;
-    return f;
-}
-
-static void send_state(emu_t *e, int64_t now)
-{
-    wire_msg_t m = {.type = WIRE_MSG_STATE};
-    wire_state_t *s = &m.u.state;
-    s->controller_us = (uint32_t)(now - e->t0_us); /* wraps by design */
-    s->setpoint_seq = e->setpoint_seq;
-    s->flags = flags_of(e);
-    for (int j = 0; j < SERVO_JOINTS; j++) {
-        s->q_urad[j] = wire_rad_to_urad(e->servo.q[j]);
-        s->qd_mrad_s[j] = wire_rad_s_to_mrad_s(e->servo.qd[j]);
-    }
-    s->gripper = wire_gripper_to_u8(e->gripper);
-    send_msg(e, &m);
-}
-
-/* ---- command handling --------------------------------------------------- */
-
-static void halt(emu_t *e)
-{
-    servo_halt(&e->servo, &e->lim);
-}
-
-static void nak(emu_t *e, const wire_msg_t *req, uint8_t status, int64_t now)
-{
-    /* A host streaming setpoints into a disabled controller would otherwise
-     * get a NAK per setpoint and crowd STATE frames off a 115200 line. */
-    if (now - e->last_nak_us < NAK_MIN_GAP_US)
+    uint8_t frame[WIRE_MAX_FRAME];
+    size_t n;
+    if (!e->connected)
         return;
-    e->last_nak_us = now;
-    send_reply(e, WIRE_MSG_NAK, req, status);
-}
-
-static void on_setpoint(emu_t *e, const wire_msg_t *m, int64_t now)
-{
-    double q[SERVO_JOINTS];
-    for (int j = 0; j < SERVO_JOINTS; j++)
-        q[j] = wire_urad_to_rad(m->u.setpoint.q_urad[j]);
-    uint8_t status = WIRE_STATUS_OK;
-    if (e->estop)
-        status = WIRE_STATUS_ESTOP;
-    else if (!e->enabled)
-        status = WIRE_STATUS_NOT_ENABLED;
-    else if (e->stop_latched)
-        status = WIRE_STATUS_STOPPED;
-    else if (!servo_within_limits(&e->lim, q))
-        status = WIRE_STATUS_LIMIT;
-    if (status != WIRE_STATUS_OK) {
-        nak(e, m, status, now);
+    m->seq = e->tx_seq++;
+    if (wire_encode(m, frame, sizeof(frame), &n) < 0)
+        return;
+    e->n.tx_frames++;
+    if (e->cut) {
+        e->n.tx_cut_bytes += n;
         return;
     }
-    servo_set_target(&e->servo, q);
-    e->gripper_target = wire_gripper_from_u8(m->u.setpoint.gripper);
-    e->setpoint_seq = m->seq;
-    e->last_setpoint_us = now;
-    e->host_driving = true;
-    e->hold = false;
+    n = line_mangle(&e->tx, frame, n);
+    if (e->tx.latency_us > 0)
+        line_push(&e->tx, e->now_us + e->tx.latency_us, frame, n);
+    else
+        line_write(e, frame, n);
 }
 
-static void on_msg(emu_t *e, const wire_msg_t *m, int64_t now)
+/* ---- the line: bytes in ---------------------------------------------------- */
+
+static void decode(emu_t *e, const uint8_t *buf, size_t n)
 {
-    switch (m->type) {
-    case WIRE_MSG_SETPOINT:
-        on_setpoint(e, m, now);
-        break;
-    case WIRE_MSG_ENABLE:
-        if (e->estop) {
-            send_reply(e, WIRE_MSG_NAK, m, WIRE_STATUS_ESTOP);
-            break;
-        }
-        if (!e->enabled || e->stop_latched) {
-            /* Re-arm at the current reference: an old target must never
-             * become a motion the moment the drives come back. */
-            servo_set_target(&e->servo, e->servo.ref);
-        }
-        e->enabled = true;
-        e->stop_latched = false;
-        e->hold = false;
-        send_reply(e, WIRE_MSG_ACK, m, WIRE_STATUS_OK);
-        break;
-    case WIRE_MSG_DISABLE:
-        e->enabled = false;
-        halt(e);
-        send_reply(e, WIRE_MSG_ACK, m, WIRE_STATUS_OK);
-        break;
-    case WIRE_MSG_STOP:
-        halt(e);
-        e->stop_latched = true;
-        e->hold = true;
-        send_reply(e, WIRE_MSG_ACK, m, WIRE_STATUS_OK);
-        break;
-    case WIRE_MSG_HELLO: {
-        wire_msg_t v = {.type = WIRE_MSG_VERSION};
-        v.u.version.firmware = FIRMWARE;
-        v.u.version.num_joints = SERVO_JOINTS;
-        v.u.version.state_rate_hz = (uint16_t)e->rate_hz;
-        snprintf(v.u.version.model, sizeof(v.u.version.model), "PUMA560");
-        send_msg(e, &v);
-        break;
-    }
-    default:
-        break; /* controller->host types arriving here: ignore */
+    size_t off = 0, used;
+    wire_msg_t m;
+    while (off < n) {
+        if (wire_decoder_feed(&e->dec, buf + off, n - off, &used, &m) == 1)
+            emu_on_msg(e, &m);
+        off += used;
     }
 }
 
-static void on_readable(emu_t *e, int64_t now)
+static void on_readable(emu_t *e)
 {
-    uint8_t buf[512];
+    uint8_t buf[LINE_CHUNK_MAX];
     for (;;) {
         ssize_t n = read(e->master, buf, sizeof(buf));
         if (n < 0 && errno == EINTR)
@@ -233,160 +105,33 @@ static void on_readable(emu_t *e, int64_t now)
             }
             return;
         }
-        size_t off = 0, used;
-        wire_msg_t m;
-        while (off < (size_t)n) {
-            if (wire_decoder_feed(&e->dec, buf + off, (size_t)n - off, &used, &m) == 1)
-                on_msg(e, &m, now);
-            off += used;
+        if (e->cut) {
+            /* The host's bytes go into a cable that ends nowhere. Reading
+             * them keeps the host's writes from blocking, as on a real
+             * port, where a cut line does not push back either. */
+            e->n.rx_cut_bytes += (uint64_t)n;
+            continue;
         }
+        size_t k = line_mangle(&e->rx, buf, (size_t)n);
+        if (e->rx.latency_us > 0)
+            line_push(&e->rx, e->now_us + e->rx.latency_us, buf, k);
+        else
+            decode(e, buf, k);
     }
 }
 
-/* ---- simulation ---------------------------------------------------------- */
-
-static void demo_target(const emu_t *e, int64_t now, double q[SERVO_JOINTS])
+/* Delivers delayed bytes whose time has come, both directions. */
+static void deliver_due(emu_t *e)
 {
-    /* Slow sinusoids on joints 1, 2, 3 and 5 with periods that do not divide
-     * each other, so the arm sweeps a visible, non-repeating-looking path.
-     * Amplitudes are clamped to the joint limits around the start pose. */
-    static const double amp_deg[SERVO_JOINTS] = {40, 15, 20, 0, 30, 0};
-    static const double period_s[SERVO_JOINTS] = {12, 9, 7, 1, 5, 1};
-    double t = (double)(now - e->t0_us) * 1e-6;
-    for (int j = 0; j < SERVO_JOINTS; j++) {
-        double v = e->start[j] + amp_deg[j] * DEG * sin(2 * M_PI * t / period_s[j]);
-        q[j] = fmin(fmax(v, e->lim.lo[j]), e->lim.hi[j]);
-    }
+    uint8_t buf[LINE_CHUNK_MAX];
+    size_t k;
+    while ((k = line_pop_due(&e->rx, e->now_us, buf, sizeof(buf))) > 0)
+        decode(e, buf, k);
+    while ((k = line_pop_due(&e->tx, e->now_us, buf, sizeof(buf))) > 0)
+        line_write(e, buf, k);
 }
 
-static void simulate(emu_t *e, int64_t now)
-{
-    double dt = (double)(now - e->sim_us) * 1e-6;
-    e->sim_us = now;
-    if (dt > MAX_SIM_GAP_S)
-        dt = MAX_SIM_GAP_S;
-    if (e->motion == MOTION_DEMO && !e->host_driving && e->enabled && !e->stop_latched) {
-        double q[SERVO_JOINTS];
-        demo_target(e, now, q);
-        servo_set_target(&e->servo, q);
-    }
-    /* The controller's own watchdog: a host that stops streaming mid-move
-     * (crash, cable, SIGSTOP) must not leave the arm running to a stale goal. */
-    if (e->host_driving && !e->hold && now - e->last_setpoint_us > WATCHDOG_US &&
-        servo_moving(&e->servo)) {
-        halt(e);
-        e->hold = true;
-    }
-    servo_step(&e->servo, &e->lim, dt);
-    double dg = e->gripper_target - e->gripper, step = GRIPPER_RATE * dt;
-    if (e->enabled)
-        e->gripper += fmax(-step, fmin(step, dg));
-}
-
-/* ---- command line -------------------------------------------------------- */
-
-static void usage(FILE *f)
-{
-    fprintf(f,
-            "usage: " PROG " [options]\n"
-            "Emulates a PUMA 560 controller on a pseudo-terminal and prints\n"
-            "'pty /dev/pts/N' on stdout; the host opens that device.\n"
-            "  --rate HZ          STATE frame rate (default 200, 1..2000)\n"
-            "  --start q1,..,q6   start pose in degrees (default 0,45,-180,0,45,0:\n"
-            "                     Corke's qn with joint 3 wrapped into its limits)\n"
-            "  --motion hold|demo hold: keep still without setpoints (default);\n"
-            "                     demo: sweep joints 1,2,3,5 until a host sends setpoints\n"
-            "  --link PATH        also create a symlink PATH -> the pty (removed on exit)\n"
-            "  --disabled         start with drives disabled (host must send ENABLE)\n"
-            "  --help             this text\n"
-            "Signals: SIGINT/SIGTERM quit; SIGUSR1 toggles the emergency stop.\n");
-}
-
-static int parse_start(const char *s, double q[SERVO_JOINTS])
-{
-    char *end;
-    for (int j = 0; j < SERVO_JOINTS; j++) {
-        errno = 0;
-        q[j] = strtod(s, &end) * DEG;
-        if (end == s || errno)
-            return -EINVAL;
-        s = end;
-        if (j < SERVO_JOINTS - 1) {
-            if (*s != ',')
-                return -EINVAL;
-            s++;
-        }
-    }
-    return *s ? -EINVAL : 0;
-}
-
-static int parse_args(emu_t *e, int argc, char **argv, const char **link)
-{
-    static const struct option opts[] = {
-        {"rate", required_argument, 0, 'r'},   {"start", required_argument, 0, 's'},
-        {"motion", required_argument, 0, 'm'}, {"link", required_argument, 0, 'l'},
-        {"disabled", no_argument, 0, 'd'},     {"help", no_argument, 0, 'h'},
-        {0, 0, 0, 0}};
-    static const double qn_deg[SERVO_JOINTS] = {0, 45, -180, 0, 45, 0};
-    int c;
-    char *end;
-    for (int j = 0; j < SERVO_JOINTS; j++)
-        e->start[j] = qn_deg[j] * DEG;
-    e->rate_hz = 200;
-    e->motion = MOTION_HOLD;
-    e->enabled = true;
-    while ((c = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
-        switch (c) {
-        case 'r':
-            e->rate_hz = (int)strtol(optarg, &end, 10);
-            if (*end || e->rate_hz < 1 || e->rate_hz > 2000) {
-                fprintf(stderr, PROG ": --rate %s: want an integer 1..2000\n", optarg);
-                return -1;
-            }
-            break;
-        case 's':
-            if (parse_start(optarg, e->start) < 0) {
-                fprintf(stderr, PROG ": --start %s: want six comma-separated degrees\n", optarg);
-                return -1;
-            }
-            if (!servo_within_limits(&e->lim, e->start)) {
-                fprintf(stderr, PROG ": --start %s: outside the PUMA 560 joint limits\n",
-                        optarg);
-                return -1;
-            }
-            break;
-        case 'm':
-            if (strcmp(optarg, "hold") == 0) {
-                e->motion = MOTION_HOLD;
-            } else if (strcmp(optarg, "demo") == 0) {
-                e->motion = MOTION_DEMO;
-            } else {
-                fprintf(stderr, PROG ": --motion %s: want hold or demo\n", optarg);
-                return -1;
-            }
-            break;
-        case 'l':
-            *link = optarg;
-            break;
-        case 'd':
-            e->enabled = false;
-            break;
-        case 'h':
-            usage(stdout);
-            exit(0);
-        default:
-            fprintf(stderr, PROG ": bad option (try --help)\n");
-            return -1;
-        }
-    }
-    if (optind < argc) {
-        fprintf(stderr, PROG ": unexpected argument '%s' (try --help)\n", argv[optind]);
-        return -1;
-    }
-    return 0;
-}
-
-/* ---- main loop ------------------------------------------------------------ */
+/* ---- signals and the peer ----------------------------------------------------- */
 
 static int make_signalfd(void)
 {
@@ -406,17 +151,10 @@ static bool on_signals(emu_t *e, int sfd)
     struct signalfd_siginfo si;
     bool run = true;
     while (read(sfd, &si, sizeof(si)) == (ssize_t)sizeof(si)) {
-        if (si.ssi_signo == SIGUSR1) {
-            e->estop = !e->estop;
-            if (e->estop) {
-                /* The hardware chain drops drive power; releasing the button
-                 * leaves the drives off until the host enables them again. */
-                e->enabled = false;
-                halt(e);
-            }
-        } else {
+        if (si.ssi_signo == SIGUSR1)
+            emu_set_estop(e, !e->estop);
+        else
             run = false;
-        }
     }
     return run;
 }
@@ -426,11 +164,22 @@ static void check_peer(emu_t *e)
     if (e->connected || !pty_peer_present(e->master))
         return;
     /* A (re)opened slave: restore raw mode in case the last host changed it,
-     * and start decoding from a clean frame boundary. */
+     * and start decoding from a clean frame boundary. Bytes still in the
+     * delay lines belonged to the previous host. */
     pty_make_raw(e->master);
     wire_decoder_reset(&e->dec);
+    line_flush(&e->tx);
+    line_flush(&e->rx);
+    emu_session_reset(e);
     e->need_delim = true;
     e->connected = true;
+}
+
+/* ---- main loop ------------------------------------------------------------------ */
+
+static int64_t min64(int64_t a, int64_t b)
+{
+    return a < b ? a : b;
 }
 
 static int run(emu_t *e, int sfd)
@@ -438,83 +187,135 @@ static int run(emu_t *e, int sfd)
     const int64_t period = 1000000 / e->rate_hz;
     int64_t next = now_us() + period;
     for (;;) {
-        struct pollfd p[2] = {{.fd = sfd, .events = POLLIN},
-                              {.fd = e->master, .events = POLLIN}};
-        int64_t wait = next - now_us();
+        struct pollfd p[2 + 1 + CTL_MAX_CLIENTS];
+        int np = 0, i_master = -1;
+        p[np++] = (struct pollfd){.fd = sfd, .events = POLLIN};
+        if (e->connected) {
+            i_master = np;
+            p[np++] = (struct pollfd){.fd = e->master, .events = POLLIN};
+        }
+        int i_ctl = np;
+        np += ctl_pollfds(&e->ctl, p + np, 1 + CTL_MAX_CLIENTS);
+        int64_t due = min64(next, min64(line_next_due(&e->tx), line_next_due(&e->rx)));
+        int64_t wait = due - now_us();
         if (wait < 0)
             wait = 0;
         struct timespec to = {.tv_sec = wait / 1000000, .tv_nsec = (wait % 1000000) * 1000};
-        int n = ppoll(p, e->connected ? 2 : 1, &to, NULL);
+        int n = ppoll(p, (nfds_t)np, &to, NULL);
         if (n < 0 && errno != EINTR) {
             fprintf(stderr, PROG ": ppoll: %s\n", strerror(errno));
             return 1;
         }
-        int64_t now = now_us();
+        e->now_us = now_us();
         if (n > 0 && (p[0].revents & POLLIN) && !on_signals(e, sfd))
             return 0;
-        if (n > 0 && e->connected) {
-            if (p[1].revents & POLLIN)
-                on_readable(e, now);
-            else if (p[1].revents & (POLLHUP | POLLERR))
+        if (n > 0 && i_master >= 0 && e->connected) {
+            if (p[i_master].revents & POLLIN)
+                on_readable(e);
+            else if (p[i_master].revents & (POLLHUP | POLLERR))
                 e->connected = false;
         }
-        if (now >= next) {
+        if (n > 0)
+            ctl_service(&e->ctl, p + i_ctl, np - i_ctl, emu_control_cmd, e);
+        deliver_due(e);
+        if (e->now_us >= next) {
             check_peer(e);
-            simulate(e, now);
-            send_state(e, now);
+            emu_simulate(e);
+            emu_send_state(e);
             next += period;
             /* After a stall (SIGSTOP, overload) skip the missed ticks instead
              * of bursting them: a late state is worth less than a fresh one. */
-            if (next <= now)
-                next = now + period;
+            if (next <= e->now_us)
+                next = e->now_us + period;
         }
     }
 }
 
+static int make_link(const emu_t *e)
+{
+    struct stat st;
+    /* Replace a stale symlink from a crashed run, never a real file. */
+    if (lstat(e->link_path, &st) == 0 && S_ISLNK(st.st_mode))
+        unlink(e->link_path);
+    if (symlink(e->slave, e->link_path) < 0) {
+        fprintf(stderr, PROG ": --link %s: symlink: %s\n", e->link_path, strerror(errno));
+        return -1;
+    }
+    return 0;
+}
+
+static void remove_link(const emu_t *e)
+{
+    char target[sizeof(e->slave)];
+    ssize_t n = readlink(e->link_path, target, sizeof(target) - 1);
+    if (n >= 0 && (target[n] = '\0', strcmp(target, e->slave) == 0))
+        unlink(e->link_path);
+}
+
 int main(int argc, char **argv)
 {
-    emu_t e = {0};
-    const char *link = NULL, *what = "";
+    static emu_t e; /* large (delay queues are separate); static keeps it off the stack */
+    const char *what = "";
     int rc = 1, sfd;
+    ctl_init(&e.ctl);
     servo_puma560_limits(&e.lim);
-    if (parse_args(&e, argc, argv, &link) < 0)
+    if (line_dir_init(&e.tx, 0) < 0 || line_dir_init(&e.rx, 0) < 0) {
+        fprintf(stderr, PROG ": delay queues: %s\n", strerror(ENOMEM));
+        return 1;
+    }
+    if (emu_parse_args(&e, argc, argv) < 0)
         return 2;
+    /* Independent noise per direction, reproducible from --seed. */
+    e.tx.rng = e.seed * 2 + 0x5DEECE66Dull;
+    e.rx.rng = e.seed * 2 + 1 + 0xB5297A4Dull;
     servo_init(&e.servo, e.start);
+    if (e.stuck_joint)
+        e.servo.stuck[e.stuck_joint - 1] = true;
     wire_decoder_init(&e.dec, e.dec_buf, sizeof(e.dec_buf));
-    e.t0_us = e.sim_us = now_us();
+    e.t0_us = e.sim_us = e.now_us = now_us();
 
+    if (e.log_path) {
+        e.log = fopen(e.log_path, "w");
+        if (!e.log) {
+            fprintf(stderr, PROG ": --log %s: %s\n", e.log_path, strerror(errno));
+            return 1;
+        }
+        fprintf(e.log, "# " PROG " ground truth, CLOCK_MONOTONIC us, angles in urad\n");
+        fflush(e.log);
+    }
     sfd = make_signalfd();
     if (sfd < 0) {
         fprintf(stderr, PROG ": signalfd: %s\n", strerror(errno));
-        return 1;
+        goto out_log;
     }
+    if (e.ctl_path && (rc = ctl_open(&e.ctl, e.ctl_path, &what)) < 0) {
+        fprintf(stderr, PROG ": --control %s: %s: %s\n", e.ctl_path, what, strerror(-rc));
+        rc = 1;
+        goto out_sfd;
+    }
+    rc = 1;
     e.master = pty_open(e.slave, sizeof(e.slave), &what);
     if (e.master < 0) {
         fprintf(stderr, PROG ": %s: %s\n", what, strerror(-e.master));
-        goto out_sfd;
+        goto out_ctl;
     }
-    if (link) {
-        struct stat st;
-        /* Replace a stale symlink from a crashed run, never a real file. */
-        if (lstat(link, &st) == 0 && S_ISLNK(st.st_mode))
-            unlink(link);
-        if (symlink(e.slave, link) < 0) {
-            fprintf(stderr, PROG ": --link %s: symlink: %s\n", link, strerror(errno));
-            goto out_master;
-        }
-    }
+    if (e.link_path && make_link(&e) < 0)
+        goto out_master;
     printf("pty %s\n", e.slave);
     fflush(stdout);
     rc = run(&e, sfd);
-    if (link) {
-        char target[sizeof(e.slave)];
-        ssize_t n = readlink(link, target, sizeof(target) - 1);
-        if (n >= 0 && (target[n] = '\0', strcmp(target, e.slave) == 0))
-            unlink(link);
-    }
+    if (e.link_path)
+        remove_link(&e);
 out_master:
     close(e.master);
+out_ctl:
+    ctl_close(&e.ctl);
 out_sfd:
     close(sfd);
+out_log:
+    if (e.log)
+        fclose(e.log);
+    line_dir_free(&e.tx);
+    line_dir_free(&e.rx);
     return rc;
 }

@@ -36,7 +36,28 @@ void servo_init(servo_t *s, const double q0[SERVO_JOINTS])
     for (int j = 0; j < SERVO_JOINTS; j++) {
         s->target[j] = s->ref[j] = s->q[j] = q0[j];
         s->ref_v[j] = s->qd[j] = 0.0;
+        s->stuck[j] = false;
     }
+}
+
+void servo_brake(servo_t *s)
+{
+    for (int j = 0; j < SERVO_JOINTS; j++) {
+        s->target[j] = s->ref[j] = s->q[j];
+        s->ref_v[j] = s->qd[j] = 0.0;
+    }
+}
+
+double servo_following_error(const servo_t *s, int *joint)
+{
+    double worst = 0.0;
+    *joint = 0;
+    for (int j = 0; j < SERVO_JOINTS; j++)
+        if (fabs(s->ref[j] - s->q[j]) > worst) {
+            worst = fabs(s->ref[j] - s->q[j]);
+            *joint = j;
+        }
+    return worst;
 }
 
 void servo_set_target(servo_t *s, const double q[SERVO_JOINTS])
@@ -91,7 +112,8 @@ void servo_step(servo_t *s, const servo_limits_t *lim, double dt)
         for (int j = 0; j < SERVO_JOINTS; j++) {
             step_joint(s, lim, j, h);
             double q_old = s->q[j];
-            s->q[j] += (s->ref[j] - s->q[j]) * k;
+            if (!s->stuck[j])
+                s->q[j] += (s->ref[j] - s->q[j]) * k;
             s->qd[j] = (s->q[j] - q_old) / h;
         }
         dt -= h;

@@ -22,6 +22,9 @@ typedef struct {
     double ref_v[SERVO_JOINTS];
     double q[SERVO_JOINTS];      /* "measured" joint angle: ref through the lag */
     double qd[SERVO_JOINTS];
+    /* Fault injection: a stuck joint (seized gearbox, dead amplifier) keeps
+     * its q while ref runs on, so the following error ref - q grows. */
+    bool stuck[SERVO_JOINTS];
 } servo_t;
 
 /* PUMA 560 limits: DESIGN.md joint ranges; speeds and accelerations of the
@@ -34,6 +37,12 @@ void servo_set_target(servo_t *s, const double q[SERVO_JOINTS]);
 /* Replace the target by the point where the reference can stop at maximum
  * deceleration: the controlled stop used by STOP, DISABLE and the watchdog. */
 void servo_halt(servo_t *s, const servo_limits_t *lim);
+/* Brakes on: everything stops where the joints are now (emergency stop).
+ * Also the re-arm point after a fault: ref and target snap to q, so the
+ * drives come back without a jump towards where ref had run off to. */
+void servo_brake(servo_t *s);
+/* Largest |ref - q| over the joints, and which joint (0-based) has it. */
+double servo_following_error(const servo_t *s, int *joint);
 /* Advance by dt seconds (internally in steps of at most 1 ms). */
 void servo_step(servo_t *s, const servo_limits_t *lim, double dt);
 /* True while any joint moves or has not yet reached its target. */

@@ -59,6 +59,11 @@ typedef enum {
     WIRE_STATUS_LIMIT = 3,       /* setpoint outside the joint limits */
     WIRE_STATUS_ESTOP = 4,       /* command refused: emergency stop active */
     WIRE_STATUS_FAULT = 5,       /* command refused: controller fault */
+    /* Setpoint implausible: a joint would have to move further than it can
+     * in the time since the previous setpoint, or the seq is not newer than
+     * the last applied one. The last line of defence against a corrupted
+     * frame that slipped past the CRC (docs/serial_protocol.md). */
+    WIRE_STATUS_JUMP = 6,
 } wire_status_t;
 
 /* Physical units on the wire: joint angles int32 micro-radians, velocities

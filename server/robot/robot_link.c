@@ -24,6 +24,9 @@ struct robot_link {
     uint8_t dec_buf[WIRE_MAX_BODY];
     uint16_t tx_seq;
     bool need_delim;
+    bool stop_due;   /* FAULT -> OK: a STOP must go out before anything else */
+    bool commanded;  /* setpoints sent since our last STOP: host motion may be under way */
+    unsigned events; /* ROBOT_LINK_EV_* not yet taken */
 
     int state; /* ROBOT_LINK_* */
     int64_t created_us, last_state_us;
@@ -162,6 +165,7 @@ static int set_raw(int fd, speed_t speed)
 }
 
 static int send_msg(robot_link_t *l, uint8_t type, wire_msg_t *m);
+static int send_due_stop(robot_link_t *l);
 
 robot_link_t *robot_link_create(const char *spec, char *err, size_t errlen)
 {
@@ -290,6 +294,17 @@ static void on_msg(robot_link_t *l, const wire_msg_t *m, int64_t now, robot_stat
             learn_period(l, prev);
         l->have_state = true;
         l->last_state_us = now;
+        if (l->state == ROBOT_LINK_FAULT) {
+            /* Back from a fault. The controller may be mid-way through
+             * something the host no longer stands behind (its watchdog held
+             * it, or not, if only our receive side was cut): stop it and
+             * make the host re-enable on purpose. Only when we had been
+             * commanding motion since our last STOP: otherwise there is
+             * nothing of ours to stop, and a STOP would latch the
+             * controller for no reason (a short stall of a loaded host
+             * would then freeze motion nobody here asked for). */
+            l->stop_due = l->commanded;
+        }
         l->state = ROBOT_LINK_OK;
         l->st.states++;
         if (max <= 0) {
@@ -347,7 +362,13 @@ int robot_link_on_readable(robot_link_t *l, robot_state_t *out, int max, int *n_
     l->st.crc_errors = l->dec.stats.crc_errors;
     l->st.resyncs = l->dec.stats.resyncs;
     l->st.bytes_dropped = l->dec.stats.bytes_dropped;
+    l->st.length_errors = l->dec.stats.length_errors;
+    l->st.version_errors = l->dec.stats.version_errors;
+    l->st.type_errors = l->dec.stats.type_errors;
+    l->st.framing_errors = l->dec.stats.framing_errors;
     *n_out = n;
+    if (l->stop_due)
+        send_due_stop(l); /* -EAGAIN: retried by tick and ahead of any command */
     return rc;
 }
 
@@ -367,18 +388,51 @@ static int send_msg(robot_link_t *l, uint8_t type, wire_msg_t *m)
         return rc;
     n += off;
     rc = serial_io(l->fd, SERIAL_WRITE, frame, n, &done);
+    if (rc == -EAGAIN)
+        l->st.tx_full++;
     if (rc < 0)
         return rc;
     l->tx_seq++;
     /* A short write cut a frame: the controller drops it at our next
      * delimiter, which we send first so the next frame survives. */
     l->need_delim = done < n;
+    if (done < n)
+        l->st.tx_full++;
     return done < n ? -EAGAIN : 0;
+}
+
+static int send_due_stop(robot_link_t *l)
+{
+    int rc = send_msg(l, WIRE_MSG_STOP, &(wire_msg_t){0});
+    if (rc == 0) {
+        l->stop_due = false;
+        l->commanded = false;
+        l->st.reconnect_stops++;
+        l->events |= ROBOT_LINK_EV_RECONNECT_STOP;
+    }
+    return rc;
+}
+
+/* Every command but STOP itself goes through here: the owed STOP first. */
+static int send_cmd(robot_link_t *l, uint8_t type, wire_msg_t *m)
+{
+    if (l->stop_due) {
+        int rc = send_due_stop(l);
+        if (rc < 0)
+            return rc;
+    }
+    return send_msg(l, type, m);
 }
 
 int robot_link_send_setpoint(robot_link_t *l, const double q[ROBOT_JOINTS], double gripper)
 {
     wire_msg_t m = {0};
+    if (l->state != ROBOT_LINK_OK) {
+        /* A setpoint into a link we cannot hear is a command nobody will
+         * confirm; the controller's watchdog holds the arm meanwhile. */
+        l->st.setpoints_refused++;
+        return -ENOLINK;
+    }
     for (int j = 0; j < ROBOT_JOINTS; j++) {
         /* NaN/inf never reach the wire as a plausible angle: refuse here
          * rather than rely on the controller's limit check. */
@@ -387,17 +441,37 @@ int robot_link_send_setpoint(robot_link_t *l, const double q[ROBOT_JOINTS], doub
         m.u.setpoint.q_urad[j] = wire_rad_to_urad(q[j]);
     }
     m.u.setpoint.gripper = wire_gripper_to_u8(gripper);
-    return send_msg(l, WIRE_MSG_SETPOINT, &m);
+    if (l->stop_due) {
+        /* The reconnect STOP could not go out yet: a setpoint now would be
+         * refused by the controller anyway, and must not overtake it. */
+        int rc = send_due_stop(l);
+        if (rc < 0) {
+            l->st.setpoints_refused++;
+            return rc == -EAGAIN ? -ENOLINK : rc;
+        }
+    }
+    int rc = send_msg(l, WIRE_MSG_SETPOINT, &m);
+    if (rc == 0) {
+        l->st.setpoints_sent++;
+        l->commanded = true;
+    }
+    return rc;
 }
 
 int robot_link_send_stop(robot_link_t *l)
 {
-    return send_msg(l, WIRE_MSG_STOP, &(wire_msg_t){0});
+    /* An explicit STOP also pays the owed one (same frame, same effect). */
+    if (l->stop_due)
+        return send_due_stop(l);
+    int rc = send_msg(l, WIRE_MSG_STOP, &(wire_msg_t){0});
+    if (rc == 0)
+        l->commanded = false;
+    return rc;
 }
 
 int robot_link_send_enable(robot_link_t *l, bool enable)
 {
-    return send_msg(l, enable ? WIRE_MSG_ENABLE : WIRE_MSG_DISABLE, &(wire_msg_t){0});
+    return send_cmd(l, enable ? WIRE_MSG_ENABLE : WIRE_MSG_DISABLE, &(wire_msg_t){0});
 }
 
 uint16_t robot_link_next_seq(const robot_link_t *l)
@@ -415,12 +489,26 @@ int64_t robot_link_timeout_us(const robot_link_t *l)
 
 int robot_link_tick(robot_link_t *l, int64_t now_us)
 {
+    int was = l->state;
     if (l->have_state)
         l->state = now_us - l->last_state_us > robot_link_timeout_us(l) ? ROBOT_LINK_FAULT
                                                                          : ROBOT_LINK_OK;
     else if (now_us - l->created_us > CONNECT_TIMEOUT_US)
         l->state = ROBOT_LINK_FAULT;
+    if (l->state == ROBOT_LINK_FAULT && was != ROBOT_LINK_FAULT) {
+        l->st.faults++;
+        l->events |= ROBOT_LINK_EV_FAULT;
+    }
+    if (l->state == ROBOT_LINK_OK && l->stop_due)
+        send_due_stop(l);
     return l->state;
+}
+
+unsigned robot_link_take_events(robot_link_t *l)
+{
+    unsigned ev = l->events;
+    l->events = 0;
+    return ev;
 }
 
 int robot_link_state(const robot_link_t *l)

@@ -14,6 +14,7 @@
  *   // poll(robot_link_fd(l)) readable:
  *   robot_link_on_readable(l, st, 16, &n);   // n new states, oldest first
  *   robot_link_tick(l, now_us);              // CONNECTING / OK / FAULT
+ *   if (robot_link_take_events(l) & ROBOT_LINK_EV_RECONNECT_STOP) abort the plan;
  */
 #ifndef TARS_ROBOT_LINK_H
 #define TARS_ROBOT_LINK_H
@@ -55,7 +56,21 @@ typedef struct {
     uint8_t last_nak_status; /* its WIRE_STATUS_* */
     uint16_t firmware;      /* from VERSION, 0 until one arrived */
     uint16_t state_rate_hz; /* from VERSION, 0 until one arrived */
+    /* the decoder's reject reasons (resyncs is their sum with crc_errors) */
+    uint64_t length_errors, version_errors, type_errors, framing_errors;
+    uint64_t setpoints_sent;
+    uint64_t setpoints_refused; /* not sent: link not OK (-ENOLINK) */
+    uint64_t tx_full;           /* frames not sent: tty output buffer full */
+    uint64_t faults;            /* transitions into FAULT */
+    uint64_t reconnect_stops;   /* STOPs sent because the link came back */
 } robot_link_stats_t;
+
+/* Events latched by the link until robot_link_take_events() reads them. */
+#define ROBOT_LINK_EV_FAULT 0x1u /* the link went FAULT */
+/* The link came back from FAULT and the STOP was sent before any other
+ * frame: the controller is latched (NAK STOPPED) until ENABLE. Whatever plan
+ * ran before the fault is over; the executor must not resume it. */
+#define ROBOT_LINK_EV_RECONNECT_STOP 0x2u
 
 typedef struct robot_link robot_link_t;
 
@@ -74,7 +89,13 @@ const char *robot_link_name(const robot_link_t *link); /* the spec, for log line
 int robot_link_on_readable(robot_link_t *link, robot_state_t *out, int max, int *n_out);
 
 /* Commands. 0, -EAGAIN when the tty's output buffer is full (the frame is
- * not sent; for setpoints the next one supersedes it), or -errno. */
+ * not sent; for setpoints the next one supersedes it), or -errno.
+ * Setpoints also fail with -ENOLINK unless the link is OK (no setpoints into
+ * a link that is CONNECTING or FAULT) and while the reconnect STOP is still
+ * owed. After FAULT -> OK, when setpoints were sent since the last STOP,
+ * the link sends STOP before any other frame (from
+ * robot_link_on_readable or robot_link_tick, or ahead of the next command)
+ * and raises ROBOT_LINK_EV_RECONNECT_STOP. */
 int robot_link_send_setpoint(robot_link_t *link, const double q[ROBOT_JOINTS], double gripper);
 int robot_link_send_stop(robot_link_t *link);
 int robot_link_send_enable(robot_link_t *link, bool enable);
@@ -91,6 +112,8 @@ int robot_link_state(const robot_link_t *link);
 int64_t robot_link_timeout_us(const robot_link_t *link);
 
 void robot_link_stats(const robot_link_t *link, robot_link_stats_t *out);
+/* ROBOT_LINK_EV_* raised since the last call (then cleared). */
+unsigned robot_link_take_events(robot_link_t *link);
 
 /* CLOCK_MONOTONIC in µs, the time base of host_us and robot_link_tick. */
 int64_t robot_now_us(void);
