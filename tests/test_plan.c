@@ -592,7 +592,7 @@ START_TEST(cli_file_errors)
         {"validate", "no plan file"},
         {"validate good.yaml --start 1,2,3", "--start needs 6"},
         {"validate good.yaml --fast", "unknown option '--fast'"},
-        {"send good.yaml", "unknown command 'send'"},
+        {"frobnicate good.yaml", "unknown command 'frobnicate'"},
     };
     char out[2048];
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {

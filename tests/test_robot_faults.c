@@ -321,7 +321,7 @@ static int stream_wave(int count, int period_ms, sent_t *sent)
         ck_assert_msg(rc == 0 || rc == -ENOLINK, "send_setpoint: %s", strerror(-rc));
         ok += rc == 0;
         pump(period_ms, NULL);
-        /* A loaded test machine can stall either process past the 30 ms
+        /* A loaded test machine can stall either process past the 50 ms
          * FAULT timeout; the link then STOPs the arm on reconnect, and a
          * host that wants to go on must re-enable, as an executor would. */
         if (robot_link_take_events(link_) & ROBOT_LINK_EV_RECONNECT_STOP)
@@ -493,7 +493,7 @@ START_TEST(cut_link_faults_refuses_setpoints_and_stops_on_reconnect)
     memcpy(goal, QN, sizeof(goal));
     goal[0] += 1.0;
     ramp(goal, 0.5, 300, 5, NULL, NULL, q);
-    ck_assert_int_eq(robot_link_timeout_us(link_), 30000); /* 3 x max(5 ms, 10 ms floor) */
+    ck_assert_int_eq(robot_link_timeout_us(link_), 50000); /* max(3 x 5 ms, 50 ms floor) */
     robot_link_take_events(link_);
     ctl("cut on", NULL, 0);
     /* the host keeps trying, as an executor would */

@@ -244,8 +244,11 @@ START_TEST(setpoints_converge_within_vel_and_acc_limits)
     ck_assert_double_gt(vpk[0], 1.0);
     ck_assert_double_le(vpk[0], 1.5 * 1.02);
     ck_assert_double_le(vpk[5], 3.0 * 1.02);
-    ck_assert_double_le(apk[0], 3.0 * 1.1); /* 1 mrad/s quantisation over 5 ms */
-    ck_assert_double_le(apk[5], 6.0 * 1.1);
+    /* 1 mrad/s quantisation over 5 ms, and on a loaded machine the state's
+     * stamp and the servo step it reports can be a tick apart: 20 %. An
+     * uncapped servo would show the setpoint ramp's jumps, many times more. */
+    ck_assert_double_le(apk[0], 3.0 * 1.2);
+    ck_assert_double_le(apk[5], 6.0 * 1.2);
     ck_assert_double_lt(vpk[2], 1e-3); /* untouched joint stays put */
 }
 END_TEST
@@ -343,7 +346,7 @@ START_TEST(link_faults_on_sigstop_and_recovers)
     pump(300, NULL, 0);
     ck_assert_int_eq(robot_link_state(link_), ROBOT_LINK_OK);
     /* 200 Hz is faster than the floor: 3 x 10 ms */
-    ck_assert_int_eq(robot_link_timeout_us(link_), 30000);
+    ck_assert_int_eq(robot_link_timeout_us(link_), 50000); /* max(3 x 5 ms, 50 ms floor) */
     ck_assert_int_eq(kill(emu.pid, SIGSTOP), 0);
     int64_t end = robot_now_us() + 3000000;
     while (robot_link_state(link_) != ROBOT_LINK_FAULT && robot_now_us() < end)

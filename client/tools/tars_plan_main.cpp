@@ -1,6 +1,8 @@
 // tars-plan: operator tool for motion plans. `validate` checks a plan file
-// with exactly the server's C validator (server/plan) and its defaults.
+// with exactly the server's C validator (server/plan) and its defaults;
+// `send`, `stop` and `here` talk to tars-server (plan_net.cpp).
 #include "plan_file.hpp"
+#include "plan_net.hpp"
 
 #include <cerrno>
 #include <cmath>
@@ -23,7 +25,14 @@ void usage(FILE *f)
            "  is within 0.01 rad of that joint state. Format: docs/safety.md.\n"
            "  Prints 'ok: N waypoints, duration T s, peak tool speed V mm/s' or the reason.\n"
            "  Exit: 0 valid, 1 rejected, 2 usage or file error.\n"
-           "  --help  this text\n");
+           "usage: tars-plan send --key KEYFILE [--lcm URL] [--sender NAME] [--timeout S] PLAN.yaml\n"
+           "  Validates, signs and sends the plan to tars-server, heartbeats while it runs,\n"
+           "  prints its status; exit 0 COMPLETED, 1 REJECTED/ABORTED/STOPPED, 3 no status.\n"
+           "usage: tars-plan stop --key KEYFILE [--lcm URL]\n"
+           "  Sends a signed STOP (several times) and prints the resulting status.\n"
+           "usage: tars-plan here [--lcm URL]\n"
+           "  Prints the robot's current joints as a first waypoint line for a plan file.\n"
+           "  COMMAND --help  details of one command\n");
 }
 
 bool parse_start(const char *s, double q[PLAN_JOINTS])
@@ -119,6 +128,12 @@ int main(int argc, char **argv)
     }
     if (cmd == "validate")
         return cmd_validate(argc - 2, argv + 2);
+    if (cmd == "send")
+        return tars::tools::cmd_send(argc - 2, argv + 2);
+    if (cmd == "stop")
+        return tars::tools::cmd_stop(argc - 2, argv + 2);
+    if (cmd == "here")
+        return tars::tools::cmd_here(argc - 2, argv + 2);
     std::fprintf(stderr, "tars-plan: unknown command '%s'\n", cmd.c_str());
     usage(stderr);
     return 2;

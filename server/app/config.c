@@ -119,6 +119,40 @@ int server_config_set(server_config_t *cfg, const char *key, const char *value, 
         }
         return 0;
     }
+    if (!strcmp(key, "key")) {
+        if (!value[0]) {
+            snprintf(err, errlen, "key: empty path (want a key file from tars-keygen)");
+            return -EINVAL;
+        }
+        if (cfg->num_keys >= SERVER_KEYS_MAX) {
+            snprintf(err, errlen, "key: more than %d key files", SERVER_KEYS_MAX);
+            return -EINVAL;
+        }
+        if (strlen(value) >= SERVER_SPEC_MAX) {
+            snprintf(err, errlen, "key: longer than %d characters", SERVER_SPEC_MAX - 1);
+            return -EINVAL;
+        }
+        strcpy(cfg->keys[cfg->num_keys++], value);
+        return 0;
+    }
+    if (!strcmp(key, "following_error_rad")) {
+        char *end;
+        double rad = strtod(value, &end);
+        if (end == value || *end || !isfinite(rad) || rad < 0.001 || rad > 0.5) {
+            snprintf(err, errlen, "following_error_rad: '%s' is not 0.001..0.5 rad", value);
+            return -EINVAL;
+        }
+        cfg->following_error_rad = rad;
+        return 0;
+    }
+    if (!strcmp(key, "reduced_speed")) {
+        if (strcmp(value, "0") && strcmp(value, "1")) {
+            snprintf(err, errlen, "reduced_speed: '%s' is not 0 or 1", value);
+            return -EINVAL;
+        }
+        cfg->reduced_speed = value[0] == '1';
+        return 0;
+    }
     if (!strcmp(key, "status_hz")) {
         char *end;
         double hz = strtod(value, &end);
@@ -130,7 +164,8 @@ int server_config_set(server_config_t *cfg, const char *key, const char *value, 
         return 0;
     }
     snprintf(err, errlen, "unknown key '%s' (known: left, right, robot, lcm, width, height, "
-                          "fps, format, buffers, pair_tolerance_us, encoding, jpeg_quality, status_hz)", key);
+                          "fps, format, buffers, pair_tolerance_us, encoding, jpeg_quality, status_hz, key, "
+                          "following_error_rad, reduced_speed)", key);
     return -EINVAL;
 }
 
@@ -194,6 +229,10 @@ int server_config_check(const server_config_t *cfg, char *err, size_t errlen)
     }
     if (cfg->left[0] && !strcmp(cfg->left, cfg->right)) {
         snprintf(err, errlen, "cameras: --left and --right name the same device %s", cfg->left);
+        return -EINVAL;
+    }
+    if (cfg->num_keys && !cfg->robot[0]) {
+        snprintf(err, errlen, "--key enables plan execution, which needs --robot");
         return -EINVAL;
     }
     if (!cfg->left[0] && !cfg->robot[0]) {

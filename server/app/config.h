@@ -7,6 +7,7 @@
 #include <stdint.h>
 
 #define SERVER_SPEC_MAX 256
+#define SERVER_KEYS_MAX 16 /* = AUTH_MAX_KEYS */
 
 typedef struct server_config {
     char left[SERVER_SPEC_MAX];   /* v4l2:/dev/video0, "" = no cameras */
@@ -19,6 +20,12 @@ typedef struct server_config {
     int jpeg;                     /* 1: publish JPEG (TurboJPEG) instead of raw */
     int jpeg_quality;             /* 1..100 */
     int pair_tolerance_us;        /* 0 = half a frame period */
+    /* Plan execution (docs/safety.md "Execution"): enabled by one or more
+     * shared key files; each `key` line / --key flag adds one. */
+    char keys[SERVER_KEYS_MAX][SERVER_SPEC_MAX];
+    int num_keys;
+    double following_error_rad;   /* 0 = the executor's default */
+    int reduced_speed;            /* 1: plans must keep the flange <= 250 mm/s */
 } server_config_t;
 
 void server_config_defaults(server_config_t *cfg);

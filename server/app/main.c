@@ -6,7 +6,9 @@
  *   capture    inside stereo_capture: one poll loop over both cameras
  *   publisher  takes the latest pair, attaches the joint state at its capture
  *              time, publishes (blocks for ms on big frames; never stalls capture)
- *   robot      poll loop over the controller tty; history + TARS_JOINT_STATE */
+ *   robot      poll loop over the controller tty; history + TARS_JOINT_STATE;
+ *              with --key also the executor's control tick (control.h)
+ *   control    with --key: receives signed TARS_PLAN / TARS_COMMAND (control.h) */
 #include <errno.h>
 #include <getopt.h>
 #include <poll.h>
@@ -26,6 +28,7 @@
 #include <linux/videodev2.h>
 
 #include "config.h"
+#include "control.h"
 #include "lcm_buffers.h"
 #include "publish.h"
 #include "capture/camera.h"
@@ -43,6 +46,7 @@ static void usage(FILE *out)
             "       [--width W] [--height H] [--fps F] [--format YUYV|RGB24|GREY|MJPEG]\n"
             "       [--buffers N] [--pair-tolerance-us US] [--status-hz HZ]\n"
             "       [--encoding raw|jpeg] [--jpeg-quality Q]\n"
+            "       [--key FILE]... [--following-error-rad R] [--reduced-speed]\n"
             "\n"
             "Captures a stereo camera pair and publishes it on TARS_STEREO, reads the robot\n"
             "controller and publishes TARS_JOINT_STATE, and reports health on TARS_STATUS.\n"
@@ -50,6 +54,12 @@ static void usage(FILE *out)
             "status_hz, jpeg_quality); flags given after --config override it.\n"
             "--encoding jpeg compresses raw camera formats with TurboJPEG (quality Q,\n"
             "default 85); camera MJPEG is always passed through. SIGINT/SIGTERM stop it.\n"
+            "--key FILE (from tars-keygen, mode 0600; repeat for more keys) enables plan\n"
+            "execution on --robot: signed TARS_PLAN / TARS_COMMAND in, TARS_PLAN_STATUS out\n"
+            "(docs/safety.md). --following-error-rad R aborts a plan when a joint is\n"
+            "more than R from its recent setpoints (default 0.05); --reduced-speed also\n"
+            "limits the flange to 250 mm/s. Config keys: key, following_error_rad,\n"
+            "reduced_speed (0/1).\n"
             "Example URL: udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304\n",
             prog);
 }
@@ -61,6 +71,7 @@ typedef struct server {
     stereo_capture_t *stereo;
     robot_link_t *robot;
     robot_history_t *history;
+    control_t *control;         /* NULL without --key: no plan execution */
     encoder_t *encoder;         /* publisher thread only */
     int robot_stop_fd;          /* eventfd-like pipe: wakes the robot thread to exit */
     atomic_int stop;
@@ -113,6 +124,9 @@ static void *robot_main(void *arg)
                             {.fd = s->robot_stop_fd, .events = POLLIN}};
     robot_state_t states[32];
     int last_link = -1;
+    control_pending_t pend = {0};
+    /* The 10 ms poll timeout is also the executor's slowest tick: its
+     * heartbeat and stale-state checks run even when no state arrives. */
     while (!atomic_load(&s->stop)) {
         int n = poll(fds, 2, 10);
         if (n < 0 && errno != EINTR) {
@@ -121,22 +135,28 @@ static void *robot_main(void *arg)
         }
         if (fds[1].revents)
             break;
-        if (n > 0 && fds[0].revents) {
-            int got = 0;
-            int rc = robot_link_on_readable(s->robot, states, 32, &got);
-            if (rc < 0 && rc != -EAGAIN) {
-                fprintf(stderr, "%s: robot %s: read: %s\n", prog, s->cfg.robot, strerror(-rc));
-                /* The link state machine reports the fault; keep polling so a
-                 * reconnect (the tty coming back) is seen. */
-                fds[0].events = 0;
-            }
-            for (int i = 0; i < got; i++) {
-                robot_history_push(s->history, &states[i]);
-                publish_joint_state(s->lcm, &states[i], robot_link_state(s->robot));
-            }
-        }
-        robot_link_tick(s->robot, now_us());
+        int got = 0, rc = 0;
+        /* The control lock covers every use of the link: the control thread
+         * sends STOP on it directly (control.h). */
+        control_lock(s->control);
+        if (n > 0 && fds[0].revents)
+            rc = robot_link_on_readable(s->robot, states, 32, &got);
+        int64_t now = now_us();
+        robot_link_tick(s->robot, now);
         int link = robot_link_state(s->robot);
+        control_robot_locked(s->control, states, got, link, now, &pend);
+        control_unlock(s->control);
+        if (rc < 0 && rc != -EAGAIN) {
+            fprintf(stderr, "%s: robot %s: read: %s\n", prog, s->cfg.robot, strerror(-rc));
+            /* The link state machine reports the fault; keep polling so a
+             * reconnect (the tty coming back) is seen. */
+            fds[0].events = 0;
+        }
+        for (int i = 0; i < got; i++) {
+            robot_history_push(s->history, &states[i]);
+            publish_joint_state(s->lcm, &states[i], link);
+        }
+        control_flush(s->control, &pend);
         if (link != last_link) {
             static const char *names[] = {"connecting", "ok", "fault"};
             fprintf(stderr, "%s: robot %s: link %s\n", prog, s->cfg.robot,
@@ -158,13 +178,17 @@ static int parse_args(server_t *s, int argc, char **argv)
         {"pair-tolerance-us", required_argument, 0, 't'},
         {"status-hz", required_argument, 0, 's'}, {"help", no_argument, 0, 'H'},
         {"encoding", required_argument, 0, 'e'}, {"jpeg-quality", required_argument, 0, 'q'},
+        {"key", required_argument, 0, 'k'},
+        {"following-error-rad", required_argument, 0, 'E'},
+        {"reduced-speed", no_argument, 0, 'S'},
         {0, 0, 0, 0}};
     static const struct { int opt; const char *key; } keys[] = {
         {'L', "left"},    {'R', "right"},   {'r', "robot"},
         {'l', "lcm"},     {'w', "width"},   {'h', "height"},
         {'f', "fps"},     {'F', "format"},  {'b', "buffers"},
         {'t', "pair_tolerance_us"}, {'s', "status_hz"},
-        {'e', "encoding"}, {'q', "jpeg_quality"}};
+        {'e', "encoding"}, {'q', "jpeg_quality"}, {'k', "key"},
+        {'E', "following_error_rad"}};
     char err[512];
     int c;
     server_config_defaults(&s->cfg);
@@ -176,6 +200,10 @@ static int parse_args(server_t *s, int argc, char **argv)
         if (c == '?') {
             usage(stderr);
             return -EINVAL;
+        }
+        if (c == 'S') {
+            s->cfg.reduced_speed = 1;
+            continue;
         }
         if (c == 'c') {
             if (server_config_load(&s->cfg, optarg, err, sizeof err)) {
@@ -207,6 +235,17 @@ static int open_devices(server_t *s)
 {
     char err[512];
     const char *url = s->cfg.lcm[0] ? s->cfg.lcm : NULL;
+    /* Key files first, before any device is touched: a server that will
+     * refuse to execute plans must say so at once, naming the file. */
+    for (int i = 0; i < s->cfg.num_keys; i++) {
+        auth_key_t key;
+        int bad = tars_key_load(s->cfg.keys[i], &key, err, sizeof err);
+        tars_key_wipe(&key);
+        if (bad < 0) {
+            fprintf(stderr, "%s: --key %s\n", prog, err);
+            return -EACCES;
+        }
+    }
     s->lcm = lcm_create(url);
     if (!s->lcm) {
         fprintf(stderr, "%s: LCM URL '%s': cannot create (check the scheme, address, port "
@@ -218,6 +257,24 @@ static int open_devices(server_t *s)
         if (!s->robot) {
             fprintf(stderr, "%s: robot %s\n", prog, err);
             return -ENODEV;
+        }
+    }
+    if (s->robot && s->cfg.num_keys) {
+        exec_config_t ec;
+        exec_config_default(&ec);
+        if (s->cfg.following_error_rad > 0)
+            ec.following_error_rad = s->cfg.following_error_rad;
+        ec.rules.reduced_speed = s->cfg.reduced_speed != 0;
+        s->control = control_create(s->lcm, s->cfg.lcm, s->robot, &ec, err, sizeof err);
+        if (!s->control) {
+            fprintf(stderr, "%s: %s\n", prog, err);
+            return -EINVAL;
+        }
+        for (int i = 0; i < s->cfg.num_keys; i++) {
+            if (control_add_key(s->control, s->cfg.keys[i], err, sizeof err) < 0) {
+                fprintf(stderr, "%s: %s\n", prog, err);
+                return -EACCES;
+            }
         }
     }
     s->history = robot_history_create(256);
@@ -286,6 +343,8 @@ static int start_threads(server_t *s)
             return -rc;
         s->robot_started = 1;
     }
+    if (s->control && (rc = control_start(s->control)) < 0)
+        return rc;
     return 0;
 }
 
@@ -302,6 +361,7 @@ static void shutdown_server(server_t *s)
         pthread_join(s->publisher_thread, NULL);
     if (s->robot_started)
         pthread_join(s->robot_thread, NULL);
+    control_destroy(s->control); /* before the link: it may send a last STOP */
     stereo_capture_destroy(s->stereo);
     camera_destroy(s->cam[0]);
     camera_destroy(s->cam[1]);
@@ -379,9 +439,10 @@ int main(int argc, char **argv)
     if (rc == 0 && (rc = start_threads(&s)) < 0)
         fprintf(stderr, "%s: threads: %s\n", prog, strerror(-rc));
     if (rc == 0) {
-        fprintf(stderr, "%s: running: cameras %s %s, robot %s, LCM %s\n", prog,
-                s.cfg.left[0] ? s.cfg.left : "-", s.cfg.right[0] ? s.cfg.right : "-",
-                s.cfg.robot[0] ? s.cfg.robot : "-", s.cfg.lcm[0] ? s.cfg.lcm : "(default)");
+        fprintf(stderr, "%s: running: cameras %s %s, robot %s, LCM %s, plan execution %s\n",
+                prog, s.cfg.left[0] ? s.cfg.left : "-", s.cfg.right[0] ? s.cfg.right : "-",
+                s.cfg.robot[0] ? s.cfg.robot : "-", s.cfg.lcm[0] ? s.cfg.lcm : "(default)",
+                s.control ? "on" : "off (no --key)");
         rc = run(&s, sig_fd);
     }
     shutdown_server(&s);

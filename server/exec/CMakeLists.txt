@@ -1,1 +1,6 @@
-# placeholder until this module lands
+# tars_exec: the plan executor as a pure state machine (no threads, devices
+# or LCM; time is injected): commands, control lease, operator heartbeat,
+# protective stops (docs/safety.md, "Execution"). tars-server drives it.
+add_library(tars_exec STATIC exec.c)
+target_include_directories(tars_exec PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(tars_exec PUBLIC tars_plan tars_robot tars_proto m)

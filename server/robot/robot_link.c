@@ -12,7 +12,11 @@
 #include <time.h>
 #include <unistd.h>
 
-#define PERIOD_FLOOR_US 10000     /* 3 x 10 ms: below this, host jitter alone faults */
+/* FAULT after 3 state periods, but never sooner than 50 ms: a host that is
+ * not real-time stalls for tens of ms under load (seen on 2-core CI), and a
+ * false FAULT aborts a plan. The controller's own watchdog (100 ms) still
+ * holds the arm first when the host really goes quiet. */
+#define TIMEOUT_FLOOR_US 50000
 #define PERIOD_UNKNOWN_US 100000  /* until two STATEs taught us the real period */
 #define CONNECT_TIMEOUT_US 1000000
 #define READ_CHUNK 1024
@@ -484,7 +488,7 @@ uint16_t robot_link_next_seq(const robot_link_t *l)
 int64_t robot_link_timeout_us(const robot_link_t *l)
 {
     int64_t p = l->period_us ? l->period_us : PERIOD_UNKNOWN_US;
-    return 3 * (p > PERIOD_FLOOR_US ? p : PERIOD_FLOOR_US);
+    return 3 * p > TIMEOUT_FLOOR_US ? 3 * p : TIMEOUT_FLOOR_US;
 }
 
 int robot_link_tick(robot_link_t *l, int64_t now_us)

@@ -104,7 +104,7 @@ uint16_t robot_link_next_seq(const robot_link_t *link);
 
 /* State machine. CONNECTING until the first STATE (FAULT if none within
  * 1 s); OK while STATEs keep coming; FAULT when none arrived for 3 state
- * periods (period learnt from the controller's timestamps, floored at 10 ms);
+ * periods and at least 50 ms (period learnt from the controller's timestamps);
  * OK again as soon as they resume. Returns the state (ROBOT_LINK_*). */
 int robot_link_tick(robot_link_t *link, int64_t now_us);
 int robot_link_state(const robot_link_t *link);

@@ -1,0 +1,501 @@
+// tars-plan send / stop / here over LCM. The plan is validated locally with
+// the server's own C code, signed (tars_auth), published on TARS_PLAN, and
+// followed on TARS_PLAN_STATUS by its plan_hash, while HEARTBEATs go out at
+// 20 Hz (the server stops the arm when they are missing for 200 ms).
+#include "plan_net.hpp"
+
+#include "plan_file.hpp"
+
+#include <algorithm>
+#include <cctype>
+#include <cerrno>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <ctime>
+#include <string>
+#include <vector>
+
+#include <lcm/lcm.h>
+#include <poll.h>
+#include <unistd.h>
+
+#include "auth.h"
+#include "exec.h"
+#include "plan.h"
+#include "tars_command_t.h"
+#include "tars_joint_state_t.h"
+#include "tars_plan_status_t.h"
+#include "tars_plan_t.h"
+
+namespace tars::tools
+{
+namespace
+{
+
+constexpr const char *kPlan = "TARS_PLAN";
+constexpr const char *kCommand = "TARS_COMMAND";
+constexpr const char *kStatus = "TARS_PLAN_STATUS";
+constexpr int64_t kHeartbeatUs = 50000; // 20 Hz: 4 chances per 200 ms timeout
+
+volatile sig_atomic_t g_interrupted = 0;
+
+void on_sigint(int)
+{
+    g_interrupted = 1;
+}
+
+int64_t mono_us()
+{
+    timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return int64_t(ts.tv_sec) * 1000000 + ts.tv_nsec / 1000;
+}
+
+// "tars-plan@HOST" (or "tars-plan-stop@HOST"): printable, no spaces, <= 63
+// bytes, as the verifier requires. One name per role, so `stop` run next to
+// a `send` never shares (and races) its counter sequence.
+std::string default_sender(const char *role)
+{
+    char host[64] = "localhost";
+    gethostname(host, sizeof host - 1);
+    std::string s = std::string(role) + "@";
+    for (const char *p = host; *p && s.size() < AUTH_SENDER_MAX; ++p)
+        if (std::isalnum(static_cast<unsigned char>(*p)) || *p == '.' || *p == '-' || *p == '_')
+            s += *p;
+    return s;
+}
+
+struct Common {
+    const char *key_file = nullptr;
+    const char *url = nullptr;
+    std::string sender;
+    double timeout_s = 5.0;
+};
+
+// Parses --key/--lcm/--sender/--timeout; true if argv[i] was one (i advanced).
+bool common_option(int argc, char **argv, int &i, Common &c, bool *bad)
+{
+    std::string a = argv[i];
+    auto value = [&]() -> const char * {
+        if (i + 1 >= argc) {
+            std::fprintf(stderr, "tars-plan: %s needs a value\n", a.c_str());
+            *bad = true;
+            return nullptr;
+        }
+        return argv[++i];
+    };
+    if (a == "--key") {
+        c.key_file = value();
+    } else if (a == "--lcm") {
+        c.url = value();
+    } else if (a == "--sender") {
+        const char *v = value();
+        if (v)
+            c.sender = v;
+    } else if (a == "--timeout") {
+        const char *v = value();
+        char *end = nullptr;
+        if (v)
+            c.timeout_s = std::strtod(v, &end);
+        if (v && (end == v || *end || !(c.timeout_s > 0) || c.timeout_s > 3600)) {
+            std::fprintf(stderr, "tars-plan: --timeout %s: want seconds, 0 < S <= 3600\n", v);
+            *bad = true;
+        }
+    } else {
+        return false;
+    }
+    return true;
+}
+
+bool sender_ok(const std::string &s)
+{
+    if (s.empty() || s.size() > AUTH_SENDER_MAX)
+        return false;
+    for (char ch : s)
+        if (ch <= ' ' || ch > '~')
+            return false;
+    return true;
+}
+
+// Key + LCM handle shared by send and stop.
+struct Link {
+    auth_key_t key{};
+    auth_clock_t clock{};
+    lcm_t *lcm = nullptr;
+    std::string sender;
+    ~Link()
+    {
+        tars_key_wipe(&key);
+        if (lcm)
+            lcm_destroy(lcm);
+    }
+};
+
+bool open_link(const Common &c, Link &l)
+{
+    if (!c.key_file) {
+        std::fprintf(stderr, "tars-plan: --key KEYFILE is required (make one with tars-keygen)\n");
+        return false;
+    }
+    if (!sender_ok(c.sender)) {
+        std::fprintf(stderr,
+                     "tars-plan: --sender '%s': want 1..63 printable characters, no "
+                     "spaces\n",
+                     c.sender.c_str());
+        return false;
+    }
+    char err[384];
+    if (tars_key_load(c.key_file, &l.key, err, sizeof err) < 0) {
+        std::fprintf(stderr, "tars-plan: %s\n", err);
+        return false;
+    }
+    l.lcm = lcm_create(c.url);
+    if (!l.lcm) {
+        std::fprintf(stderr, "tars-plan: LCM URL '%s': cannot create\n",
+                     c.url ? c.url : "(default)");
+        return false;
+    }
+    l.sender = c.sender;
+    return true;
+}
+
+int send_command(Link &l, int8_t what, int64_t plan_id)
+{
+    tars_command_t cmd{};
+    cmd.sender = const_cast<char *>(l.sender.c_str());
+    cmd.command = what;
+    cmd.plan_id = plan_id;
+    auth_stamp(&l.clock, &cmd.counter, &cmd.sign_utime);
+    if (auth_sign_command(&l.key, kCommand, &cmd) < 0)
+        return -EINVAL;
+    return tars_command_t_publish(l.lcm, kCommand, &cmd) < 0 ? -EIO : 0;
+}
+
+// Waits on the LCM fd until `until_us` (monotonic), dispatching messages.
+void pump_until(lcm_t *lcm, int64_t until_us)
+{
+    for (;;) {
+        int64_t left = until_us - mono_us();
+        if (left <= 0 || g_interrupted)
+            return;
+        pollfd p{lcm_get_fileno(lcm), POLLIN, 0};
+        int n = poll(&p, 1, int((left + 999) / 1000));
+        if (n > 0)
+            lcm_handle(lcm);
+        else if (n < 0 && errno != EINTR)
+            return;
+    }
+}
+
+struct Status {
+    int8_t state = -1;
+    int16_t code = 0;
+    int32_t waypoint = 0;
+    double progress = 0;
+    int64_t plan_id = 0;
+    std::string reason;
+};
+
+// Statuses received since the caller last looked, in order (ACCEPTED and
+// EXECUTING often arrive in one poll).
+struct StatusBox {
+    const uint8_t *hash = nullptr; // only statuses of this plan (nullptr: any)
+    std::vector<Status> queue;
+};
+
+void on_status(const lcm_recv_buf_t *, const char *, const tars_plan_status_t *m, void *user)
+{
+    auto *b = static_cast<StatusBox *>(user);
+    if (b->hash && std::memcmp(m->plan_hash, b->hash, 32) != 0)
+        return;
+    Status st;
+    st.state = m->state;
+    st.code = m->reason_code;
+    st.waypoint = m->waypoint;
+    st.progress = m->progress;
+    st.plan_id = m->plan_id;
+    st.reason = m->reason ? m->reason : "";
+    b->queue.push_back(st);
+}
+
+void print_status(const Status &b)
+{
+    if (b.code)
+        std::printf("plan %lld %s (code %d %s): %s\n", static_cast<long long>(b.plan_id),
+                    exec_state_name(b.state), b.code, exec_code_name(b.code), b.reason.c_str());
+    else if (b.state == TARS_PLAN_STATUS_T_EXECUTING || b.state == TARS_PLAN_STATUS_T_PAUSED)
+        std::printf("plan %lld %s %3.0f%% (segment %d)\n", static_cast<long long>(b.plan_id),
+                    exec_state_name(b.state), b.progress * 100, b.waypoint);
+    else
+        std::printf("plan %lld %s: %s\n", static_cast<long long>(b.plan_id),
+                    exec_state_name(b.state), b.reason.c_str());
+    std::fflush(stdout);
+}
+
+void stop_burst(Link &l, int n)
+{
+    for (int i = 0; i < n; ++i) {
+        if (send_command(l, TARS_COMMAND_T_STOP, 0) < 0)
+            std::fprintf(stderr, "tars-plan: publish STOP failed\n");
+        if (i + 1 < n)
+            usleep(20000);
+    }
+}
+
+} // namespace
+
+int cmd_send(int argc, char **argv)
+{
+    Common c;
+    c.sender = default_sender("tars-plan");
+    const char *file = nullptr;
+    bool reduced = false, bad = false;
+    for (int i = 0; i < argc && !bad; ++i) {
+        std::string a = argv[i];
+        if (common_option(argc, argv, i, c, &bad))
+            continue;
+        if (a == "--reduced-speed") {
+            reduced = true;
+        } else if (a == "--help" || a == "-h") {
+            std::printf("usage: tars-plan send --key KEYFILE [--lcm URL] [--sender NAME] "
+                        "[--timeout S] [--reduced-speed] PLAN.yaml\n"
+                        "  Validates PLAN.yaml locally, signs it, publishes it on TARS_PLAN,\n"
+                        "  sends HEARTBEAT at 20 Hz while it runs and prints its status lines.\n"
+                        "  The first waypoint must be the robot's current pose (tars-plan here).\n"
+                        "  Ctrl-C sends STOP. Exit: 0 COMPLETED, 1 REJECTED/ABORTED/STOPPED,\n"
+                        "  2 usage/file/key error, 3 no status for S s (default 5), 130 Ctrl-C.\n");
+            return 0;
+        } else if (!a.empty() && a[0] == '-') {
+            std::fprintf(stderr, "tars-plan: send: unknown option '%s'\n", a.c_str());
+            return 2;
+        } else if (file) {
+            std::fprintf(stderr, "tars-plan: send: one plan file only (got '%s')\n", a.c_str());
+            return 2;
+        } else {
+            file = argv[i];
+        }
+    }
+    if (bad)
+        return 2;
+    if (!file) {
+        std::fprintf(stderr, "tars-plan: send: no plan file (see tars-plan send --help)\n");
+        return 2;
+    }
+    std::string err;
+    plan_t *plan = load_plan_file(file, &err);
+    if (!plan) {
+        std::fprintf(stderr, "tars-plan: %s\n", err.c_str());
+        return 2;
+    }
+    struct PlanGuard {
+        plan_t *p;
+        ~PlanGuard()
+        {
+            plan_destroy(p);
+        }
+    } guard{plan};
+    plan_rules_t rules;
+    plan_rules_default(&rules);
+    rules.reduced_speed = reduced;
+    robot_limits_t model;
+    robot_limits_puma560(&model);
+    plan_verdict_t v;
+    if (plan_validate(&rules, &model, plan, nullptr, &v) != PLAN_OK) {
+        std::printf("%s: rejected locally (code %d %s): %s\n", file, int(v.code),
+                    plan_code_name(v.code), v.reason);
+        return 1;
+    }
+    Link l;
+    if (!open_link(c, l))
+        return 2;
+
+    uint8_t hash[32];
+    plan_hash(plan, hash);
+    StatusBox box;
+    box.hash = hash;
+    tars_plan_status_t_subscribe(l.lcm, kStatus, on_status, &box);
+
+    std::vector<double *> rows(size_t(plan->num_points));
+    tars_plan_t msg{};
+    plan_to_msg(plan, rows.data(), &msg);
+    msg.sender = const_cast<char *>(l.sender.c_str());
+    auth_stamp(&l.clock, &msg.counter, &msg.sign_utime);
+    if (auth_sign_plan(&l.key, kPlan, &msg) < 0 || tars_plan_t_publish(l.lcm, kPlan, &msg) < 0) {
+        std::fprintf(stderr, "tars-plan: sign/publish TARS_PLAN failed\n");
+        return 2;
+    }
+    std::signal(SIGINT, on_sigint);
+    std::signal(SIGTERM, on_sigint);
+    std::printf("plan %lld sent as '%s': %d waypoints, %.3f s\n",
+                static_cast<long long>(plan->plan_id), l.sender.c_str(), plan->num_points,
+                v.duration);
+    std::fflush(stdout);
+
+    const int64_t timeout_us = int64_t(c.timeout_s * 1e6);
+    int64_t now = mono_us(), last_status = now, next_hb = now, last_print = 0;
+    int8_t printed_state = -1;
+    bool accepted = false;
+    for (;;) {
+        if (g_interrupted) {
+            stop_burst(l, 3);
+            std::printf("plan %lld: interrupted, STOP sent\n",
+                        static_cast<long long>(plan->plan_id));
+            return 130;
+        }
+        now = mono_us();
+        if (now >= next_hb) {
+            send_command(l, TARS_COMMAND_T_HEARTBEAT, plan->plan_id);
+            next_hb += kHeartbeatUs;
+            if (next_hb < now) // we were stopped or starved: no burst of old beats
+                next_hb = now + kHeartbeatUs;
+        }
+        pump_until(l.lcm, next_hb);
+        now = mono_us();
+        std::vector<Status> got;
+        got.swap(box.queue);
+        for (const Status &st : got) {
+            last_status = now;
+            accepted = accepted || st.state == TARS_PLAN_STATUS_T_ACCEPTED ||
+                       st.state == TARS_PLAN_STATUS_T_EXECUTING;
+            bool final = st.state == TARS_PLAN_STATUS_T_COMPLETED ||
+                         st.state == TARS_PLAN_STATUS_T_REJECTED ||
+                         st.state == TARS_PLAN_STATUS_T_ABORTED ||
+                         st.state == TARS_PLAN_STATUS_T_STOPPED;
+            if (final || st.state != printed_state || now - last_print >= 1000000) {
+                print_status(st);
+                printed_state = st.state;
+                last_print = now;
+            }
+            if (final)
+                return st.state == TARS_PLAN_STATUS_T_COMPLETED ? 0 : 1;
+        }
+        if (now - last_status > timeout_us) {
+            if (accepted)
+                stop_burst(l, 3); // the server went quiet mid-plan: ask it to stop anyway
+            std::printf("plan %lld: no status from tars-server for %.1f s (is it running with "
+                        "--key, on this LCM URL?)\n",
+                        static_cast<long long>(plan->plan_id), c.timeout_s);
+            return 3;
+        }
+    }
+}
+
+int cmd_stop(int argc, char **argv)
+{
+    Common c;
+    c.sender = default_sender("tars-plan-stop");
+    c.timeout_s = 2.0;
+    bool bad = false;
+    int count = 3;
+    for (int i = 0; i < argc && !bad; ++i) {
+        std::string a = argv[i];
+        if (common_option(argc, argv, i, c, &bad))
+            continue;
+        if (a == "--count" && i + 1 < argc) {
+            count = std::atoi(argv[++i]);
+            if (count < 1 || count > 100) {
+                std::fprintf(stderr, "tars-plan: --count %s: want 1..100\n", argv[i]);
+                return 2;
+            }
+        } else if (a == "--help" || a == "-h") {
+            std::printf("usage: tars-plan stop --key KEYFILE [--lcm URL] [--sender NAME] "
+                        "[--count N] [--timeout S]\n"
+                        "  Sends a signed STOP N times (default 3, each with a fresh counter:\n"
+                        "  UDP may drop one) and prints the STOPPED status the server answers.\n"
+                        "  Any authenticated sender's STOP is honoured. Exit: 0 stopped,\n"
+                        "  3 no STOPPED status within S s (default 2), 2 usage/key error.\n");
+            return 0;
+        } else {
+            std::fprintf(stderr, "tars-plan: stop: unknown argument '%s'\n", a.c_str());
+            return 2;
+        }
+    }
+    if (bad)
+        return 2;
+    Link l;
+    if (!open_link(c, l))
+        return 2;
+    StatusBox box;
+    tars_plan_status_t_subscribe(l.lcm, kStatus, on_status, &box);
+    stop_burst(l, count);
+    int64_t end = mono_us() + int64_t(c.timeout_s * 1e6);
+    while (mono_us() < end) {
+        pump_until(l.lcm, std::min(end, mono_us() + 50000));
+        for (const Status &st : box.queue) {
+            if (st.state == TARS_PLAN_STATUS_T_STOPPED) {
+                print_status(st);
+                return 0;
+            }
+        }
+        box.queue.clear();
+    }
+    std::printf("no STOPPED status from tars-server within %.1f s (STOP sent %d times)\n",
+                c.timeout_s, count);
+    return 3;
+}
+
+namespace
+{
+struct JointBox {
+    bool got = false;
+    double q[6]{};
+    double gripper = 0;
+};
+
+void on_joints(const lcm_recv_buf_t *, const char *, const tars_joint_state_t *m, void *user)
+{
+    auto *b = static_cast<JointBox *>(user);
+    if (m->num_joints != 6)
+        return;
+    b->got = true;
+    b->gripper = m->gripper;
+    std::memcpy(b->q, m->q, sizeof b->q);
+}
+} // namespace
+
+int cmd_here(int argc, char **argv)
+{
+    const char *url = nullptr;
+    double timeout_s = 2.0;
+    for (int i = 0; i < argc; ++i) {
+        std::string a = argv[i];
+        if (a == "--lcm" && i + 1 < argc) {
+            url = argv[++i];
+        } else if (a == "--timeout" && i + 1 < argc) {
+            timeout_s = std::atof(argv[++i]);
+        } else if (a == "--help" || a == "-h") {
+            std::printf("usage: tars-plan here [--lcm URL] [--timeout S]\n"
+                        "  Prints the robot's current joint state (TARS_JOINT_STATE) as a plan\n"
+                        "  waypoint line at t 0, to start a plan file where the arm is:\n"
+                        "    - {q: [q1, q2, q3, q4, q5, q6], t: 0.0, gripper: G}\n"
+                        "  Exit: 0, or 3 when no state arrived within S s (default 2).\n");
+            return 0;
+        } else {
+            std::fprintf(stderr, "tars-plan: here: unknown argument '%s'\n", a.c_str());
+            return 2;
+        }
+    }
+    lcm_t *lcm = lcm_create(url);
+    if (!lcm) {
+        std::fprintf(stderr, "tars-plan: LCM URL '%s': cannot create\n", url ? url : "(default)");
+        return 2;
+    }
+    JointBox b;
+    tars_joint_state_t_subscribe(lcm, "TARS_JOINT_STATE", on_joints, &b);
+    int64_t end = mono_us() + int64_t(timeout_s * 1e6);
+    while (!b.got && mono_us() < end)
+        pump_until(lcm, std::min(end, mono_us() + 50000));
+    lcm_destroy(lcm);
+    if (!b.got) {
+        std::fprintf(stderr, "tars-plan: no TARS_JOINT_STATE within %.1f s\n", timeout_s);
+        return 3;
+    }
+    std::printf("  - {q: [%.6f, %.6f, %.6f, %.6f, %.6f, %.6f], t: 0.0, gripper: %.3f}\n", b.q[0],
+                b.q[1], b.q[2], b.q[3], b.q[4], b.q[5], std::fmin(1.0, std::fmax(0.0, b.gripper)));
+    return 0;
+}
+
+} // namespace tars::tools

@@ -1,0 +1,345 @@
+/* tars-server's control path: receive thread, authentication, executor glue
+ * and the robot commands it produces. See control.h for the threads. */
+#include "control.h"
+
+#include <errno.h>
+#include <pthread.h>
+#include <stdatomic.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "tars_plan_status_t.h"
+
+#define NOTES_PER_SECOND 20 /* log lines of the executor; the rest are counted */
+
+struct control {
+    lcm_t *pub;
+    lcm_t *rx;
+    robot_link_t *link;
+    auth_verifier_t *ver; /* receive thread only, once started */
+    auth_log_limiter_t auth_lim;
+    exec_t *x;
+
+    pthread_mutex_t mu; /* executor, link, latest, the fields below */
+    robot_state_t latest;
+    int have_latest;
+    int stop_pending; /* a STOP the tty could not take yet: resend first */
+    int64_t note_window_us;
+    int note_lines;
+    uint64_t notes_suppressed;
+    int logged_state;
+    int64_t logged_plan;
+
+    pthread_t thread;
+    int started;
+    atomic_int quit;
+};
+
+static int64_t wall_us(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_REALTIME, &ts);
+    return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
+}
+
+/* ------------------------------------------------------------ outputs */
+
+static void add_note(control_t *c, control_pending_t *p, const char *line, int64_t now_us)
+{
+    if (now_us - c->note_window_us >= 1000000) {
+        c->note_window_us = now_us;
+        c->note_lines = 0;
+    }
+    if (c->note_lines >= NOTES_PER_SECOND || p->n_notes >= 4) {
+        c->notes_suppressed++;
+        return;
+    }
+    c->note_lines++;
+    char *dst = p->notes[p->n_notes++];
+    if (c->notes_suppressed) {
+        snprintf(dst, sizeof p->notes[0], "%s (%llu similar suppressed)", line,
+                 (unsigned long long)c->notes_suppressed);
+        c->notes_suppressed = 0;
+    } else {
+        snprintf(dst, sizeof p->notes[0], "%s", line);
+    }
+}
+
+/* Lock held. The order is the executor's contract: STOP, DISABLE, ENABLE,
+ * setpoint. A STOP the tty refuses (-EAGAIN: output buffer full) is retried
+ * before anything else on every later call until it is on the wire. */
+static void apply_locked(control_t *c, const exec_out_t *o, control_pending_t *p, int64_t now_us)
+{
+    char line[384];
+    if (o->stop)
+        c->stop_pending = 1;
+    if (c->stop_pending) {
+        int rc = robot_link_send_stop(c->link);
+        if (rc == 0) {
+            c->stop_pending = 0;
+        } else {
+            snprintf(line, sizeof line, "robot %s: send STOP: %s (retrying)",
+                     robot_link_name(c->link), strerror(-rc));
+            add_note(c, p, line, now_us);
+        }
+    }
+    if (o->disable)
+        robot_link_send_enable(c->link, false);
+    if (o->enable && !c->stop_pending)
+        robot_link_send_enable(c->link, true);
+    /* Setpoints only when no STOP is outstanding: a STOP that did not make
+     * it out must not be overtaken by motion. -EAGAIN: the next supersedes. */
+    if (o->setpoint && !c->stop_pending)
+        robot_link_send_setpoint(c->link, o->q, o->gripper);
+    if (o->status && p->n_status < 4)
+        p->status[p->n_status++] = o->st;
+    if (o->note[0]) {
+        add_note(c, p, o->note, now_us);
+    } else if (o->status && (o->st.state != c->logged_state || o->st.plan_id != c->logged_plan)) {
+        snprintf(line, sizeof line, "exec: plan %lld %s: %s", (long long)o->st.plan_id,
+                 exec_state_name(o->st.state), o->st.reason);
+        add_note(c, p, line, now_us);
+    }
+    if (o->status) {
+        c->logged_state = o->st.state;
+        c->logged_plan = o->st.plan_id;
+    }
+}
+
+void control_flush(control_t *c, control_pending_t *p)
+{
+    if (!c)
+        return;
+    for (int i = 0; i < p->n_status; i++) {
+        const exec_status_t *s = &p->status[i];
+        tars_plan_status_t m;
+        memset(&m, 0, sizeof m);
+        m.utime = wall_us();
+        m.plan_id = s->plan_id;
+        memcpy(m.plan_hash, s->plan_hash, 32);
+        m.state = s->state;
+        m.reason_code = s->reason_code;
+        m.reason = (char *)s->reason;
+        m.waypoint = s->waypoint;
+        m.progress = s->progress;
+        if (tars_plan_status_t_publish(c->pub, TARS_CHANNEL_PLAN_STATUS, &m) < 0)
+            fprintf(stderr, "tars-server: publish " TARS_CHANNEL_PLAN_STATUS ": failed\n");
+    }
+    for (int i = 0; i < p->n_notes; i++)
+        fprintf(stderr, "tars-server: %s\n", p->notes[i]);
+    p->n_status = p->n_notes = 0;
+}
+
+void control_lock(control_t *c)
+{
+    if (c)
+        pthread_mutex_lock(&c->mu);
+}
+
+void control_unlock(control_t *c)
+{
+    if (c)
+        pthread_mutex_unlock(&c->mu);
+}
+
+void control_robot_locked(control_t *c, const robot_state_t *states, int n, int link_state,
+                          int64_t now_us, control_pending_t *pend)
+{
+    if (!c)
+        return;
+    if (n > 0) {
+        c->latest = states[n - 1];
+        c->have_latest = 1;
+    }
+    exec_out_t out;
+    exec_on_link(c->x, link_state, now_us, &out);
+    apply_locked(c, &out, pend, now_us);
+    exec_tick(c->x, now_us, c->have_latest ? &c->latest : NULL, &out);
+    apply_locked(c, &out, pend, now_us);
+}
+
+/* ------------------------------------------------------------ receive thread */
+
+static void log_auth(control_t *c, const auth_result_t *why)
+{
+    char line[512];
+    if (auth_log_allow(&c->auth_lim, why, robot_now_us(), line, sizeof line))
+        fprintf(stderr, "tars-server: %s\n", line);
+}
+
+/* Raw handlers: the bytes are verified before anything decodes them (the
+ * generated typed subscribe would decode first, trusting sizes in them). */
+static void on_plan(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+{
+    control_t *c = user;
+    tars_plan_t msg;
+    auth_result_t why;
+    if (auth_open_plan(c->ver, channel, rbuf->data, rbuf->data_size, &msg, &why) != AUTH_OK) {
+        log_auth(c, &why);
+        return;
+    }
+    control_pending_t pend = {0};
+    exec_out_t out;
+    pthread_mutex_lock(&c->mu);
+    int64_t now = robot_now_us();
+    exec_on_plan(c->x, &msg, now, c->have_latest ? &c->latest : NULL, &out);
+    apply_locked(c, &out, &pend, now);
+    pthread_mutex_unlock(&c->mu);
+    tars_plan_t_decode_cleanup(&msg);
+    control_flush(c, &pend);
+}
+
+static void on_command(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+{
+    control_t *c = user;
+    tars_command_t msg;
+    auth_result_t why;
+    if (auth_open_command(c->ver, channel, rbuf->data, rbuf->data_size, &msg, &why) != AUTH_OK) {
+        log_auth(c, &why);
+        return;
+    }
+    control_pending_t pend = {0};
+    exec_out_t out;
+    pthread_mutex_lock(&c->mu);
+    int64_t now = robot_now_us();
+    exec_on_command(c->x, &msg, now, &out);
+    apply_locked(c, &out, &pend, now);
+    pthread_mutex_unlock(&c->mu);
+    tars_command_t_decode_cleanup(&msg);
+    control_flush(c, &pend);
+}
+
+static void *receive_main(void *arg)
+{
+    control_t *c = arg;
+    pthread_setname_np(pthread_self(), "tars-control");
+    int64_t last_err = 0;
+    while (!atomic_load(&c->quit)) {
+        if (lcm_handle_timeout(c->rx, 100) < 0) {
+            int64_t now = robot_now_us();
+            if (now - last_err > 1000000) {
+                fprintf(stderr, "tars-server: LCM receive (TARS_PLAN, TARS_COMMAND): "
+                                "lcm_handle failed\n");
+                last_err = now;
+            }
+            struct timespec ts = {0, 10 * 1000 * 1000};
+            nanosleep(&ts, NULL);
+        }
+    }
+    return NULL;
+}
+
+/* ------------------------------------------------------------ life cycle */
+
+control_t *control_create(lcm_t *pub, const char *lcm_url, robot_link_t *link,
+                          const exec_config_t *cfg, char *err, size_t errlen)
+{
+    control_t *c = calloc(1, sizeof *c);
+    if (!c) {
+        snprintf(err, errlen, "control: out of memory");
+        return NULL;
+    }
+    c->pub = pub;
+    c->link = link;
+    c->logged_state = -100;
+    pthread_mutex_init(&c->mu, NULL);
+    auth_log_limiter_init(&c->auth_lim, 5);
+    c->rx = lcm_create(lcm_url && lcm_url[0] ? lcm_url : NULL);
+    if (!c->rx) {
+        snprintf(err, errlen, "LCM URL '%s': cannot create the receiving handle",
+                 lcm_url && lcm_url[0] ? lcm_url : "(default)");
+        goto fail;
+    }
+    c->ver = auth_verifier_create(NULL);
+    c->x = exec_create(cfg);
+    if (!c->ver || !c->x) {
+        snprintf(err, errlen,
+                 "control: cannot create the verifier/executor (config out of "
+                 "range or no memory)");
+        goto fail;
+    }
+    if (auth_verifier_add_channel(c->ver, TARS_CHANNEL_PLAN, auth_fingerprint_plan()) < 0 ||
+        auth_verifier_add_channel(c->ver, TARS_CHANNEL_COMMAND, auth_fingerprint_command()) < 0) {
+        snprintf(err, errlen, "control: cannot register the signed channels");
+        goto fail;
+    }
+    return c;
+fail:
+    control_destroy(c);
+    return NULL;
+}
+
+int control_add_key(control_t *c, const char *path, char *err, size_t errlen)
+{
+    auth_key_t key;
+    char why[384];
+    int rc = tars_key_load(path, &key, why, sizeof why);
+    if (rc < 0) {
+        snprintf(err, errlen, "--key %s", why);
+        return rc;
+    }
+    rc = auth_verifier_add_key(c->ver, &key);
+    tars_key_wipe(&key);
+    if (rc == -EEXIST)
+        snprintf(err, errlen, "--key %s: key id %d given twice", path, key.id);
+    else if (rc < 0)
+        snprintf(err, errlen, "--key %s: %s", path, strerror(-rc));
+    return rc;
+}
+
+int control_start(control_t *c)
+{
+    if (!lcm_subscribe(c->rx, TARS_CHANNEL_PLAN, on_plan, c) ||
+        !lcm_subscribe(c->rx, TARS_CHANNEL_COMMAND, on_command, c))
+        return -ENOMEM;
+    int rc = pthread_create(&c->thread, NULL, receive_main, c);
+    if (rc)
+        return -rc;
+    c->started = 1;
+    return 0;
+}
+
+void control_destroy(control_t *c)
+{
+    if (!c)
+        return;
+    atomic_store(&c->quit, 1);
+    if (c->started)
+        pthread_join(c->thread, NULL);
+    if (c->x) {
+        /* Shutting down mid-plan: stop the arm rather than leave it to the
+         * controller's watchdog. */
+        exec_state_t s = exec_state(c->x);
+        if (s == EXEC_ACCEPTED || s == EXEC_EXECUTING || s == EXEC_PAUSED) {
+            pthread_mutex_lock(&c->mu);
+            robot_link_send_stop(c->link);
+            pthread_mutex_unlock(&c->mu);
+            fprintf(stderr, "tars-server: exec: shutting down during a plan: STOP sent\n");
+        }
+    }
+    if (c->ver) {
+        uint64_t n[AUTH_NUM_CODES];
+        auth_verifier_counts(c->ver, n);
+        uint64_t bad = 0;
+        for (int i = 1; i < AUTH_NUM_CODES; i++)
+            bad += n[i];
+        if (bad) {
+            char line[512];
+            int off = snprintf(line, sizeof line, "auth: %llu accepted, %llu rejected:",
+                               (unsigned long long)n[AUTH_OK], (unsigned long long)bad);
+            for (int i = 1; i < AUTH_NUM_CODES && off < (int)sizeof line; i++)
+                if (n[i])
+                    off += snprintf(line + off, sizeof line - (size_t)off, " %s %llu",
+                                    auth_code_name((auth_code_t)i), (unsigned long long)n[i]);
+            fprintf(stderr, "tars-server: %s\n", line);
+        }
+    }
+    exec_destroy(c->x);
+    auth_verifier_destroy(c->ver);
+    if (c->rx)
+        lcm_destroy(c->rx);
+    pthread_mutex_destroy(&c->mu);
+    free(c);
+}

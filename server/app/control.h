@@ -1,0 +1,65 @@
+/* tars-server's control path: signed TARS_PLAN / TARS_COMMAND in, the
+ * executor (server/exec) in the middle, setpoints/STOP to the robot link and
+ * TARS_PLAN_STATUS out. docs/safety.md ("Execution") has the rules.
+ *
+ * Threads and locking:
+ *   receive thread  (control_start): its own LCM handle, RAW lcm_subscribe
+ *                   on TARS_PLAN and TARS_COMMAND, auth_open_* before
+ *                   anything else (the verifier belongs to this thread),
+ *                   then the executor under the control lock. A STOP goes
+ *                   to the controller from this thread, at once.
+ *   robot thread    holds the control lock (control_lock) around every use
+ *                   of the robot link and calls control_robot_locked() after
+ *                   each read/tick; it publishes afterwards (control_flush)
+ *                   so no LCM send happens under the lock.
+ * The lock guards the executor, the robot link and the latest state. */
+#ifndef TARS_SERVER_CONTROL_H
+#define TARS_SERVER_CONTROL_H
+
+#include <lcm/lcm.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include "auth.h"
+#include "exec.h"
+#include "robot/robot_link.h"
+
+#define TARS_CHANNEL_PLAN "TARS_PLAN"
+#define TARS_CHANNEL_COMMAND "TARS_COMMAND"
+#define TARS_CHANNEL_PLAN_STATUS "TARS_PLAN_STATUS"
+
+typedef struct control control_t;
+
+/* What the robot thread publishes/logs after releasing the lock. */
+typedef struct {
+    int n_status;
+    exec_status_t status[4];
+    int n_notes;
+    char notes[4][384];
+} control_pending_t;
+
+/* Creates the verifier (the session starts now) and the executor. pub
+ * publishes TARS_PLAN_STATUS; lcm_url ("" = LCM's default) is opened again
+ * for receiving. link must outlive the control. NULL + err. */
+control_t *control_create(lcm_t *pub, const char *lcm_url, robot_link_t *link,
+                          const exec_config_t *cfg, char *err, size_t errlen);
+/* Loads a key file (tars_key_load's checks: missing, wrong size, readable by
+ * others...); err names the file. 0 or -errno. Before control_start. */
+int control_add_key(control_t *c, const char *path, char *err, size_t errlen);
+/* Subscribes and starts the receive thread. 0 or -errno. */
+int control_start(control_t *c);
+/* Stops the thread, sends a last STOP if a plan was active, frees. NULL ok. */
+void control_destroy(control_t *c);
+
+/* NULL-safe: without plan execution the robot thread runs unlocked. */
+void control_lock(control_t *c);
+void control_unlock(control_t *c);
+
+/* Lock held. New states from the link (n may be 0: a timer tick), the link
+ * state, now. Runs the executor and sends its commands on the link. */
+void control_robot_locked(control_t *c, const robot_state_t *states, int n, int link_state,
+                          int64_t now_us, control_pending_t *pend);
+/* Lock NOT held: publishes pending statuses, prints pending notes. */
+void control_flush(control_t *c, control_pending_t *pend);
+
+#endif

@@ -1,0 +1,166 @@
+/* Plan execution: the executor's state machine, commands, control lease,
+ * operator heartbeat and the protective stops (docs/safety.md, "Execution").
+ *
+ * Pure: no threads, devices, LCM or clocks. Time comes in as now_us
+ * (CLOCK_MONOTONIC µs), the robot as its latest measured state, and every
+ * call returns what the caller must do in an exec_out_t, in this order:
+ *   1. out.stop      -> robot_link_send_stop()      (always first)
+ *   2. out.disable   -> robot_link_send_enable(false)
+ *   3. out.enable    -> robot_link_send_enable(true)
+ *   4. out.setpoint  -> robot_link_send_setpoint(out.q, out.gripper)
+ *   5. out.status    -> publish TARS_PLAN_STATUS from out.st
+ * A call never asks for a STOP and a setpoint at once, and after a STOP no
+ * setpoint is produced until a new plan has been accepted.
+ *
+ *   exec_config_t cfg; exec_config_default(&cfg);
+ *   exec_t *x = exec_create(&cfg);
+ *   exec_out_t out;
+ *   // LCM thread, after auth_open_plan() said AUTH_OK:
+ *   exec_on_plan(x, &msg, now, &latest_state, &out);   apply(out)
+ *   // after auth_open_command():
+ *   exec_on_command(x, &cmd, now, &out);                apply(out)
+ *   // robot thread, on every new state and at least every 10 ms:
+ *   exec_on_link(x, robot_link_state(link), now, &out); apply(out)
+ *   exec_tick(x, now, &latest_state, &out);             apply(out)
+ *   exec_destroy(x);
+ *
+ * Not thread-safe: the caller serialises all calls (tars-server holds one
+ * mutex over the executor and the robot link). */
+#ifndef TARS_EXEC_H
+#define TARS_EXEC_H
+
+#include <stdbool.h>
+#include <stdint.h>
+
+#include "plan.h"
+#include "robot_link.h"
+#include "tars_command_t.h"
+#include "tars_plan_t.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* Executor reason codes (plan_status_t.reason_code). 1..99 are plan_code_t;
+ * these start at 100. Never renumber: clients print and match them. */
+typedef enum {
+    EXEC_ERR_LEASE_HELD = 100,       /* another client holds the control lease */
+    EXEC_ERR_BUSY = 101,             /* a plan is already active: stop it first */
+    EXEC_ERR_ROBOT_NOT_READY = 102,  /* no fresh state, link not OK, or e-stop active */
+    EXEC_ERR_STOP_COMMAND = 103,     /* STOP command (from any authenticated sender) */
+    EXEC_ERR_HEARTBEAT_LOST = 104,   /* no HEARTBEAT from the lease holder for > timeout */
+    EXEC_ERR_FOLLOWING = 105,        /* |q_measured - q_setpoint| beyond the threshold */
+    EXEC_ERR_LINK_FAULT = 106,       /* controller link FAULT or stale state */
+    EXEC_ERR_ESTOP = 107,            /* the controller reports the emergency stop */
+    EXEC_ERR_CONTROLLER_FAULT = 108, /* the controller reports FAULT */
+    EXEC_ERR_NO_PLAN = 109,          /* PAUSE/RESUME without a (matching) active plan */
+    EXEC_ERR_UNSUPPORTED = 110,      /* command this server does not implement (HOME) */
+    EXEC_ERR_DISABLED = 111,         /* DISABLE command during a plan */
+    EXEC_ERR_NOT_SETTLED = 112,      /* end of plan reached, arm did not settle in time */
+    EXEC_ERR_BAD_PLAN = 113,         /* plan message not convertible (sizes, robot name) */
+    EXEC_ERR_MAX
+} exec_code_t;
+
+/* Name of a plan_code_t (1..99) or exec_code_t (100..), "OK" for 0. */
+const char *exec_code_name(int code);
+
+/* Executor states. The values equal tars_plan_status_t's constants where
+ * one exists; IDLE is "no plan yet" (never published as a state). */
+typedef enum {
+    EXEC_IDLE = -1,
+    EXEC_ACCEPTED = 2,
+    EXEC_EXECUTING = 3,
+    EXEC_PAUSED = 4,
+    EXEC_COMPLETED = 5,
+    EXEC_ABORTED = 6,
+    EXEC_STOPPED = 7,
+} exec_state_t;
+
+#define EXEC_STATUS_REJECTED 1 /* tars_plan_status_t REJECTED: a status, not a state */
+
+const char *exec_state_name(int state); /* "EXECUTING", ..., "REJECTED" */
+
+typedef struct {
+    int8_t state; /* tars_plan_status_t constant */
+    int64_t plan_id;
+    uint8_t plan_hash[32]; /* of the plan the status is about; zero if none */
+    int16_t reason_code;   /* 0, plan_code_t or exec_code_t */
+    char reason[320];
+    int32_t waypoint; /* segment being executed */
+    double progress;  /* 0..1 of the plan's duration */
+    char sender[64];  /* who sent the plan (or the STOP) */
+} exec_status_t;
+
+typedef struct {
+    bool stop;
+    bool disable;
+    bool enable;
+    bool setpoint;
+    double q[PLAN_JOINTS];
+    double gripper;
+    bool status;
+    exec_status_t st;
+    /* One line for the caller's log when a command or plan was refused or a
+     * protective stop happened ("" otherwise). */
+    char note[384];
+} exec_out_t;
+
+typedef struct {
+    plan_rules_t rules;           /* validation rules (plan_rules_default) */
+    robot_limits_t model;         /* the server's robot (robot_limits_puma560) */
+    int64_t heartbeat_timeout_us; /* 200 ms: no HEARTBEAT for longer -> protective stop */
+    int64_t state_timeout_us;     /* 50 ms: measured state older than this -> link fault */
+    int64_t lease_grace_us;       /* 2 s: lease kept after a plan ends */
+    int64_t status_period_us;     /* 100 ms: status while active */
+    double following_error_rad;   /* 0.05: allowed distance from the recent setpoints */
+    int64_t following_window_us;  /* 100 ms: "recent" (covers the controller's lag) */
+    double settle_tol_rad;        /* 0.005: end of plan reached when this close */
+    int64_t settle_timeout_us;    /* 2 s after the plan's end */
+    double pause_ramp_s;          /* full 1 -> 0 time-scaling ramp; 0 = from the model */
+} exec_config_t;
+
+void exec_config_default(exec_config_t *cfg);
+
+typedef struct exec exec_t;
+
+/* NULL on allocation failure or a config out of range. */
+exec_t *exec_create(const exec_config_t *cfg);
+void exec_destroy(exec_t *x);
+
+/* An authenticated plan. Refused (status REJECTED, reason) when: another
+ * sender holds the lease, a plan is active, the robot is not ready (latest
+ * NULL/stale, e-stop, controller fault, link not OK), or validation against
+ * latest->q fails. Accepted: the executor keeps ITS OWN copy (the message is
+ * never read again), status ACCEPTED, the lease goes to msg->sender, the
+ * heartbeat clock starts, and out.enable is set when the controller must be
+ * re-armed (after any STOP, or drives off). Motion starts at the next tick. */
+void exec_on_plan(exec_t *x, const tars_plan_t *msg, int64_t now_us, const robot_state_t *latest,
+                  exec_out_t *out);
+
+/* An authenticated command. STOP from anyone, in every state: out.stop and
+ * state STOPPED. Others from a non-holder while the lease is held: refused
+ * (note says LEASE_HELD). Returns 0 if acted on, else the reason code. */
+int exec_on_command(exec_t *x, const tars_command_t *cmd, int64_t now_us, exec_out_t *out);
+
+/* The controller link's state (ROBOT_LINK_*). FAULT during a plan aborts;
+ * every transition into OK asks for a STOP first (never resume). */
+void exec_on_link(exec_t *x, int link_state, int64_t now_us, exec_out_t *out);
+
+/* One control tick: checks (e-stop, fault, stale state, heartbeat,
+ * following error), then the setpoint at the plan clock, the settle phase,
+ * and the periodic status. latest may be NULL (no state yet). */
+void exec_tick(exec_t *x, int64_t now_us, const robot_state_t *latest, exec_out_t *out);
+
+/* Read-only views (tests, server log). */
+exec_state_t exec_state(const exec_t *x);
+/* Lease holder's name, or NULL when no lease is held at now_us. */
+const char *exec_lease_holder(const exec_t *x, int64_t now_us);
+/* The plan clock (s into the plan) and time scale (0..1). */
+double exec_plan_time(const exec_t *x);
+double exec_time_scale(const exec_t *x);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif
