@@ -11,6 +11,7 @@
 #include <string>
 
 #include "proc_util.h"
+#include "tars/joint_state_t.hpp"
 #include "tars/server_status_t.hpp"
 #include "tars/stereo_frame_t.hpp"
 
@@ -32,12 +33,13 @@ int64_t mono_ms()
 struct Watch {
     bool saw_gone = false, saw_fault_named = false, streaming_after_gone = false;
     int64_t error_frames_right = 0, pairs_after_back = 0, last_pairs_at_back = -1;
-    long statuses = 0, stereo_after_back = 0;
+    long statuses = 0, stereo_after_back = 0, robot_ok = 0;
     std::string fault;
 
     void on_status(const lcm::ReceiveBuffer *, const std::string &, const tars::server_status_t *m)
     {
         statuses++;
+        robot_ok += m->robot_link == tars::joint_state_t::LINK_OK;
         if (m->num_cameras != 2)
             return;
         const auto &right = m->cameras[1];
@@ -107,6 +109,8 @@ START_TEST(unplug_replug_and_error_frames_in_status)
     ck_assert_int_ge(w.stereo_after_back, 15);
     // Every 10th buffer flagged: 4 of the first 45, then more after replug.
     ck_assert_int_ge(w.error_frames_right, 4);
+    // The lab's emulated controller is reported as a working robot link.
+    ck_assert_int_ge(w.robot_ok, w.statuses / 2);
 }
 END_TEST
 

@@ -30,6 +30,7 @@
 #include "config.h"
 #include "control.h"
 #include "lcm_buffers.h"
+#include "tars_joint_state_t.h"
 #include "publish.h"
 #include "capture/camera.h"
 #include "capture/stereo_capture.h"
@@ -75,6 +76,7 @@ typedef struct server {
     encoder_t *encoder;         /* publisher thread only */
     int robot_stop_fd;          /* eventfd-like pipe: wakes the robot thread to exit */
     atomic_int stop;
+    atomic_int robot_link;      /* robot thread's last link state, -1 = no robot */
     atomic_llong published;
     pthread_t publisher_thread, robot_thread;
     int publisher_started, robot_started;
@@ -144,6 +146,7 @@ static void *robot_main(void *arg)
         int64_t now = now_us();
         robot_link_tick(s->robot, now);
         int link = robot_link_state(s->robot);
+        atomic_store(&s->robot_link, link);
         control_robot_locked(s->control, states, got, link, now, &pend);
         control_unlock(s->control);
         if (rc < 0 && rc != -EAGAIN) {
@@ -258,6 +261,7 @@ static int open_devices(server_t *s)
             fprintf(stderr, "%s: robot %s\n", prog, err);
             return -ENODEV;
         }
+        atomic_store(&s->robot_link, TARS_JOINT_STATE_T_LINK_CONNECTING);
     }
     if (s->robot && s->cfg.num_keys) {
         exec_config_t ec;
@@ -402,7 +406,8 @@ static int run(server_t *s, int sig_fd)
         if (fds[1].revents) {
             uint64_t ticks;
             if (read(tfd, &ticks, sizeof ticks) < 0) { /* spurious wake-up */ }
-            publish_status(s->lcm, &st, now_us() - s->start_us, s->cam, s->stereo, s->robot,
+            publish_status(s->lcm, &st, now_us() - s->start_us, s->cam, s->stereo,
+                           atomic_load(&s->robot_link),
                            atomic_load(&s->published));
         }
     }
@@ -415,6 +420,7 @@ int main(int argc, char **argv)
     server_t s;
     memset(&s, 0, sizeof s);
     s.robot_stop_fd = -1;
+    atomic_store(&s.robot_link, -1);
     s.start_us = now_us();
     if (parse_args(&s, argc, argv))
         return 2;

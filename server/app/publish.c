@@ -116,7 +116,7 @@ void status_state_init(status_state_t *st)
 }
 
 int publish_status(lcm_t *lcm, status_state_t *st, int64_t uptime_us, camera_t *const cams[2],
-                   stereo_capture_t *stereo, robot_link_t *robot, int64_t published)
+                   stereo_capture_t *stereo, int robot_link, int64_t published)
 {
     tars_server_status_t s;
     tars_camera_status_t cs[2];
@@ -153,8 +153,8 @@ int publish_status(lcm_t *lcm, status_state_t *st, int64_t uptime_us, camera_t *
     }
     s.cameras = cs;
     s.published = published;
-    s.robot_link = robot ? (int8_t)robot_link_state(robot) : TARS_JOINT_STATE_T_LINK_CONNECTING;
-    if (robot && s.robot_link == TARS_JOINT_STATE_T_LINK_FAULT && s.num_faults < 4) {
+    s.robot_link = robot_link >= 0 ? (int8_t)robot_link : TARS_JOINT_STATE_T_LINK_CONNECTING;
+    if (robot_link == TARS_JOINT_STATE_T_LINK_FAULT && s.num_faults < 4) {
         snprintf(fault_text[s.num_faults], sizeof fault_text[0],
                  "robot link: no valid state from the controller");
         faults[s.num_faults] = fault_text[s.num_faults];
