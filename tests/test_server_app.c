@@ -40,7 +40,9 @@ START_TEST(config_file_sets_every_key)
                               "lcm = udpm://239.255.76.67:7667?ttl=0\n"
                               "width = 320\nheight = 240\nfps = 15\nbuffers = 6\n"
                               "format = rgb24\nencoding = jpeg\njpeg_quality = 70\n"
-                              "pair_tolerance_us = 5000\nstatus_hz = 5\n");
+                              "pair_tolerance_us = 5000\nstatus_hz = 5\n"
+                              "master = usb:1209:0001?serial=EMU0001\n"
+                              "master_calib = /etc/tars/master.cal\n");
     ck_assert_msg(server_config_load(&c, p, err, sizeof err) == 0, "%s", err);
     unlink(p);
     ck_assert_str_eq(c.left, "v4l2:/dev/video2");
@@ -56,6 +58,8 @@ START_TEST(config_file_sets_every_key)
     ck_assert_int_eq(c.jpeg_quality, 70);
     ck_assert_int_eq(c.pair_tolerance_us, 5000);
     ck_assert_double_eq(c.status_hz, 5.0);
+    ck_assert_str_eq(c.master, "usb:1209:0001?serial=EMU0001");
+    ck_assert_str_eq(c.master_calib, "/etc/tars/master.cal");
     ck_assert_int_eq(server_config_check(&c, err, sizeof err), 0);
 }
 END_TEST
@@ -75,6 +79,7 @@ START_TEST(config_errors_name_file_line_key)
         {"status_hz = nan\n", 1, "status_hz"},
         {"just some words\n", 1, "expected 'key = value'"},
         {"buffers = 1\n", 1, "buffers"},
+        {"master = /dev/ttyACM0\n", 1, "usb:VID:PID[?serial=S] or serial:/path"},
     };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
         server_config_t c;
@@ -104,6 +109,10 @@ START_TEST(config_whole_checks)
     ck_assert_int_ne(server_config_check(&c, err, sizeof err), 0);
     ck_assert_ptr_nonnull(strstr(err, "same device"));
     strcpy(c.right, "v4l2:/dev/video1");
+    ck_assert_int_eq(server_config_check(&c, err, sizeof err), 0);
+    /* an operator site: only the master arm */
+    server_config_defaults(&c);
+    strcpy(c.master, "usb:1209:0001");
     ck_assert_int_eq(server_config_check(&c, err, sizeof err), 0);
 }
 END_TEST

@@ -12,6 +12,7 @@
 
 #include "proc_util.h"
 #include "tars/joint_state_t.hpp"
+#include "tars/master_arm_t.hpp"
 #include "tars/server_status_t.hpp"
 #include "tars/stereo_frame_t.hpp"
 
@@ -114,12 +115,78 @@ START_TEST(unplug_replug_and_error_frames_in_status)
 }
 END_TEST
 
+// The operator site: tars-server reading the emulated master-arm DAQ board
+// (umockdev under the real libusb) publishes every sample on TARS_MASTER_ARM
+// and reports the link on TARS_STATUS.
+struct MasterWatch {
+    long samples = 0, seq_breaks = 0, seq_backwards = 0, statuses = 0, master_ok = 0;
+    int64_t last_seq = -1;
+    int joints = 0;
+    void on_master(const lcm::ReceiveBuffer *, const std::string &, const tars::master_arm_t *m)
+    {
+        // A held sample (a late USB transfer on a loaded machine) repeats the
+        // board's seq, and the board may skip one meanwhile; it never goes back.
+        if (last_seq >= 0 && m->seq > last_seq + 1)
+            seq_breaks++;
+        if (last_seq >= 0 && m->seq < last_seq)
+            seq_backwards++;
+        last_seq = m->seq;
+        joints = m->num_joints;
+        samples++;
+    }
+    void on_status(const lcm::ReceiveBuffer *, const std::string &, const tars::server_status_t *m)
+    {
+        statuses++;
+        master_ok += m->master_link == tars::master_arm_t::LINK_OK;
+    }
+};
+
+START_TEST(master_arm_published_by_the_server)
+{
+    const char *url = "udpm://239.255.76.67:7752?ttl=0";
+    lcm::LCM lcm(url);
+    ck_assert(lcm.good());
+    MasterWatch w;
+    lcm.subscribe("TARS_MASTER_ARM", &MasterWatch::on_master, &w);
+    lcm.subscribe("TARS_STATUS", &MasterWatch::on_status, &w);
+    std::string emu = std::string(TARS_BIN_DIR) + "/tars-master-emu";
+    std::string server = std::string(TARS_BIN_DIR) + "/tars-server";
+    char *argv[] = {emu.data(), const_cast<char *>("--press"), const_cast<char *>("--"),
+                    server.data(), const_cast<char *>("--master"),
+                    const_cast<char *>("usb:1209:0001"), const_cast<char *>("--lcm"),
+                    const_cast<char *>(url), nullptr};
+    test_proc_t p;
+    ck_assert_int_eq(test_proc_start(&p, argv, nullptr, 0), 0);
+    // Count over a window that starts with the first sample.
+    int64_t give_up = mono_ms() + 10000;
+    while (w.samples == 0 && mono_ms() < give_up)
+        lcm.handleTimeout(100);
+    int64_t end = mono_ms() + 2000;
+    long first = w.samples;
+    while (mono_ms() < end)
+        lcm.handleTimeout(50);
+    long in_window = w.samples - first;
+    int rc = test_proc_stop(&p, 5000);
+    std::printf("master arm: %ld samples in 2 s, %ld sequence breaks, %ld/%ld statuses OK\n",
+                in_window, w.seq_breaks, w.master_ok, w.statuses);
+    ck_assert_int_eq(rc, 0);
+    ck_assert_int_eq(w.joints, 6);
+    // The board sends 250 samples/s; the issue asks >= 100 Hz. Generous for a loaded machine.
+    ck_assert_int_ge(in_window, 200);
+    ck_assert_int_eq(w.seq_backwards, 0);
+    ck_assert_int_le(w.seq_breaks, in_window / 20);
+    ck_assert_int_ge(w.statuses, 2);
+    ck_assert_int_eq(w.master_ok, w.statuses);
+}
+END_TEST
+
 int main()
 {
     Suite *s = suite_create("status");
     TCase *tc = tcase_create("cameras");
     tcase_set_timeout(tc, 60);
     tcase_add_test(tc, unplug_replug_and_error_frames_in_status);
+    tcase_add_test(tc, master_arm_published_by_the_server);
     suite_add_tcase(s, tc);
     SRunner *sr = srunner_create(s);
     srunner_run_all(sr, CK_NORMAL);

@@ -96,6 +96,16 @@ int main(int argc, char **argv)
         return 1;
     }
 
+    /* Block the signals before the emulator starts its threads (umockdev's
+     * testbed, libusb's): a thread created with them unblocked would take
+     * SIGTERM with its default action and kill us before we stop the child. */
+    sigset_t set;
+    sigemptyset(&set);
+    sigaddset(&set, SIGINT);
+    sigaddset(&set, SIGTERM);
+    sigaddset(&set, SIGCHLD);
+    sigprocmask(SIG_BLOCK, &set, NULL);
+
     char err[256];
     master_emu_t *e = serial ? master_emu_serial_create(&bc, err, sizeof(err))
                              : master_emu_usb_create(&bc, (uint16_t)vid, (uint16_t)pid, serial_number, err,
@@ -109,13 +119,6 @@ int main(int argc, char **argv)
     else
         printf("usb %04x:%04x UMOCKDEV_DIR=%s\n", vid, pid, getenv("UMOCKDEV_DIR"));
     fflush(stdout);
-
-    sigset_t set;
-    sigemptyset(&set);
-    sigaddset(&set, SIGINT);
-    sigaddset(&set, SIGTERM);
-    sigaddset(&set, SIGCHLD);
-    sigprocmask(SIG_BLOCK, &set, NULL);
 
     pid_t child = -1;
     if (cmd && !serial) {

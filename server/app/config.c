@@ -62,6 +62,16 @@ int server_config_set(server_config_t *cfg, const char *key, const char *value, 
         return set_spec(cfg->robot, value, "serial:", key, err, errlen);
     if (!strcmp(key, "lcm"))
         return set_spec(cfg->lcm, value, "", key, err, errlen);
+    if (!strcmp(key, "master")) {
+        if (value[0] && strncmp(value, "usb:", 4) && strncmp(value, "serial:", 7)) {
+            snprintf(err, errlen, "master: '%s' is not usb:VID:PID[?serial=S] or serial:/path",
+                     value);
+            return -EINVAL;
+        }
+        return set_spec(cfg->master, value, "", key, err, errlen);
+    }
+    if (!strcmp(key, "master_calib"))
+        return set_spec(cfg->master_calib, value, "", key, err, errlen);
     if (!strcmp(key, "width") || !strcmp(key, "height")) {
         if (parse_int(value, 16, 8192, &v)) {
             snprintf(err, errlen, "%s: '%s' is not a size in pixels (16..8192)", key, value);
@@ -165,7 +175,7 @@ int server_config_set(server_config_t *cfg, const char *key, const char *value, 
     }
     snprintf(err, errlen, "unknown key '%s' (known: left, right, robot, lcm, width, height, "
                           "fps, format, buffers, pair_tolerance_us, encoding, jpeg_quality, status_hz, key, "
-                          "following_error_rad, reduced_speed)", key);
+                          "following_error_rad, reduced_speed, master, master_calib)", key);
     return -EINVAL;
 }
 
@@ -235,8 +245,9 @@ int server_config_check(const server_config_t *cfg, char *err, size_t errlen)
         snprintf(err, errlen, "--key enables plan execution, which needs --robot");
         return -EINVAL;
     }
-    if (!cfg->left[0] && !cfg->robot[0]) {
-        snprintf(err, errlen, "nothing to serve: give --left/--right cameras and/or --robot");
+    if (!cfg->left[0] && !cfg->robot[0] && !cfg->master[0]) {
+        snprintf(err, errlen,
+                 "nothing to serve: give --left/--right cameras, --robot and/or --master");
         return -EINVAL;
     }
     return 0;

@@ -13,6 +13,8 @@ typedef struct server_config {
     char left[SERVER_SPEC_MAX];   /* v4l2:/dev/video0, "" = no cameras */
     char right[SERVER_SPEC_MAX];
     char robot[SERVER_SPEC_MAX];  /* serial:/dev/ttyUSB0?baud=115200, "" = none */
+    char master[SERVER_SPEC_MAX]; /* usb:1209:0001 or serial:/dev/ttyACM0, "" = none */
+    char master_calib[SERVER_SPEC_MAX]; /* master-arm calibration file, "" = defaults */
     char lcm[SERVER_SPEC_MAX];    /* LCM URL, "" = LCM's default */
     int width, height, fps, buffers;
     uint32_t fourcc;              /* preferred pixel format, 0 = first of YUYV, RGB24, GREY */

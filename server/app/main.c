@@ -30,6 +30,7 @@
 #include "config.h"
 #include "control.h"
 #include "lcm_buffers.h"
+#include "master_pub.h"
 #include "tars_joint_state_t.h"
 #include "publish.h"
 #include "capture/camera.h"
@@ -48,6 +49,7 @@ static void usage(FILE *out)
             "       [--buffers N] [--pair-tolerance-us US] [--status-hz HZ]\n"
             "       [--encoding raw|jpeg] [--jpeg-quality Q]\n"
             "       [--key FILE]... [--following-error-rad R] [--reduced-speed]\n"
+            "       [--master usb:VID:PID|serial:/dev/ttyACM0] [--master-calib FILE]\n"
             "\n"
             "Captures a stereo camera pair and publishes it on TARS_STEREO, reads the robot\n"
             "controller and publishes TARS_JOINT_STATE, and reports health on TARS_STATUS.\n"
@@ -61,6 +63,10 @@ static void usage(FILE *out)
             "more than R from its recent setpoints (default 0.05); --reduced-speed also\n"
             "limits the flange to 250 mm/s. Config keys: key, following_error_rad,\n"
             "reduced_speed (0/1).\n"
+            "--master SPEC reads the operator's master arm (a USB DAQ board, or its serial\n"
+            "variant) and publishes TARS_MASTER_ARM; --master-calib FILE gives its\n"
+            "counts->angles calibration (docs/master_arm.md). Config keys: master,\n"
+            "master_calib.\n"
             "Example URL: udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304\n",
             prog);
 }
@@ -77,6 +83,7 @@ typedef struct server {
     int robot_stop_fd;          /* eventfd-like pipe: wakes the robot thread to exit */
     atomic_int stop;
     atomic_int robot_link;      /* robot thread's last link state, -1 = no robot */
+    master_pub_t *master;       /* master-arm thread, NULL = none */
     atomic_llong published;
     pthread_t publisher_thread, robot_thread;
     int publisher_started, robot_started;
@@ -184,6 +191,7 @@ static int parse_args(server_t *s, int argc, char **argv)
         {"key", required_argument, 0, 'k'},
         {"following-error-rad", required_argument, 0, 'E'},
         {"reduced-speed", no_argument, 0, 'S'},
+        {"master", required_argument, 0, 'M'}, {"master-calib", required_argument, 0, 'C'},
         {0, 0, 0, 0}};
     static const struct { int opt; const char *key; } keys[] = {
         {'L', "left"},    {'R', "right"},   {'r', "robot"},
@@ -191,7 +199,7 @@ static int parse_args(server_t *s, int argc, char **argv)
         {'f', "fps"},     {'F', "format"},  {'b', "buffers"},
         {'t', "pair_tolerance_us"}, {'s', "status_hz"},
         {'e', "encoding"}, {'q', "jpeg_quality"}, {'k', "key"},
-        {'E', "following_error_rad"}};
+        {'E', "following_error_rad"}, {'M', "master"}, {'C', "master_calib"}};
     char err[512];
     int c;
     server_config_defaults(&s->cfg);
@@ -262,6 +270,13 @@ static int open_devices(server_t *s)
             return -ENODEV;
         }
         atomic_store(&s->robot_link, TARS_JOINT_STATE_T_LINK_CONNECTING);
+    }
+    if (s->cfg.master[0]) {
+        s->master = master_pub_start(s->lcm, s->cfg.master, s->cfg.master_calib, err, sizeof err);
+        if (!s->master) {
+            fprintf(stderr, "%s: %s\n", prog, err);
+            return -ENODEV;
+        }
     }
     if (s->robot && s->cfg.num_keys) {
         exec_config_t ec;
@@ -370,6 +385,7 @@ static void shutdown_server(server_t *s)
     camera_destroy(s->cam[0]);
     camera_destroy(s->cam[1]);
     robot_link_destroy(s->robot);
+    master_pub_destroy(s->master);
     robot_history_destroy(s->history);
     encoder_destroy(s->encoder);
     if (s->robot_stop_fd >= 0)
@@ -408,6 +424,7 @@ static int run(server_t *s, int sig_fd)
             if (read(tfd, &ticks, sizeof ticks) < 0) { /* spurious wake-up */ }
             publish_status(s->lcm, &st, now_us() - s->start_us, s->cam, s->stereo,
                            atomic_load(&s->robot_link),
+                           s->master ? master_pub_link(s->master) : -1,
                            atomic_load(&s->published));
         }
     }
@@ -449,6 +466,8 @@ int main(int argc, char **argv)
                 prog, s.cfg.left[0] ? s.cfg.left : "-", s.cfg.right[0] ? s.cfg.right : "-",
                 s.cfg.robot[0] ? s.cfg.robot : "-", s.cfg.lcm[0] ? s.cfg.lcm : "(default)",
                 s.control ? "on" : "off (no --key)");
+        if (s.master)
+            fprintf(stderr, "%s: master arm %s\n", prog, s.cfg.master);
         rc = run(&s, sig_fd);
     }
     shutdown_server(&s);

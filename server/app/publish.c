@@ -8,6 +8,7 @@
 #include <time.h>
 
 #include "tars_joint_state_t.h"
+#include "tars_master_arm_t.h"
 #include "tars_server_status_t.h"
 #include "tars_stereo_frame_t.h"
 
@@ -116,7 +117,8 @@ void status_state_init(status_state_t *st)
 }
 
 int publish_status(lcm_t *lcm, status_state_t *st, int64_t uptime_us, camera_t *const cams[2],
-                   stereo_capture_t *stereo, int robot_link, int64_t published)
+                   stereo_capture_t *stereo, int robot_link, int master_link,
+                   int64_t published)
 {
     tars_server_status_t s;
     tars_camera_status_t cs[2];
@@ -167,7 +169,13 @@ int publish_status(lcm_t *lcm, status_state_t *st, int64_t uptime_us, camera_t *
             s.num_faults++;
         }
     }
-    s.master_link = 0;
+    s.master_link = master_link >= 0 ? (int8_t)master_link : TARS_MASTER_ARM_T_LINK_CONNECTING;
+    if (master_link == TARS_MASTER_ARM_T_LINK_FAULT && s.num_faults < 4) {
+        snprintf(fault_text[s.num_faults], sizeof fault_text[0],
+                 "master arm: holding (no valid sample from the DAQ board)");
+        faults[s.num_faults] = fault_text[s.num_faults];
+        s.num_faults++;
+    }
     st->last_us = now;
     return tars_server_status_t_publish(lcm, TARS_CHANNEL_STATUS, &s) == 0 ? 0 : -EIO;
 }

@@ -33,8 +33,10 @@ typedef struct status_state {
 void status_state_init(status_state_t *st);
 
 /* TARS_STATUS from the current counters. cams/stereo may be NULL; robot_link
- * is the robot thread's last link state (joint_state_t.LINK_*), -1 = no robot. */
+ * is the robot thread's last link state (joint_state_t.LINK_*), -1 = no robot;
+ * master_link likewise for the master arm (master_arm_t.LINK_*). */
 int publish_status(lcm_t *lcm, status_state_t *st, int64_t uptime_us, camera_t *const cams[2],
-                   stereo_capture_t *stereo, int robot_link, int64_t published);
+                   stereo_capture_t *stereo, int robot_link, int master_link,
+                   int64_t published);
 
 #endif
