@@ -36,6 +36,7 @@ using tars::render::Overlay;
 using tars::render::Renderer;
 
 void add_accuracy_tests(Suite *s);
+void add_backend_tests(Suite *s);
 
 namespace {
 
@@ -494,6 +495,7 @@ int main(void)
     suite_add_tcase(s, draw);
 
     add_accuracy_tests(s);
+    add_backend_tests(s);
 
     TCase *cli = tcase_create("cli");
     tcase_set_timeout(cli, 60);

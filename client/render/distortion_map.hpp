@@ -12,6 +12,7 @@
 
 #include <Eigen/Core>
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -25,7 +26,7 @@ struct DistortionMap {
     bool identity = true; // no distortion: pinhole render == output image
     // For cv::remap of the pinhole render into the camera image:
     cv::Mat linear1, linear2; // CV_16SC2 + CV_16UC1, bilinear (colour)
-    cv::Mat nearest;          // CV_16SC2, rounded (label mask)
+    cv::Mat nearest;          // CV_16SC2, the nearer bilinear tap (label mask)
     int invalid_pixels = 0;   // output pixels where undistortion did not converge
     // The output image in kTile x kTile tiles; for each (row-major) the box
     // of pinhole pixels its map reads (bilinear taps included), or an empty
@@ -40,6 +41,23 @@ struct DistortionMap {
 constexpr double kMaxPinholeScale = 3.0;
 
 bool build_distortion_map(const CameraModel &cam, DistortionMap *out, std::string *err);
+
+// The per-frame warp, fused with the decode of the renderer's packed GL
+// record (renderer.cpp: R = id, G = intensity, B = item, A = covered):
+// for each output pixel of `roi` (inside the camera image) it reads the
+// record at the map's pinhole position and writes premultiplied BGRA
+// (bilinear, through luts[item * 256 + intensity]) into *bgra and the label
+// (nearest) into *mask. Both must be ZERO in `roi` on entry: only pixels
+// that see a covered record pixel are written (the renderer keeps its
+// overlays zero outside their ROI, so this costs nothing there). `rec` holds the pinhole box `src`, stride_px pixels
+// per row; pixels outside `src` read as transparent, so `src` must hold
+// every tap of `roi` (DistortionMap::tile_src). Same result as decoding the
+// whole box and calling cv::remap (INTER_LINEAR / INTER_NEAREST, constant 0
+// border) with linear1/linear2 and nearest, to the bit (a test checks it),
+// but one pass, one thread, no intermediate image, and the uncovered pixels
+// (most of them) cost a four-byte test. Needs a map with identity == false.
+void warp_record(const DistortionMap &m, const uint8_t *rec, int stride_px, const cv::Rect &src,
+                 const uint32_t *luts, const cv::Rect &roi, cv::Mat *bgra, cv::Mat *mask);
 
 // Applies plumb_bob distortion to normalized coordinates (x, y) -> (xd, yd).
 // Exposed for the map's round-trip check (and tests).

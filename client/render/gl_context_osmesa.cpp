@@ -2,7 +2,6 @@
 #include "render/gl_context.hpp"
 
 #include <GL/osmesa.h>
-#include <GL/gl.h>
 
 #include <vector>
 
@@ -13,14 +12,22 @@ namespace {
 // Mesa's software drivers are limited to 16384 pixels per side.
 constexpr int kMaxSide = 16384;
 
+void *osmesa_proc(const char *name)
+{
+    return reinterpret_cast<void *>(OSMesaGetProcAddress(name));
+}
+
 class OsmesaContext final : public GlContext {
 public:
-    OsmesaContext(OSMesaContext ctx, int w, int h) : ctx_(ctx), w_(w), h_(h)
+    OsmesaContext(OSMesaContext ctx, int w, int h, const GlFunctions &gl)
+        : ctx_(ctx), w_(w), h_(h)
     {
+        gl_ = gl;
         buf_.assign(static_cast<size_t>(w) * h * 4, 0);
     }
     ~OsmesaContext() override
     {
+        set_current_on_this_thread(false);
         if (ctx_)
             OSMesaDestroyContext(ctx_);
     }
@@ -29,6 +36,10 @@ public:
 
     bool make_current(std::string *err) override
     {
+        // OSMesaMakeCurrent revalidates the framebuffer even when nothing
+        // changed; a Renderer calls this every frame.
+        if (current_on_this_thread())
+            return true;
         if (!OSMesaMakeCurrent(ctx_, buf_.data(), GL_UNSIGNED_BYTE, w_, h_)) {
             if (err)
                 *err = "osmesa: OSMesaMakeCurrent failed for " + std::to_string(w_) + "x" +
@@ -39,6 +50,7 @@ public:
         // the renderer's projection flips y so that memory rows come out in
         // image (top-down) order.
         OSMesaPixelStore(OSMESA_Y_UP, 1);
+        set_current_on_this_thread(true);
         return true;
     }
 
@@ -54,6 +66,7 @@ public:
             return make_current(err);
         w_ = w;
         h_ = h;
+        set_current_on_this_thread(false); // the new buffer must be bound
         buf_.assign(static_cast<size_t>(w) * h * 4, 0);
         return make_current(err);
     }
@@ -73,8 +86,8 @@ public:
         // glReadPixels of the box only. glFinish would make gallium's OSMesa
         // copy the whole colour buffer into buf_ (~2 MB per eye per frame).
         read_.resize(static_cast<size_t>(w) * h * 4);
-        glReadPixels(x, y, w, h, GL_RGBA, GL_UNSIGNED_BYTE, read_.data());
-        GLenum e = glGetError();
+        gl_.ReadPixels(x, y, w, h, GL_RGBA, GL_UNSIGNED_BYTE, read_.data());
+        GLenum e = gl_.GetError();
         if (e != GL_NO_ERROR) {
             if (err)
                 *err = "osmesa: GL error " + std::to_string(e) + " while rendering";
@@ -86,7 +99,7 @@ public:
 
     std::string describe() const override
     {
-        const GLubyte *r = glGetString(GL_RENDERER);
+        const GLubyte *r = gl_.GetString(GL_RENDERER);
         return std::string("osmesa ") + (r ? reinterpret_cast<const char *>(r) : "?");
     }
 
@@ -106,6 +119,7 @@ std::unique_ptr<GlContext> make_osmesa_context(int width, int height, std::strin
             *err = "osmesa: invalid size " + std::to_string(width) + "x" + std::to_string(height);
         return nullptr;
     }
+    default_llvmpipe_threads();
     // Compatibility profile: the renderer uses fixed-function GL.
     const int attribs[] = {OSMESA_FORMAT,       OSMESA_RGBA, OSMESA_DEPTH_BITS, 24,
                            OSMESA_STENCIL_BITS, 0,           OSMESA_ACCUM_BITS, 0,
@@ -116,7 +130,12 @@ std::unique_ptr<GlContext> make_osmesa_context(int width, int height, std::strin
             *err = "osmesa: OSMesaCreateContextAttribs failed (RGBA, 24-bit depth)";
         return nullptr;
     }
-    auto c = std::make_unique<OsmesaContext>(ctx, width, height);
+    GlFunctions gl;
+    if (!load_gl_functions(osmesa_proc, "osmesa", &gl, err)) {
+        OSMesaDestroyContext(ctx);
+        return nullptr;
+    }
+    auto c = std::make_unique<OsmesaContext>(ctx, width, height, gl);
     if (!c->make_current(err))
         return nullptr;
     return c;

@@ -185,4 +185,50 @@ Mesh unit_sphere_wire(int segments)
     return m;
 }
 
+IndexedMesh to_indexed(const Mesh &m)
+{
+    IndexedMesh out;
+    out.xyz = m.xyz;
+    out.normal = m.normal;
+    std::vector<unsigned> &ix = out.index;
+    for (const MeshPart &p : m.parts) {
+        const unsigned f = static_cast<unsigned>(p.first);
+        const unsigned n = static_cast<unsigned>(p.count);
+        switch (p.prim) {
+        case Prim::Triangles:
+            for (unsigned i = 0; i + 2 < n; i += 3)
+                ix.insert(ix.end(), {f + i, f + i + 1, f + i + 2});
+            break;
+        case Prim::TriangleStrip:
+            // GL swaps the first two vertices of every odd triangle so that
+            // all of a strip's triangles keep one winding.
+            for (unsigned i = 0; i + 2 < n; ++i) {
+                if (i % 2 == 0)
+                    ix.insert(ix.end(), {f + i, f + i + 1, f + i + 2});
+                else
+                    ix.insert(ix.end(), {f + i + 1, f + i, f + i + 2});
+            }
+            break;
+        case Prim::TriangleFan:
+            for (unsigned i = 1; i + 1 < n; ++i)
+                ix.insert(ix.end(), {f, f + i, f + i + 1});
+            break;
+        case Prim::Lines:
+            out.lines = true;
+            for (unsigned i = 0; i + 1 < n; i += 2)
+                ix.insert(ix.end(), {f + i, f + i + 1});
+            break;
+        case Prim::LineStrip:
+        case Prim::LineLoop:
+            out.lines = true;
+            for (unsigned i = 0; i + 1 < n; ++i)
+                ix.insert(ix.end(), {f + i, f + i + 1});
+            if (p.prim == Prim::LineLoop && n > 2)
+                ix.insert(ix.end(), {f + n - 1, f});
+            break;
+        }
+    }
+    return out;
+}
+
 } // namespace tars::render

@@ -6,8 +6,9 @@
 // One pass, two outputs. Each fragment's colour carries a packed record
 // instead of a colour:  R = primitive id (the mask label), G = diffuse
 // lighting intensity, B = draw item index, A = 255 (covered). The ids and the
-// item index go in through the material's EMISSION (R, B) while the ambient
-// and diffuse terms only touch G, so lighting never changes them. The CPU
+// item index go in as the material's EMISSION (R, B; the per-vertex colour
+// through glColorMaterial) while the ambient and diffuse terms only touch G,
+// so lighting never changes them. The CPU
 // then turns the record into the overlay colour through a per-item lookup
 // table (see decode()). This halves the GL work compared with a colour pass
 // plus a label pass, and the label mask always matches the colour exactly.
@@ -15,12 +16,9 @@
 
 #include "render/mesh.hpp"
 
-#include <GL/gl.h>
-
-#include <opencv2/imgproc.hpp>
-
 #include <algorithm>
 #include <cmath>
+#include <chrono>
 #include <cstring>
 
 namespace tars::render {
@@ -36,17 +34,11 @@ void set_err(std::string *err, const std::string &msg)
         *err = msg;
 }
 
-GLenum gl_prim(Prim p)
+double now_ms()
 {
-    switch (p) {
-    case Prim::Triangles: return GL_TRIANGLES;
-    case Prim::TriangleStrip: return GL_TRIANGLE_STRIP;
-    case Prim::TriangleFan: return GL_TRIANGLE_FAN;
-    case Prim::Lines: return GL_LINES;
-    case Prim::LineLoop: return GL_LINE_LOOP;
-    case Prim::LineStrip: return GL_LINE_STRIP;
-    }
-    return GL_TRIANGLES;
+    return std::chrono::duration<double, std::milli>(
+               std::chrono::steady_clock::now().time_since_epoch())
+        .count();
 }
 
 bool finite3(const Eigen::Vector3d &v) { return v.allFinite(); }
@@ -177,6 +169,36 @@ Eigen::Matrix4d projection(const Eigen::Matrix3d &K, int W, int H, double n, dou
     return P;
 }
 
+// Slices for a sphere: enough that the polygon's silhouette stays within
+// kSphereTolPx of the true circle at its size on screen, at most
+// min(segments, kMaxSphereSlices), at least 8, in steps of 4 (few distinct
+// meshes). A 32-slice sphere is 1024 triangles; the PUMA has seven joint
+// spheres of a few tens of pixels, and llvmpipe pays per triangle
+// (~0.1 us each, before any pixel is shaded), so this is the largest
+// single saving in a frame.
+constexpr double kSphereTolPx = 0.25;
+
+template <typename Job>
+int sphere_slices(const Eigen::Matrix3d &K, const Eigen::Matrix4d &T_cb, const Job &j,
+                  int segments)
+{
+    const int cap = std::min(segments, kMaxSphereSlices);
+    const double z = T_cb.block<3, 1>(2, 0).dot(j.centre_base) + T_cb(2, 3);
+    if (!(z > 1.5 * j.bound_radius))
+        return cap; // near or around the camera: no cheap bound on its size
+    // Radius on screen (upper bound: the limb of a sphere at distance z
+    // projects at most R / sqrt(z^2 - R^2) in normalized units).
+    const double f = std::max(std::hypot(K(0, 0), K(0, 1)), K(1, 1));
+    const double R = j.bound_radius;
+    const double r_px = f * R / std::sqrt(z * z - R * R);
+    // Polygon vs circle: r (1 - cos(pi / n)) <= tol.
+    int n = cap;
+    if (r_px > kSphereTolPx)
+        n = static_cast<int>(std::ceil(M_PI / std::acos(1.0 - kSphereTolPx / r_px)));
+    n = (n + 3) / 4 * 4;
+    return std::clamp(n, std::min(8, cap), cap);
+}
+
 // Premultiplied BGRA for every lighting intensity of one item.
 void build_lut(const DrawStyle &s, uint32_t lut[256])
 {
@@ -256,18 +278,12 @@ bool Renderer::MeshKey::operator<(const MeshKey &o) const
 
 Renderer::Renderer(std::unique_ptr<GlContext> ctx) : ctx_(std::move(ctx)) {}
 
-Renderer::~Renderer()
-{
-    if (ctx_ && !lists_.empty() && ctx_->make_current(nullptr)) {
-        for (auto &kv : lists_)
-            glDeleteLists(kv.second, 1);
-    }
-}
+Renderer::~Renderer() = default;
 
-unsigned Renderer::mesh_list(const MeshKey &key)
+const IndexedMesh &Renderer::mesh(const MeshKey &key)
 {
-    auto it = lists_.find(key);
-    if (it != lists_.end())
+    auto it = meshes_.find(key);
+    if (it != meshes_.end())
         return it->second;
     Mesh m;
     switch (key.kind) {
@@ -275,25 +291,41 @@ unsigned Renderer::mesh_list(const MeshKey &key)
     case 1: m = key.wire ? unit_box_wire() : unit_box_solid(); break;
     default: m = key.wire ? unit_sphere_wire(key.segments) : unit_sphere_solid(key.segments); break;
     }
-    // Display lists capture the vertex arrays at compile time; Mesa keeps
-    // them in its own buffer objects, so drawing is one call per primitive.
-    GLuint list = glGenLists(1);
-    if (list == 0)
-        return 0;
-    glNewList(list, GL_COMPILE);
-    glEnableClientState(GL_VERTEX_ARRAY);
-    glVertexPointer(3, GL_FLOAT, 0, m.xyz.data());
-    if (!m.normal.empty()) {
-        glEnableClientState(GL_NORMAL_ARRAY);
-        glNormalPointer(GL_FLOAT, 0, m.normal.data());
+    return meshes_.emplace(key, to_indexed(m)).first->second;
+}
+
+void Renderer::append_job(const Job &j, const Eigen::Matrix4d &T_cb, size_t item, bool wire,
+                          int segments)
+{
+    const IndexedMesh &m = mesh({j.kind, j.kind == 1 ? 0 : segments, wire});
+    // Unit mesh -> camera frame on the CPU: the few thousand vertices cost
+    // microseconds here, while a draw call per primitive (with its matrix
+    // and material change) costs llvmpipe a state validation each.
+    const Eigen::Matrix4d MV = T_cb * j.M_base;
+    const Eigen::Matrix3f A = MV.block<3, 3>(0, 0).cast<float>();
+    const Eigen::Vector3f t = MV.block<3, 1>(0, 3).cast<float>();
+    // Normals go through the inverse transpose (cylinders, boxes and
+    // spheres are scaled, non-uniformly for the first two), then unit length.
+    const Eigen::Matrix3f N = MV.block<3, 3>(0, 0).inverse().transpose().cast<float>();
+    // Record colour per vertex: R = id, B = item index (emission through
+    // glColorMaterial for solids, the colour itself for wires), G = 255 for
+    // wires (full intensity; solids get G from the lighting).
+    const uint8_t rgba[4] = {j.id, static_cast<uint8_t>(wire ? 255 : 0),
+                             static_cast<uint8_t>(item), 255};
+    const unsigned base = static_cast<unsigned>(batch_xyz_.size() / 3);
+    const int n = m.vertex_count();
+    for (int v = 0; v < n; ++v) {
+        const Eigen::Vector3f p = A * Eigen::Map<const Eigen::Vector3f>(&m.xyz[3 * v]) + t;
+        batch_xyz_.insert(batch_xyz_.end(), {p.x(), p.y(), p.z()});
+        batch_rgba_.insert(batch_rgba_.end(), rgba, rgba + 4);
+        if (!wire) {
+            const Eigen::Vector3f q =
+                (N * Eigen::Map<const Eigen::Vector3f>(&m.normal[3 * v])).normalized();
+            batch_normal_.insert(batch_normal_.end(), {q.x(), q.y(), q.z()});
+        }
     }
-    for (const MeshPart &p : m.parts)
-        glDrawArrays(gl_prim(p.prim), p.first, p.count);
-    glEndList();
-    glDisableClientState(GL_NORMAL_ARRAY);
-    glDisableClientState(GL_VERTEX_ARRAY);
-    lists_[key] = list;
-    return list;
+    for (unsigned ix : m.index)
+        batch_index_.push_back(base + ix);
 }
 
 const DistortionMap *Renderer::distortion_map(const CameraModel &cam, std::string *err)
@@ -317,6 +349,7 @@ bool Renderer::render_pinhole(const CameraModel &cam, const DistortionMap &map,
     const int Wp = map.pinhole_width, Hp = map.pinhole_height;
     if (!ctx_->make_current(err))
         return false;
+    const GlFunctions &gl = ctx_->gl();
     // Grow only: a Renderer serving two cameras keeps the larger buffer
     // instead of reallocating every frame.
     bool fresh = !gl_ready_;
@@ -326,85 +359,89 @@ bool Renderer::render_pinhole(const CameraModel &cam, const DistortionMap &map,
         fresh = true;
     }
     if (!gl_ready_) {
-        glEnable(GL_DEPTH_TEST);
-        glDepthFunc(GL_LESS);
-        glEnable(GL_CULL_FACE);
-        glCullFace(GL_BACK);
-        glFrontFace(GL_CW); // see projection(): the y mirror flips winding
-        glEnable(GL_NORMALIZE); // cylinders are scaled non-uniformly
-        glDisable(GL_DITHER);   // the record channels must be exact
-        glDisable(GL_BLEND);
-        glShadeModel(GL_SMOOTH);
-        glEnable(GL_SCISSOR_TEST);
-        glPixelStorei(GL_PACK_ALIGNMENT, 1);
+        gl.Enable(GL_DEPTH_TEST);
+        gl.DepthFunc(GL_LESS);
+        gl.Enable(GL_CULL_FACE);
+        gl.CullFace(GL_BACK);
+        gl.FrontFace(GL_CW); // see projection(): the y mirror flips winding
+        // Per-vertex colour is the material emission (R = id, B = item);
+        // normals arrive unit length in the camera frame (append_job).
+        gl.ColorMaterial(GL_FRONT_AND_BACK, GL_EMISSION);
+        gl.Enable(GL_COLOR_MATERIAL);
+        gl.EnableClientState(GL_VERTEX_ARRAY);
+        gl.EnableClientState(GL_COLOR_ARRAY);
+        gl.Disable(GL_DITHER);   // the record channels must be exact
+        gl.Disable(GL_BLEND);
+        gl.ShadeModel(GL_SMOOTH);
+        gl.Enable(GL_SCISSOR_TEST);
+        gl.PixelStorei(GL_PACK_ALIGNMENT, 1);
         // Ambient 0.3 + diffuse 0.7, both only into G (the intensity).
         const GLfloat scene_ambient[4] = {0.3f, 0.3f, 0.3f, 1.0f};
-        glLightModelfv(GL_LIGHT_MODEL_AMBIENT, scene_ambient);
+        gl.LightModelfv(GL_LIGHT_MODEL_AMBIENT, scene_ambient);
         const GLfloat black[4] = {0, 0, 0, 1}, diffuse[4] = {0.7f, 0.7f, 0.7f, 1.0f};
-        glLightfv(GL_LIGHT0, GL_AMBIENT, black);
-        glLightfv(GL_LIGHT0, GL_DIFFUSE, diffuse);
-        glLightfv(GL_LIGHT0, GL_SPECULAR, black);
-        glEnable(GL_LIGHT0);
+        gl.Lightfv(GL_LIGHT0, GL_AMBIENT, black);
+        gl.Lightfv(GL_LIGHT0, GL_DIFFUSE, diffuse);
+        gl.Lightfv(GL_LIGHT0, GL_SPECULAR, black);
+        gl.Enable(GL_LIGHT0);
         const GLfloat mat_ambient[4] = {0, 1, 0, 1}, mat_diffuse[4] = {0, 1, 0, 1};
-        glMaterialfv(GL_FRONT_AND_BACK, GL_AMBIENT, mat_ambient);
-        glMaterialfv(GL_FRONT_AND_BACK, GL_DIFFUSE, mat_diffuse);
-        glMaterialfv(GL_FRONT_AND_BACK, GL_SPECULAR, black);
+        gl.Materialfv(GL_FRONT_AND_BACK, GL_AMBIENT, mat_ambient);
+        gl.Materialfv(GL_FRONT_AND_BACK, GL_DIFFUSE, mat_diffuse);
+        gl.Materialfv(GL_FRONT_AND_BACK, GL_SPECULAR, black);
         gl_ready_ = true;
     }
     if (fresh) {
         // A new drawable starts undefined; frames only clear their own
         // region, so define all of it once.
-        glDisable(GL_SCISSOR_TEST);
-        glClearColor(0, 0, 0, 0);
-        glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
-        glEnable(GL_SCISSOR_TEST);
+        gl.Disable(GL_SCISSOR_TEST);
+        gl.ClearColor(0, 0, 0, 0);
+        gl.Clear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+        gl.Enable(GL_SCISSOR_TEST);
     }
-    glViewport(0, 0, Wp, Hp);
+    gl.Viewport(0, 0, Wp, Hp);
     // Window rows are memory rows (see projection()), so the scissor box is
     // the region as is. Clear and draw only there: nothing outside is read.
-    glScissor(region.x, region.y, region.width, region.height);
-    glClearColor(0, 0, 0, 0);
-    glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+    gl.Scissor(region.x, region.y, region.width, region.height);
+    gl.ClearColor(0, 0, 0, 0);
+    gl.Clear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
 
-    glMatrixMode(GL_PROJECTION);
+    gl.MatrixMode(GL_PROJECTION);
     Eigen::Matrix4d P = projection(map.K_pinhole, Wp, Hp, znear, zfar);
-    glLoadMatrixd(P.data());
-    glMatrixMode(GL_MODELVIEW);
-    glLoadIdentity();
+    gl.LoadMatrixd(P.data());
+    gl.MatrixMode(GL_MODELVIEW);
+    gl.LoadIdentity();
     // Directional light from behind the camera and slightly above (y down):
     // faces turned to the viewer are bright, silhouettes darker.
     const GLfloat light_dir[4] = {0.0f, -0.4f, -1.0f, 0.0f};
-    glLightfv(GL_LIGHT0, GL_POSITION, light_dir);
+    gl.Lightfv(GL_LIGHT0, GL_POSITION, light_dir);
 
     const Eigen::Matrix4d T_cb = cam.T_camera_base.matrix();
     for (size_t k = 0; k < items.size(); ++k) {
         const DrawStyle &st = items[k].style;
         const bool wire = st.mode == DrawMode::Wire;
-        if (wire) {
-            glDisable(GL_LIGHTING);
-            glLineWidth(std::max(1.0f, st.line_width));
-        } else {
-            glEnable(GL_LIGHTING);
-        }
         const int segs = std::clamp(st.segments, kMinSegments, kMaxSegments);
-        for (const Job &j : jobs_) {
-            if (j.item != k)
-                continue;
-            GLuint list = mesh_list({j.kind, j.kind == 1 ? 0 : segs, wire});
-            if (list == 0) {
-                set_err(err, ctx_->describe() + ": glGenLists failed");
-                return false;
-            }
-            if (wire) {
-                glColor4ub(j.id, 255, static_cast<GLubyte>(k), 255);
-            } else {
-                const GLfloat emission[4] = {j.id / 255.0f, 0.0f, k / 255.0f, 0.0f};
-                glMaterialfv(GL_FRONT_AND_BACK, GL_EMISSION, emission);
-            }
-            Eigen::Matrix4d MV = T_cb * j.M_base;
-            glLoadMatrixd(MV.data());
-            glCallList(list);
+        batch_xyz_.clear();
+        batch_normal_.clear();
+        batch_rgba_.clear();
+        batch_index_.clear();
+        for (const Job &j : jobs_)
+            if (j.item == k)
+                append_job(j, T_cb, k, wire,
+                           j.kind == 2 ? sphere_slices(map.K_pinhole, T_cb, j, segs) : segs);
+        if (batch_index_.empty())
+            continue;
+        if (wire) {
+            gl.Disable(GL_LIGHTING);
+            gl.DisableClientState(GL_NORMAL_ARRAY);
+            gl.LineWidth(std::max(1.0f, st.line_width));
+        } else {
+            gl.Enable(GL_LIGHTING);
+            gl.EnableClientState(GL_NORMAL_ARRAY);
+            gl.NormalPointer(GL_FLOAT, 0, batch_normal_.data());
         }
+        gl.VertexPointer(3, GL_FLOAT, 0, batch_xyz_.data());
+        gl.ColorPointer(4, GL_UNSIGNED_BYTE, 0, batch_rgba_.data());
+        gl.DrawElements(wire ? GL_LINES : GL_TRIANGLES, static_cast<GLsizei>(batch_index_.size()),
+                        GL_UNSIGNED_INT, batch_index_.data());
     }
     return true;
 }
@@ -433,11 +470,28 @@ bool Renderer::draw(const CameraModel &cam, const std::vector<DrawItem> &items, 
     if (!map)
         return false;
 
-    out->bgra.create(cam.height, cam.width, CV_8UC4);
-    out->mask.create(cam.height, cam.width, CV_8U);
-    out->bgra.setTo(cv::Scalar::all(0));
-    out->mask.setTo(cv::Scalar::all(0));
+    double t0 = now_ms();
+    stats_ = FrameStats();
+    // Outside its roi an Overlay is zero (its contract), so a reused overlay
+    // of the right size needs only its old roi cleared: the new one is
+    // written in full below. A fresh one (or the default roi) is cleared whole.
+    const cv::Rect image(0, 0, cam.width, cam.height);
+    if (out->bgra.size() == image.size() && out->bgra.type() == CV_8UC4 &&
+        out->mask.size() == image.size() && out->mask.type() == CV_8U) {
+        const cv::Rect old = out->roi & image;
+        if (!old.empty()) {
+            out->bgra(old).setTo(cv::Scalar::all(0));
+            out->mask(old).setTo(cv::Scalar::all(0));
+        }
+    } else {
+        out->bgra.create(cam.height, cam.width, CV_8UC4);
+        out->mask.create(cam.height, cam.width, CV_8U);
+        out->bgra.setTo(cv::Scalar::all(0));
+        out->mask.setTo(cv::Scalar::all(0));
+    }
     out->roi = cv::Rect();
+    double t1 = now_ms();
+    stats_.clear_ms = t1 - t0;
 
     // Place everything once; fit near/far to the bounding spheres in the
     // camera frame so the 24-bit depth buffer is spent where the geometry is.
@@ -521,10 +575,16 @@ bool Renderer::draw(const CameraModel &cam, const std::vector<DrawItem> &items, 
 
     if (!render_pinhole(cam, *map, items, src, znear, zfar, err))
         return false;
+    double t2 = now_ms();
+    stats_.gl_ms = t2 - t1;
     int stride = 0;
     const uint8_t *px = ctx_->read_pixels(src.x, src.y, src.width, src.height, &stride, err);
     if (!px)
         return false;
+    double t3 = now_ms();
+    stats_.read_ms = t3 - t2;
+    stats_.roi = roi;
+    stats_.src = src;
 
     luts_.resize(items.size() * 256);
     for (size_t k = 0; k < items.size(); ++k)
@@ -533,24 +593,13 @@ bool Renderer::draw(const CameraModel &cam, const std::vector<DrawItem> &items, 
     out->roi = roi;
     if (map->identity) {
         decode(px, stride, roi, luts_, &out->bgra, &out->mask);
+        stats_.warp_ms = now_ms() - t3;
         return true;
     }
-    pin_bgra_.create(map->pinhole_height, map->pinhole_width, CV_8UC4);
-    pin_mask_.create(map->pinhole_height, map->pinhole_width, CV_8U);
-    decode(px, stride, src, luts_, &pin_bgra_, &pin_mask_);
-    try {
-        // Premultiplied colour interpolates correctly; labels must not be
-        // interpolated at all. Only the ROI is warped; its map entries read
-        // only inside `src` (tile_src), which was cleared and decoded above.
-        cv::Mat ob = out->bgra(roi), om = out->mask(roi);
-        cv::remap(pin_bgra_, ob, map->linear1(roi), map->linear2(roi), cv::INTER_LINEAR,
-                  cv::BORDER_CONSTANT, cv::Scalar::all(0));
-        cv::remap(pin_mask_, om, map->nearest(roi), cv::noArray(), cv::INTER_NEAREST,
-                  cv::BORDER_CONSTANT, cv::Scalar::all(0));
-    } catch (const cv::Exception &e) {
-        set_err(err, std::string("draw: remap: ") + e.what());
-        return false;
-    }
+    // Decode and distortion warp in one pass over the ROI (its map entries
+    // read only inside `src`: tile_src), see warp_record().
+    warp_record(*map, px, stride, src, luts_.data(), roi, &out->bgra, &out->mask);
+    stats_.warp_ms = now_ms() - t3;
     return true;
 }
 

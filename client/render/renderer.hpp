@@ -15,7 +15,7 @@
 // translucent phantom in front of the actual arm hides it in the overlay,
 // while the video shows through both.
 //
-// A Renderer keeps its GL state (display lists per mesh) and one distortion
+// A Renderer keeps its GL state, its unit meshes and one distortion
 // map per camera intrinsics it has seen (a small cache, so one Renderer can
 // serve both eyes); nothing is reallocated per frame once warm. Not
 // thread-safe: one thread per Renderer.
@@ -24,6 +24,7 @@
 #include "render/camera_model.hpp"
 #include "render/distortion_map.hpp"
 #include "render/gl_context.hpp"
+#include "render/mesh.hpp"
 #include "scene/primitives.hpp"
 
 #include <opencv2/core.hpp>
@@ -70,6 +71,17 @@ struct Overlay {
     cv::Rect roi{0, 0, 1 << 30, 1 << 30};
 };
 
+// Where the last draw() spent its time (wall clock, ms) and how much it
+// touched; for benchmarks and diagnostics. Zero when nothing was drawn.
+struct FrameStats {
+    cv::Rect roi;          // output pixels written (Overlay::roi)
+    cv::Rect src;          // pinhole pixels cleared, drawn and read back
+    double clear_ms = 0;   // zeroing the previous overlay's ROI
+    double gl_ms = 0;      // placing primitives + issuing GL commands
+    double read_ms = 0;    // waiting for the rasterizer + glReadPixels
+    double warp_ms = 0;    // record decode + distortion warp (one pass)
+};
+
 class Renderer {
 public:
     explicit Renderer(std::unique_ptr<GlContext> ctx);
@@ -88,6 +100,7 @@ public:
     // The map used for `cam` (built on first use); null + *err on failure.
     const DistortionMap *distortion_map(const CameraModel &cam, std::string *err);
     GlContext &context() { return *ctx_; }
+    const FrameStats &last_stats() const { return stats_; }
 
 private:
     struct MeshKey {
@@ -106,17 +119,25 @@ private:
         uint8_t id;
         size_t item;
     };
-    unsigned mesh_list(const MeshKey &key);
+    const IndexedMesh &mesh(const MeshKey &key);
+    // Appends job j's mesh, transformed into the camera frame, to the batch.
+    void append_job(const Job &j, const Eigen::Matrix4d &T_cb, size_t item, bool wire,
+                    int segments);
     bool render_pinhole(const CameraModel &cam, const DistortionMap &map,
                         const std::vector<DrawItem> &items, const cv::Rect &region,
                         double znear, double zfar, std::string *err);
 
+    FrameStats stats_;
     std::vector<Job> jobs_; // reused every frame
     std::unique_ptr<GlContext> ctx_;
     bool gl_ready_ = false;
-    std::map<MeshKey, unsigned> lists_;
+    std::map<MeshKey, IndexedMesh> meshes_; // unit meshes, built on first use
+    // One item's primitives, camera frame, drawn with one glDrawElements;
+    // reused every frame (no per-frame allocation once warm).
+    std::vector<float> batch_xyz_, batch_normal_;
+    std::vector<uint8_t> batch_rgba_;
+    std::vector<unsigned> batch_index_;
     std::vector<std::pair<CameraModel, DistortionMap>> maps_;
-    cv::Mat pin_bgra_, pin_mask_; // pinhole-size scratch, reused
     std::vector<uint32_t> luts_;  // per item: premultiplied BGRA per intensity
 };
 

@@ -27,6 +27,7 @@ void usage(FILE *f)
                  "usage: %s --camera CAM.yaml --pose POSE.yaml --joints q1,...,q6 --out OUT.png\n"
                  "       [--scene SCENE.yaml] [--background IMG] [--segments N]\n"
                  "       [--mode solid|wire] [--mask MASK.png] [--gripper OPEN]\n"
+                 "       [--gl osmesa|egl|auto]\n"
                  "Renders the PUMA 560 at joint angles q (radians) over a calibrated camera.\n"
                  "  --camera      ROS camera_info YAML (plumb_bob); sets the output size\n"
                  "  --pose        YAML with T_camera_base (4x4 row-major, base -> camera, m)\n"
@@ -36,6 +37,8 @@ void usage(FILE *f)
                  "                without it the background is black\n"
                  "  --segments    cylinder/sphere facets, 3..1024 (default 50)\n"
                  "  --mode        solid (default) or wire\n"
+                 "  --gl          GL backend: osmesa (default), egl (surfaceless, no display)\n"
+                 "                or auto (EGL if it can be created, else OSMesa)\n"
                  "  --gripper     gripper opening 0 (closed) .. 1 (open), default 0.5\n"
                  "  --out         output PNG (BGR)\n"
                  "  --mask        8-bit PNG: 0 background, 1-6 links, 7 gripper, object ids\n",
@@ -93,6 +96,7 @@ int main(int argc, char **argv)
 {
     std::string cam_path, pose_path, joints, scene_path, bg_path, out_path, mask_path;
     std::string mode = "solid";
+    std::string gl_backend = "osmesa";
     int segments = 50;
     double gripper = 0.5;
     for (int i = 1; i < argc; ++i) {
@@ -112,6 +116,7 @@ int main(int argc, char **argv)
         else if (a == "--out") out_path = v;
         else if (a == "--mask") mask_path = v;
         else if (a == "--mode") mode = v;
+        else if (a == "--gl") gl_backend = v;
         else if (a == "--segments") {
             double s;
             if (!parse_double(v, &s) || s != std::floor(s) || s < 3 || s > 1024)
@@ -125,6 +130,8 @@ int main(int argc, char **argv)
     }
     if (cam_path.empty() || pose_path.empty() || joints.empty() || out_path.empty())
         die("--camera, --pose, --joints and --out are required (see --help)");
+    if (gl_backend != "osmesa" && gl_backend != "egl" && gl_backend != "auto")
+        die("--gl: '" + gl_backend + "' is not osmesa, egl or auto");
     if (mode != "solid" && mode != "wire")
         die("--mode: '" + mode + "' is not solid or wire");
 
@@ -174,7 +181,7 @@ int main(int argc, char **argv)
     const tars::kin::RobotModel model = tars::kin::RobotModel::puma560();
     const tars::SceneGeometry arm = tars::kin::arm_geometry(model, q, gripper);
 
-    auto ctx = tars::render::make_osmesa_context(cam.width, cam.height, &err);
+    auto ctx = tars::render::make_gl_context(gl_backend, cam.width, cam.height, &err);
     if (!ctx)
         die(err);
     tars::render::Renderer renderer(std::move(ctx));
