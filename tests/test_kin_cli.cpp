@@ -206,6 +206,50 @@ START_TEST(test_cli_robot_files) {
 }
 END_TEST
 
+// URDF files work in both fk forms: the batch output is the library's tool
+// pose, the hand-written PUMA URDF answers as the built-in PUMA, and a bad
+// URDF is a one-line error naming the file and the joint.
+START_TEST(test_cli_urdf) {
+    const std::string dir = TARS_KIN_ROBOT_DIR;
+    std::string err;
+    const auto ur = load_robot_file(dir + "/ur5_like.urdf", &err);
+    ck_assert_msg(ur.has_value(), "%s", err.c_str());
+    std::mt19937_64 rng(13);
+    std::uniform_real_distribution<double> u(-2, 2);
+    std::string in;
+    std::vector<JointVector> qs;
+    for (int n = 0; n < 50; ++n) {
+        JointVector q;
+        for (int i = 0; i < 6; ++i) q[i] = u(rng);
+        qs.push_back(q);
+        in += fmt(q);
+    }
+    Run r = run("fk --batch --robot " + dir + "/ur5_like.urdf", in);
+    ck_assert_msg(r.status == 0, "exit %d: %s", r.status, r.err.c_str());
+    auto rows = parse_lines(r.out);
+    ck_assert_int_eq(static_cast<int>(rows.size()), 50);
+    for (size_t n = 0; n < rows.size(); ++n) {
+        const Eigen::Isometry3d T = tool_pose(*ur, qs[n]);
+        for (int i = 0; i < 3; ++i) ck_assert(std::fabs(rows[n][i] - T.translation()[i]) < 1e-15);
+        for (int i = 0; i < 9; ++i) ck_assert(std::fabs(rows[n][3 + i] - T.linear()(i / 3, i % 3)) < 1e-15);
+    }
+    r = run("fk --robot " + dir + "/puma560.urdf 0 0 0 0 0 0", "");
+    ck_assert_int_eq(r.status, 0);
+    ck_assert(r.out.find("robot puma560_urdf") != std::string::npos);
+    ck_assert(r.out.find("x 0.452100  y -0.150050  z 1.103630") != std::string::npos);
+    // PUMA-type URDF: the closed form answers ik as for the built-in arm.
+    r = run("ik --batch --robot " + dir + "/puma560.urdf", "0.4521 -0.15005 1.10363 1 0 0 0 1 0 0 0 1\n");
+    ck_assert_int_eq(r.status, 0);
+    rows = parse_lines(r.out);
+    ck_assert(rows.size() == 1 && rows[0][0] >= 1);
+    r = run("fk --robot " + dir + "/bad/prismatic.urdf 0 0 0 0 0 0", "");
+    ck_assert_int_ne(r.status, 0);
+    ck_assert_msg(r.err.find("prismatic.urdf:25: joint 'joint3' is prismatic: not supported") != std::string::npos,
+                  "%s", r.err.c_str());
+    ck_assert(r.err.find('\n') == r.err.size() - 1);
+}
+END_TEST
+
 static Suite *cli_suite() {
     Suite *s = suite_create("kin_cli");
     TCase *tc = tcase_create("tars-kin");
@@ -215,6 +259,7 @@ static Suite *cli_suite() {
     tcase_add_test(tc, test_cli_ik_batch_round_trip);
     tcase_add_test(tc, test_cli_malformed_lines);
     tcase_add_test(tc, test_cli_robot_files);
+    tcase_add_test(tc, test_cli_urdf);
     suite_add_tcase(s, tc);
     return s;
 }

@@ -13,16 +13,52 @@ namespace {
 // Segments shorter than this are not drawn: a zero-length cylinder has no
 // defined axis and the renderer would divide by its length.
 constexpr double kMinSegment = 1e-6;
+
+// A segment drawn as up to two cylinders: first along `axis` (the joint the
+// segment starts at), then the rest, like DH's d-then-a. A generic chain's
+// offsets are arbitrary vectors; this keeps the bodies of parallel-axis arms
+// (UR-type shoulder offsets) square to their joints instead of diagonal.
+void add_segment(SceneGeometry &g, const Eigen::Vector3d &from, const Eigen::Vector3d &to,
+                 const Eigen::Vector3d &axis, double r, uint8_t id) {
+    const Eigen::Vector3d knee = from + axis * axis.dot(to - from);
+    if ((knee - from).norm() > kMinSegment) g.cylinders.push_back({from, knee, r, id});
+    if ((to - knee).norm() > kMinSegment) g.cylinders.push_back({knee, to, r, id});
+}
+
+// Generic chain: joint i sits at frame i's (point_i); the body that joint i
+// turns (id i) runs to joint i+1, the last one to the flange. The column from
+// frame 0 to joint 1 is drawn with link 1, as the DH model draws d1.
+void chain_bodies(SceneGeometry &g, const RobotModel &m, const std::array<Eigen::Isometry3d, 7> &f) {
+    std::array<Eigen::Vector3d, kJoints + 1> at; // joint locations, then the flange
+    std::array<Eigen::Vector3d, kJoints> axis;
+    for (int i = 0; i < kJoints; ++i) {
+        const Eigen::Isometry3d &F = f[static_cast<size_t>(i + 1)];
+        at[static_cast<size_t>(i)] = F * m.chain_joint(i).point;
+        axis[static_cast<size_t>(i)] = F.linear() * m.chain_joint(i).axis;
+    }
+    at[kJoints] = f[6].translation();
+    add_segment(g, f[0].translation(), at[0], axis[0], m.link_radius(0), 1);
+    for (int i = 0; i < kJoints; ++i) {
+        const auto k = static_cast<size_t>(i);
+        add_segment(g, at[k], at[k + 1], axis[k], m.link_radius(i), static_cast<uint8_t>(i + 1));
+    }
+    g.spheres.push_back({f[0].translation(), m.link_radius(0), 1});
+    for (int i = 0; i < kJoints; ++i)
+        g.spheres.push_back({at[static_cast<size_t>(i)], m.link_radius(i), static_cast<uint8_t>(i + 1)});
+    g.spheres.push_back({at[kJoints], m.link_radius(kJoints - 1), kJoints});
+}
+
 } // namespace
 
 SceneGeometry arm_geometry(const RobotModel &m, const JointVector &q, double gripper_open) {
     SceneGeometry g;
     const auto f = link_frames(m, q);
-    g.cylinders.reserve(12);
-    g.spheres.reserve(7);
+    g.cylinders.reserve(14);
+    g.spheres.reserve(8);
     g.boxes.reserve(3);
 
-    for (int i = 1; i <= kJoints; ++i) {
+    if (m.kind() == ModelKind::kChain) chain_bodies(g, m, f);
+    for (int i = 1; i <= kJoints && m.kind() == ModelKind::kDh; ++i) {
         const auto id = static_cast<uint8_t>(i);
         const double r = m.link_radius(i - 1);
         const Eigen::Isometry3d &prev = f[static_cast<size_t>(i - 1)];
@@ -36,8 +72,8 @@ SceneGeometry arm_geometry(const RobotModel &m, const JointVector &q, double gri
         if ((o_cur - knee).norm() > kMinSegment) g.cylinders.push_back({knee, o_cur, r, id});
     }
     // Frame 0's origin belongs to the column that joint 1 turns.
-    g.spheres.push_back({f[0].translation(), m.link_radius(0), 1});
-    for (int i = 1; i <= kJoints; ++i)
+    if (m.kind() == ModelKind::kDh) g.spheres.push_back({f[0].translation(), m.link_radius(0), 1});
+    for (int i = 1; i <= kJoints && m.kind() == ModelKind::kDh; ++i)
         g.spheres.push_back({f[static_cast<size_t>(i)].translation(), m.link_radius(i - 1),
                              static_cast<uint8_t>(i)});
 

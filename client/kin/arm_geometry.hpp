@@ -10,7 +10,10 @@ namespace tars::kin {
 // Body shapes in the base frame: per link i (id i = 1..6) a cylinder along
 // each non-zero DH segment (d_i along z_{i-1}, then a_i along x_i) and a
 // sphere (joint housing) at every frame origin 0..6, so every joint origin,
-// including the wrist centre, lies strictly inside a solid. Gripper boxes
+// including the wrist centre, lies strictly inside a solid. Generic chains
+// (URDF): per link i a segment from joint i to joint i+1 (the last to the
+// flange), first along joint i's axis then across, spheres at every joint
+// and at frame 0 and the flange. Gripper boxes
 // (id tars::kMaskGripper) at the flange: a palm and two fingers whose inner
 // gap is closed_gap + gripper_open * stroke; gripper_open is clamped to
 // [0, 1] (0 closed, 1 open) and a NaN counts as closed.

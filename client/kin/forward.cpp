@@ -29,9 +29,37 @@ inline void compose_dh(Eigen::Matrix3d &R, Eigen::Vector3d &p, const RobotModel 
     R.col(2) = cz0 * ca - cy0 * sa;
 }
 
+// Generic chain (URDF): T <- T * origin_j * Rot(axis_j, q), with the
+// rotation by Rodrigues' formula applied to the columns:
+//   M Rot = c M + s M [k]x + (1 - c) (M k) k^T,  M = R * R_origin.
+inline void compose_chain(Eigen::Matrix3d &R, Eigen::Vector3d &p, const RobotModel &m, int j,
+                          double q) {
+    const ChainJoint &cj = m.chain_joint(j);
+    p += R * cj.origin.translation();
+    const Eigen::Matrix3d M = R * cj.origin.linear();
+    const Eigen::Vector3d &k = cj.axis;
+    const double c = std::cos(q), s = std::sin(q);
+    Eigen::Matrix3d K;
+    K << 0, -k.z(), k.y(), k.z(), 0, -k.x(), -k.y(), k.x(), 0;
+    R = c * M + s * (M * K) + (1 - c) * (M * k) * k.transpose();
+    // Rotation about the line through `point`: x -> point + Rot (x - point).
+    if (!cj.point.isZero(0.0)) p += M * cj.point - R * cj.point;
+}
+
+inline void compose(Eigen::Matrix3d &R, Eigen::Vector3d &p, const RobotModel &m, int j, double q) {
+    if (m.kind() == ModelKind::kChain)
+        compose_chain(R, p, m, j, q);
+    else
+        compose_dh(R, p, m, j, q);
+}
+
 inline void chain(const RobotModel &m, const JointVector &q, Eigen::Matrix3d &R,
                   Eigen::Vector3d &p) {
-    for (int j = 0; j < kJoints; ++j) compose_dh(R, p, m, j, q[j]);
+    if (m.kind() == ModelKind::kChain) {
+        for (int j = 0; j < kJoints; ++j) compose_chain(R, p, m, j, q[j]);
+    } else {
+        for (int j = 0; j < kJoints; ++j) compose_dh(R, p, m, j, q[j]);
+    }
 }
 
 } // namespace
@@ -39,7 +67,7 @@ inline void chain(const RobotModel &m, const JointVector &q, Eigen::Matrix3d &R,
 Eigen::Isometry3d dh_transform(const RobotModel &m, int joint, double q) {
     Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
     Eigen::Vector3d p = Eigen::Vector3d::Zero();
-    compose_dh(R, p, m, joint, q);
+    compose(R, p, m, joint, q);
     Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
     T.linear() = R;
     T.translation() = p;
@@ -52,7 +80,7 @@ std::array<Eigen::Isometry3d, 7> link_frames(const RobotModel &m, const JointVec
     Eigen::Matrix3d R = f[0].linear();
     Eigen::Vector3d p = f[0].translation();
     for (int j = 0; j < kJoints; ++j) {
-        compose_dh(R, p, m, j, q[j]);
+        compose(R, p, m, j, q[j]);
         Eigen::Isometry3d &T = f[static_cast<size_t>(j + 1)];
         T.setIdentity();
         T.linear() = R;
@@ -87,6 +115,13 @@ Eigen::Isometry3d tool_pose(const RobotModel &m, const JointVector &q) {
 
 Eigen::Isometry3d flange_pose_reference(const RobotModel &m, const JointVector &q) {
     Eigen::Isometry3d T = m.T_base_0();
+    if (m.kind() == ModelKind::kChain) {
+        for (int j = 0; j < kJoints; ++j)
+            T = T * m.chain_joint(j).origin * Eigen::Translation3d(m.chain_joint(j).point) *
+                Eigen::AngleAxisd(q[j], m.chain_joint(j).axis) *
+                Eigen::Translation3d(-m.chain_joint(j).point);
+        return T;
+    }
     for (int j = 0; j < kJoints; ++j) {
         const DhRow &r = m.dh(j);
         T = T * Eigen::AngleAxisd(q[j] + r.offset, Eigen::Vector3d::UnitZ()) *

@@ -1,5 +1,6 @@
-// Robot description files: a standard-DH table in YAML (format and an
-// example in docs/kinematics.md). Every field is checked, unknown keys are
+// Robot description files: a standard-DH table in YAML, or a YAML wrapper
+// around a URDF (format and examples in docs/kinematics.md; the URDF itself
+// is read by urdf_file.cpp). Every field is checked, unknown keys are
 // rejected (a typo like "offest" must not silently become 0), and yaml-cpp's
 // exceptions are caught here so none escape the module.
 #include "kin/robot_model.hpp"
@@ -88,6 +89,96 @@ private:
     double angle_;
 };
 
+GripperGeometry parse_gripper(const Reader &rd, const YAML::Node &g) {
+    rd.only_keys(g, "gripper",
+                 {"palm", "finger_length", "finger_width", "finger_thickness", "closed_gap", "stroke"});
+    GripperGeometry gg;
+    if (g["palm"]) gg.palm_size = rd.vec3(g["palm"], "gripper.palm");
+    if ((gg.palm_size.array() <= 0).any()) rd.fail(g["palm"], "gripper.palm", "sizes must be > 0");
+    gg.finger_length = rd.number_or(g, "finger_length", "gripper.finger_length", gg.finger_length);
+    gg.finger_width = rd.number_or(g, "finger_width", "gripper.finger_width", gg.finger_width);
+    gg.finger_thickness =
+        rd.number_or(g, "finger_thickness", "gripper.finger_thickness", gg.finger_thickness);
+    gg.closed_gap = rd.number_or(g, "closed_gap", "gripper.closed_gap", gg.closed_gap);
+    gg.stroke = rd.number_or(g, "stroke", "gripper.stroke", gg.stroke);
+    return gg;
+}
+
+double angle_scale(const Reader &pre, const YAML::Node &root) {
+    if (YAML::Node u = root["angle_unit"]) {
+        if (u.IsScalar() && u.Scalar() == "deg") return kPi / 180.0;
+        if (!(u.IsScalar() && u.Scalar() == "rad")) pre.fail(u, "angle_unit", "need 'deg' or 'rad'");
+    }
+    return 1.0;
+}
+
+std::string scalar_string(const Reader &rd, const YAML::Node &n, const std::string &field) {
+    if (!n.IsScalar() || n.Scalar().empty()) rd.fail(n, field, "need a non-empty string");
+    return n.Scalar();
+}
+
+// A list of 6 numbers (`field`: acc_max, radius), each > 0, scaled.
+std::array<double, kJoints> six(const Reader &rd, const YAML::Node &n, const std::string &field, double scale) {
+    if (!n.IsSequence() || n.size() != kJoints) rd.fail(n, field, "need a list of 6 numbers");
+    std::array<double, kJoints> v{};
+    for (size_t i = 0; i < kJoints; ++i) {
+        const std::string f = field + "[" + std::to_string(i) + "]";
+        v[i] = rd.number(n[i], f) * scale;
+        if (!(v[i] > 0)) rd.fail(n[i], f, "must be > 0");
+    }
+    return v;
+}
+
+// `urdf: FILE` wrapper: what URDF cannot say (chain ends, acceleration,
+// radii, gripper, mounting) next to a URDF that stays untouched.
+struct UrdfWrapper {
+    std::string path;
+    UrdfOptions opt;
+};
+
+UrdfWrapper parse_wrapper(const YAML::Node &root, const std::string &source) {
+    Reader pre(source, 1.0);
+    pre.only_keys(root, "", {"name", "urdf", "base_link", "tip_link", "angle_unit", "acc_max", "radius",
+                             "base", "tool", "gripper"});
+    Reader rd(source, angle_scale(pre, root));
+    UrdfWrapper w;
+    w.path = scalar_string(rd, root["urdf"], "urdf");
+    if (w.path[0] != '/') {
+        const size_t slash = source.rfind('/');
+        if (slash != std::string::npos) w.path = source.substr(0, slash + 1) + w.path;
+    }
+    if (YAML::Node n = root["name"]) w.opt.name = scalar_string(rd, n, "name");
+    if (YAML::Node n = root["base_link"]) w.opt.base_link = scalar_string(rd, n, "base_link");
+    if (YAML::Node n = root["tip_link"]) w.opt.tip_link = scalar_string(rd, n, "tip_link");
+    if (YAML::Node n = root["acc_max"]) w.opt.acc_max = six(rd, n, "acc_max", rd.angle_scale());
+    if (YAML::Node n = root["radius"]) w.opt.radius = six(rd, n, "radius", 1.0);
+    if (YAML::Node n = root["base"]) w.opt.base = rd.transform(n, "base");
+    if (YAML::Node n = root["tool"]) w.opt.tool = rd.transform(n, "tool");
+    if (YAML::Node n = root["gripper"]) w.opt.gripper = parse_gripper(rd, n);
+    return w;
+}
+
+bool ends_with(const std::string &s, const char *suffix) {
+    const size_t n = std::char_traits<char>::length(suffix);
+    return s.size() >= n && s.compare(s.size() - n, n, suffix) == 0;
+}
+
+bool read_text(const std::string &path, std::string *text, std::string *err) {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) {
+        if (err) *err = path + ": cannot open";
+        return false;
+    }
+    std::ostringstream ss;
+    ss << in.rdbuf();
+    if (in.bad()) {
+        if (err) *err = path + ": read error";
+        return false;
+    }
+    *text = ss.str();
+    return true;
+}
+
 RobotDescription parse(const YAML::Node &root, const std::string &source) {
     Reader pre(source, 1.0);
     if (!root.IsDefined() || root.IsNull()) pre.fail(root, "(document)", "empty robot file");
@@ -98,13 +189,7 @@ RobotDescription parse(const YAML::Node &root, const std::string &source) {
     if (!conv.IsScalar() || conv.Scalar() != "standard_dh")
         pre.fail(conv, "convention", "unsupported '" + (conv.IsScalar() ? conv.Scalar() : std::string("?")) +
                                          "' (only 'standard_dh')");
-    double scale = 1.0;
-    if (YAML::Node u = root["angle_unit"]) {
-        if (u.IsScalar() && u.Scalar() == "deg")
-            scale = kPi / 180.0;
-        else if (!(u.IsScalar() && u.Scalar() == "rad"))
-            pre.fail(u, "angle_unit", "need 'deg' or 'rad'");
-    }
+    const double scale = angle_scale(pre, root);
     Reader rd(source, scale);
 
     RobotDescription d;
@@ -144,19 +229,7 @@ RobotDescription parse(const YAML::Node &root, const std::string &source) {
         d.T_flange_tool = rd.transform(t, "tool");
         d.has_tool_transform = true;
     }
-    if (YAML::Node g = root["gripper"]) {
-        rd.only_keys(g, "gripper",
-                     {"palm", "finger_length", "finger_width", "finger_thickness", "closed_gap", "stroke"});
-        GripperGeometry &gg = d.gripper;
-        if (g["palm"]) gg.palm_size = rd.vec3(g["palm"], "gripper.palm");
-        if ((gg.palm_size.array() <= 0).any()) rd.fail(g["palm"], "gripper.palm", "sizes must be > 0");
-        gg.finger_length = rd.number_or(g, "finger_length", "gripper.finger_length", gg.finger_length);
-        gg.finger_width = rd.number_or(g, "finger_width", "gripper.finger_width", gg.finger_width);
-        gg.finger_thickness =
-            rd.number_or(g, "finger_thickness", "gripper.finger_thickness", gg.finger_thickness);
-        gg.closed_gap = rd.number_or(g, "closed_gap", "gripper.closed_gap", gg.closed_gap);
-        gg.stroke = rd.number_or(g, "stroke", "gripper.stroke", gg.stroke);
-    }
+    if (YAML::Node g = root["gripper"]) d.gripper = parse_gripper(rd, g);
     return d;
 }
 
@@ -166,6 +239,17 @@ std::optional<RobotModel> load_robot_yaml(const std::string &text, const std::st
                                           std::string *err) {
     try {
         YAML::Node root = YAML::Load(text);
+        if (root.IsMap() && root["urdf"]) {
+            UrdfWrapper w = parse_wrapper(root, source);
+            std::string xml;
+            if (!read_text(w.path, &xml, err)) {
+                if (err) *err = source + ": urdf: " + *err;
+                return std::nullopt;
+            }
+            auto m = load_robot_urdf(xml, w.path, w.opt, err);
+            if (!m && err) *err = source + ": " + *err; // the wrapper chose base/tip
+            return m;
+        }
         RobotDescription d = parse(root, source);
         std::string why;
         auto m = RobotModel::create(d, &why);
@@ -181,18 +265,11 @@ std::optional<RobotModel> load_robot_yaml(const std::string &text, const std::st
 }
 
 std::optional<RobotModel> load_robot_file(const std::string &path, std::string *err) {
-    std::ifstream in(path, std::ios::binary);
-    if (!in) {
-        if (err) *err = path + ": cannot open";
-        return std::nullopt;
-    }
-    std::ostringstream ss;
-    ss << in.rdbuf();
-    if (in.bad()) {
-        if (err) *err = path + ": read error";
-        return std::nullopt;
-    }
-    return load_robot_yaml(ss.str(), path, err);
+    std::string text;
+    if (!read_text(path, &text, err)) return std::nullopt;
+    if (ends_with(path, ".urdf") || ends_with(path, ".URDF"))
+        return load_robot_urdf(text, path, UrdfOptions{}, err);
+    return load_robot_yaml(text, path, err);
 }
 
 } // namespace tars::kin

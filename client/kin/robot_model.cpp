@@ -34,7 +34,9 @@ std::string joint_field(int i, const char *field) {
 
 RobotModel::RobotModel(const RobotDescription &desc) : desc_(desc) {
     const auto &t = desc_.dh;
-    bool puma = is_right_angle(t[0].alpha) && is_zero(t[1].alpha) && is_right_angle(t[2].alpha) &&
+    // A generic chain has no closed form here: a PUMA-type URDF arrives as a
+    // DH table (the loader converts it), so only DH tables are classified.
+    bool puma = desc_.kind == ModelKind::kDh && is_right_angle(t[0].alpha) && is_zero(t[1].alpha) && is_right_angle(t[2].alpha) &&
                 is_right_angle(t[3].alpha) && is_right_angle(t[4].alpha) && is_zero(t[3].a) &&
                 is_zero(t[4].a) && is_zero(t[4].d) && !is_zero(t[1].a) &&
                 !is_zero(std::hypot(t[2].a, t[3].d));
@@ -82,6 +84,15 @@ std::optional<RobotModel> RobotModel::create(const RobotDescription &desc, std::
         return std::nullopt;
     };
     for (int i = 0; i < kJoints; ++i) {
+        const ChainJoint &c = desc.chain[static_cast<size_t>(i)];
+        if (desc.kind == ModelKind::kChain) {
+            if (!finite_iso(c.origin)) return fail(joint_field(i, "origin") + ": not a finite rigid transform");
+            // FK rotates by q about the axis as given: a non-unit axis would
+            // scale the rotation angle (Rodrigues), so it is refused, not fixed.
+            if (!c.axis.allFinite() || std::fabs(c.axis.norm() - 1.0) > 1e-12)
+                return fail(joint_field(i, "axis") + ": need a finite unit vector");
+            if (!c.point.allFinite()) return fail(joint_field(i, "point") + ": not finite");
+        }
         const DhRow &r = desc.dh[static_cast<size_t>(i)];
         if (!std::isfinite(r.a)) return fail(joint_field(i, "a") + ": not finite");
         if (!std::isfinite(r.alpha)) return fail(joint_field(i, "alpha") + ": not finite");

@@ -1,6 +1,7 @@
-// Immutable description of a serial 6R arm in the standard (distal)
+// Immutable description of a serial 6R arm, either in the standard (distal)
 // Denavit-Hartenberg convention: T_{i-1,i} = Rz(theta_i) Tz(d_i) Tx(a_i) Rx(alpha_i),
-// theta_i = q_i + offset_i. Conventions are written once in docs/kinematics.md.
+// theta_i = q_i + offset_i, or as a generic chain (URDF): T_{i-1,i} =
+// origin_i * Rot(axis_i, q_i). Conventions are written once in docs/kinematics.md.
 //
 // A RobotModel never changes after construction; everything that varies per
 // call (joint vectors, IK workspace) lives in the caller. Models are cheap to
@@ -45,10 +46,32 @@ struct GripperGeometry {
     double stroke = 0.07;                        // extra inner gap when open (m)
 };
 
+// One joint of a generic chain (URDF): the fixed transform from the previous
+// joint's frame (or frame 0) to this joint's frame, and the rotation axis as
+// a line in this joint's frame (through `point`, unit direction `axis`):
+// frame i = frame i-1 * origin_i * Rot(point_i, axis_i, q_i). `point` is 0
+// except where a fixed tail was folded in (the URDF loader does that for joint
+// 6, so that frame 6 is the URDF tip link).
+struct ChainJoint {
+    Eigen::Isometry3d origin = Eigen::Isometry3d::Identity();
+    Eigen::Vector3d point = Eigen::Vector3d::Zero();
+    Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();
+};
+
+enum class ModelKind {
+    kDh,    // `dh` holds the table; `chain` unused
+    kChain, // `chain` holds the joints; `dh` unused (all zero)
+};
+
 // Plain data from which a model is built (a file loader fills one in).
 struct RobotDescription {
     std::string name = "unnamed";
+    ModelKind kind = ModelKind::kDh;
     std::array<DhRow, kJoints> dh{};
+    std::array<ChainJoint, kJoints> chain{};
+    // Where the model came from, per joint, for messages ("shoulder_pan_joint");
+    // empty for DH tables, whose joints are named joints[i].
+    std::array<std::string, kJoints> joint_names{};
     std::array<JointLimits, kJoints> limits{};
     Eigen::Isometry3d T_base_0 = Eigen::Isometry3d::Identity();    // base transform
     Eigen::Isometry3d T_flange_tool = Eigen::Isometry3d::Identity(); // tool transform
@@ -75,7 +98,9 @@ public:
 
     const RobotDescription &description() const { return desc_; }
     const std::string &name() const { return desc_.name; }
+    ModelKind kind() const { return desc_.kind; }
     const DhRow &dh(int i) const { return desc_.dh[static_cast<size_t>(i)]; }
+    const ChainJoint &chain_joint(int i) const { return desc_.chain[static_cast<size_t>(i)]; }
     const JointLimits &limits(int i) const { return desc_.limits[static_cast<size_t>(i)]; }
     const Eigen::Isometry3d &T_base_0() const { return desc_.T_base_0; }
     const Eigen::Isometry3d &T_flange_tool() const { return desc_.T_flange_tool; }
@@ -103,11 +128,39 @@ private:
     std::array<double, kJoints> sin_alpha_{};
 };
 
-// Reads a robot description file (YAML DH table, format in docs/kinematics.md).
-// `err` receives e.g. "robot.yaml:12: joints[2].alpha: not a number".
+// Reads a robot description file: a YAML DH table, a URDF (name ending in
+// ".urdf"), or a YAML file that points at a URDF (`urdf: FILE`); formats in
+// docs/kinematics.md. `err` receives e.g. "robot.yaml:12: joints[2].alpha: not a number".
 std::optional<RobotModel> load_robot_file(const std::string &path, std::string *err);
-// The same from text; `source` names it in error messages.
+// The same from text; `source` names it in error messages (and relative
+// `urdf:` paths are resolved against its directory).
 std::optional<RobotModel> load_robot_yaml(const std::string &text, const std::string &source,
                                           std::string *err);
+
+// How to read a URDF: which links delimit the arm, and what URDF cannot say.
+struct UrdfOptions {
+    std::string base_link; // empty: the root link
+    std::string tip_link;  // empty: the only leaf (error when the tree branches)
+    // Acceleration limits are not in URDF: per joint, rad/s^2; 0 = default
+    // (kDefaultAccFactor * vel_max, i.e. full speed within 0.5 s).
+    std::array<double, kJoints> acc_max{};
+    // Link radii for rendering; 0 = from the link's collision cylinder, else 0.05 m.
+    std::array<double, kJoints> radius{};
+    std::optional<GripperGeometry> gripper;
+    // Optional extra transforms: a mounting transform before the base link and
+    // a tool transform after the tip link.
+    std::optional<Eigen::Isometry3d> base;
+    std::optional<Eigen::Isometry3d> tool;
+    std::string name; // empty: the URDF's robot name
+};
+constexpr double kDefaultAccFactor = 2.0; // acc_max = 2/s * vel_max when URDF gives none
+
+// A URDF (text; `source` names it in errors). The serial chain from base_link
+// to tip_link must hold exactly 6 revolute/continuous joints (fixed joints are
+// folded into transforms). When the chain has a PUMA-type DH equivalent that
+// reproduces its forward kinematics to 1e-12, the model is that DH table (and
+// the closed-form inverse applies); otherwise a generic chain (numeric IK).
+std::optional<RobotModel> load_robot_urdf(const std::string &text, const std::string &source,
+                                          const UrdfOptions &opt, std::string *err);
 
 } // namespace tars::kin

@@ -35,7 +35,10 @@ void usage(FILE *out) {
                  "             angles wrapped into the limit range (n = 0: none).\n"
                  "A malformed input line is an error naming its line number (exit 1); the lines\n"
                  "before it have been answered in full. Without --robot: the PUMA 560 of DESIGN.md.\n"
-                 "Robot files: YAML DH tables, see docs/kinematics.md.\n");
+                 "Robot files: YAML DH tables, URDF (*.urdf, 6 revolute joints in the chain from\n"
+                 "the root to the only leaf) or a YAML file naming a URDF (urdf:, base_link:,\n"
+                 "tip_link:, acceleration limits, ...); see docs/kinematics.md. ik needs a\n"
+                 "PUMA-type arm (a URDF whose axes form one is recognised).\n");
 }
 
 // Parses exactly n whitespace-separated finite numbers; false + reason otherwise.

@@ -1,6 +1,7 @@
 // bench_kin: per-call medians of forward kinematics and all-branch analytic
 // IK on the PUMA 560, with the generic DH product and the numeric IK as
-// baselines. Prints one flat JSON object (tests/bench/run_bench.sh collects it).
+// baselines, and FK of the same arm as a generic (URDF-style) chain. Prints
+// one flat JSON object (tests/bench/run_bench.sh collects it).
 #include "kin/forward.hpp"
 #include "kin/ik.hpp"
 #include "kin/robot_model.hpp"
@@ -46,7 +47,7 @@ template <class F> double median_ns(int reps, int batch, F &&call) {
 int main(int argc, char **argv) {
     if (argc > 1 && (!std::strcmp(argv[1], "--help") || !std::strcmp(argv[1], "-h"))) {
         std::printf("usage: bench_kin\n"
-                    "Prints {\"fk_ns\", \"ik_all_ns\", baselines and ratios} as one JSON object.\n");
+                    "Prints {\"fk_ns\", \"ik_all_ns\", baselines, ratios, \"fk_chain_ns\"} as one JSON object.\n");
         return 0;
     }
     const RobotModel m = RobotModel::puma560();
@@ -77,9 +78,28 @@ int main(int argc, char **argv) {
     const double ik_num = median_ns(21, 200, [&](int i) {
         return ik_numeric(m, poses[at(i)], qs[at(i)] + JointVector::Constant(0.1)).q[0];
     });
+    // The PUMA as a generic chain, as a URDF written from its DH table loads
+    // before the DH detection: joint i's origin = the fixed part of DH row
+    // i-1, axis z. What a non-PUMA URDF arm costs per FK call.
+    RobotDescription cd = m.description();
+    cd.kind = ModelKind::kChain;
+    for (int i = 1; i < kJoints; ++i) {
+        const DhRow &r = m.dh(i - 1);
+        cd.chain[static_cast<size_t>(i)].origin = Eigen::Translation3d(0, 0, r.d) *
+                                                  Eigen::Translation3d(r.a, 0, 0) *
+                                                  Eigen::AngleAxisd(r.alpha, Eigen::Vector3d::UnitX());
+    }
+    std::string why;
+    const auto chain = RobotModel::create(cd, &why);
+    if (!chain) {
+        std::fprintf(stderr, "bench_kin: chain model: %s\n", why.c_str());
+        return 1;
+    }
+    const double fk_chain =
+        median_ns(101, 20000, [&](int i) { return flange_pose(*chain, qs[at(i)]).translation().x(); });
     std::printf("{\"fk_ns\": %.1f, \"fk_generic_dh_ns\": %.1f, \"fk_speedup_vs_generic\": %.2f, "
                 "\"link_frames_ns\": %.1f, \"ik_all_ns\": %.1f, \"ik_numeric_one_branch_ns\": %.1f, "
-                "\"ik_all_speedup_vs_numeric_one\": %.1f}\n",
-                fk, fk_generic, fk_generic / fk, frames, ik, ik_num, ik_num / ik);
+                "\"ik_all_speedup_vs_numeric_one\": %.1f, \"fk_chain_ns\": %.1f}\n",
+                fk, fk_generic, fk_generic / fk, frames, ik, ik_num, ik_num / ik, fk_chain);
     return 0;
 }

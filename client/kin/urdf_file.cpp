@@ -1,0 +1,366 @@
+// URDF robot descriptions (Debian liburdfdom): the serial chain from a base
+// link to a tip link becomes a generic-chain RobotModel, or a DH model when
+// the chain is PUMA-type (chain_to_dh.hpp). Format notes in docs/kinematics.md.
+//
+// urdfdom reports through console_bridge, which prints to stderr by default;
+// library code must not print, so its messages are captured here and the
+// first error becomes our one-line reason.
+#include "kin/chain_to_dh.hpp"
+#include "kin/robot_model.hpp"
+
+#include <console_bridge/console.h>
+#include <urdf_parser/urdf_parser.h>
+
+#include <cctype>
+#include <cmath>
+#include <mutex>
+#include <sstream>
+#include <vector>
+
+namespace tars::kin
+{
+namespace
+{
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kDefaultRadius = 0.05; // m, when a link has no collision cylinder
+// Continuous joints have no limits in URDF; the model needs finite ones.
+// One turn each way keeps wrap_into_limits() meaningful and the arm drawable.
+constexpr double kContinuousRange = 2 * kPi;
+
+struct ParseError {
+    std::string msg;
+};
+
+// Collects console_bridge messages during one parse. console_bridge's handler
+// is process-global, hence the mutex around every parse.
+class Capture : public console_bridge::OutputHandler
+{
+  public:
+    void log(const std::string &text, console_bridge::LogLevel level, const char *, int) override
+    {
+        if (level >= console_bridge::CONSOLE_BRIDGE_LOG_ERROR && first_error.empty())
+            first_error = text;
+    }
+    std::string first_error;
+};
+std::mutex g_console_mutex;
+
+std::string one_line(std::string s)
+{
+    for (char &c : s)
+        if (c == '\n' || c == '\r')
+            c = ' ';
+    while (!s.empty() && s.back() == ' ')
+        s.pop_back();
+    return s;
+}
+
+// Line (1-based) of the element <tag ... name="NAME" ...> in the text, or 0.
+// urdfdom does not keep line numbers; this finds the element a message names.
+int line_of(const std::string &text, const std::string &tag, const std::string &name)
+{
+    const std::string open = "<" + tag;
+    for (size_t pos = text.find(open); pos != std::string::npos; pos = text.find(open, pos + 1)) {
+        const char after = pos + open.size() < text.size() ? text[pos + open.size()] : '\0';
+        if (!(after == ' ' || after == '\t' || after == '\n' || after == '\r'))
+            continue;
+        const size_t end = text.find('>', pos);
+        if (end == std::string::npos)
+            break;
+        const std::string head = text.substr(pos, end - pos);
+        for (const char *q : {"\"", "'"}) {
+            const std::string pat = std::string("name=") + q + name + q;
+            size_t at = head.find(pat);
+            if (at != std::string::npos &&
+                (at == 0 || std::isspace(static_cast<unsigned char>(head[at - 1])))) {
+                int line = 1;
+                for (size_t i = 0; i < pos; ++i)
+                    line += text[i] == '\n';
+                return line;
+            }
+        }
+    }
+    return 0;
+}
+
+Eigen::Isometry3d to_iso(const urdf::Pose &p)
+{
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    T.translation() = Eigen::Vector3d(p.position.x, p.position.y, p.position.z);
+    // urdfdom converts rpy to a quaternion (normalised); renormalise anyway
+    // so the rotation is orthonormal to the last bit.
+    Eigen::Quaterniond q(p.rotation.w, p.rotation.x, p.rotation.y, p.rotation.z);
+    T.linear() = q.normalized().toRotationMatrix();
+    return T;
+}
+
+const char *type_name(int type)
+{
+    switch (type) {
+    case urdf::Joint::REVOLUTE:
+        return "revolute";
+    case urdf::Joint::CONTINUOUS:
+        return "continuous";
+    case urdf::Joint::PRISMATIC:
+        return "prismatic";
+    case urdf::Joint::FLOATING:
+        return "floating";
+    case urdf::Joint::PLANAR:
+        return "planar";
+    case urdf::Joint::FIXED:
+        return "fixed";
+    default:
+        return "unknown";
+    }
+}
+
+// Largest collision-cylinder radius of a link, or 0 when it has none.
+double cylinder_radius(const urdf::Link &link)
+{
+    double r = 0;
+    for (const auto &c : link.collision_array) {
+        if (!c || !c->geometry || c->geometry->type != urdf::Geometry::CYLINDER)
+            continue;
+        r = std::max(r, static_cast<const urdf::Cylinder &>(*c->geometry).radius);
+    }
+    return r;
+}
+
+class UrdfReader
+{
+  public:
+    UrdfReader(const std::string &text, const std::string &source) : text_(text), source_(source) {}
+
+    [[noreturn]] void fail(const char *tag, const std::string &name, const std::string &why) const
+    {
+        std::ostringstream os;
+        os << source_;
+        if (int line = tag ? line_of(text_, tag, name) : 0)
+            os << ":" << line;
+        os << ": " << why;
+        throw ParseError{one_line(os.str())};
+    }
+
+    urdf::ModelInterfaceSharedPtr parse() const
+    {
+        std::lock_guard<std::mutex> lock(g_console_mutex);
+        Capture cap;
+        console_bridge::useOutputHandler(&cap);
+        urdf::ModelInterfaceSharedPtr model;
+        try {
+            model = urdf::parseURDF(text_);
+        } catch (const std::exception &e) {
+            // urdfdom throws from a few attribute parsers (bad numbers).
+            if (cap.first_error.empty())
+                cap.first_error = e.what();
+        }
+        console_bridge::restorePreviousOutputHandler();
+        if (!model) {
+            // urdfdom drops TinyXML's row; parse again for it (TinyXML is
+            // urdfdom's own XML parser, the one its header pulls in).
+            TiXmlDocument doc;
+            doc.Parse(text_.c_str());
+            if (doc.Error())
+                throw ParseError{one_line(source_ + ":" + std::to_string(doc.ErrorRow()) +
+                                          ": XML: " + doc.ErrorDesc())};
+            const std::string why = cap.first_error.empty() ? "not a valid URDF" : cap.first_error;
+            // urdfdom names elements as "joint [x]" / "link [x]": find the line.
+            std::ostringstream os;
+            os << source_;
+            std::string lower = why;
+            for (char &c : lower)
+                c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+            for (const char *tag : {"joint", "link"}) {
+                const size_t at = lower.find(std::string(tag) + " [");
+                const size_t end = at == std::string::npos ? at : why.find(']', at);
+                if (end == std::string::npos)
+                    continue;
+                const size_t from = at + std::char_traits<char>::length(tag) + 2;
+                if (int line = line_of(text_, tag, why.substr(from, end - from))) {
+                    os << ":" << line;
+                    break;
+                }
+            }
+            os << ": URDF: " << why;
+            throw ParseError{one_line(os.str())};
+        }
+        return model;
+    }
+
+    // The joints from base_link down to tip_link, in order.
+    std::vector<urdf::JointConstSharedPtr> path(const urdf::ModelInterface &m, std::string base,
+                                                std::string tip) const
+    {
+        if (base.empty())
+            base = m.getRoot()->name;
+        urdf::LinkConstSharedPtr base_link = m.getLink(base);
+        if (!base_link)
+            fail(nullptr, "", "base_link '" + base + "': no such link");
+        if (tip.empty()) {
+            // Follow the only child until a leaf; a second child is ambiguous.
+            urdf::LinkConstSharedPtr l = base_link;
+            while (!l->child_links.empty()) {
+                if (l->child_links.size() > 1) {
+                    std::string kids;
+                    for (const auto &c : l->child_links)
+                        kids += (kids.empty() ? "" : ", ") + c->name;
+                    fail("link", l->name,
+                         "link '" + l->name + "' branches (children " + kids +
+                             "): the chain is not serial; choose tip_link (YAML wrapper, see "
+                             "docs/kinematics.md)");
+                }
+                l = l->child_links[0];
+            }
+            tip = l->name;
+        }
+        urdf::LinkConstSharedPtr tip_link = m.getLink(tip);
+        if (!tip_link)
+            fail(nullptr, "", "tip_link '" + tip + "': no such link");
+        std::vector<urdf::JointConstSharedPtr> rev;
+        for (urdf::LinkConstSharedPtr l = tip_link; l->name != base;) {
+            if (!l->parent_joint)
+                fail("link", tip, "tip_link '" + tip + "' is not below base_link '" + base + "'");
+            rev.push_back(l->parent_joint);
+            l = m.getLink(l->parent_joint->parent_link_name);
+            if (!l)
+                fail("joint", rev.back()->name,
+                     "joint '" + rev.back()->name + "': parent link missing");
+        }
+        return {rev.rbegin(), rev.rend()};
+    }
+
+    RobotDescription describe(const urdf::ModelInterface &m, const UrdfOptions &opt) const
+    {
+        const auto joints = path(m, opt.base_link, opt.tip_link);
+        RobotDescription d;
+        d.kind = ModelKind::kChain;
+        d.name = opt.name.empty() ? m.getName() : opt.name;
+        int n = 0;
+        std::string names;
+        for (const auto &j : joints) {
+            if (j->type != urdf::Joint::REVOLUTE && j->type != urdf::Joint::CONTINUOUS &&
+                j->type != urdf::Joint::FIXED)
+                fail("joint", j->name,
+                     "joint '" + j->name + "' is " + type_name(j->type) +
+                         ": not supported (only revolute, continuous and fixed)");
+            if (j->type == urdf::Joint::REVOLUTE || j->type == urdf::Joint::CONTINUOUS) {
+                names += (names.empty() ? "" : ", ") + j->name;
+                ++n;
+            }
+        }
+        if (n != kJoints)
+            fail(nullptr, "",
+                 "chain " + (opt.base_link.empty() ? m.getRoot()->name : opt.base_link) + " -> " +
+                     (joints.empty() ? std::string("(itself)") : joints.back()->child_link_name) +
+                     " has " + std::to_string(n) + " revolute joints (" + names +
+                     "), need exactly 6");
+
+        // Fixed transforms accumulate into the next moving joint's origin.
+        Eigen::Isometry3d acc = Eigen::Isometry3d::Identity();
+        int i = -1;
+        for (const auto &j : joints) {
+            const Eigen::Isometry3d T = to_iso(j->parent_to_joint_origin_transform);
+            if (j->type == urdf::Joint::FIXED) {
+                acc = acc * T;
+                if (i >= 0 && d.link_radius[static_cast<size_t>(i)] == 0)
+                    if (auto l = m.getLink(j->child_link_name))
+                        d.link_radius[static_cast<size_t>(i)] = cylinder_radius(*l);
+                continue;
+            }
+            ++i;
+            const auto k = static_cast<size_t>(i);
+            ChainJoint &cj = d.chain[k];
+            cj.origin = acc * T;
+            acc.setIdentity();
+            const Eigen::Vector3d axis(j->axis.x, j->axis.y, j->axis.z);
+            if (!axis.allFinite() || axis.norm() < 1e-9)
+                fail("joint", j->name, "joint '" + j->name + "': axis is zero");
+            cj.axis = axis.normalized();
+            d.joint_names[k] = j->name;
+
+            JointLimits &lim = d.limits[k];
+            if (j->type == urdf::Joint::CONTINUOUS) {
+                lim.min = -kContinuousRange;
+                lim.max = kContinuousRange;
+            } else {
+                if (!j->limits)
+                    fail("joint", j->name, "joint '" + j->name + "': <limit> missing");
+                lim.min = j->limits->lower;
+                lim.max = j->limits->upper;
+                if (!(lim.min < lim.max))
+                    fail("joint", j->name, "joint '" + j->name + "': limit lower must be < upper");
+            }
+            lim.vel_max = j->limits ? j->limits->velocity : 0.0;
+            if (!(lim.vel_max > 0) || !std::isfinite(lim.vel_max))
+                fail("joint", j->name,
+                     "joint '" + j->name + "': limit velocity must be > 0 (rad/s)");
+            lim.acc_max = opt.acc_max[k] > 0 ? opt.acc_max[k] : kDefaultAccFactor * lim.vel_max;
+
+            auto child = m.getLink(j->child_link_name);
+            d.link_radius[k] = child ? cylinder_radius(*child) : 0.0;
+        }
+        // The fixed tail (joint 6's child link -> tip link) is folded into
+        // joint 6 so that frame 6 is the tip link: origin * Rot(a, q) * T =
+        // (origin * T) * (T^-1 Rot(a, q) T), a rotation about the line
+        // through T^-1 * 0 with direction R_T^T a.
+        ChainJoint &last = d.chain[kJoints - 1];
+        last.origin = last.origin * acc;
+        last.point = acc.inverse(Eigen::Isometry) * last.point;
+        last.axis = acc.linear().transpose() * last.axis;
+        for (size_t k = 0; k < kJoints; ++k) {
+            if (opt.radius[k] > 0)
+                d.link_radius[k] = opt.radius[k];
+            if (!(d.link_radius[k] > 0))
+                d.link_radius[k] = kDefaultRadius;
+        }
+        if (opt.base) {
+            d.T_base_0 = *opt.base;
+            d.has_base_transform = true;
+        }
+        if (opt.tool) {
+            d.T_flange_tool = *opt.tool;
+            d.has_tool_transform = true;
+        }
+        if (opt.gripper)
+            d.gripper = *opt.gripper;
+        return d;
+    }
+
+  private:
+    const std::string &text_;
+    const std::string &source_;
+};
+
+} // namespace
+
+std::optional<RobotModel> load_robot_urdf(const std::string &text, const std::string &source,
+                                          const UrdfOptions &opt, std::string *err)
+{
+    try {
+        UrdfReader rd(text, source);
+        const urdf::ModelInterfaceSharedPtr model = rd.parse();
+        const RobotDescription d = rd.describe(*model, opt);
+        std::string why;
+        auto chain = RobotModel::create(d, &why);
+        if (!chain) {
+            if (err)
+                *err = source + ": " + why;
+            return std::nullopt;
+        }
+        // A PUMA-type chain gets the closed-form inverse through its DH form,
+        // but only when that form reproduces the chain (checked inside).
+        if (auto dh = puma_dh_equivalent(*chain))
+            return dh;
+        return chain;
+    } catch (const ParseError &e) {
+        if (err)
+            *err = e.msg;
+    } catch (const std::exception &e) {
+        if (err)
+            *err = one_line(source + ": URDF: " + e.what());
+    }
+    return std::nullopt;
+}
+
+} // namespace tars::kin

@@ -1,0 +1,2 @@
+# The URDF it points at does not exist.
+urdf: nowhere.urdf
