@@ -16,8 +16,8 @@ if [ -z "${TARS_IN_NETNS:-}" ] && [ "$(id -u)" = 0 ] && unshare -n true 2>/dev/n
 fi
 
 rm -rf "$out" && mkdir -p "$out"
-echo "demo: starting tars-lab (PUMA emulator, two emulated cameras, tars-server)"
-"$build/bin/tars-lab" --lcm "$url" --motion demo > "$out/lab.log" 2>&1 &
+echo "demo: starting tars-lab (PUMA emulator, two emulated cameras filming it, tars-server)"
+"$build/bin/tars-lab" --lcm "$url" --motion demo --video scene > "$out/lab.log" 2>&1 &
 lab=$!
 trap 'kill $lab 2>/dev/null; wait $lab 2>/dev/null || true' EXIT
 for _ in $(seq 100); do

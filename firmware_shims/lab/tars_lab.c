@@ -24,6 +24,7 @@ static const char *prog = "tars-lab";
 
 typedef struct lab_options {
     const char *lcm, *motion, *format, *encoding, *jpeg_quality, *bindir, *libdir, *emu_config;
+    const char *video, *calib, *key;
     int width, height, fps;
 } lab_options_t;
 
@@ -32,7 +33,8 @@ static void usage(FILE *out)
     fprintf(out,
             "usage: %s [--lcm URL] [--motion demo|hold] [--width W] [--height H] [--fps F]\n"
             "       [--format YUYV|RGB24|GREY|MJPEG] [--encoding raw|jpeg] [--jpeg-quality Q]\n"
-            "       [--cameras SPECS] [--bindir DIR] [--libdir DIR]\n"
+            "       [--cameras SPECS] [--video scene|pattern] [--calib DIR] [--key FILE]\n"
+            "       [--bindir DIR] [--libdir DIR]\n"
             "\n"
             "Starts the emulated robot site: tars-puma-emu on a pseudo-terminal, two emulated\n"
             "V4L2 cameras (/dev/video0 left, /dev/video1 right, via LD_PRELOAD of\n"
@@ -42,8 +44,18 @@ static void usage(FILE *out)
             "the exit status is non-zero.\n"
             "  --motion demo    the emulated arm moves by itself (default: hold)\n"
             "  --format, --encoding, --jpeg-quality  passed to tars-server\n"
+            "  --key FILE       passed to tars-server: plan execution with this shared key\n"
+            "                   (tars-keygen; then tars-plan send --key FILE ...)\n"
             "  --cameras SPECS  TARS_V4L2EMU device specs instead of the default pair\n"
             "                   (docs/v4l2emu.md)\n"
+            "  --video pattern  the cameras show the emulator's test pattern (default: cheap,\n"
+            "                   for tests and benchmarks of the transport)\n"
+            "  --video scene    the cameras film the emulated arm at its true joint state,\n"
+            "                   with the lab around it (make demo; ~10 ms of rendering per\n"
+            "                   frame per camera inside tars-server; docs/lab_scene.md)\n"
+            "  --calib DIR      ground-truth left.yaml, left_pose.yaml, right.yaml and\n"
+            "                   right_pose.yaml of the filmed cameras (default: the ones\n"
+            "                   in the source tree, firmware_shims/lab)\n"
             "  --bindir/--libdir where tars-server, tars-puma-emu and libtars_v4l2emu.so\n"
             "                   are (default: beside this program, ../lib)\n",
             prog);
@@ -153,7 +165,7 @@ int main(int argc, char **argv)
 {
     static char self_dir[PATH_MAX], default_lib[PATH_MAX + 8];
     lab_options_t o = {.lcm = NULL, .motion = "hold", .format = NULL, .width = 640,
-                       .height = 480, .fps = 30};
+                       .height = 480, .fps = 30, .video = "pattern", .calib = TARS_LAB_CALIB_DIR};
     static const struct option opts[] = {
         {"lcm", required_argument, 0, 'l'},    {"motion", required_argument, 0, 'm'},
         {"width", required_argument, 0, 'w'},  {"height", required_argument, 0, 'h'},
@@ -161,6 +173,8 @@ int main(int argc, char **argv)
         {"cameras", required_argument, 0, 'c'}, {"bindir", required_argument, 0, 'b'},
         {"encoding", required_argument, 0, 'e'}, {"jpeg-quality", required_argument, 0, 'q'},
         {"libdir", required_argument, 0, 'L'}, {"help", no_argument, 0, 'H'},
+        {"video", required_argument, 0, 'V'},  {"calib", required_argument, 0, 'C'},
+        {"key", required_argument, 0, 'k'},
         {0, 0, 0, 0}};
     int c;
     while ((c = getopt_long(argc, argv, "", opts, NULL)) != -1) {
@@ -176,6 +190,9 @@ int main(int argc, char **argv)
         case 'q': o.jpeg_quality = optarg; break;
         case 'b': o.bindir = optarg; break;
         case 'L': o.libdir = optarg; break;
+        case 'V': o.video = optarg; break;
+        case 'C': o.calib = optarg; break;
+        case 'k': o.key = optarg; break;
         case 'H': usage(stdout); return 0;
         default: usage(stderr); return 2;
         }
@@ -186,6 +203,10 @@ int main(int argc, char **argv)
     }
     if (strcmp(o.motion, "demo") && strcmp(o.motion, "hold")) {
         fprintf(stderr, "%s: --motion: '%s' is not demo or hold\n", prog, o.motion);
+        return 2;
+    }
+    if (strcmp(o.video, "scene") && strcmp(o.video, "pattern")) {
+        fprintf(stderr, "%s: --video: '%s' is not scene or pattern\n", prog, o.video);
         return 2;
     }
     if (o.width < 16 || o.height < 16 || o.fps < 1 || o.fps > 1000) {
@@ -236,7 +257,25 @@ int main(int argc, char **argv)
     pid_t puma_pid = -1, server_pid = -1;
     int puma_out = -1;
     char pty[128];
-    char *puma_argv[] = {puma, "--motion", (char *)o.motion, NULL};
+    /* --video scene with the default cameras: the emulator writes its true
+     * pose into a shared-memory ring that the filmed cameras read. */
+    const int film = strcmp(o.video, "scene") == 0 && !o.emu_config;
+    char truth_name[64];
+    snprintf(truth_name, sizeof truth_name, "/tars-lab-truth-%d", (int)getpid());
+    if (film) {
+        static const char *const files[] = {"left.yaml", "left_pose.yaml", "right.yaml",
+                                            "right_pose.yaml"};
+        for (int i = 0; i < 4; i++) {
+            char f[PATH_MAX + 32];
+            snprintf(f, sizeof f, "%s/%s", o.calib, files[i]);
+            if (access(f, R_OK) != 0) {
+                fprintf(stderr, "%s: --calib %s: %s\n", prog, f, strerror(errno));
+                goto out;
+            }
+        }
+    }
+    char *puma_argv[] = {puma, "--motion", (char *)o.motion, film ? "--truth" : NULL, truth_name,
+                         NULL};
     puma_pid = spawn(puma_argv, environ, &puma_out);
     if (puma_pid < 0) {
         fprintf(stderr, "%s: start %s: %s\n", prog, puma, strerror(errno));
@@ -250,17 +289,23 @@ int main(int argc, char **argv)
     }
 
     /* Environment of the server: ours plus the camera emulator. */
-    char cams[1024];
+    char cams[2 * PATH_MAX + 1024], scene[2][PATH_MAX / 2 + 200] = {"", ""};
+    for (int i = 0; film && i < 2; i++) {
+        const char *eye = i ? "right" : "left";
+        snprintf(scene[i], sizeof scene[i], "&source=scene&calib=%s/%s.yaml&pose=%s/%s_pose.yaml&truth=%s",
+                 o.calib, eye, o.calib, eye, truth_name);
+    }
     if (o.emu_config)
         snprintf(cams, sizeof cams, "%s", o.emu_config);
     else
         snprintf(cams, sizeof cams,
                  "/dev/video0?width=%d&height=%d&fps=%d&name=tars-lab left&hue=0"
-                 "&formats=YUYV,RGB24,GREY,MJPEG;"
+                 "&formats=YUYV,RGB24,GREY,MJPEG%s;"
                  "/dev/video1?width=%d&height=%d&fps=%d&name=tars-lab right&hue=120"
                  "&formats=YUYV,RGB24,GREY,MJPEG"
-                 "&phase_us=%d",
-                 o.width, o.height, o.fps, o.width, o.height, o.fps, 1000000 / o.fps / 8);
+                 "&phase_us=%d%s",
+                 o.width, o.height, o.fps, scene[0], o.width, o.height, o.fps,
+                 1000000 / o.fps / 8, scene[1]);
     size_t nenv = 0;
     while (environ[nenv])
         nenv++;
@@ -286,7 +331,7 @@ int main(int argc, char **argv)
     snprintf(w, sizeof w, "%d", o.width);
     snprintf(h, sizeof h, "%d", o.height);
     snprintf(f, sizeof f, "%d", o.fps);
-    char *server_argv[20] = {server, "--left", "v4l2:/dev/video0", "--right", "v4l2:/dev/video1",
+    char *server_argv[24] = {server, "--left", "v4l2:/dev/video0", "--right", "v4l2:/dev/video1",
                              "--robot", robot, "--width", w, "--height", h, "--fps", f};
     int a = 13;
     if (o.lcm) {
@@ -304,6 +349,10 @@ int main(int argc, char **argv)
     if (o.jpeg_quality) {
         server_argv[a++] = "--jpeg-quality";
         server_argv[a++] = (char *)o.jpeg_quality;
+    }
+    if (o.key) {
+        server_argv[a++] = "--key";
+        server_argv[a++] = (char *)o.key;
     }
     server_argv[a] = NULL;
     server_pid = spawn(server_argv, env, NULL);

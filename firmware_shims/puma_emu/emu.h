@@ -17,6 +17,8 @@
 #include <stdint.h>
 #include <stdio.h>
 
+#include "truth_ring.h"
+
 #define PROG "tars-puma-emu"
 #define WATCHDOG_US 100000 /* setpoints older than this while moving: hold */
 
@@ -61,6 +63,8 @@ typedef struct {
     /* ---- bench side ---------------------------------------------------- */
     ctl_t ctl;
     const char *ctl_path, *link_path, *log_path;
+    const char *truth_name;           /* --truth: shared-memory ring of the true pose */
+    struct tars_truth_ring *truth;    /* for the filmed lab (docs/lab_scene.md) */
     FILE *log;
     int64_t last_log_us;
     emu_counters_t n;

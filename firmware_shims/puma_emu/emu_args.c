@@ -34,6 +34,9 @@ static void usage(FILE *f)
             "  --control PATH     unix stream socket taking one command per line, one\n"
             "                     reply line each: estop on|off, cut on|off, stuck J,\n"
             "                     ber P, drop P, latency MS, stats, help\n"
+            "  --truth NAME       write the true pose at every servo step into the\n"
+            "                     shared-memory ring NAME (/name), which the filmed\n"
+            "                     cameras of tars-lab read (docs/lab_scene.md)\n"
             "  --log PATH         ground-truth log (CLOCK_MONOTONIC us): 'st T FLAGS MOVING\n"
             "                     q1..q6' at 50 Hz (urad), 'sp T SEQ q1..q6 GRIPPER' per\n"
             "                     applied setpoint, 'nak T SEQ TYPE STATUS' per refusal,\n"
@@ -94,6 +97,7 @@ int emu_parse_args(emu_t *e, int argc, char **argv)
         {"seed", required_argument, 0, 'S'},       {"stuck-joint", required_argument, 0, 'j'},
         {"cut-after-ms", required_argument, 0, 'c'}, {"control", required_argument, 0, 'C'},
         {"log", required_argument, 0, 'g'},        {"help", no_argument, 0, 'h'},
+        {"truth", required_argument, 0, 'T'},
         {0, 0, 0, 0}};
     static const double qn_deg[SERVO_JOINTS] = {0, 45, -180, 0, 45, 0};
     int c;
@@ -175,6 +179,9 @@ int emu_parse_args(emu_t *e, int argc, char **argv)
             break;
         case 'g':
             e->log_path = optarg;
+            break;
+        case 'T':
+            e->truth_name = optarg;
             break;
         case 'h':
             usage(stdout);

@@ -221,6 +221,11 @@ static int run(emu_t *e, int sfd)
         if (e->now_us >= next) {
             check_peer(e);
             emu_simulate(e);
+            if (e->truth) {
+                struct tars_truth_sample t = {.t_us = e->now_us, .gripper = e->gripper};
+                memcpy(t.q, e->servo.q, sizeof t.q);
+                tars_truth_ring_write(e->truth, &t);
+            }
             emu_send_state(e);
             next += period;
             /* After a stall (SIGSTOP, overload) skip the missed ticks instead
@@ -273,6 +278,14 @@ int main(int argc, char **argv)
         e.servo.stuck[e.stuck_joint - 1] = true;
     wire_decoder_init(&e.dec, e.dec_buf, sizeof(e.dec_buf));
     e.t0_us = e.sim_us = e.now_us = now_us();
+    if (e.truth_name) {
+        char why[256];
+        e.truth = tars_truth_ring_create(e.truth_name, why, sizeof why);
+        if (!e.truth) {
+            fprintf(stderr, PROG ": --truth: %s\n", why);
+            return 1;
+        }
+    }
 
     if (e.log_path) {
         e.log = fopen(e.log_path, "w");
@@ -317,5 +330,6 @@ out_log:
         fclose(e.log);
     line_dir_free(&e.tx);
     line_dir_free(&e.rx);
+    tars_truth_ring_destroy(e.truth);
     return rc;
 }

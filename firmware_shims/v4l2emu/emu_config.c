@@ -269,6 +269,10 @@ static int key_source(struct emu_dev_cfg *d, const char *v, char *err, size_t er
         snprintf(d->source, sizeof d->source, "%s", v);
         return 0;
     }
+    if (strcmp(v, "scene") == 0) {
+        snprintf(d->source, sizeof d->source, "%s", v);
+        return 0;
+    }
     if (strncmp(v, "image:", 6) == 0) {
         if (v[6] != '/') {
             snprintf(err, errlen, "expected image:/absolute/path.{ppm,jpg}, got \"%s\"", v);
@@ -281,8 +285,73 @@ static int key_source(struct emu_dev_cfg *d, const char *v, char *err, size_t er
         snprintf(d->source, sizeof d->source, "%s", v);
         return 0;
     }
-    snprintf(err, errlen, "unknown frame source \"%s\" (known: pattern, image:PATH)", v);
+    snprintf(err, errlen, "unknown frame source \"%s\" (known: pattern, image:PATH, scene)", v);
     return -1;
+}
+
+/* calib=, pose=, scene=: absolute file paths, read at STREAMON by the scene
+ * source; truth=: a POSIX shared memory name ("/name"). */
+static int path_key(const char *v, char *out, const char *what, char *err, size_t errlen)
+{
+    if (v[0] != '/' || strlen(v) >= EMU_SOURCE_MAX) {
+        snprintf(err, errlen, "expected %s (absolute, under %d characters), got \"%s\"", what,
+                 EMU_SOURCE_MAX, v);
+        return -1;
+    }
+    snprintf(out, EMU_SOURCE_MAX, "%s", v);
+    return 0;
+}
+
+static int key_calib(struct emu_dev_cfg *d, const char *v, char *err, size_t errlen)
+{
+    return path_key(v, d->calib, "a camera_info YAML path", err, errlen);
+}
+
+static int key_pose(struct emu_dev_cfg *d, const char *v, char *err, size_t errlen)
+{
+    return path_key(v, d->pose, "a camera pose YAML path", err, errlen);
+}
+
+static int key_scene(struct emu_dev_cfg *d, const char *v, char *err, size_t errlen)
+{
+    return path_key(v, d->scene, "a scene objects YAML path", err, errlen);
+}
+
+static int key_truth(struct emu_dev_cfg *d, const char *v, char *err, size_t errlen)
+{
+    if (v[0] != '/' || !v[1] || strchr(v + 1, '/') || strlen(v) >= EMU_SOURCE_MAX) {
+        snprintf(err, errlen, "expected a truth ring name like /tars-truth, got \"%s\"", v);
+        return -1;
+    }
+    snprintf(d->truth, sizeof d->truth, "%s", v);
+    return 0;
+}
+
+/* noise=S: a decimal with up to 2 fractional digits, parsed by hand because
+ * strtod follows the host process's locale (a decimal comma). */
+static int key_noise(struct emu_dev_cfg *d, const char *v, char *err, size_t errlen)
+{
+    int64_t hundredths = 0;
+    int frac = -1, digits = 0;
+    const char *p = v;
+    for (; *p; p++) {
+        if (*p == '.' && frac < 0) {
+            frac = 0;
+            continue;
+        }
+        if (*p < '0' || *p > '9' || (frac >= 0 && ++frac > 2) || hundredths > 100000)
+            break;
+        hundredths = hundredths * 10 + (*p - '0');
+        digits++;
+    }
+    for (int f = frac < 0 ? 0 : frac; f < 2; f++)
+        hundredths *= 10;
+    if (*p || digits == 0 || hundredths > 5000) {
+        snprintf(err, errlen, "expected a noise std dev in grey levels, 0..50, got \"%s\"", v);
+        return -1;
+    }
+    d->noise = (double)hundredths / 100.0;
+    return 0;
 }
 
 static int key_caps(struct emu_dev_cfg *d, const char *v, char *err, size_t errlen)
@@ -393,6 +462,9 @@ static const struct {
     {"width", key_width}, {"height", key_height},     {"fps", key_fps}, {"formats", key_formats},
     {"name", key_name},   {"phase_us", key_phase_us}, {"hue", key_hue}, {"source", key_source},
     {"caps", key_caps},
+    /* source=scene */
+    {"calib", key_calib}, {"pose", key_pose}, {"truth", key_truth}, {"scene", key_scene},
+    {"noise", key_noise},
     /* fault injection */
     {"drop", key_drop}, {"drop_every", key_drop_every}, {"late_us", key_late_us},
     {"jitter_us", key_jitter_us}, {"seed", key_seed}, {"error_every", key_error_every},
@@ -478,6 +550,7 @@ int emu_config_parse_spec(const char *spec, size_t len, int index, struct emu_de
     snprintf(out->source, sizeof out->source, "pattern");
     out->unplug_after = -1;
     out->replug_after_ms = -1;
+    out->noise = 3.0;
     key_formats(out, DEFAULT_FORMATS, err, errlen);
     err[0] = '\0';
 
@@ -538,6 +611,25 @@ int emu_config_parse_spec(const char *spec, size_t len, int index, struct emu_de
     if ((seen & (1u << key_index("replug_after_ms"))) && out->unplug_after < 0) {
         snprintf(err, errlen, "key \"replug_after_ms\": needs unplug_after");
         return -EINVAL;
+    }
+    /* The scene source's files are all or nothing: a camera that cannot
+     * film is a configuration error now, not a silent black stream later. */
+    unsigned scene_keys = 0;
+    static const char *const scene_names[] = {"calib", "pose", "truth", "scene", "noise"};
+    for (int i = 0; i < 5; i++)
+        scene_keys |= 1u << key_index(scene_names[i]);
+    if (strcmp(out->source, "scene") == 0) {
+        for (int i = 0; i < 3; i++)
+            if (!(seen & (1u << key_index(scene_names[i])))) {
+                snprintf(err, errlen, "key \"%s\": needed by source=scene", scene_names[i]);
+                return -EINVAL;
+            }
+    } else if (seen & scene_keys) {
+        for (int i = 0; i < 5; i++)
+            if (seen & (1u << key_index(scene_names[i]))) {
+                snprintf(err, errlen, "key \"%s\": only with source=scene", scene_names[i]);
+                return -EINVAL;
+            }
     }
     finish(out);
     out->ok = 1;

@@ -52,7 +52,12 @@ struct emu_dev_cfg {
     char name[EMU_NAME_MAX];     /* card name */
     int64_t phase_us;            /* offset of the frame grid on CLOCK_MONOTONIC */
     int hue;                     /* 0..359: background hue of the test pattern */
-    char source[EMU_SOURCE_MAX]; /* frame source: "pattern" or "image:PATH" */
+    char source[EMU_SOURCE_MAX]; /* frame source: "pattern", "image:PATH" or "scene" */
+    /* source=scene (scene_source.c, docs/lab_scene.md): ground-truth camera_info
+     * and pose files, the controller's truth ring, an optional scene objects
+     * file (each "" when not given) and the sensor noise (grey levels). */
+    char calib[EMU_SOURCE_MAX], pose[EMU_SOURCE_MAX], truth[EMU_SOURCE_MAX], scene[EMU_SOURCE_MAX];
+    double noise;
     enum emu_kind kind;          /* what QUERYCAP says the node is (caps=) */
 
     /* Fault injection (docs/v4l2emu.md, "Faults"); 0 = off unless noted. */

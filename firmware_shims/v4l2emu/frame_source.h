@@ -32,6 +32,7 @@ struct emu_source_ops {
 
 extern const struct emu_source_ops emu_source_pattern;
 extern const struct emu_source_ops emu_source_image; /* image_source.c: "image:PATH" */
+extern const struct emu_source_ops emu_source_scene; /* scene_source.c: "scene" */
 
 /* The source for a `source=` value, or NULL. */
 const struct emu_source_ops *emu_source_lookup(const char *spec);

@@ -149,7 +149,8 @@ const struct emu_source_ops emu_source_pattern = {
     .stop = pattern_stop,
 };
 
-static const struct emu_source_ops *const sources[] = {&emu_source_pattern, &emu_source_image};
+static const struct emu_source_ops *const sources[] = {&emu_source_pattern, &emu_source_image,
+                                                       &emu_source_scene};
 
 const struct emu_source_ops *emu_source_lookup(const char *spec)
 {

@@ -213,6 +213,8 @@ static void run(struct emu_device *d, uint64_t gen, struct stream *s, struct emu
  * stderr, as for a malformed spec, instead of silently sending nothing. */
 static void report_source_error(const struct emu_device *d, int rc)
 {
+    if (rc == -ECANCELED)
+        return; /* the source has said why itself (scene_source.c) */
     char line[EMU_PATH_MAX + EMU_SOURCE_MAX + 120];
     const char *why = rc == -ENOTSUP ? "not a binary PPM (P6, maxval 255) or JPEG file"
                       : rc == -EINVAL ? "corrupt or truncated image"

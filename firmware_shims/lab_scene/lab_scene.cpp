@@ -1,0 +1,311 @@
+// The filmed lab (lab_scene.h): per frame, the arm at its ground-truth state
+// at the frame's timestamp, drawn by tars::render::Renderer over the static
+// background (lab_background.cpp), then vignetting and sensor noise.
+//
+// Cost per 640x480 frame: a memcpy of the background, one Renderer::draw of
+// the arm (+ objects) which only touches the tiles they cover, a composite
+// over that region and one pass of noise from a precomputed table.
+#include "lab_scene.h"
+
+#include "lab_background.hpp"
+#include "truth_ring.h"
+
+#include "kin/arm_geometry.hpp"
+#include "kin/robot_model.hpp"
+#include "render/camera_model.hpp"
+#include "render/gl_context.hpp"
+#include "render/renderer.hpp"
+#include "render/scene_file.hpp"
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <ctime>
+#include <memory>
+#include <new>
+#include <string>
+#include <vector>
+
+namespace {
+
+// How long render() waits for the controller's next sample when the frame
+// is newer than the ring. Short: every microsecond here is delivery latency
+// of the frame. Past it the state is extrapolated from the last 10 ms of the
+// ring (the servo is acceleration-limited, so over a few tens of ms that is
+// exact to well under a milliradian) up to kExtrapolateUs, then held.
+constexpr int64_t kWaitForTruthUs = 3000;
+constexpr int64_t kExtrapolateUs = 60000;
+constexpr int64_t kSlopeBaseUs = 10000;
+// The ring is looked for (again) at most this often while missing or stale.
+constexpr int64_t kReopenEveryUs = 250000;
+// A ring whose newest sample is this much older than the frame has lost its
+// writer (the emulator was restarted and made a new ring under the name).
+constexpr int64_t kStaleUs = 1000000;
+constexpr size_t kNoiseSlack = 8192; // per-frame offsets into the noise table
+
+int64_t mono_us()
+{
+    timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return static_cast<int64_t>(ts.tv_sec) * 1000000 + ts.tv_nsec / 1000;
+}
+
+uint64_t splitmix64(uint64_t *x)
+{
+    uint64_t z = (*x += 0x9E3779B97F4A7C15ull);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    return z ^ (z >> 31);
+}
+
+// The renderer's camera at another output size: the same lens, sampled by
+// a scaled pixel grid (pixel centres stay centres).
+tars::render::CameraModel scaled(tars::render::CameraModel cam, int w, int h)
+{
+    if (cam.width == w && cam.height == h)
+        return cam;
+    double sx = static_cast<double>(w) / cam.width, sy = static_cast<double>(h) / cam.height;
+    cam.K(0, 0) *= sx;
+    cam.K(0, 1) *= sx;
+    cam.K(0, 2) = (cam.K(0, 2) + 0.5) * sx - 0.5;
+    cam.K(1, 1) *= sy;
+    cam.K(1, 2) = (cam.K(1, 2) + 0.5) * sy - 0.5;
+    cam.width = w;
+    cam.height = h;
+    return cam;
+}
+
+} // namespace
+
+struct tars_lab_scene {
+    tars::render::CameraModel cam;
+    tars::kin::RobotModel robot = tars::kin::RobotModel::puma560();
+    std::unique_ptr<tars::render::Renderer> renderer;
+    tars::lab::Background bg;
+    tars::SceneGeometry objects;
+    std::string truth_name;
+    tars_truth_ring *truth = nullptr;
+    int64_t last_open_try_us = -kReopenEveryUs;
+    std::vector<int8_t> noise; // Gaussian, w*h*3 + kNoiseSlack entries
+    uint64_t seed = 0;
+    tars::render::Overlay ov;
+    std::vector<tars::render::DrawItem> items;
+    tars::SceneGeometry arm;
+    tars_truth_sample last{};
+    bool have_last = false;
+
+    ~tars_lab_scene() { tars_truth_ring_destroy(truth); }
+};
+
+namespace {
+
+void try_open_truth(tars_lab_scene *s, int64_t now)
+{
+    if (now - s->last_open_try_us < kReopenEveryUs)
+        return;
+    s->last_open_try_us = now;
+    char err[300];
+    tars_truth_ring *r = tars_truth_ring_open(s->truth_name.c_str(), err, sizeof err);
+    if (r) {
+        tars_truth_ring_destroy(s->truth);
+        s->truth = r;
+    }
+}
+
+// The state to draw at t_us: 0 interpolated, 1 nearest available, 2 none.
+int truth_at(tars_lab_scene *s, int64_t t_us, tars_truth_sample *out)
+{
+    if (!s->truth)
+        try_open_truth(s, mono_us());
+    if (!s->truth)
+        return 2;
+    int rc = tars_truth_ring_at(s->truth, t_us, out);
+    // The producer draws a frame just after its exposure time; the
+    // controller's sample for that instant may be a tick away.
+    int64_t deadline = mono_us() + kWaitForTruthUs;
+    while (rc == -EAGAIN && t_us - out->t_us < kWaitForTruthUs && mono_us() < deadline) {
+        timespec ts{0, 500000};
+        nanosleep(&ts, nullptr);
+        rc = tars_truth_ring_at(s->truth, t_us, out);
+    }
+    if (rc == -ENODATA || rc == -ESTALE)
+        return rc == -ENODATA ? 2 : (tars_truth_ring_latest(s->truth, out) == 0 ? 1 : 2);
+    if (rc == -EAGAIN && t_us - out->t_us > kStaleUs)
+        try_open_truth(s, mono_us()); // the writer may have made a new ring
+    if (rc == -EAGAIN && t_us - out->t_us <= kExtrapolateUs) {
+        tars_truth_sample prev;
+        const tars_truth_sample newest = *out;
+        if (tars_truth_ring_at(s->truth, newest.t_us - kSlopeBaseUs, &prev) == 0 &&
+            newest.t_us > prev.t_us) {
+            double k = static_cast<double>(t_us - newest.t_us) / (newest.t_us - prev.t_us);
+            for (int j = 0; j < 6; j++)
+                out->q[j] = newest.q[j] + k * (newest.q[j] - prev.q[j]);
+            out->gripper = std::clamp(newest.gripper + k * (newest.gripper - prev.gripper), 0.0, 1.0);
+            out->t_us = t_us;
+            return 0;
+        }
+    }
+    return rc == 0 ? 0 : 1;
+}
+
+void make_noise(tars_lab_scene *s, size_t n, double sigma)
+{
+    s->noise.resize(n + kNoiseSlack);
+    uint64_t x = s->seed ^ 0x6C62272E07BB0142ull;
+    for (size_t i = 0; i < s->noise.size(); i += 2) {
+        // Box-Muller: two independent normals per pair of uniforms.
+        double u1 = (static_cast<double>(splitmix64(&x) >> 11) + 1.0) * (1.0 / 9007199254740993.0);
+        double u2 = static_cast<double>(splitmix64(&x) >> 11) * (1.0 / 9007199254740992.0);
+        double r = sigma * std::sqrt(-2.0 * std::log(u1));
+        double a = std::clamp(std::lround(r * std::cos(2 * M_PI * u2)), -127L, 127L);
+        double b = std::clamp(std::lround(r * std::sin(2 * M_PI * u2)), -127L, 127L);
+        s->noise[i] = static_cast<int8_t>(a);
+        if (i + 1 < s->noise.size())
+            s->noise[i + 1] = static_cast<int8_t>(b);
+    }
+}
+
+// Over the background already in rgb: the overlay's premultiplied colour,
+// darkened by the lens's vignetting like everything else the lens sees.
+void composite_rgb(const tars::render::Overlay &ov, const tars::lab::Background &bg, uint8_t *rgb)
+{
+    cv::Rect roi = ov.roi & cv::Rect(0, 0, bg.width, bg.height);
+    for (int v = roi.y; v < roi.y + roi.height; v++) {
+        const uint8_t *src = ov.bgra.ptr<uint8_t>(v);
+        uint8_t *dst = rgb + static_cast<size_t>(v) * bg.width * 3;
+        const uint16_t *gain = bg.gain.data() + static_cast<size_t>(v) * bg.width;
+        for (int u = roi.x; u < roi.x + roi.width; u++) {
+            const uint8_t *p = src + u * 4;
+            unsigned a = p[3];
+            if (!a)
+                continue;
+            unsigned g = gain[u], keep = 255 - a;
+            uint8_t *d = dst + u * 3;
+            d[0] = static_cast<uint8_t>((p[2] * g >> 8) + (d[0] * keep + 127) / 255);
+            d[1] = static_cast<uint8_t>((p[1] * g >> 8) + (d[1] * keep + 127) / 255);
+            d[2] = static_cast<uint8_t>((p[0] * g >> 8) + (d[2] * keep + 127) / 255);
+        }
+    }
+}
+
+void add_noise(const tars_lab_scene *s, uint32_t sequence, uint8_t *rgb, size_t n)
+{
+    if (s->noise.empty())
+        return;
+    // Offset from (seed, sequence): a frame's noise is reproducible, and
+    // successive frames differ, as a sensor's do.
+    uint64_t x = s->seed + sequence * 0x2545F4914F6CDD1Dull;
+    const int8_t *z = s->noise.data() + splitmix64(&x) % kNoiseSlack;
+    for (size_t i = 0; i < n; i++) {
+        int v = rgb[i] + z[i];
+        rgb[i] = static_cast<uint8_t>(v < 0 ? 0 : v > 255 ? 255 : v);
+    }
+}
+
+} // namespace
+
+extern "C" {
+
+__attribute__((visibility("default"))) tars_lab_scene *
+tars_lab_scene_create(const tars_lab_scene_cfg *cfg, char *err, size_t errlen)
+{
+    std::string why;
+    auto fail = [&](const std::string &m) -> tars_lab_scene * {
+        std::snprintf(err, errlen, "%s", m.c_str());
+        return nullptr;
+    };
+    if (!cfg || !cfg->calib || !*cfg->calib || !cfg->pose || !*cfg->pose)
+        return fail("scene source: calib= and pose= are required (camera_info and pose YAML)");
+    if (!cfg->truth || !*cfg->truth)
+        return fail("scene source: truth= is required (the controller's truth ring, e.g. /tars-truth)");
+    if (cfg->width < 16 || cfg->height < 16)
+        return fail("scene source: frame size too small");
+    try {
+        std::unique_ptr<tars_lab_scene> s(new tars_lab_scene);
+        tars::render::CameraModel cam;
+        if (!tars::render::load_camera(cfg->calib, cfg->pose, &cam, &why))
+            return fail(why);
+        s->cam = scaled(cam, static_cast<int>(cfg->width), static_cast<int>(cfg->height));
+        if (cfg->scene && *cfg->scene && !tars::render::load_scene_file(cfg->scene, &s->objects, &why))
+            return fail(why);
+        s->truth_name = cfg->truth;
+        if (!tars::lab::make_background(s->cam, &s->bg, &why))
+            return fail(why);
+        auto ctx = tars::render::make_osmesa_context(s->cam.width, s->cam.height, &why);
+        if (!ctx)
+            return fail("scene source: GL context: " + why);
+        s->renderer = std::make_unique<tars::render::Renderer>(std::move(ctx));
+        s->seed = cfg->seed;
+        if (cfg->noise_sigma > 0)
+            make_noise(s.get(), static_cast<size_t>(cfg->width) * cfg->height * 3, cfg->noise_sigma);
+
+        // Brushed steel: a neutral, slightly cool grey, opaque and finely
+        // tessellated; objects keep colours the room does not have.
+        tars::render::DrawStyle steel;
+        steel.r = 178, steel.g = 181, steel.b = 186, steel.alpha = 1.0, steel.segments = 50;
+        s->items.push_back({&s->arm, steel});
+        if (!s->objects.spheres.empty() || !s->objects.boxes.empty() ||
+            !s->objects.cylinders.empty()) {
+            tars::render::DrawStyle paint;
+            paint.r = 200, paint.g = 70, paint.b = 40, paint.alpha = 1.0, paint.segments = 50;
+            s->items.push_back({&s->objects, paint});
+        }
+        try_open_truth(s.get(), mono_us());
+        return s.release();
+    } catch (const std::exception &e) {
+        return fail(std::string("scene source: ") + e.what());
+    }
+}
+
+__attribute__((visibility("default"))) int tars_lab_scene_render(tars_lab_scene *s, int64_t t_us,
+                                                                 uint32_t sequence, uint8_t *rgb)
+{
+    const size_t n = s->bg.rgb.size();
+    std::memcpy(rgb, s->bg.rgb.data(), n);
+    int rc = 0;
+    try {
+        tars_truth_sample st{};
+        rc = truth_at(s, t_us, &st);
+        s->arm = tars::SceneGeometry{};
+        if (rc != 2) {
+            tars::kin::JointVector q;
+            for (int j = 0; j < 6; j++)
+                q[j] = st.q[j];
+            s->arm = tars::kin::arm_geometry(s->robot, q, st.gripper);
+            s->last = st;
+            s->have_last = true;
+        }
+        std::string why;
+        if (s->items.size() > 1 || rc != 2) {
+            if (!s->renderer->draw(s->cam, s->items, &s->ov, &why))
+                rc = -EIO;
+            else
+                composite_rgb(s->ov, s->bg, rgb);
+        }
+    } catch (const std::exception &) {
+        rc = -ENOMEM; // a bad_alloc in geometry or rendering: film the room only
+    }
+    add_noise(s, sequence, rgb, n);
+    return rc;
+}
+
+__attribute__((visibility("default"))) int tars_lab_scene_last_state(const tars_lab_scene *s,
+                                                                     double q[6], double *gripper,
+                                                                     int64_t *t_us)
+{
+    if (!s->have_last)
+        return -ENODATA;
+    std::memcpy(q, s->last.q, sizeof s->last.q);
+    *gripper = s->last.gripper;
+    *t_us = s->last.t_us;
+    return 0;
+}
+
+__attribute__((visibility("default"))) void tars_lab_scene_destroy(tars_lab_scene *s)
+{
+    delete s;
+}
+
+} // extern "C"
