@@ -64,7 +64,7 @@ void usage(FILE *out)
         "usage: %s --headless [--lcm URL] (--calib DIR | --left-camera CAM.yaml\n"
         "       --left-pose POSE.yaml --right-camera CAM.yaml --right-pose POSE.yaml)\n"
         "       [--robot FILE] [--out DIR] [--count N] [--every K] [--timeout S] [--duration S]\n"
-        "       [--segments N] [--mode solid|wire] [--save-raw] [--scene SCENE.yaml]\n"
+        "       [--segments N] [--mode solid|wire] [--gl osmesa|egl|auto] [--save-raw] [--scene SCENE.yaml]\n"
         "       [--phantom q1,...,q6] [--layout L] [--hud | --no-hud]\n"
         "\n"
         "Receives stereo pairs on TARS_STEREO, draws the arm at the joint state sampled\n"
@@ -76,6 +76,7 @@ void usage(FILE *out)
         "  --every K       write every K-th rendered pair (default 1)\n"
         "  --timeout S     exit 1 if no pair arrives for S seconds (default 10)\n"
         "  --duration S    exit 0 after S seconds (with --count: whichever comes first)\n"
+        "  --gl BACKEND    osmesa (default), egl (surfaceless: Mesa, or a GPU) or auto\n"
         "  --segments N    cylinder segments, 3..256 (default 50)\n"
         "  --save-raw      also write the received video as pair_NNNNNN_left_raw.png ...\n"
         "                  (always separate eyes, without overlay or HUD)\n"
@@ -141,7 +142,7 @@ bool parse_joints(const char *s, tars::kin::JointVector *q, std::string *why)
 int parse_args(int argc, char **argv, Options *o)
 {
     enum { HEADLESS = 1000, LCM, CALIB, LCAM, RCAM, LPOSE, RPOSE, ROBOT, OUT, COUNT, EVERY,
-           TIMEOUT, DURATION, SEGMENTS, MODE, SAVE_RAW, SCENE, PHANTOM, LAYOUT, HUD, NO_HUD, HELP };
+           TIMEOUT, DURATION, GL, SEGMENTS, MODE, SAVE_RAW, SCENE, PHANTOM, LAYOUT, HUD, NO_HUD, HELP };
     static const option opts[] = {
         {"headless", no_argument, nullptr, HEADLESS}, {"lcm", required_argument, nullptr, LCM},
         {"calib", required_argument, nullptr, CALIB},
@@ -153,6 +154,7 @@ int parse_args(int argc, char **argv, Options *o)
         {"count", required_argument, nullptr, COUNT}, {"every", required_argument, nullptr, EVERY},
         {"timeout", required_argument, nullptr, TIMEOUT},
         {"duration", required_argument, nullptr, DURATION},
+        {"gl", required_argument, nullptr, GL},
         {"segments", required_argument, nullptr, SEGMENTS},
         {"mode", required_argument, nullptr, MODE}, {"save-raw", no_argument, nullptr, SAVE_RAW},
         {"scene", required_argument, nullptr, SCENE},
@@ -185,6 +187,14 @@ int parse_args(int argc, char **argv, Options *o)
                 std::fprintf(stderr, "%s: --every: '%s' is not a positive number\n", prog, optarg);
                 return 2;
             }
+            break;
+        case GL:
+            if (std::strcmp(optarg, "osmesa") && std::strcmp(optarg, "egl") &&
+                std::strcmp(optarg, "auto")) {
+                std::fprintf(stderr, "%s: --gl: '%s' is not osmesa, egl or auto\n", prog, optarg);
+                return 2;
+            }
+            o->overlay.gl = optarg;
             break;
         case DURATION: {
             char *end;

@@ -94,7 +94,7 @@ std::unique_ptr<StereoOverlay> StereoOverlay::create(const tars::kin::RobotModel
     impl->phantom_style = styled(tars::render::DrawStyle::phantom());
     impl->hot_style = styled(limit_highlight_style());
     impl->scene_style = styled(tars::render::DrawStyle::scene());
-    auto ctx = tars::render::make_osmesa_context(left.width, left.height, err);
+    auto ctx = tars::render::make_gl_context(opt.gl, left.width, left.height, err);
     if (!ctx)
         return nullptr;
     impl->renderer = std::make_unique<tars::render::Renderer>(std::move(ctx));

@@ -26,6 +26,7 @@ struct OverlayOptions {
     // actual arm and is the only arm drawn (both would cover the same pixels).
     std::optional<tars::kin::JointVector> phantom;
     tars::SceneGeometry scene; // drawn with DrawStyle::scene(); may be empty
+    std::string gl = "osmesa"; // GL backend: osmesa, egl or auto (render::make_gl_context)
 };
 
 // Per joint: true when q_i is outside [min_i, max_i] or not finite.

@@ -312,6 +312,11 @@ int cmd_send(int argc, char **argv)
     if (!open_link(c, l))
         return 2;
 
+    if (plan->plan_id == 0) {
+        // No plan_id in the file: one the operator can tell apart in logs and
+        // statuses (wall-clock seconds, increasing from run to run).
+        plan->plan_id = static_cast<int64_t>(std::time(nullptr));
+    }
     uint8_t hash[32];
     plan_hash(plan, hash);
     StatusBox box;

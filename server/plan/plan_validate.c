@@ -255,9 +255,10 @@ plan_code_t plan_validate(const plan_rules_t *r, const robot_limits_t *m, const 
             double d = fabs(plan_q(p, 0)[j] - q_measured[j]);
             if (!(d <= r->start_tolerance_rad)) /* also a NaN measurement */
                 return reject(v, PLAN_ERR_START_STATE, 0, j, 0.0,
-                              "waypoint 0: J%d q %.6f rad is %.6f rad from the measured %.6f "
-                              "(tolerance %.6f)",
-                              j + 1, plan_q(p, 0)[j], d, q_measured[j], r->start_tolerance_rad);
+                              "waypoint 0: J%d starts at %.6f rad but the arm is at %.6f rad "
+                              "(%.6f apart, tolerance %.6f); start the plan where the arm is "
+                              "(tars-plan here)",
+                              j + 1, plan_q(p, 0)[j], q_measured[j], d, r->start_tolerance_rad);
         }
     }
     plan_code_t c = check_dynamics(m, p, v);
