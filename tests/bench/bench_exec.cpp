@@ -261,7 +261,7 @@ int main(int argc, char **argv)
         ctl, c, now_us() + 1500000, [] { return false; }, nullptr);
 
     std::vector<double> motion_ms, stop_ms;
-    int after_stop = 0;
+    int after_stop = 0, retries = 0;
     int64_t states0 = c.joint_states, t_states0 = now_us();
     int64_t hb = now_us();
     for (int i = 0; i < iterations; ++i) {
@@ -269,12 +269,20 @@ int main(int argc, char **argv)
         ctl.setpoints_after_stop = 0;
         double from[6];
         std::memcpy(from, ctl.q, sizeof from);
-        int64_t t_plan = now_us();
-        send_plan(c, from, (i % 2) ? -0.2 : 0.2, i + 1);
-        serve(
-            ctl, c, t_plan + 2000000, [&] { return ctl.first_setpoint_us != 0; }, &hb);
+        // A plan can be refused for a reason of the moment (the server's
+        // latest state older than its limit on a loaded machine): try again
+        // a few times, and count it, before calling the run broken.
+        int64_t t_plan = 0;
+        for (int attempt = 0; attempt < 3 && !ctl.first_setpoint_us; attempt++) {
+            if (attempt)
+                retries++;
+            t_plan = now_us();
+            send_plan(c, from, (i % 2) ? -0.2 : 0.2, 100 * (i + 1) + attempt);
+            serve(
+                ctl, c, t_plan + 2000000, [&] { return ctl.first_setpoint_us != 0; }, &hb);
+        }
         if (!ctl.first_setpoint_us)
-            die("no setpoint within 2 s of a plan (see the tars-server log above)");
+            die("no setpoint within 2 s of a plan, 3 times (see the tars-server log above)");
         motion_ms.push_back((ctl.first_setpoint_us - t_plan) / 1000.0);
         serve(
             ctl, c, now_us() + 150000, [] { return false; }, &hb); // in motion
@@ -296,8 +304,9 @@ int main(int argc, char **argv)
     }
     std::printf("{\"command_to_motion_ms_p50\": %.3f, \"command_to_motion_ms_p99\": %.3f, "
                 "\"stop_latency_ms_p50\": %.3f, \"stop_latency_ms_p99\": %.3f, "
-                "\"setpoints_after_stop\": %d, \"robot_state_hz\": %.1f}\n",
+                "\"setpoints_after_stop\": %d, \"robot_state_hz\": %.1f, "
+                "\"exec_plan_retries\": %d}\n",
                 pct(motion_ms, 50), pct(motion_ms, 99), pct(stop_ms, 50), pct(stop_ms, 99),
-                after_stop, hz);
+                after_stop, hz, retries);
     return 0;
 }
