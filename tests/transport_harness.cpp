@@ -3,6 +3,7 @@
 #include <lcm/lcm-cpp.hpp>
 
 #include <algorithm>
+#include <cstdint>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -30,6 +31,7 @@ int64_t mono_us()
 
 struct Listener {
     int64_t count_from_us = 0;
+    int64_t count_until_us = INT64_MAX; // pairs published after this are not counted
     bool started = false;
     int64_t first_id = 0, last_id = 0, first_dropped = 0, last_dropped = 0;
     int64_t last_seq[2] = {0, 0};
@@ -38,7 +40,7 @@ struct Listener {
     void on_stereo(const lcm::ReceiveBuffer *, const std::string &, const tars::stereo_frame_t *m)
     {
         int64_t now = mono_us();
-        if (now < count_from_us)
+        if (now < count_from_us || m->publish_us > count_until_us)
             return;
         int64_t cap = std::max(m->left.capture_us, m->right.capture_us);
         if (!started) {
@@ -196,10 +198,13 @@ TransportResult run_transport(const TransportRun &run)
         lcm.handleTimeout(50);
     }
     CpuSample c1 = server > 0 ? sample_cpu(server) : CpuSample{};
-    double window = (mono_us() - l.count_from_us) / 1e6;
-    // Drain what is already queued for pairs published inside the window.
-    while (lcm.handleTimeout(20) > 0) {
-    }
+    l.count_until_us = mono_us();
+    double window = (l.count_until_us - l.count_from_us) / 1e6;
+    // Receive what is still in flight for pairs published inside the window
+    // (same host: publish_us is on our clock); bounded, the lab goes on.
+    int64_t drain_end = mono_us() + 200000;
+    while (mono_us() < drain_end)
+        lcm.handleTimeout(20);
     int lab_rc = test_proc_stop(&lab, 5000);
     r.seconds = window;
     if (l.started) {

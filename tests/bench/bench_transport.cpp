@@ -46,11 +46,11 @@ int main()
         }
     }
 
-    // JPEG: cameras at 120 fps, encoded by the server; what gets through
+    // JPEG: cameras at 240 fps, encoded by the server; what gets through
     // per second with the latest-pair policy is the sustained rate.
     tars::test::TransportRun jpeg = raw;
     jpeg.url = "udpm://239.255.76.67:7732?ttl=0&recv_buf_size=4194304";
-    jpeg.lab_args = {"--fps", "120", "--format", "YUYV", "--encoding", "jpeg"};
+    jpeg.lab_args = {"--fps", "240", "--format", "YUYV", "--encoding", "jpeg"};
     jpeg.duration_s = 10;
     auto j = tars::test::run_transport(jpeg);
     if (!j.ok) {
@@ -61,13 +61,13 @@ int main()
     put("transport_jpeg_lost_in_transport", static_cast<double>(j.lost_in_transport));
     put("transport_jpeg_publish_p50_ms", percentile(j.capture_to_publish_ms, 50));
     put("transport_jpeg_p99_ms", percentile(j.capture_to_receive_ms, 99));
-    // Baseline in the same process: raw at the same 120 fps camera rate.
-    tars::test::TransportRun raw120 = jpeg;
-    raw120.url = "udpm://239.255.76.67:7733?ttl=0&recv_buf_size=4194304";
-    raw120.lab_args = {"--fps", "120", "--format", "YUYV"};
-    auto b = tars::test::run_transport(raw120);
+    // Baseline in the same process: raw at the same 240 fps camera rate.
+    tars::test::TransportRun raw_fast = jpeg;
+    raw_fast.url = "udpm://239.255.76.67:7733?ttl=0&recv_buf_size=4194304";
+    raw_fast.lab_args = {"--fps", "240", "--format", "YUYV"};
+    auto b = tars::test::run_transport(raw_fast);
     if (b.ok) {
-        put("transport_raw_120fps_pairs_per_s", b.received / b.seconds);
+        put("transport_raw_240fps_pairs_per_s", b.received / b.seconds);
         put("transport_jpeg_vs_raw_pairs_ratio", (j.received / j.seconds) / (b.received / b.seconds));
     }
     std::printf("%s}\n", out.c_str());
