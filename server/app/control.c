@@ -180,6 +180,10 @@ static void on_plan(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
         log_auth(c, &why);
         return;
     }
+    /* Authentic: say who signed it, so a lab can tell operators (key ids)
+     * apart in the log. Plans are rare; this is no flood. */
+    fprintf(stderr, "tars-server: plan %lld from '%s', signed with key id %d\n",
+            (long long)msg.plan_id, msg.sender, msg.key_id);
     control_pending_t pend = {0};
     exec_out_t out;
     pthread_mutex_lock(&c->mu);
