@@ -23,8 +23,11 @@ add_compile_options(${TARS_WARNINGS})
 # glibc: expose POSIX/GNU interfaces (clock_nanosleep, ppoll, memfd_create...)
 add_compile_definitions(_GNU_SOURCE)
 if(TARS_ASAN)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
-  add_link_options(-fsanitize=address,undefined)
+  # -fno-sanitize=vptr: GCC 12's vptr check breaks LCM's C++ member-function
+  # subscriptions (lcm-cpp-impl.hpp cb_func is called with a bogus user
+  # pointer; reproduced with a 5-line program). Everything else of UBSan stays.
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize=vptr -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined -fno-sanitize=vptr)
 endif()
 
 find_package(PkgConfig REQUIRED)

@@ -29,6 +29,11 @@ if [ "$have" -lt "$want" ]; then
 fi
 
 export CK_FORK=yes
+# Sanitizer builds: the camera emulator is preloaded without being first in
+# the library list (intended), and third-party libraries keep some memory
+# for the life of the process (tests/lsan.supp). Harmless for normal builds.
+export ASAN_OPTIONS="${ASAN_OPTIONS:+$ASAN_OPTIONS:}verify_asan_link_order=0"
+export LSAN_OPTIONS="${LSAN_OPTIONS:+$LSAN_OPTIONS:}suppressions=$(cd "$(dirname "$0")" && pwd)/lsan.supp:print_suppressions=0"
 export TARS_BUILD="$build"
 # Check prints "NN%: Checks: C, Failures: F, Errors: E" per suite; we add
 # them up. A suite that dies without that line counts as one failed check.

@@ -40,6 +40,8 @@
             T tmp_;                                                                 \
             ck_assert_msg(T##_decode(a_, 0, cut_, &tmp_) < 0,                       \
                           #T " decoded from %d of %d bytes", cut_, n_);             \
+            /* lcm-gen's decode keeps what it allocated when it fails, and a      \
+             * partial message cannot be cleaned up safely: tests/lsan.supp. */   \
         }                                                                           \
         free(a_);                                                                   \
         free(b_);                                                                   \
