@@ -343,6 +343,111 @@ static void expect_error(std::vector<std::string> args, std::vector<std::string>
                       args[0].c_str(), n.c_str(), all.c_str());
 }
 
+// --plan and --rectify end to end: the video is rectified (equal to our own
+// undistortion of the raw eye wherever no overlay is drawn), and the plan's
+// magenta trail markers sit at the PINHOLE projection (no distortion) of
+// the waypoints' flange positions.
+START_TEST(lab_to_client_plan_rectified)
+{
+    const char *url = "udpm://239.255.76.67:7713?ttl=0&recv_buf_size=4194304";
+    std::string lab_bin = bin("tars-lab"), client_bin = bin("tars-client");
+    std::string out = make_tmpdir();
+    std::string plan = std::string(TARS_LAB_CALIB) + "/../../tests/data/plans/good.yaml";
+    test_proc_t lab, client;
+    char *lab_argv[] = {lab_bin.data(), const_cast<char *>("--lcm"), const_cast<char *>(url),
+                        const_cast<char *>("--motion"), const_cast<char *>("demo"), nullptr};
+    ck_assert_int_eq(test_proc_start(&lab, lab_argv, nullptr, TEST_PROC_STDOUT), 0);
+    char line[512];
+    int rc = test_proc_wait_line(&lab, "ready", 15000, line, sizeof line);
+    if (rc != 0) {
+        test_proc_stop(&lab, 3000);
+        ck_abort_msg("tars-lab did not become ready: %s", std::strerror(-rc));
+    }
+    std::string calib = TARS_LAB_CALIB;
+    char *client_argv[] = {client_bin.data(), const_cast<char *>("--headless"),
+                           const_cast<char *>("--lcm"), const_cast<char *>(url),
+                           const_cast<char *>("--calib"), calib.data(),
+                           const_cast<char *>("--out"), out.data(),
+                           const_cast<char *>("--count"), const_cast<char *>("1"),
+                           const_cast<char *>("--plan"), plan.data(),
+                           const_cast<char *>("--rectify"), const_cast<char *>("--no-hud"),
+                           const_cast<char *>("--save-raw"), nullptr};
+    ck_assert_int_eq(test_proc_start(&client, client_argv, nullptr, 0), 0);
+    int client_rc = test_proc_wait(&client, 60000);
+    if (client_rc == -ETIMEDOUT)
+        test_proc_stop(&client, 2000);
+    int lab_rc = test_proc_stop(&lab, 5000);
+    ck_assert_msg(client_rc == 0, "tars-client exit %d", client_rc);
+    ck_assert_msg(lab_rc == 0, "tars-lab did not stop cleanly on SIGTERM: %d", lab_rc);
+    auto rows = read_csv(out + "/pairs.csv");
+    ck_assert_uint_eq(rows.size(), 1);
+    tars::kin::RobotModel robot = tars::kin::RobotModel::puma560();
+    // good.yaml's waypoints.
+    tars::kin::JointVector wp[3];
+    wp[0] << 0, 0, 0, 0, 0, 0;
+    wp[1] << 0.6, 0.2, -0.3, 0.0, 0.4, 0.0;
+    wp[2] << 1.2, 0.0, 0.0, 0.0, 0.0, 0.5;
+    const char *eyes[2] = {"left", "right"};
+    char name[96];
+    std::snprintf(name, sizeof name, "/pair_%06lld", std::stoll(rows[0][0]));
+    for (int e = 0; e < 2; e++) {
+        Camera c = load_camera(eyes[e]);
+        cv::Mat img = cv::imread(out + name + "_" + eyes[e] + ".png", cv::IMREAD_COLOR);
+        cv::Mat raw = cv::imread(out + name + "_" + eyes[e] + "_raw.png", cv::IMREAD_COLOR);
+        ck_assert(!img.empty() && !raw.empty());
+        cv::Mat m1, m2, rect;
+        cv::initUndistortRectifyMap(c.K, c.dist, cv::Mat(), c.K, raw.size(), CV_16SC2, m1, m2);
+        cv::remap(raw, rect, m1, m2, cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar::all(0));
+        cv::Mat same_rect, same_raw;
+        cv::compare(img, rect, same_rect, cv::CMP_EQ);
+        cv::compare(img, raw, same_raw, cv::CMP_EQ);
+        cv::cvtColor(same_rect, same_rect, cv::COLOR_BGR2GRAY);
+        cv::cvtColor(same_raw, same_raw, cv::COLOR_BGR2GRAY);
+        const double f_rect = cv::countNonZero(same_rect == 255) / double(img.total());
+        const double f_raw = cv::countNonZero(same_raw == 255) / double(img.total());
+        ck_assert_msg(f_rect > 0.6 && f_rect > f_raw + 0.05,
+                      "%s: %.1f%% pixels equal the rectified raw eye, %.1f%% the raw eye", eyes[e],
+                      100 * f_rect, 100 * f_raw);
+        // Trail pixels: magenta in the output, not in the (rectified) video.
+        // By hue (the trail is lit, so shaded parts are dark magenta): red
+        // and blue well above green.
+        auto magenta = [](const cv::Vec3b &p) {
+            return p[2] > 90 && p[0] > 70 && 2 * p[1] < p[2] && 2 * p[1] < p[0] + 20;
+        };
+        int found = 0;
+        for (const auto &q : wp) {
+            std::vector<cv::Point3d> obj;
+            const Eigen::Vector3d f = tars::kin::flange_pose(robot, q).translation();
+            obj.emplace_back(f.x(), f.y(), f.z());
+            std::vector<cv::Point2d> px;
+            cv::projectPoints(obj, c.rvec, c.tvec, c.K, cv::noArray(), px);
+            int hits = 0;
+            // The marker (r = 12 mm, ~5 px) sits inside the ghost's wrist
+            // sphere, whose wires cover part of it.
+            for (int dy = -3; dy <= 3; dy++)
+                for (int dx = -3; dx <= 3; dx++) {
+                    const int x = static_cast<int>(std::lround(px[0].x)) + dx;
+                    const int y = static_cast<int>(std::lround(px[0].y)) + dy;
+                    if (x >= 0 && y >= 0 && x < img.cols && y < img.rows &&
+                        magenta(img.at<cv::Vec3b>(y, x)) && !magenta(rect.at<cv::Vec3b>(y, x)))
+                        hits++;
+                }
+            found += hits >= 3;
+        }
+        // One marker may be hidden (the moving actual arm, or the right eye's
+        // waypoint 1 lies on the video's magenta stripe); two must show.
+        ck_assert_msg(found >= 2, "%s: %d of 3 trail waypoint markers at their pinhole "
+                      "projections", eyes[e], found);
+    }
+    // A bad plan file is named with its line and field.
+    expect_error({client_bin, "--headless", "--calib", calib, "--plan",
+                  std::string(TARS_LAB_CALIB) + "/../../tests/data/plans/bad_q_count.yaml"},
+                 {"--plan", "bad_q_count.yaml:", "waypoints[1].q"});
+    std::string cmd = "rm -rf '" + out + "'";
+    ck_assert_int_eq(std::system(cmd.c_str()), 0);
+}
+END_TEST
+
 START_TEST(server_missing_camera_named)
 {
     expect_error({bin("tars-server"), "--left", "v4l2:/dev/video97", "--right",
@@ -415,6 +520,7 @@ int main()
     tcase_set_timeout(lab, 120);
     tcase_add_test(lab, lab_to_client_wrist_centre_on_drawn_arm);
     tcase_add_test(lab, lab_to_client_side_by_side_with_scene);
+    tcase_add_test(lab, lab_to_client_plan_rectified);
     suite_add_tcase(s, lab);
     TCase *bad = tcase_create("bad_input");
     tcase_set_timeout(bad, 60);

@@ -26,6 +26,8 @@
 #include "frame_decode.hpp"
 #include "lcm_url.hpp"
 #include "pair_log.hpp"
+#include "plan_ghost.hpp"
+#include "rectify.hpp"
 #include "render/hud.hpp"
 #include "render/layout.hpp"
 #include "render/scene_file.hpp"
@@ -56,6 +58,8 @@ struct Options {
     tars::render::Layout layout = tars::render::Layout::Separate;
     bool hud = true;
     std::string scene_file;
+    std::string plan_file;
+    bool rectify = false;
 };
 
 void usage(FILE *out)
@@ -65,7 +69,8 @@ void usage(FILE *out)
         "       --left-pose POSE.yaml --right-camera CAM.yaml --right-pose POSE.yaml)\n"
         "       [--robot FILE] [--out DIR] [--count N] [--every K] [--timeout S] [--duration S]\n"
         "       [--segments N] [--mode solid|wire] [--gl osmesa|egl|auto] [--save-raw] [--scene SCENE.yaml]\n"
-        "       [--phantom q1,...,q6] [--layout L] [--hud | --no-hud]\n"
+        "       [--phantom q1,...,q6] [--plan PLAN.yaml] [--rectify] [--layout L]\n"
+        "       [--hud | --no-hud]\n"
         "\n"
         "Receives stereo pairs on TARS_STEREO, draws the arm at the joint state sampled\n"
         "at each pair's capture time into both images, and writes them as\n"
@@ -85,6 +90,11 @@ void usage(FILE *out)
         "                  drawn orange besides the actual arm (blue); without it the\n"
         "                  phantom follows the actual arm. Never clamped: links whose\n"
         "                  joint is outside its limits are drawn red\n"
+        "  --plan FILE     a plan file (tars-plan's format): its waypoints drawn as faint\n"
+        "                  wireframe ghost arms and the flange's path along the server's\n"
+        "                  exact interpolation (plan_sample) as a magenta trail\n"
+        "  --rectify       undistort the video (same K) and draw the overlay without\n"
+        "                  distortion, instead of distorting the overlay onto raw video\n"
         "  --layout L      separate (default): _left.png and _right.png; or one\n"
         "                  pair_NNNNNN_L.png with L = side-by-side (L|R), above-below\n"
         "                  (L on top, sync-doubling), interlaced (even rows L, odd R)\n"
@@ -142,7 +152,7 @@ bool parse_joints(const char *s, tars::kin::JointVector *q, std::string *why)
 int parse_args(int argc, char **argv, Options *o)
 {
     enum { HEADLESS = 1000, LCM, CALIB, LCAM, RCAM, LPOSE, RPOSE, ROBOT, OUT, COUNT, EVERY,
-           TIMEOUT, DURATION, GL, SEGMENTS, MODE, SAVE_RAW, SCENE, PHANTOM, LAYOUT, HUD, NO_HUD, HELP };
+           TIMEOUT, DURATION, GL, SEGMENTS, MODE, SAVE_RAW, SCENE, PHANTOM, LAYOUT, HUD, NO_HUD, PLAN, RECTIFY, HELP };
     static const option opts[] = {
         {"headless", no_argument, nullptr, HEADLESS}, {"lcm", required_argument, nullptr, LCM},
         {"calib", required_argument, nullptr, CALIB},
@@ -159,6 +169,8 @@ int parse_args(int argc, char **argv, Options *o)
         {"mode", required_argument, nullptr, MODE}, {"save-raw", no_argument, nullptr, SAVE_RAW},
         {"scene", required_argument, nullptr, SCENE},
         {"phantom", required_argument, nullptr, PHANTOM},
+        {"plan", required_argument, nullptr, PLAN},
+        {"rectify", no_argument, nullptr, RECTIFY},
         {"layout", required_argument, nullptr, LAYOUT}, {"hud", no_argument, nullptr, HUD},
         {"no-hud", no_argument, nullptr, NO_HUD},
         {"help", no_argument, nullptr, HELP},
@@ -232,6 +244,8 @@ int parse_args(int argc, char **argv, Options *o)
             break;
         case SAVE_RAW: o->save_raw = true; break;
         case SCENE: o->scene_file = optarg; break;
+        case PLAN: o->plan_file = optarg; break;
+        case RECTIFY: o->rectify = true; break;
         case PHANTOM: {
             tars::kin::JointVector q;
             std::string why;
@@ -407,11 +421,46 @@ int main(int argc, char **argv)
         std::fprintf(stderr, "%s: --scene %s\n", prog, err.c_str());
         return 1;
     }
+    if (!o.plan_file.empty()) {
+        tars::client::PlanGhost ghost;
+        if (!tars::client::load_plan_ghost(o.plan_file, robot, {}, &ghost, &err)) {
+            std::fprintf(stderr, "%s: --plan %s\n", prog, err.c_str());
+            return 1;
+        }
+        // Waypoints whose arm would hit the scene or itself: those links red.
+        tars::kin::CollisionChecker cc(robot, o.overlay.collision);
+        tars::client::highlight_ghost_collisions(cc, robot, o.overlay.scene, &ghost);
+        for (size_t k = 0; k < ghost.waypoint_collision.size(); ++k) {
+            const auto &r = ghost.waypoint_collision[k];
+            std::string links;
+            for (int i = 1; i < 8; ++i)
+                if (r.hit[static_cast<size_t>(i)])
+                    links += (links.empty() ? "" : ",") + (i == 7 ? std::string("gripper") : std::to_string(i));
+            if (!links.empty())
+                std::fprintf(stderr, "%s: warning: --plan %s: waypoints[%zu] collides (links %s); "
+                             "drawing them red\n", prog, o.plan_file.c_str(), k, links.c_str());
+        }
+        o.overlay.plan_ghosts = std::move(ghost.ghosts);
+        o.overlay.plan_ghosts_hot = std::move(ghost.ghosts_hot);
+        o.overlay.plan_trail = std::move(ghost.trail);
+    }
     tars::render::CameraModel cam[2];
     if (!tars::render::load_camera(o.left_camera, o.left_pose, &cam[0], &err) ||
         !tars::render::load_camera(o.right_camera, o.right_pose, &cam[1], &err)) {
         std::fprintf(stderr, "%s: %s\n", prog, err.c_str());
         return 1;
+    }
+    // --rectify: the overlay is drawn for the undistorted cameras and each
+    // frame is undistorted to match (rectify.hpp).
+    tars::client::Rectifier rect[2];
+    if (o.rectify) {
+        for (int e = 0; e < 2; e++) {
+            if (!tars::client::make_rectifier(cam[e], &rect[e], &err)) {
+                std::fprintf(stderr, "%s: %s\n", prog, err.c_str());
+                return 1;
+            }
+            cam[e] = rect[e].rectified;
+        }
     }
     auto overlay = tars::client::StereoOverlay::create(robot, cam[0], cam[1], o.overlay, &err);
     if (!overlay) {
@@ -494,6 +543,20 @@ int main(int argc, char **argv)
         const tars::joint_state_t *js = f->joints.num_joints == 6 ? &f->joints
                                         : rx.have_joints && rx.last_joints.num_joints == 6
                                             ? &rx.last_joints : nullptr;
+        if (o.rectify) {
+            bool ok = true;
+            for (int e = 0; e < 2 && ok; e++) {
+                cv::Mat r;
+                ok = tars::client::rectify_frame(rect[e], img[e], &r, &err);
+                img[e] = r;
+            }
+            if (!ok) {
+                if (errors++ < 5)
+                    std::fprintf(stderr, "%s: pair %lld: %s\n", prog,
+                                 static_cast<long long>(f->pair_id), err.c_str());
+                continue;
+            }
+        }
         if (js) {
             tars::kin::JointVector q;
             for (int i = 0; i < 6; i++)

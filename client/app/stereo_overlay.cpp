@@ -2,6 +2,7 @@
 
 #include "kin/arm_geometry.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -28,17 +29,13 @@ tars::render::DrawStyle limit_highlight_style()
     return s;
 }
 
-void split_violating_links(tars::SceneGeometry *g, const std::array<bool, 6> &out,
-                           tars::SceneGeometry *hot)
+void split_links(tars::SceneGeometry *g, const std::array<bool, 8> &hot_ids,
+                 tars::SceneGeometry *hot)
 {
     hot->cylinders.clear();
     hot->boxes.clear();
     hot->spheres.clear();
-    auto is_hot = [&](uint8_t id) {
-        if (id == tars::kMaskGripper)
-            id = 6;
-        return id >= 1 && id <= 6 && out[static_cast<size_t>(id - 1)];
-    };
+    auto is_hot = [&](uint8_t id) { return id >= 1 && id <= 7 && hot_ids[id]; };
     // Stable partition by hand: keeps the draw order, and no allocation once
     // the vectors have grown to the arm's size.
     auto move = [&](auto &from, auto &to) {
@@ -56,15 +53,29 @@ void split_violating_links(tars::SceneGeometry *g, const std::array<bool, 6> &ou
     move(g->spheres, hot->spheres);
 }
 
+void split_violating_links(tars::SceneGeometry *g, const std::array<bool, 6> &out,
+                           tars::SceneGeometry *hot)
+{
+    std::array<bool, 8> ids{};
+    for (size_t i = 0; i < 6; i++)
+        ids[i + 1] = out[i];
+    ids[tars::kMaskGripper] = out[5]; // the gripper rides on link 6
+    split_links(g, ids, hot);
+}
+
 struct StereoOverlay::Impl {
     tars::kin::RobotModel robot;
     tars::render::CameraModel cam[2];
     OverlayOptions opt;
-    tars::render::DrawStyle actual_style, phantom_style, hot_style, scene_style;
+    tars::render::DrawStyle actual_style, phantom_style, hot_style, scene_style, ghost_style,
+        trail_style;
     std::unique_ptr<tars::render::Renderer> renderer; // one for both eyes
     tars::render::Overlay overlay;                    // reused every frame
     tars::SceneGeometry actual, phantom, hot;         // reused every frame
     std::vector<tars::render::DrawItem> items;
+    std::unique_ptr<tars::kin::CollisionChecker> collide; // null: collisions off
+    tars::kin::CollisionResult last_collision;
+    tars::render::DrawStyle ghost_hot_style;
 };
 
 StereoOverlay::StereoOverlay(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -83,8 +94,8 @@ std::unique_ptr<StereoOverlay> StereoOverlay::create(const tars::kin::RobotModel
             }
         }
     }
-    auto impl = std::make_unique<Impl>(Impl{robot, {left, right}, opt, {}, {}, {}, {}, nullptr,
-                                            {}, {}, {}, {}, {}});
+    auto impl = std::make_unique<Impl>(Impl{robot, {left, right}, opt, {}, {}, {}, {}, {}, {},
+                                            nullptr, {}, {}, {}, {}, {}, nullptr, {}, {}});
     auto styled = [&](tars::render::DrawStyle s) {
         s.segments = opt.segments;
         s.mode = opt.wireframe ? tars::render::DrawMode::Wire : tars::render::DrawMode::Solid;
@@ -94,6 +105,16 @@ std::unique_ptr<StereoOverlay> StereoOverlay::create(const tars::kin::RobotModel
     impl->phantom_style = styled(tars::render::DrawStyle::phantom());
     impl->hot_style = styled(limit_highlight_style());
     impl->scene_style = styled(tars::render::DrawStyle::scene());
+    impl->ghost_style = tars::render::DrawStyle::ghost();
+    impl->ghost_style.segments = std::min(opt.segments, 16); // faint wires: few suffice
+    impl->trail_style = tars::render::DrawStyle::trail();
+    impl->ghost_hot_style = impl->ghost_style;
+    impl->ghost_hot_style.r = 255;
+    impl->ghost_hot_style.g = 30;
+    impl->ghost_hot_style.b = 30;
+    impl->ghost_hot_style.alpha = 0.6; // a hit must stand out of the faint ghosts
+    if (opt.collisions)
+        impl->collide = std::make_unique<tars::kin::CollisionChecker>(robot, opt.collision);
     auto ctx = tars::render::make_gl_context(opt.gl, left.width, left.height, err);
     if (!ctx)
         return nullptr;
@@ -124,7 +145,19 @@ bool StereoOverlay::compose(const tars::kin::JointVector &q, double gripper, cv:
     // out of them change colour instead.
     const tars::kin::JointVector &qp = m.opt.phantom ? *m.opt.phantom : q;
     m.phantom = tars::kin::arm_geometry(m.robot, qp, gripper);
-    split_violating_links(&m.phantom, joints_out_of_limits(m.robot, qp), &m.hot);
+    // Highlighted: links out of their limits, and links that collide.
+    std::array<bool, 8> hot_ids{};
+    const auto out = joints_out_of_limits(m.robot, qp);
+    for (size_t i = 0; i < 6; i++)
+        hot_ids[i + 1] = out[i];
+    hot_ids[tars::kMaskGripper] = out[5];
+    m.last_collision = tars::kin::CollisionResult();
+    if (m.collide) {
+        m.last_collision = m.collide->check(m.phantom, m.opt.scene);
+        for (size_t i = 1; i < 8; i++)
+            hot_ids[i] = hot_ids[i] || m.last_collision.hit[i];
+    }
+    split_links(&m.phantom, hot_ids, &m.hot);
     m.items.clear();
     if (m.opt.phantom) {
         m.actual = tars::kin::arm_geometry(m.robot, q, gripper);
@@ -137,6 +170,9 @@ bool StereoOverlay::compose(const tars::kin::JointVector &q, double gripper, cv:
     add(m.phantom, m.phantom_style);
     add(m.hot, m.hot_style);
     add(m.opt.scene, m.scene_style);
+    add(m.opt.plan_ghosts, m.ghost_style);
+    add(m.opt.plan_ghosts_hot, m.ghost_hot_style);
+    add(m.opt.plan_trail, m.trail_style);
 
     cv::Mat *frames[2] = {&left_bgr, &right_bgr};
     static const char *eye[2] = {"left", "right"};
@@ -153,6 +189,11 @@ bool StereoOverlay::compose(const tars::kin::JointVector &q, double gripper, cv:
             return false;
     }
     return true;
+}
+
+const tars::kin::CollisionResult &StereoOverlay::last_collision() const
+{
+    return impl_->last_collision;
 }
 
 } // namespace tars::client

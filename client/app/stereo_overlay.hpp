@@ -10,6 +10,7 @@
 #include <optional>
 #include <string>
 
+#include "kin/collision.hpp"
 #include "kin/robot_model.hpp"
 #include "render/camera_model.hpp"
 #include "render/renderer.hpp"
@@ -26,6 +27,18 @@ struct OverlayOptions {
     // actual arm and is the only arm drawn (both would cover the same pixels).
     std::optional<tars::kin::JointVector> phantom;
     tars::SceneGeometry scene; // drawn with DrawStyle::scene(); may be empty
+    // A plan (plan_ghost.hpp): its waypoints' arms in DrawStyle::ghost()
+    // (always wireframe, whatever `wireframe` says) and the flange trail in
+    // DrawStyle::trail(). Empty: nothing drawn.
+    tars::SceneGeometry plan_ghosts, plan_trail;
+    // Collision highlighting (kin/collision.hpp): phantom links closer than
+    // the margin to a scene object or (self_collision) to a non-adjacent
+    // link are drawn in limit_highlight_style(), like links out of limits.
+    bool collisions = true;
+    tars::kin::CollisionOptions collision;
+    // Ghost links that collide (plan_ghost.hpp, highlight_ghost_collisions):
+    // drawn as ghosts in the highlight colour.
+    tars::SceneGeometry plan_ghosts_hot;
     std::string gl = "osmesa"; // GL backend: osmesa, egl or auto (render::make_gl_context)
 };
 
@@ -43,6 +56,11 @@ tars::render::DrawStyle limit_highlight_style();
 void split_violating_links(tars::SceneGeometry *g, const std::array<bool, 6> &out,
                            tars::SceneGeometry *hot);
 
+// Moves every primitive whose mask id i has hot[i] (i = 1..7) from *g to
+// *hot (cleared first), keeping their order. Ids >= 8 stay.
+void split_links(tars::SceneGeometry *g, const std::array<bool, 8> &hot_ids,
+                 tars::SceneGeometry *hot);
+
 class StereoOverlay {
 public:
     // Null + *err when a camera cannot be set up (GL context, distortion map).
@@ -55,10 +73,14 @@ public:
     // Draws the arm at q (gripper 0..1; the actual state), the fixed phantom
     // if any (with the same gripper opening) and the scene over both BGR
     // frames in place, one Renderer::draw per eye. Phantom links whose joint
-    // is outside its limits are drawn in limit_highlight_style(). The frames
+    // is outside its limits, or that collide (OverlayOptions::collisions),
+    // are drawn in limit_highlight_style(). The frames
     // must have their camera's calibrated size.
     bool compose(const tars::kin::JointVector &q, double gripper, cv::Mat &left_bgr,
                  cv::Mat &right_bgr, std::string *err);
+    // The phantom's collision test of the last compose() (all false when
+    // collisions are off).
+    const tars::kin::CollisionResult &last_collision() const;
 
 private:
     struct Impl;

@@ -10,6 +10,7 @@ add_library(tars_kin STATIC
   chain_to_dh.cpp
   forward.cpp
   arm_geometry.cpp
+  collision.cpp
   ik_analytic.cpp
   ik_numeric.cpp
   jacobian.cpp

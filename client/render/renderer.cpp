@@ -267,6 +267,31 @@ DrawStyle DrawStyle::scene()
     return s;
 }
 
+// Ghosts are wireframe and faint so that several waypoints can overlap the
+// phantom and the video without hiding either; the trail is thin, so it can
+// be strong, in a hue no other role uses.
+DrawStyle DrawStyle::ghost()
+{
+    DrawStyle s;
+    s.mode = DrawMode::Wire;
+    s.r = 190;
+    s.g = 225;
+    s.b = 255;
+    s.alpha = 0.35;
+    return s;
+}
+
+DrawStyle DrawStyle::trail()
+{
+    DrawStyle s;
+    s.r = 255;
+    s.g = 60;
+    s.b = 220;
+    s.alpha = 0.9;
+    s.segments = 8; // a few mm across: 8 facets are round enough
+    return s;
+}
+
 bool Renderer::MeshKey::operator<(const MeshKey &o) const
 {
     if (kind != o.kind)
@@ -294,36 +319,69 @@ const IndexedMesh &Renderer::mesh(const MeshKey &key)
     return meshes_.emplace(key, to_indexed(m)).first->second;
 }
 
-void Renderer::append_job(const Job &j, const Eigen::Matrix4d &T_cb, size_t item, bool wire,
-                          int segments)
+Renderer::VertexCache &Renderer::vertex_cache(const Eigen::Matrix4d &T_cb)
 {
-    const IndexedMesh &m = mesh({j.kind, j.kind == 1 ? 0 : segments, wire});
+    for (VertexCache &c : vcache_)
+        if (std::memcmp(c.T_cb.data(), T_cb.data(), sizeof(double) * 16) == 0)
+            return c;
+    // A new pose (a moved camera, or a third camera): forget the oldest.
+    if (vcache_.size() >= kMaxCachedMaps)
+        vcache_.erase(vcache_.begin());
+    vcache_.push_back({T_cb, {}});
+    return vcache_.back();
+}
+
+void Renderer::append_job(const Job &j, const Eigen::Matrix4d &T_cb, size_t item, bool wire,
+                          int segments, VertexCacheEntry &slot)
+{
+    const MeshKey key{j.kind, j.kind == 1 ? 0 : segments, wire};
+    const IndexedMesh &m = mesh(key);
     // Unit mesh -> camera frame on the CPU: the few thousand vertices cost
     // microseconds here, while a draw call per primitive (with its matrix
     // and material change) costs llvmpipe a state validation each.
     const Eigen::Matrix4d MV = T_cb * j.M_base;
-    const Eigen::Matrix3f A = MV.block<3, 3>(0, 0).cast<float>();
-    const Eigen::Vector3f t = MV.block<3, 1>(0, 3).cast<float>();
-    // Normals go through the inverse transpose (cylinders, boxes and
-    // spheres are scaled, non-uniformly for the first two), then unit length.
-    const Eigen::Matrix3f N = MV.block<3, 3>(0, 0).inverse().transpose().cast<float>();
+    const int n = m.vertex_count();
+    // Thesis Table 5.4: only the links that moved need their vertices
+    // recomputed. A link that did not move has bit-identical M_base, so its
+    // MV and its vertices are those of the last draw: copy them.
+    const bool hit = !(slot.key < key) && !(key < slot.key) &&
+                     std::memcmp(slot.MV.data(), MV.data(), sizeof(double) * 16) == 0;
+    if (!hit) {
+        slot.key = key;
+        slot.MV = MV;
+        slot.xyz.resize(static_cast<size_t>(3 * n));
+        slot.normal.resize(wire ? 0 : static_cast<size_t>(3 * n));
+        const Eigen::Matrix3f A = MV.block<3, 3>(0, 0).cast<float>();
+        const Eigen::Vector3f t = MV.block<3, 1>(0, 3).cast<float>();
+        // Normals go through the inverse transpose (cylinders, boxes and
+        // spheres are scaled, non-uniformly for the first two), then unit
+        // length.
+        const Eigen::Matrix3f N = MV.block<3, 3>(0, 0).inverse().transpose().cast<float>();
+        for (int v = 0; v < n; ++v) {
+            const Eigen::Vector3f p = A * Eigen::Map<const Eigen::Vector3f>(&m.xyz[3 * v]) + t;
+            std::memcpy(&slot.xyz[static_cast<size_t>(3 * v)], p.data(), 3 * sizeof(float));
+            if (!wire) {
+                const Eigen::Vector3f q =
+                    (N * Eigen::Map<const Eigen::Vector3f>(&m.normal[3 * v])).normalized();
+                std::memcpy(&slot.normal[static_cast<size_t>(3 * v)], q.data(), 3 * sizeof(float));
+            }
+        }
+        stats_.vertices_recomputed += n;
+    } else {
+        stats_.vertices_reused += n;
+    }
     // Record colour per vertex: R = id, B = item index (emission through
     // glColorMaterial for solids, the colour itself for wires), G = 255 for
-    // wires (full intensity; solids get G from the lighting).
+    // wires (full intensity; solids get G from the lighting). Not cached:
+    // the same primitive may change id or item between draws.
     const uint8_t rgba[4] = {j.id, static_cast<uint8_t>(wire ? 255 : 0),
                              static_cast<uint8_t>(item), 255};
     const unsigned base = static_cast<unsigned>(batch_xyz_.size() / 3);
-    const int n = m.vertex_count();
-    for (int v = 0; v < n; ++v) {
-        const Eigen::Vector3f p = A * Eigen::Map<const Eigen::Vector3f>(&m.xyz[3 * v]) + t;
-        batch_xyz_.insert(batch_xyz_.end(), {p.x(), p.y(), p.z()});
+    batch_xyz_.insert(batch_xyz_.end(), slot.xyz.begin(), slot.xyz.end());
+    if (!wire)
+        batch_normal_.insert(batch_normal_.end(), slot.normal.begin(), slot.normal.end());
+    for (int v = 0; v < n; ++v)
         batch_rgba_.insert(batch_rgba_.end(), rgba, rgba + 4);
-        if (!wire) {
-            const Eigen::Vector3f q =
-                (N * Eigen::Map<const Eigen::Vector3f>(&m.normal[3 * v])).normalized();
-            batch_normal_.insert(batch_normal_.end(), {q.x(), q.y(), q.z()});
-        }
-    }
     for (unsigned ix : m.index)
         batch_index_.push_back(base + ix);
 }
@@ -415,6 +473,9 @@ bool Renderer::render_pinhole(const CameraModel &cam, const DistortionMap &map,
     gl.Lightfv(GL_LIGHT0, GL_POSITION, light_dir);
 
     const Eigen::Matrix4d T_cb = cam.T_camera_base.matrix();
+    VertexCache &vc = vertex_cache(T_cb);
+    if (vc.items.size() < items.size())
+        vc.items.resize(items.size());
     for (size_t k = 0; k < items.size(); ++k) {
         const DrawStyle &st = items[k].style;
         const bool wire = st.mode == DrawMode::Wire;
@@ -423,10 +484,17 @@ bool Renderer::render_pinhole(const CameraModel &cam, const DistortionMap &map,
         batch_normal_.clear();
         batch_rgba_.clear();
         batch_index_.clear();
-        for (const Job &j : jobs_)
-            if (j.item == k)
-                append_job(j, T_cb, k, wire,
-                           j.kind == 2 ? sphere_slices(map.K_pinhole, T_cb, j, segs) : segs);
+        std::vector<VertexCacheEntry> &slots = vc.items[k];
+        size_t n_prim = 0;
+        for (const Job &j : jobs_) {
+            if (j.item != k)
+                continue;
+            if (slots.size() <= n_prim)
+                slots.emplace_back();
+            append_job(j, T_cb, k, wire,
+                       j.kind == 2 ? sphere_slices(map.K_pinhole, T_cb, j, segs) : segs,
+                       slots[n_prim++]);
+        }
         if (batch_index_.empty())
             continue;
         if (wire) {

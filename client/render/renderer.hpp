@@ -50,6 +50,8 @@ struct DrawStyle {
     static DrawStyle actual();  // the real arm at image time: opaque-ish blue
     static DrawStyle phantom(); // the rehearsed plan: translucent orange
     static DrawStyle scene();   // obstacles/objects: translucent green
+    static DrawStyle ghost();   // a plan's waypoints: faint grey-cyan wireframe
+    static DrawStyle trail();   // a plan's flange path: opaque-ish magenta
 };
 
 struct DrawItem {
@@ -80,6 +82,12 @@ struct FrameStats {
     double gl_ms = 0;      // placing primitives + issuing GL commands
     double read_ms = 0;    // waiting for the rasterizer + glReadPixels
     double warp_ms = 0;    // record decode + distortion warp (one pass)
+    // Per-primitive vertex reuse (thesis Table 5.4): vertices transformed
+    // into the camera frame this draw, and those copied from the cache
+    // because the primitive's unit-mesh -> camera transform (and mesh) was
+    // bit-identical to the previous draw with the same camera pose.
+    long vertices_recomputed = 0;
+    long vertices_reused = 0;
 };
 
 class Renderer {
@@ -120,9 +128,26 @@ private:
         size_t item;
     };
     const IndexedMesh &mesh(const MeshKey &key);
-    // Appends job j's mesh, transformed into the camera frame, to the batch.
+    // One primitive's transformed vertices from the last draw with a given
+    // camera pose, keyed by everything they depend on: the mesh and the
+    // unit-mesh -> camera transform MV, compared bit for bit (an unmoved
+    // link gives the very same doubles, so equal bits <=> equal output).
+    struct VertexCacheEntry {
+        MeshKey key{-1, 0, false};
+        Eigen::Matrix4d MV = Eigen::Matrix4d::Zero();
+        std::vector<float> xyz, normal;
+    };
+    // Per camera pose (both eyes share one Renderer): one entry per
+    // primitive, indexed by (item, n-th primitive of that item).
+    struct VertexCache {
+        Eigen::Matrix4d T_cb;
+        std::vector<std::vector<VertexCacheEntry>> items;
+    };
+    VertexCache &vertex_cache(const Eigen::Matrix4d &T_cb);
+    // Appends job j's mesh, transformed into the camera frame, to the batch,
+    // reusing `slot`'s vertices when they are still valid.
     void append_job(const Job &j, const Eigen::Matrix4d &T_cb, size_t item, bool wire,
-                    int segments);
+                    int segments, VertexCacheEntry &slot);
     bool render_pinhole(const CameraModel &cam, const DistortionMap &map,
                         const std::vector<DrawItem> &items, const cv::Rect &region,
                         double znear, double zfar, std::string *err);
@@ -139,6 +164,7 @@ private:
     std::vector<unsigned> batch_index_;
     std::vector<std::pair<CameraModel, DistortionMap>> maps_;
     std::vector<uint32_t> luts_;  // per item: premultiplied BGRA per intensity
+    std::vector<VertexCache> vcache_; // at most kMaxCachedMaps camera poses
 };
 
 // Alpha-blends the overlay onto a video frame in place. The frame is

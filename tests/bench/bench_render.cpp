@@ -86,7 +86,10 @@ std::unique_ptr<Renderer> make_renderer(const std::string &backend, std::string 
     return std::make_unique<Renderer>(std::move(ctx));
 }
 
-Result run(std::vector<Eye> &eyes, const std::vector<DrawItem> &items, int n)
+// With `alt`, pairs alternate between items and *alt (an arm that moves
+// every pair, so the vertex cache cannot serve the links that moved).
+Result run(std::vector<Eye> &eyes, const std::vector<DrawItem> &items, int n,
+           const std::vector<DrawItem> *alt = nullptr)
 {
     std::vector<double> t, c, st[5];
     Result res{};
@@ -94,8 +97,9 @@ Result run(std::vector<Eye> &eyes, const std::vector<DrawItem> &items, int n)
     for (int i = 0; i < n + 5; ++i) {
         double t0 = now_ms(), c0 = cpu_ms();
         double s[5] = {0, 0, 0, 0, 0};
+        const std::vector<DrawItem> &now = (alt && (i & 1)) ? *alt : items;
         for (Eye &e : eyes) {
-            if (!e.r->draw(e.cam, items, &e.ov, &err)) {
+            if (!e.r->draw(e.cam, now, &e.ov, &err)) {
                 std::fprintf(stderr, "bench_render: %s\n", err.c_str());
                 std::exit(1);
             }
@@ -238,6 +242,42 @@ int main(int argc, char **argv)
         run(eyes, {{&arm, DrawStyle::actual()}, {&phantom, DrawStyle::phantom()}}, n);
     print("actual_phantom_seg50_solid", both, base.pair_ms);
     const double shared = run(eyes, {{&arm, DrawStyle::actual()}}, n).pair_ms;
+    // Per-link vertex reuse (thesis Table 5.4, s = 50): vertices recomputed
+    // in one eye's draw when only joint k moved since the last draw, and
+    // the pair time of a static arm vs one whose joint 1 (everything
+    // recomputed) or joint 6 (the hand only) moves every pair.
+    {
+        Renderer &r = *eyes[0].r;
+        Overlay ov;
+        const std::vector<DrawItem> still = {{&arm, DrawStyle::actual()}};
+        auto draw = [&](const std::vector<DrawItem> &it) {
+            if (!r.draw(eyes[0].cam, it, &ov, &err)) {
+                std::fprintf(stderr, "bench_render: %s\n", err.c_str());
+                std::exit(1);
+            }
+        };
+        draw(still);
+        std::printf(", \"render_vertices_total_seg50\": %ld",
+                    r.last_stats().vertices_recomputed + r.last_stats().vertices_reused);
+        for (int k = 1; k <= 6; ++k) {
+            tars::kin::JointVector qk = q;
+            qk[k - 1] += 0.01;
+            const tars::SceneGeometry gk = tars::kin::arm_geometry(model, qk, 0.5);
+            draw(still);
+            draw({{&gk, DrawStyle::actual()}});
+            std::printf(", \"render_vertices_recomputed_joint%d\": %ld", k,
+                        r.last_stats().vertices_recomputed);
+        }
+        std::printf(", \"render_pair_ms_seg50_solid_static\": %.4f", run(eyes, still, n).pair_ms);
+        for (int k : {1, 6}) {
+            tars::kin::JointVector qk = q;
+            qk[k - 1] += 0.01;
+            const tars::SceneGeometry gk = tars::kin::arm_geometry(model, qk, 0.5);
+            const std::vector<DrawItem> moving = {{&gk, DrawStyle::actual()}};
+            std::printf(", \"render_pair_ms_seg50_solid_moving_joint%d\": %.4f", k,
+                        run(eyes, still, n, &moving).pair_ms);
+        }
+    }
     std::printf(", \"render_pairs_per_s_seg50_solid\": %.1f", 1000.0 / shared);
     // One context per eye: with OSMesa every switch between contexts copies
     // the whole colour buffer (OSMesa's front-buffer flush).
