@@ -183,7 +183,8 @@ int sphere_slices(const Eigen::Matrix3d &K, const Eigen::Matrix4d &T_cb, const J
                   int segments)
 {
     const int cap = std::min(segments, kMaxSphereSlices);
-    const double z = T_cb.block<3, 1>(2, 0).dot(j.centre_base) + T_cb(2, 3);
+    // Depth of the centre: the third row of T_camera_base applied to it.
+    const double z = (T_cb.block<1, 3>(2, 0) * j.centre_base)(0) + T_cb(2, 3);
     if (!(z > 1.5 * j.bound_radius))
         return cap; // near or around the camera: no cheap bound on its size
     // Radius on screen (upper bound: the limb of a sphere at distance z

@@ -255,6 +255,8 @@ int main(int argc, char **argv)
     extern char **environ;
     int rc = 1;
     pid_t puma_pid = -1, server_pid = -1;
+    char **env = NULL;  /* the server's environment */
+    size_t first_own = 0;
     int puma_out = -1;
     char pty[128];
     /* --video scene with the default cameras: the emulator writes its true
@@ -309,7 +311,11 @@ int main(int argc, char **argv)
     size_t nenv = 0;
     while (environ[nenv])
         nenv++;
-    char **env = calloc(nenv + 4, sizeof *env);
+    env = calloc(nenv + 4, sizeof *env);
+    if (!env) {
+        fprintf(stderr, "%s: out of memory\n", prog);
+        goto out;
+    }
     size_t k = 0;
     const char *asan = getenv("ASAN_OPTIONS");
     char asan_opts[512];
@@ -319,6 +325,7 @@ int main(int argc, char **argv)
         if (strncmp(environ[i], "LD_PRELOAD=", 11) && strncmp(environ[i], "TARS_V4L2EMU", 12) &&
             strncmp(environ[i], "ASAN_OPTIONS=", 13))
             env[k++] = environ[i];
+    first_own = k; /* entries from here on are ours to free */
     env[k++] = env_entry("LD_PRELOAD", emu_lib);
     env[k++] = env_entry("TARS_V4L2EMU", cams);
     /* In the asan build the preloaded emulator links libasan without coming
@@ -409,5 +416,8 @@ out:
     if (puma_out >= 0)
         close(puma_out);
     close(sfd);
+    for (size_t i = first_own; env && env[i]; i++)
+        free(env[i]);
+    free(env);
     return rc;
 }
