@@ -162,7 +162,9 @@ public:
     Frame next()
     {
         pollfd p{fd_, POLLIN, 0};
-        ck_assert_msg(poll(&p, 1, 5000) == 1, "no frame within 5 s");
+        // Generous: the first frame waits for the room to be built (~0.7 s
+        // optimised, many times that in the -O0 sanitizer build).
+        ck_assert_msg(poll(&p, 1, 30000) == 1, "no frame within 30 s");
         v4l2_buffer b{};
         b.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
         b.memory = V4L2_MEMORY_MMAP;
@@ -492,7 +494,7 @@ static Suite *suite()
     tcase_add_test(unit, scene_spec_keys_are_checked);
     suite_add_tcase(s, unit);
     TCase *film = tcase_create("film");
-    tcase_set_timeout(film, 60);
+    tcase_set_timeout(film, 120);
     tcase_add_test(film, frames_show_the_pose_at_their_timestamp);
     tcase_add_test(film, moving_arm_matches_its_stamp_not_its_neighbours);
     tcase_add_test(film, overlay_registers_on_the_filmed_arm);
