@@ -114,14 +114,15 @@ int pixel_change(const cv::Mat &a, const cv::Mat &b, int x, int y)
     return std::abs(p[0] - q[0]) + std::abs(p[1] - q[1]) + std::abs(p[2] - q[2]);
 }
 
-} // namespace
-
-START_TEST(lab_to_client_wrist_centre_on_drawn_arm)
+// Starts tars-lab (arm moving) on url, runs tars-client --headless with the
+// lab's calibration, out and extra arguments until it exits, stops the lab;
+// both must exit 0 (the lab on SIGTERM).
+void run_lab_and_client(const char *url, const std::string &out,
+                        std::vector<std::string> client_args)
 {
-    std::string lab_bin = bin("tars-lab"), client_bin = bin("tars-client");
-    std::string out = make_tmpdir();
+    std::string lab_bin = bin("tars-lab");
     test_proc_t lab, client;
-    char *lab_argv[] = {lab_bin.data(), const_cast<char *>("--lcm"), const_cast<char *>(kUrl),
+    char *lab_argv[] = {lab_bin.data(), const_cast<char *>("--lcm"), const_cast<char *>(url),
                         const_cast<char *>("--motion"), const_cast<char *>("demo"), nullptr};
     ck_assert_int_eq(test_proc_start(&lab, lab_argv, nullptr, TEST_PROC_STDOUT), 0);
     char line[512];
@@ -130,21 +131,28 @@ START_TEST(lab_to_client_wrist_centre_on_drawn_arm)
         test_proc_stop(&lab, 3000);
         ck_abort_msg("tars-lab did not become ready: %s", std::strerror(-rc));
     }
-    std::string calib = TARS_LAB_CALIB;
-    char *client_argv[] = {client_bin.data(), const_cast<char *>("--headless"),
-                           const_cast<char *>("--lcm"), const_cast<char *>(kUrl),
-                           const_cast<char *>("--calib"), calib.data(),
-                           const_cast<char *>("--out"), out.data(),
-                           const_cast<char *>("--count"), const_cast<char *>("4"),
-                           const_cast<char *>("--every"), const_cast<char *>("8"),
-                           const_cast<char *>("--save-raw"), nullptr};
-    ck_assert_int_eq(test_proc_start(&client, client_argv, nullptr, 0), 0);
+    std::vector<std::string> args = {bin("tars-client"), "--headless", "--lcm", url,
+                                     "--calib", TARS_LAB_CALIB, "--out", out};
+    args.insert(args.end(), client_args.begin(), client_args.end());
+    std::vector<char *> argv;
+    for (auto &a : args)
+        argv.push_back(a.data());
+    argv.push_back(nullptr);
+    ck_assert_int_eq(test_proc_start(&client, argv.data(), nullptr, 0), 0);
     int client_rc = test_proc_wait(&client, 60000);
     if (client_rc == -ETIMEDOUT)
         test_proc_stop(&client, 2000);
     int lab_rc = test_proc_stop(&lab, 5000);
     ck_assert_msg(client_rc == 0, "tars-client exit %d", client_rc);
     ck_assert_msg(lab_rc == 0, "tars-lab did not stop cleanly on SIGTERM: %d", lab_rc);
+}
+
+} // namespace
+
+START_TEST(lab_to_client_wrist_centre_on_drawn_arm)
+{
+    std::string out = make_tmpdir();
+    run_lab_and_client(kUrl, out, {"--count", "4", "--every", "8", "--save-raw"});
 
     auto rows = read_csv(out + "/pairs.csv");
     ck_assert_uint_eq(rows.size(), 4);
@@ -214,39 +222,13 @@ END_TEST
 START_TEST(lab_to_client_side_by_side_with_scene)
 {
     const char *url = "udpm://239.255.76.67:7712?ttl=0&recv_buf_size=4194304";
-    std::string lab_bin = bin("tars-lab"), client_bin = bin("tars-client");
     std::string out = make_tmpdir();
     // tests/data/scenes/lab_objects.yaml, found from the lab calibration dir
     // (firmware_shims/lab) so the suite needs no extra build definition.
     std::string scene = std::string(TARS_LAB_CALIB) + "/../../tests/data/scenes/lab_objects.yaml";
     const Eigen::Vector3d sphere(0.55, -0.45, 0.35); // objects[0] of that file
-    test_proc_t lab, client;
-    char *lab_argv[] = {lab_bin.data(), const_cast<char *>("--lcm"), const_cast<char *>(url),
-                        const_cast<char *>("--motion"), const_cast<char *>("demo"), nullptr};
-    ck_assert_int_eq(test_proc_start(&lab, lab_argv, nullptr, TEST_PROC_STDOUT), 0);
-    char line[512];
-    int rc = test_proc_wait_line(&lab, "ready", 15000, line, sizeof line);
-    if (rc != 0) {
-        test_proc_stop(&lab, 3000);
-        ck_abort_msg("tars-lab did not become ready: %s", std::strerror(-rc));
-    }
-    std::string calib = TARS_LAB_CALIB;
-    char *client_argv[] = {client_bin.data(), const_cast<char *>("--headless"),
-                           const_cast<char *>("--lcm"), const_cast<char *>(url),
-                           const_cast<char *>("--calib"), calib.data(),
-                           const_cast<char *>("--out"), out.data(),
-                           const_cast<char *>("--count"), const_cast<char *>("2"),
-                           const_cast<char *>("--every"), const_cast<char *>("8"),
-                           const_cast<char *>("--layout"), const_cast<char *>("side-by-side"),
-                           const_cast<char *>("--scene"), scene.data(),
-                           const_cast<char *>("--save-raw"), nullptr};
-    ck_assert_int_eq(test_proc_start(&client, client_argv, nullptr, 0), 0);
-    int client_rc = test_proc_wait(&client, 60000);
-    if (client_rc == -ETIMEDOUT)
-        test_proc_stop(&client, 2000);
-    int lab_rc = test_proc_stop(&lab, 5000);
-    ck_assert_msg(client_rc == 0, "tars-client exit %d", client_rc);
-    ck_assert_msg(lab_rc == 0, "tars-lab did not stop cleanly on SIGTERM: %d", lab_rc);
+    run_lab_and_client(url, out, {"--count", "2", "--every", "8", "--layout", "side-by-side",
+                                  "--scene", scene, "--save-raw"});
 
     auto rows = read_csv(out + "/pairs.csv");
     ck_assert_uint_eq(rows.size(), 2);
@@ -350,35 +332,10 @@ static void expect_error(std::vector<std::string> args, std::vector<std::string>
 START_TEST(lab_to_client_plan_rectified)
 {
     const char *url = "udpm://239.255.76.67:7713?ttl=0&recv_buf_size=4194304";
-    std::string lab_bin = bin("tars-lab"), client_bin = bin("tars-client");
     std::string out = make_tmpdir();
     std::string plan = std::string(TARS_LAB_CALIB) + "/../../tests/data/plans/good.yaml";
-    test_proc_t lab, client;
-    char *lab_argv[] = {lab_bin.data(), const_cast<char *>("--lcm"), const_cast<char *>(url),
-                        const_cast<char *>("--motion"), const_cast<char *>("demo"), nullptr};
-    ck_assert_int_eq(test_proc_start(&lab, lab_argv, nullptr, TEST_PROC_STDOUT), 0);
-    char line[512];
-    int rc = test_proc_wait_line(&lab, "ready", 15000, line, sizeof line);
-    if (rc != 0) {
-        test_proc_stop(&lab, 3000);
-        ck_abort_msg("tars-lab did not become ready: %s", std::strerror(-rc));
-    }
-    std::string calib = TARS_LAB_CALIB;
-    char *client_argv[] = {client_bin.data(), const_cast<char *>("--headless"),
-                           const_cast<char *>("--lcm"), const_cast<char *>(url),
-                           const_cast<char *>("--calib"), calib.data(),
-                           const_cast<char *>("--out"), out.data(),
-                           const_cast<char *>("--count"), const_cast<char *>("1"),
-                           const_cast<char *>("--plan"), plan.data(),
-                           const_cast<char *>("--rectify"), const_cast<char *>("--no-hud"),
-                           const_cast<char *>("--save-raw"), nullptr};
-    ck_assert_int_eq(test_proc_start(&client, client_argv, nullptr, 0), 0);
-    int client_rc = test_proc_wait(&client, 60000);
-    if (client_rc == -ETIMEDOUT)
-        test_proc_stop(&client, 2000);
-    int lab_rc = test_proc_stop(&lab, 5000);
-    ck_assert_msg(client_rc == 0, "tars-client exit %d", client_rc);
-    ck_assert_msg(lab_rc == 0, "tars-lab did not stop cleanly on SIGTERM: %d", lab_rc);
+    run_lab_and_client(url, out, {"--count", "1", "--plan", plan, "--rectify", "--no-hud",
+                                  "--save-raw"});
     auto rows = read_csv(out + "/pairs.csv");
     ck_assert_uint_eq(rows.size(), 1);
     tars::kin::RobotModel robot = tars::kin::RobotModel::puma560();
@@ -440,7 +397,7 @@ START_TEST(lab_to_client_plan_rectified)
                       "projections", eyes[e], found);
     }
     // A bad plan file is named with its line and field.
-    expect_error({client_bin, "--headless", "--calib", calib, "--plan",
+    expect_error({bin("tars-client"), "--headless", "--calib", TARS_LAB_CALIB, "--plan",
                   std::string(TARS_LAB_CALIB) + "/../../tests/data/plans/bad_q_count.yaml"},
                  {"--plan", "bad_q_count.yaml:", "waypoints[1].q"});
     std::string cmd = "rm -rf '" + out + "'";
