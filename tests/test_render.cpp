@@ -30,6 +30,8 @@
 #error "TARS_RENDER_BIN must name the tars-render binary"
 #endif
 
+#include "render_test_support.hpp"
+
 using tars::render::CameraModel;
 using tars::render::DrawStyle;
 using tars::render::Overlay;
@@ -40,24 +42,10 @@ void add_backend_tests(Suite *s);
 
 namespace {
 
-const std::string kCams = std::string(TARS_TEST_DATA) + "/cameras/";
+using tars::render::test::camera;
+using tars::render::test::kCams;
 
-CameraModel camera(const std::string &info)
-{
-    CameraModel cam;
-    std::string err;
-    ck_assert_msg(tars::render::load_camera(kCams + info, kCams + "left_pose.yaml", &cam, &err),
-                  "%s", err.c_str());
-    return cam;
-}
-
-std::unique_ptr<Renderer> renderer()
-{
-    std::string err;
-    auto ctx = tars::render::make_osmesa_context(640, 480, &err);
-    ck_assert_msg(ctx != nullptr, "%s", err.c_str());
-    return std::make_unique<Renderer>(std::move(ctx));
-}
+std::unique_ptr<Renderer> renderer() { return tars::render::test::osmesa_renderer(); }
 
 // Expects loading to fail with an error naming `file` and containing `field`.
 void expect_info_error(const std::string &file, const std::string &field)

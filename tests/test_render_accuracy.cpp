@@ -21,6 +21,8 @@
 #include <string>
 #include <vector>
 
+#include "render_test_support.hpp"
+
 using tars::render::CameraModel;
 using tars::render::DrawStyle;
 using tars::render::Overlay;
@@ -28,24 +30,10 @@ using tars::render::Renderer;
 
 namespace {
 
-const std::string kCams = std::string(TARS_TEST_DATA) + "/cameras/";
+using tars::render::test::camera;
+using tars::render::test::kCams;
 
-CameraModel camera(const std::string &info)
-{
-    CameraModel cam;
-    std::string err;
-    ck_assert_msg(tars::render::load_camera(kCams + info, kCams + "left_pose.yaml", &cam, &err),
-                  "%s", err.c_str());
-    return cam;
-}
-
-std::unique_ptr<Renderer> renderer()
-{
-    std::string err;
-    auto ctx = tars::render::make_osmesa_context(640, 480, &err);
-    ck_assert_msg(ctx != nullptr, "%s", err.c_str());
-    return std::make_unique<Renderer>(std::move(ctx));
-}
+std::unique_ptr<Renderer> renderer() { return tars::render::test::osmesa_renderer(); }
 
 // The oracle: base-frame points to distorted pixels.
 std::vector<cv::Point2d> oracle_project(const CameraModel &cam,

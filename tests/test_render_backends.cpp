@@ -24,6 +24,8 @@
 #error "TARS_RENDER_BIN must name the tars-render binary"
 #endif
 
+#include "render_test_support.hpp"
+
 using tars::render::CameraModel;
 using tars::render::DrawStyle;
 using tars::render::Overlay;
@@ -33,16 +35,8 @@ void add_backend_tests(Suite *s);
 
 namespace {
 
-const std::string kCams = std::string(TARS_TEST_DATA) + "/cameras/";
-
-CameraModel camera(const std::string &info)
-{
-    CameraModel cam;
-    std::string err;
-    ck_assert_msg(tars::render::load_camera(kCams + info, kCams + "left_pose.yaml", &cam, &err),
-                  "%s", err.c_str());
-    return cam;
-}
+using tars::render::test::camera;
+using tars::render::test::kCams;
 
 std::unique_ptr<Renderer> renderer(const std::string &backend, std::string *why)
 {
