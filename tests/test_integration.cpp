@@ -27,6 +27,7 @@
 
 // Last: check.h defines macros (fail, ...) that clash with the C++ library.
 #include <check.h>
+#include "check_main.h"
 
 #ifndef TARS_BIN_DIR
 #error "TARS_BIN_DIR must name build/bin"
@@ -487,9 +488,5 @@ int main()
     tcase_add_test(bad, client_bad_calibration_named);
     tcase_add_test(bad, lab_bad_option_named);
     suite_add_tcase(s, bad);
-    SRunner *sr = srunner_create(s);
-    srunner_run_all(sr, CK_NORMAL);
-    int failed = srunner_ntests_failed(sr);
-    srunner_free(sr);
-    return failed == 0 ? EXIT_SUCCESS : EXIT_FAILURE;
+    return tars_check_run(s);
 }

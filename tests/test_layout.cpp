@@ -20,6 +20,7 @@
 
 // Last: check.h defines macros (fail, ...) that clash with the C++ library.
 #include <check.h>
+#include "check_main.h"
 
 #ifndef TARS_TEST_DATA
 #error "TARS_TEST_DATA must name tests/data"
@@ -570,9 +571,5 @@ int main()
     tcase_add_test(roles, phantom_out_of_limits_drawn_red_not_clamped);
     tcase_add_test(roles, actual_phantom_and_scene_roles);
     suite_add_tcase(s, roles);
-    SRunner *sr = srunner_create(s);
-    srunner_run_all(sr, CK_NORMAL);
-    int failed = srunner_ntests_failed(sr);
-    srunner_free(sr);
-    return failed == 0 ? EXIT_SUCCESS : EXIT_FAILURE;
+    return tars_check_run(s);
 }

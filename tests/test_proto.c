@@ -18,6 +18,7 @@
 #include "tars_plan_t.h"
 #include "tars_server_status_t.h"
 #include "tars_stereo_frame_t.h"
+#include "check_main.h"
 
 #ifndef TARS_TEST_DATA
 #error "TARS_TEST_DATA must name tests/data"
@@ -345,9 +346,5 @@ int main(void)
     tcase_add_test(tc, joint_state_through_memq);
     tcase_add_test(tc, wrong_type_refused);
     suite_add_tcase(s, tc);
-    SRunner *sr = srunner_create(s);
-    srunner_run_all(sr, CK_NORMAL);
-    int failed = srunner_ntests_failed(sr);
-    srunner_free(sr);
-    return failed == 0 ? EXIT_SUCCESS : EXIT_FAILURE;
+    return tars_check_run(s);
 }

@@ -31,6 +31,7 @@
 #endif
 
 #include "render_test_support.hpp"
+#include "check_main.h"
 
 using tars::render::CameraModel;
 using tars::render::DrawStyle;
@@ -491,9 +492,5 @@ int main(void)
     tcase_add_test(cli, cli_errors_are_one_line_and_leave_nothing);
     suite_add_tcase(s, cli);
 
-    SRunner *sr = srunner_create(s);
-    srunner_run_all(sr, CK_NORMAL);
-    int failed = srunner_ntests_failed(sr);
-    srunner_free(sr);
-    return failed == 0 ? EXIT_SUCCESS : EXIT_FAILURE;
+    return tars_check_run(s);
 }

@@ -24,6 +24,7 @@
 #include "proc_util.h"
 #include "robot_link.h"
 #include "wire.h"
+#include "check_main.h"
 
 #ifndef TARS_PUMA_EMU
 #error "TARS_PUMA_EMU (path of the built tars-puma-emu) must be defined by the build"
@@ -772,9 +773,5 @@ static Suite *faults_suite(void)
 
 int main(void)
 {
-    SRunner *r = srunner_create(faults_suite());
-    srunner_run_all(r, CK_NORMAL);
-    int failed = srunner_ntests_failed(r);
-    srunner_free(r);
-    return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+    return tars_check_run(faults_suite());
 }

@@ -14,6 +14,7 @@
 #include "config.h"
 #include "encode.h"
 #include "lcm_buffers.h"
+#include "check_main.h"
 
 static char tmp_path[64];
 
@@ -248,9 +249,5 @@ int main(void)
     tcase_add_test(enc, jpeg_encoder_yuyv_and_rgb);
     tcase_add_test(enc, jpeg_encoder_refuses_bad_input);
     suite_add_tcase(s, enc);
-    SRunner *sr = srunner_create(s);
-    srunner_run_all(sr, CK_NORMAL);
-    int failed = srunner_ntests_failed(sr);
-    srunner_free(sr);
-    return failed == 0 ? EXIT_SUCCESS : EXIT_FAILURE;
+    return tars_check_run(s);
 }

@@ -17,6 +17,7 @@
 #include "tars/stereo_frame_t.hpp"
 
 #include <check.h> // last: its macros clash with the C++ library
+#include "check_main.h"
 
 #ifndef TARS_BIN_DIR
 #error "TARS_BIN_DIR must name build/bin"
@@ -188,9 +189,5 @@ int main()
     tcase_add_test(tc, unplug_replug_and_error_frames_in_status);
     tcase_add_test(tc, master_arm_published_by_the_server);
     suite_add_tcase(s, tc);
-    SRunner *sr = srunner_create(s);
-    srunner_run_all(sr, CK_NORMAL);
-    int failed = srunner_ntests_failed(sr);
-    srunner_free(sr);
-    return failed == 0 ? EXIT_SUCCESS : EXIT_FAILURE;
+    return tars_check_run(s);
 }

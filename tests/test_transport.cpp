@@ -12,6 +12,7 @@
 #include "transport_harness.hpp"
 
 #include <check.h> // last: its macros clash with the C++ library
+#include "check_main.h"
 
 #ifndef TARS_BIN_DIR
 #error "TARS_BIN_DIR must name build/bin"
@@ -90,9 +91,5 @@ int main()
     tcase_add_test(tc, jpeg_path_end_to_end);
     tcase_add_test(tc, mjpeg_camera_passthrough);
     suite_add_tcase(s, tc);
-    SRunner *sr = srunner_create(s);
-    srunner_run_all(sr, CK_NORMAL);
-    int failed = srunner_ntests_failed(sr);
-    srunner_free(sr);
-    return failed == 0 ? EXIT_SUCCESS : EXIT_FAILURE;
+    return tars_check_run(s);
 }

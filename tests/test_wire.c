@@ -10,6 +10,7 @@
 #include <string.h>
 
 #include "wire.h"
+#include "check_main.h"
 
 #ifndef TARS_SERIAL_DOC
 #error "TARS_SERIAL_DOC (path of docs/serial_protocol.md) must be defined by the build"
@@ -671,9 +672,5 @@ static Suite *wire_suite(void)
 
 int main(void)
 {
-    SRunner *r = srunner_create(wire_suite());
-    srunner_run_all(r, CK_NORMAL);
-    int failed = srunner_ntests_failed(r);
-    srunner_free(r);
-    return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+    return tars_check_run(wire_suite());
 }
