@@ -3,3 +3,5 @@ add_subdirectory(kin)       # robot models, FK/IK/Jacobian, tars-kin
 add_subdirectory(render)    # GL context, camera model, meshes, compositing, tars-render
 add_subdirectory(tools)     # tars-plan
 add_subdirectory(app)       # tars-client main: LCM, headless output
+add_subdirectory(netem)     # tars-netem: impaired LCM relay
+add_subdirectory(latency)   # tars-latency, stage stamps, clock offset

@@ -1,6 +1,6 @@
-add_library(tars_client_app STATIC frame_decode.cpp lcm_url.cpp pair_log.cpp stereo_overlay.cpp plan_ghost.cpp rectify.cpp)
+add_library(tars_client_app STATIC frame_decode.cpp lcm_url.cpp log_replay.cpp pair_log.cpp stereo_overlay.cpp plan_ghost.cpp rectify.cpp)
 target_include_directories(tars_client_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_SOURCE_DIR}/client)
-target_link_libraries(tars_client_app PUBLIC tars_render tars_kin tars_proto_cpp tars_plan_file
+target_link_libraries(tars_client_app PUBLIC tars_render tars_kin tars_proto_cpp tars_plan_file tars_latency
                       opencv_core opencv_imgproc opencv_imgcodecs opencv_calib3d)
 
 add_executable(tars-client main.cpp)

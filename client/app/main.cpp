@@ -25,12 +25,14 @@
 
 #include "frame_decode.hpp"
 #include "lcm_url.hpp"
+#include "log_replay.hpp"
 #include "pair_log.hpp"
 #include "plan_ghost.hpp"
 #include "rectify.hpp"
 #include "render/hud.hpp"
 #include "render/layout.hpp"
 #include "render/scene_file.hpp"
+#include "stage_stamps.hpp"
 #include "stereo_overlay.hpp"
 #include "tars/joint_state_t.hpp"
 #include "tars/stereo_frame_t.hpp"
@@ -60,6 +62,9 @@ struct Options {
     std::string scene_file;
     std::string plan_file;
     bool rectify = false;
+    std::string log_file; // --log: pairs from an lcm-logger file instead of LCM
+    double seek_s = 0;
+    bool stamps = true;   // publish TARS_LATENCY stage stamps (live only)
 };
 
 void usage(FILE *out)
@@ -70,7 +75,7 @@ void usage(FILE *out)
         "       [--robot FILE] [--out DIR] [--count N] [--every K] [--timeout S] [--duration S]\n"
         "       [--segments N] [--mode solid|wire] [--gl osmesa|egl|auto] [--save-raw] [--scene SCENE.yaml]\n"
         "       [--phantom q1,...,q6] [--plan PLAN.yaml] [--rectify] [--layout L]\n"
-        "       [--hud | --no-hud]\n"
+        "       [--hud | --no-hud] [--log FILE [--seek S]] [--no-stamps]\n"
         "\n"
         "Receives stereo pairs on TARS_STEREO, draws the arm at the joint state sampled\n"
         "at each pair's capture time into both images, and writes them as\n"
@@ -101,6 +106,11 @@ void usage(FILE *out)
         "                  or anaglyph (red = left, green/blue = right)\n"
         "  --hud, --no-hud joint values, mode, data age, pair id and link state in a box\n"
         "                  at the top-left of each eye (default on)\n"
+        "  --log FILE      render every pair of an lcm-logger file (TARS_STEREO and\n"
+        "                  TARS_JOINT_STATE) instead of listening; exit 1 if the log\n"
+        "                  is damaged (reported with its byte offset)\n"
+        "  --seek S        with --log: start S seconds into the log\n"
+        "  --no-stamps     do not publish stage timestamps on TARS_LATENCY (tars-latency)\n"
         "DIR/pairs.csv gets one line per rendered pair: its id, stage timestamps (us),\n"
         "the joint state drawn, and png=1 when its PNG files were written.\n"
         "LCM URLs for stereo video need a receive buffer, e.g.\n"
@@ -152,7 +162,8 @@ bool parse_joints(const char *s, tars::kin::JointVector *q, std::string *why)
 int parse_args(int argc, char **argv, Options *o)
 {
     enum { HEADLESS = 1000, LCM, CALIB, LCAM, RCAM, LPOSE, RPOSE, ROBOT, OUT, COUNT, EVERY,
-           TIMEOUT, DURATION, GL, SEGMENTS, MODE, SAVE_RAW, SCENE, PHANTOM, LAYOUT, HUD, NO_HUD, PLAN, RECTIFY, HELP };
+           TIMEOUT, DURATION, GL, SEGMENTS, MODE, SAVE_RAW, SCENE, PHANTOM, LAYOUT, HUD, NO_HUD, PLAN, RECTIFY,
+           LOG, SEEK, NO_STAMPS, HELP };
     static const option opts[] = {
         {"headless", no_argument, nullptr, HEADLESS}, {"lcm", required_argument, nullptr, LCM},
         {"calib", required_argument, nullptr, CALIB},
@@ -173,6 +184,8 @@ int parse_args(int argc, char **argv, Options *o)
         {"rectify", no_argument, nullptr, RECTIFY},
         {"layout", required_argument, nullptr, LAYOUT}, {"hud", no_argument, nullptr, HUD},
         {"no-hud", no_argument, nullptr, NO_HUD},
+        {"log", required_argument, nullptr, LOG}, {"seek", required_argument, nullptr, SEEK},
+        {"no-stamps", no_argument, nullptr, NO_STAMPS},
         {"help", no_argument, nullptr, HELP},
         {nullptr, 0, nullptr, 0}};
     int c;
@@ -263,6 +276,17 @@ int parse_args(int argc, char **argv, Options *o)
                 return 2;
             }
             break;
+        case LOG: o->log_file = optarg; break;
+        case SEEK: {
+            char *end;
+            o->seek_s = std::strtod(optarg, &end);
+            if (end == optarg || *end || !(o->seek_s >= 0) || o->seek_s > 1e9) {
+                std::fprintf(stderr, "%s: --seek: '%s' is not a time in seconds\n", prog, optarg);
+                return 2;
+            }
+            break;
+        }
+        case NO_STAMPS: o->stamps = false; break;
         case HUD: o->hud = true; break;
         case NO_HUD: o->hud = false; break;
         case HELP: usage(stdout); std::exit(0);
@@ -311,12 +335,14 @@ int64_t mono_us()
 // camera, and a queue of stale pairs is worth less than the latest one.
 struct Receiver {
     std::unique_ptr<tars::stereo_frame_t> latest;
+    int64_t latest_received_us = 0; // CLOCK_MONOTONIC: when LCM had it whole
     tars::joint_state_t last_joints;
     bool have_joints = false;
     long received = 0, superseded = 0;
 
-    void on_stereo(const lcm::ReceiveBuffer *, const std::string &, const tars::stereo_frame_t *m)
+    void on_stereo(const lcm::ReceiveBuffer *rb, const std::string &, const tars::stereo_frame_t *m)
     {
+        latest_received_us = tars::latency::received_mono_us(rb);
         received++;
         if (latest)
             superseded++;
@@ -474,7 +500,8 @@ int main(int argc, char **argv)
     }
     if (!warning.empty())
         std::fprintf(stderr, "%s: warning: %s\n", prog, warning.c_str());
-    lcm::LCM lcm(o.lcm_url);
+    // --log needs no network: a private in-process bus.
+    lcm::LCM lcm(o.log_file.empty() ? o.lcm_url : "memq://");
     if (!lcm.good()) {
         std::fprintf(stderr, "%s: --lcm '%s': cannot open this LCM URL\n", prog,
                      o.lcm_url.c_str());
@@ -492,6 +519,18 @@ int main(int argc, char **argv)
         return 1;
     }
     Receiver rx;
+    std::unique_ptr<tars::client::LogReplay> replay;
+    if (!o.log_file.empty()) {
+        replay = std::make_unique<tars::client::LogReplay>();
+        if (!replay->open(o.log_file, o.seek_s, &err)) {
+            std::fprintf(stderr, "%s: --log %s\n", prog, err.c_str());
+            return 1;
+        }
+    }
+    // Stage timestamps for tars-latency (docs/latency.md), live only.
+    std::unique_ptr<tars::latency::StageReporter> stamps;
+    if (o.stamps && !replay)
+        stamps = std::make_unique<tars::latency::StageReporter>(&lcm);
     lcm.subscribe("TARS_STEREO", &Receiver::on_stereo, &rx);
     lcm.subscribe("TARS_JOINT_STATE", &Receiver::on_joints, &rx);
 
@@ -505,9 +544,25 @@ int main(int argc, char **argv)
     int rc = 0;
     const int64_t stop_at = o.duration_s > 0 ? mono_us() + static_cast<int64_t>(o.duration_s * 1e6)
                                              : INT64_MAX;
+    int64_t logged_us = 0;
     while (!g_stop && (o.count == 0 || written < o.count) && mono_us() < stop_at) {
+        if (replay) {
+            auto next = std::make_unique<tars::stereo_frame_t>();
+            std::vector<std::string> warnings;
+            int r = replay->next([&rx](const tars::joint_state_t &j) { rx.on_joints(nullptr, "", &j); },
+                                 next.get(), &logged_us, &warnings);
+            for (const auto &w : warnings)
+                std::fprintf(stderr, "%s: --log %s\n", prog, w.c_str());
+            if (r == 0)
+                break;
+            rx.received++;
+            rx.latest = std::move(next);
+            rx.latest_received_us = last_rx = mono_us();
+        }
+        if (stamps)
+            stamps->tick();
         // Drain everything queued, keeping the newest pair.
-        int h = lcm.handleTimeout(100);
+        int h = replay ? 0 : lcm.handleTimeout(100);
         while (h > 0)
             h = lcm.handleTimeout(0);
         if (h < 0) {
@@ -527,6 +582,8 @@ int main(int argc, char **argv)
         }
         last_rx = mono_us();
         std::unique_ptr<tars::stereo_frame_t> f = std::move(rx.latest);
+        if (stamps)
+            stamps->begin(*f, rx.latest_received_us);
         cv::Mat img[2];
         if (!tars::client::decode_image(f->left, "left", &img[0], &err) ||
             !tars::client::decode_image(f->right, "right", &img[1], &err)) {
@@ -535,6 +592,8 @@ int main(int argc, char **argv)
                              static_cast<long long>(f->pair_id), err.c_str());
             continue;
         }
+        if (stamps)
+            stamps->decoded();
         cv::Mat raw[2];
         if (o.save_raw) {
             raw[0] = img[0].clone();
@@ -561,7 +620,11 @@ int main(int argc, char **argv)
             tars::kin::JointVector q;
             for (int i = 0; i < 6; i++)
                 q[i] = js->q[i];
-            if (!overlay->compose(q, js->gripper, img[0], img[1], &err)) {
+            int64_t rendered_us = 0;
+            bool composed = overlay->compose(q, js->gripper, img[0], img[1], &err, &rendered_us);
+            if (stamps)
+                stamps->rendered(rendered_us);
+            if (!composed) {
                 std::fprintf(stderr, "%s: pair %lld: %s\n", prog,
                              static_cast<long long>(f->pair_id), err.c_str());
                 rc = 1;
@@ -573,6 +636,10 @@ int main(int argc, char **argv)
         rendered++;
         // Same host only: capture_us is the server's CLOCK_MONOTONIC.
         int64_t composited_us = mono_us();
+        if (stamps) {
+            stamps->composited(composited_us, img[0]);
+            stamps->publish();
+        }
         latency_ms.push_back((composited_us - f->left.capture_us) / 1000.0);
         if ((rendered - 1) % o.every) {
             // Logged all the same: latency statistics want every pair.
@@ -586,8 +653,10 @@ int main(int argc, char **argv)
         if (o.hud) {
             // The older image's capture time: the age of the oldest data shown.
             int64_t capture_us = std::min(f->left.capture_us, f->right.capture_us);
-            tars::render::HudState hud = hud_state(robot, o.overlay, js, f->pair_id,
-                                                   (composited_us - capture_us) / 1000.0);
+            // From a log, the age the data had when the logger received it.
+            double age_ms = replay ? ((logged_us - f->utime) + (f->publish_us - capture_us)) / 1000.0
+                                   : (composited_us - capture_us) / 1000.0;
+            tars::render::HudState hud = hud_state(robot, o.overlay, js, f->pair_id, age_ms);
             bool drawn = true;
             for (int e = 0; e < 2 && drawn; e++)
                 drawn = tars::render::draw_hud(img[e], hud, nullptr, &err);
@@ -642,5 +711,10 @@ int main(int argc, char **argv)
                  "capture->composited median %.1f ms\n",
                  prog, rx.received, rendered, written, o.out_dir.c_str(), rx.superseded,
                  no_joints, errors, med);
+    if (rc == 0 && replay && replay->damaged()) {
+        std::fprintf(stderr, "%s: --log %s is damaged (see above); rendered what was readable\n",
+                     prog, o.log_file.c_str());
+        rc = 1;
+    }
     return rc;
 }

@@ -1,5 +1,7 @@
 #include "stereo_overlay.hpp"
 
+#include <ctime>
+
 #include "kin/arm_geometry.hpp"
 
 #include <algorithm>
@@ -70,7 +72,7 @@ struct StereoOverlay::Impl {
     tars::render::DrawStyle actual_style, phantom_style, hot_style, scene_style, ghost_style,
         trail_style;
     std::unique_ptr<tars::render::Renderer> renderer; // one for both eyes
-    tars::render::Overlay overlay;                    // reused every frame
+    tars::render::Overlay overlay[2];                 // per eye, reused every frame
     tars::SceneGeometry actual, phantom, hot;         // reused every frame
     std::vector<tars::render::DrawItem> items;
     std::unique_ptr<tars::kin::CollisionChecker> collide; // null: collisions off
@@ -130,8 +132,17 @@ std::unique_ptr<StereoOverlay> StereoOverlay::create(const tars::kin::RobotModel
     return std::unique_ptr<StereoOverlay>(new StereoOverlay(std::move(impl)));
 }
 
+namespace {
+int64_t mono_now_us()
+{
+    timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return static_cast<int64_t>(ts.tv_sec) * 1000000 + ts.tv_nsec / 1000;
+}
+} // namespace
+
 bool StereoOverlay::compose(const tars::kin::JointVector &q, double gripper, cv::Mat &left_bgr,
-                            cv::Mat &right_bgr, std::string *err)
+                            cv::Mat &right_bgr, std::string *err, int64_t *rendered_us)
 {
     for (int i = 0; i < 6; i++) {
         if (!std::isfinite(q[i])) {
@@ -184,10 +195,16 @@ bool StereoOverlay::compose(const tars::kin::JointVector &q, double gripper, cv:
                    " is " + std::to_string(c.width) + "x" + std::to_string(c.height);
             return false;
         }
-        if (!m.renderer->draw(c, m.items, &m.overlay, err) ||
-            !tars::render::composite(*frames[e], m.overlay, err))
+        if (!m.renderer->draw(c, m.items, &m.overlay[e], err))
             return false;
     }
+    // Both eyes rendered before either is blended, so the render and the
+    // composite stages can be timed apart (docs/latency.md).
+    if (rendered_us)
+        *rendered_us = mono_now_us();
+    for (int e = 0; e < 2; e++)
+        if (!tars::render::composite(*frames[e], m.overlay[e], err))
+            return false;
     return true;
 }
 

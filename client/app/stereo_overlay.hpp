@@ -5,6 +5,7 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
 #include <memory>
 #include <opencv2/core.hpp>
 #include <optional>
@@ -75,9 +76,10 @@ public:
     // frames in place, one Renderer::draw per eye. Phantom links whose joint
     // is outside its limits, or that collide (OverlayOptions::collisions),
     // are drawn in limit_highlight_style(). The frames
-    // must have their camera's calibrated size.
+    // must have their camera's calibrated size. rendered_us (optional): the
+    // CLOCK_MONOTONIC µs when both eyes were rendered, before compositing.
     bool compose(const tars::kin::JointVector &q, double gripper, cv::Mat &left_bgr,
-                 cv::Mat &right_bgr, std::string *err);
+                 cv::Mat &right_bgr, std::string *err, int64_t *rendered_us = nullptr);
     // The phantom's collision test of the last compose() (all false when
     // collisions are off).
     const tars::kin::CollisionResult &last_collision() const;

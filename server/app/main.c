@@ -29,6 +29,7 @@
 
 #include "config.h"
 #include "control.h"
+#include "clock_pong.h"
 #include "lcm_buffers.h"
 #include "master_pub.h"
 #include "tars_joint_state_t.h"
@@ -84,6 +85,7 @@ typedef struct server {
     atomic_int stop;
     atomic_int robot_link;      /* robot thread's last link state, -1 = no robot */
     master_pub_t *master;       /* master-arm thread, NULL = none */
+    clock_pong_t *clock;        /* answers TARS_CLOCK_PING (main thread) */
     atomic_llong published;
     pthread_t publisher_thread, robot_thread;
     int publisher_started, robot_started;
@@ -263,6 +265,11 @@ static int open_devices(server_t *s)
                         "and options)\n", prog, url ? url : "(default)");
         return -EINVAL;
     }
+    s->clock = clock_pong_create(s->lcm, NULL);
+    if (!s->clock) {
+        fprintf(stderr, "%s: LCM: cannot subscribe to %s\n", prog, TARS_CHANNEL_CLOCK_PING);
+        return -EINVAL;
+    }
     if (s->cfg.robot[0]) {
         s->robot = robot_link_create(s->cfg.robot, err, sizeof err);
         if (!s->robot) {
@@ -388,6 +395,7 @@ static void shutdown_server(server_t *s)
     master_pub_destroy(s->master);
     robot_history_destroy(s->history);
     encoder_destroy(s->encoder);
+    clock_pong_destroy(s->clock);
     if (s->robot_stop_fd >= 0)
         close(s->robot_stop_fd);
     if (s->lcm)
@@ -404,11 +412,14 @@ static int run(server_t *s, int sig_fd)
     struct itimerspec its = {.it_interval = {period_ns / 1000000000, period_ns % 1000000000},
                              .it_value = {period_ns / 1000000000, period_ns % 1000000000}};
     timerfd_settime(tfd, 0, &its, NULL);
-    struct pollfd fds[2] = {{.fd = sig_fd, .events = POLLIN}, {.fd = tfd, .events = POLLIN}};
+    /* The LCM handle is publish-only but for the clock pings, answered here
+     * at once (handling them costs microseconds). */
+    struct pollfd fds[3] = {{.fd = sig_fd, .events = POLLIN}, {.fd = tfd, .events = POLLIN},
+                            {.fd = lcm_get_fileno(s->lcm), .events = POLLIN}};
     status_state_t st;
     status_state_init(&st);
     for (;;) {
-        if (poll(fds, 2, -1) < 0) {
+        if (poll(fds, 3, -1) < 0) {
             if (errno == EINTR)
                 continue;
             break;
@@ -419,6 +430,8 @@ static int run(server_t *s, int sig_fd)
                 fprintf(stderr, "%s: %s, shutting down\n", prog, strsignal((int)si.ssi_signo));
             break;
         }
+        if ((fds[2].revents & POLLIN) && lcm_handle(s->lcm) < 0)
+            fprintf(stderr, "%s: LCM: receiving clock pings failed\n", prog);
         if (fds[1].revents) {
             uint64_t ticks;
             if (read(tfd, &ticks, sizeof ticks) < 0) { /* spurious wake-up */ }

@@ -70,6 +70,37 @@ int main()
         put("transport_raw_240fps_pairs_per_s", b.received / b.seconds);
         put("transport_jpeg_vs_raw_pairs_ratio", (j.received / j.seconds) / (b.received / b.seconds));
     }
+    // Larger cameras (issue 15): raw 720p and 1080p stereo at 30 fps, and
+    // 1080p JPEG. Raw pairs are 3.7 MB and 8.3 MB: the receiver needs a
+    // socket buffer of about two pairs (recv_buf_size in the URL, capped by
+    // net.core.rmem_max; docs/performance.md).
+    struct Big {
+        const char *name, *w, *h, *encoding;
+        int port;
+        const char *recv_buf;
+    } big[] = {{"transport_raw_720p30", "1280", "720", "raw", 7734, "8388608"},
+               {"transport_raw_1080p30", "1920", "1080", "raw", 7735, "33554432"},
+               {"transport_jpeg_1080p30", "1920", "1080", "jpeg", 7736, "8388608"}};
+    for (const auto &bg : big) {
+        tars::test::TransportRun run = raw;
+        run.url = std::string("udpm://239.255.76.67:") + std::to_string(bg.port) +
+                  "?ttl=0&recv_buf_size=" + bg.recv_buf;
+        run.lab_args = {"--fps", "30", "--format", "YUYV", "--width", bg.w, "--height", bg.h,
+                        "--encoding", bg.encoding};
+        run.duration_s = 20;
+        auto res = tars::test::run_transport(run);
+        if (!res.ok) {
+            std::fprintf(stderr, "bench_transport: %s: %s\n", bg.name, res.error.c_str());
+            continue;
+        }
+        std::string n = bg.name;
+        put(n + "_lost", static_cast<double>(res.total_lost()));
+        put(n + "_lost_in_transport", static_cast<double>(res.lost_in_transport));
+        put(n + "_pairs_per_s", res.received / res.seconds);
+        put(n + "_p50_ms", percentile(res.capture_to_receive_ms, 50));
+        put(n + "_p99_ms", percentile(res.capture_to_receive_ms, 99));
+        put(n + "_publish_p50_ms", percentile(res.capture_to_publish_ms, 50));
+    }
     std::printf("%s}\n", out.c_str());
     return 0;
 }

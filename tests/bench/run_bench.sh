@@ -10,6 +10,14 @@ if [ -z "${TARS_IN_NETNS:-}" ] && [ "$(id -u)" = 0 ] && unshare -n true 2>/dev/n
         ip link set lo up && ip link set lo multicast on && ip route add 224.0.0.0/4 dev lo &&
         exec "$0" "$@"' "$0" "$@"
 fi
+# Raw 1080p stereo pairs are 8.3 MB: bench_transport asks for a 32 MB LCM
+# receive buffer, which the kernel caps at net.core.rmem_max.
+want=33554432
+have=$(cat /proc/sys/net/core/rmem_max 2>/dev/null || echo 0)
+if [ "$have" -lt "$want" ] && [ "$(id -u)" = 0 ]; then
+    sysctl -q -w net.core.rmem_max=$want 2>/dev/null ||
+        echo "bench: warning: cannot raise net.core.rmem_max to $want (1080p raw will lose pairs)" >&2
+fi
 dir="$build/bench"
 parts=()
 while read -r b; do
