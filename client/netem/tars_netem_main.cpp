@@ -254,12 +254,15 @@ int main(int argc, char **argv)
         }
         std::signal(SIGINT, on_signal);
         std::signal(SIGTERM, on_signal);
+        char rate[32] = "unlimited";
+        if (imp.rate_kbit > 0)
+            std::snprintf(rate, sizeof rate, "%.6g", imp.rate_kbit);
         if (rc == 0) {
             std::fprintf(stderr, "%s: relaying %s <-> %s: delay %.3g ms, jitter %.3g ms, loss %.3g, "
                          "duplicate %.3g, reorder %.3g, rate %s kbit/s (%s)\n", prog,
                          url_a.c_str(), url_b.c_str(), imp.delay_ms, imp.jitter_ms, imp.loss,
                          imp.duplicate, imp.reorder,
-                         imp.rate_kbit > 0 ? std::to_string(imp.rate_kbit).c_str() : "unlimited",
+                         rate,
                          direction.c_str());
             std::printf("%s: ready\n", prog);
             std::fflush(stdout);

@@ -12,6 +12,10 @@
 #define TARS_CHANNEL_CLOCK_PING "TARS_CLOCK_PING"
 #define TARS_CHANNEL_CLOCK_PONG "TARS_CLOCK_PONG"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 typedef struct clock_pong clock_pong_t;
 
 /* Subscribes on lcm (the caller handles it: lcm_get_fileno + lcm_handle).
@@ -20,5 +24,9 @@ clock_pong_t *clock_pong_create(lcm_t *lcm, int64_t (*now_us)(void));
 void clock_pong_destroy(clock_pong_t *p);
 /* Pings answered so far. */
 long clock_pong_answered(const clock_pong_t *p);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif
