@@ -13,6 +13,7 @@
 #include <atomic>
 #include <cmath>
 #include <cstdint>
+#include <unistd.h>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -46,6 +47,26 @@ std::string url(int port)
     return "udpm://239.255.76.67:" + std::to_string(port) + "?ttl=0&recv_buf_size=8388608";
 }
 std::string bin(const char *name) { return std::string(TARS_BIN_DIR) + "/" + name; }
+
+// LCM's own tools, wherever PATH has them (Debian's liblcm-bin: /usr/bin).
+// Their long options: lcm-logger 1.3's -l is in its help but not parsed.
+std::string lcm_tool(const char *name)
+{
+    const char *path = std::getenv("PATH");
+    std::string dirs = path ? path : "/usr/bin";
+    size_t at = 0;
+    while (at <= dirs.size()) {
+        size_t end = dirs.find(':', at);
+        std::string d = dirs.substr(at, end == std::string::npos ? std::string::npos : end - at);
+        std::string f = (d.empty() ? "." : d) + "/" + name;
+        if (access(f.c_str(), X_OK) == 0)
+            return f;
+        if (end == std::string::npos)
+            break;
+        at = end + 1;
+    }
+    return std::string("/usr/bin/") + name;
+}
 
 std::string make_tmpdir()
 {
@@ -365,7 +386,7 @@ START_TEST(test_log_file_input)
     std::string dir = make_tmpdir(), log = dir + "/session.lcm", json = dir + "/log.json";
     {
         Proc lab({bin("tars-lab"), "--lcm", url(7836)}, TEST_PROC_STDOUT, "ready");
-        Proc logger({"/usr/bin/lcm-logger", "-l", url(7836), "-c", "TARS_.*", "-f", log});
+        Proc logger({lcm_tool("lcm-logger"), "--lcm-url=" + url(7836), "--channel=TARS_.*", "-f", log});
         Proc client({bin("tars-client"), "--headless", "--lcm", url(7836), "--calib",
                      TARS_LAB_CALIB, "--out", dir + "/client", "--every", "1000000",
                      "--duration", "5"});

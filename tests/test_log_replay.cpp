@@ -38,6 +38,26 @@ std::string url(int port)
 }
 std::string bin(const char *name) { return std::string(TARS_BIN_DIR) + "/" + name; }
 
+// LCM's own tools, wherever PATH has them (Debian's liblcm-bin: /usr/bin).
+// Their long options: lcm-logger 1.3's -l is in its help but not parsed.
+std::string lcm_tool(const char *name)
+{
+    const char *path = std::getenv("PATH");
+    std::string dirs = path ? path : "/usr/bin";
+    size_t at = 0;
+    while (at <= dirs.size()) {
+        size_t end = dirs.find(':', at);
+        std::string d = dirs.substr(at, end == std::string::npos ? std::string::npos : end - at);
+        std::string f = (d.empty() ? "." : d) + "/" + name;
+        if (access(f.c_str(), X_OK) == 0)
+            return f;
+        if (end == std::string::npos)
+            break;
+        at = end + 1;
+    }
+    return std::string("/usr/bin/") + name;
+}
+
 std::string make_tmpdir()
 {
     char tmpl[] = "/tmp/tars-logreplay-XXXXXX";
@@ -112,7 +132,7 @@ std::set<std::string> pngs(const std::string &dir)
 void record(const std::string &log, const std::string &live_dir, int port)
 {
     Proc lab({bin("tars-lab"), "--lcm", url(port), "--motion", "demo"}, TEST_PROC_STDOUT, "ready");
-    Proc logger({"/usr/bin/lcm-logger", "-l", url(port), "-c", "TARS_.*", "-f", log});
+    Proc logger({lcm_tool("lcm-logger"), "--lcm-url=" + url(port), "--channel=TARS_.*", "-f", log});
     Proc client({bin("tars-client"), "--headless", "--lcm", url(port), "--calib", TARS_LAB_CALIB,
                  "--out", live_dir, "--no-hud", "--duration", "4"});
     ck_assert_int_eq(client.wait(30000), 0);
@@ -175,7 +195,7 @@ START_TEST(test_logplayer_feeds_a_live_client)
     record(log, dir + "/live", 7852);
     // lcm-logplayer republishes the TARS channels; an unchanged client
     // listening there renders them.
-    Proc player({"/usr/bin/lcm-logplayer", "-l", url(7853), log});
+    Proc player({lcm_tool("lcm-logplayer"), "--lcm-url=" + url(7853), log});
     Proc client({bin("tars-client"), "--headless", "--lcm", url(7853), "--calib", TARS_LAB_CALIB,
                  "--out", dir + "/played", "--no-hud", "--count", "10", "--timeout", "10"});
     ck_assert_int_eq(client.wait(30000), 0);
