@@ -146,9 +146,8 @@ int client_log(const std::string &log, const std::string &out, std::string *outp
                                      TARS_LAB_CALIB, "--out", out, "--no-hud"};
     args.insert(args.end(), extra.begin(), extra.end());
     Proc p(args, TEST_PROC_STDOUT | TEST_PROC_MERGE_STDERR);
-    int rc = p.wait(120000);
-    *output = p.drain();
-    return rc;
+    *output = p.drain(); // until the child closes its output, i.e. exits
+    return p.wait(120000);
 }
 
 void rm_rf(const std::string &dir)
@@ -183,7 +182,9 @@ START_TEST(test_logger_to_client_log_identical_frames)
     std::string out2;
     ck_assert_int_eq(client_log(log, dir + "/seek", &out2, {"--seek", "2"}), 0);
     auto seek = pngs(dir + "/seek");
-    ck_assert(!seek.empty() && seek.size() < replay.size() * 3 / 4);
+    ck_assert_msg(!seek.empty() && seek.size() < replay.size() * 3 / 4,
+                  "--seek 2: %zu files, %zu without; output:\n%s", seek.size(), replay.size(),
+                  out2.c_str());
     ck_assert(*seek.begin() > *replay.begin());
     rm_rf(dir);
 }

@@ -498,7 +498,7 @@ int main(int argc, char **argv)
         std::fprintf(stderr, "%s: --lcm %s\n", prog, err.c_str());
         return 2;
     }
-    if (!warning.empty())
+    if (!warning.empty() && o.log_file.empty())
         std::fprintf(stderr, "%s: warning: %s\n", prog, warning.c_str());
     // --log needs no network: a private in-process bus.
     lcm::LCM lcm(o.log_file.empty() ? o.lcm_url : "memq://");
@@ -539,8 +539,9 @@ int main(int argc, char **argv)
     long rendered = 0, written = 0, errors = 0, no_joints = 0;
     std::vector<double> latency_ms;
     int64_t last_rx = mono_us(), last_progress = 0;
-    std::fprintf(stderr, "%s: waiting for TARS_STEREO on %s\n", prog,
-                 o.lcm_url.empty() ? "LCM's default URL" : o.lcm_url.c_str());
+    if (!replay)
+        std::fprintf(stderr, "%s: waiting for TARS_STEREO on %s\n", prog,
+                     o.lcm_url.empty() ? "LCM's default URL" : o.lcm_url.c_str());
     int rc = 0;
     const int64_t stop_at = o.duration_s > 0 ? mono_us() + static_cast<int64_t>(o.duration_s * 1e6)
                                              : INT64_MAX;
@@ -705,7 +706,8 @@ int main(int argc, char **argv)
         }
     }
     std::sort(latency_ms.begin(), latency_ms.end());
-    double med = latency_ms.empty() ? 0 : latency_ms[latency_ms.size() / 2];
+    // From a log, capture -> composited spans the time since recording.
+    double med = latency_ms.empty() || replay ? NAN : latency_ms[latency_ms.size() / 2];
     std::fprintf(stderr, "%s: received %ld pairs, rendered %ld, wrote %ld to %s; skipped %ld "
                  "(newer pair arrived), %ld without joint state, %ld undecodable; "
                  "capture->composited median %.1f ms\n",
