@@ -20,13 +20,17 @@ add_custom_target(tars_proto_gen DEPENDS ${GEN_HPP})
 # C types (server, shims, C tests)
 add_library(tars_proto STATIC ${GEN_C})
 target_include_directories(tars_proto PUBLIC ${GEN}/c)
-target_link_libraries(tars_proto PUBLIC PkgConfig::LCM)
+target_link_libraries(tars_proto PUBLIC PkgConfig::LCM tars_base)
 
 # C++ types are header-only
 add_library(tars_proto_cpp INTERFACE)
 add_dependencies(tars_proto_cpp tars_proto_gen)
 target_include_directories(tars_proto_cpp INTERFACE ${GEN}/cpp)
-target_link_libraries(tars_proto_cpp INTERFACE PkgConfig::LCM)
+target_link_libraries(tars_proto_cpp INTERFACE PkgConfig::LCM tars_base)
 
-# The serial wire protocol between the server and robot controllers
-add_subdirectory(wire)
+# The shared protocol core: what the server and its clients must compute
+# identically (docs/architecture.md, "Floors").
+add_subdirectory(base)  # one clock, the robot's measured state
+add_subdirectory(wire)  # the serial wire protocol between server and controllers
+add_subdirectory(plan)  # plan model, interpolation, validation, hash, status names
+add_subdirectory(auth)  # keys, signing, verification, replay protection

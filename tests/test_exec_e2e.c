@@ -22,6 +22,7 @@
 #include <lcm/lcm.h>
 
 #include "auth.h"
+#include "tars_time.h"
 #include "proc_util.h"
 #include "robot_link.h"
 #include "tars_joint_state_t.h"
@@ -95,9 +96,9 @@ static void on_plan_raw(const lcm_recv_buf_t *rb, const char *ch, void *u)
 
 static void pump(int ms)
 {
-    int64_t end = robot_now_us() + (int64_t)ms * 1000;
+    int64_t end = tars_mono_us() + (int64_t)ms * 1000;
     for (;;) {
-        int64_t left = end - robot_now_us();
+        int64_t left = end - tars_mono_us();
         if (left <= 0)
             return;
         struct pollfd p = {.fd = lcm_get_fileno(lcm), .events = POLLIN};
@@ -109,9 +110,9 @@ static void pump(int ms)
 /* Pumps until a status with this state (and code, if non-zero) arrives. */
 static bool wait_status(int8_t state, int16_t code, int ms)
 {
-    int64_t end = robot_now_us() + (int64_t)ms * 1000;
+    int64_t end = tars_mono_us() + (int64_t)ms * 1000;
     int64_t seen = status.n;
-    while (robot_now_us() < end) {
+    while (tars_mono_us() < end) {
         pump(10);
         if (status.n != seen && status.state == state && (!code || status.code == code))
             return true;
@@ -308,10 +309,10 @@ START_TEST(heartbeat_loss_mid_motion_stops_the_arm)
     ck_assert_int_eq(test_proc_wait_line(&p, "EXECUTING", 5000, line, sizeof line), 0);
     pump(500);
     ck_assert_int_eq(kill(p.pid, SIGSTOP), 0);
-    int64_t t0 = robot_now_us();
+    int64_t t0 = tars_mono_us();
     ck_assert(wait_status(TARS_PLAN_STATUS_T_ABORTED, 104 /* HEARTBEAT_LOST */, 3000));
     fprintf(stderr, "heartbeat loss: ABORTED %.0f ms after SIGSTOP of tars-plan\n",
-            (robot_now_us() - t0) / 1000.0);
+            (tars_mono_us() - t0) / 1000.0);
     ck_assert(arm_still());
     ck_assert_double_gt(dist(joints.q, QA), 0.05); /* it did not finish */
     kill(p.pid, SIGCONT);
@@ -365,12 +366,12 @@ START_TEST(kill_9_of_the_server_leaves_the_emulator_watchdog_to_stop)
     int have = 0;
     /* Frames written before the kill may still sit in the pty: judge only
      * what the controller says after the first 200 ms. */
-    int64_t begin = robot_now_us() + 200000, end = begin + 500000;
-    while (robot_now_us() < end) {
+    int64_t begin = tars_mono_us() + 200000, end = begin + 500000;
+    while (tars_mono_us() < end) {
         struct pollfd pf = {.fd = robot_link_fd(l), .events = POLLIN};
         int got = 0;
         if (poll(&pf, 1, 20) > 0 && robot_link_on_readable(l, st, 64, &got) == 0 && got &&
-            robot_now_us() >= begin) {
+            tars_mono_us() >= begin) {
             if (!have++)
                 first = st[got - 1];
             last = st[got - 1];

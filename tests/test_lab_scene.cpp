@@ -9,6 +9,7 @@ extern "C" {
 #include "emu_config.h" // plain C, no extern "C" of its own
 }
 #include "lab_scene.h"
+#include "tars_time.h"
 #include "truth_ring.h"
 
 #include "kin/arm_geometry.hpp"
@@ -52,13 +53,6 @@ const std::string kLab = TARS_LAB_DIR; // ground-truth calibration of tars-lab
 constexpr int W = 640, H = 480;
 constexpr int kCodeRows = 16; // the producer's frame code
 
-int64_t mono_us()
-{
-    timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return static_cast<int64_t>(ts.tv_sec) * 1000000 + ts.tv_nsec / 1000;
-}
-
 // Set by main() before the re-exec, so it is the same in every forked test.
 std::string truth_name()
 {
@@ -88,7 +82,7 @@ public:
         thread_ = std::thread([this] {
             while (!stop_) {
                 tars_truth_sample s{};
-                s.t_us = mono_us();
+                s.t_us = tars_mono_us();
                 tars::kin::JointVector q = traj_(s.t_us);
                 for (int j = 0; j < 6; j++)
                     s.q[j] = q[j];
@@ -409,7 +403,7 @@ END_TEST
 // later): a picture that lagged its stamp would match the earlier one.
 START_TEST(moving_arm_matches_its_stamp_not_its_neighbours)
 {
-    const int64_t t0 = mono_us();
+    const int64_t t0 = tars_mono_us();
     auto traj = [t0](int64_t t) {
         double s = static_cast<double>(t - t0) * 1e-6;
         // Constant speed (0.7 rad/s at the base, about 9 px per frame at

@@ -67,7 +67,7 @@ START_TEST(trail_is_fk_of_plan_sample)
     const auto robot = tars::kin::RobotModel::puma560();
     const tars::client::PlanGhost g = good_ghost();
     std::string err;
-    plan_t *p = tars::tools::load_plan_file(kPlans + "good.yaml", &err);
+    plan_t *p = tars::plan::load_plan_file(kPlans + "good.yaml", &err);
     ck_assert_msg(p != nullptr, "%s", err.c_str());
     // 3 s at <= 20 ms spacing, every waypoint time included, t increasing.
     ck_assert_uint_ge(g.trail_t.size(), 151);

@@ -12,12 +12,12 @@
 
 #define DEG (M_PI / 180.0)
 
-static robot_limits_t g_model;
+static robot_model_t g_model;
 static plan_rules_t g_rules;
 
 static void setup(void)
 {
-    robot_limits_puma560(&g_model);
+    robot_model_puma560(&g_model);
     plan_rules_default(&g_rules);
 }
 

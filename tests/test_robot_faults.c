@@ -22,6 +22,7 @@
 #include <unistd.h>
 
 #include "proc_util.h"
+#include "tars_time.h"
 #include "robot_link.h"
 #include "wire.h"
 #include "check_main.h"
@@ -131,9 +132,9 @@ typedef struct {
 /* Polls the link for ms, collecting states, ticking the state machine. */
 static void pump(int ms, states_t *out)
 {
-    int64_t end = robot_now_us() + (int64_t)ms * 1000;
+    int64_t end = tars_mono_us() + (int64_t)ms * 1000;
     for (;;) {
-        int64_t left = end - robot_now_us();
+        int64_t left = end - tars_mono_us();
         if (left <= 0)
             return;
         struct pollfd p = {.fd = robot_link_fd(link_), .events = POLLIN};
@@ -142,7 +143,7 @@ static void pump(int ms, states_t *out)
         int got = 0;
         if (n > 0)
             ck_assert_int_eq(robot_link_on_readable(link_, st, 64, &got), 0);
-        robot_link_tick(link_, robot_now_us());
+        robot_link_tick(link_, tars_mono_us());
         for (int i = 0; i < got && out; i++)
             if (out->n < 8192)
                 out->s[out->n++] = st[i];
@@ -162,8 +163,8 @@ static robot_state_t latest(void)
 /* Pumps until the link is in `state` or 3 s passed. */
 static bool wait_link(int state)
 {
-    int64_t end = robot_now_us() + 3000000;
-    while (robot_link_state(link_) != state && robot_now_us() < end)
+    int64_t end = tars_mono_us() + 3000000;
+    while (robot_link_state(link_) != state && tars_mono_us() < end)
         pump(5, NULL);
     return robot_link_state(link_) == state;
 }
@@ -172,8 +173,8 @@ static bool wait_link(int state)
 static bool wait_flags(uint32_t flags, bool want_clear, int ms, robot_state_t *at)
 {
     static states_t buf;
-    int64_t end = robot_now_us() + (int64_t)ms * 1000;
-    while (robot_now_us() < end) {
+    int64_t end = tars_mono_us() + (int64_t)ms * 1000;
+    while (tars_mono_us() < end) {
         buf.n = 0;
         pump(10, &buf);
         for (int i = 0; i < buf.n; i++)
@@ -219,9 +220,9 @@ static int ramp(const double goal[6], double speed, int ms, int period_ms, sent_
     robot_state_t s = latest();
     int n = 0;
     memcpy(q, s.q, sizeof(s.q));
-    int64_t end = robot_now_us() + (int64_t)ms * 1000, last = robot_now_us();
-    while (robot_now_us() < end) {
-        int64_t now = robot_now_us();
+    int64_t end = tars_mono_us() + (int64_t)ms * 1000, last = tars_mono_us();
+    while (tars_mono_us() < end) {
+        int64_t now = tars_mono_us();
         double dt = fmin((double)(now - last) * 1e-6, 0.02);
         last = now;
         for (int j = 0; j < 6; j++) {
@@ -314,10 +315,10 @@ static void wave(double t, double q[6])
 static int stream_wave(int count, int period_ms, sent_t *sent)
 {
     double q[6];
-    int64_t t0 = robot_now_us();
+    int64_t t0 = tars_mono_us();
     int ok = 0;
     for (int i = 0; i < count; i++) {
-        wave((double)(robot_now_us() - t0) * 1e-6, q);
+        wave((double)(tars_mono_us() - t0) * 1e-6, q);
         int rc = send_sp(sent, q, 0.25 + 0.5 * (i % 2));
         ck_assert_msg(rc == 0 || rc == -ENOLINK, "send_setpoint: %s", strerror(-rc));
         ok += rc == 0;
@@ -395,7 +396,7 @@ START_TEST(latency_delays_the_echo_both_ways)
     /* A setpoint needs 40 ms to arrive, its echo in STATE 40 ms to come
      * back: nothing can confirm it sooner than 80 ms after sending. */
     uint16_t seq = robot_link_next_seq(link_);
-    int64_t t_sent = robot_now_us();
+    int64_t t_sent = tars_mono_us();
     ck_assert_int_eq(send_sp(NULL, q, 0.5), 0);
     static states_t got;
     got.n = 0;
@@ -498,8 +499,8 @@ START_TEST(cut_link_faults_refuses_setpoints_and_stops_on_reconnect)
     robot_link_take_events(link_);
     ctl("cut on", NULL, 0);
     /* the host keeps trying, as an executor would */
-    int64_t end = robot_now_us() + 3000000;
-    while (robot_link_state(link_) != ROBOT_LINK_FAULT && robot_now_us() < end) {
+    int64_t end = tars_mono_us() + 3000000;
+    while (robot_link_state(link_) != ROBOT_LINK_FAULT && tars_mono_us() < end) {
         int rc = send_sp(NULL, q, 0.5);
         ck_assert(rc == 0 || rc == -ENOLINK);
         pump(5, NULL);
@@ -518,8 +519,8 @@ START_TEST(cut_link_faults_refuses_setpoints_and_stops_on_reconnect)
 
     ctl("cut off", NULL, 0);
     /* keep offering setpoints: none may overtake the STOP */
-    end = robot_now_us() + 3000000;
-    while (robot_link_state(link_) != ROBOT_LINK_OK && robot_now_us() < end) {
+    end = tars_mono_us() + 3000000;
+    while (robot_link_state(link_) != ROBOT_LINK_OK && tars_mono_us() < end) {
         int rc = send_sp(NULL, q, 0.5);
         ck_assert(rc == 0 || rc == -ENOLINK);
         pump(5, NULL);
@@ -639,9 +640,9 @@ static void host_child(void)
     if (!l)
         _exit(3);
     double q[6];
-    int64_t end = robot_now_us() + 3000000;
+    int64_t end = tars_mono_us() + 3000000;
     bool have = false;
-    while (!have && robot_now_us() < end) {
+    while (!have && tars_mono_us() < end) {
         struct pollfd p = {.fd = robot_link_fd(l), .events = POLLIN};
         robot_state_t st[16];
         int n = 0;
@@ -651,7 +652,7 @@ static void host_child(void)
             memcpy(q, st[n - 1].q, sizeof(q));
             have = true;
         }
-        robot_link_tick(l, robot_now_us());
+        robot_link_tick(l, tars_mono_us());
     }
     if (!have)
         _exit(4);
@@ -663,7 +664,7 @@ static void host_child(void)
         int n;
         poll(&p, 1, 5);
         robot_link_on_readable(l, st, 16, &n);
-        robot_link_tick(l, robot_now_us());
+        robot_link_tick(l, tars_mono_us());
     }
 }
 
@@ -675,9 +676,9 @@ START_TEST(kill9_of_host_mid_motion_emulator_holds_on_watchdog)
     if (host == 0)
         host_child();
     /* wait until the log shows the arm moving under the host's stream */
-    int64_t end = robot_now_us() + 5000000;
+    int64_t end = tars_mono_us() + 5000000;
     bool moving = false;
-    while (!moving && robot_now_us() < end) {
+    while (!moving && tars_mono_us() < end) {
         usleep(50000);
         int n = read_log(recs, 200000);
         for (int i = n - 1; i >= 0 && !moving; i--)
@@ -685,7 +686,7 @@ START_TEST(kill9_of_host_mid_motion_emulator_holds_on_watchdog)
                      recs[i].q[0] > 50000; /* > 0.05 rad along */
     }
     ck_assert_msg(moving, "the host never got the arm moving");
-    int64_t t_kill = robot_now_us();
+    int64_t t_kill = tars_mono_us();
     ck_assert_int_eq(kill(host, SIGKILL), 0);
     int status;
     ck_assert_int_eq(waitpid(host, &status, 0), host);

@@ -20,6 +20,7 @@
 #include <unistd.h>
 
 #include "proc_util.h"
+#include "tars_time.h"
 #include "robot_history.h"
 #include "robot_link.h"
 #include "wire.h"
@@ -80,9 +81,9 @@ typedef struct {
  * set in a state (0: never), returning true then. */
 static bool pump(int ms, states_t *out, uint32_t until_flags_set)
 {
-    int64_t end = robot_now_us() + (int64_t)ms * 1000;
+    int64_t end = tars_mono_us() + (int64_t)ms * 1000;
     for (;;) {
-        int64_t left = end - robot_now_us();
+        int64_t left = end - tars_mono_us();
         if (left <= 0)
             return false;
         struct pollfd p = {.fd = robot_link_fd(link_), .events = POLLIN};
@@ -91,7 +92,7 @@ static bool pump(int ms, states_t *out, uint32_t until_flags_set)
         int got = 0;
         if (n > 0)
             ck_assert_int_eq(robot_link_on_readable(link_, st, 64, &got), 0);
-        robot_link_tick(link_, robot_now_us());
+        robot_link_tick(link_, tars_mono_us());
         for (int i = 0; i < got; i++) {
             if (out && out->n < 4096)
                 out->s[out->n++] = st[i];
@@ -130,9 +131,9 @@ static void stream_ramp(const double goal[6], double speed, int ms, states_t *ou
     static const double vmax[6] = {1.5, 1.5, 1.5, 3.0, 3.0, 3.0};
     robot_state_t s = latest();
     memcpy(q, s.q, sizeof(s.q));
-    int64_t end = robot_now_us() + (int64_t)ms * 1000, last = robot_now_us();
-    while (robot_now_us() < end) {
-        int64_t now = robot_now_us();
+    int64_t end = tars_mono_us() + (int64_t)ms * 1000, last = tars_mono_us();
+    while (tars_mono_us() < end) {
+        int64_t now = tars_mono_us();
         double dt = fmin((double)(now - last) * 1e-6, 0.02);
         last = now;
         for (int j = 0; j < 6; j++) {
@@ -349,15 +350,15 @@ START_TEST(link_faults_on_sigstop_and_recovers)
     /* 200 Hz is faster than the floor: 3 x 10 ms */
     ck_assert_int_eq(robot_link_timeout_us(link_), 50000); /* max(3 x 5 ms, 50 ms floor) */
     ck_assert_int_eq(kill(emu.pid, SIGSTOP), 0);
-    int64_t end = robot_now_us() + 3000000;
-    while (robot_link_state(link_) != ROBOT_LINK_FAULT && robot_now_us() < end)
+    int64_t end = tars_mono_us() + 3000000;
+    while (robot_link_state(link_) != ROBOT_LINK_FAULT && tars_mono_us() < end)
         pump(10, NULL, 0);
     ck_assert_int_eq(robot_link_state(link_), ROBOT_LINK_FAULT);
     pump(100, NULL, 0);
     ck_assert_int_eq(robot_link_state(link_), ROBOT_LINK_FAULT); /* stays faulted */
     ck_assert_int_eq(kill(emu.pid, SIGCONT), 0);
-    end = robot_now_us() + 3000000;
-    while (robot_link_state(link_) != ROBOT_LINK_OK && robot_now_us() < end)
+    end = tars_mono_us() + 3000000;
+    while (robot_link_state(link_) != ROBOT_LINK_OK && tars_mono_us() < end)
         pump(10, NULL, 0);
     ck_assert_int_eq(robot_link_state(link_), ROBOT_LINK_OK);
 }
@@ -404,7 +405,7 @@ START_TEST(controller_gone_reports_eio)
         rc = robot_link_on_readable(link_, st, 8, &n);
     }
     ck_assert_int_eq(rc, -EIO);
-    robot_link_tick(link_, robot_now_us() + 1000000);
+    robot_link_tick(link_, tars_mono_us() + 1000000);
     ck_assert_int_eq(robot_link_state(link_), ROBOT_LINK_FAULT);
 }
 END_TEST

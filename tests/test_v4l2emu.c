@@ -28,6 +28,7 @@
 #include <turbojpeg.h>
 
 #include "emu_config.h"
+#include "tars_time.h"
 #include "pattern_code.h"
 #include "test_v4l2emu.h"
 
@@ -177,13 +178,6 @@ int64_t tv_us(struct timeval tv)
     return (int64_t)tv.tv_sec * 1000000 + tv.tv_usec;
 }
 
-int64_t mono_us(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
-}
-
 /* What every dequeued frame must satisfy. */
 static void check_frame(const struct cam *c, const struct v4l2_buffer *b)
 {
@@ -199,7 +193,7 @@ static void check_frame(const struct cam *c, const struct v4l2_buffer *b)
     if (c->pix.pixelformat != V4L2_PIX_FMT_MJPEG)
         ck_assert_uint_eq(b->bytesused, c->pix.sizeimage);
     int64_t ts = tv_us(b->timestamp);
-    ck_assert_int_le(ts, mono_us()); /* captured before we hold it */
+    ck_assert_int_le(ts, tars_mono_us()); /* captured before we hold it */
     struct tars_pcode code;
     ck_assert_int_eq(decode_code(c, b, &code), 0);
     ck_assert_uint_eq(code.sequence, b->sequence);

@@ -77,7 +77,6 @@ void cam_close(struct cam *c);
 /* The frame code of buffer b, decoded from its pixels. */
 int decode_code(const struct cam *c, const struct v4l2_buffer *b, struct tars_pcode *code);
 int64_t tv_us(struct timeval tv);
-int64_t mono_us(void);
 /* Runs this binary in a probe mode; returns its exit status. */
 int run_probe(const char *mode, const char *path, char **env, int *errfd);
 

@@ -15,6 +15,7 @@
 #include <turbojpeg.h>
 
 #include "emu_config.h"
+#include "tars_time.h"
 #include "test_v4l2emu.h"
 
 /* DQBUF of the next buffer, whatever its flags (poll first, 2 s). */
@@ -143,7 +144,7 @@ START_TEST(test_late_and_jitter)
     cam_start(&c, CAM_LATE, V4L2_PIX_FMT_GREY, 320, 240, 4, O_NONBLOCK);
     for (int i = 0; i < 15; i++) {
         dq(&c, &b);
-        int64_t got = mono_us(), ts = tv_us(b.timestamp);
+        int64_t got = tars_mono_us(), ts = tv_us(b.timestamp);
         /* late_us: never handed over before timestamp + late_us */
         ck_assert_msg(got - ts >= LATE_US, "frame %u ready %lld us after its timestamp", b.sequence,
                       (long long)(got - ts));
@@ -262,10 +263,10 @@ START_TEST(test_slow_dqbuf)
         struct pollfd p = {.fd = c.fd, .events = POLLIN};
         ck_assert_int_eq(poll(&p, 1, 2000), 1);
         struct v4l2_buffer b = {.type = V4L2_BUF_TYPE_VIDEO_CAPTURE, .memory = V4L2_MEMORY_MMAP};
-        int64_t t0 = mono_us();
+        int64_t t0 = tars_mono_us();
         ck_ioctl_ok(c.fd, VIDIOC_DQBUF, &b);
         /* a lower bound on how long the call blocked: a property, not speed */
-        ck_assert_int_ge(mono_us() - t0, SLOW_DQBUF_US);
+        ck_assert_int_ge(tars_mono_us() - t0, SLOW_DQBUF_US);
         q(&c, &b);
     }
     cam_close(&c);

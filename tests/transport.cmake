@@ -2,7 +2,7 @@
 # its 10-minute soak (make soak sets TARS_TRANSPORT_SECONDS=600).
 add_library(tars_transport_harness STATIC ${CMAKE_CURRENT_SOURCE_DIR}/transport_harness.cpp)
 target_include_directories(tars_transport_harness PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(tars_transport_harness PUBLIC tars_proto_cpp tars_test_proc)
+target_link_libraries(tars_transport_harness PUBLIC tars_proto_cpp tars_base tars_test_proc)
 
 tars_check_test(test_transport SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/test_transport.cpp
                 LIBS tars_transport_harness)

@@ -1,4 +1,5 @@
 #include "transport_harness.hpp"
+#include "tars_time.h"
 
 #include <lcm/lcm-cpp.hpp>
 
@@ -22,13 +23,6 @@ namespace tars::test {
 
 namespace {
 
-int64_t mono_us()
-{
-    timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return static_cast<int64_t>(ts.tv_sec) * 1000000 + ts.tv_nsec / 1000;
-}
-
 struct Listener {
     int64_t count_from_us = 0;
     int64_t count_until_us = INT64_MAX; // pairs published after this are not counted
@@ -39,7 +33,7 @@ struct Listener {
 
     void on_stereo(const lcm::ReceiveBuffer *, const std::string &, const tars::stereo_frame_t *m)
     {
-        int64_t now = mono_us();
+        int64_t now = tars_mono_us();
         if (now < count_from_us || m->publish_us > count_until_us)
             return;
         int64_t cap = std::max(m->left.capture_us, m->right.capture_us);
@@ -185,25 +179,25 @@ TransportResult run_transport(const TransportRun &run)
         return r;
     }
     pid_t server = find_child(lab.pid, "tars-server");
-    int64_t t0 = mono_us();
+    int64_t t0 = tars_mono_us();
     l.count_from_us = t0 + static_cast<int64_t>(run.warmup_s * 1e6);
     int64_t end = l.count_from_us + static_cast<int64_t>(run.duration_s * 1e6);
     CpuSample c0;
     bool cpu_started = false;
-    while (mono_us() < end) {
-        if (!cpu_started && mono_us() >= l.count_from_us && server > 0) {
+    while (tars_mono_us() < end) {
+        if (!cpu_started && tars_mono_us() >= l.count_from_us && server > 0) {
             c0 = sample_cpu(server);
             cpu_started = true;
         }
         lcm.handleTimeout(50);
     }
     CpuSample c1 = server > 0 ? sample_cpu(server) : CpuSample{};
-    l.count_until_us = mono_us();
+    l.count_until_us = tars_mono_us();
     double window = (l.count_until_us - l.count_from_us) / 1e6;
     // Receive what is still in flight for pairs published inside the window
     // (same host: publish_us is on our clock); bounded, the lab goes on.
-    int64_t drain_end = mono_us() + 200000;
-    while (mono_us() < drain_end)
+    int64_t drain_end = tars_mono_us() + 200000;
+    while (tars_mono_us() < drain_end)
         lcm.handleTimeout(20);
     int lab_rc = test_proc_stop(&lab, 5000);
     r.seconds = window;

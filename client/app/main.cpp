@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "frame_decode.hpp"
+#include "tars_time.h"
 #include "lcm_url.hpp"
 #include "pair_log.hpp"
 #include "plan_ghost.hpp"
@@ -300,13 +301,6 @@ int parse_args(int argc, char **argv, Options *o)
     return 0;
 }
 
-int64_t mono_us()
-{
-    timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return static_cast<int64_t>(ts.tv_sec) * 1000000 + ts.tv_nsec / 1000;
-}
-
 // Keeps only the newest pair: rendering and PNG writing are slower than the
 // camera, and a queue of stale pairs is worth less than the latest one.
 struct Receiver {
@@ -499,13 +493,13 @@ int main(int argc, char **argv)
     std::signal(SIGTERM, on_signal);
     long rendered = 0, written = 0, errors = 0, no_joints = 0;
     std::vector<double> latency_ms;
-    int64_t last_rx = mono_us(), last_progress = 0;
+    int64_t last_rx = tars_mono_us(), last_progress = 0;
     std::fprintf(stderr, "%s: waiting for TARS_STEREO on %s\n", prog,
                  o.lcm_url.empty() ? "LCM's default URL" : o.lcm_url.c_str());
     int rc = 0;
-    const int64_t stop_at = o.duration_s > 0 ? mono_us() + static_cast<int64_t>(o.duration_s * 1e6)
+    const int64_t stop_at = o.duration_s > 0 ? tars_mono_us() + static_cast<int64_t>(o.duration_s * 1e6)
                                              : INT64_MAX;
-    while (!g_stop && (o.count == 0 || written < o.count) && mono_us() < stop_at) {
+    while (!g_stop && (o.count == 0 || written < o.count) && tars_mono_us() < stop_at) {
         // Drain everything queued, keeping the newest pair.
         int h = lcm.handleTimeout(100);
         while (h > 0)
@@ -516,7 +510,7 @@ int main(int argc, char **argv)
             break;
         }
         if (!rx.latest) {
-            if ((mono_us() - last_rx) / 1e6 > o.timeout_s) {
+            if ((tars_mono_us() - last_rx) / 1e6 > o.timeout_s) {
                 std::fprintf(stderr, "%s: no TARS_STEREO pair for %.1f s on %s; is tars-server "
                              "running there?\n", prog, o.timeout_s,
                              o.lcm_url.empty() ? "LCM's default URL" : o.lcm_url.c_str());
@@ -525,7 +519,7 @@ int main(int argc, char **argv)
             }
             continue;
         }
-        last_rx = mono_us();
+        last_rx = tars_mono_us();
         std::unique_ptr<tars::stereo_frame_t> f = std::move(rx.latest);
         cv::Mat img[2];
         if (!tars::client::decode_image(f->left, "left", &img[0], &err) ||
@@ -572,7 +566,7 @@ int main(int argc, char **argv)
         }
         rendered++;
         // Same host only: capture_us is the server's CLOCK_MONOTONIC.
-        int64_t composited_us = mono_us();
+        int64_t composited_us = tars_mono_us();
         latency_ms.push_back((composited_us - f->left.capture_us) / 1000.0);
         if ((rendered - 1) % o.every) {
             // Logged all the same: latency statistics want every pair.
@@ -628,8 +622,8 @@ int main(int argc, char **argv)
             break;
         }
         written++;
-        if (mono_us() - last_progress > 1000000 || written == o.count) {
-            last_progress = mono_us();
+        if (tars_mono_us() - last_progress > 1000000 || written == o.count) {
+            last_progress = tars_mono_us();
             std::fprintf(stderr, "%s: wrote %ld%s%s pairs (latest pair %lld)\n", prog, written,
                          o.count ? "/" : "", o.count ? std::to_string(o.count).c_str() : "",
                          static_cast<long long>(f->pair_id));

@@ -115,7 +115,7 @@ int highlight_ghost_collisions(const tars::kin::CollisionChecker &cc,
 bool load_plan_ghost(const std::string &path, const tars::kin::RobotModel &robot,
                      const PlanOverlayOptions &opt, PlanGhost *out, std::string *err)
 {
-    plan_t *p = tars::tools::load_plan_file(path, err);
+    plan_t *p = tars::plan::load_plan_file(path, err);
     if (!p)
         return false; // *err already names file:line and the field
     const bool ok = make_plan_ghost(p, robot, opt, out, err);

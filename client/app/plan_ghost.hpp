@@ -9,7 +9,7 @@
 
 #include "kin/collision.hpp"
 #include "kin/robot_model.hpp"
-#include "plan.h" // C, server/plan
+#include "plan.h" // C, proto/plan (the server's own code)
 #include "scene/primitives.hpp"
 
 namespace tars::client {
@@ -48,7 +48,7 @@ int highlight_ghost_collisions(const tars::kin::CollisionChecker &cc,
                                const tars::kin::RobotModel &robot, const tars::SceneGeometry &scene,
                                PlanGhost *g);
 
-// Loads PATH with tars::tools::load_plan_file (errors name file:line and the
+// Loads PATH with tars::plan::load_plan_file (errors name file:line and the
 // field) and builds its ghost. Errors are prefixed with PATH.
 bool load_plan_ghost(const std::string &path, const tars::kin::RobotModel &robot,
                      const PlanOverlayOptions &opt, PlanGhost *out, std::string *err);

@@ -19,7 +19,7 @@ add_library(tars_kin STATIC
 target_include_directories(tars_kin PUBLIC ${CMAKE_SOURCE_DIR}/client)
 # TinyXML (libtinyxml-dev, a dependency of liburdfdom-dev) for XML error rows.
 pkg_check_modules(TINYXML REQUIRED IMPORTED_TARGET tinyxml)
-target_link_libraries(tars_kin PUBLIC PkgConfig::EIGEN PkgConfig::YAMLCPP
+target_link_libraries(tars_kin PUBLIC tars_base PkgConfig::EIGEN PkgConfig::YAMLCPP
                       PRIVATE PkgConfig::URDFDOM PkgConfig::TINYXML)
 
 add_executable(tars-kin tars_kin_main.cpp)

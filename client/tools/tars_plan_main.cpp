@@ -90,7 +90,7 @@ int cmd_validate(int argc, char **argv)
         return 2;
     }
     std::string err;
-    plan_t *plan = tars::tools::load_plan_file(file, &err);
+    plan_t *plan = tars::plan::load_plan_file(file, &err);
     if (!plan) {
         std::fprintf(stderr, "tars-plan: %s\n", err.c_str());
         return 2;
@@ -98,8 +98,8 @@ int cmd_validate(int argc, char **argv)
     plan_rules_t rules;
     plan_rules_default(&rules);
     rules.reduced_speed = reduced;
-    robot_limits_t model;
-    robot_limits_puma560(&model);
+    robot_model_t model;
+    robot_model_puma560(&model);
     plan_verdict_t v;
     plan_code_t c = plan_validate(&rules, &model, plan, have_start ? start : nullptr, &v);
     int n = plan->num_points;
@@ -129,11 +129,11 @@ int main(int argc, char **argv)
     if (cmd == "validate")
         return cmd_validate(argc - 2, argv + 2);
     if (cmd == "send")
-        return tars::tools::cmd_send(argc - 2, argv + 2);
+        return tars::plan::cmd_send(argc - 2, argv + 2);
     if (cmd == "stop")
-        return tars::tools::cmd_stop(argc - 2, argv + 2);
+        return tars::plan::cmd_stop(argc - 2, argv + 2);
     if (cmd == "here")
-        return tars::tools::cmd_here(argc - 2, argv + 2);
+        return tars::plan::cmd_here(argc - 2, argv + 2);
     std::fprintf(stderr, "tars-plan: unknown command '%s'\n", cmd.c_str());
     usage(stderr);
     return 2;

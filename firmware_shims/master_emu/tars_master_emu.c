@@ -11,6 +11,7 @@
 #include <unistd.h>
 
 #include "master_emu.h"
+#include "tars_time.h"
 
 #define MAX_FAULTS 32
 
@@ -130,10 +131,10 @@ int main(int argc, char **argv)
             _exit(127);
         }
     }
-    int64_t t0 = emu_now_us();
+    int64_t t0 = tars_mono_us();
     int done = 0, rc = 0;
     while (!done) {
-        int64_t now_ms = (emu_now_us() - t0) / 1000;
+        int64_t now_ms = (tars_mono_us() - t0) / 1000;
         for (int i = 0; i < nsched; i++)
             if (sched[i].at_ms >= 0 && now_ms >= sched[i].at_ms) {
                 emu_board_inject(master_emu_board(e), sched[i].f);

@@ -8,6 +8,7 @@
  * byte between the pty and the frame codec passes the injected line faults
  * (line_faults.h) in both directions; the controller itself is emu_ctrl.c. */
 #include "emu.h"
+#include "tars_time.h"
 #include "pty.h"
 
 #include <errno.h>
@@ -19,13 +20,6 @@
 #include <sys/stat.h>
 #include <time.h>
 #include <unistd.h>
-
-static int64_t now_us(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
-}
 
 /* ---- the line: frames out ----------------------------------------------- */
 
@@ -185,7 +179,7 @@ static int64_t min64(int64_t a, int64_t b)
 static int run(emu_t *e, int sfd)
 {
     const int64_t period = 1000000 / e->rate_hz;
-    int64_t next = now_us() + period;
+    int64_t next = tars_mono_us() + period;
     for (;;) {
         struct pollfd p[2 + 1 + CTL_MAX_CLIENTS];
         int np = 0, i_master = -1;
@@ -197,7 +191,7 @@ static int run(emu_t *e, int sfd)
         int i_ctl = np;
         np += ctl_pollfds(&e->ctl, p + np, 1 + CTL_MAX_CLIENTS);
         int64_t due = min64(next, min64(line_next_due(&e->tx), line_next_due(&e->rx)));
-        int64_t wait = due - now_us();
+        int64_t wait = due - tars_mono_us();
         if (wait < 0)
             wait = 0;
         struct timespec to = {.tv_sec = wait / 1000000, .tv_nsec = (wait % 1000000) * 1000};
@@ -206,7 +200,7 @@ static int run(emu_t *e, int sfd)
             fprintf(stderr, PROG ": ppoll: %s\n", strerror(errno));
             return 1;
         }
-        e->now_us = now_us();
+        e->now_us = tars_mono_us();
         if (n > 0 && (p[0].revents & POLLIN) && !on_signals(e, sfd))
             return 0;
         if (n > 0 && i_master >= 0 && e->connected) {
@@ -277,7 +271,7 @@ int main(int argc, char **argv)
     if (e.stuck_joint)
         e.servo.stuck[e.stuck_joint - 1] = true;
     wire_decoder_init(&e.dec, e.dec_buf, sizeof(e.dec_buf));
-    e.t0_us = e.sim_us = e.now_us = now_us();
+    e.t0_us = e.sim_us = e.now_us = tars_mono_us();
     if (e.truth_name) {
         char why[256];
         e.truth = tars_truth_ring_create(e.truth_name, why, sizeof why);

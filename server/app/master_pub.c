@@ -1,4 +1,5 @@
 #include "master_pub.h"
+#include "tars_time.h"
 
 #include <errno.h>
 #include <poll.h>
@@ -23,20 +24,13 @@ struct master_pub {
     int started;
 };
 
-static int64_t wall_us(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_REALTIME, &ts);
-    return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
-}
-
 static void publish(lcm_t *lcm, const master_sample_t *m)
 {
     tars_master_arm_t msg;
     int32_t counts[MASTER_JOINTS];
     double q[MASTER_JOINTS];
     memset(&msg, 0, sizeof msg);
-    msg.utime = wall_us();
+    msg.utime = tars_wall_us();
     msg.sample_us = m->sample_us;
     msg.seq = (int32_t)m->seq;
     msg.link_state = (int8_t)m->link_state; /* same numbering as master_arm_t.LINK_* */

@@ -1,5 +1,6 @@
 /* Building and publishing the server's LCM messages. */
 #include "publish.h"
+#include "tars_time.h"
 
 #include <errno.h>
 #include <linux/videodev2.h>
@@ -11,20 +12,6 @@
 #include "tars_master_arm_t.h"
 #include "tars_server_status_t.h"
 #include "tars_stereo_frame_t.h"
-
-static int64_t wall_us(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_REALTIME, &ts);
-    return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
-}
-
-static int64_t mono_us(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
-}
 
 static int8_t lcm_format(uint32_t fourcc)
 {
@@ -60,7 +47,7 @@ static int fill_image(tars_image_t *im, const stereo_image_t *src, encoder_t *en
 static void fill_joint_state(tars_joint_state_t *js, const robot_state_t *st, int link_state,
                              double *q, double *qd)
 {
-    js->utime = wall_us();
+    js->utime = tars_wall_us();
     js->sample_us = st->host_us;
     js->controller_us = st->controller_us;
     js->seq = (int32_t)st->seq;
@@ -97,8 +84,8 @@ int publish_stereo_pair(lcm_t *lcm, const stereo_pair_t *pair, const robot_histo
         f.joints.q = q;
         f.joints.qd = qd;
     }
-    f.utime = wall_us();
-    f.publish_us = mono_us();
+    f.utime = tars_wall_us();
+    f.publish_us = tars_mono_us();
     return tars_stereo_frame_t_publish(lcm, TARS_CHANNEL_STEREO, &f) == 0 ? 0 : -EIO;
 }
 
@@ -113,7 +100,7 @@ int publish_joint_state(lcm_t *lcm, const robot_state_t *st, int link_state)
 void status_state_init(status_state_t *st)
 {
     memset(st, 0, sizeof *st);
-    st->last_us = mono_us();
+    st->last_us = tars_mono_us();
 }
 
 int publish_status(lcm_t *lcm, status_state_t *st, int64_t uptime_us, camera_t *const cams[2],
@@ -126,9 +113,9 @@ int publish_status(lcm_t *lcm, status_state_t *st, int64_t uptime_us, camera_t *
     char fault_text[4][300];
     memset(&s, 0, sizeof s);
     memset(cs, 0, sizeof cs);
-    int64_t now = mono_us();
+    int64_t now = tars_mono_us();
     double dt = (now - st->last_us) / 1e6;
-    s.utime = wall_us();
+    s.utime = tars_wall_us();
     s.uptime_us = uptime_us;
     s.faults = faults;
     /* Camera counters come from the capture thread's snapshot: camera_t

@@ -1,8 +1,3 @@
-# tars_auth: shared keys, HMAC-SHA256 signing and raw-bytes verification of
-# plan_t / command_t, replay protection (docs/safety.md); and tars-keygen.
-add_library(tars_auth STATIC auth_key.c auth_sign.c auth_verify.c)
-target_include_directories(tars_auth PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(tars_auth PUBLIC tars_proto PkgConfig::SODIUM)
-
+# tars-keygen: makes a shared key file (the signing code is proto/auth/).
 add_executable(tars-keygen tars_keygen.c)
 target_link_libraries(tars-keygen PRIVATE tars_auth)

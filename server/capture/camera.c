@@ -5,6 +5,7 @@
  * which behaviour it protects against. All ioctls go through xioctl().
  */
 #include "camera.h"
+#include "tars_time.h"
 
 #include <errno.h>
 #include <fcntl.h>
@@ -65,13 +66,6 @@ static int xioctl(int fd, unsigned long req, void *arg)
         r = ioctl(fd, req, arg);
     } while (r == -1 && errno == EINTR);
     return r == -1 ? -errno : 0;
-}
-
-int64_t camera_now_us(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
 }
 
 const char *camera_fourcc_str(uint32_t f, char buf[5])
@@ -577,7 +571,7 @@ int camera_start(camera_t *cam)
     if (r)
         return r;
     cam->state = CAMERA_STREAMING;
-    cam->stream_start_us = camera_now_us();
+    cam->stream_start_us = tars_mono_us();
     cam->fps_window_start_us = 0;
     cam->fps_window_frames = 0;
     cam->have_seq = false; /* sequence numbers restart at STREAMON */
@@ -662,7 +656,7 @@ int camera_dequeue(camera_t *cam, camera_frame_t *out)
             cam->state = CAMERA_GONE;
         if (r)
             return r; /* -EAGAIN: nothing ready (non-blocking) */
-        int64_t now = camera_now_us();
+        int64_t now = tars_mono_us();
         /* An index we never mapped is a driver bug; we cannot requeue what
          * we do not own, so it is skipped (and counted) rather than used. */
         if (b.index >= cam->n_bufs || cam->bufs[b.index].owner != BUF_DRIVER) {

@@ -130,9 +130,6 @@ void camera_get_format(const camera_t *cam, camera_format_t *out);
 /* "YUYV" for V4L2_PIX_FMT_YUYV; buf must hold 5 bytes. */
 const char *camera_fourcc_str(uint32_t fourcc, char buf[5]);
 
-/* CLOCK_MONOTONIC now, µs. */
-int64_t camera_now_us(void);
-
 #ifdef __cplusplus
 }
 #endif

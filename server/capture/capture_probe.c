@@ -6,6 +6,7 @@
  *   tars-capture-probe --left v4l2:/dev/video0 --right v4l2:/dev/video1 --seconds 5
  */
 #include "camera.h"
+#include "tars_time.h"
 #include "stereo_capture.h"
 
 #include <errno.h>
@@ -137,9 +138,9 @@ int main(int argc, char **argv)
         return 1;
     }
 
-    int64_t end_us = camera_now_us() + (int64_t)(seconds * 1e6);
+    int64_t end_us = tars_mono_us() + (int64_t)(seconds * 1e6);
     int rc = 0;
-    while (camera_now_us() < end_us) {
+    while (tars_mono_us() < end_us) {
         const stereo_pair_t *p;
         int r = stereo_capture_wait(sc, 1000, &p);
         if (r == -ETIMEDOUT)

@@ -2,6 +2,7 @@
  * buffer hand-off to the publisher. See stereo_capture.h for the design.
  */
 #include "stereo_capture.h"
+#include "tars_time.h"
 
 #include "pairing.h"
 
@@ -187,9 +188,9 @@ static int64_t copy_into_fill(stereo_capture_t *sc, int eye, const camera_frame_
     struct slot *s = &sc->slots[sc->fill];
     stereo_image_t *img = eye == PAIR_LEFT ? &s->pair.left : &s->pair.right;
     size_t n = f->bytesused <= sc->cap[eye] ? f->bytesused : sc->cap[eye];
-    int64_t t0 = camera_now_us();
+    int64_t t0 = tars_mono_us();
     memcpy(s->buf[eye], f->data, n);
-    int64_t t1 = camera_now_us();
+    int64_t t1 = tars_mono_us();
     timing_add(&sc->local.copy, t1 - t0);
     img->data = s->buf[eye];
     img->size = n;
@@ -338,7 +339,7 @@ static void *capture_thread(void *arg)
 
     for (;;) {
         int timeout_ms = POLL_TICK_MS;
-        int64_t now = camera_now_us();
+        int64_t now = tars_mono_us();
         for (int e = 0; e < 2; e++) {
             struct eye_ctl *c = &sc->eye[e];
             if (!c->resume_us || c->resume_us == SUSPENDED_FOREVER)
@@ -374,7 +375,7 @@ static void *capture_thread(void *arg)
             if (r == 0)
                 got[e] = true;
             else if (r != -EAGAIN)
-                camera_failed(sc, e, r, &pfd[e], camera_now_us());
+                camera_failed(sc, e, r, &pfd[e], tars_mono_us());
         }
         /* Offer the older frame first: the pairer assumes timestamp order
          * across both cameras when both have a frame at hand. */
@@ -387,7 +388,7 @@ static void *capture_thread(void *arg)
                     process_frame(sc, e, &f[e]);
         }
 
-        now = camera_now_us();
+        now = tars_mono_us();
         for (int e = 0; e < 2; e++)
             watch(sc, e, now);
         publish_stats(sc);

@@ -3,4 +3,4 @@
 # protective stops (docs/safety.md, "Execution"). tars-server drives it.
 add_library(tars_exec STATIC exec.c)
 target_include_directories(tars_exec PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(tars_exec PUBLIC tars_plan tars_robot tars_proto m)
+target_link_libraries(tars_exec PUBLIC tars_plan tars_base tars_wire tars_proto m)

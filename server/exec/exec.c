@@ -56,54 +56,13 @@ struct exec {
 
 /* ------------------------------------------------------------ names */
 
-const char *exec_code_name(int code)
-{
-    static const char *names[] = {
-        "LEASE_HELD",      "BUSY",       "ROBOT_NOT_READY", "STOP_COMMAND",     "HEARTBEAT_LOST",
-        "FOLLOWING_ERROR", "LINK_FAULT", "ESTOP",           "CONTROLLER_FAULT", "NO_PLAN",
-        "UNSUPPORTED",     "DISABLED",   "NOT_SETTLED",     "BAD_PLAN"};
-    if (code == 0)
-        return "OK";
-    if (code > 0 && code < PLAN_ERR_NUM_CODES)
-        return plan_code_name((plan_code_t)code);
-    if (code >= EXEC_ERR_LEASE_HELD && code < EXEC_ERR_MAX)
-        return names[code - EXEC_ERR_LEASE_HELD];
-    return "UNKNOWN";
-}
-
-const char *exec_state_name(int state)
-{
-    switch (state) {
-    case EXEC_IDLE:
-        return "IDLE";
-    case TARS_PLAN_STATUS_T_RECEIVED:
-        return "RECEIVED";
-    case TARS_PLAN_STATUS_T_REJECTED:
-        return "REJECTED";
-    case EXEC_ACCEPTED:
-        return "ACCEPTED";
-    case EXEC_EXECUTING:
-        return "EXECUTING";
-    case EXEC_PAUSED:
-        return "PAUSED";
-    case EXEC_COMPLETED:
-        return "COMPLETED";
-    case EXEC_ABORTED:
-        return "ABORTED";
-    case EXEC_STOPPED:
-        return "STOPPED";
-    default:
-        return "?";
-    }
-}
-
 /* ------------------------------------------------------------ life cycle */
 
 void exec_config_default(exec_config_t *cfg)
 {
     memset(cfg, 0, sizeof *cfg);
     plan_rules_default(&cfg->rules);
-    robot_limits_puma560(&cfg->model);
+    robot_model_puma560(&cfg->model);
     cfg->heartbeat_timeout_us = 200000;
     cfg->state_timeout_us = 50000;
     cfg->lease_grace_us = 2000000;
@@ -119,7 +78,7 @@ void exec_config_default(exec_config_t *cfg)
  * pi / (2T). A joint moving at qd gets an extra acceleration qd * ds/dt on
  * top of the plan's own (scaled by s^2 <= 1). With T = pi * max(vel/acc),
  * that extra stays <= acc_max / 2 for every joint even at full speed. */
-static double default_ramp_s(const robot_limits_t *m)
+static double default_ramp_s(const robot_model_t *m)
 {
     double r = 0;
     for (int j = 0; j < PLAN_JOINTS; j++)

@@ -32,8 +32,9 @@
 #include <stdbool.h>
 #include <stdint.h>
 
+#include "exec_codes.h"
 #include "plan.h"
-#include "robot_link.h"
+#include "robot_state.h"
 #include "tars_command_t.h"
 #include "tars_plan_t.h"
 
@@ -41,44 +42,6 @@
 extern "C" {
 #endif
 
-/* Executor reason codes (plan_status_t.reason_code). 1..99 are plan_code_t;
- * these start at 100. Never renumber: clients print and match them. */
-typedef enum {
-    EXEC_ERR_LEASE_HELD = 100,       /* another client holds the control lease */
-    EXEC_ERR_BUSY = 101,             /* a plan is already active: stop it first */
-    EXEC_ERR_ROBOT_NOT_READY = 102,  /* no fresh state, link not OK, or e-stop active */
-    EXEC_ERR_STOP_COMMAND = 103,     /* STOP command (from any authenticated sender) */
-    EXEC_ERR_HEARTBEAT_LOST = 104,   /* no HEARTBEAT from the lease holder for > timeout */
-    EXEC_ERR_FOLLOWING = 105,        /* |q_measured - q_setpoint| beyond the threshold */
-    EXEC_ERR_LINK_FAULT = 106,       /* controller link FAULT or stale state */
-    EXEC_ERR_ESTOP = 107,            /* the controller reports the emergency stop */
-    EXEC_ERR_CONTROLLER_FAULT = 108, /* the controller reports FAULT */
-    EXEC_ERR_NO_PLAN = 109,          /* PAUSE/RESUME without a (matching) active plan */
-    EXEC_ERR_UNSUPPORTED = 110,      /* command this server does not implement (HOME) */
-    EXEC_ERR_DISABLED = 111,         /* DISABLE command during a plan */
-    EXEC_ERR_NOT_SETTLED = 112,      /* end of plan reached, arm did not settle in time */
-    EXEC_ERR_BAD_PLAN = 113,         /* plan message not convertible (sizes, robot name) */
-    EXEC_ERR_MAX
-} exec_code_t;
-
-/* Name of a plan_code_t (1..99) or exec_code_t (100..), "OK" for 0. */
-const char *exec_code_name(int code);
-
-/* Executor states. The values equal tars_plan_status_t's constants where
- * one exists; IDLE is "no plan yet" (never published as a state). */
-typedef enum {
-    EXEC_IDLE = -1,
-    EXEC_ACCEPTED = 2,
-    EXEC_EXECUTING = 3,
-    EXEC_PAUSED = 4,
-    EXEC_COMPLETED = 5,
-    EXEC_ABORTED = 6,
-    EXEC_STOPPED = 7,
-} exec_state_t;
-
-#define EXEC_STATUS_REJECTED 1 /* tars_plan_status_t REJECTED: a status, not a state */
-
-const char *exec_state_name(int state); /* "EXECUTING", ..., "REJECTED" */
 
 typedef struct {
     int8_t state; /* tars_plan_status_t constant */
@@ -107,7 +70,7 @@ typedef struct {
 
 typedef struct {
     plan_rules_t rules;           /* validation rules (plan_rules_default) */
-    robot_limits_t model;         /* the server's robot (robot_limits_puma560) */
+    robot_model_t model;         /* the server's robot (robot_model_puma560) */
     int64_t heartbeat_timeout_us; /* 200 ms: no HEARTBEAT for longer -> protective stop */
     int64_t state_timeout_us;     /* 50 ms: measured state older than this -> link fault */
     int64_t lease_grace_us;       /* 2 s: lease kept after a plan ends */

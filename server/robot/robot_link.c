@@ -1,5 +1,6 @@
 /* The server's serial link to a robot controller; see robot_link.h. */
 #include "robot_link.h"
+#include "tars_time.h"
 
 #include "wire.h"
 
@@ -44,13 +45,6 @@ struct robot_link {
 
     robot_link_stats_t st;
 };
-
-int64_t robot_now_us(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
-}
 
 /* ---- the one choke point for serial I/O --------------------------------- */
 
@@ -203,7 +197,7 @@ robot_link_t *robot_link_create(const char *spec, char *err, size_t errlen)
     }
     wire_decoder_init(&l->dec, l->dec_buf, sizeof(l->dec_buf));
     l->state = ROBOT_LINK_CONNECTING;
-    l->created_us = robot_now_us();
+    l->created_us = tars_mono_us();
     /* Lead with a delimiter so a controller holding a partial frame from an
      * earlier session loses that, not our HELLO. A full output buffer here
      * is harmless: VERSION is informational. */
@@ -354,7 +348,7 @@ int robot_link_on_readable(robot_link_t *l, robot_state_t *out, int max, int *n_
         }
         if (rc < 0)
             break;
-        int64_t now = robot_now_us();
+        int64_t now = tars_mono_us();
         while (off < got) {
             wire_msg_t m;
             if (wire_decoder_feed(&l->dec, buf + off, got - off, &used, &m) == 1)

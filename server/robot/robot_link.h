@@ -23,25 +23,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#define ROBOT_JOINTS 6
-
-/* Link states: the values of tars_joint_state_t LINK_* (proto/joint_state_t.lcm). */
-#define ROBOT_LINK_CONNECTING 0
-#define ROBOT_LINK_OK 1
-#define ROBOT_LINK_FAULT 2
-
-/* One controller STATE, in SI units. flags are WIRE_FLAG_* of wire.h; the
- * low three bits equal tars_joint_state_t FLAG_*. */
-typedef struct {
-    double q[ROBOT_JOINTS];  /* rad */
-    double qd[ROBOT_JOINTS]; /* rad/s */
-    double gripper;          /* 0 closed .. 1 open */
-    uint32_t flags;
-    int64_t controller_us;   /* controller clock, unwrapped from its 32-bit counter */
-    uint32_t seq;            /* controller frame seq, unwrapped from 16 bits */
-    uint16_t setpoint_seq;   /* last of our SETPOINTs the controller applied */
-    int64_t host_us;         /* CLOCK_MONOTONIC µs when the frame was read */
-} robot_state_t;
+#include "robot_state.h"
 
 typedef struct {
     uint64_t frames_ok;     /* every valid frame, any type */
@@ -114,8 +96,5 @@ int64_t robot_link_timeout_us(const robot_link_t *link);
 void robot_link_stats(const robot_link_t *link, robot_link_stats_t *out);
 /* ROBOT_LINK_EV_* raised since the last call (then cleared). */
 unsigned robot_link_take_events(robot_link_t *link);
-
-/* CLOCK_MONOTONIC in µs, the time base of host_us and robot_link_tick. */
-int64_t robot_now_us(void);
 
 #endif

@@ -27,6 +27,7 @@
 #include <unistd.h>
 
 #include "auth.h"
+#include "tars_time.h"
 #include "plan.h"
 #include "proc_util.h"
 #include "tars_command_t.h"
@@ -42,13 +43,6 @@ extern "C" {
 
 namespace
 {
-
-int64_t now_us()
-{
-    timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return int64_t(ts.tv_sec) * 1000000 + ts.tv_nsec / 1000;
-}
 
 [[noreturn]] void die(const char *what)
 {
@@ -82,7 +76,7 @@ struct Controller {
     {
         wire_msg_t m{};
         m.type = WIRE_MSG_STATE;
-        m.u.state.controller_us = uint32_t(now_us() - t0);
+        m.u.state.controller_us = uint32_t(tars_mono_us() - t0);
         m.u.state.setpoint_seq = setpoint_seq;
         m.u.state.flags = WIRE_FLAG_ENABLED | (latched ? WIRE_FLAG_HOLD : 0);
         for (int j = 0; j < 6; ++j)
@@ -122,7 +116,7 @@ struct Controller {
     {
         uint8_t in[512];
         ssize_t n = read(fd, in, sizeof in);
-        int64_t t = now_us();
+        int64_t t = tars_mono_us();
         size_t off = 0, used;
         wire_msg_t m;
         while (n > 0 && off < size_t(n)) {
@@ -178,8 +172,8 @@ void send_plan(Client &c, const double from[6], double dq, int64_t id)
 // Serves the controller and LCM until `until` (monotonic µs) or `done()`.
 template <class F> void serve(Controller &ctl, Client &c, int64_t until, F done, int64_t *next_hb)
 {
-    while (now_us() < until && !done()) {
-        int64_t t = now_us();
+    while (tars_mono_us() < until && !done()) {
+        int64_t t = tars_mono_us();
         if (t >= ctl.next_state_us) {
             ctl.state();
             ctl.next_state_us += 5000;
@@ -191,7 +185,7 @@ template <class F> void serve(Controller &ctl, Client &c, int64_t until, F done,
             *next_hb = t + 50000;
         }
         pollfd p[2] = {{ctl.fd, POLLIN, 0}, {lcm_get_fileno(c.lcm), POLLIN, 0}};
-        int64_t wait = std::max<int64_t>(0, std::min(ctl.next_state_us, until) - now_us());
+        int64_t wait = std::max<int64_t>(0, std::min(ctl.next_state_us, until) - tars_mono_us());
         if (poll(p, 2, int(wait / 1000)) > 0) {
             if (p[0].revents & POLLIN)
                 ctl.readable();
@@ -237,7 +231,7 @@ int main(int argc, char **argv)
         die("posix_openpt failed");
     std::string spec = std::string("serial:") + ptsname(ctl.fd);
     wire_decoder_init(&ctl.dec, ctl.buf, sizeof ctl.buf);
-    ctl.t0 = ctl.next_state_us = now_us();
+    ctl.t0 = ctl.next_state_us = tars_mono_us();
 
     const char *url = "udpm://239.255.76.67:7741?ttl=0";
     c.lcm = lcm_create(url);
@@ -258,12 +252,12 @@ int main(int argc, char **argv)
     if (test_proc_start(&srv, sargv, nullptr, 0) < 0)
         die("cannot start tars-server");
     serve(
-        ctl, c, now_us() + 1500000, [] { return false; }, nullptr);
+        ctl, c, tars_mono_us() + 1500000, [] { return false; }, nullptr);
 
     std::vector<double> motion_ms, stop_ms;
     int after_stop = 0, retries = 0;
-    int64_t states0 = c.joint_states, t_states0 = now_us();
-    int64_t hb = now_us();
+    int64_t states0 = c.joint_states, t_states0 = tars_mono_us();
+    int64_t hb = tars_mono_us();
     for (int i = 0; i < iterations; ++i) {
         ctl.first_setpoint_us = ctl.stop_us = 0;
         ctl.setpoints_after_stop = 0;
@@ -276,7 +270,7 @@ int main(int argc, char **argv)
         for (int attempt = 0; attempt < 3 && !ctl.first_setpoint_us; attempt++) {
             if (attempt)
                 retries++;
-            t_plan = now_us();
+            t_plan = tars_mono_us();
             send_plan(c, from, (i % 2) ? -0.2 : 0.2, 100 * (i + 1) + attempt);
             serve(
                 ctl, c, t_plan + 2000000, [&] { return ctl.first_setpoint_us != 0; }, &hb);
@@ -285,8 +279,8 @@ int main(int argc, char **argv)
             die("no setpoint within 2 s of a plan, 3 times (see the tars-server log above)");
         motion_ms.push_back((ctl.first_setpoint_us - t_plan) / 1000.0);
         serve(
-            ctl, c, now_us() + 150000, [] { return false; }, &hb); // in motion
-        int64_t t_stop = now_us();
+            ctl, c, tars_mono_us() + 150000, [] { return false; }, &hb); // in motion
+        int64_t t_stop = tars_mono_us();
         command(c, TARS_COMMAND_T_STOP);
         serve(
             ctl, c, t_stop + 2000000, [&] { return ctl.stop_us != 0; }, &hb);
@@ -294,10 +288,10 @@ int main(int argc, char **argv)
             die("no STOP on the wire within 2 s of the STOP command");
         stop_ms.push_back((ctl.stop_us - t_stop) / 1000.0);
         serve(
-            ctl, c, now_us() + 100000, [] { return false; }, &hb);
+            ctl, c, tars_mono_us() + 100000, [] { return false; }, &hb);
         after_stop += ctl.setpoints_after_stop;
     }
-    double hz = double(c.joint_states - states0) / ((now_us() - t_states0) / 1e6);
+    double hz = double(c.joint_states - states0) / ((tars_mono_us() - t_states0) / 1e6);
     test_proc_stop(&srv, 2000);
     std::string rm = std::string("rm -rf '") + dir + "'";
     if (std::system(rm.c_str())) {

@@ -3,7 +3,7 @@
 // current joint state as a plan waypoint line). docs/safety.md, "Execution".
 #pragma once
 
-namespace tars::tools
+namespace tars::plan
 {
 
 // Each takes the arguments after the command name; returns the exit code.
@@ -16,4 +16,4 @@ int cmd_stop(int argc, char **argv);
 // here: 0 and one YAML line, 3 when no TARS_JOINT_STATE arrived.
 int cmd_here(int argc, char **argv);
 
-} // namespace tars::tools
+} // namespace tars::plan

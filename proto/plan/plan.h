@@ -5,7 +5,7 @@
  *
  *   plan_t *p = plan_from_msg(msg, err, sizeof err);      // after auth_open_plan
  *   plan_rules_t rules; plan_rules_default(&rules);
- *   robot_limits_t model; robot_limits_puma560(&model);
+ *   robot_model_t model; robot_model_puma560(&model);
  *   plan_verdict_t v;
  *   if (plan_validate(&rules, &model, p, q_measured, &v) != PLAN_OK) reject(v.code, v.reason);
  *   uint8_t h[32]; plan_hash(p, h);                        // -> plan_status_t.plan_hash
@@ -136,7 +136,7 @@ typedef struct {
 /* Checks the whole plan; returns out->code. q_measured NULL skips the start
  * check (offline validation). Limits are compared with a relative slack of
  * 1e-9 so a value exactly at a limit, after rounding, passes. */
-plan_code_t plan_validate(const plan_rules_t *rules, const robot_limits_t *model, const plan_t *p,
+plan_code_t plan_validate(const plan_rules_t *rules, const robot_model_t *model, const plan_t *p,
                           const double q_measured[PLAN_JOINTS], plan_verdict_t *out);
 
 /* SHA-256 over the canonical encoding (docs/safety.md, "Plan hash"). */

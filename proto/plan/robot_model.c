@@ -1,40 +1,32 @@
 /* Standard-DH forward kinematics and the PUMA 560 limits; see robot_model.h. */
 #include "robot_model.h"
 
+#include "puma560.h"
+
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
 
 #define DEG (M_PI / 180.0)
 
-void robot_limits_puma560(robot_limits_t *m)
+void robot_model_puma560(robot_model_t *m)
 {
-    /* DESIGN.md / docs/kinematics.md: Corke's standard-DH PUMA 560, no offsets. */
-    static const robot_dh_t dh[ROBOT_MODEL_JOINTS] = {
-        {0.0, 90 * DEG, 0.67183, 0}, {0.4318, 0, 0, 0},      {0.0203, -90 * DEG, 0.15005, 0},
-        {0.0, 90 * DEG, 0.4318, 0},  {0.0, -90 * DEG, 0, 0}, {0.0, 0, 0, 0},
-    };
-    static const double lo[] = {-160, -45, -225, -110, -100, -266};
-    static const double hi[] = {160, 225, 45, 170, 100, 266};
-    /* Unimation's figures are of this order (shoulder joints ~1.5 rad/s,
-     * wrist ~3 rad/s); the controller emulator and tars::kin use the same
-     * table, so a plan the client accepts is one the emulator can follow. */
-    static const double vmax[] = {1.5, 1.5, 1.5, 3.0, 3.0, 3.0};
-    static const double amax[] = {3.0, 3.0, 3.0, 6.0, 6.0, 6.0};
+    /* DESIGN.md's table, typed once in proto/base/puma560.h. */
+    const tars_puma560_joint_t *t = tars_puma560_joints();
     memset(m, 0, sizeof *m);
     snprintf(m->name, sizeof m->name, "puma560");
     for (int j = 0; j < ROBOT_MODEL_JOINTS; j++) {
-        m->dh[j] = dh[j];
-        m->q_min[j] = lo[j] * DEG;
-        m->q_max[j] = hi[j] * DEG;
-        m->vel_max[j] = vmax[j];
-        m->acc_max[j] = amax[j];
+        m->dh[j] = (robot_dh_t){t[j].a, t[j].alpha_deg * DEG, t[j].d, t[j].offset_deg * DEG};
+        m->q_min[j] = t[j].min_deg * DEG;
+        m->q_max[j] = t[j].max_deg * DEG;
+        m->vel_max[j] = t[j].vel_max;
+        m->acc_max[j] = t[j].acc_max;
     }
 }
 
 /* Frames 0..6 as origins p[i] and z axes z[i] in base coordinates, and the
  * flange rotation. */
-static void chain(const robot_limits_t *m, const double q[ROBOT_MODEL_JOINTS], double p[7][3],
+static void chain(const robot_model_t *m, const double q[ROBOT_MODEL_JOINTS], double p[7][3],
                   double z[7][3], double R[3][3])
 {
     double T[3][4] = {{1, 0, 0, 0}, {0, 1, 0, 0}, {0, 0, 1, 0}};
@@ -72,7 +64,7 @@ static void chain(const robot_limits_t *m, const double q[ROBOT_MODEL_JOINTS], d
             R[r][c] = T[r][c];
 }
 
-void robot_fk(const robot_limits_t *m, const double q[ROBOT_MODEL_JOINTS], double T_0_6[16])
+void robot_fk(const robot_model_t *m, const double q[ROBOT_MODEL_JOINTS], double T_0_6[16])
 {
     double p[7][3], z[7][3], R[3][3];
     chain(m, q, p, z, R);
@@ -85,7 +77,7 @@ void robot_fk(const robot_limits_t *m, const double q[ROBOT_MODEL_JOINTS], doubl
     T_0_6[15] = 1.0;
 }
 
-void robot_flange_velocity(const robot_limits_t *m, const double q[ROBOT_MODEL_JOINTS],
+void robot_flange_velocity(const robot_model_t *m, const double q[ROBOT_MODEL_JOINTS],
                            const double qd[ROBOT_MODEL_JOINTS], double pos[3], double v[3])
 {
     double p[7][3], z[7][3], R[3][3];

@@ -87,7 +87,7 @@ static plan_code_t reject(plan_verdict_t *v, plan_code_t code, int waypoint, int
  * extreme is at an end or where the acceleration crosses zero. This is the
  * exact maximum of what plan_sample will command, where sampling could
  * step over a narrow peak. */
-static plan_code_t check_dynamics(const robot_limits_t *m, const plan_t *p, plan_verdict_t *v)
+static plan_code_t check_dynamics(const robot_model_t *m, const plan_t *p, plan_verdict_t *v)
 {
     for (int k = 0; k + 1 < p->num_points; k++) {
         double t0 = p->t[k], h = p->t[k + 1] - t0;
@@ -145,7 +145,7 @@ static bool in_limits(double x, double lo, double hi)
  * not overshoot, so this only guards against rounding), the flange inside
  * the workspace box, and the flange speed. Every segment gets at least
  * min_samples_per_segment samples and at most sample_dt between samples. */
-static plan_code_t check_samples(const plan_rules_t *r, const robot_limits_t *m, const plan_t *p,
+static plan_code_t check_samples(const plan_rules_t *r, const robot_model_t *m, const plan_t *p,
                                  plan_verdict_t *v)
 {
     static const char axis[3] = {'x', 'y', 'z'};
@@ -189,7 +189,7 @@ static plan_code_t check_samples(const plan_rules_t *r, const robot_limits_t *m,
     return PLAN_OK;
 }
 
-plan_code_t plan_validate(const plan_rules_t *r, const robot_limits_t *m, const plan_t *p,
+plan_code_t plan_validate(const plan_rules_t *r, const robot_model_t *m, const plan_t *p,
                           const double q_measured[PLAN_JOINTS], plan_verdict_t *v)
 {
     memset(v, 0, sizeof *v);

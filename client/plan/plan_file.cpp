@@ -14,7 +14,7 @@
 #include <sstream>
 #include <vector>
 
-namespace tars::tools
+namespace tars::plan
 {
 namespace
 {
@@ -196,4 +196,4 @@ plan_t *load_plan_file(const std::string &path, std::string *err)
     return nullptr;
 }
 
-} // namespace tars::tools
+} // namespace tars::plan

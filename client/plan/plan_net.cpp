@@ -3,6 +3,7 @@
 // followed on TARS_PLAN_STATUS by its plan_hash, while HEARTBEATs go out at
 // 20 Hz (the server stops the arm when they are missing for 200 ms).
 #include "plan_net.hpp"
+#include "tars_time.h"
 
 #include "plan_file.hpp"
 
@@ -23,14 +24,14 @@
 #include <unistd.h>
 
 #include "auth.h"
-#include "exec.h"
+#include "exec_codes.h"
 #include "plan.h"
 #include "tars_command_t.h"
 #include "tars_joint_state_t.h"
 #include "tars_plan_status_t.h"
 #include "tars_plan_t.h"
 
-namespace tars::tools
+namespace tars::plan
 {
 namespace
 {
@@ -45,13 +46,6 @@ volatile sig_atomic_t g_interrupted = 0;
 void on_sigint(int)
 {
     g_interrupted = 1;
-}
-
-int64_t mono_us()
-{
-    timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return int64_t(ts.tv_sec) * 1000000 + ts.tv_nsec / 1000;
 }
 
 // "tars-plan@HOST" (or "tars-plan-stop@HOST"): printable, no spaces, <= 63
@@ -178,7 +172,7 @@ int send_command(Link &l, int8_t what, int64_t plan_id)
 void pump_until(lcm_t *lcm, int64_t until_us)
 {
     for (;;) {
-        int64_t left = until_us - mono_us();
+        int64_t left = until_us - tars_mono_us();
         if (left <= 0 || g_interrupted)
             return;
         pollfd p{lcm_get_fileno(lcm), POLLIN, 0};
@@ -300,8 +294,8 @@ int cmd_send(int argc, char **argv)
     plan_rules_t rules;
     plan_rules_default(&rules);
     rules.reduced_speed = reduced;
-    robot_limits_t model;
-    robot_limits_puma560(&model);
+    robot_model_t model;
+    robot_model_puma560(&model);
     plan_verdict_t v;
     if (plan_validate(&rules, &model, plan, nullptr, &v) != PLAN_OK) {
         std::printf("%s: rejected locally (code %d %s): %s\n", file, int(v.code),
@@ -340,7 +334,7 @@ int cmd_send(int argc, char **argv)
     std::fflush(stdout);
 
     const int64_t timeout_us = int64_t(c.timeout_s * 1e6);
-    int64_t now = mono_us(), last_status = now, next_hb = now, last_print = 0;
+    int64_t now = tars_mono_us(), last_status = now, next_hb = now, last_print = 0;
     int8_t printed_state = -1;
     bool accepted = false;
     for (;;) {
@@ -350,7 +344,7 @@ int cmd_send(int argc, char **argv)
                         static_cast<long long>(plan->plan_id));
             return 130;
         }
-        now = mono_us();
+        now = tars_mono_us();
         if (now >= next_hb) {
             send_command(l, TARS_COMMAND_T_HEARTBEAT, plan->plan_id);
             next_hb += kHeartbeatUs;
@@ -358,7 +352,7 @@ int cmd_send(int argc, char **argv)
                 next_hb = now + kHeartbeatUs;
         }
         pump_until(l.lcm, next_hb);
-        now = mono_us();
+        now = tars_mono_us();
         std::vector<Status> got;
         got.swap(box.queue);
         for (const Status &st : got) {
@@ -426,9 +420,9 @@ int cmd_stop(int argc, char **argv)
     StatusBox box;
     tars_plan_status_t_subscribe(l.lcm, kStatus, on_status, &box);
     stop_burst(l, count);
-    int64_t end = mono_us() + int64_t(c.timeout_s * 1e6);
-    while (mono_us() < end) {
-        pump_until(l.lcm, std::min(end, mono_us() + 50000));
+    int64_t end = tars_mono_us() + int64_t(c.timeout_s * 1e6);
+    while (tars_mono_us() < end) {
+        pump_until(l.lcm, std::min(end, tars_mono_us() + 50000));
         for (const Status &st : box.queue) {
             if (st.state == TARS_PLAN_STATUS_T_STOPPED) {
                 print_status(st);
@@ -490,9 +484,9 @@ int cmd_here(int argc, char **argv)
     }
     JointBox b;
     tars_joint_state_t_subscribe(lcm, "TARS_JOINT_STATE", on_joints, &b);
-    int64_t end = mono_us() + int64_t(timeout_s * 1e6);
-    while (!b.got && mono_us() < end)
-        pump_until(lcm, std::min(end, mono_us() + 50000));
+    int64_t end = tars_mono_us() + int64_t(timeout_s * 1e6);
+    while (!b.got && tars_mono_us() < end)
+        pump_until(lcm, std::min(end, tars_mono_us() + 50000));
     lcm_destroy(lcm);
     if (!b.got) {
         std::fprintf(stderr, "tars-plan: no TARS_JOINT_STATE within %.1f s\n", timeout_s);
@@ -503,4 +497,4 @@ int cmd_here(int argc, char **argv)
     return 0;
 }
 
-} // namespace tars::tools
+} // namespace tars::plan
