@@ -1,6 +1,8 @@
 // RobotModel: construction, validation and joint-limit helpers.
 #include "kin/robot_model.hpp"
 
+#include "puma560.h"
+
 #include <cmath>
 #include <cstdio>
 
@@ -58,22 +60,12 @@ RobotModel::RobotModel(const RobotDescription &desc) : desc_(desc) {
 RobotModel RobotModel::puma560() {
     RobotDescription d;
     d.name = "puma560";
-    // DESIGN.md: d1 0.67183, a2 0.4318, d3 0.15005, a3 0.0203, d4 0.4318;
-    // alpha 90, 0, -90, 90, -90, 0 deg; no joint offsets (Corke's zero pose).
-    d.dh = {{{0.0, kPi / 2, 0.67183, 0.0},
-             {0.4318, 0.0, 0.0, 0.0},
-             {0.0203, -kPi / 2, 0.15005, 0.0},
-             {0.0, kPi / 2, 0.4318, 0.0},
-             {0.0, -kPi / 2, 0.0, 0.0},
-             {0.0, 0.0, 0.0, 0.0}}};
-    const double lo[6] = {-160, -45, -225, -110, -100, -266};
-    const double hi[6] = {160, 225, 45, 170, 100, 266};
-    // Nominal speed/acceleration limits for planning; the server's safety
-    // envelope, not this table, is what protects the real arm.
-    const double vel[6] = {1.5, 1.5, 1.5, 3.0, 3.0, 3.0};
-    const double acc[6] = {3.0, 3.0, 3.0, 6.0, 6.0, 6.0};
-    for (int i = 0; i < 6; ++i)
-        d.limits[static_cast<size_t>(i)] = {lo[i] * kDeg, hi[i] * kDeg, vel[i], acc[i]};
+    // DESIGN.md's table, typed once in proto/base/puma560.h.
+    const tars_puma560_joint_t *t = tars_puma560_joints();
+    for (size_t i = 0; i < 6; ++i) {
+        d.dh[i] = {t[i].a, t[i].alpha_deg * kDeg, t[i].d, t[i].offset_deg * kDeg};
+        d.limits[i] = {t[i].min_deg * kDeg, t[i].max_deg * kDeg, t[i].vel_max, t[i].acc_max};
+    }
     d.link_radius = {0.10, 0.075, 0.06, 0.05, 0.045, 0.035};
     return RobotModel(d);
 }

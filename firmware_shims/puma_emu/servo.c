@@ -1,6 +1,8 @@
 /* Joint servo model; see servo.h. */
 #include "servo.h"
 
+#include "puma560.h"
+
 #include <math.h>
 
 #define DEG (M_PI / 180.0)
@@ -10,15 +12,13 @@
 
 void servo_puma560_limits(servo_limits_t *lim)
 {
-    static const double lo[] = {-160, -45, -225, -110, -100, -266};
-    static const double hi[] = {160, 225, 45, 170, 100, 266};
-    static const double vmax[] = {1.5, 1.5, 1.5, 3.0, 3.0, 3.0};
-    static const double amax[] = {3.0, 3.0, 3.0, 6.0, 6.0, 6.0};
+    /* DESIGN.md's table, typed once in proto/base/puma560.h. */
+    const tars_puma560_joint_t *t = tars_puma560_joints();
     for (int j = 0; j < SERVO_JOINTS; j++) {
-        lim->lo[j] = lo[j] * DEG;
-        lim->hi[j] = hi[j] * DEG;
-        lim->vmax[j] = vmax[j];
-        lim->amax[j] = amax[j];
+        lim->lo[j] = t[j].min_deg * DEG;
+        lim->hi[j] = t[j].max_deg * DEG;
+        lim->vmax[j] = t[j].vel_max;
+        lim->amax[j] = t[j].acc_max;
     }
     lim->lag_s = 0.015;
 }

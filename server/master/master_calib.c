@@ -6,6 +6,8 @@
  * file, line and field, which is what an operator fixing a file needs. */
 #include "master_calib.h"
 
+#include "puma560.h"
+
 #include <ctype.h>
 #include <errno.h>
 #include <math.h>
@@ -17,16 +19,16 @@
 
 void master_calib_default(master_calib_t *c)
 {
-    static const double lim[MASTER_CALIB_JOINTS][2] = {
-        {-160, 160}, {-45, 225}, {-225, 45}, {-110, 170}, {-100, 100}, {-266, 266}};
+    /* The slave arm's ranges: DESIGN.md's table, typed once in puma560.h. */
+    const tars_puma560_joint_t *t = tars_puma560_joints();
     memset(c, 0, sizeof(*c));
     c->num_joints = MASTER_CALIB_JOINTS;
     for (int i = 0; i < MASTER_CALIB_JOINTS; i++) {
         c->joint[i].counts_per_rev = 16384;
         c->joint[i].zero = 0;
         c->joint[i].direction = 1;
-        c->joint[i].min_rad = lim[i][0] * DEG;
-        c->joint[i].max_rad = lim[i][1] * DEG;
+        c->joint[i].min_rad = t[i].min_deg * DEG;
+        c->joint[i].max_rad = t[i].max_deg * DEG;
         c->joint[i].wrap = false;
     }
     c->max_step_rad = 5 * DEG;
