@@ -1,4 +1,5 @@
 add_executable(tars-lab tars_lab.c)
+target_link_libraries(tars-lab PRIVATE tars_base)
 # tars-lab starts these, so building it builds them. Deferred to the end of
 # configuration: tars-server is defined in a directory added after this one.
 function(tars_lab_dependencies)

@@ -3,6 +3,8 @@
  * preloaded, wired together, publishing on one LCM URL; runs until SIGINT or
  * SIGTERM (or until a child dies) and then stops everything it started.
  * Tests, `make demo` and the benchmarks use it. */
+#include "tars_parse.h"
+
 #include <errno.h>
 #include <fcntl.h>
 #include <getopt.h>
@@ -181,9 +183,24 @@ int main(int argc, char **argv)
         switch (c) {
         case 'l': o.lcm = optarg; break;
         case 'm': o.motion = optarg; break;
-        case 'w': o.width = atoi(optarg); break;
-        case 'h': o.height = atoi(optarg); break;
-        case 'f': o.fps = atoi(optarg); break;
+        case 'w':
+            if (tars_parse_int(optarg, 1, 100000, &o.width)) {
+                fprintf(stderr, "%s: --width: '%s' is not a whole number\n", prog, optarg);
+                return 2;
+            }
+            break;
+        case 'h':
+            if (tars_parse_int(optarg, 1, 100000, &o.height)) {
+                fprintf(stderr, "%s: --height: '%s' is not a whole number\n", prog, optarg);
+                return 2;
+            }
+            break;
+        case 'f':
+            if (tars_parse_int(optarg, 1, 100000, &o.fps)) {
+                fprintf(stderr, "%s: --fps: '%s' is not a whole number\n", prog, optarg);
+                return 2;
+            }
+            break;
         case 'F': o.format = optarg; break;
         case 'c': o.emu_config = optarg; break;
         case 'e': o.encoding = optarg; break;

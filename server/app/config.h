@@ -40,6 +40,15 @@ int server_config_load(server_config_t *cfg, const char *path, char *err, size_t
 int server_config_set(server_config_t *cfg, const char *key, const char *value, char *err,
                       size_t errlen);
 
+/* The keys, one table for the file, the flags and the messages: the flag of
+ * a key is --FLAG; a key without an argument is a switch meaning "1". */
+typedef struct server_config_key server_config_key_t;
+size_t server_config_num_keys(void);
+const server_config_key_t *server_config_key_at(size_t i); /* NULL past the end */
+const char *server_config_key_name(const server_config_key_t *k); /* "pair_tolerance_us" */
+const char *server_config_key_flag(const server_config_key_t *k); /* "pair-tolerance-us" */
+int server_config_key_has_arg(const server_config_key_t *k);
+
 /* Whole-config checks that no single key can make (left without right...). */
 int server_config_check(const server_config_t *cfg, char *err, size_t errlen);
 

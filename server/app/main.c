@@ -28,7 +28,8 @@
 #include <linux/videodev2.h>
 
 #include "config.h"
-#include "control.h"
+#include "tars_time.h"
+#include "exec_control.h"
 #include "lcm_buffers.h"
 #include "master_pub.h"
 #include "tars_joint_state_t.h"
@@ -90,13 +91,6 @@ typedef struct server {
     int64_t start_us;
 } server_t;
 
-static int64_t now_us(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
-}
-
 static void *publisher_main(void *arg)
 {
     server_t *s = arg;
@@ -150,7 +144,7 @@ static void *robot_main(void *arg)
         control_lock(s->control);
         if (n > 0 && fds[0].revents)
             rc = robot_link_on_readable(s->robot, states, 32, &got);
-        int64_t now = now_us();
+        int64_t now = tars_mono_us();
         robot_link_tick(s->robot, now);
         int link = robot_link_state(s->robot);
         atomic_store(&s->robot_link, link);
@@ -179,56 +173,45 @@ static void *robot_main(void *arg)
 
 static int parse_args(server_t *s, int argc, char **argv)
 {
-    static const struct option opts[] = {
-        {"config", required_argument, 0, 'c'}, {"left", required_argument, 0, 'L'},
-        {"right", required_argument, 0, 'R'},  {"robot", required_argument, 0, 'r'},
-        {"lcm", required_argument, 0, 'l'},    {"width", required_argument, 0, 'w'},
-        {"height", required_argument, 0, 'h'}, {"fps", required_argument, 0, 'f'},
-        {"format", required_argument, 0, 'F'}, {"buffers", required_argument, 0, 'b'},
-        {"pair-tolerance-us", required_argument, 0, 't'},
-        {"status-hz", required_argument, 0, 's'}, {"help", no_argument, 0, 'H'},
-        {"encoding", required_argument, 0, 'e'}, {"jpeg-quality", required_argument, 0, 'q'},
-        {"key", required_argument, 0, 'k'},
-        {"following-error-rad", required_argument, 0, 'E'},
-        {"reduced-speed", no_argument, 0, 'S'},
-        {"master", required_argument, 0, 'M'}, {"master-calib", required_argument, 0, 'C'},
-        {0, 0, 0, 0}};
-    static const struct { int opt; const char *key; } keys[] = {
-        {'L', "left"},    {'R', "right"},   {'r', "robot"},
-        {'l', "lcm"},     {'w', "width"},   {'h', "height"},
-        {'f', "fps"},     {'F', "format"},  {'b', "buffers"},
-        {'t', "pair_tolerance_us"}, {'s', "status_hz"},
-        {'e', "encoding"}, {'q', "jpeg_quality"}, {'k', "key"},
-        {'E', "following_error_rad"}, {'M', "master"}, {'C', "master_calib"}};
+    /* --config, --help, and one flag per configuration key (config.c's table). */
+    enum { OPT_CONFIG = 1000, OPT_HELP, OPT_KEY0 };
+    struct option opts[64];
+    size_t n = 0, nkeys = server_config_num_keys();
+    if (nkeys + 3 > sizeof opts / sizeof opts[0])
+        abort(); /* a programming error: grow opts */
+    opts[n++] = (struct option){"config", required_argument, 0, OPT_CONFIG};
+    opts[n++] = (struct option){"help", no_argument, 0, OPT_HELP};
+    for (size_t i = 0; i < nkeys; i++) {
+        const server_config_key_t *k = server_config_key_at(i);
+        opts[n++] = (struct option){server_config_key_flag(k),
+                                    server_config_key_has_arg(k) ? required_argument : no_argument,
+                                    0, OPT_KEY0 + (int)i};
+    }
+    opts[n] = (struct option){0, 0, 0, 0};
     char err[512];
     int c;
     server_config_defaults(&s->cfg);
     while ((c = getopt_long(argc, argv, "", opts, NULL)) != -1) {
-        if (c == 'H') {
+        if (c == OPT_HELP) {
             usage(stdout);
             exit(0);
         }
-        if (c == '?') {
-            usage(stderr);
-            return -EINVAL;
-        }
-        if (c == 'S') {
-            s->cfg.reduced_speed = 1;
-            continue;
-        }
-        if (c == 'c') {
+        if (c == OPT_CONFIG) {
             if (server_config_load(&s->cfg, optarg, err, sizeof err)) {
                 fprintf(stderr, "%s: %s\n", prog, err);
                 return -EINVAL;
             }
             continue;
         }
-        for (size_t i = 0; i < sizeof keys / sizeof keys[0]; i++) {
-            if (keys[i].opt == c && server_config_set(&s->cfg, keys[i].key, optarg, err,
-                                                      sizeof err)) {
-                fprintf(stderr, "%s: --%s\n", prog, err);
-                return -EINVAL;
-            }
+        if (c < OPT_KEY0 || c >= OPT_KEY0 + (int)nkeys) {
+            usage(stderr);
+            return -EINVAL;
+        }
+        const server_config_key_t *k = server_config_key_at((size_t)(c - OPT_KEY0));
+        if (server_config_set(&s->cfg, server_config_key_name(k),
+                              server_config_key_has_arg(k) ? optarg : "1", err, sizeof err)) {
+            fprintf(stderr, "%s: --%s\n", prog, err);
+            return -EINVAL;
         }
     }
     if (optind < argc) {
@@ -422,7 +405,7 @@ static int run(server_t *s, int sig_fd)
         if (fds[1].revents) {
             uint64_t ticks;
             if (read(tfd, &ticks, sizeof ticks) < 0) { /* spurious wake-up */ }
-            publish_status(s->lcm, &st, now_us() - s->start_us, s->cam, s->stereo,
+            publish_status(s->lcm, &st, tars_mono_us() - s->start_us, s->cam, s->stereo,
                            atomic_load(&s->robot_link),
                            s->master ? master_pub_link(s->master) : -1,
                            atomic_load(&s->published));
@@ -438,7 +421,7 @@ int main(int argc, char **argv)
     memset(&s, 0, sizeof s);
     s.robot_stop_fd = -1;
     atomic_store(&s.robot_link, -1);
-    s.start_us = now_us();
+    s.start_us = tars_mono_us();
     if (parse_args(&s, argc, argv))
         return 2;
 
