@@ -111,15 +111,6 @@ std::vector<CollisionShape> collision_shapes(const SceneGeometry &g)
     return out;
 }
 
-double point_segment_distance(const Eigen::Vector3d &p, const Eigen::Vector3d &a,
-                              const Eigen::Vector3d &b)
-{
-    const Eigen::Vector3d ab = b - a;
-    const double L2 = ab.squaredNorm();
-    const double t = L2 > 0 ? std::clamp((p - a).dot(ab) / L2, 0.0, 1.0) : 0.0;
-    return (a + t * ab - p).norm();
-}
-
 double segment_segment_distance(const Eigen::Vector3d &p0, const Eigen::Vector3d &p1,
                                 const Eigen::Vector3d &q0, const Eigen::Vector3d &q1)
 {

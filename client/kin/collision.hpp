@@ -43,8 +43,6 @@ std::vector<CollisionShape> collision_shapes(const SceneGeometry &g);
 // point; parallel segments handled).
 double segment_segment_distance(const Eigen::Vector3d &p0, const Eigen::Vector3d &p1,
                                 const Eigen::Vector3d &q0, const Eigen::Vector3d &q1);
-double point_segment_distance(const Eigen::Vector3d &p, const Eigen::Vector3d &a,
-                              const Eigen::Vector3d &b);
 // Signed distance from p to the box (negative inside: minus the depth).
 double point_box_signed_distance(const Eigen::Vector3d &p, const Eigen::Isometry3d &T_base_box,
                                  const Eigen::Vector3d &half);

@@ -6,6 +6,7 @@
 // the arm (+ objects) which only touches the tiles they cover, a composite
 // over that region and one pass of noise from a precomputed table.
 #include "lab_scene.h"
+#include "tars_time.h"
 
 #include "lab_background.hpp"
 #include "truth_ring.h"
@@ -44,13 +45,6 @@ constexpr int64_t kReopenEveryUs = 250000;
 // writer (the emulator was restarted and made a new ring under the name).
 constexpr int64_t kStaleUs = 1000000;
 constexpr size_t kNoiseSlack = 8192; // per-frame offsets into the noise table
-
-int64_t mono_us()
-{
-    timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return static_cast<int64_t>(ts.tv_sec) * 1000000 + ts.tv_nsec / 1000;
-}
 
 uint64_t splitmix64(uint64_t *x)
 {
@@ -93,8 +87,6 @@ struct tars_lab_scene {
     tars::render::Overlay ov;
     std::vector<tars::render::DrawItem> items;
     tars::SceneGeometry arm;
-    tars_truth_sample last{};
-    bool have_last = false;
 
     ~tars_lab_scene() { tars_truth_ring_destroy(truth); }
 };
@@ -118,14 +110,14 @@ void try_open_truth(tars_lab_scene *s, int64_t now)
 int truth_at(tars_lab_scene *s, int64_t t_us, tars_truth_sample *out)
 {
     if (!s->truth)
-        try_open_truth(s, mono_us());
+        try_open_truth(s, tars_mono_us());
     if (!s->truth)
         return 2;
     int rc = tars_truth_ring_at(s->truth, t_us, out);
     // The producer draws a frame just after its exposure time; the
     // controller's sample for that instant may be a tick away.
-    int64_t deadline = mono_us() + kWaitForTruthUs;
-    while (rc == -EAGAIN && t_us - out->t_us < kWaitForTruthUs && mono_us() < deadline) {
+    int64_t deadline = tars_mono_us() + kWaitForTruthUs;
+    while (rc == -EAGAIN && t_us - out->t_us < kWaitForTruthUs && tars_mono_us() < deadline) {
         timespec ts{0, 500000};
         nanosleep(&ts, nullptr);
         rc = tars_truth_ring_at(s->truth, t_us, out);
@@ -133,7 +125,7 @@ int truth_at(tars_lab_scene *s, int64_t t_us, tars_truth_sample *out)
     if (rc == -ENODATA || rc == -ESTALE)
         return rc == -ENODATA ? 2 : (tars_truth_ring_latest(s->truth, out) == 0 ? 1 : 2);
     if (rc == -EAGAIN && t_us - out->t_us > kStaleUs)
-        try_open_truth(s, mono_us()); // the writer may have made a new ring
+        try_open_truth(s, tars_mono_us()); // the writer may have made a new ring
     if (rc == -EAGAIN && t_us - out->t_us <= kExtrapolateUs) {
         tars_truth_sample prev;
         const tars_truth_sample newest = *out;
@@ -252,7 +244,7 @@ tars_lab_scene_create(const tars_lab_scene_cfg *cfg, char *err, size_t errlen)
             paint.r = 200, paint.g = 70, paint.b = 40, paint.alpha = 1.0, paint.segments = 50;
             s->items.push_back({&s->objects, paint});
         }
-        try_open_truth(s.get(), mono_us());
+        try_open_truth(s.get(), tars_mono_us());
         return s.release();
     } catch (const std::exception &e) {
         return fail(std::string("scene source: ") + e.what());
@@ -274,8 +266,6 @@ __attribute__((visibility("default"))) int tars_lab_scene_render(tars_lab_scene 
             for (int j = 0; j < 6; j++)
                 q[j] = st.q[j];
             s->arm = tars::kin::arm_geometry(s->robot, q, st.gripper);
-            s->last = st;
-            s->have_last = true;
         }
         std::string why;
         if (s->items.size() > 1 || rc != 2) {
@@ -289,18 +279,6 @@ __attribute__((visibility("default"))) int tars_lab_scene_render(tars_lab_scene 
     }
     add_noise(s, sequence, rgb, n);
     return rc;
-}
-
-__attribute__((visibility("default"))) int tars_lab_scene_last_state(const tars_lab_scene *s,
-                                                                     double q[6], double *gripper,
-                                                                     int64_t *t_us)
-{
-    if (!s->have_last)
-        return -ENODATA;
-    std::memcpy(q, s->last.q, sizeof s->last.q);
-    *gripper = s->last.gripper;
-    *t_us = s->last.t_us;
-    return 0;
 }
 
 __attribute__((visibility("default"))) void tars_lab_scene_destroy(tars_lab_scene *s)

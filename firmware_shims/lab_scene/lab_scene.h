@@ -52,11 +52,6 @@ struct tars_lab_scene *tars_lab_scene_create(const struct tars_lab_scene_cfg *cf
  * the background). */
 int tars_lab_scene_render(struct tars_lab_scene *s, int64_t t_us, uint32_t sequence, uint8_t *rgb);
 
-/* The joint state the last render drew (q[6] rad, *gripper), for tests and
- * diagnostics. 0, or -ENODATA if no arm has been drawn yet. */
-int tars_lab_scene_last_state(const struct tars_lab_scene *s, double q[6], double *gripper,
-                              int64_t *t_us);
-
 void tars_lab_scene_destroy(struct tars_lab_scene *s);
 
 /* The three entry points by name, for dlopen users. */

@@ -1,5 +1,6 @@
 /* The emulated DAQ board: packet schedule, motion and fault injection. */
 #include "emu_board.h"
+#include "tars_time.h"
 
 #include <errno.h>
 #include <math.h>
@@ -22,15 +23,7 @@ struct emu_board {
     uint16_t buttons;
     bool stalled, unplugged;
     bool corrupt_next, range_next, encoder_next;
-    uint64_t packets;
 };
-
-int64_t emu_now_us(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
-}
 
 void emu_board_config_default(emu_board_config_t *c)
 {
@@ -46,7 +39,7 @@ void emu_board_config_default(emu_board_config_t *c)
  * and sequence restart, as they would on a real board that lost power. */
 static void start_session(emu_board_t *b)
 {
-    b->t0_us = emu_now_us();
+    b->t0_us = tars_mono_us();
     b->k = 0;
     b->seq = (uint16_t)(rand() & 0xffff);
     b->device_us0 = (uint32_t)rand();
@@ -103,7 +96,6 @@ int emu_board_next(emu_board_t *b, int64_t now_us, uint8_t out[MASTER_PKT_LEN])
     b->range_next = b->corrupt_next = b->encoder_next = false;
     b->k++;
     b->seq++;
-    b->packets++;
     pthread_mutex_unlock(&b->mu);
     return 1;
 }
@@ -127,7 +119,7 @@ int emu_board_inject(emu_board_t *b, emu_fault_t f)
          * not send, so the host sees a sequence gap, like real firmware that
          * overwrote its endpoint buffer. */
         if (b->stalled) {
-            int64_t now = emu_now_us();
+            int64_t now = tars_mono_us();
             uint64_t k_now = (uint64_t)((now - b->t0_us) / b->period_us);
             if (k_now > b->k) {
                 b->seq = (uint16_t)(b->seq + (k_now - b->k));
@@ -183,27 +175,12 @@ void emu_board_set_counts(emu_board_t *b, const int32_t counts[MASTER_JOINTS])
     pthread_mutex_unlock(&b->mu);
 }
 
-void emu_board_set_buttons(emu_board_t *b, uint16_t buttons)
-{
-    pthread_mutex_lock(&b->mu);
-    b->buttons = buttons;
-    pthread_mutex_unlock(&b->mu);
-}
-
 bool emu_board_unplugged(emu_board_t *b)
 {
     pthread_mutex_lock(&b->mu);
     bool u = b->unplugged;
     pthread_mutex_unlock(&b->mu);
     return u;
-}
-
-uint64_t emu_board_packets(emu_board_t *b)
-{
-    pthread_mutex_lock(&b->mu);
-    uint64_t n = b->packets;
-    pthread_mutex_unlock(&b->mu);
-    return n;
 }
 
 void emu_board_identity(emu_board_t *b, master_identity_t *id)

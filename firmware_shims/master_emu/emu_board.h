@@ -63,11 +63,7 @@ int emu_board_inject(emu_board_t *b, emu_fault_t f); /* 0 or -EINVAL */
 int emu_fault_parse(const char *word, emu_fault_t *out);
 
 void emu_board_set_counts(emu_board_t *b, const int32_t counts[MASTER_JOINTS]);
-void emu_board_set_buttons(emu_board_t *b, uint16_t buttons);
 bool emu_board_unplugged(emu_board_t *b);
-uint64_t emu_board_packets(emu_board_t *b); /* packets handed out so far */
 void emu_board_identity(emu_board_t *b, master_identity_t *id);
-
-int64_t emu_now_us(void); /* CLOCK_MONOTONIC µs */
 
 #endif

@@ -43,10 +43,3 @@ const char *master_emu_path(const master_emu_t *e)
     return e->path;
 }
 
-uint64_t master_emu_requests(master_emu_t *e)
-{
-    pthread_mutex_lock(&e->mu);
-    uint64_t n = e->requests;
-    pthread_mutex_unlock(&e->mu);
-    return n;
-}

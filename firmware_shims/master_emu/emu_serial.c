@@ -14,6 +14,7 @@
 #include <unistd.h>
 
 #include "master_emu_internal.h"
+#include "tars_time.h"
 #include "wire.h"
 
 typedef struct {
@@ -38,7 +39,7 @@ static void *writer(void *arg)
     while (!atomic_load(&s->stop)) {
         uint8_t pkt[MASTER_PKT_LEN], frame[MASTER_PKT_LEN + 4];
         size_t n = 0;
-        int64_t now = emu_now_us();
+        int64_t now = tars_mono_us();
         if (!emu_board_next(e->board, now, pkt)) {
             int64_t due = emu_board_due_us(e->board);
             /* Stalled or unplugged boards have no due time worth waiting for:
@@ -52,9 +53,6 @@ static void *writer(void *arg)
         /* A full pty buffer means nobody reads: drop, as a UART would. */
         ssize_t w = write(s->master_fd, frame, n);
         (void)w;
-        pthread_mutex_lock(&e->mu);
-        e->requests++;
-        pthread_mutex_unlock(&e->mu);
     }
     return NULL;
 }

@@ -21,6 +21,7 @@
 #include <umockdev.h>
 
 #include "master_emu_internal.h"
+#include "tars_time.h"
 
 #define DEVNODE "/dev/bus/usb/001/002"
 
@@ -140,7 +141,6 @@ static gboolean handle_ioctl(UMockdevIoctlBase *base, UMockdevIoctlClient *clien
     case USBDEVFS_SUBMITURB: {
         UMockdevIoctlData *urb_data = umockdev_ioctl_data_resolve(arg, 0, sizeof(struct usbdevfs_urb), NULL);
         struct usbdevfs_urb *urb = (struct usbdevfs_urb *)urb_data->data;
-        e->requests++;
         if (urb->type == USBDEVFS_URB_TYPE_CONTROL) {
             UMockdevIoctlData *buf = umockdev_ioctl_data_resolve(
                 urb_data, G_STRUCT_OFFSET(struct usbdevfs_urb, buffer), (gsize)urb->buffer_length, NULL);
@@ -174,7 +174,7 @@ static gboolean handle_ioctl(UMockdevIoctlBase *base, UMockdevIoctlClient *clien
             break;
         }
         uint8_t pkt[MASTER_PKT_LEN];
-        if (u->flying && emu_board_next(e->board, emu_now_us(), pkt)) {
+        if (u->flying && emu_board_next(e->board, tars_mono_us(), pkt)) {
             UMockdevIoctlData *urb_data = u->flying->data;
             u->flying = g_list_delete_link(u->flying, u->flying);
             struct usbdevfs_urb *urb = (struct usbdevfs_urb *)urb_data->data;

@@ -40,7 +40,5 @@ void master_emu_destroy(master_emu_t *e);
 emu_board_t *master_emu_board(master_emu_t *e);
 /* "/dev/bus/usb/001/002" or the pty slave "/dev/pts/N". */
 const char *master_emu_path(const master_emu_t *e);
-/* Transfers the host has submitted so far (USB) or frames written (serial). */
-uint64_t master_emu_requests(master_emu_t *e);
 
 #endif

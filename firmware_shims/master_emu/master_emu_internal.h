@@ -12,7 +12,6 @@ struct master_emu {
     pthread_mutex_t mu;   /* guards the transport's own state */
     emu_board_t *board;
     char path[128];
-    uint64_t requests;
     void *impl;
     void (*destroy_impl)(master_emu_t *e);
 };

@@ -4,11 +4,12 @@
  *               watchdog, e-stop, following-error fault, control socket
  *               commands, ground-truth log
  *   emu_args.c  command line
+ *   bench_socket.c  the test bench's control socket (--control PATH)
  * One emu_t per process, passed explicitly (no globals). */
 #ifndef PUMA_EMU_H
 #define PUMA_EMU_H
 
-#include "control.h"
+#include "bench_socket.h"
 #include "line_faults.h"
 #include "servo.h"
 #include "wire.h"

@@ -153,14 +153,6 @@ uint32_t emu_config_format_from_name(const char *name, size_t len)
     return 0;
 }
 
-const char *emu_config_format_name(uint32_t fourcc)
-{
-    for (size_t i = 0; i < sizeof format_names / sizeof format_names[0]; i++)
-        if (format_names[i].fourcc == fourcc)
-            return format_names[i].name;
-    return "?";
-}
-
 /* ---- keys ---------------------------------------------------------------- */
 
 typedef int (*key_fn)(struct emu_dev_cfg *d, const char *v, char *err, size_t errlen);

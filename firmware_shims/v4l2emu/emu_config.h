@@ -108,6 +108,5 @@ const struct emu_dev_cfg *emu_config_find(const struct emu_config *cfg, const ch
 /* Format names as written in specs: YUYV, RGB24 (or RGB3), GREY, MJPG (or MJPEG).
  * Returns the fourcc, or 0 if unknown. */
 uint32_t emu_config_format_from_name(const char *name, size_t len);
-const char *emu_config_format_name(uint32_t fourcc);
 
 #endif

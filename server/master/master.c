@@ -20,6 +20,7 @@
 #include <unistd.h>
 
 #include "master_internal.h"
+#include "tars_time.h"
 
 #define QUEUE_LEN 512
 #define BACKOFF_MIN_MS 20
@@ -43,13 +44,6 @@ struct master {
 
     master_sm_t sm; /* thread only */
 };
-
-static int64_t mono_us(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
-}
 
 const char *master_fault_name(master_fault_t f)
 {
@@ -123,12 +117,12 @@ static void *reader(void *arg)
                 /* Keep the consumer's stream of held samples going at the
                  * cycle rate while the device is away, and retry the open
                  * with exponential backoff. */
-                master_sm_on_fault(&m->sm, fault_of(rc == -ENOENT ? -ENODEV : rc), mono_us(), &s);
+                master_sm_on_fault(&m->sm, fault_of(rc == -ENOENT ? -ENODEV : rc), tars_mono_us(), &s);
                 push(m, &s);
                 for (int slept = 0; slept < backoff && !atomic_load(&m->stop); slept += timeout_ms) {
                     if (sleep_or_stop(m, timeout_ms))
                         break;
-                    master_sm_on_fault(&m->sm, s.fault, mono_us(), &s);
+                    master_sm_on_fault(&m->sm, s.fault, tars_mono_us(), &s);
                     push(m, &s);
                 }
                 backoff = backoff * 2 > BACKOFF_MAX_MS ? BACKOFF_MAX_MS : backoff * 2;
@@ -147,7 +141,7 @@ static void *reader(void *arg)
         uint8_t buf[64];
         size_t len = 0;
         int rc = m->t->read(m->t, buf, sizeof(buf), &len, timeout_ms);
-        int64_t now = mono_us();
+        int64_t now = tars_mono_us();
         master_packet_t p;
         if (rc == 0)
             rc = master_packet_decode(buf, len, &p);
@@ -271,16 +265,6 @@ int master_read(master_t *m, master_sample_t *out)
     }
     pthread_mutex_unlock(&m->mu);
     return 0;
-}
-
-int master_latest(master_t *m, master_sample_t *out)
-{
-    pthread_mutex_lock(&m->mu);
-    int rc = m->have_latest ? 0 : -EAGAIN;
-    if (m->have_latest)
-        *out = m->latest;
-    pthread_mutex_unlock(&m->mu);
-    return rc;
 }
 
 void master_stats(master_t *m, master_stats_t *out)

@@ -91,8 +91,6 @@ const char *master_name(const master_t *m);
 
 /* Oldest queued sample: 0, or -EAGAIN when the queue is empty. */
 int master_read(master_t *m, master_sample_t *out);
-/* Newest sample without dequeuing: 0, or -EAGAIN before the first. */
-int master_latest(master_t *m, master_sample_t *out);
 
 void master_stats(master_t *m, master_stats_t *out);
 

@@ -1,6 +1,7 @@
 /* tars-server's control path: receive thread, authentication, executor glue
  * and the robot commands it produces. See control.h for the threads. */
-#include "control.h"
+#include "exec_control.h"
+#include "tars_time.h"
 
 #include <errno.h>
 #include <pthread.h>
@@ -36,13 +37,6 @@ struct control {
     int started;
     atomic_int quit;
 };
-
-static int64_t wall_us(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_REALTIME, &ts);
-    return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
-}
 
 /* ------------------------------------------------------------ outputs */
 
@@ -116,7 +110,7 @@ void control_flush(control_t *c, control_pending_t *p)
         const exec_status_t *s = &p->status[i];
         tars_plan_status_t m;
         memset(&m, 0, sizeof m);
-        m.utime = wall_us();
+        m.utime = tars_wall_us();
         m.plan_id = s->plan_id;
         memcpy(m.plan_hash, s->plan_hash, 32);
         m.state = s->state;
@@ -165,7 +159,7 @@ void control_robot_locked(control_t *c, const robot_state_t *states, int n, int 
 static void log_auth(control_t *c, const auth_result_t *why)
 {
     char line[512];
-    if (auth_log_allow(&c->auth_lim, why, robot_now_us(), line, sizeof line))
+    if (auth_log_allow(&c->auth_lim, why, tars_mono_us(), line, sizeof line))
         fprintf(stderr, "tars-server: %s\n", line);
 }
 
@@ -187,7 +181,7 @@ static void on_plan(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
     control_pending_t pend = {0};
     exec_out_t out;
     pthread_mutex_lock(&c->mu);
-    int64_t now = robot_now_us();
+    int64_t now = tars_mono_us();
     exec_on_plan(c->x, &msg, now, c->have_latest ? &c->latest : NULL, &out);
     apply_locked(c, &out, &pend, now);
     pthread_mutex_unlock(&c->mu);
@@ -207,7 +201,7 @@ static void on_command(const lcm_recv_buf_t *rbuf, const char *channel, void *us
     control_pending_t pend = {0};
     exec_out_t out;
     pthread_mutex_lock(&c->mu);
-    int64_t now = robot_now_us();
+    int64_t now = tars_mono_us();
     exec_on_command(c->x, &msg, now, &out);
     apply_locked(c, &out, &pend, now);
     pthread_mutex_unlock(&c->mu);
@@ -222,7 +216,7 @@ static void *receive_main(void *arg)
     int64_t last_err = 0;
     while (!atomic_load(&c->quit)) {
         if (lcm_handle_timeout(c->rx, 100) < 0) {
-            int64_t now = robot_now_us();
+            int64_t now = tars_mono_us();
             if (now - last_err > 1000000) {
                 fprintf(stderr, "tars-server: LCM receive (TARS_PLAN, TARS_COMMAND): "
                                 "lcm_handle failed\n");

@@ -13,8 +13,8 @@
  *                   each read/tick; it publishes afterwards (control_flush)
  *                   so no LCM send happens under the lock.
  * The lock guards the executor, the robot link and the latest state. */
-#ifndef TARS_SERVER_CONTROL_H
-#define TARS_SERVER_CONTROL_H
+#ifndef TARS_SERVER_EXEC_CONTROL_H
+#define TARS_SERVER_EXEC_CONTROL_H
 
 #include <lcm/lcm.h>
 #include <stddef.h>

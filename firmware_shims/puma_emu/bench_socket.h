@@ -3,8 +3,8 @@
  * knows a fault is in force before it goes on ("estop on" -> "ok").
  * This is the test bench's hand on the cabinet, not part of the wire
  * protocol: a real controller has a mushroom button and a cable to pull. */
-#ifndef PUMA_CONTROL_H
-#define PUMA_CONTROL_H
+#ifndef PUMA_BENCH_SOCKET_H
+#define PUMA_BENCH_SOCKET_H
 
 #include <poll.h>
 #include <stddef.h>

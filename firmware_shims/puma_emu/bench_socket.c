@@ -1,5 +1,5 @@
-/* The emulator's control socket; see control.h. */
-#include "control.h"
+/* The emulator's control socket; see bench_socket.h. */
+#include "bench_socket.h"
 
 #include <errno.h>
 #include <stdio.h>
