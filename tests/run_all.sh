@@ -41,11 +41,16 @@ checks=0 bad=0 failed_names=()
 log=$(mktemp)
 trap 'rm -f "$log"' EXIT
 # TARS_SUITES="a b" runs only those suites (make soak).
+# The suites, then the static checks (tests/lint_*.sh: the floors of
+# docs/architecture.md, the formatting), which print Check's summary line too.
+here=$(cd "$(dirname "$0")" && pwd)
 while read -r suite; do
     [ -n "$suite" ] || continue
-    if [ -n "${TARS_SUITES:-}" ] && ! grep -qw -- "$suite" <<<"$TARS_SUITES"; then continue; fi
-    echo "=== $suite"
-    "$build/tests/$suite" 2>&1 | tee "$log"
+    name=${suite#lint:}; name=$(basename "$name" .sh)
+    if [ -n "${TARS_SUITES:-}" ] && ! grep -qw -- "$name" <<<"$TARS_SUITES"; then continue; fi
+    echo "=== $name"
+    if [ "${suite#lint:}" != "$suite" ]; then "${suite#lint:}" "$build" 2>&1 | tee "$log"
+    else "$build/tests/$suite" 2>&1 | tee "$log"; fi
     rc=${PIPESTATUS[0]}
     line=$(grep -E '^[0-9]+%: Checks: [0-9]+, Failures: [0-9]+, Errors: [0-9]+' "$log" | tail -n 1)
     if [ -n "$line" ]; then
@@ -56,11 +61,11 @@ while read -r suite; do
         checks=$((checks + 1)); bad=$((bad + 1))
     fi
     if [ "$rc" -ne 0 ]; then
-        failed_names+=("$suite")
+        failed_names+=("$name")
         [ -n "$line" ] && [ "$(sed -E 's/.*Failures: ([0-9]+), Errors: ([0-9]+).*/\1\2/' <<<"$line")" = 00 ] &&
             bad=$((bad + 1))   # exited non-zero although every check passed
     fi
-done < "$list"
+done < <(cat "$list"; for l in "$here"/lint_*.sh; do [ -x "$l" ] && echo "lint:$l"; done)
 echo
 [ ${#failed_names[@]} -eq 0 ] || echo "failed suites: ${failed_names[*]}"
 echo "Checks: $((checks - bad)) passed, $bad failed"
