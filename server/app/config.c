@@ -230,16 +230,6 @@ int server_config_set(server_config_t *cfg, const char *key, const char *value, 
     return -EINVAL;
 }
 
-static char *trim(char *s)
-{
-    while (isspace((unsigned char)*s))
-        s++;
-    char *e = s + strlen(s);
-    while (e > s && isspace((unsigned char)e[-1]))
-        *--e = '\0';
-    return s;
-}
-
 int server_config_load(server_config_t *cfg, const char *path, char *err, size_t errlen)
 {
     FILE *f = fopen(path, "r");
@@ -261,7 +251,7 @@ int server_config_load(server_config_t *cfg, const char *path, char *err, size_t
         char *hash = strchr(line, '#');
         if (hash)
             *hash = '\0';
-        char *s = trim(line);
+        char *s = tars_trim(line);
         if (*s == '\0')
             continue;
         char *eq = strchr(s, '=');
@@ -272,7 +262,7 @@ int server_config_load(server_config_t *cfg, const char *path, char *err, size_t
             break;
         }
         *eq = '\0';
-        if (server_config_set(cfg, trim(s), trim(eq + 1), why, sizeof why)) {
+        if (server_config_set(cfg, tars_trim(s), tars_trim(eq + 1), why, sizeof why)) {
             snprintf(err, errlen, "config %s:%d: %s", path, lineno, why);
             rc = -EINVAL;
             break;

@@ -8,6 +8,8 @@
 
 #include "puma560.h"
 
+#include "tars_parse.h"
+
 #include <ctype.h>
 #include <errno.h>
 #include <math.h>
@@ -92,16 +94,6 @@ int master_calib_validate(const master_calib_t *c, char *err, size_t errlen)
         return -EINVAL;
     }
     return 0;
-}
-
-static char *trim(char *s)
-{
-    while (isspace((unsigned char)*s))
-        s++;
-    char *e = s + strlen(s);
-    while (e > s && isspace((unsigned char)e[-1]))
-        *--e = '\0';
-    return s;
 }
 
 static bool parse_double(const char *v, double *out)
@@ -204,7 +196,7 @@ int master_calib_load(const char *path, master_calib_t *c, char *err, size_t err
         char *hash = strchr(line, '#');
         if (hash)
             *hash = '\0';
-        char *s = trim(line);
+        char *s = tars_trim(line);
         if (!*s)
             continue;
         char *eq = strchr(s, '=');
@@ -214,7 +206,7 @@ int master_calib_load(const char *path, master_calib_t *c, char *err, size_t err
             goto out;
         }
         *eq = '\0';
-        char *key = trim(s), *val = trim(eq + 1);
+        char *key = tars_trim(s), *val = tars_trim(eq + 1);
         for (int i = 0; i < nseen; i++)
             if (strcmp(seen[i].key, key) == 0) {
                 snprintf(err, errlen, "%s:%d: %s: set twice (first on line %d)", path, lineno, key,
