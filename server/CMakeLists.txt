@@ -1,5 +1,6 @@
 # tars-server (C11): the hardware daemon.
 add_subdirectory(capture)   # V4L2 cameras, pairing, double buffer
+add_subdirectory(serial)    # the one tty layer: serial:PATH?baud=N, raw mode, I/O
 add_subdirectory(robot)     # serial link to the robot controller
 add_subdirectory(auth)      # keys, HMAC signing/verification, replay protection
 add_subdirectory(plan)      # whole-plan validation and interpolation

@@ -1,14 +1,13 @@
 /* The server's serial link to a robot controller; see robot_link.h. */
 #include "robot_link.h"
 
+#include "serial_port.h"
 #include "wire.h"
 
 #include <errno.h>
-#include <fcntl.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <termios.h>
 #include <time.h>
 #include <unistd.h>
 
@@ -20,10 +19,17 @@
 #define PERIOD_UNKNOWN_US 100000  /* until two STATEs taught us the real period */
 #define CONNECT_TIMEOUT_US 1000000
 #define READ_CHUNK 1024
+/* Reopen after the tty went away (an unplugged USB-serial adapter): first
+ * try 100 ms later (udev needs that long to recreate the node), then double
+ * up to 2 s, as the cameras do (server/capture/stereo_capture.c). */
+#define REOPEN_FIRST_US 100000
+#define REOPEN_MAX_US 2000000
 
 struct robot_link {
     char name[256]; /* the spec, for error text */
-    int fd;
+    serial_spec_t sp;
+    int fd;         /* -1 while the device is gone */
+    int64_t reopen_at_us, backoff_us;
     wire_decoder_t dec;
     uint8_t dec_buf[WIRE_MAX_BODY];
     uint16_t tx_seq;
@@ -52,166 +58,41 @@ int64_t robot_now_us(void)
     return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
 }
 
-/* ---- the one choke point for serial I/O --------------------------------- */
-
-typedef enum { SERIAL_READ, SERIAL_WRITE } serial_op_t;
-
-/* Moves up to len bytes; *done says how many. Returns 0 or -errno (-EAGAIN
- * when the non-blocking fd has nothing / no room; -EIO when a read returns
- * 0, which a tty only does on hangup: unplugged adapter, pty master gone).
- * Retries EINTR only. Never prints: the caller adds device and operation. */
-static int serial_io(int fd, serial_op_t op, void *buf, size_t len, size_t *done)
-{
-    ssize_t n;
-    *done = 0;
-    do
-        n = op == SERIAL_READ ? read(fd, buf, len) : write(fd, buf, len);
-    while (n < 0 && errno == EINTR);
-    if (n < 0)
-        return -errno;
-    if (n == 0 && op == SERIAL_READ && len > 0)
-        return -EIO;
-    *done = (size_t)n;
-    return 0;
-}
-
-/* ---- spec parsing and open ------------------------------------------------ */
-
-static speed_t baud_constant(long baud)
-{
-    static const struct {
-        long rate;
-        speed_t c;
-    } rates[] = {{9600, B9600},     {19200, B19200},     {38400, B38400},
-                 {57600, B57600},   {115200, B115200},   {230400, B230400},
-                 {460800, B460800}, {921600, B921600},   {1000000, B1000000},
-                 {2000000, B2000000}, {3000000, B3000000}, {4000000, B4000000}};
-    for (size_t i = 0; i < sizeof(rates) / sizeof(rates[0]); i++)
-        if (rates[i].rate == baud)
-            return rates[i].c;
-    return 0;
-}
-
-/* Splits "serial:PATH?baud=N" into path and speed. 0 or -EINVAL with err. */
-static int parse_spec(const char *spec, char *path, size_t pathcap, speed_t *speed, char *err,
-                      size_t errlen)
-{
-    const char *colon = strchr(spec, ':');
-    if (!colon) {
-        snprintf(err, errlen, "%s: missing scheme (want serial:PATH)", spec);
-        return -EINVAL;
-    }
-    if ((size_t)(colon - spec) != 6 || strncmp(spec, "serial", 6) != 0) {
-        snprintf(err, errlen, "%s: unknown scheme '%.*s' (want serial:PATH)", spec,
-                 (int)(colon - spec), spec);
-        return -EINVAL;
-    }
-    const char *p = colon + 1, *q = strchr(p, '?');
-    size_t plen = q ? (size_t)(q - p) : strlen(p);
-    if (plen == 0) {
-        snprintf(err, errlen, "%s: missing device path", spec);
-        return -EINVAL;
-    }
-    if (plen >= pathcap) {
-        snprintf(err, errlen, "%s: device path too long", spec);
-        return -EINVAL;
-    }
-    memcpy(path, p, plen);
-    path[plen] = '\0';
-    *speed = B115200;
-    while (q && *q) {
-        const char *opt = q + 1, *amp = strchr(opt, '&');
-        size_t olen = amp ? (size_t)(amp - opt) : strlen(opt);
-        if (olen > 5 && strncmp(opt, "baud=", 5) == 0) {
-            char num[16], *end;
-            size_t nlen = olen - 5 < sizeof(num) - 1 ? olen - 5 : sizeof(num) - 1;
-            memcpy(num, opt + 5, nlen);
-            num[nlen] = '\0';
-            long baud = strtol(num, &end, 10);
-            *speed = *end ? 0 : baud_constant(baud);
-            if (!*speed) {
-                snprintf(err, errlen, "%s: baud=%s: not a standard rate", spec, num);
-                return -EINVAL;
-            }
-        } else {
-            const char *eq = memchr(opt, '=', olen);
-            snprintf(err, errlen, "%s: unknown option '%.*s' (want baud=N)", spec,
-                     (int)(eq ? (size_t)(eq - opt) : olen), opt);
-            return -EINVAL;
-        }
-        q = amp;
-    }
-    return 0;
-}
-
-static int set_raw(int fd, speed_t speed)
-{
-    struct termios t;
-    if (tcgetattr(fd, &t) < 0)
-        return -errno;
-    /* Binary frames: no echo, no CR/LF translation, no signals from ^C bytes,
-     * no software flow control eating 0x11/0x13. CLOCAL: a USB adapter or a
-     * pty has no carrier line to wait for. */
-    cfmakeraw(&t);
-    t.c_cflag &= ~(CSTOPB | PARENB | CRTSCTS);
-    t.c_cflag |= CS8 | CLOCAL | CREAD;
-    t.c_cc[VMIN] = 1;
-    t.c_cc[VTIME] = 0;
-    if (cfsetispeed(&t, speed) < 0 || cfsetospeed(&t, speed) < 0)
-        return -errno;
-    if (tcsetattr(fd, TCSANOW, &t) < 0)
-        return -errno;
-    /* Drop whatever the line buffered before we came: a half frame from a
-     * previous session would only cost one frame, but stale STATEs would
-     * carry host receive times that lie. */
-    tcflush(fd, TCIOFLUSH);
-    return 0;
-}
-
 static int send_msg(robot_link_t *l, uint8_t type, wire_msg_t *m);
 static int send_due_stop(robot_link_t *l);
 
-robot_link_t *robot_link_create(const char *spec, char *err, size_t errlen)
+/* A fresh session on a newly opened fd: resynchronise both directions. */
+static void start_session(robot_link_t *l)
 {
-    char path[200];
-    speed_t speed;
-    int rc;
-    robot_link_t *l;
-    if (!spec)
-        spec = "(null)";
-    if (parse_spec(spec, path, sizeof(path), &speed, err, errlen) < 0)
-        return NULL;
-    l = calloc(1, sizeof(*l));
-    if (!l) {
-        snprintf(err, errlen, "%s: out of memory", spec);
-        return NULL;
-    }
-    snprintf(l->name, sizeof(l->name), "%s", spec);
-    l->fd = open(path, O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
-    if (l->fd < 0) {
-        snprintf(err, errlen, "%s: open: %s", spec, strerror(errno));
-        goto fail;
-    }
-    if (!isatty(l->fd)) {
-        snprintf(err, errlen, "%s: not a tty", spec);
-        goto fail_fd;
-    }
-    rc = set_raw(l->fd, speed);
-    if (rc < 0) {
-        snprintf(err, errlen, "%s: tcsetattr: %s", spec, strerror(-rc));
-        goto fail_fd;
-    }
-    wire_decoder_init(&l->dec, l->dec_buf, sizeof(l->dec_buf));
-    l->state = ROBOT_LINK_CONNECTING;
-    l->created_us = robot_now_us();
+    wire_decoder_reset(&l->dec);
     /* Lead with a delimiter so a controller holding a partial frame from an
      * earlier session loses that, not our HELLO. A full output buffer here
      * is harmless: VERSION is informational. */
     l->need_delim = true;
     send_msg(l, WIRE_MSG_HELLO, &(wire_msg_t){0});
+}
+
+robot_link_t *robot_link_create(const char *spec, char *err, size_t errlen)
+{
+    const char *what;
+    robot_link_t *l = calloc(1, sizeof(*l));
+    if (!l) {
+        snprintf(err, errlen, "%s: out of memory", spec ? spec : "(null)");
+        return NULL;
+    }
+    if (serial_spec_parse(spec, &l->sp, err, errlen) < 0)
+        goto fail;
+    snprintf(l->name, sizeof(l->name), "%s", spec);
+    l->fd = serial_open(&l->sp, &what);
+    if (l->fd < 0) {
+        snprintf(err, errlen, "%s: %s: %s", spec, what, strerror(-l->fd));
+        goto fail;
+    }
+    wire_decoder_init(&l->dec, l->dec_buf, sizeof(l->dec_buf));
+    l->state = ROBOT_LINK_CONNECTING;
+    l->created_us = robot_now_us();
+    start_session(l);
     return l;
-fail_fd:
-    close(l->fd);
 fail:
     free(l);
     return NULL;
@@ -221,7 +102,8 @@ void robot_link_destroy(robot_link_t *l)
 {
     if (!l)
         return;
-    close(l->fd);
+    if (l->fd >= 0)
+        close(l->fd);
     free(l);
 }
 
@@ -340,20 +222,82 @@ static void on_msg(robot_link_t *l, const wire_msg_t *m, int64_t now, robot_stat
     }
 }
 
+/* The tty failed (hangup: unplugged adapter, pty master gone). A tty that
+ * hung up stays dead even if the device comes back, so close it and reopen
+ * the path with backoff from robot_link_tick(). FAULT at once: there is no
+ * point waiting for the state timeout on a line that does not exist. */
+static void lose_device(robot_link_t *l, int rc, int64_t now)
+{
+    close(l->fd);
+    l->fd = -1;
+    l->st.device_gone = true;
+    l->st.last_error = -rc;
+    l->st.last_error_op = "read";
+    l->st.unplugs++;
+    l->events |= ROBOT_LINK_EV_GONE;
+    l->backoff_us = REOPEN_FIRST_US;
+    l->reopen_at_us = now + l->backoff_us;
+    /* A pty's /dev/pts/N never comes back as the same device: the kernel
+     * hands the number to the next pty opened on the machine (someone's
+     * terminal), and we would write frames into it. Only a stable name
+     * (/dev/ttyUSB0, a by-id or a --link symlink) is reopened. */
+    l->st.reopening = strncmp(l->sp.path, "/dev/pts/", 9) != 0;
+    if (!l->st.reopening)
+        l->reopen_at_us = INT64_MAX;
+    if (l->state != ROBOT_LINK_FAULT) {
+        l->st.faults++;
+        l->events |= ROBOT_LINK_EV_FAULT;
+    }
+    l->state = ROBOT_LINK_FAULT;
+}
+
+/* One reopen attempt of a gone device, when its backoff has passed. */
+static void try_reopen(robot_link_t *l, int64_t now)
+{
+    const char *what;
+    if (now < l->reopen_at_us)
+        return;
+    int fd = serial_open(&l->sp, &what);
+    if (fd < 0) {
+        l->st.reopen_failures++;
+        l->st.last_error = -fd;
+        l->st.last_error_op = what;
+        l->backoff_us = l->backoff_us * 2 > REOPEN_MAX_US ? REOPEN_MAX_US : l->backoff_us * 2;
+        l->reopen_at_us = now + l->backoff_us;
+        return;
+    }
+    l->fd = fd;
+    l->st.device_gone = false;
+    l->st.reopening = false;
+    l->st.reopens++;
+    l->events |= ROBOT_LINK_EV_REOPENED;
+    /* Still FAULT: only a STATE from the controller makes the link OK, and
+     * that transition owes the controller a STOP when we had been
+     * commanding motion (on_msg). A link that never had a state goes back
+     * to CONNECTING with a fresh connect timeout. */
+    if (!l->have_state) {
+        l->state = ROBOT_LINK_CONNECTING;
+        l->created_us = now;
+    }
+    start_session(l);
+}
+
 int robot_link_on_readable(robot_link_t *l, robot_state_t *out, int max, int *n_out)
 {
     uint8_t buf[READ_CHUNK];
-    int n = 0, rc;
+    int n = 0, rc = 0;
     *n_out = 0;
-    for (;;) {
+    while (l->fd >= 0) {
         size_t got, off = 0, used;
         rc = serial_io(l->fd, SERIAL_READ, buf, sizeof(buf), &got);
         if (rc == -EAGAIN) {
             rc = 0;
             break;
         }
-        if (rc < 0)
+        if (rc < 0) {
+            lose_device(l, rc, robot_now_us());
             break;
+        }
         int64_t now = robot_now_us();
         while (off < got) {
             wire_msg_t m;
@@ -391,6 +335,8 @@ static int send_msg(robot_link_t *l, uint8_t type, wire_msg_t *m)
     if (rc < 0)
         return rc;
     n += off;
+    if (l->fd < 0)
+        return -ENOLINK; /* the device is gone; nothing can reach the controller */
     rc = serial_io(l->fd, SERIAL_WRITE, frame, n, &done);
     if (rc == -EAGAIN)
         l->st.tx_full++;
@@ -494,7 +440,11 @@ int64_t robot_link_timeout_us(const robot_link_t *l)
 int robot_link_tick(robot_link_t *l, int64_t now_us)
 {
     int was = l->state;
-    if (l->have_state)
+    if (l->fd < 0)
+        try_reopen(l, now_us);
+    if (l->fd < 0)
+        l->state = ROBOT_LINK_FAULT;
+    else if (l->have_state)
         l->state = now_us - l->last_state_us > robot_link_timeout_us(l) ? ROBOT_LINK_FAULT
                                                                          : ROBOT_LINK_OK;
     else if (now_us - l->created_us > CONNECT_TIMEOUT_US)
