@@ -83,6 +83,10 @@ typedef struct server {
     int robot_stop_fd;          /* eventfd-like pipe: wakes the robot thread to exit */
     atomic_int stop;
     atomic_int robot_link;      /* robot thread's last link state, -1 = no robot */
+    atomic_llong robot_reopens; /* robot tty reopened after it went away */
+    atomic_int robot_gone;      /* 0, or the tty is gone: errno of its last failure */
+    atomic_bool robot_reopening; /* ... and is being reopened */
+    _Atomic(const char *) robot_gone_op; /* that failure's step (a static string) */
     master_pub_t *master;       /* master-arm thread, NULL = none */
     atomic_llong published;
     pthread_t publisher_thread, robot_thread;
@@ -129,7 +133,7 @@ static void *robot_main(void *arg)
 {
     server_t *s = arg;
     pthread_setname_np(pthread_self(), "tars-robot");
-    struct pollfd fds[2] = {{.fd = robot_link_fd(s->robot), .events = POLLIN},
+    struct pollfd fds[2] = {{.fd = -1, .events = POLLIN},
                             {.fd = s->robot_stop_fd, .events = POLLIN}};
     robot_state_t states[32];
     int last_link = -1;
@@ -137,6 +141,10 @@ static void *robot_main(void *arg)
     /* The 10 ms poll timeout is also the executor's slowest tick: its
      * heartbeat and stale-state checks run even when no state arrives. */
     while (!atomic_load(&s->stop)) {
+        /* -1 while the tty is gone (poll skips it); a new fd after a reopen.
+         * Read under no lock: only this thread closes or reopens the tty. */
+        fds[0].fd = robot_link_fd(s->robot);
+        fds[0].revents = 0;
         int n = poll(fds, 2, 10);
         if (n < 0 && errno != EINTR) {
             fprintf(stderr, "%s: robot %s: poll: %s\n", prog, s->cfg.robot, strerror(errno));
@@ -153,15 +161,26 @@ static void *robot_main(void *arg)
         int64_t now = now_us();
         robot_link_tick(s->robot, now);
         int link = robot_link_state(s->robot);
+        unsigned ev = robot_link_take_events(s->robot);
+        robot_link_stats_t lst;
+        robot_link_stats(s->robot, &lst);
         atomic_store(&s->robot_link, link);
         control_robot_locked(s->control, states, got, link, now, &pend);
         control_unlock(s->control);
-        if (rc < 0 && rc != -EAGAIN) {
+        atomic_store(&s->robot_reopens, (long long)lst.reopens);
+        atomic_store(&s->robot_gone_op, lst.last_error_op);
+        atomic_store(&s->robot_reopening, lst.reopening);
+        atomic_store(&s->robot_gone, lst.device_gone ? lst.last_error : 0);
+        if (ev & ROBOT_LINK_EV_GONE)
+            /* The link closed the tty and reopens it with backoff (robot_link.h). */
+            fprintf(stderr, "%s: robot %s: read: %s; %s\n", prog, s->cfg.robot, strerror(-rc),
+                    lst.reopening ? "reopening" : "not reopened (a /dev/pts number goes to the "
+                                                  "next pty; use a stable name)");
+        if (ev & ROBOT_LINK_EV_REOPENED)
+            fprintf(stderr, "%s: robot %s: reopened (reconnect %llu)\n", prog, s->cfg.robot,
+                    (unsigned long long)lst.reopens);
+        if (rc < 0 && rc != -EAGAIN && !(ev & ROBOT_LINK_EV_GONE))
             fprintf(stderr, "%s: robot %s: read: %s\n", prog, s->cfg.robot, strerror(-rc));
-            /* The link state machine reports the fault; keep polling so a
-             * reconnect (the tty coming back) is seen. */
-            fds[0].events = 0;
-        }
         for (int i = 0; i < got; i++) {
             robot_history_push(s->history, &states[i]);
             publish_joint_state(s->lcm, &states[i], link);
@@ -422,8 +441,14 @@ static int run(server_t *s, int sig_fd)
         if (fds[1].revents) {
             uint64_t ticks;
             if (read(tfd, &ticks, sizeof ticks) < 0) { /* spurious wake-up */ }
+            robot_status_view_t rv = {.link = atomic_load(&s->robot_link),
+                                      .reconnects = atomic_load(&s->robot_reopens),
+                                      .gone_errno = atomic_load(&s->robot_gone),
+                                      .gone_op = atomic_load(&s->robot_gone_op),
+                                      .reopening = atomic_load(&s->robot_reopening),
+                                      .spec = s->cfg.robot};
             publish_status(s->lcm, &st, now_us() - s->start_us, s->cam, s->stereo,
-                           atomic_load(&s->robot_link),
+                           s->robot ? &rv : NULL,
                            s->master ? master_pub_link(s->master) : -1,
                            atomic_load(&s->published));
         }

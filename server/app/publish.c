@@ -117,7 +117,7 @@ void status_state_init(status_state_t *st)
 }
 
 int publish_status(lcm_t *lcm, status_state_t *st, int64_t uptime_us, camera_t *const cams[2],
-                   stereo_capture_t *stereo, int robot_link, int master_link,
+                   stereo_capture_t *stereo, const robot_status_view_t *robot, int master_link,
                    int64_t published)
 {
     tars_server_status_t s;
@@ -155,8 +155,17 @@ int publish_status(lcm_t *lcm, status_state_t *st, int64_t uptime_us, camera_t *
     }
     s.cameras = cs;
     s.published = published;
+    int robot_link = robot ? robot->link : -1;
     s.robot_link = robot_link >= 0 ? (int8_t)robot_link : TARS_JOINT_STATE_T_LINK_CONNECTING;
-    if (robot_link == TARS_JOINT_STATE_T_LINK_FAULT && s.num_faults < 4) {
+    s.robot_reconnects = robot ? (int32_t)robot->reconnects : 0;
+    if (robot && robot->gone_errno && s.num_faults < 4) {
+        snprintf(fault_text[s.num_faults], sizeof fault_text[0],
+                 "robot %s: tty gone, %s (%s: %s)", robot->spec ? robot->spec : "?",
+                 robot->reopening ? "reopening" : "not reopened (a pty number)",
+                 robot->gone_op ? robot->gone_op : "?", strerror(robot->gone_errno));
+        faults[s.num_faults] = fault_text[s.num_faults];
+        s.num_faults++;
+    } else if (robot_link == TARS_JOINT_STATE_T_LINK_FAULT && s.num_faults < 4) {
         snprintf(fault_text[s.num_faults], sizeof fault_text[0],
                  "robot link: no valid state from the controller");
         faults[s.num_faults] = fault_text[s.num_faults];

@@ -3,6 +3,7 @@
 #define TARS_SERVER_PUBLISH_H
 
 #include <lcm/lcm.h>
+#include <stdbool.h>
 #include <stdint.h>
 
 #include "capture/camera.h"
@@ -32,11 +33,21 @@ typedef struct status_state {
 
 void status_state_init(status_state_t *st);
 
-/* TARS_STATUS from the current counters. cams/stereo may be NULL; robot_link
- * is the robot thread's last link state (joint_state_t.LINK_*), -1 = no robot;
- * master_link likewise for the master arm (master_arm_t.LINK_*). */
+/* The robot thread's last view of its link, for TARS_STATUS. */
+typedef struct {
+    int link;              /* joint_state_t.LINK_*, -1 = no robot */
+    int64_t reconnects;    /* tty reopened after it went away */
+    int gone_errno;        /* 0, or the tty is gone: errno of the last failure */
+    bool reopening;        /* gone and being reopened with backoff */
+    const char *gone_op;   /* its step ("read", "open", ...), static string */
+    const char *spec;      /* serial:PATH..., for the fault text */
+} robot_status_view_t;
+
+/* TARS_STATUS from the current counters. cams/stereo/robot may be NULL (no
+ * robot); master_link is the master arm's link (master_arm_t.LINK_*), -1 =
+ * none. */
 int publish_status(lcm_t *lcm, status_state_t *st, int64_t uptime_us, camera_t *const cams[2],
-                   stereo_capture_t *stereo, int robot_link, int master_link,
+                   stereo_capture_t *stereo, const robot_status_view_t *robot, int master_link,
                    int64_t published);
 
 #endif
