@@ -43,6 +43,7 @@ typedef struct {
     uint16_t tx_seq;
     line_dir_t tx, rx; /* fault injection, controller->host and host->controller */
     bool cut;          /* cable cut: nothing in, nothing out */
+    bool unplugged;    /* the "adapter" is out: no pty at all (master < 0) */
     int64_t cut_after_us; /* --cut-after-ms, from start; < 0: not armed */
     uint64_t seed;
 
@@ -83,6 +84,10 @@ void emu_simulate(emu_t *e);          /* one servo tick at e->now_us */
 void emu_send_state(emu_t *e);
 void emu_set_estop(emu_t *e, bool on); /* the hardware e-stop input */
 void emu_set_cut(emu_t *e, bool on);
+/* puma_emu.c: unplug closes the pty (the host's tty hangs up) and removes
+ * the --link symlink; plug opens a new pty behind the same link. 0 or
+ * -errno (*what names the failing call). */
+int emu_set_unplugged(emu_t *e, bool on, const char **what);
 void emu_session_reset(emu_t *e);     /* a host (re)opened the line */
 void emu_control_cmd(void *arg, const char *line, char *reply, size_t cap);
 void emu_log_event(emu_t *e, const char *fmt, ...) __attribute__((format(printf, 2, 3)));

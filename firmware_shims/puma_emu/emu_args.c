@@ -33,6 +33,7 @@ static void usage(FILE *f)
             "Bench:\n"
             "  --control PATH     unix stream socket taking one command per line, one\n"
             "                     reply line each: estop on|off, cut on|off, stuck J,\n"
+            "                     unplug on|off (close the pty / a new one behind --link),\n"
             "                     ber P, drop P, latency MS, stats, help\n"
             "  --truth NAME       write the true pose at every servo step into the\n"
             "                     shared-memory ring NAME (/name), which the filmed\n"

@@ -367,7 +367,7 @@ static void stats_reply(const emu_t *e, char *reply, size_t cap)
              "refused_other=%llu naks_sent=%llu rx_frames=%u rx_crc_errors=%u rx_resyncs=%u "
              "rx_bits_flipped=%llu rx_bytes_dropped=%llu tx_frames=%llu tx_bits_flipped=%llu "
              "tx_bytes_dropped=%llu watchdog_holds=%llu stops=%llu estops=%llu faults=%llu "
-             "estop=%d cut=%d enabled=%d fault=%d",
+             "estop=%d cut=%d unplugged=%d enabled=%d fault=%d",
              (unsigned long long)e->n.setpoints_applied,
              (unsigned long long)e->n.refused[WIRE_STATUS_JUMP],
              (unsigned long long)e->n.refused[WIRE_STATUS_LIMIT],
@@ -378,7 +378,8 @@ static void stats_reply(const emu_t *e, char *reply, size_t cap)
              (unsigned long long)e->n.tx_frames, (unsigned long long)e->tx.bits_flipped,
              (unsigned long long)e->tx.bytes_dropped, (unsigned long long)e->n.watchdog_holds,
              (unsigned long long)e->n.stops, (unsigned long long)e->n.estops,
-             (unsigned long long)e->n.faults, e->estop, e->cut, e->enabled, e->fault);
+             (unsigned long long)e->n.faults, e->estop, e->cut, e->unplugged, e->enabled,
+             e->fault);
 }
 
 void emu_control_cmd(void *arg, const char *line, char *reply, size_t cap)
@@ -396,6 +397,13 @@ void emu_control_cmd(void *arg, const char *line, char *reply, size_t cap)
     } else if (strcmp(cmd, "cut") == 0 && (on || off)) {
         emu_set_cut(e, on);
         snprintf(reply, cap, "ok cut %s", val);
+    } else if (strcmp(cmd, "unplug") == 0 && (on || off)) {
+        const char *what = "";
+        int rc = emu_set_unplugged(e, on, &what);
+        if (rc < 0)
+            snprintf(reply, cap, "error: unplug %s: %s: %s", val, what, strerror(-rc));
+        else
+            snprintf(reply, cap, "ok unplug %s", val);
     } else if (strcmp(cmd, "stuck") == 0 && n == 2 && val[0] >= '0' && val[0] <= '6' && !val[1]) {
         int j = val[0] - '0';
         for (int k = 0; k < SERVO_JOINTS; k++)
@@ -419,7 +427,7 @@ void emu_control_cmd(void *arg, const char *line, char *reply, size_t cap)
         stats_reply(e, reply, cap);
     } else if (strcmp(cmd, "help") == 0) {
         snprintf(reply, cap,
-                 "ok commands: estop on|off, cut on|off, stuck J (1-6, 0 none), ber P, "
+                 "ok commands: estop on|off, cut on|off, unplug on|off, stuck J (1-6, 0 none), ber P, "
                  "drop P, latency MS, stats");
     } else {
         snprintf(reply, cap, "error: bad command '%.60s' (try help)", line);

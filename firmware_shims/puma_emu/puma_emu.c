@@ -161,7 +161,7 @@ static bool on_signals(emu_t *e, int sfd)
 
 static void check_peer(emu_t *e)
 {
-    if (e->connected || !pty_peer_present(e->master))
+    if (e->connected || e->master < 0 || !pty_peer_present(e->master))
         return;
     /* A (re)opened slave: restore raw mode in case the last host changed it,
      * and start decoding from a clean frame boundary. Bytes still in the
@@ -257,6 +257,42 @@ static void remove_link(const emu_t *e)
         unlink(e->link_path);
 }
 
+/* The USB-serial adapter pulled out and put back: the controller keeps
+ * running (its watchdog holds the arm when setpoints stop), but the host's
+ * tty hangs up and its device node disappears until the adapter is back,
+ * then reappears under the same name (udev's /dev/serial/by-id link; here
+ * the --link symlink) on a new tty. */
+int emu_set_unplugged(emu_t *e, bool on, const char **what)
+{
+    if (on == e->unplugged)
+        return 0;
+    if (on) {
+        if (e->link_path)
+            remove_link(e);
+        close(e->master);
+        e->master = -1;
+        e->connected = false;
+        line_flush(&e->tx);
+        line_flush(&e->rx);
+        e->unplugged = true;
+        emu_log_event(e, "unplug on");
+        return 0;
+    }
+    int fd = pty_open(e->slave, sizeof(e->slave), what);
+    if (fd < 0)
+        return fd;
+    e->master = fd;
+    if (e->link_path && make_link(e) < 0) {
+        *what = "symlink";
+        return -EIO;
+    }
+    e->unplugged = false;
+    printf("pty %s\n", e->slave);
+    fflush(stdout);
+    emu_log_event(e, "unplug off");
+    return 0;
+}
+
 int main(int argc, char **argv)
 {
     static emu_t e; /* large (delay queues are separate); static keeps it off the stack */
@@ -317,10 +353,11 @@ int main(int argc, char **argv)
     printf("pty %s\n", e.slave);
     fflush(stdout);
     rc = run(&e, sfd);
-    if (e.link_path)
+    if (e.link_path && !e.unplugged)
         remove_link(&e);
 out_master:
-    close(e.master);
+    if (e.master >= 0)
+        close(e.master);
 out_ctl:
     ctl_close(&e.ctl);
 out_sfd:
