@@ -2,7 +2,7 @@
  * encode -> decode -> re-encode gives the same bytes and the same fields,
  * truncated input is refused, and one message crosses a real LCM instance
  * (memq://, the in-process transport) through the generated subscribe API.
- * A golden vector pins joint_state_t's wire format (docs/protocol.md). */
+ * The golden vectors that pin every type's wire format are test_proto_golden.c. */
 #include <check.h>
 #include <lcm/lcm.h>
 #include <stdio.h>
@@ -19,10 +19,6 @@
 #include "tars_server_status_t.h"
 #include "tars_stereo_frame_t.h"
 #include "check_main.h"
-
-#ifndef TARS_TEST_DATA
-#error "TARS_TEST_DATA must name tests/data"
-#endif
 
 /* encode x; decode into *y; re-encode y; both encodings must be identical;
  * every shorter buffer must be refused by decode. Leaves y decoded (caller
@@ -89,29 +85,6 @@ START_TEST(joint_state_roundtrip)
     ROUNDTRIP(tars_joint_state_t, &js, &out);
     check_joint_state_eq(&js, &out);
     tars_joint_state_t_decode_cleanup(&out);
-}
-END_TEST
-
-/* The golden vector: if this fails, the wire format of joint_state_t changed,
- * which breaks every deployed peer. A change in meaning is a new type. */
-START_TEST(joint_state_golden_vector)
-{
-    tars_joint_state_t js = make_joint_state();
-    int n = tars_joint_state_t_encoded_size(&js);
-    unsigned char *buf = malloc(n);
-    ck_assert_int_eq(tars_joint_state_t_encode(buf, 0, n, &js), n);
-
-    FILE *f = fopen(TARS_TEST_DATA "/proto/joint_state_t.hex", "r");
-    ck_assert_msg(f != NULL, "cannot open " TARS_TEST_DATA "/proto/joint_state_t.hex");
-    unsigned char want[512];
-    int m = 0;
-    unsigned v;
-    while (m < (int)sizeof want && fscanf(f, "%2x", &v) == 1)
-        want[m++] = (unsigned char)v;
-    fclose(f);
-    ck_assert_int_eq(m, n);
-    ck_assert_mem_eq(buf, want, n);
-    free(buf);
 }
 END_TEST
 
@@ -336,7 +309,6 @@ int main(void)
     Suite *s = suite_create("proto");
     TCase *tc = tcase_create("roundtrip");
     tcase_add_test(tc, joint_state_roundtrip);
-    tcase_add_test(tc, joint_state_golden_vector);
     tcase_add_test(tc, stereo_frame_roundtrip_vga);
     tcase_add_test(tc, master_arm_roundtrip);
     tcase_add_test(tc, plan_roundtrip);
