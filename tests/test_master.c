@@ -340,8 +340,13 @@ START_TEST(bad_specs)
         ck_assert_msg(x == NULL, "%s accepted", bad[i]);
         ck_assert_msg(strstr(err, bad[i]) != NULL, "error '%s' does not name '%s'", err, bad[i]);
     }
-    cal.joint[2].direction = 0;
+    /* the serial variant has the tty layer's whole baud table (to 4 Mbaud) */
     char err[256] = "";
+    master_t *fast = master_create("serial:/dev/tars-no-such-tty?baud=3000000", &cal, err,
+                                   sizeof(err));
+    ck_assert_msg(fast != NULL, "%s", err);
+    master_destroy(fast);
+    cal.joint[2].direction = 0;
     ck_assert(master_create("usb:1209:0001", &cal, err, sizeof(err)) == NULL);
     ck_assert_msg(strstr(err, "joint3.direction") != NULL, "%s", err);
 }

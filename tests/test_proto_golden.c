@@ -13,6 +13,8 @@
  * generated decoder, that the MAC in it is the documented HMAC (recomputed
  * here with libsodium directly), and that the verifier accepts it. */
 #include <check.h>
+#include <glob.h>
+#include <stdbool.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -32,8 +34,8 @@
 #include "tars_stereo_frame_t.h"
 #include "check_main.h"
 
-#ifndef TARS_TEST_DATA
-#error "TARS_TEST_DATA must name tests/data"
+#if !defined(TARS_TEST_DATA) || !defined(TARS_PROTO_DIR)
+#error "TARS_TEST_DATA (tests/data) and TARS_PROTO_DIR (proto/) must be defined by the build"
 #endif
 
 /* ------------------------------------------------------------ vectors */
@@ -542,15 +544,11 @@ START_TEST(every_lcm_type_has_a_vector)
     static const char *const types[] = {"camera_status_t", "command_t",       "image_t",
                                         "joint_state_t",   "master_arm_t",    "plan_status_t",
                                         "plan_t",          "server_status_t", "stereo_frame_t"};
-    char cmd[512];
-    snprintf(cmd, sizeof cmd, "ls %s/../proto/*.lcm", TARS_TEST_DATA);
-    FILE *ls = popen(cmd, "r");
-    ck_assert_ptr_nonnull(ls);
-    char line[512];
+    glob_t g;
+    ck_assert_int_eq(glob(TARS_PROTO_DIR "/*.lcm", 0, NULL, &g), 0);
     int n = 0;
-    while (fgets(line, sizeof line, ls)) {
-        line[strcspn(line, "\n")] = '\0';
-        const char *base = strrchr(line, '/') ? strrchr(line, '/') + 1 : line;
+    for (size_t k = 0; k < g.gl_pathc; k++) {
+        const char *base = strrchr(g.gl_pathv[k], '/') + 1;
         char name[128];
         snprintf(name, sizeof name, "%.*s", (int)(strlen(base) - 4), base);
         bool known = false;
@@ -564,7 +562,7 @@ START_TEST(every_lcm_type_has_a_vector)
         fclose(f);
         n++;
     }
-    pclose(ls);
+    globfree(&g);
     ck_assert_int_eq(n, (int)(sizeof types / sizeof types[0]));
 }
 END_TEST

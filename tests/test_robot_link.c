@@ -156,15 +156,18 @@ static void expect_err(const char *spec, const char *want)
 
 START_TEST(bad_specs_name_device_and_operation)
 {
-    expect_err("serial:", "serial:: missing device path");
-    expect_err("serial:?baud=115200", "serial:?baud=115200: missing device path");
+    expect_err("serial:", "serial:: missing device path (want serial:PATH[?baud=N])");
+    expect_err("serial:?baud=115200",
+               "serial:?baud=115200: missing device path (want serial:PATH[?baud=N])");
     expect_err("serial:/dev/tars-no-such-tty",
                "serial:/dev/tars-no-such-tty: open: No such file or directory");
-    expect_err("serial:/dev/null", "serial:/dev/null: not a tty");
-    expect_err("usb:1234:5678", "usb:1234:5678: unknown scheme 'usb' (want serial:PATH)");
-    expect_err("/dev/ttyUSB0", "/dev/ttyUSB0: missing scheme (want serial:PATH)");
+    expect_err("serial:/dev/null", "serial:/dev/null: not a tty: Inappropriate ioctl for device");
+    expect_err("usb:1234:5678",
+               "usb:1234:5678: unknown scheme 'usb' (want serial:PATH[?baud=N])");
+    expect_err("/dev/ttyUSB0", "/dev/ttyUSB0: missing scheme (want serial:PATH[?baud=N])");
     expect_err("serial:/dev/null?baud=12345",
-               "serial:/dev/null?baud=12345: baud=12345: not a standard rate");
+               "serial:/dev/null?baud=12345: baud=12345: not a supported rate "
+               "(9600..4000000, standard rates)");
     expect_err("serial:/dev/null?parity=odd",
                "serial:/dev/null?parity=odd: unknown option 'parity' (want baud=N)");
 }

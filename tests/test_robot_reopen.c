@@ -43,7 +43,7 @@ static const double QA[6] = {0.5, 55 * DEG, -170 * DEG, 0.2, 35 * DEG, 0.4};
 /* ------------------------------------------------------------ emulator */
 
 static test_proc_t emu;
-static char dir[128], link_path[192], ctl_path[108], log_path[192];
+static char dir[64], link_path[128], ctl_path[108], log_path[128];
 static int ctl_fd = -1;
 
 static void make_dir(void)
@@ -235,8 +235,8 @@ START_TEST(unplugged_adapter_faults_at_once_reopens_and_stops_first)
     pump_link(200, &s, NULL);
     robot_link_stats(link_, &st);
     ck_assert_uint_eq(st.reconnect_stops, 1);
-    ck_assert_uint_eq(robot_link_take_events(link_) & ROBOT_LINK_EV_RECONNECT_STOP,
-                      ROBOT_LINK_EV_RECONNECT_STOP);
+    ev |= robot_link_take_events(link_);
+    ck_assert_uint_eq(ev & ROBOT_LINK_EV_RECONNECT_STOP, ROBOT_LINK_EV_RECONNECT_STOP);
     char next[96];
     event_after("unplug off", next, sizeof next);
     ck_assert_str_eq(next, "stop");

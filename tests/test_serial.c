@@ -147,7 +147,7 @@ START_TEST(spec_errors_name_the_field)
     char longspec[400] = "serial:/";
     memset(longspec + 8, 'x', 300);
     serial_spec_t sp;
-    char err[256] = "";
+    char err[512] = "";
     ck_assert_int_eq(serial_spec_parse(longspec, &sp, err, sizeof err), -EINVAL);
     ck_assert_ptr_nonnull(strstr(err, "device path longer than"));
 }
@@ -235,7 +235,7 @@ START_TEST(open_refuses_what_is_not_a_tty)
     const char *what = "";
     ck_assert_int_eq(serial_spec_parse("serial:/dev/null", &sp, err, sizeof err), 0);
     ck_assert_int_eq(serial_open(&sp, &what), -ENOTTY);
-    ck_assert_str_eq(what, "isatty");
+    ck_assert_str_eq(what, "not a tty");
     char file[] = "/tmp/tars-test-serial-XXXXXX";
     int fd = mkstemp(file);
     ck_assert_int_ge(fd, 0);
