@@ -187,7 +187,7 @@ int serial_open(const serial_spec_t *sp, const char **what)
     if (fd < 0)
         return -errno;
     if (!isatty(fd)) {
-        *what = "isatty";
+        *what = "not a tty";
         rc = -ENOTTY;
         goto fail;
     }

@@ -45,7 +45,7 @@ int serial_baud_supported(long baud);
 /* Opens sp->path O_RDWR|O_NOCTTY|O_NONBLOCK|O_CLOEXEC, refuses what is not a
  * tty (-ENOTTY), applies serial_set_raw() and drops stale input. Returns
  * the fd, or -errno with *what naming the step that failed ("open",
- * "isatty", "tcgetattr", "cfsetspeed", "tcsetattr", "speed read back"). */
+ * "not a tty", "tcgetattr", "cfsetspeed", "tcsetattr", "speed read back"). */
 int serial_open(const serial_spec_t *sp, const char **what);
 
 /* Raw 8N1 at baud: no echo, no canonical mode, no CR/LF translation, no
