@@ -16,6 +16,10 @@ endfunction()
 # Child-process helpers shared by the suites that start built binaries.
 add_library(tars_test_proc STATIC ${CMAKE_CURRENT_SOURCE_DIR}/proc_util.c)
 target_include_directories(tars_test_proc PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+# The PUMA emulator's --control socket, for the suites that inject faults.
+add_library(tars_test_puma_ctl STATIC ${CMAKE_CURRENT_SOURCE_DIR}/puma_ctl.c)
+target_include_directories(tars_test_puma_ctl PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(tars_test_puma_ctl PUBLIC PkgConfig::CHECK)
 
 file(GLOB TARS_TEST_PARTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cmake)
 foreach(part ${TARS_TEST_PARTS})

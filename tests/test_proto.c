@@ -19,6 +19,7 @@
 #include "tars_server_status_t.h"
 #include "tars_stereo_frame_t.h"
 #include "check_main.h"
+#include "proto_samples.h"
 
 /* encode x; decode into *y; re-encode y; both encodings must be identical;
  * every shorter buffer must be refused by decode. Leaves y decoded (caller
@@ -43,41 +44,6 @@
         free(a_);                                                                   \
         free(b_);                                                                   \
     } while (0)
-
-static double q6[6] = {0.1, -0.2, 0.3, -0.4, 0.5, -0.6};
-static double qd6[6] = {1e-3, 2e-3, -3e-3, 4e-3, -5e-3, 6e-3};
-
-static tars_joint_state_t make_joint_state(void)
-{
-    tars_joint_state_t js = {0};
-    js.utime = 1765670400000000LL;
-    js.sample_us = 123456789;
-    js.controller_us = 987654321;
-    js.seq = 42;
-    js.link_state = TARS_JOINT_STATE_T_LINK_OK;
-    js.flags = TARS_JOINT_STATE_T_FLAG_ENABLED | TARS_JOINT_STATE_T_FLAG_MOVING;
-    js.num_joints = 6;
-    js.q = q6;
-    js.qd = qd6;
-    js.gripper = 0.75;
-    return js;
-}
-
-static void check_joint_state_eq(const tars_joint_state_t *a, const tars_joint_state_t *b)
-{
-    ck_assert_int_eq(a->utime, b->utime);
-    ck_assert_int_eq(a->sample_us, b->sample_us);
-    ck_assert_int_eq(a->controller_us, b->controller_us);
-    ck_assert_int_eq(a->seq, b->seq);
-    ck_assert_int_eq(a->link_state, b->link_state);
-    ck_assert_int_eq(a->flags, b->flags);
-    ck_assert_int_eq(a->num_joints, b->num_joints);
-    for (int i = 0; i < a->num_joints; i++) {
-        ck_assert_double_eq(a->q[i], b->q[i]);
-        ck_assert_double_eq(a->qd[i], b->qd[i]);
-    }
-    ck_assert_double_eq(a->gripper, b->gripper);
-}
 
 START_TEST(joint_state_roundtrip)
 {

@@ -33,6 +33,7 @@
 #include "tars_server_status_t.h"
 #include "tars_stereo_frame_t.h"
 #include "check_main.h"
+#include "proto_samples.h"
 
 #if !defined(TARS_TEST_DATA) || !defined(TARS_PROTO_DIR)
 #error "TARS_TEST_DATA (tests/data) and TARS_PROTO_DIR (proto/) must be defined by the build"
@@ -97,40 +98,6 @@ static void expect_vector(const char *name, const unsigned char *got, int n, byt
 
 /* ------------------------------------------------------------ the messages */
 
-static double q6[6] = {0.1, -0.2, 0.3, -0.4, 0.5, -0.6};
-static double qd6[6] = {1e-3, 2e-3, -3e-3, 4e-3, -5e-3, 6e-3};
-
-static tars_joint_state_t make_joint_state(void)
-{
-    return (tars_joint_state_t){.utime = 1765670400000000LL,
-                                .sample_us = 123456789,
-                                .controller_us = 987654321,
-                                .seq = 42,
-                                .link_state = TARS_JOINT_STATE_T_LINK_OK,
-                                .flags = TARS_JOINT_STATE_T_FLAG_ENABLED |
-                                         TARS_JOINT_STATE_T_FLAG_MOVING,
-                                .num_joints = 6,
-                                .q = q6,
-                                .qd = qd6,
-                                .gripper = 0.75};
-}
-
-static void check_joint_state(const tars_joint_state_t *a, const tars_joint_state_t *b)
-{
-    ck_assert_int_eq(a->utime, b->utime);
-    ck_assert_int_eq(a->sample_us, b->sample_us);
-    ck_assert_int_eq(a->controller_us, b->controller_us);
-    ck_assert_int_eq(a->seq, b->seq);
-    ck_assert_int_eq(a->link_state, b->link_state);
-    ck_assert_int_eq(a->flags, b->flags);
-    ck_assert_int_eq(a->num_joints, b->num_joints);
-    for (int i = 0; i < a->num_joints; i++) {
-        ck_assert_double_eq(a->q[i], b->q[i]);
-        ck_assert_double_eq(a->qd[i], b->qd[i]);
-    }
-    ck_assert_double_eq(a->gripper, b->gripper);
-}
-
 static unsigned char pix_rgb[2 * 2 * 3] = {255, 0, 0, 0, 255, 0, 0, 0, 255, 16, 128, 240};
 static unsigned char pix_jpeg[6] = {0xFF, 0xD8, 0xFF, 0xE0, 0xFF, 0xD9}; /* SOI APP0 EOI */
 
@@ -179,7 +146,7 @@ START_TEST(joint_state_t_vector)
 {
     tars_joint_state_t js = make_joint_state(), out;
     GOLDEN(tars_joint_state_t, "joint_state_t", &js, &out);
-    check_joint_state(&js, &out);
+    check_joint_state_eq(&js, &out);
     tars_joint_state_t_decode_cleanup(&out);
 }
 END_TEST
@@ -214,7 +181,7 @@ START_TEST(stereo_frame_t_vector)
     ck_assert_int_eq(out.dropped_pairs, 3);
     check_image(&f.left, &out.left);
     check_image(&f.right, &out.right);
-    check_joint_state(&f.joints, &out.joints);
+    check_joint_state_eq(&f.joints, &out.joints);
     tars_stereo_frame_t_decode_cleanup(&out);
 }
 END_TEST

@@ -16,15 +16,14 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/socket.h>
 #include <sys/stat.h>
-#include <sys/un.h>
 #include <unistd.h>
 
 #include <lcm/lcm.h>
 
 #include "auth.h"
 #include "proc_util.h"
+#include "puma_ctl.h"
 #include "robot_link.h"
 #include "tars_joint_state_t.h"
 #include "tars_plan_status_t.h"
@@ -63,43 +62,19 @@ static void start_emu(void)
     char line[256];
     ck_assert_int_eq(test_proc_start(&emu, argv, NULL, TEST_PROC_STDOUT), 0);
     ck_assert_int_eq(test_proc_wait_line(&emu, "pty ", 5000, line, sizeof line), 0);
-    struct sockaddr_un sa = {.sun_family = AF_UNIX};
-    snprintf(sa.sun_path, sizeof sa.sun_path, "%s", ctl_path);
     if (ctl_fd >= 0)
         close(ctl_fd);
-    ctl_fd = socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
-    ck_assert_int_ge(ctl_fd, 0);
-    ck_assert_msg(connect(ctl_fd, (struct sockaddr *)&sa, sizeof sa) == 0, "connect %s: %s",
-                  ctl_path, strerror(errno));
+    ctl_fd = puma_ctl_connect(ctl_path);
 }
 
 static void ctl(const char *cmd, char *reply, size_t cap)
 {
-    char buf[1024];
-    size_t len = 0;
-    snprintf(buf, sizeof buf, "%s\n", cmd);
-    ck_assert_int_eq(write(ctl_fd, buf, strlen(buf)), (ssize_t)strlen(buf));
-    while (len == 0 || buf[len - 1] != '\n') {
-        struct pollfd p = {.fd = ctl_fd, .events = POLLIN};
-        ck_assert_msg(poll(&p, 1, 3000) == 1, "no reply to '%s'", cmd);
-        ssize_t r = read(ctl_fd, buf + len, sizeof buf - 1 - len);
-        ck_assert_int_gt(r, 0);
-        len += (size_t)r;
-    }
-    buf[len - 1] = '\0';
-    ck_assert_msg(strncmp(buf, "ok", 2) == 0, "'%s' -> '%s'", cmd, buf);
-    if (reply)
-        snprintf(reply, cap, "%s", buf);
+    puma_ctl(ctl_fd, cmd, reply, cap);
 }
 
 static long long emu_stat(const char *key)
 {
-    char reply[1024], pat[64];
-    ctl("stats", reply, sizeof reply);
-    snprintf(pat, sizeof pat, " %s=", key);
-    const char *p = strstr(reply, pat);
-    ck_assert_msg(p != NULL, "no %s in '%s'", key, reply);
-    return atoll(p + strlen(pat));
+    return puma_ctl_stat(ctl_fd, key);
 }
 
 /* The first event the emulator logged after `after` that is not a state

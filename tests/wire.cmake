@@ -16,7 +16,7 @@ add_dependencies(test_robot_link tars-puma-emu)
 # cable, a stuck joint, e-stop, kill -9 of the host (emulator --control/--log).
 tars_check_test(test_robot_faults
   SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/test_robot_faults.c
-  LIBS tars_robot tars_test_proc m)
+  LIBS tars_robot tars_test_proc tars_test_puma_ctl m)
 target_compile_definitions(test_robot_faults PRIVATE
   TARS_PUMA_EMU="$<TARGET_FILE:tars-puma-emu>")
 add_dependencies(test_robot_faults tars-puma-emu)
