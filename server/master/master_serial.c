@@ -61,25 +61,22 @@ static int ser_open(master_transport_t *t, char *err, size_t errlen)
     return 0;
 }
 
-/* Waits up to timeout_ms for bytes into rx. 0 with bytes in rx,
- * -ETIMEDOUT, -ENODEV on hangup (an unplugged USB-serial adapter: the
- * serial module's -EIO), or -errno. */
+/* Waits up to timeout_ms for bytes into rx. 0 with what arrived in rx
+ * (possibly nothing, after a spurious wake-up: the caller waits again for
+ * the time left), -ETIMEDOUT, -ENODEV on hangup (an unplugged USB-serial
+ * adapter: the serial module's -EIO), or -errno. */
 static int fill_rx(ser_t *s, int timeout_ms)
 {
-    for (;;) {
-        int rc = serial_wait_readable(s->fd, timeout_ms);
-        if (rc < 0)
-            return rc;
-        size_t n;
-        rc = serial_io(s->fd, SERIAL_READ, s->rx, sizeof(s->rx), &n);
-        if (rc == -EAGAIN)
-            continue; /* woken without data (another reader, a spurious wake-up) */
-        if (rc < 0)
-            return rc == -EIO ? -ENODEV : rc;
-        s->rx_len = n;
-        s->rx_pos = 0;
-        return 0;
-    }
+    size_t n = 0;
+    int rc = serial_wait_readable(s->fd, timeout_ms);
+    if (rc < 0)
+        return rc;
+    rc = serial_io(s->fd, SERIAL_READ, s->rx, sizeof(s->rx), &n);
+    if (rc < 0 && rc != -EAGAIN)
+        return rc == -EIO ? -ENODEV : rc;
+    s->rx_len = n;
+    s->rx_pos = 0;
+    return 0;
 }
 
 static int ser_read(master_transport_t *t, uint8_t *buf, size_t cap, size_t *len, int timeout_ms)
