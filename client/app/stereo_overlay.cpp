@@ -1,6 +1,6 @@
 #include "stereo_overlay.hpp"
 
-#include <ctime>
+#include "tars_time.h"
 
 #include "kin/arm_geometry.hpp"
 
@@ -132,15 +132,6 @@ std::unique_ptr<StereoOverlay> StereoOverlay::create(const tars::kin::RobotModel
     return std::unique_ptr<StereoOverlay>(new StereoOverlay(std::move(impl)));
 }
 
-namespace {
-int64_t mono_now_us()
-{
-    timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return static_cast<int64_t>(ts.tv_sec) * 1000000 + ts.tv_nsec / 1000;
-}
-} // namespace
-
 bool StereoOverlay::compose(const tars::kin::JointVector &q, double gripper, cv::Mat &left_bgr,
                             cv::Mat &right_bgr, std::string *err, int64_t *rendered_us)
 {
@@ -201,7 +192,7 @@ bool StereoOverlay::compose(const tars::kin::JointVector &q, double gripper, cv:
     // Both eyes rendered before either is blended, so the render and the
     // composite stages can be timed apart (docs/latency.md).
     if (rendered_us)
-        *rendered_us = mono_now_us();
+        *rendered_us = tars_mono_us();
     for (int e = 0; e < 2; e++)
         if (!tars::render::composite(*frames[e], m.overlay[e], err))
             return false;

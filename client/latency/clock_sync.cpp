@@ -3,25 +3,14 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <ctime>
 
 #include "tars/clock_ping_t.hpp"
+#include "tars_time.h"
 
 namespace tars::latency {
 
-int64_t mono_us()
-{
-    timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return static_cast<int64_t>(ts.tv_sec) * 1000000 + ts.tv_nsec / 1000;
-}
-
-int64_t wall_us()
-{
-    timespec ts;
-    clock_gettime(CLOCK_REALTIME, &ts);
-    return static_cast<int64_t>(ts.tv_sec) * 1000000 + ts.tv_nsec / 1000;
-}
+int64_t mono_us() { return tars_mono_us(); }
+int64_t wall_us() { return tars_wall_us(); }
 
 std::string process_name()
 {

@@ -1,16 +1,12 @@
 #include "relay.hpp"
 
 #include <cstring>
-#include <ctime>
+
+#include "tars_time.h"
 
 namespace tars::netem {
 
-int64_t mono_us()
-{
-    timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return static_cast<int64_t>(ts.tv_sec) * 1000000 + ts.tv_nsec / 1000;
-}
+int64_t mono_us() { return tars_mono_us(); }
 
 namespace {
 constexpr int64_t kEchoForgetUs = 5000000; // an own message not back after 5 s never will be

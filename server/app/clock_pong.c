@@ -1,7 +1,8 @@
 #include "clock_pong.h"
 
 #include <stdlib.h>
-#include <time.h>
+
+#include "tars_time.h"
 
 #include "tars_clock_ping_t.h"
 #include "tars_clock_pong_t.h"
@@ -13,20 +14,6 @@ struct clock_pong {
     long answered;
 };
 
-static int64_t mono_us(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
-}
-
-static int64_t wall_us(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_REALTIME, &ts);
-    return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
-}
-
 static void on_ping(const lcm_recv_buf_t *rbuf, const char *channel,
                     const tars_clock_ping_t *m, void *user)
 {
@@ -35,7 +22,7 @@ static void on_ping(const lcm_recv_buf_t *rbuf, const char *channel,
     (void)channel;
     int64_t t2 = p->now_us();
     tars_clock_pong_t r = {
-        .utime = wall_us(),
+        .utime = tars_wall_us(),
         .sender = m->sender,
         .seq = m->seq,
         .t1_us = m->t1_us,
@@ -52,7 +39,7 @@ clock_pong_t *clock_pong_create(lcm_t *lcm, int64_t (*now_us)(void))
     if (!p)
         return NULL;
     p->lcm = lcm;
-    p->now_us = now_us ? now_us : mono_us;
+    p->now_us = now_us ? now_us : tars_mono_us;
     p->sub = tars_clock_ping_t_subscribe(lcm, TARS_CHANNEL_CLOCK_PING, on_ping, p);
     if (!p->sub) {
         free(p);

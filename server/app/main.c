@@ -28,7 +28,8 @@
 #include <linux/videodev2.h>
 
 #include "config.h"
-#include "control.h"
+#include "tars_time.h"
+#include "exec_control.h"
 #include "clock_pong.h"
 #include "lcm_buffers.h"
 #include "master_pub.h"
@@ -84,6 +85,10 @@ typedef struct server {
     int robot_stop_fd;          /* eventfd-like pipe: wakes the robot thread to exit */
     atomic_int stop;
     atomic_int robot_link;      /* robot thread's last link state, -1 = no robot */
+    atomic_llong robot_reopens; /* robot tty reopened after it went away */
+    atomic_int robot_gone;      /* 0, or the tty is gone: errno of its last failure */
+    atomic_bool robot_reopening; /* ... and is being reopened */
+    _Atomic(const char *) robot_gone_op; /* that failure's step (a static string) */
     master_pub_t *master;       /* master-arm thread, NULL = none */
     clock_pong_t *clock;        /* answers TARS_CLOCK_PING (main thread) */
     atomic_llong published;
@@ -91,13 +96,6 @@ typedef struct server {
     int publisher_started, robot_started;
     int64_t start_us;
 } server_t;
-
-static int64_t now_us(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
-}
 
 static void *publisher_main(void *arg)
 {
@@ -131,7 +129,7 @@ static void *robot_main(void *arg)
 {
     server_t *s = arg;
     pthread_setname_np(pthread_self(), "tars-robot");
-    struct pollfd fds[2] = {{.fd = robot_link_fd(s->robot), .events = POLLIN},
+    struct pollfd fds[2] = {{.fd = -1, .events = POLLIN},
                             {.fd = s->robot_stop_fd, .events = POLLIN}};
     robot_state_t states[32];
     int last_link = -1;
@@ -139,6 +137,10 @@ static void *robot_main(void *arg)
     /* The 10 ms poll timeout is also the executor's slowest tick: its
      * heartbeat and stale-state checks run even when no state arrives. */
     while (!atomic_load(&s->stop)) {
+        /* -1 while the tty is gone (poll skips it); a new fd after a reopen.
+         * Read under no lock: only this thread closes or reopens the tty. */
+        fds[0].fd = robot_link_fd(s->robot);
+        fds[0].revents = 0;
         int n = poll(fds, 2, 10);
         if (n < 0 && errno != EINTR) {
             fprintf(stderr, "%s: robot %s: poll: %s\n", prog, s->cfg.robot, strerror(errno));
@@ -152,18 +154,29 @@ static void *robot_main(void *arg)
         control_lock(s->control);
         if (n > 0 && fds[0].revents)
             rc = robot_link_on_readable(s->robot, states, 32, &got);
-        int64_t now = now_us();
+        int64_t now = tars_mono_us();
         robot_link_tick(s->robot, now);
         int link = robot_link_state(s->robot);
+        unsigned ev = robot_link_take_events(s->robot);
+        robot_link_stats_t lst;
+        robot_link_stats(s->robot, &lst);
         atomic_store(&s->robot_link, link);
         control_robot_locked(s->control, states, got, link, now, &pend);
         control_unlock(s->control);
-        if (rc < 0 && rc != -EAGAIN) {
+        atomic_store(&s->robot_reopens, (long long)lst.reopens);
+        atomic_store(&s->robot_gone_op, lst.last_error_op);
+        atomic_store(&s->robot_reopening, lst.reopening);
+        atomic_store(&s->robot_gone, lst.device_gone ? lst.last_error : 0);
+        if (ev & ROBOT_LINK_EV_GONE)
+            /* The link closed the tty and reopens it with backoff (robot_link.h). */
+            fprintf(stderr, "%s: robot %s: read: %s; %s\n", prog, s->cfg.robot, strerror(-rc),
+                    lst.reopening ? "reopening" : "not reopened (a /dev/pts number goes to the "
+                                                  "next pty; use a stable name)");
+        if (ev & ROBOT_LINK_EV_REOPENED)
+            fprintf(stderr, "%s: robot %s: reopened (reconnect %llu)\n", prog, s->cfg.robot,
+                    (unsigned long long)lst.reopens);
+        if (rc < 0 && rc != -EAGAIN && !(ev & ROBOT_LINK_EV_GONE))
             fprintf(stderr, "%s: robot %s: read: %s\n", prog, s->cfg.robot, strerror(-rc));
-            /* The link state machine reports the fault; keep polling so a
-             * reconnect (the tty coming back) is seen. */
-            fds[0].events = 0;
-        }
         for (int i = 0; i < got; i++) {
             robot_history_push(s->history, &states[i]);
             publish_joint_state(s->lcm, &states[i], link);
@@ -181,56 +194,45 @@ static void *robot_main(void *arg)
 
 static int parse_args(server_t *s, int argc, char **argv)
 {
-    static const struct option opts[] = {
-        {"config", required_argument, 0, 'c'}, {"left", required_argument, 0, 'L'},
-        {"right", required_argument, 0, 'R'},  {"robot", required_argument, 0, 'r'},
-        {"lcm", required_argument, 0, 'l'},    {"width", required_argument, 0, 'w'},
-        {"height", required_argument, 0, 'h'}, {"fps", required_argument, 0, 'f'},
-        {"format", required_argument, 0, 'F'}, {"buffers", required_argument, 0, 'b'},
-        {"pair-tolerance-us", required_argument, 0, 't'},
-        {"status-hz", required_argument, 0, 's'}, {"help", no_argument, 0, 'H'},
-        {"encoding", required_argument, 0, 'e'}, {"jpeg-quality", required_argument, 0, 'q'},
-        {"key", required_argument, 0, 'k'},
-        {"following-error-rad", required_argument, 0, 'E'},
-        {"reduced-speed", no_argument, 0, 'S'},
-        {"master", required_argument, 0, 'M'}, {"master-calib", required_argument, 0, 'C'},
-        {0, 0, 0, 0}};
-    static const struct { int opt; const char *key; } keys[] = {
-        {'L', "left"},    {'R', "right"},   {'r', "robot"},
-        {'l', "lcm"},     {'w', "width"},   {'h', "height"},
-        {'f', "fps"},     {'F', "format"},  {'b', "buffers"},
-        {'t', "pair_tolerance_us"}, {'s', "status_hz"},
-        {'e', "encoding"}, {'q', "jpeg_quality"}, {'k', "key"},
-        {'E', "following_error_rad"}, {'M', "master"}, {'C', "master_calib"}};
+    /* --config, --help, and one flag per configuration key (config.c's table). */
+    enum { OPT_CONFIG = 1000, OPT_HELP, OPT_KEY0 };
+    struct option opts[64];
+    size_t n = 0, nkeys = server_config_num_keys();
+    if (nkeys + 3 > sizeof opts / sizeof opts[0])
+        abort(); /* a programming error: grow opts */
+    opts[n++] = (struct option){"config", required_argument, 0, OPT_CONFIG};
+    opts[n++] = (struct option){"help", no_argument, 0, OPT_HELP};
+    for (size_t i = 0; i < nkeys; i++) {
+        const server_config_key_t *k = server_config_key_at(i);
+        opts[n++] = (struct option){server_config_key_flag(k),
+                                    server_config_key_has_arg(k) ? required_argument : no_argument,
+                                    0, OPT_KEY0 + (int)i};
+    }
+    opts[n] = (struct option){0, 0, 0, 0};
     char err[512];
     int c;
     server_config_defaults(&s->cfg);
     while ((c = getopt_long(argc, argv, "", opts, NULL)) != -1) {
-        if (c == 'H') {
+        if (c == OPT_HELP) {
             usage(stdout);
             exit(0);
         }
-        if (c == '?') {
-            usage(stderr);
-            return -EINVAL;
-        }
-        if (c == 'S') {
-            s->cfg.reduced_speed = 1;
-            continue;
-        }
-        if (c == 'c') {
+        if (c == OPT_CONFIG) {
             if (server_config_load(&s->cfg, optarg, err, sizeof err)) {
                 fprintf(stderr, "%s: %s\n", prog, err);
                 return -EINVAL;
             }
             continue;
         }
-        for (size_t i = 0; i < sizeof keys / sizeof keys[0]; i++) {
-            if (keys[i].opt == c && server_config_set(&s->cfg, keys[i].key, optarg, err,
-                                                      sizeof err)) {
-                fprintf(stderr, "%s: --%s\n", prog, err);
-                return -EINVAL;
-            }
+        if (c < OPT_KEY0 || c >= OPT_KEY0 + (int)nkeys) {
+            usage(stderr);
+            return -EINVAL;
+        }
+        const server_config_key_t *k = server_config_key_at((size_t)(c - OPT_KEY0));
+        if (server_config_set(&s->cfg, server_config_key_name(k),
+                              server_config_key_has_arg(k) ? optarg : "1", err, sizeof err)) {
+            fprintf(stderr, "%s: --%s\n", prog, err);
+            return -EINVAL;
         }
     }
     if (optind < argc) {
@@ -435,8 +437,14 @@ static int run(server_t *s, int sig_fd)
         if (fds[1].revents) {
             uint64_t ticks;
             if (read(tfd, &ticks, sizeof ticks) < 0) { /* spurious wake-up */ }
-            publish_status(s->lcm, &st, now_us() - s->start_us, s->cam, s->stereo,
-                           atomic_load(&s->robot_link),
+            robot_status_view_t rv = {.link = atomic_load(&s->robot_link),
+                                      .reconnects = atomic_load(&s->robot_reopens),
+                                      .gone_errno = atomic_load(&s->robot_gone),
+                                      .gone_op = atomic_load(&s->robot_gone_op),
+                                      .reopening = atomic_load(&s->robot_reopening),
+                                      .spec = s->cfg.robot};
+            publish_status(s->lcm, &st, tars_mono_us() - s->start_us, s->cam, s->stereo,
+                           s->robot ? &rv : NULL,
                            s->master ? master_pub_link(s->master) : -1,
                            atomic_load(&s->published));
         }
@@ -451,7 +459,7 @@ int main(int argc, char **argv)
     memset(&s, 0, sizeof s);
     s.robot_stop_fd = -1;
     atomic_store(&s.robot_link, -1);
-    s.start_us = now_us();
+    s.start_us = tars_mono_us();
     if (parse_args(&s, argc, argv))
         return 2;
 
