@@ -24,9 +24,12 @@
 #include "auth.h"
 #include "auth_internal.h"
 #include "tars_camera_status_t.h"
+#include "tars_clock_ping_t.h"
+#include "tars_clock_pong_t.h"
 #include "tars_command_t.h"
 #include "tars_image_t.h"
 #include "tars_joint_state_t.h"
+#include "tars_latency_stamps_t.h"
 #include "tars_master_arm_t.h"
 #include "tars_plan_status_t.h"
 #include "tars_plan_t.h"
@@ -505,11 +508,78 @@ START_TEST(command_t_vector_and_the_hand_parser)
 }
 END_TEST
 
+/* The latency harness's types (docs/latency.md). */
+START_TEST(clock_ping_t_vector)
+{
+    tars_clock_ping_t p = {.utime = 1765670400000020LL, .sender = "opstation:4242", .seq = 7,
+                           .t1_us = 123456789012LL},
+                      out;
+    GOLDEN(tars_clock_ping_t, "clock_ping_t", &p, &out);
+    ck_assert_int_eq(out.utime, p.utime);
+    ck_assert_str_eq(out.sender, p.sender);
+    ck_assert_int_eq(out.seq, 7);
+    ck_assert_int_eq(out.t1_us, p.t1_us);
+    tars_clock_ping_t_decode_cleanup(&out);
+}
+END_TEST
+
+START_TEST(clock_pong_t_vector)
+{
+    tars_clock_pong_t p = {.utime = 1765670400000030LL, .sender = "opstation:4242", .seq = 7,
+                           .t1_us = 123456789012LL, .t2_us = 987654321098LL,
+                           .t3_us = 987654321140LL},
+                      out;
+    GOLDEN(tars_clock_pong_t, "clock_pong_t", &p, &out);
+    ck_assert_int_eq(out.utime, p.utime);
+    ck_assert_str_eq(out.sender, p.sender);
+    ck_assert_int_eq(out.seq, 7);
+    ck_assert_int_eq(out.t1_us, p.t1_us);
+    ck_assert_int_eq(out.t2_us, p.t2_us);
+    ck_assert_int_eq(out.t3_us, p.t3_us);
+    tars_clock_pong_t_decode_cleanup(&out);
+}
+END_TEST
+
+START_TEST(latency_stamps_t_vector)
+{
+    tars_latency_stamps_t s = {.utime = 1765670400000040LL,
+                               .client = "opstation:4242",
+                               .pair_id = 901,
+                               .capture_us = 5000001,
+                               .publish_us = 5003502,
+                               .received_us = 9005603,
+                               .decoded_us = 9006104,
+                               .rendered_us = 9009105,
+                               .composited_us = 9009806,
+                               .displayed_us = 9016007,
+                               .code_capture_us = 4999808,
+                               .clock_offset_us = 4000009,
+                               .clock_uncertainty_us = 41},
+                          out;
+    GOLDEN(tars_latency_stamps_t, "latency_stamps_t", &s, &out);
+    ck_assert_int_eq(out.utime, s.utime);
+    ck_assert_str_eq(out.client, s.client);
+    ck_assert_int_eq(out.pair_id, 901);
+    ck_assert_int_eq(out.capture_us, s.capture_us);
+    ck_assert_int_eq(out.publish_us, s.publish_us);
+    ck_assert_int_eq(out.received_us, s.received_us);
+    ck_assert_int_eq(out.decoded_us, s.decoded_us);
+    ck_assert_int_eq(out.rendered_us, s.rendered_us);
+    ck_assert_int_eq(out.composited_us, s.composited_us);
+    ck_assert_int_eq(out.displayed_us, s.displayed_us);
+    ck_assert_int_eq(out.code_capture_us, s.code_capture_us);
+    ck_assert_int_eq(out.clock_offset_us, s.clock_offset_us);
+    ck_assert_int_eq(out.clock_uncertainty_us, 41);
+    tars_latency_stamps_t_decode_cleanup(&out);
+}
+END_TEST
+
 /* Every type in proto/ has a vector: a new .lcm without one fails here. */
 START_TEST(every_lcm_type_has_a_vector)
 {
-    static const char *const types[] = {"camera_status_t", "command_t",       "image_t",
-                                        "joint_state_t",   "master_arm_t",    "plan_status_t",
+    static const char *const types[] = {"camera_status_t", "clock_ping_t",    "clock_pong_t",
+                                        "command_t",       "image_t",         "joint_state_t",
+                                        "latency_stamps_t", "master_arm_t",   "plan_status_t",
                                         "plan_t",          "server_status_t", "stereo_frame_t"};
     glob_t g;
     ck_assert_int_eq(glob(TARS_PROTO_DIR "/*.lcm", 0, NULL, &g), 0);
@@ -547,6 +617,9 @@ int main(void)
     tcase_add_test(tc, server_status_t_vector);
     tcase_add_test(tc, plan_t_vector_and_the_hand_parser);
     tcase_add_test(tc, command_t_vector_and_the_hand_parser);
+    tcase_add_test(tc, clock_ping_t_vector);
+    tcase_add_test(tc, clock_pong_t_vector);
+    tcase_add_test(tc, latency_stamps_t_vector);
     tcase_add_test(tc, every_lcm_type_has_a_vector);
     suite_add_tcase(s, tc);
     return tars_check_run(s);
