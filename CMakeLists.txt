@@ -31,7 +31,19 @@ if(TARS_ASAN)
 endif()
 
 find_package(PkgConfig REQUIRED)
-pkg_check_modules(LCM REQUIRED IMPORTED_TARGET lcm)
+# LCM 1.5.3, the C SDK of the registry's wheel that `make deps` unpacks into
+# build/third_party (docs/build.md: Debian's 1.3.1 lets two datagrams write
+# past a heap buffer). Linked statically: Debian's vulnerable liblcm.so.1 has
+# the same soname, so no run-time search path can pick it up by mistake.
+set(TARS_LCM_ROOT ${CMAKE_SOURCE_DIR}/build/third_party/lcm-1.5.3 CACHE PATH
+    "LCM 1.5.3 SDK unpacked from its wheel by make deps")
+pkg_check_modules(GLIB REQUIRED IMPORTED_TARGET glib-2.0)
+add_library(GLib2::glib ALIAS PkgConfig::GLIB) # what the wheel's lcm-static links
+find_package(lcm 1.5.3 EXACT CONFIG REQUIRED PATHS ${TARS_LCM_ROOT}/lib/lcm/cmake NO_DEFAULT_PATH)
+add_library(tars_lcm INTERFACE)
+target_link_libraries(tars_lcm INTERFACE lcm-static)
+# Every target links LCM through this name (kept from the pkg-config days).
+add_library(PkgConfig::LCM ALIAS tars_lcm)
 pkg_check_modules(CHECK REQUIRED IMPORTED_TARGET check)
 pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
 pkg_check_modules(EIGEN REQUIRED IMPORTED_TARGET eigen3)

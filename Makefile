@@ -10,25 +10,35 @@ NINJA_OPT ?=
 
 # Debian 12 packages the project needs (tools/run-time and -dev).
 DEB_PACKAGES := build-essential cmake ninja-build pkg-config iproute2 util-linux \
-	liblcm-dev liblcm-bin libglib2.0-dev libopencv-dev libeigen3-dev \
+	python3-pip libglib2.0-dev libopencv-dev libeigen3-dev \
 	libosmesa6-dev libusb-1.0-0-dev libv4l-dev check libturbojpeg0-dev \
 	libyaml-cpp-dev libsodium-dev umockdev libumockdev-dev liburdfdom-dev libtinyxml-dev \
 	libegl-dev libegl-mesa0 libgl1-mesa-dri
 
-.PHONY: all deps test test-asan soak demo bench asan clean compile_commands.json
+# LCM 1.5.3 from the registry's wheel, not Debian's 1.3.1 (whose fragment
+# check wraps in 32 bits: two datagrams overwrite the heap). Pinned by
+# version and sha256; unpacked into the build tree only (docs/build.md).
+LCM_VERSION := 1.5.3
+LCM_WHEEL   := lcm-1.5.3-cp311-cp311-manylinux_2_28_x86_64.whl
+LCM_SHA256  := 1d4eb1e1a3fe20242a7149d6d56192f652d25701feae18d9774b4f69f10ef445
+LCM_ROOT    := build/third_party/lcm-$(LCM_VERSION)
+
+.PHONY: all deps deps-debian deps-lcm test test-asan soak demo bench asan clean compile_commands.json
 
 all: deps $(BUILD)/build.ninja
 	ninja -C $(BUILD) $(NINJA_OPT)
 	@ln -sf $(BUILD)/compile_commands.json compile_commands.json
 
 $(BUILD)/build.ninja: | deps
-	cmake -S . -B $(BUILD) -G Ninja $(CMAKE_OPT)
+	cmake -S . -B $(BUILD) -G Ninja -DTARS_LCM_ROOT=$(abspath $(LCM_ROOT)) $(CMAKE_OPT)
 
 compile_commands.json: all
 
+deps: deps-debian deps-lcm
+
 # Installs only what is missing; quick (one dpkg-query) when everything is
 # there, so every build runs it and a newly added package is never missed.
-deps:
+deps-debian:
 	@missing=$$(dpkg-query -W -f='$${Package} $${Status}\n' $(DEB_PACKAGES) 2>/dev/null \
 		| awk '$$NF!="installed"{print $$1}'; \
 		for p in $(DEB_PACKAGES); do dpkg-query -W $$p >/dev/null 2>&1 || echo $$p; done); \
@@ -38,6 +48,27 @@ deps:
 		echo "deps: run as root: apt-get update && apt-get install -y $$missing"; exit 1; fi; \
 	echo "deps: installing $$missing"; \
 	apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends $$missing
+
+# The wheel's file is fixed by its tags (not by the pip's own Python), pip
+# checks the hash (--require-hashes) and we check it once more before
+# unpacking. Nothing is installed: the wheel is only a zip we take the C SDK
+# from. Quick when $(LCM_ROOT)/.sha256 already names the pinned wheel.
+deps-lcm: deps-debian
+	@if [ "$$(cat $(LCM_ROOT)/.sha256 2>/dev/null)" = "$(LCM_SHA256)" ]; then \
+		echo "deps: LCM $(LCM_VERSION) in $(LCM_ROOT)"; exit 0; fi; \
+	set -e; dl=$(dir $(LCM_ROOT))download; rm -rf $(LCM_ROOT) $(LCM_ROOT).tmp $$dl; mkdir -p $$dl; \
+	echo "lcm==$(LCM_VERSION) --hash=sha256:$(LCM_SHA256)" > $$dl/requirements.txt; \
+	echo "deps: fetching LCM $(LCM_VERSION) ($(LCM_WHEEL))"; \
+	python3 -m pip download -q --no-deps --require-hashes --only-binary=:all: \
+		--platform manylinux_2_28_x86_64 --python-version 3.11 --implementation cp --abi cp311 \
+		-r $$dl/requirements.txt -d $$dl; \
+	echo "$(LCM_SHA256)  $$dl/$(LCM_WHEEL)" | sha256sum -c --quiet; \
+	python3 -m zipfile -e $$dl/$(LCM_WHEEL) $(LCM_ROOT).tmp; \
+	chmod +x $(LCM_ROOT).tmp/bin/*; \
+	$(LCM_ROOT).tmp/bin/lcm-gen --version | grep -q "$(LCM_VERSION)"; \
+	echo "$(LCM_SHA256)" > $(LCM_ROOT).tmp/.sha256; \
+	mv $(LCM_ROOT).tmp $(LCM_ROOT); rm -rf $$dl; \
+	echo "deps: LCM $(LCM_VERSION) unpacked into $(LCM_ROOT)"
 
 test: all
 	tests/run_all.sh $(BUILD)

@@ -13,12 +13,12 @@ add_custom_command(
   COMMAND ${CMAKE_COMMAND} -E make_directory ${GEN}/c ${GEN}/cpp
   COMMAND lcm-gen -c --c-cpath ${GEN}/c --c-hpath ${GEN}/c
           -x --cpp-std c++11 --cpp-hpath ${GEN}/cpp ${TARS_LCM_FILES}
-  DEPENDS ${TARS_LCM_FILES}
-  COMMENT "lcm-gen: proto/*.lcm -> C and C++")
+  DEPENDS ${TARS_LCM_FILES} lcm-gen
+  COMMENT "lcm-gen ${lcm_VERSION}: proto/*.lcm -> C and C++")
 add_custom_target(tars_proto_gen DEPENDS ${GEN_HPP})
 
 # C types (server, shims, C tests)
-add_library(tars_proto STATIC ${GEN_C})
+add_library(tars_proto STATIC ${GEN_C} lcm_version_check.c)
 target_include_directories(tars_proto PUBLIC ${GEN}/c)
 target_link_libraries(tars_proto PUBLIC PkgConfig::LCM)
 

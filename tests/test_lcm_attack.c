@@ -1,0 +1,235 @@
+/* No datagram crashes a TARS process (issue 14). Every process that
+ * subscribes is running at once on real UDP multicast (tests/run_all.sh's
+ * private namespace): tars-lab (tars-server --key with the emulated robot
+ * and cameras), tars-client --headless, tars-plan send with its plan
+ * executing, and tars-plan here still waiting for a first joint state on a
+ * second group. Then the attack of lcm_attack.c goes to every channel of
+ * both groups: LCM 1.3.1's fragment-offset overflow (two datagrams that
+ * wrote attacker bytes ~4 GB past a heap buffer) and malformed LC02/LC03
+ * packets. Each process must still be alive and still do its job: the plan
+ * completes, the server takes the next plan, the client writes new pairs,
+ * tars-plan here prints the joint state that comes after. */
+#include <check.h>
+#include <errno.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/wait.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <lcm/lcm.h>
+
+#include "auth.h"
+#include "lcm_attack.h"
+#include "proc_util.h"
+#include "tars_joint_state_t.h"
+
+#if !defined(TARS_BIN_DIR) || !defined(TARS_LAB_CALIB)
+#error "TARS_BIN_DIR and TARS_LAB_CALIB must be defined by the build"
+#endif
+
+#define URL_A "udpm://239.255.76.67:7761?ttl=0&recv_buf_size=4194304"
+#define URL_B "udpm://239.255.76.67:7762?ttl=0"
+
+static const char *const kChannels[] = {"TARS_PLAN",        "TARS_COMMAND",  "TARS_STEREO",
+                                        "TARS_JOINT_STATE", "TARS_PLAN_STATUS", "TARS_STATUS",
+                                        "TARS_MASTER_ARM"};
+
+static char dir[128], key_path[192];
+
+static void make_dir_and_key(void)
+{
+    snprintf(dir, sizeof dir, "/tmp/tars-lcm-attack-XXXXXX");
+    ck_assert_ptr_nonnull(mkdtemp(dir));
+    snprintf(key_path, sizeof key_path, "%s/key", dir);
+    auth_key_t k;
+    char err[256];
+    ck_assert_int_eq(tars_key_generate(1, &k), 0);
+    ck_assert_msg(tars_key_save(key_path, &k, false, err, sizeof err) == 0, "%s", err);
+}
+
+/* Alive: not exited, not killed by a signal (reaped here if it did). */
+static void assert_alive(test_proc_t *p, const char *name)
+{
+    int st;
+    pid_t r = waitpid(p->pid, &st, WNOHANG);
+    ck_assert_msg(r == 0, "%s died: %s %d", name,
+                  r > 0 && WIFSIGNALED(st) ? "signal" : "exit",
+                  r > 0 ? (WIFSIGNALED(st) ? WTERMSIG(st) : WEXITSTATUS(st)) : -1);
+}
+
+/* Runs argv to its end; its merged output into out. Returns its exit code. */
+static int run(char *const argv[], char *out, size_t outlen, int timeout_ms)
+{
+    test_proc_t p;
+    ck_assert_int_eq(test_proc_start(&p, argv, NULL, TEST_PROC_STDOUT | TEST_PROC_MERGE_STDERR),
+                     0);
+    size_t off = 0;
+    char line[512];
+    out[0] = 0;
+    while (test_proc_wait_line(&p, "", timeout_ms, line, sizeof line) == 0 && off < outlen)
+        off += (size_t)snprintf(out + off, outlen - off, "%s\n", line);
+    return test_proc_wait(&p, 5000);
+}
+
+/* A plan from the waypoint line `here` printed to that pose + dq on joint 1. */
+static void write_plan(const char *path, long id, const char *here_line, double dq1)
+{
+    double q[6];
+    const char *b = strchr(here_line, '[');
+    ck_assert_ptr_nonnull(b);
+    ck_assert_int_eq(sscanf(b, "[%lf, %lf, %lf, %lf, %lf, %lf]", &q[0], &q[1], &q[2], &q[3],
+                            &q[4], &q[5]),
+                     6);
+    FILE *f = fopen(path, "w");
+    ck_assert_ptr_nonnull(f);
+    fprintf(f, "robot: puma560\nplan_id: %ld\nwaypoints:\n", id);
+    fprintf(f, "  - {q: [%.6f, %.6f, %.6f, %.6f, %.6f, %.6f], t: 0.0}\n", q[0], q[1], q[2], q[3],
+            q[4], q[5]);
+    fprintf(f, "  - {q: [%.6f, %.6f, %.6f, %.6f, %.6f, %.6f], t: 3.0}\n", q[0] + dq1, q[1], q[2],
+            q[3], q[4], q[5]);
+    fclose(f);
+}
+
+static int here(const char *url, char *line, size_t len)
+{
+    char *argv[] = {TARS_BIN_DIR "/tars-plan", "here", "--lcm", (char *)url, "--timeout", "5",
+                    NULL};
+    return run(argv, line, len, 8000);
+}
+
+static void attack_everything(lcm_attack_t *a, lcm_attack_t *b, uint32_t round)
+{
+    for (size_t c = 0; c < sizeof kChannels / sizeof kChannels[0]; c++) {
+        uint32_t seq = 0x40000000u + round * 0x10000u + (uint32_t)c * 0x100u;
+        ck_assert_int_gt(lcm_attack_barrage(a, kChannels[c], seq), 0);
+        ck_assert_int_gt(lcm_attack_barrage(b, kChannels[c], seq), 0);
+    }
+}
+
+START_TEST(every_subscriber_survives_malformed_lcm_and_still_works)
+{
+    make_dir_and_key();
+    char line[512], out[4096], err[256];
+
+    test_proc_t lab;
+    char *lab_argv[] = {TARS_BIN_DIR "/tars-lab", "--lcm", URL_A, "--key", key_path, NULL};
+    ck_assert_int_eq(test_proc_start(&lab, lab_argv, NULL, TEST_PROC_STDOUT), 0);
+    ck_assert_msg(test_proc_wait_line(&lab, "ready", 20000, line, sizeof line) == 0,
+                  "tars-lab did not become ready");
+
+    char client_out[192];
+    snprintf(client_out, sizeof client_out, "%s/client", dir);
+    test_proc_t client;
+    char *client_argv[] = {TARS_BIN_DIR "/tars-client", "--headless", "--lcm", URL_A,
+                           "--calib", TARS_LAB_CALIB, "--out", client_out, "--timeout", "30",
+                           "--no-hud", NULL};
+    ck_assert_int_eq(test_proc_start(&client, client_argv, NULL,
+                                     TEST_PROC_STDOUT | TEST_PROC_MERGE_STDERR),
+                     0);
+    ck_assert_msg(test_proc_wait_line(&client, "wrote", 30000, line, sizeof line) == 0,
+                  "tars-client wrote no pair before the attack");
+
+    /* tars-plan here, waiting on group B where nobody publishes yet. */
+    test_proc_t waiting;
+    char *here_argv[] = {TARS_BIN_DIR "/tars-plan", "here", "--lcm", URL_B, "--timeout", "60",
+                         NULL};
+    ck_assert_int_eq(test_proc_start(&waiting, here_argv, NULL, TEST_PROC_STDOUT), 0);
+
+    /* A plan executing on the server while the attack runs. */
+    ck_assert_msg(here(URL_A, out, sizeof out) == 0, "tars-plan here: %s", out);
+    char plan1[256], plan2[256];
+    snprintf(plan1, sizeof plan1, "%s/there.yaml", dir);
+    snprintf(plan2, sizeof plan2, "%s/back.yaml", dir);
+    write_plan(plan1, 1401, out, 0.3);
+    test_proc_t send;
+    char *send_argv[] = {TARS_BIN_DIR "/tars-plan", "send", "--key", key_path, "--lcm", URL_A,
+                         plan1, NULL};
+    ck_assert_int_eq(test_proc_start(&send, send_argv, NULL,
+                                     TEST_PROC_STDOUT | TEST_PROC_MERGE_STDERR),
+                     0);
+    ck_assert_msg(test_proc_wait_line(&send, "EXECUTING", 10000, line, sizeof line) == 0,
+                  "the plan did not start executing");
+
+    lcm_attack_t *a = lcm_attack_create(URL_A, err, sizeof err);
+    ck_assert_msg(a != NULL, "%s", err);
+    lcm_attack_t *b = lcm_attack_create(URL_B, err, sizeof err);
+    ck_assert_msg(b != NULL, "%s", err);
+    for (uint32_t round = 0; round < 3; round++) {
+        attack_everything(a, b, round);
+        usleep(100000);
+    }
+    lcm_attack_destroy(a);
+    lcm_attack_destroy(b);
+    usleep(300000);
+
+    assert_alive(&lab, "tars-lab (tars-server)");
+    assert_alive(&client, "tars-client");
+    assert_alive(&waiting, "tars-plan here");
+    assert_alive(&send, "tars-plan send");
+
+    /* The plan that ran through the attack completes. */
+    ck_assert_msg(test_proc_wait_line(&send, "COMPLETED", 15000, line, sizeof line) == 0,
+                  "the plan did not complete after the attack");
+    ck_assert_int_eq(test_proc_wait(&send, 5000), 0);
+
+    /* The server takes and runs the next plan. */
+    ck_assert_msg(here(URL_A, out, sizeof out) == 0, "tars-plan here after the attack: %s", out);
+    write_plan(plan2, 1402, out, -0.3);
+    char *send2_argv[] = {TARS_BIN_DIR "/tars-plan", "send", "--key", key_path, "--lcm", URL_A,
+                          plan2, NULL};
+    int rc = run(send2_argv, out, sizeof out, 15000);
+    ck_assert_msg(rc == 0 && strstr(out, "COMPLETED"), "second plan: exit %d\n%s", rc, out);
+
+    /* The client writes pairs that arrived after the attack: the newest
+     * progress line now, then a later one with more pairs. */
+    long before = -1, after = -1;
+    while (test_proc_wait_line(&client, "wrote", 50, line, sizeof line) == 0)
+        ck_assert_int_eq(sscanf(strstr(line, "wrote"), "wrote %ld", &before), 1);
+    ck_assert_int_eq(test_proc_wait_line(&client, "wrote", 10000, line, sizeof line), 0);
+    ck_assert_int_eq(sscanf(strstr(line, "wrote"), "wrote %ld", &after), 1);
+    ck_assert_int_gt(before, 0);
+    ck_assert_int_gt(after, before);
+    assert_alive(&client, "tars-client");
+
+    /* tars-plan here, which waited through the attack, prints the first
+     * real joint state that arrives on its group. */
+    lcm_t *pub = lcm_create(URL_B);
+    ck_assert_ptr_nonnull(pub);
+    double q[6] = {0.125, 0.25, -0.5, 0, 0.75, 1.0}, qd[6] = {0};
+    tars_joint_state_t js = {.link_state = TARS_JOINT_STATE_T_LINK_OK,
+                             .num_joints = 6, .q = q, .qd = qd, .gripper = 0.5};
+    for (int i = 0; i < 20; i++) {
+        tars_joint_state_t_publish(pub, "TARS_JOINT_STATE", &js);
+        if (test_proc_wait_line(&waiting, "q:", 100, line, sizeof line) == 0)
+            break;
+        line[0] = 0;
+    }
+    lcm_destroy(pub);
+    ck_assert_msg(strstr(line, "0.125000, 0.250000, -0.500000"), "tars-plan here printed '%s'",
+                  line);
+    ck_assert_int_eq(test_proc_wait(&waiting, 5000), 0);
+
+    ck_assert_int_eq(test_proc_stop(&client, 5000), 0);
+    ck_assert_int_eq(test_proc_stop(&lab, 5000), 0);
+    snprintf(line, sizeof line, "rm -rf '%s'", dir);
+    if (system(line)) { /* best effort */
+    }
+}
+END_TEST
+
+int main(void)
+{
+    Suite *s = suite_create("lcm_attack");
+    TCase *tc = tcase_create("network");
+    tcase_set_timeout(tc, 120);
+    tcase_add_test(tc, every_subscriber_survives_malformed_lcm_and_still_works);
+    suite_add_tcase(s, tc);
+    SRunner *sr = srunner_create(s);
+    srunner_run_all(sr, CK_NORMAL);
+    int failed = srunner_ntests_failed(sr);
+    srunner_free(sr);
+    return failed ? 1 : 0;
+}
