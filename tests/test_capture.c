@@ -39,12 +39,14 @@
  * pair whose right camera is unplugged after 20 frames and back 300 ms
  * later; video6 returns every 5th buffer flagged V4L2_BUF_FLAG_ERROR; video8
  * delivers each frame 700 ms after its timestamp; video9 is a video output
- * node, not a camera. */
+ * node, not a camera; video10 is the right camera of video0 delivering each
+ * frame 40 ms (more than a period) after its exposure. */
 #define FAULT_CONFIG                                                                \
     "/dev/video4?fps=30&name=uleft;"                                                \
     "/dev/video5?fps=30&name=uright&phase_us=4000&unplug_after=20&replug_after_ms=300;" \
     "/dev/video6?fps=60&name=err&error_every=5;"                                    \
     "/dev/video8?fps=30&name=late&late_us=700000;"                                  \
+    "/dev/video10?fps=30&width=640&height=480&name=lateright&phase_us=4000&late_us=40000;" \
     "/dev/video9?caps=output&name=out"
 
 #define PERIOD_30FPS_US 33333
@@ -94,11 +96,13 @@ START_TEST(pair_missing_frame_counts_unpaired)
     const int64_t P = PERIOD_30FPS_US;
     ck_assert_int_eq(pairer_offer(&p, PAIR_LEFT, 0, NULL), PAIR_KEEP);
     ck_assert_int_eq(pairer_offer(&p, PAIR_RIGHT, 1000, NULL), PAIR_MATCH);
-    /* right frame 1 lost by the driver: left 1 is superseded by left 2 */
+    /* right frame 1 lost by the driver: left 1 waits in the window until
+     * right 2 shows that its partner can no longer come */
     ck_assert_int_eq(pairer_offer(&p, PAIR_LEFT, P, NULL), PAIR_KEEP);
     ck_assert_int_eq(pairer_offer(&p, PAIR_LEFT, 2 * P, NULL), PAIR_KEEP);
-    ck_assert_int_eq(p.unpaired[PAIR_LEFT], 1);
     ck_assert_int_eq(pairer_offer(&p, PAIR_RIGHT, 2 * P + 1000, NULL), PAIR_MATCH);
+    ck_assert_int_eq(p.unpaired[PAIR_LEFT], 1);
+    ck_assert_int_eq(pairer_pending(&p), 0);
     ck_assert_int_eq(p.pairs, 2);
     ck_assert_int_eq(p.unpaired[PAIR_RIGHT], 0);
 }
@@ -116,7 +120,7 @@ START_TEST(pair_too_old_frames_are_dropped_not_matched)
      * dropped and the right frame waits instead */
     ck_assert_int_eq(pairer_offer(&p, PAIR_RIGHT, 150000, NULL), PAIR_KEEP);
     ck_assert_int_eq(p.unpaired[PAIR_LEFT], 1);
-    ck_assert(p.have && p.eye == PAIR_RIGHT && p.pending_us == 150000);
+    ck_assert(p.n[PAIR_LEFT] == 0 && p.n[PAIR_RIGHT] == 1 && p.pending_us[PAIR_RIGHT][0] == 150000);
     ck_assert_int_eq(pairer_offer(&p, PAIR_LEFT, 155000, NULL), PAIR_MATCH);
     pairer_flush(&p);
     ck_assert_int_eq(p.unpaired[PAIR_LEFT] + p.unpaired[PAIR_RIGHT], 2); /* nothing pending */
@@ -173,6 +177,39 @@ START_TEST(pair_random_drops_match_brute_force)
     ck_assert_int_eq(matched, expected_pairs);
     ck_assert_int_eq(p.pairs, expected_pairs);
     ck_assert_int_eq(p.unpaired[0] + p.unpaired[1], frames - 2 * expected_pairs);
+}
+END_TEST
+
+/* One camera delivers every frame 40 ms after its exposure, more than a
+ * 30 fps period: its frame t arrives after the other camera's t + P. Every
+ * frame still pairs with its partner of the same exposure, the window
+ * buffers are handed out without two pending frames sharing one. */
+START_TEST(pair_late_camera_pairs_out_of_arrival_order)
+{
+    const int64_t P = PERIOD_30FPS_US, late = 40000;
+    pairer_t p;
+    pairer_init(&p, pairer_default_tolerance_us(30, 30));
+    /* Arrival times: left k at kP, right k (exposed kP + 4 ms) at kP + 4 ms + late. */
+    int next[2] = {0, 0}, matched = 0;
+    enum { N = 300 };
+    while (next[0] < N || next[1] < N) {
+        int64_t arrive_l = next[0] * P, arrive_r = next[1] * P + 4000 + late;
+        int e = next[1] >= N || (next[0] < N && arrive_l <= arrive_r) ? PAIR_LEFT : PAIR_RIGHT;
+        int64_t ts = next[e] * P + (e == PAIR_RIGHT ? 4000 : 0);
+        next[e]++;
+        int64_t skew = 0;
+        pair_verdict_t v = pairer_offer(&p, e, ts, &skew);
+        ck_assert_int_ne(v, PAIR_DISCARD);
+        if (v == PAIR_MATCH) {
+            matched++;
+            ck_assert_int_eq(skew, 4000);
+        }
+        for (int a = 0; a < p.n[e]; a++)
+            for (int b = a + 1; b < p.n[e]; b++)
+                ck_assert_int_ne(p.pending_slot[e][a], p.pending_slot[e][b]);
+    }
+    ck_assert_int_eq(matched, N);
+    ck_assert_int_eq(p.unpaired[0] + p.unpaired[1], 0);
 }
 END_TEST
 
@@ -524,14 +561,54 @@ START_TEST(stereo_pairs_within_tolerance)
 }
 END_TEST
 
+/* The emulator's late_us=40000 on the right camera (issue 14: 0 pairs
+ * forever, no fault): the pairs form, with the right images of the same
+ * exposure, and no pairing fault is reported. */
+START_TEST(stereo_late_camera_still_pairs)
+{
+    rig_t r;
+    stereo_config_t cfg;
+    stereo_config_default(&cfg);
+    rig_open_on(&r, "v4l2:/dev/video0", "v4l2:/dev/video10", &cfg);
+    for (int i = 0; i < 20; i++) {
+        const stereo_pair_t *p;
+        int rc = stereo_capture_wait(r.sc, 3000, &p);
+        ck_assert_msg(rc == 0, "pair %d: %s", i, strerror(-rc));
+        ck_assert_int_eq(p->skew_us, p->right.capture_us - p->left.capture_us);
+        ck_assert_int_le(llabs(p->skew_us - 4000), 1000);
+        assert_image_is_frame(p->right.data, p->right.size, p->right.fourcc, p->right.width,
+                              p->right.height, p->right.stride, p->right.sequence,
+                              p->right.capture_us);
+        assert_image_is_frame(p->left.data, p->left.size, p->left.fourcc, p->left.width,
+                              p->left.height, p->left.stride, p->left.sequence,
+                              p->left.capture_us);
+        ck_assert_int_eq(stereo_capture_release(r.sc, p), 0);
+    }
+    stereo_stats_t st;
+    stereo_capture_stats(r.sc, &st);
+    ck_assert_int_ge(st.pairs, 20);
+    ck_assert_msg(strstr(st.error_msg, "pairing") == NULL, "%s", st.error_msg);
+    rig_close(&r);
+}
+END_TEST
+
 START_TEST(stereo_phase_beyond_tolerance_is_unpaired)
 {
     rig_t r;
     rig_open(&r, 2000); /* the 4 ms phase is beyond a 2 ms tolerance */
     const stereo_pair_t *p;
     ck_assert_int_eq(stereo_capture_wait(r.sc, 1000, &p), -ETIMEDOUT);
+    /* Both cameras stream and nothing pairs: after 30 frame periods the
+     * status names a pairing fault (issue 14: it said nothing). */
     stereo_stats_t st;
-    stereo_capture_stats(r.sc, &st);
+    for (int i = 0; i < 40; i++) {
+        stereo_capture_stats(r.sc, &st);
+        if (strstr(st.error_msg, "pairing"))
+            break;
+        usleep(50000);
+    }
+    ck_assert_msg(strstr(st.error_msg, "pairing: no stereo pair"), "error_msg '%s'", st.error_msg);
+    ck_assert_int_ne(st.error, 0);
     ck_assert_int_eq(st.pairs, 0);
     ck_assert_int_ge(st.unpaired[0] + st.unpaired[1], 30); /* ~60 frames in 1 s */
     ck_assert_int_ge(st.left.frames, 15);
@@ -781,6 +858,7 @@ static Suite *capture_suite(bool with_emulator)
     tcase_add_test(tc, pair_missing_frame_counts_unpaired);
     tcase_add_test(tc, pair_too_old_frames_are_dropped_not_matched);
     tcase_add_loop_test(tc, pair_random_drops_match_brute_force, 0, 4);
+    tcase_add_test(tc, pair_late_camera_pairs_out_of_arrival_order);
     tcase_add_test(tc, pair_default_tolerance_is_half_the_slower_period);
     suite_add_tcase(s, tc);
     if (!with_emulator)
@@ -802,6 +880,7 @@ static Suite *capture_suite(bool with_emulator)
     tcase_set_timeout(tc, 30);
     tcase_add_test(tc, stereo_needs_two_ready_cameras);
     tcase_add_test(tc, stereo_pairs_within_tolerance);
+    tcase_add_test(tc, stereo_late_camera_still_pairs);
     tcase_add_test(tc, stereo_phase_beyond_tolerance_is_unpaired);
     tcase_add_test(tc, stereo_slow_publisher_gets_latest_pair);
     suite_add_tcase(s, tc);

@@ -1,7 +1,7 @@
-add_library(tars_client_app STATIC frame_decode.cpp lcm_url.cpp pair_log.cpp stereo_overlay.cpp plan_ghost.cpp rectify.cpp)
+add_library(tars_client_app STATIC frame_decode.cpp frame_rx.cpp lcm_url.cpp pair_log.cpp stereo_overlay.cpp plan_ghost.cpp rectify.cpp)
 target_include_directories(tars_client_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_SOURCE_DIR}/client)
 target_link_libraries(tars_client_app PUBLIC tars_render tars_kin tars_proto_cpp tars_plan_file
-                      opencv_core opencv_imgproc opencv_imgcodecs opencv_calib3d)
+                      PkgConfig::TURBOJPEG opencv_core opencv_imgproc opencv_imgcodecs opencv_calib3d)
 
 add_executable(tars-client main.cpp)
 target_link_libraries(tars-client PRIVATE tars_client_app Threads::Threads)

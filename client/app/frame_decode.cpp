@@ -1,11 +1,17 @@
 #include "frame_decode.hpp"
 
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <turbojpeg.h>
+
+#include <memory>
 
 namespace tars::client {
 
 namespace {
+
+struct TjFree {
+    void operator()(void *h) const { tjDestroy(static_cast<tjhandle>(h)); }
+};
 
 bool fail(std::string *err, const char *eye, const std::string &what)
 {
@@ -23,15 +29,32 @@ bool decode_image(const tars::image_t &im, const char *eye, cv::Mat *bgr_out, st
                                   std::to_string(im.data.size()) + " bytes of data");
     if (im.size == 0)
         return fail(err, eye, "empty (size 0)");
+    if (im.width <= 0 || im.height <= 0 || im.width > kMaxImageSide ||
+        im.height > kMaxImageSide)
+        return fail(err, eye, "width/height " + std::to_string(im.width) + "x" +
+                                  std::to_string(im.height) + " is not an image size (1.." +
+                                  std::to_string(kMaxImageSide) + ")");
     if (im.format == tars::image_t::FORMAT_JPEG) {
-        cv::Mat bgr = cv::imdecode(cv::Mat(1, im.size, CV_8U, const_cast<uint8_t *>(im.data.data())),
-                                   cv::IMREAD_COLOR);
-        if (bgr.empty())
-            return fail(err, eye, "JPEG data does not decode");
-        if (bgr.cols != im.width || bgr.rows != im.height)
-            return fail(err, eye, "JPEG is " + std::to_string(bgr.cols) + "x" +
-                                      std::to_string(bgr.rows) + " but width/height say " +
-                                      std::to_string(im.width) + "x" + std::to_string(im.height));
+        // The header first: a 1 KB JPEG may claim 30000x30000. Nothing is
+        // allocated for pixels until its size equals the declared one.
+        thread_local std::unique_ptr<void, TjFree> tj(tjInitDecompress());
+        if (!tj)
+            return fail(err, eye, "cannot initialise the JPEG decoder");
+        auto *jpeg = const_cast<unsigned char *>(im.data.data());
+        int w = 0, h = 0, subsamp = 0, colorspace = 0;
+        if (tjDecompressHeader3(tj.get(), jpeg, static_cast<unsigned long>(im.size), &w, &h,
+                                &subsamp, &colorspace) != 0)
+            return fail(err, eye, std::string("JPEG header does not decode: ") +
+                                      tjGetErrorStr2(tj.get()));
+        if (w != im.width || h != im.height)
+            return fail(err, eye, "JPEG is " + std::to_string(w) + "x" + std::to_string(h) +
+                                      " but width/height say " + std::to_string(im.width) + "x" +
+                                      std::to_string(im.height));
+        cv::Mat bgr(h, w, CV_8UC3);
+        if (tjDecompress2(tj.get(), jpeg, static_cast<unsigned long>(im.size), bgr.data, w,
+                          static_cast<int>(bgr.step), h, TJPF_BGR, 0) != 0)
+            return fail(err, eye, std::string("JPEG data does not decode: ") +
+                                      tjGetErrorStr2(tj.get()));
         *bgr_out = bgr;
         return true;
     }
@@ -42,9 +65,6 @@ bool decode_image(const tars::image_t &im, const char *eye, cv::Mat *bgr_out, st
     case tars::image_t::FORMAT_GREY: bpp = 1; break;
     default: return fail(err, eye, "unknown format " + std::to_string(im.format));
     }
-    if (im.width <= 0 || im.height <= 0)
-        return fail(err, eye, "width/height " + std::to_string(im.width) + "x" +
-                                  std::to_string(im.height) + " is not an image size");
     if (im.format == tars::image_t::FORMAT_YUYV && im.width % 2)
         return fail(err, eye, "YUYV width " + std::to_string(im.width) + " is odd");
     if (im.stride < im.width * bpp)
@@ -70,6 +90,39 @@ bool decode_image(const tars::image_t &im, const char *eye, cv::Mat *bgr_out, st
         break;
     }
     return true;
+}
+
+CalibFit fit_calibration(const tars::render::CameraModel &cal, cv::Size image,
+                         tars::render::CameraModel *scaled, std::string *why)
+{
+    if (image.width == cal.width && image.height == cal.height) {
+        *scaled = cal;
+        return CalibFit::Same;
+    }
+    std::string sizes = std::to_string(image.width) + "x" + std::to_string(image.height) +
+                        " but the calibration " + cal.info_path + " is " +
+                        std::to_string(cal.width) + "x" + std::to_string(cal.height);
+    if (image.width <= 0 || image.height <= 0 || cal.width <= 0 || cal.height <= 0 ||
+        int64_t(image.width) * cal.height != int64_t(image.height) * cal.width) {
+        if (why)
+            *why = "image is " + sizes + " (another aspect ratio: not scaled)";
+        return CalibFit::Mismatch;
+    }
+    // As ROS image_proc's resize does: focal lengths and principal point
+    // scale with the image; distortion is in normalised coordinates and
+    // stays. P scales the same way (its 4th column is fx*B, also scaled).
+    const double sx = double(image.width) / cal.width, sy = double(image.height) / cal.height;
+    *scaled = cal;
+    scaled->width = image.width;
+    scaled->height = image.height;
+    scaled->K.row(0) *= sx;
+    scaled->K.row(1) *= sy;
+    scaled->P.row(0) *= sx;
+    scaled->P.row(1) *= sy;
+    if (why)
+        *why = "image is " + sizes + ": same aspect ratio, calibration scaled by " +
+               std::to_string(sx);
+    return CalibFit::Scaled;
 }
 
 } // namespace tars::client

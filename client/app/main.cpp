@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "frame_decode.hpp"
+#include "frame_rx.hpp"
 #include "lcm_url.hpp"
 #include "pair_log.hpp"
 #include "plan_ghost.hpp"
@@ -307,28 +308,6 @@ int64_t mono_us()
     return static_cast<int64_t>(ts.tv_sec) * 1000000 + ts.tv_nsec / 1000;
 }
 
-// Keeps only the newest pair: rendering and PNG writing are slower than the
-// camera, and a queue of stale pairs is worth less than the latest one.
-struct Receiver {
-    std::unique_ptr<tars::stereo_frame_t> latest;
-    tars::joint_state_t last_joints;
-    bool have_joints = false;
-    long received = 0, superseded = 0;
-
-    void on_stereo(const lcm::ReceiveBuffer *, const std::string &, const tars::stereo_frame_t *m)
-    {
-        received++;
-        if (latest)
-            superseded++;
-        latest = std::make_unique<tars::stereo_frame_t>(*m);
-    }
-    void on_joints(const lcm::ReceiveBuffer *, const std::string &, const tars::joint_state_t *m)
-    {
-        last_joints = *m;
-        have_joints = true;
-    }
-};
-
 // PNG written to a temporary name and renamed: a reader never sees half a file.
 bool write_png(const std::string &path, const cv::Mat &bgr, std::string *err)
 {
@@ -491,9 +470,12 @@ int main(int argc, char **argv)
         std::fprintf(stderr, "%s: %s\n", prog, err.c_str());
         return 1;
     }
-    Receiver rx;
-    lcm.subscribe("TARS_STEREO", &Receiver::on_stereo, &rx);
-    lcm.subscribe("TARS_JOINT_STATE", &Receiver::on_joints, &rx);
+    // Keeps only the newest good pair (rendering is slower than the camera);
+    // bad datagrams are counted and dropped there (frame_rx.hpp).
+    tars::client::FrameReceiver rx;
+    rx.subscribe(lcm);
+    long bad_size = 0;
+    int fitted[2][2] = {{cam[0].width, cam[0].height}, {cam[1].width, cam[1].height}};
 
     std::signal(SIGINT, on_signal);
     std::signal(SIGTERM, on_signal);
@@ -526,7 +508,13 @@ int main(int argc, char **argv)
             continue;
         }
         last_rx = mono_us();
+        long skipped_bad = rx.bad_since_good;
         std::unique_ptr<tars::stereo_frame_t> f = std::move(rx.latest);
+        if (rx.bad_frames() > rx.errors_logged && rx.errors_logged < 5) {
+            rx.errors_logged++;
+            std::fprintf(stderr, "%s: skipped a bad TARS_STEREO datagram: %s\n", prog,
+                         rx.last_error.c_str());
+        }
         cv::Mat img[2];
         if (!tars::client::decode_image(f->left, "left", &img[0], &err) ||
             !tars::client::decode_image(f->right, "right", &img[1], &err)) {
@@ -534,6 +522,34 @@ int main(int argc, char **argv)
                 std::fprintf(stderr, "%s: pair %lld: %s\n", prog,
                              static_cast<long long>(f->pair_id), err.c_str());
             continue;
+        }
+        // A resolution the calibration does not fit: skipped and counted;
+        // the same aspect ratio: the calibration scaled, said once per size.
+        if (fitted[0][0] != img[0].cols || fitted[0][1] != img[0].rows ||
+            fitted[1][0] != img[1].cols || fitted[1][1] != img[1].rows) {
+            tars::render::CameraModel scaled[2];
+            std::string why[2];
+            bool fit = !o.rectify;
+            for (int e = 0; e < 2; e++)
+                fit = tars::client::fit_calibration(cam[e], img[e].size(), &scaled[e], &why[e]) !=
+                          tars::client::CalibFit::Mismatch && fit;
+            std::unique_ptr<tars::client::StereoOverlay> re;
+            if (fit)
+                re = tars::client::StereoOverlay::create(robot, scaled[0], scaled[1], o.overlay,
+                                                         &err);
+            if (!re) {
+                if (bad_size++ < 5)
+                    std::fprintf(stderr, "%s: pair %lld: skipped: left %s; right %s%s\n", prog,
+                                 static_cast<long long>(f->pair_id), why[0].c_str(),
+                                 why[1].c_str(), o.rectify ? " (no scaling with --rectify)" : "");
+                continue;
+            }
+            std::fprintf(stderr, "%s: left %s; right %s\n", prog, why[0].c_str(), why[1].c_str());
+            overlay = std::move(re);
+            for (int e = 0; e < 2; e++) {
+                fitted[e][0] = img[e].cols;
+                fitted[e][1] = img[e].rows;
+            }
         }
         cv::Mat raw[2];
         if (o.save_raw) {
@@ -588,6 +604,9 @@ int main(int argc, char **argv)
             int64_t capture_us = std::min(f->left.capture_us, f->right.capture_us);
             tars::render::HudState hud = hud_state(robot, o.overlay, js, f->pair_id,
                                                    (composited_us - capture_us) / 1000.0);
+            hud.skipped_bad = skipped_bad;
+            hud.bad_total = rx.bad_frames() + bad_size + errors;
+            hud.joints_stale = js == &rx.last_joints;
             bool drawn = true;
             for (int e = 0; e < 2 && drawn; e++)
                 drawn = tars::render::draw_hud(img[e], hud, nullptr, &err);
@@ -638,9 +657,11 @@ int main(int argc, char **argv)
     std::sort(latency_ms.begin(), latency_ms.end());
     double med = latency_ms.empty() ? 0 : latency_ms[latency_ms.size() / 2];
     std::fprintf(stderr, "%s: received %ld pairs, rendered %ld, wrote %ld to %s; skipped %ld "
-                 "(newer pair arrived), %ld without joint state, %ld undecodable; "
-                 "capture->composited median %.1f ms\n",
+                 "(newer pair arrived), %ld without joint state, %ld undecodable, %ld with "
+                 "non-finite joints, %ld of a size the calibration does not fit; %ld bad "
+                 "TARS_JOINT_STATE; capture->composited median %.1f ms\n",
                  prog, rx.received, rendered, written, o.out_dir.c_str(), rx.superseded,
-                 no_joints, errors, med);
+                 no_joints, errors + rx.undecodable, rx.bad_joints, bad_size, rx.bad_joint_state,
+                 med);
     return rc;
 }

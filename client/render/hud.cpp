@@ -83,6 +83,11 @@ std::vector<HudLine> hud_lines(const HudState &s)
         lines.push_back({"actual  no joint state", kAmber});
     if (s.phantom_fixed)
         lines.push_back(joints_line("phantom", s.phantom_q, s.phantom_out));
+    if (s.skipped_bad > 0 || s.joints_stale || s.bad_total > 0) {
+        std::snprintf(buf, sizeof buf, "%s%sbad frames skipped: %ld", s.skipped_bad > 0 ? "STALE  " : "",
+                      s.joints_stale ? "joints STALE  " : "", s.bad_total);
+        lines.push_back({buf, s.skipped_bad > 0 || s.joints_stale ? kAmber : kWhite});
+    }
     return lines;
 }
 

@@ -37,6 +37,12 @@ struct HudState {
     HudLink link = HudLink::Unknown;
     bool enabled = false; // drives powered
     bool estop = false;   // emergency stop input active
+    // Frames skipped since the last one shown (undecodable, non-finite
+    // joints, a size the calibration does not fit): > 0 means what is shown
+    // is older than what arrived, and the HUD says STALE. bad_total counts all.
+    long skipped_bad = 0;
+    long bad_total = 0;
+    bool joints_stale = false; // the joint state drawn is older than the frame's (its own was bad)
 };
 
 struct HudLine {

@@ -18,6 +18,9 @@
 #include <unistd.h>
 
 #define NSLOTS 3
+/* Both cameras deliver this many frames and none pairs: a pairing fault in
+ * the status (frames, not time: a camera at any rate is judged the same). */
+#define PAIR_FAULT_PERIODS 30
 #define POLL_TICK_MS 100 /* watchdog granularity when no frame arrives */
 
 /* Unplug recovery: the first reopen 100 ms after the ENODEV (uvcvideo
@@ -39,11 +42,18 @@ struct eye_ctl {
     int fault_err;      /* -errno of the camera's current fault, 0 = none */
     char fault[200];    /* its one-line text, naming the camera */
     int64_t reopens;    /* successful reopen + restart after an unplug */
+    int64_t frames_seen; /* frames offered to the pairer */
 };
 
 struct slot {
     stereo_pair_t pair;
     uint8_t *buf[2];  /* image storage per eye, cap[eye] bytes */
+};
+
+/* A frame waiting in the pairer's window for its partner (pairing.h). */
+struct waiting {
+    stereo_image_t img;
+    uint8_t *buf;     /* cap[eye] bytes; swapped into the pair slot on a match */
 };
 
 struct stereo_capture {
@@ -59,6 +69,10 @@ struct stereo_capture {
     int thread_err;          /* last error not about one camera (poll) */
     char thread_msg[200];
     pairer_t pairer;
+    struct waiting win[2][PAIR_WINDOW]; /* frames pending in the pairer, per eye */
+    int64_t last_pair_us;  /* when the last pair formed (or the stream started) */
+    int64_t frames_at_last_pair[2];
+    bool pair_fault;
     int fill;          /* slot being written */
     int64_t next_pair_id;
     stereo_stats_t local; /* the thread's counters, published to `shared` */
@@ -127,6 +141,15 @@ static void compose_error(stereo_capture_t *sc)
         if (!st->error)
             st->error = sc->eye[e].fault_err;
     }
+    if (sc->pair_fault) {
+        size_t n = strlen(st->error_msg);
+        snprintf(st->error_msg + n, sizeof st->error_msg - n,
+                 "%spairing: no stereo pair for %d frame periods while both cameras deliver "
+                 "frames (skew beyond the %lld us tolerance?)",
+                 n ? "; " : "", PAIR_FAULT_PERIODS, (long long)sc->tolerance_us);
+        if (!st->error)
+            st->error = -ETIME;
+    }
     if (!st->error && sc->thread_err) {
         st->error = sc->thread_err;
         snprintf(st->error_msg, sizeof st->error_msg, "%s", sc->thread_msg);
@@ -181,17 +204,16 @@ static void hand_off(stereo_capture_t *sc)
     pthread_mutex_unlock(&sc->mu);
 }
 
-/* Copies a kept frame into the FILL slot and gives the buffer back. */
-static int64_t copy_into_fill(stereo_capture_t *sc, int eye, const camera_frame_t *f)
+/* Copies a frame into buf (cap[eye] bytes) and describes it in *img. */
+static int64_t copy_frame(stereo_capture_t *sc, int eye, const camera_frame_t *f, uint8_t *buf,
+                          stereo_image_t *img)
 {
-    struct slot *s = &sc->slots[sc->fill];
-    stereo_image_t *img = eye == PAIR_LEFT ? &s->pair.left : &s->pair.right;
     size_t n = f->bytesused <= sc->cap[eye] ? f->bytesused : sc->cap[eye];
     int64_t t0 = camera_now_us();
-    memcpy(s->buf[eye], f->data, n);
+    memcpy(buf, f->data, n);
     int64_t t1 = camera_now_us();
     timing_add(&sc->local.copy, t1 - t0);
-    img->data = s->buf[eye];
+    img->data = buf;
     img->size = n;
     img->width = f->width;
     img->height = f->height;
@@ -203,10 +225,28 @@ static int64_t copy_into_fill(stereo_capture_t *sc, int eye, const camera_frame_
     return t1;
 }
 
+/* A matched pair into the FILL slot: the new frame copied, its partner's
+ * window buffer swapped in (no second copy), the slot's old buffer given
+ * to the window in its place. */
+static int64_t fill_pair(stereo_capture_t *sc, int eye, const camera_frame_t *f, int partner_slot)
+{
+    struct slot *s = &sc->slots[sc->fill];
+    int other = !eye;
+    struct waiting *w = &sc->win[other][partner_slot];
+    uint8_t *spare = s->buf[other];
+    s->buf[other] = w->buf;
+    w->buf = spare;
+    stereo_image_t *oimg = other == PAIR_LEFT ? &s->pair.left : &s->pair.right;
+    *oimg = w->img;
+    oimg->data = s->buf[other];
+    return copy_frame(sc, eye, f, s->buf[eye], eye == PAIR_LEFT ? &s->pair.left : &s->pair.right);
+}
+
 /* One dequeued frame through the pairer; the V4L2 buffer is requeued before
  * this returns whatever the verdict. */
 static void process_frame(stereo_capture_t *sc, int eye, const camera_frame_t *f)
 {
+    sc->eye[eye].frames_seen++;
     const struct eye_ctl *other = &sc->eye[!eye];
     if (other->gone || other->resume_us == SUSPENDED_FOREVER) {
         /* The partner is unplugged or dead: no frame can pair, so skip the
@@ -221,8 +261,12 @@ static void process_frame(stereo_capture_t *sc, int eye, const camera_frame_t *f
     int64_t skew = 0;
     pair_verdict_t v = pairer_offer(&sc->pairer, eye, f->capture_us, &skew);
     int64_t copied_us = 0;
-    if (v != PAIR_DISCARD)
-        copied_us = copy_into_fill(sc, eye, f);
+    if (v == PAIR_KEEP) {
+        struct waiting *w = &sc->win[eye][sc->pairer.slot];
+        copy_frame(sc, eye, f, w->buf, &w->img);
+    } else if (v == PAIR_MATCH) {
+        copied_us = fill_pair(sc, eye, f, sc->pairer.slot);
+    }
     int r = camera_requeue(sc->cam[eye], f);
     if (r)
         set_fault(sc, eye, r, "%s camera %s: QBUF: %s", camera_name(sc->cam[eye]), camera_spec(sc->cam[eye]),
@@ -235,6 +279,10 @@ static void process_frame(stereo_capture_t *sc, int eye, const camera_frame_t *f
     p->paired_us = copied_us;
     p->skew_us = skew;
     p->pair_id = ++sc->next_pair_id;
+    sc->last_pair_us = copied_us;
+    sc->frames_at_last_pair[0] = sc->eye[0].frames_seen;
+    sc->frames_at_last_pair[1] = sc->eye[1].frames_seen;
+    sc->pair_fault = false;
     int64_t last_dq = p->left.dequeue_us > p->right.dequeue_us ? p->left.dequeue_us : p->right.dequeue_us;
     int64_t first_cap = p->left.capture_us < p->right.capture_us ? p->left.capture_us : p->right.capture_us;
     timing_add(&sc->local.dequeue_to_ready, p->paired_us - last_dq);
@@ -376,8 +424,8 @@ static void *capture_thread(void *arg)
             else if (r != -EAGAIN)
                 camera_failed(sc, e, r, &pfd[e], camera_now_us());
         }
-        /* Offer the older frame first: the pairer assumes timestamp order
-         * across both cameras when both have a frame at hand. */
+        /* Offer the older frame first (the pairer pairs in any order; this
+         * only spares a frame a round in its window). */
         if (got[0] && got[1] && f[1].capture_us < f[0].capture_us) {
             process_frame(sc, PAIR_RIGHT, &f[1]);
             process_frame(sc, PAIR_LEFT, &f[0]);
@@ -390,6 +438,9 @@ static void *capture_thread(void *arg)
         now = camera_now_us();
         for (int e = 0; e < 2; e++)
             watch(sc, e, now);
+        if (sc->eye[0].frames_seen - sc->frames_at_last_pair[0] >= PAIR_FAULT_PERIODS &&
+            sc->eye[1].frames_seen - sc->frames_at_last_pair[1] >= PAIR_FAULT_PERIODS)
+            sc->pair_fault = true;
         publish_stats(sc);
     }
 
@@ -403,9 +454,12 @@ static void *capture_thread(void *arg)
 
 static void free_slots(stereo_capture_t *sc)
 {
-    for (int i = 0; i < NSLOTS; i++)
-        for (int e = 0; e < 2; e++)
+    for (int e = 0; e < 2; e++) {
+        for (int i = 0; i < NSLOTS; i++)
             free(sc->slots[i].buf[e]);
+        for (int i = 0; i < PAIR_WINDOW; i++)
+            free(sc->win[e][i].buf);
+    }
 }
 
 stereo_capture_t *stereo_capture_create(camera_t *left, camera_t *right, const stereo_config_t *cfg,
@@ -450,6 +504,14 @@ stereo_capture_t *stereo_capture_create(camera_t *left, camera_t *right, const s
             sc->slots[i].buf[e] = malloc(sc->cap[e]);
             if (!sc->slots[i].buf[e]) {
                 snprintf(err, errlen, "stereo capture: pair buffers (%zu bytes): %s", sc->cap[e], strerror(ENOMEM));
+                goto fail_slots;
+            }
+        }
+        for (int i = 0; i < PAIR_WINDOW; i++) {
+            sc->win[e][i].buf = malloc(sc->cap[e]);
+            if (!sc->win[e][i].buf) {
+                snprintf(err, errlen, "stereo capture: pairing window (%d x %zu bytes): %s",
+                         PAIR_WINDOW, sc->cap[e], strerror(ENOMEM));
                 goto fail_slots;
             }
         }
