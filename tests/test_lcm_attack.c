@@ -11,6 +11,7 @@
  * tars-plan here prints the joint state that comes after. */
 #include <check.h>
 #include <errno.h>
+#include <math.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -25,6 +26,7 @@
 #include "lcm_attack.h"
 #include "proc_util.h"
 #include "tars_joint_state_t.h"
+#include "tars_stereo_frame_t.h"
 
 #if !defined(TARS_BIN_DIR) || !defined(TARS_LAB_CALIB)
 #error "TARS_BIN_DIR and TARS_LAB_CALIB must be defined by the build"
@@ -220,12 +222,132 @@ START_TEST(every_subscriber_survives_malformed_lcm_and_still_works)
 }
 END_TEST
 
+/* A W x H RGB24 stereo frame as the server would send it, joints q. */
+static uint8_t *encode_frame(int w, int h, double q5, int *len)
+{
+    static uint8_t px[2][640 * 480 * 3];
+    double q[6] = {0, 0.7, -3.0, 0, 0.7, q5}, qd[6] = {0};
+    tars_stereo_frame_t f = {.pair_id = 999999};
+    tars_image_t *im[2] = {&f.left, &f.right};
+    for (int e = 0; e < 2; e++) {
+        memset(px[e], 90, sizeof px[e]);
+        *im[e] = (tars_image_t){.width = (int16_t)w, .height = (int16_t)h, .stride = w * 3,
+                                .format = TARS_IMAGE_T_FORMAT_RGB24, .size = w * h * 3,
+                                .data = px[e]};
+    }
+    f.joints = (tars_joint_state_t){.link_state = TARS_JOINT_STATE_T_LINK_OK, .num_joints = 6,
+                                    .q = q, .qd = qd, .gripper = 0.5};
+    *len = tars_stereo_frame_t_encoded_size(&f);
+    uint8_t *b = malloc((size_t)*len);
+    ck_assert_ptr_nonnull(b);
+    ck_assert_int_eq(tars_stereo_frame_t_encode(b, 0, *len, &f), *len);
+    return b;
+}
+
+static void put_be32(uint8_t *p, uint32_t v)
+{
+    p[0] = (uint8_t)(v >> 24);
+    p[1] = (uint8_t)(v >> 16);
+    p[2] = (uint8_t)(v >> 8);
+    p[3] = (uint8_t)v;
+}
+
+/* tars-client gets well-formed LCM messages on TARS_STEREO and
+ * TARS_JOINT_STATE whose contents lie: negative and huge sizes, random bytes
+ * behind the fingerprint, non-finite joints, an image size the calibration
+ * does not fit. It skips and counts each and goes on writing pairs. */
+START_TEST(client_survives_lying_frames_and_counts_them)
+{
+    make_dir_and_key();
+    char line[512];
+    test_proc_t lab;
+    char *lab_argv[] = {TARS_BIN_DIR "/tars-lab", "--lcm", URL_A, NULL};
+    ck_assert_int_eq(test_proc_start(&lab, lab_argv, NULL, TEST_PROC_STDOUT), 0);
+    ck_assert_msg(test_proc_wait_line(&lab, "ready", 20000, line, sizeof line) == 0,
+                  "tars-lab did not become ready");
+    char client_out[192];
+    snprintf(client_out, sizeof client_out, "%s/client", dir);
+    test_proc_t client;
+    char *client_argv[] = {TARS_BIN_DIR "/tars-client", "--headless", "--lcm", URL_A,
+                           "--calib", TARS_LAB_CALIB, "--out", client_out, "--timeout", "30",
+                           NULL};
+    ck_assert_int_eq(test_proc_start(&client, client_argv, NULL,
+                                     TEST_PROC_STDOUT | TEST_PROC_MERGE_STDERR),
+                     0);
+    ck_assert_msg(test_proc_wait_line(&client, "wrote", 30000, line, sizeof line) == 0,
+                  "tars-client wrote no pair before the attack");
+
+    lcm_t *pub = lcm_create(URL_A);
+    ck_assert_ptr_nonnull(pub);
+    int len;
+    uint8_t *good = encode_frame(64, 48, 0.1, &len);
+    const size_t left_size_at = 8 + 40 + 29;
+    for (int round = 0; round < 3; round++) {
+        uint32_t sizes[] = {0xFFFFFFFFu, 0x80000000u, 0x7FFFFFFFu};
+        for (size_t i = 0; i < 3; i++) {
+            uint8_t *c = malloc((size_t)len);
+            memcpy(c, good, (size_t)len);
+            put_be32(c + left_size_at, sizes[i]);
+            ck_assert_int_eq(lcm_publish(pub, "TARS_STEREO", c, (unsigned)len), 0);
+            free(c);
+        }
+        uint8_t junk[2000];
+        uint32_t x = 14u + (uint32_t)round;
+        for (size_t i = 0; i < sizeof junk; i++)
+            junk[i] = (uint8_t)((x = x * 1103515245u + 12345u) >> 24);
+        memcpy(junk, good, 8); /* stereo_frame_t's fingerprint */
+        ck_assert_int_eq(lcm_publish(pub, "TARS_STEREO", junk, sizeof junk), 0);
+        int l2;
+        uint8_t *nan_frame = encode_frame(64, 48, NAN, &l2);
+        ck_assert_int_eq(lcm_publish(pub, "TARS_STEREO", nan_frame, (unsigned)l2), 0);
+        free(nan_frame);
+        uint8_t *wrong = encode_frame(640, 360, 0.1, &l2); /* calibration is 640x480 */
+        ck_assert_int_eq(lcm_publish(pub, "TARS_STEREO", wrong, (unsigned)l2), 0);
+        free(wrong);
+        double q[6] = {0, INFINITY, 0, 0, 0, 0}, qd[6] = {0};
+        tars_joint_state_t js = {.num_joints = 6, .q = q, .qd = qd};
+        ck_assert_int_eq(tars_joint_state_t_publish(pub, "TARS_JOINT_STATE", &js), 0);
+        usleep(200000);
+    }
+    free(good);
+    lcm_destroy(pub);
+    assert_alive(&client, "tars-client");
+
+    long before = -1, after = -1;
+    while (test_proc_wait_line(&client, "wrote", 50, line, sizeof line) == 0)
+        ck_assert_int_eq(sscanf(strstr(line, "wrote"), "wrote %ld", &before), 1);
+    ck_assert_int_eq(test_proc_wait_line(&client, "wrote", 10000, line, sizeof line), 0);
+    ck_assert_int_eq(sscanf(strstr(line, "wrote"), "wrote %ld", &after), 1);
+    ck_assert_int_gt(after, before);
+
+    /* The exit summary counts what was skipped, by reason. */
+    ck_assert_int_eq(kill(client.pid, SIGTERM), 0);
+    ck_assert_msg(test_proc_wait_line(&client, "received", 10000, line, sizeof line) == 0,
+                  "no exit summary");
+    long und = -1, nonfinite = -1, badsize = -1, badjs = -1;
+    const char *p = strstr(line, "without joint state, ");
+    ck_assert_msg(p && sscanf(p, "without joint state, %ld undecodable, %ld with non-finite "
+                                 "joints, %ld of a size",
+                              &und, &nonfinite, &badsize) == 3,
+                  "summary: %s", line);
+    p = strstr(line, "fit; ");
+    ck_assert_msg(p && sscanf(p, "fit; %ld bad TARS_JOINT_STATE", &badjs) == 1, "%s", line);
+    ck_assert_msg(und >= 1 && nonfinite >= 1 && badsize >= 1 && badjs >= 1, "%s", line);
+    ck_assert_int_eq(test_proc_wait(&client, 5000), 0);
+    ck_assert_int_eq(test_proc_stop(&lab, 5000), 0);
+    snprintf(line, sizeof line, "rm -rf '%s'", dir);
+    if (system(line)) { /* best effort */
+    }
+}
+END_TEST
+
 int main(void)
 {
     Suite *s = suite_create("lcm_attack");
     TCase *tc = tcase_create("network");
     tcase_set_timeout(tc, 120);
     tcase_add_test(tc, every_subscriber_survives_malformed_lcm_and_still_works);
+    tcase_add_test(tc, client_survives_lying_frames_and_counts_them);
     suite_add_tcase(s, tc);
     SRunner *sr = srunner_create(s);
     srunner_run_all(sr, CK_NORMAL);
