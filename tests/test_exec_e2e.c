@@ -55,6 +55,10 @@ static struct {
     char reason[320];
     int64_t n;
     int accepted_seen;
+    int64_t last_seq;
+    int out_of_order;      /* a status numbered at or below one already seen */
+    int executing_early;   /* EXECUTING of a plan before its ACCEPTED */
+    int64_t accepted_plan;
 } status;
 
 static struct {
@@ -80,8 +84,15 @@ static void on_status(const lcm_recv_buf_t *rb, const char *ch, const tars_plan_
     status.plan_id = m->plan_id;
     snprintf(status.reason, sizeof status.reason, "%s", m->reason ? m->reason : "");
     status.n++;
-    if (m->state == TARS_PLAN_STATUS_T_ACCEPTED)
+    if (m->seq <= status.last_seq)
+        status.out_of_order++;
+    status.last_seq = m->seq;
+    if (m->state == TARS_PLAN_STATUS_T_ACCEPTED) {
         status.accepted_seen++;
+        status.accepted_plan = m->plan_id;
+    }
+    if (m->state == TARS_PLAN_STATUS_T_EXECUTING && status.accepted_plan != m->plan_id)
+        status.executing_early++;
 }
 
 /* Raw: keeps the first TARS_PLAN datagram exactly as it was on the wire. */
@@ -252,6 +263,40 @@ START_TEST(plan_completes_at_the_final_waypoint)
     pump(200);
     ck_assert_msg(dist(joints.q, QA) < 0.01, "arm %.4f rad from the final waypoint",
                   dist(joints.q, QA));
+    /* Every status in publication order, ACCEPTED before EXECUTING. */
+    ck_assert_int_gt(status.n, 3);
+    ck_assert_int_eq(status.out_of_order, 0);
+    ck_assert_int_eq(status.executing_early, 0);
+}
+END_TEST
+
+/* Issue 14, as a new user met it: a second `tars-plan send --sender bob` of
+ * the same file is refused (LEASE_HELD); the first send must not take that
+ * rejection for its own, and its plan runs to the end. */
+START_TEST(another_senders_rejection_does_not_end_a_running_send)
+{
+    setup_port(7738);
+    write_plan("long.yaml", 9, QN, QA, 3.0);
+    test_proc_t p;
+    start_plan_send(&p, "long.yaml", NULL);
+    char line[512];
+    ck_assert_int_eq(test_proc_wait_line(&p, "EXECUTING", 5000, line, sizeof line), 0);
+    static char path[256];
+    snprintf(path, sizeof path, "%s/long.yaml", dir);
+    char *argv[] = {TARS_BIN_DIR "/tars-plan", "send", "--key", key_path, "--lcm", url,
+                    "--sender", "bob", path, NULL};
+    test_proc_t bob;
+    ck_assert_int_eq(test_proc_start(&bob, argv, NULL, TEST_PROC_STDOUT | TEST_PROC_MERGE_STDERR),
+                     0);
+    ck_assert_msg(test_proc_wait_line(&bob, "LEASE_HELD", 5000, line, sizeof line) == 0,
+                  "bob's plan was not refused with LEASE_HELD");
+    ck_assert_int_eq(test_proc_wait(&bob, 5000), 1);
+    /* The first send saw none of it: it goes on to COMPLETED, exit 0. */
+    int got = test_proc_wait_line(&p, "COMPLETED", 10000, line, sizeof line);
+    ck_assert_msg(got == 0, "the first send did not reach COMPLETED (%d)", got);
+    ck_assert_int_eq(test_proc_wait(&p, 5000), 0);
+    pump(200);
+    ck_assert_double_le(dist(joints.q, QA), 0.01);
 }
 END_TEST
 
@@ -439,6 +484,7 @@ int main(void)
     tcase_add_checked_fixture(t, NULL, teardown);
     tcase_set_timeout(t, 60);
     tcase_add_test(t, plan_completes_at_the_final_waypoint);
+    tcase_add_test(t, another_senders_rejection_does_not_end_a_running_send);
     tcase_add_test(t, rejected_plan_exits_1_with_the_reason);
     tcase_add_test(t, replayed_and_cross_channel_bytes_are_rejected);
     tcase_add_test(t, heartbeat_loss_mid_motion_stops_the_arm);

@@ -236,8 +236,14 @@ START_TEST(plan_status_roundtrip)
     s.reason = "joint 2 velocity 3.1 rad/s exceeds 2.0 rad/s at waypoint 4";
     s.waypoint = 4;
     s.progress = 0.25;
+    s.seq = 41;
+    s.request_sender = "alice@lab";
+    s.request_counter = 1234567;
     ROUNDTRIP(tars_plan_status_t, &s, &out);
     ck_assert_int_eq(out.state, TARS_PLAN_STATUS_T_REJECTED);
+    ck_assert_int_eq(out.seq, 41);
+    ck_assert_str_eq(out.request_sender, "alice@lab");
+    ck_assert_int_eq(out.request_counter, 1234567);
     ck_assert_str_eq(out.reason, s.reason);
     ck_assert_mem_eq(out.plan_hash, s.plan_hash, 32);
     ck_assert_double_eq(out.progress, 0.25);

@@ -203,6 +203,12 @@ struct Status {
 // EXECUTING often arrive in one poll).
 struct StatusBox {
     const uint8_t *hash = nullptr; // only statuses of this plan (nullptr: any)
+    // Only statuses answering this request (sender, counter): another
+    // sender's rejection of the same plan file is not ours (issue 14).
+    const char *sender = nullptr;
+    int64_t counter = 0;
+    int64_t last_seq = 0; // the server numbers its statuses; older ones are late
+    long out_of_order = 0;
     std::vector<Status> queue;
 };
 
@@ -211,6 +217,18 @@ void on_status(const lcm_recv_buf_t *, const char *, const tars_plan_status_t *m
     auto *b = static_cast<StatusBox *>(user);
     if (b->hash && std::memcmp(m->plan_hash, b->hash, 32) != 0)
         return;
+    if (b->sender && (std::strcmp(m->request_sender, b->sender) != 0 ||
+                      m->request_counter != b->counter))
+        return;
+    if (m->seq <= b->last_seq) {
+        // Published before one we already acted on: never let it undo that.
+        if (b->out_of_order++ == 0)
+            std::fprintf(stderr, "tars-plan: ignoring a status out of order (seq %lld after "
+                                 "%lld)\n", static_cast<long long>(m->seq),
+                         static_cast<long long>(b->last_seq));
+        return;
+    }
+    b->last_seq = m->seq;
     Status st;
     st.state = m->state;
     st.code = m->reason_code;
@@ -328,6 +346,8 @@ int cmd_send(int argc, char **argv)
     plan_to_msg(plan, rows.data(), &msg);
     msg.sender = const_cast<char *>(l.sender.c_str());
     auth_stamp(&l.clock, &msg.counter, &msg.sign_utime);
+    box.sender = l.sender.c_str();
+    box.counter = msg.counter;
     if (auth_sign_plan(&l.key, kPlan, &msg) < 0 || tars_plan_t_publish(l.lcm, kPlan, &msg) < 0) {
         std::fprintf(stderr, "tars-plan: sign/publish TARS_PLAN failed\n");
         return 2;

@@ -31,6 +31,15 @@ struct control {
     uint64_t notes_suppressed;
     int logged_state;
     int64_t logged_plan;
+    char run_sender[AUTH_SENDER_MAX + 1]; /* the request of the accepted/running plan */
+    int64_t run_counter;
+    int64_t status_seq;                   /* last sequence number handed out (under mu) */
+
+    /* Statuses leave in sequence order: the robot thread's tick must not
+     * publish EXECUTING before the receive thread's ACCEPTED. */
+    pthread_mutex_t pub_mu;
+    pthread_cond_t pub_cv;
+    int64_t published_seq;
 
     pthread_t thread;
     int started;
@@ -93,8 +102,19 @@ static void apply_locked(control_t *c, const exec_out_t *o, control_pending_t *p
      * it out must not be overtaken by motion. -EAGAIN: the next supersedes. */
     if (o->setpoint && !c->stop_pending)
         robot_link_send_setpoint(c->link, o->q, o->gripper);
-    if (o->status && p->n_status < 4)
-        p->status[p->n_status++] = o->st;
+    if (o->status && p->n_status < 4) {
+        /* A status answers the plan request being handled (its rejection or
+         * acceptance), else the request of the plan that runs. */
+        int i = p->n_status++;
+        p->status[i] = o->st;
+        p->seq[i] = ++c->status_seq;
+        if (p->request && o->st.state == EXEC_ACCEPTED) {
+            snprintf(c->run_sender, sizeof c->run_sender, "%s", p->request->sender);
+            c->run_counter = p->request->counter;
+        }
+        snprintf(p->sender[i], sizeof p->sender[i], "%s", p->request ? p->request->sender : c->run_sender);
+        p->counter[i] = p->request ? p->request->counter : c->run_counter;
+    }
     if (o->note[0]) {
         add_note(c, p, o->note, now_us);
     } else if (o->status && (o->st.state != c->logged_state || o->st.plan_id != c->logged_plan)) {
@@ -112,6 +132,21 @@ void control_flush(control_t *c, control_pending_t *p)
 {
     if (!c)
         return;
+    pthread_mutex_lock(&c->pub_mu);
+    if (p->n_status) {
+        /* Wait for the statuses numbered before ours (another thread took
+         * them under mu and is publishing); bounded, in case one is lost. */
+        struct timespec dl;
+        clock_gettime(CLOCK_MONOTONIC, &dl);
+        dl.tv_nsec += 100 * 1000 * 1000;
+        if (dl.tv_nsec >= 1000000000) {
+            dl.tv_sec++;
+            dl.tv_nsec -= 1000000000;
+        }
+        while (c->published_seq < p->seq[0] - 1 &&
+               pthread_cond_timedwait(&c->pub_cv, &c->pub_mu, &dl) == 0) {
+        }
+    }
     for (int i = 0; i < p->n_status; i++) {
         const exec_status_t *s = &p->status[i];
         tars_plan_status_t m;
@@ -124,9 +159,16 @@ void control_flush(control_t *c, control_pending_t *p)
         m.reason = (char *)s->reason;
         m.waypoint = s->waypoint;
         m.progress = s->progress;
+        m.seq = p->seq[i];
+        m.request_sender = p->sender[i];
+        m.request_counter = p->counter[i];
         if (tars_plan_status_t_publish(c->pub, TARS_CHANNEL_PLAN_STATUS, &m) < 0)
             fprintf(stderr, "tars-server: publish " TARS_CHANNEL_PLAN_STATUS ": failed\n");
+        if (p->seq[i] > c->published_seq)
+            c->published_seq = p->seq[i];
     }
+    pthread_cond_broadcast(&c->pub_cv);
+    pthread_mutex_unlock(&c->pub_mu);
     for (int i = 0; i < p->n_notes; i++)
         fprintf(stderr, "tars-server: %s\n", p->notes[i]);
     p->n_status = p->n_notes = 0;
@@ -184,7 +226,7 @@ static void on_plan(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
      * apart in the log. Plans are rare; this is no flood. */
     fprintf(stderr, "tars-server: plan %lld from '%s', signed with key id %d\n",
             (long long)msg.plan_id, msg.sender, msg.key_id);
-    control_pending_t pend = {0};
+    control_pending_t pend = {.request = &msg};
     exec_out_t out;
     pthread_mutex_lock(&c->mu);
     int64_t now = robot_now_us();
@@ -249,6 +291,12 @@ control_t *control_create(lcm_t *pub, const char *lcm_url, robot_link_t *link,
     c->link = link;
     c->logged_state = -100;
     pthread_mutex_init(&c->mu, NULL);
+    pthread_mutex_init(&c->pub_mu, NULL);
+    pthread_condattr_t ca;
+    pthread_condattr_init(&ca);
+    pthread_condattr_setclock(&ca, CLOCK_MONOTONIC);
+    pthread_cond_init(&c->pub_cv, &ca);
+    pthread_condattr_destroy(&ca);
     auth_log_limiter_init(&c->auth_lim, 5);
     c->rx = lcm_create(lcm_url && lcm_url[0] ? lcm_url : NULL);
     if (!c->rx) {
@@ -345,5 +393,7 @@ void control_destroy(control_t *c)
     if (c->rx)
         lcm_destroy(c->rx);
     pthread_mutex_destroy(&c->mu);
+    pthread_mutex_destroy(&c->pub_mu);
+    pthread_cond_destroy(&c->pub_cv);
     free(c);
 }
