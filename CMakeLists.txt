@@ -30,6 +30,15 @@ if(TARS_ASAN)
   add_link_options(-fsanitize=address,undefined -fno-sanitize=vptr)
 endif()
 
+# libFuzzer build (make fuzz, tests/fuzz.cmake): every library instrumented
+# for coverage; the fuzz targets add -fsanitize=fuzzer at link time.
+option(TARS_FUZZ "Build the libFuzzer targets (clang only)" OFF)
+if(TARS_FUZZ)
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined
+                      -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 find_package(PkgConfig REQUIRED)
 # LCM 1.5.3, the C SDK of the registry's wheel that `make deps` unpacks into
 # build/third_party (docs/build.md: Debian's 1.3.1 lets two datagrams write

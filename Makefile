@@ -13,7 +13,7 @@ DEB_PACKAGES := build-essential cmake ninja-build pkg-config iproute2 util-linux
 	python3-pip libglib2.0-dev libopencv-dev libeigen3-dev \
 	libosmesa6-dev libusb-1.0-0-dev libv4l-dev check libturbojpeg0-dev \
 	libyaml-cpp-dev libsodium-dev umockdev libumockdev-dev liburdfdom-dev libtinyxml-dev \
-	libegl-dev libegl-mesa0 libgl1-mesa-dri
+	libegl-dev libegl-mesa0 libgl1-mesa-dri clang libclang-rt-14-dev
 
 # LCM 1.5.3 from the registry's wheel, not Debian's 1.3.1 (whose fragment
 # check wraps in 32 bits: two datagrams overwrite the heap). Pinned by
@@ -23,7 +23,10 @@ LCM_WHEEL   := lcm-1.5.3-cp311-cp311-manylinux_2_28_x86_64.whl
 LCM_SHA256  := 1d4eb1e1a3fe20242a7149d6d56192f652d25701feae18d9774b4f69f10ef445
 LCM_ROOT    := build/third_party/lcm-$(LCM_VERSION)
 
-.PHONY: all deps deps-debian deps-lcm test test-asan soak demo bench asan clean compile_commands.json
+FUZZ_DIR     ?= $(BUILD)/fuzz
+FUZZ_SECONDS ?= 60
+
+.PHONY: all deps deps-debian deps-lcm fuzz test test-asan soak demo bench asan clean compile_commands.json
 
 all: deps $(BUILD)/build.ninja
 	ninja -C $(BUILD) $(NINJA_OPT)
@@ -82,6 +85,15 @@ asan:
 
 test-asan: asan
 	tests/run_all.sh $(ASAN_DIR)
+
+# libFuzzer targets (Debian's clang) in their own tree, each run for
+# FUZZ_SECONDS; crash files are kept in $(FUZZ_DIR)/crashes/ (docs/safety.md).
+fuzz: deps
+	@[ -f $(FUZZ_DIR)/build.ninja ] || CC=clang CXX=clang++ cmake -S . -B $(FUZZ_DIR) -G Ninja \
+		-DCMAKE_BUILD_TYPE=RelWithDebInfo -DTARS_FUZZ=ON -DTARS_LCM_ROOT=$(abspath $(LCM_ROOT)) \
+		$(filter -DCMAKE_%_LAUNCHER=%,$(CMAKE_OPT))
+	ninja -C $(FUZZ_DIR) $(NINJA_OPT) $$(cat $(FUZZ_DIR)/tests/fuzzers.txt)
+	tests/fuzz/run_fuzz.sh $(FUZZ_DIR) $(FUZZ_SECONDS)
 
 demo: all
 	firmware_shims/lab/demo.sh $(BUILD)

@@ -24,7 +24,7 @@ add_dependencies(test_robot_faults tars-puma-emu)
 # libFuzzer target of the frame decoder: clang only, off by default.
 #   CC=clang CXX=clang++ cmake -S . -B /tmp/build-fuzz -G Ninja -DTARS_FUZZ=ON
 #   ninja -C /tmp/build-fuzz fuzz_wire
-#   /tmp/build-fuzz/tests/fuzz_wire -max_total_time=60 tests/fuzz/corpus_wire
+#   /tmp/build-fuzz/tests/fuzz_wire -max_total_time=60 tests/fuzz/corpus/fuzz_wire
 # The wire sources are compiled into the target itself so they carry the
 # fuzzer's coverage instrumentation (tars_wire does not).
 option(TARS_FUZZ "Build the libFuzzer target fuzz_wire (clang only)" OFF)

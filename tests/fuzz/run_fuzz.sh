@@ -1,0 +1,39 @@
+#!/usr/bin/env bash
+# Runs every libFuzzer target of a fuzz build tree for a set time each
+# (make fuzz; .ci/run with FUZZ_SECONDS=30). Seeds: tests/fuzz/corpus/<t>/
+# (read-only); new inputs go to FUZZ_DIR/corpus/<t>/, crash/leak/timeout
+# files to FUZZ_DIR/crashes/<t>/ (kept: reproduce with `FUZZ_DIR/tests/<t>
+# FILE`). Prints one line per target (execs, execs/s, coverage) and writes
+# FUZZ_DIR/results.json; exits 1 if any target found a crash.
+set -u
+dir=$(cd "${1:?usage: run_fuzz.sh FUZZ_DIR [SECONDS]}" && pwd) || exit 2
+secs=${2:-60}
+src=$(cd "$(dirname "$0")" && pwd)
+list="$dir/tests/fuzzers.txt"
+[ -s "$list" ] || { echo "run_fuzz: $list lists no fuzz targets"; exit 2; }
+bad=0 n=0 json="{"
+while read -r t; do
+    [ -n "$t" ] || continue
+    n=$((n + 1))
+    seeds="$src/corpus/$t" work="$dir/corpus/$t" crashes="$dir/crashes/$t"
+    mkdir -p "$work" "$crashes" "$seeds"
+    log="$dir/$t.log"
+    # -rss_limit_mb: a decoder that allocates what a message claims fails.
+    "$dir/tests/$t" -max_total_time="$secs" -rss_limit_mb=1024 -timeout=10 \
+        -print_final_stats=1 -artifact_prefix="$crashes/" "$work" "$seeds" >"$log" 2>&1
+    rc=$?
+    execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -n 1)
+    rate=$(sed -n 's/^stat::average_exec_per_sec: *//p' "$log" | tail -n 1)
+    cov=$(grep -oE 'cov: [0-9]+' "$log" | tail -n 1 | cut -d' ' -f2)
+    found=$(find "$crashes" -type f | wc -l)
+    echo "fuzz: $t: ${execs:-0} execs in ${secs} s (${rate:-0}/s), cov ${cov:-0}, crash files $found (exit $rc)"
+    if [ "$rc" -ne 0 ] || [ "$found" -ne 0 ]; then
+        bad=$((bad + 1))
+        echo "fuzz: $t: FAILED, see $log and $crashes/"
+        tail -n 30 "$log"
+    fi
+    json="$json\"${t}_execs\": ${execs:-0}, \"${t}_execs_per_s\": ${rate:-0}, \"${t}_cov\": ${cov:-0}, "
+done < "$list"
+echo "${json%, }}" > "$dir/results.json"
+echo "fuzz: $((n - bad)) passed, $bad failed"
+[ "$bad" -eq 0 ]
