@@ -35,5 +35,6 @@ while read -r t; do
     json="$json\"${t}_execs\": ${execs:-0}, \"${t}_execs_per_s\": ${rate:-0}, \"${t}_cov\": ${cov:-0}, "
 done < "$list"
 echo "${json%, }}" > "$dir/results.json"
-echo "fuzz: $((n - bad)) passed, $bad failed"
+# Not "N passed, N failed": .ci/run's closing test line stays make test's.
+if [ "$bad" -eq 0 ]; then echo "fuzz: all $n targets ran clean"; else echo "fuzz: $bad of $n targets failed"; fi
 [ "$bad" -eq 0 ]
