@@ -173,9 +173,13 @@ START_TEST(every_subscriber_survives_malformed_lcm_and_still_works)
     assert_alive(&send, "tars-plan send");
 
     /* The plan that ran through the attack completes. */
-    ck_assert_msg(test_proc_wait_line(&send, "COMPLETED", 15000, line, sizeof line) == 0,
-                  "the plan did not complete after the attack");
-    ck_assert_int_eq(test_proc_wait(&send, 5000), 0);
+    size_t off = 0;
+    out[0] = 0;
+    while (test_proc_wait_line(&send, "", 15000, line, sizeof line) == 0 && off < sizeof out)
+        off += (size_t)snprintf(out + off, sizeof out - off, "%s\n", line);
+    int send_rc = test_proc_wait(&send, 5000);
+    ck_assert_msg(send_rc == 0 && strstr(out, "COMPLETED"),
+                  "the plan did not complete after the attack (exit %d):\n%s", send_rc, out);
 
     /* The server takes and runs the next plan. */
     ck_assert_msg(here(URL_A, out, sizeof out) == 0, "tars-plan here after the attack: %s", out);
@@ -261,7 +265,9 @@ START_TEST(client_survives_lying_frames_and_counts_them)
     make_dir_and_key();
     char line[512];
     test_proc_t lab;
-    char *lab_argv[] = {TARS_BIN_DIR "/tars-lab", "--lcm", URL_A, NULL};
+    /* 5 fps: a frame of ours stays the newest long enough to be drawn
+     * (the client renders only the newest pair). */
+    char *lab_argv[] = {TARS_BIN_DIR "/tars-lab", "--lcm", URL_A, "--fps", "5", NULL};
     ck_assert_int_eq(test_proc_start(&lab, lab_argv, NULL, TEST_PROC_STDOUT), 0);
     ck_assert_msg(test_proc_wait_line(&lab, "ready", 20000, line, sizeof line) == 0,
                   "tars-lab did not become ready");
@@ -302,7 +308,10 @@ START_TEST(client_survives_lying_frames_and_counts_them)
         ck_assert_int_eq(lcm_publish(pub, "TARS_STEREO", nan_frame, (unsigned)l2), 0);
         free(nan_frame);
         uint8_t *wrong = encode_frame(640, 360, 0.1, &l2); /* calibration is 640x480 */
-        ck_assert_int_eq(lcm_publish(pub, "TARS_STEREO", wrong, (unsigned)l2), 0);
+        for (int k = 0; k < 3; k++) {
+            ck_assert_int_eq(lcm_publish(pub, "TARS_STEREO", wrong, (unsigned)l2), 0);
+            usleep(100000);
+        }
         free(wrong);
         double q[6] = {0, INFINITY, 0, 0, 0, 0}, qd[6] = {0};
         tars_joint_state_t js = {.num_joints = 6, .q = q, .qd = qd};
