@@ -518,6 +518,10 @@ START_TEST(test_robot_file_errors) {
         {"wrong_convention.yaml", "convention: unsupported 'modified_dh'"},
         {"syntax_error.yaml", "syntax_error.yaml:"},
         {"infinite.yaml", "joints[4].d: not finite"},
+        // finite but implausible (issue 14: a: 1e308 was accepted)
+        {"huge_link.yaml", "joints[1].a: 1e+308 is beyond the plausible +-10 m"},
+        {"huge_limit.yaml", "joints[3].max: 1e+09 is beyond the plausible +-720 deg"},
+        {"huge_speed.yaml", "joints[0].vel_max:"},
         {"short_base.yaml", "base.xyz: need a list of 3 numbers"},
         {"does_not_exist.yaml", "does_not_exist.yaml: cannot open"},
     };

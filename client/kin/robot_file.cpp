@@ -8,12 +8,21 @@
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <set>
 #include <sstream>
 
 namespace tars::kin {
 namespace {
+
+// Physically plausible bounds of a robot description (issue 14: `a: 1e308`
+// was accepted). Generous for any arm a lab has; a typo is refused.
+constexpr double kMaxLinkM = 10.0;     // |a|, |d|
+constexpr double kMaxRadiusM = 2.0;    // link radius
+constexpr double kMaxVelRad = 100.0;   // rad/s
+constexpr double kMaxAccRad = 10000.0; // rad/s^2
+
 
 constexpr double kPi = 3.14159265358979323846;
 
@@ -50,6 +59,17 @@ public:
         return n.IsDefined() ? number(n, field) : dflt;
     }
     double angle(const YAML::Node &n, const std::string &field) const { return number(n, field) * angle_; }
+    // A finite number must also be physically plausible: |v| <= limit (in
+    // the file's unit; `unit` names it). `a: 1e308` is a typo, not an arm.
+    double bounded(const YAML::Node &n, const std::string &field, double v, double limit,
+                   const char *unit) const {
+        if (!(std::fabs(v) <= limit)) {
+            char buf[96];
+            std::snprintf(buf, sizeof buf, "%g is beyond the plausible +-%g %s", v, limit, unit);
+            fail(n, field, buf);
+        }
+        return v;
+    }
     double angle_scale() const { return angle_; }
 
     Eigen::Vector3d vec3(const YAML::Node &n, const std::string &field) const {
@@ -206,20 +226,31 @@ RobotDescription parse(const YAML::Node &root, const std::string &source) {
         const std::string f = "joints[" + std::to_string(i) + "]";
         rd.only_keys(j, f, {"a", "alpha", "d", "offset", "min", "max", "vel_max", "acc_max", "radius"});
         DhRow &row = d.dh[i];
-        row.a = rd.number(j["a"], f + ".a");
+        // Plausible bounds for a robot arm (docs/kinematics.md): links up to
+        // 10 m, angles within two turns, speeds and radii of real machines.
+        const double turns = 4 * kPi / rd.angle_scale(); // in the file's unit
+        const char *au = rd.angle_scale() == 1.0 ? "rad" : "deg";
+        row.a = rd.bounded(j["a"], f + ".a", rd.number(j["a"], f + ".a"), kMaxLinkM, "m");
         row.alpha = rd.angle(j["alpha"], f + ".alpha");
-        row.d = rd.number(j["d"], f + ".d");
+        rd.bounded(j["alpha"], f + ".alpha", row.alpha / rd.angle_scale(), turns, au);
+        row.d = rd.bounded(j["d"], f + ".d", rd.number(j["d"], f + ".d"), kMaxLinkM, "m");
         row.offset = rd.number_or(j, "offset", f + ".offset", 0.0) * scale;
+        rd.bounded(j["offset"], f + ".offset", row.offset / rd.angle_scale(), turns, au);
         JointLimits &l = d.limits[i];
         l.min = rd.angle(j["min"], f + ".min");
         l.max = rd.angle(j["max"], f + ".max");
+        rd.bounded(j["min"], f + ".min", l.min / rd.angle_scale(), turns, au);
+        rd.bounded(j["max"], f + ".max", l.max / rd.angle_scale(), turns, au);
         if (!(l.min < l.max)) rd.fail(j["max"], f + ".max", "must be greater than min");
         l.vel_max = rd.angle(j["vel_max"], f + ".vel_max");
         l.acc_max = rd.angle(j["acc_max"], f + ".acc_max");
         if (!(l.vel_max > 0)) rd.fail(j["vel_max"], f + ".vel_max", "must be > 0");
         if (!(l.acc_max > 0)) rd.fail(j["acc_max"], f + ".acc_max", "must be > 0");
+        rd.bounded(j["vel_max"], f + ".vel_max", l.vel_max, kMaxVelRad, "rad/s");
+        rd.bounded(j["acc_max"], f + ".acc_max", l.acc_max, kMaxAccRad, "rad/s^2");
         d.link_radius[i] = rd.number_or(j, "radius", f + ".radius", 0.05);
         if (!(d.link_radius[i] > 0)) rd.fail(j["radius"], f + ".radius", "must be > 0");
+        rd.bounded(j["radius"], f + ".radius", d.link_radius[i], kMaxRadiusM, "m");
     }
     if (YAML::Node b = root["base"]) {
         d.T_base_0 = rd.transform(b, "base");
