@@ -12,6 +12,8 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <string>
 
 #include <check.h>
@@ -122,6 +124,48 @@ START_TEST(plan_errors_name_file_and_field)
 }
 END_TEST
 
+// Writes a plan of n waypoints (block style, or flow style on one line).
+static std::string write_big_plan(int n, bool flow)
+{
+    char path[] = "/tmp/tars-bigplan-XXXXXX";
+    int fd = mkstemp(path);
+    ck_assert_int_ge(fd, 0);
+    FILE *f = fdopen(fd, "w");
+    std::fprintf(f, "robot: puma560\nplan_id: 3\nwaypoints:%s", flow ? " [" : "\n");
+    for (int k = 0; k < n; k++)
+        std::fprintf(f, flow ? "%s{q: [0, 0.785, -3.14, 0, 0.785, 0], t: %d.0}" :
+                               "%s  - {q: [0, 0.785, -3.14, 0, 0.785, 0], t: %d.0}\n",
+                     flow && k ? ", " : "", k);
+    std::fprintf(f, flow ? "]\n" : "");
+    std::fclose(f);
+    return path;
+}
+
+// Issue 14: 200,000 waypoints took 4.8 s and 1 GB before TOO_MANY_POINTS.
+// The file is refused while it is read, at the server's limit (10000).
+START_TEST(too_many_waypoints_refused_while_reading)
+{
+    std::string err;
+    for (bool flow : {false, true}) {
+        std::string big = write_big_plan(flow ? 50000 : 200000, flow);
+        ck_assert(tars::tools::load_plan_file(big, &err) == nullptr);
+        ck_assert_msg(err.find("waypoints: more than 10000 (TOO_MANY_POINTS") != std::string::npos,
+                      "%s", err.c_str());
+        std::remove(big.c_str());
+        std::string over = write_big_plan(10001, flow);
+        ck_assert(tars::tools::load_plan_file(over, &err) == nullptr);
+        ck_assert_msg(err.find("TOO_MANY_POINTS") != std::string::npos, "%s", err.c_str());
+        std::remove(over.c_str());
+    }
+    std::string at = write_big_plan(10000, false);
+    plan_t *p = tars::tools::load_plan_file(at, &err);
+    ck_assert_msg(p != nullptr, "%s", err.c_str());
+    ck_assert_int_eq(p->num_points, 10000);
+    plan_destroy(p);
+    std::remove(at.c_str());
+}
+END_TEST
+
 // Ghosts and trail in the client's overlay: ghost pixels are faint
 // (alpha 0.35 over black video: dim), trail pixels magenta.
 START_TEST(ghost_and_trail_rendered)
@@ -164,6 +208,7 @@ Suite *overlay_plan_suite()
     tcase_add_test(tc, ghosts_at_waypoints);
     tcase_add_test(tc, trail_is_fk_of_plan_sample);
     tcase_add_test(tc, plan_errors_name_file_and_field);
+    tcase_add_test(tc, too_many_waypoints_refused_while_reading);
     tcase_add_test(tc, ghost_and_trail_rendered);
     suite_add_tcase(s, tc);
     return s;

@@ -2,6 +2,7 @@
 // caught here and turned into a one-line error (docs/conventions.md).
 #include "plan_file.hpp"
 
+#include <yaml-cpp/eventhandler.h>
 #include <yaml-cpp/yaml.h>
 
 #include <cerrno>
@@ -166,6 +167,73 @@ plan_t *parse(const Reader &rd, const YAML::Node &root)
     return plan;
 }
 
+// A first pass over the file's parse events, with no document built: counts
+// the items of the top-level `waypoints` sequence and stops at the server's
+// limit (issue 14: 200,000 waypoints took 4.8 s and 1 GB before the
+// validator said TOO_MANY_POINTS).
+class WaypointCounter : public YAML::EventHandler
+{
+  public:
+    explicit WaypointCounter(long limit) : limit_(limit) {}
+    struct TooMany {
+        YAML::Mark mark;
+    };
+    void OnDocumentStart(const YAML::Mark &) override {}
+    void OnDocumentEnd() override {}
+    void OnNull(const YAML::Mark &m, YAML::anchor_t) override { value(m); }
+    void OnAlias(const YAML::Mark &m, YAML::anchor_t) override { value(m); }
+    void OnScalar(const YAML::Mark &m, const std::string &, YAML::anchor_t,
+                  const std::string &v) override
+    {
+        // A scalar at depth 1 in the top-level map is a key when no key is pending.
+        if (depth_ == 1 && !key_pending_) {
+            key_pending_ = true;
+            waypoints_key_ = v == "waypoints";
+            return;
+        }
+        value(m);
+    }
+    void OnSequenceStart(const YAML::Mark &m, const std::string &, YAML::anchor_t,
+                         YAML::EmitterStyle::value) override
+    {
+        open(m, true);
+    }
+    void OnSequenceEnd() override { close(); }
+    void OnMapStart(const YAML::Mark &m, const std::string &, YAML::anchor_t,
+                    YAML::EmitterStyle::value) override
+    {
+        open(m, false);
+    }
+    void OnMapEnd() override { close(); }
+
+  private:
+    void value(const YAML::Mark &m)
+    {
+        if (depth_ == 1)
+            key_pending_ = false;
+        else if (in_waypoints_ && depth_ == 2 && ++count_ > limit_)
+            throw TooMany{m};
+    }
+    void open(const YAML::Mark &m, bool seq)
+    {
+        if (depth_ == 1) { // the value of a top-level key
+            in_waypoints_ = seq && waypoints_key_;
+            key_pending_ = false;
+        } else if (in_waypoints_ && depth_ == 2 && ++count_ > limit_) {
+            throw TooMany{m};
+        }
+        depth_++;
+    }
+    void close()
+    {
+        if (--depth_ == 1)
+            in_waypoints_ = false;
+    }
+    long limit_, count_ = 0;
+    int depth_ = 0;
+    bool key_pending_ = false, waypoints_key_ = false, in_waypoints_ = false;
+};
+
 } // namespace
 
 plan_t *load_plan_file(const std::string &path, std::string *err)
@@ -177,6 +245,20 @@ plan_t *load_plan_file(const std::string &path, std::string *err)
     }
     Reader rd(path);
     try {
+        plan_rules_t rules;
+        plan_rules_default(&rules);
+        try {
+            WaypointCounter count(rules.max_points);
+            YAML::Parser scan(in);
+            while (scan.HandleNextDocument(count)) {
+            }
+        } catch (const WaypointCounter::TooMany &t) {
+            *err = path + ":" + std::to_string(t.mark.line + 1) + ": waypoints: more than " +
+                   std::to_string(rules.max_points) + " (TOO_MANY_POINTS; refused while reading)";
+            return nullptr;
+        }
+        in.clear();
+        in.seekg(0);
         YAML::Node root = YAML::Load(in);
         if (!root.IsDefined() || root.IsNull()) {
             *err = path + ": empty file";
