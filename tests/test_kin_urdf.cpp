@@ -433,6 +433,23 @@ START_TEST(test_urdf_errors)
         ck_assert_msg(err.find('\n') == std::string::npos, "%s: error is not one line", c.file);
     }
     std::string err;
+    // Issue 14: 20,000 unclosed tags took 17 s to be refused; now the shape
+    // check refuses them before TinyXML parses anything.
+    std::string deep = "<?xml version=\"1.0\"?>\n<robot name=\"deep\">\n";
+    for (int i = 0; i < 20000; ++i)
+        deep += "<link name=\"l\">";
+    ck_assert(!load_robot_urdf(deep, "deep.urdf", {}, &err));
+    ck_assert_msg(err.find("deep.urdf:3: XML: elements nested deeper than 64") != std::string::npos,
+                  "%s", err.c_str());
+    // a well-formed file nested 64 deep is still for urdfdom to judge
+    std::string ok = "<robot name=\"x\">";
+    for (int i = 0; i < 62; ++i)
+        ok += "<a>";
+    for (int i = 0; i < 62; ++i)
+        ok += "</a>";
+    ok += "</robot>";
+    ck_assert(!load_robot_urdf(ok, "ok.urdf", {}, &err));
+    ck_assert_msg(err.find("nested deeper") == std::string::npos, "%s", err.c_str());
     ck_assert(!load_robot_file(kRobots + "/bad/wrapper_no_tip.yaml", &err));
     ck_assert(err.find("tip_link 'hand': no such link") != std::string::npos);
     // Errors the loader finds after urdfdom accepted the file.

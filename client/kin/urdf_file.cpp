@@ -23,6 +23,8 @@ namespace
 {
 
 constexpr double kPi = 3.14159265358979323846;
+constexpr size_t kMaxUrdfBytes = 8u << 20; // 8 MiB: PUMA's is 4 KB, big arms ~1 MB
+constexpr int kMaxUrdfDepth = 64;         // a URDF nests 4-5 elements deep
 constexpr double kDefaultRadius = 0.05; // m, when a link has no collision cylinder
 // Continuous joints have no limits in URDF; the model needs finite ones.
 // One turn each way keeps wrap_into_limits() meaningful and the arm drawable.
@@ -142,8 +144,52 @@ class UrdfReader
         throw ParseError{one_line(os.str())};
     }
 
+    // Before any XML parser sees the text: a URDF is a few levels deep and
+    // at most a few MB. TinyXML's time grows fast with nesting (issue 14:
+    // 20,000 unclosed tags took 17 s to be refused, twice over with the
+    // second parse for the line); a linear scan refuses that at once.
+    void check_shape() const
+    {
+        if (text_.size() > kMaxUrdfBytes)
+            throw ParseError{source_ + ": " + std::to_string(text_.size()) +
+                             " bytes, more than a URDF's " + std::to_string(kMaxUrdfBytes)};
+        int depth = 0, line = 1;
+        for (size_t i = 0; i < text_.size(); ++i) {
+            const char ch = text_[i];
+            if (ch == '\n')
+                ++line;
+            if (ch != '<' || i + 1 >= text_.size())
+                continue;
+            const char next = text_[i + 1];
+            if (next == '/') {
+                --depth;
+            } else if (next == '!' || next == '?') {
+                // comment, CDATA, declaration: to its end, lines counted
+                const char *end = text_.compare(i, 4, "<!--") == 0 ? "-->" : ">";
+                size_t stop = text_.find(end, i + 2);
+                if (stop == std::string::npos)
+                    break;
+                for (size_t k = i; k < stop; ++k)
+                    line += text_[k] == '\n';
+                i = stop;
+            } else {
+                size_t close = text_.find('>', i);
+                if (close == std::string::npos)
+                    break;
+                for (size_t k = i; k < close; ++k)
+                    line += text_[k] == '\n';
+                if (text_[close - 1] != '/' && ++depth > kMaxUrdfDepth)
+                    throw ParseError{source_ + ":" + std::to_string(line) +
+                                     ": XML: elements nested deeper than " +
+                                     std::to_string(kMaxUrdfDepth) + " (unclosed tags?)"};
+                i = close;
+            }
+        }
+    }
+
     urdf::ModelInterfaceSharedPtr parse() const
     {
+        check_shape();
         std::lock_guard<std::mutex> lock(g_console_mutex);
         Capture cap;
         console_bridge::useOutputHandler(&cap);
