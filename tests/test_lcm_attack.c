@@ -12,6 +12,7 @@
 #include <check.h>
 #include <errno.h>
 #include <math.h>
+#include <poll.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -26,6 +27,8 @@
 #include "lcm_attack.h"
 #include "proc_util.h"
 #include "tars_joint_state_t.h"
+#include "tars_command_t.h"
+#include "tars_server_status_t.h"
 #include "tars_stereo_frame_t.h"
 
 #if !defined(TARS_BIN_DIR) || !defined(TARS_LAB_CALIB)
@@ -34,6 +37,7 @@
 
 #define URL_A "udpm://239.255.76.67:7761?ttl=0&recv_buf_size=4194304"
 #define URL_B "udpm://239.255.76.67:7762?ttl=0"
+#define URL_C "udpm://239.255.76.67:7763?ttl=0"
 
 static const char *const kChannels[] = {"TARS_PLAN",        "TARS_COMMAND",  "TARS_STEREO",
                                         "TARS_JOINT_STATE", "TARS_PLAN_STATUS", "TARS_STATUS",
@@ -350,6 +354,83 @@ START_TEST(client_survives_lying_frames_and_counts_them)
 }
 END_TEST
 
+static struct {
+    int64_t n, malformed, bad_mac, unknown_key, accepted, kernel_drops;
+} st;
+
+static void on_status(const lcm_recv_buf_t *rb, const char *ch, const tars_server_status_t *m,
+                      void *u)
+{
+    st.n++;
+    st.accepted = m->auth_accepted;
+    st.kernel_drops = m->rx_kernel_drops;
+    for (int i = 0; i < m->num_rejects; i++) {
+        if (!strcmp(m->reject_reason[i], "MALFORMED"))
+            st.malformed = m->reject_count[i];
+        else if (!strcmp(m->reject_reason[i], "BAD_MAC"))
+            st.bad_mac = m->reject_count[i];
+        else if (!strcmp(m->reject_reason[i], "UNKNOWN_KEY"))
+            st.unknown_key = m->reject_count[i];
+    }
+}
+
+/* TARS_STATUS counts what the server refused, by reason: 40 truncated
+ * datagrams (MALFORMED), 25 commands signed with another key of the same id
+ * (BAD_MAC), 10 with a key id the server does not have (UNKNOWN_KEY). Each
+ * count is what was sent, unless the kernel reports drops. */
+START_TEST(status_counts_rejections_by_reason)
+{
+    make_dir_and_key();
+    char line[512];
+    test_proc_t lab;
+    char *lab_argv[] = {TARS_BIN_DIR "/tars-lab", "--lcm", URL_C, "--key", key_path, NULL};
+    ck_assert_int_eq(test_proc_start(&lab, lab_argv, NULL, TEST_PROC_STDOUT), 0);
+    ck_assert_msg(test_proc_wait_line(&lab, "ready", 20000, line, sizeof line) == 0,
+                  "tars-lab did not become ready");
+    lcm_t *l = lcm_create(URL_C);
+    ck_assert_ptr_nonnull(l);
+    tars_server_status_t_subscribe(l, "TARS_STATUS", on_status, NULL);
+    for (int i = 0; i < 40; i++)
+        ck_assert_int_eq(lcm_publish(l, "TARS_COMMAND", "garbage", 7), 0);
+    auth_key_t other, stranger;
+    ck_assert_int_eq(tars_key_generate(1, &other), 0);
+    ck_assert_int_eq(tars_key_generate(9, &stranger), 0);
+    for (int i = 0; i < 35; i++) {
+        tars_command_t c = {.counter = 100 + i, .sign_utime = 0, .sender = "mallory",
+                            .command = TARS_COMMAND_T_STOP};
+        struct timespec ts;
+        clock_gettime(CLOCK_REALTIME, &ts);
+        c.sign_utime = (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
+        ck_assert_int_eq(auth_sign_command(i < 25 ? &other : &stranger, "TARS_COMMAND", &c), 0);
+        ck_assert_int_eq(tars_command_t_publish(l, "TARS_COMMAND", &c), 0);
+        usleep(2000);
+    }
+    /* Statuses come at 1-10 Hz: wait for one that has counted everything. */
+    for (int i = 0; i < 100; i++) {
+        struct pollfd p = {.fd = lcm_get_fileno(l), .events = POLLIN};
+        if (poll(&p, 1, 100) > 0)
+            lcm_handle(l);
+        if (st.malformed + st.bad_mac + st.unknown_key >= 75 && st.n > 0)
+            break;
+    }
+    lcm_destroy(l);
+    ck_assert_msg(st.n > 0, "no TARS_STATUS");
+    ck_assert_msg(st.kernel_drops >= 0, "kernel drops unreadable");
+    if (st.kernel_drops == 0) {
+        ck_assert_int_eq(st.malformed, 40);
+        ck_assert_int_eq(st.bad_mac, 25);
+        ck_assert_int_eq(st.unknown_key, 10);
+    } else {
+        ck_assert_int_ge(st.malformed + st.bad_mac + st.unknown_key + st.kernel_drops, 75);
+    }
+    ck_assert_int_eq(st.accepted, 0);
+    ck_assert_int_eq(test_proc_stop(&lab, 5000), 0);
+    snprintf(line, sizeof line, "rm -rf '%s'", dir);
+    if (system(line)) { /* best effort */
+    }
+}
+END_TEST
+
 int main(void)
 {
     Suite *s = suite_create("lcm_attack");
@@ -357,6 +438,7 @@ int main(void)
     tcase_set_timeout(tc, 120);
     tcase_add_test(tc, every_subscriber_survives_malformed_lcm_and_still_works);
     tcase_add_test(tc, client_survives_lying_frames_and_counts_them);
+    tcase_add_test(tc, status_counts_rejections_by_reason);
     suite_add_tcase(s, tc);
     SRunner *sr = srunner_create(s);
     srunner_run_all(sr, CK_NORMAL);

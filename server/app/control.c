@@ -44,7 +44,24 @@ struct control {
     pthread_t thread;
     int started;
     atomic_int quit;
+    /* The verifier's counts, copied after each datagram by the receive
+     * thread (the verifier is that thread's) for TARS_STATUS. */
+    _Atomic uint64_t counts[AUTH_NUM_CODES];
 };
+
+static void copy_counts(control_t *c)
+{
+    uint64_t n[AUTH_NUM_CODES];
+    auth_verifier_counts(c->ver, n);
+    for (int i = 0; i < AUTH_NUM_CODES; i++)
+        atomic_store_explicit(&c->counts[i], n[i], memory_order_relaxed);
+}
+
+void control_counts(control_t *c, uint64_t out[AUTH_NUM_CODES])
+{
+    for (int i = 0; i < AUTH_NUM_CODES; i++)
+        out[i] = c ? atomic_load_explicit(&c->counts[i], memory_order_relaxed) : 0;
+}
 
 static int64_t wall_us(void)
 {
@@ -218,7 +235,9 @@ static void on_plan(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
     control_t *c = user;
     tars_plan_t msg;
     auth_result_t why;
-    if (auth_open_plan(c->ver, channel, rbuf->data, rbuf->data_size, &msg, &why) != AUTH_OK) {
+    auth_code_t code = auth_open_plan(c->ver, channel, rbuf->data, rbuf->data_size, &msg, &why);
+    copy_counts(c);
+    if (code != AUTH_OK) {
         log_auth(c, &why);
         return;
     }
@@ -242,7 +261,9 @@ static void on_command(const lcm_recv_buf_t *rbuf, const char *channel, void *us
     control_t *c = user;
     tars_command_t msg;
     auth_result_t why;
-    if (auth_open_command(c->ver, channel, rbuf->data, rbuf->data_size, &msg, &why) != AUTH_OK) {
+    auth_code_t code = auth_open_command(c->ver, channel, rbuf->data, rbuf->data_size, &msg, &why);
+    copy_counts(c);
+    if (code != AUTH_OK) {
         log_auth(c, &why);
         return;
     }

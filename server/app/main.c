@@ -422,10 +422,12 @@ static int run(server_t *s, int sig_fd)
         if (fds[1].revents) {
             uint64_t ticks;
             if (read(tfd, &ticks, sizeof ticks) < 0) { /* spurious wake-up */ }
+            uint64_t auth[AUTH_NUM_CODES];
+            control_counts(s->control, auth);
             publish_status(s->lcm, &st, now_us() - s->start_us, s->cam, s->stereo,
                            atomic_load(&s->robot_link),
                            s->master ? master_pub_link(s->master) : -1,
-                           atomic_load(&s->published));
+                           atomic_load(&s->published), s->control ? auth : NULL);
         }
     }
     close(tfd);

@@ -7,6 +7,7 @@
 #include <string.h>
 #include <time.h>
 
+#include "auth.h"
 #include "tars_joint_state_t.h"
 #include "tars_master_arm_t.h"
 #include "tars_server_status_t.h"
@@ -118,7 +119,7 @@ void status_state_init(status_state_t *st)
 
 int publish_status(lcm_t *lcm, status_state_t *st, int64_t uptime_us, camera_t *const cams[2],
                    stereo_capture_t *stereo, int robot_link, int master_link,
-                   int64_t published)
+                   int64_t published, const uint64_t *auth_counts)
 {
     tars_server_status_t s;
     tars_camera_status_t cs[2];
@@ -176,6 +177,18 @@ int publish_status(lcm_t *lcm, status_state_t *st, int64_t uptime_us, camera_t *
         faults[s.num_faults] = fault_text[s.num_faults];
         s.num_faults++;
     }
+    char *reasons[AUTH_NUM_CODES];
+    int64_t counts[AUTH_NUM_CODES];
+    s.reject_reason = reasons;
+    s.reject_count = counts;
+    if (auth_counts) {
+        s.auth_accepted = (int64_t)auth_counts[AUTH_OK];
+        for (int i = 1; i < AUTH_NUM_CODES; i++) {
+            reasons[s.num_rejects] = (char *)auth_code_name((auth_code_t)i);
+            counts[s.num_rejects++] = (int64_t)auth_counts[i];
+        }
+    }
+    s.rx_kernel_drops = udp_drops_self();
     st->last_us = now;
     return tars_server_status_t_publish(lcm, TARS_CHANNEL_STATUS, &s) == 0 ? 0 : -EIO;
 }

@@ -37,6 +37,10 @@ void status_state_init(status_state_t *st);
  * master_link likewise for the master arm (master_arm_t.LINK_*). */
 int publish_status(lcm_t *lcm, status_state_t *st, int64_t uptime_us, camera_t *const cams[2],
                    stereo_capture_t *stereo, int robot_link, int master_link,
-                   int64_t published);
+                   int64_t published, const uint64_t *auth_counts);
+
+/* Datagrams the kernel dropped on this process's UDP sockets (receive
+ * buffer full), from /proc/net/udp and udp6; -1 if unreadable. */
+int64_t udp_drops_self(void);
 
 #endif
