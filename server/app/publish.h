@@ -48,6 +48,10 @@ typedef struct {
  * none. */
 int publish_status(lcm_t *lcm, status_state_t *st, int64_t uptime_us, camera_t *const cams[2],
                    stereo_capture_t *stereo, const robot_status_view_t *robot, int master_link,
-                   int64_t published);
+                   int64_t published, const uint64_t *auth_counts);
+
+/* Datagrams the kernel dropped on this process's UDP sockets (receive
+ * buffer full), from /proc/net/udp and udp6; -1 if unreadable. */
+int64_t udp_drops_self(void);
 
 #endif
