@@ -1,5 +1,7 @@
 #include "log_replay.hpp"
 
+#include "frame_rx.hpp"
+
 namespace tars::client {
 
 bool LogReplay::open(const std::string &path, double seek_s, std::string *err)
@@ -29,18 +31,24 @@ int LogReplay::next(const std::function<void(const tars::joint_state_t &)> &on_j
                                 std::to_string(ev.offset) + " (" + std::to_string(ev.size) +
                                 " bytes) does not decode as " + type + "; skipped");
         };
+        // The live client's own checked decoders (frame_rx.hpp): a pair it
+        // would drop live is dropped here too.
+        const auto *bytes = static_cast<const uint8_t *>(ev.data);
+        std::string why;
         if (ev.channel == "TARS_JOINT_STATE") {
             tars::joint_state_t js;
-            if (js.decode(ev.data, 0, ev.size) == ev.size)
+            if (decode_joint_state(bytes, static_cast<size_t>(ev.size), &js, &why))
                 on_joints(js);
             else
-                undecodable("joint_state_t");
+                undecodable(("joint_state_t (" + why + ")").c_str());
         } else if (ev.channel == "TARS_STEREO") {
-            if (frame->decode(ev.data, 0, ev.size) == ev.size) {
+            if (check_stereo_wire(bytes, static_cast<size_t>(ev.size), &why) &&
+                decode_stereo(bytes, static_cast<size_t>(ev.size), frame, &why) &&
+                joints_finite(frame->joints)) {
                 *logged_us = ev.timestamp_us;
                 return 1;
             }
-            undecodable("stereo_frame_t");
+            undecodable(("stereo_frame_t (" + (why.empty() ? "joints not finite" : why) + ")").c_str());
         }
     }
 }

@@ -6,14 +6,19 @@
 
 namespace tars::latency {
 
-int64_t received_mono_us(const lcm::ReceiveBuffer *rbuf)
+int64_t wall_to_mono_us(int64_t recv_utime)
 {
     // recv_utime is CLOCK_REALTIME at receipt; carried over to the
     // monotonic clock by the current difference of the two.
-    if (!rbuf || rbuf->recv_utime <= 0)
+    if (recv_utime <= 0)
         return mono_us();
-    int64_t age = wall_us() - rbuf->recv_utime;
+    int64_t age = wall_us() - recv_utime;
     return mono_us() - std::max<int64_t>(0, age);
+}
+
+int64_t received_mono_us(const lcm::ReceiveBuffer *rbuf)
+{
+    return wall_to_mono_us(rbuf ? rbuf->recv_utime : 0);
 }
 
 int64_t decode_code_us(const cv::Mat &bgr)

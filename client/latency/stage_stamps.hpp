@@ -22,6 +22,8 @@ inline constexpr const char *kStampsChannel = "TARS_LATENCY";
 // CLOCK_MONOTONIC µs of the moment LCM received a message, from the wall
 // clock stamp LCM puts in every ReceiveBuffer.
 int64_t received_mono_us(const lcm::ReceiveBuffer *rbuf);
+// The same from LCM's wall-clock receive stamp (0: now).
+int64_t wall_to_mono_us(int64_t recv_utime);
 
 // The capture timestamp coded into the top rows of a BGR/RGB image by
 // tars-v4l2emu (pattern_code.h), or 0 when there is none.
