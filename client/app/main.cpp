@@ -545,6 +545,10 @@ int main(int argc, char **argv)
         int h = replay ? 0 : lcm.handleTimeout(100);
         while (h > 0)
             h = lcm.handleTimeout(0);
+        // A signal interrupting the wait (select: EINTR) is a stop, not a
+        // receive failure.
+        if (h < 0 && g_stop)
+            break;
         if (h < 0) {
             std::fprintf(stderr, "%s: LCM receive failed\n", prog);
             rc = 1;

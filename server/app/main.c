@@ -90,6 +90,7 @@ typedef struct server {
     atomic_bool robot_reopening; /* ... and is being reopened */
     _Atomic(const char *) robot_gone_op; /* that failure's step (a static string) */
     master_pub_t *master;       /* master-arm thread, NULL = none */
+    lcm_t *clock_lcm;           /* its own handle: receiving never touches s->lcm */
     clock_pong_t *clock;        /* answers TARS_CLOCK_PING (main thread) */
     atomic_llong published;
     pthread_t publisher_thread, robot_thread;
@@ -267,7 +268,12 @@ static int open_devices(server_t *s)
                         "and options)\n", prog, url ? url : "(default)");
         return -EINVAL;
     }
-    s->clock = clock_pong_create(s->lcm, NULL);
+    /* The clock answers get their own LCM handle: its receive socket and
+     * thread then never share anything with the handle every publisher
+     * uses (a barrage of bad datagrams must not slow TARS_STEREO or the
+     * plan statuses). */
+    s->clock_lcm = lcm_create(url);
+    s->clock = s->clock_lcm ? clock_pong_create(s->clock_lcm, NULL) : NULL;
     if (!s->clock) {
         fprintf(stderr, "%s: LCM: cannot subscribe to %s\n", prog, TARS_CHANNEL_CLOCK_PING);
         return -EINVAL;
@@ -398,6 +404,8 @@ static void shutdown_server(server_t *s)
     robot_history_destroy(s->history);
     encoder_destroy(s->encoder);
     clock_pong_destroy(s->clock);
+    if (s->clock_lcm)
+        lcm_destroy(s->clock_lcm);
     if (s->robot_stop_fd >= 0)
         close(s->robot_stop_fd);
     if (s->lcm)
@@ -414,10 +422,9 @@ static int run(server_t *s, int sig_fd)
     struct itimerspec its = {.it_interval = {period_ns / 1000000000, period_ns % 1000000000},
                              .it_value = {period_ns / 1000000000, period_ns % 1000000000}};
     timerfd_settime(tfd, 0, &its, NULL);
-    /* The LCM handle is publish-only but for the clock pings, answered here
-     * at once (handling them costs microseconds). */
+    /* Clock pings are answered here at once (microseconds each). */
     struct pollfd fds[3] = {{.fd = sig_fd, .events = POLLIN}, {.fd = tfd, .events = POLLIN},
-                            {.fd = lcm_get_fileno(s->lcm), .events = POLLIN}};
+                            {.fd = lcm_get_fileno(s->clock_lcm), .events = POLLIN}};
     status_state_t st;
     status_state_init(&st);
     for (;;) {
@@ -432,7 +439,7 @@ static int run(server_t *s, int sig_fd)
                 fprintf(stderr, "%s: %s, shutting down\n", prog, strsignal((int)si.ssi_signo));
             break;
         }
-        if ((fds[2].revents & POLLIN) && lcm_handle(s->lcm) < 0)
+        if ((fds[2].revents & POLLIN) && lcm_handle(s->clock_lcm) < 0)
             fprintf(stderr, "%s: LCM: receiving clock pings failed\n", prog);
         if (fds[1].revents) {
             uint64_t ticks;
