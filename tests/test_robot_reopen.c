@@ -193,6 +193,9 @@ START_TEST(unplugged_adapter_faults_at_once_reopens_and_stops_first)
     ck_assert(st.device_gone);
     ck_assert_uint_eq(st.unplugs, 1);
     ck_assert_uint_ge(st.reopen_failures, 2);
+    /* with backoff (100, 200, 400, 800 ms ...): a handful of attempts in the
+     * ~1.1 s away, not one per 5 ms tick */
+    ck_assert_uint_le(st.reopen_failures, 6);
     ck_assert_int_eq(st.last_error, ENOENT);
     ck_assert_str_eq(st.last_error_op, "open");
     ck_assert_uint_eq(st.reopens, 0);
