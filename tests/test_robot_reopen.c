@@ -265,6 +265,35 @@ START_TEST(pty_that_goes_away_and_comes_back_is_reopened)
 }
 END_TEST
 
+/* A link opened on /dev/pts/N itself is not reopened: when that pty goes,
+ * the kernel gives N to the next pty opened on the machine, which is not
+ * our controller. */
+START_TEST(a_pts_number_is_never_reopened)
+{
+    make_dir();
+    start_emu();
+    char target[128], spec[160], err[256] = "";
+    ssize_t n = readlink(link_path, target, sizeof target - 1);
+    ck_assert_int_gt(n, 0);
+    target[n] = '\0';
+    ck_assert_int_eq(strncmp(target, "/dev/pts/", 9), 0);
+    snprintf(spec, sizeof spec, "serial:%s", target);
+    link_ = robot_link_create(spec, err, sizeof err);
+    ck_assert_msg(link_ != NULL, "%s", err);
+    ck_assert(wait_link(ROBOT_LINK_OK, 3000));
+    ck_assert_int_eq(test_proc_stop(&emu, 2000), 0);
+    ck_assert(wait_link(ROBOT_LINK_FAULT, 2000));
+    pump_link(600, NULL, NULL);
+    robot_link_stats_t st;
+    robot_link_stats(link_, &st);
+    ck_assert(st.device_gone);
+    ck_assert(!st.reopening);
+    ck_assert_uint_eq(st.reopen_failures, 0); /* no attempt at all */
+    ck_assert_uint_eq(st.reopens, 0);
+    ck_assert_int_eq(robot_link_fd(link_), -1);
+}
+END_TEST
+
 /* ------------------------------------------------------------ tars-server */
 
 static test_proc_t srv;
@@ -492,6 +521,7 @@ int main(void)
     tcase_set_timeout(c, 60);
     tcase_add_test(c, unplugged_adapter_faults_at_once_reopens_and_stops_first);
     tcase_add_test(c, pty_that_goes_away_and_comes_back_is_reopened);
+    tcase_add_test(c, a_pts_number_is_never_reopened);
     suite_add_tcase(s, c);
     c = tcase_create("server");
     tcase_add_checked_fixture(c, NULL, teardown);
