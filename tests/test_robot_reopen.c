@@ -21,6 +21,7 @@
 
 #include <lcm/lcm.h>
 
+#include "tars_time.h"
 #include "auth.h"
 #include "proc_util.h"
 #include "puma_ctl.h"
@@ -114,8 +115,8 @@ static robot_link_t *link_;
 static int pump_link(int ms, robot_state_t *last, int *n_states)
 {
     int errors = 0;
-    int64_t end = robot_now_us() + (int64_t)ms * 1000;
-    while (robot_now_us() < end) {
+    int64_t end = tars_mono_us() + (int64_t)ms * 1000;
+    while (tars_mono_us() < end) {
         struct pollfd p = {.fd = robot_link_fd(link_), .events = POLLIN};
         robot_state_t st[64];
         int got = 0;
@@ -124,7 +125,7 @@ static int pump_link(int ms, robot_state_t *last, int *n_states)
             errors += rc < 0;
             ck_assert_msg(rc == 0 || rc == -EIO, "read: %s", strerror(-rc));
         }
-        robot_link_tick(link_, robot_now_us());
+        robot_link_tick(link_, tars_mono_us());
         if (got && last)
             *last = st[got - 1];
         if (n_states)
@@ -135,8 +136,8 @@ static int pump_link(int ms, robot_state_t *last, int *n_states)
 
 static bool wait_link(int state, int ms)
 {
-    int64_t end = robot_now_us() + (int64_t)ms * 1000;
-    while (robot_link_state(link_) != state && robot_now_us() < end)
+    int64_t end = tars_mono_us() + (int64_t)ms * 1000;
+    while (robot_link_state(link_) != state && tars_mono_us() < end)
         pump_link(5, NULL, NULL);
     return robot_link_state(link_) == state;
 }
@@ -153,8 +154,8 @@ static void open_link(void)
 /* Streams setpoints towards QA on joint 1 for ms (the arm moves). */
 static void stream(int ms, double q[6])
 {
-    int64_t end = robot_now_us() + (int64_t)ms * 1000;
-    while (robot_now_us() < end) {
+    int64_t end = tars_mono_us() + (int64_t)ms * 1000;
+    while (tars_mono_us() < end) {
         q[0] += 0.005; /* 1 rad/s at 200 Hz, within joint 1's 1.5 */
         int rc = robot_link_send_setpoint(link_, q, 0.5);
         ck_assert_msg(rc == 0 || rc == -EAGAIN, "setpoint: %s", strerror(-rc));
@@ -348,9 +349,9 @@ static void on_plan(const lcm_recv_buf_t *rb, const char *ch, const tars_plan_st
 
 static void pump_lcm(int ms)
 {
-    int64_t end = robot_now_us() + (int64_t)ms * 1000;
+    int64_t end = tars_mono_us() + (int64_t)ms * 1000;
     for (;;) {
-        int64_t left = end - robot_now_us();
+        int64_t left = end - tars_mono_us();
         if (left <= 0)
             return;
         struct pollfd p = {.fd = lcm_get_fileno(lcm), .events = POLLIN};
@@ -371,8 +372,8 @@ static bool has_fault(const char *needle)
  * a fault containing it) arrives, up to ms. */
 static bool wait_robot_status(int8_t link, const char *needle, int ms)
 {
-    int64_t end = robot_now_us() + (int64_t)ms * 1000;
-    while (robot_now_us() < end) {
+    int64_t end = tars_mono_us() + (int64_t)ms * 1000;
+    while (tars_mono_us() < end) {
         int64_t seen = status.n;
         pump_lcm(20);
         if (status.n != seen && status.robot_link == link && (!needle || has_fault(needle)))

@@ -1,5 +1,6 @@
 /* The one tty layer; see serial_port.h. */
 #include "serial_port.h"
+#include "tars_time.h"
 
 #include <errno.h>
 #include <fcntl.h>
@@ -220,20 +221,13 @@ int serial_io(int fd, serial_op_t op, void *buf, size_t len, size_t *done)
     return 0;
 }
 
-static int64_t now_ms(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (int64_t)ts.tv_sec * 1000 + ts.tv_nsec / 1000000;
-}
-
 int serial_wait_readable(int fd, int timeout_ms)
 {
-    int64_t deadline = timeout_ms < 0 ? 0 : now_ms() + timeout_ms;
+    int64_t deadline = timeout_ms < 0 ? 0 : (tars_mono_us() / 1000) + timeout_ms;
     for (;;) {
         int left = -1;
         if (timeout_ms >= 0) {
-            int64_t l = deadline - now_ms();
+            int64_t l = deadline - (tars_mono_us() / 1000);
             left = l > 0 ? (int)l : 0;
         }
         struct pollfd p = {.fd = fd, .events = POLLIN};
