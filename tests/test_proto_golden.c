@@ -7,7 +7,7 @@
  *
  * plan_t and command_t are signed, and the server's verifier reads their
  * header (and the plan's array sizes) by hand from the raw bytes before the
- * generated decoder runs (server/auth/auth_verify.c). Their vectors are
+ * generated decoder runs (proto/auth/auth_verify.c). Their vectors are
  * signed with the fixed test key of docs/protocol.md, and the tests check
  * that the hand parser reads the same fields from the vector as the
  * generated decoder, that the MAC in it is the documented HMAC (recomputed
@@ -329,7 +329,7 @@ static int64_t fixed_clock(void *ctx)
     return SIGN_UTIME;
 }
 
-/* The documented MAC rule, computed here without server/auth:
+/* The documented MAC rule, computed here without proto/auth:
  * HMAC-SHA256(key, channel || 0x00 || encoding with the 32 MAC bytes zeroed). */
 static void documented_mac(const char *channel, const bytes_t *v, size_t mac_offset,
                            uint8_t out[32])
