@@ -224,7 +224,10 @@ START_TEST(plan_status_t_vector)
                             .reason_code = 106,
                             .reason = "LINK_FAULT: controller link lost",
                             .waypoint = 4,
-                            .progress = 0.25},
+                            .progress = 0.25,
+                            .seq = 31,
+                            .request_sender = "op1@lab",
+                            .request_counter = 1765670399000123LL},
                        out;
     for (int i = 0; i < 32; i++)
         s.plan_hash[i] = (uint8_t)(0xC0 + i);
@@ -237,6 +240,9 @@ START_TEST(plan_status_t_vector)
     ck_assert_str_eq(out.reason, s.reason);
     ck_assert_int_eq(out.waypoint, 4);
     ck_assert_double_eq(out.progress, 0.25);
+    ck_assert_int_eq(out.seq, 31);
+    ck_assert_str_eq(out.request_sender, "op1@lab");
+    ck_assert_int_eq(out.request_counter, 1765670399000123LL);
     tars_plan_status_t_decode_cleanup(&out);
 }
 END_TEST
@@ -273,6 +279,8 @@ START_TEST(server_status_t_vector)
     char *faults[2] = {"right camera v4l2:/dev/video1: unplugged (ENODEV); reopening",
                        "robot serial:/dev/ttyUSB0: tty gone, reopening (open: No such file or "
                        "directory)"};
+    char *reasons[2] = {"MALFORMED", "BAD_MAC"};
+    int64_t counts[2] = {1200, 3};
     tars_server_status_t s = {.utime = 1765670400000010LL,
                               .uptime_us = 11000011,
                               .num_cameras = 2,
@@ -286,7 +294,12 @@ START_TEST(server_status_t_vector)
                               .robot_reconnects = 2,
                               .master_link = TARS_MASTER_ARM_T_LINK_CONNECTING,
                               .num_faults = 2,
-                              .faults = faults},
+                              .faults = faults,
+                              .auth_accepted = 41,
+                              .num_rejects = 2,
+                              .reject_reason = reasons,
+                              .reject_count = counts,
+                              .rx_kernel_drops = 7},
                          out;
     GOLDEN(tars_server_status_t, "server_status_t", &s, &out);
     ck_assert_int_eq(out.utime, s.utime);
@@ -305,6 +318,11 @@ START_TEST(server_status_t_vector)
     ck_assert_int_eq(out.num_faults, 2);
     ck_assert_str_eq(out.faults[0], faults[0]);
     ck_assert_str_eq(out.faults[1], faults[1]);
+    ck_assert_int_eq(out.auth_accepted, 41);
+    ck_assert_int_eq(out.num_rejects, 2);
+    ck_assert_str_eq(out.reject_reason[1], "BAD_MAC");
+    ck_assert_int_eq(out.reject_count[0], 1200);
+    ck_assert_int_eq(out.rx_kernel_drops, 7);
     tars_server_status_t_decode_cleanup(&out);
 }
 END_TEST

@@ -34,6 +34,10 @@ typedef struct control control_t;
 typedef struct {
     int n_status;
     exec_status_t status[4];
+    int64_t seq[4];                       /* the status sequence number of each */
+    char sender[4][AUTH_SENDER_MAX + 1];  /* the request each answers (plan_status_t) */
+    int64_t counter[4];
+    const tars_plan_t *request;           /* set while a TARS_PLAN is handled */
     int n_notes;
     char notes[4][384];
 } control_pending_t;
@@ -61,5 +65,9 @@ void control_robot_locked(control_t *c, const robot_state_t *states, int n, int 
                           int64_t now_us, control_pending_t *pend);
 /* Lock NOT held: publishes pending statuses, prints pending notes. */
 void control_flush(control_t *c, control_pending_t *pend);
+
+/* The verifier's results per auth_code_t since start (any thread; c NULL:
+ * all zero). */
+void control_counts(control_t *c, uint64_t out[AUTH_NUM_CODES]);
 
 #endif

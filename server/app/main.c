@@ -430,10 +430,12 @@ static int run(server_t *s, int sig_fd)
                                       .gone_op = atomic_load(&s->robot_gone_op),
                                       .reopening = atomic_load(&s->robot_reopening),
                                       .spec = s->cfg.robot};
+            uint64_t auth[AUTH_NUM_CODES];
+            control_counts(s->control, auth);
             publish_status(s->lcm, &st, tars_mono_us() - s->start_us, s->cam, s->stereo,
                            s->robot ? &rv : NULL,
                            s->master ? master_pub_link(s->master) : -1,
-                           atomic_load(&s->published));
+                           atomic_load(&s->published), s->control ? auth : NULL);
         }
     }
     close(tfd);
