@@ -18,8 +18,9 @@ while read -r t; do
     seeds="$src/corpus/$t" work="$dir/corpus/$t" crashes="$dir/crashes/$t"
     mkdir -p "$work" "$crashes" "$seeds"
     log="$dir/$t.log"
-    # -rss_limit_mb: a decoder that allocates what a message claims fails.
-    "$dir/tests/$t" -max_total_time="$secs" -rss_limit_mb=1024 -timeout=10 \
+    # -rss_limit_mb: a decoder that allocates what a message claims (2.2 GB
+    # for size 0x7fffffff) fails; ASan and OpenCV alone stay near 500 MB.
+    "$dir/tests/$t" -max_total_time="$secs" -rss_limit_mb=2048 -timeout=10 \
         -print_final_stats=1 -artifact_prefix="$crashes/" "$work" "$seeds" >"$log" 2>&1
     rc=$?
     execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -n 1)
