@@ -239,13 +239,17 @@ static void teardown(void)
     }
 }
 
-/* The arm stops moving: two readings 300 ms apart agree. */
+/* The arm stops moving: two readings 300 ms apart agree, and new samples
+ * did arrive in between (a server that stopped publishing must not pass). */
 static bool arm_still(void)
 {
     double a[6];
     pump(300);
     memcpy(a, joints.q, sizeof a);
+    int64_t n = joints.n;
     pump(300);
+    ck_assert_msg(joints.n > n + 5, "no new TARS_JOINT_STATE in 300 ms (%lld)",
+                  (long long)(joints.n - n));
     return dist(a, joints.q) < 1e-4;
 }
 
