@@ -492,7 +492,7 @@ int main(int argc, char **argv)
         int h = lcm.handleTimeout(100);
         while (h > 0)
             h = lcm.handleTimeout(0);
-        if (h < 0) {
+        if (h < 0 && !g_stop) { // a signal (EINTR) is not a receive failure
             std::fprintf(stderr, "%s: LCM receive failed\n", prog);
             rc = 1;
             break;
