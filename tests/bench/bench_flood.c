@@ -11,8 +11,9 @@
  *   flood_max_rate_plan_survives  highest offered rate (datagrams/s) at which
  *                                 the plan completed (0: none)
  *   flood_sent_rate_at_max        what this bench managed to send at that rate
- *   flood_stop_to_stopped_ms      signed STOP published -> STOPPED received,
- *                                 under the highest rate tried (-1: none seen)
+ *   flood_stop_to_stopped_ms      signed STOP published -> the server's log says
+ *                                 STOPPED, under flood_max_rate_plan_survives (-1:
+ *                                 none within 1 s of the flood's end)
  *   flood_kernel_drops            the server's UDP receive-buffer drops, from
  *                                 its last TARS_STATUS */
 #include <errno.h>
@@ -101,8 +102,9 @@ static void write_plan(const char *path, long id, double dq)
 /* Garbage at `rate` per second for `us`, paced per millisecond; returns the
  * rate actually sent. If stop_after_us >= 0, publishes a signed STOP then. */
 static double flood(lcm_attack_t *a, double rate, int64_t us, lcm_t *l, const auth_key_t *key,
-                    int64_t stop_after_us, int64_t *stop_sent)
+                    int64_t stop_after_us, int64_t *stop_sent, test_proc_t *srv)
 {
+    char line[512];
     uint8_t junk[100];
     for (size_t i = 0; i < sizeof junk; i++)
         junk[i] = (uint8_t)(i * 37u + 11u);
@@ -130,9 +132,11 @@ static double flood(lcm_attack_t *a, double rate, int64_t us, lcm_t *l, const au
                 tars_command_t_publish(l, "TARS_COMMAND", &c);
             }
         }
-        if (l) /* keep our own statuses flowing */
-            while (lcm_handle_timeout(l, 0) > 0) {
-            }
+        /* The server says what it did on its log (our own socket drowns in
+         * the flood like everyone's: TARS_PLAN_STATUS may be lost here). */
+        if (srv && *stop_sent && !stopped_at &&
+            test_proc_wait_line(srv, "STOPPED", 1, line, sizeof line) == 0)
+            stopped_at = now_us();
         struct timespec ts = {0, 500000};
         nanosleep(&ts, NULL);
     }
@@ -183,10 +187,14 @@ int main(void)
             test_proc_wait_line(&send, "EXECUTING", 10000, line, sizeof line) < 0)
             die("the plan did not start");
         int64_t unused = 0;
-        double got = flood(a, rates[r], 4000000, l, &key, -1, &unused);
+        double got = flood(a, rates[r], 4000000, l, &key, -1, &unused, NULL);
+        /* its final status line: COMPLETED, or why it stopped (fail-safe) */
+        char last[512] = "";
+        while (test_proc_wait_line(&send, "plan ", 10000, line, sizeof line) == 0)
+            snprintf(last, sizeof last, "%s", line);
         int rc = test_proc_wait(&send, 10000);
-        fprintf(stderr, "bench_flood: %.0f datagrams/s offered (%.0f sent): plan %s\n", rates[r],
-                got, rc == 0 ? "COMPLETED" : "did not complete");
+        fprintf(stderr, "bench_flood: %.0f datagrams/s offered (%.0f sent): %s\n", rates[r], got,
+                last);
         if (rc != 0) {
             if (rc < 0)
                 test_proc_stop(&send, 2000);
@@ -196,7 +204,8 @@ int main(void)
         best_sent = got;
     }
 
-    /* STOP under the highest rate: a plan, the flood, a signed STOP at 1 s. */
+    /* STOP under the highest rate a plan survived: a plan, the flood, a
+     * signed STOP at 1 s. */
     double stop_ms = -1;
     write_plan(plan, 1600, 0.3);
     test_proc_t send;
@@ -206,13 +215,19 @@ int main(void)
         test_proc_wait_line(&send, "EXECUTING", 10000, line, sizeof line) == 0) {
         int64_t stop_sent = 0;
         stopped_at = 0;
-        flood(a, rates[sizeof rates / sizeof rates[0] - 1], 2000000, l, &key, 1000000,
-              &stop_sent);
-        for (int i = 0; i < 20 && !stopped_at; i++)
-            lcm_handle_timeout(l, 50);
+        /* what the server logged before the STOP is not the answer */
+        while (test_proc_wait_line(&srv, "", 1, line, sizeof line) == 0) {
+        }
+        flood(a, best > 0 ? best : rates[0], 2000000, l, &key, 1000000, &stop_sent, &srv);
+        if (!stopped_at && test_proc_wait_line(&srv, "STOPPED", 1000, line, sizeof line) == 0)
+            stopped_at = now_us();
         if (stopped_at && stop_sent)
             stop_ms = (double)(stopped_at - stop_sent) / 1000.0;
-        test_proc_wait(&send, 5000);
+        int rc = test_proc_wait(&send, 5000);
+        fprintf(stderr, "bench_flood: STOP under the flood: %s, tars-plan send exit %d\n",
+                stopped_at ? "STOPPED logged" : "no STOPPED logged", rc);
+    } else {
+        fprintf(stderr, "bench_flood: the STOP plan did not start executing\n");
     }
     for (int i = 0; i < 20; i++) /* a TARS_STATUS with the drops */
         lcm_handle_timeout(l, 100);
