@@ -69,7 +69,7 @@ START_TEST(trail_is_fk_of_plan_sample)
     const auto robot = tars::kin::RobotModel::puma560();
     const tars::client::PlanGhost g = good_ghost();
     std::string err;
-    plan_t *p = tars::tools::load_plan_file(kPlans + "good.yaml", &err);
+    plan_t *p = tars::plan::load_plan_file(kPlans + "good.yaml", &err);
     ck_assert_msg(p != nullptr, "%s", err.c_str());
     // 3 s at <= 20 ms spacing, every waypoint time included, t increasing.
     ck_assert_uint_ge(g.trail_t.size(), 151);
@@ -148,17 +148,17 @@ START_TEST(too_many_waypoints_refused_while_reading)
     std::string err;
     for (bool flow : {false, true}) {
         std::string big = write_big_plan(flow ? 50000 : 200000, flow);
-        ck_assert(tars::tools::load_plan_file(big, &err) == nullptr);
+        ck_assert(tars::plan::load_plan_file(big, &err) == nullptr);
         ck_assert_msg(err.find("waypoints: more than 10000 (TOO_MANY_POINTS") != std::string::npos,
                       "%s", err.c_str());
         std::remove(big.c_str());
         std::string over = write_big_plan(10001, flow);
-        ck_assert(tars::tools::load_plan_file(over, &err) == nullptr);
+        ck_assert(tars::plan::load_plan_file(over, &err) == nullptr);
         ck_assert_msg(err.find("TOO_MANY_POINTS") != std::string::npos, "%s", err.c_str());
         std::remove(over.c_str());
     }
     std::string at = write_big_plan(10000, false);
-    plan_t *p = tars::tools::load_plan_file(at, &err);
+    plan_t *p = tars::plan::load_plan_file(at, &err);
     ck_assert_msg(p != nullptr, "%s", err.c_str());
     ck_assert_int_eq(p->num_points, 10000);
     plan_destroy(p);

@@ -2,6 +2,7 @@
  * buffer hand-off to the publisher. See stereo_capture.h for the design.
  */
 #include "stereo_capture.h"
+#include "tars_time.h"
 
 #include "pairing.h"
 
@@ -209,9 +210,9 @@ static int64_t copy_frame(stereo_capture_t *sc, int eye, const camera_frame_t *f
                           stereo_image_t *img)
 {
     size_t n = f->bytesused <= sc->cap[eye] ? f->bytesused : sc->cap[eye];
-    int64_t t0 = camera_now_us();
+    int64_t t0 = tars_mono_us();
     memcpy(buf, f->data, n);
-    int64_t t1 = camera_now_us();
+    int64_t t1 = tars_mono_us();
     timing_add(&sc->local.copy, t1 - t0);
     img->data = buf;
     img->size = n;
@@ -386,7 +387,7 @@ static void *capture_thread(void *arg)
 
     for (;;) {
         int timeout_ms = POLL_TICK_MS;
-        int64_t now = camera_now_us();
+        int64_t now = tars_mono_us();
         for (int e = 0; e < 2; e++) {
             struct eye_ctl *c = &sc->eye[e];
             if (!c->resume_us || c->resume_us == SUSPENDED_FOREVER)
@@ -422,7 +423,7 @@ static void *capture_thread(void *arg)
             if (r == 0)
                 got[e] = true;
             else if (r != -EAGAIN)
-                camera_failed(sc, e, r, &pfd[e], camera_now_us());
+                camera_failed(sc, e, r, &pfd[e], tars_mono_us());
         }
         /* Offer the older frame first (the pairer pairs in any order; this
          * only spares a frame a round in its window). */
@@ -435,7 +436,7 @@ static void *capture_thread(void *arg)
                     process_frame(sc, e, &f[e]);
         }
 
-        now = camera_now_us();
+        now = tars_mono_us();
         for (int e = 0; e < 2; e++)
             watch(sc, e, now);
         if (sc->eye[0].frames_seen - sc->frames_at_last_pair[0] >= PAIR_FAULT_PERIODS &&

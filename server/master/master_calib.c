@@ -6,6 +6,10 @@
  * file, line and field, which is what an operator fixing a file needs. */
 #include "master_calib.h"
 
+#include "puma560.h"
+
+#include "tars_parse.h"
+
 #include <ctype.h>
 #include <errno.h>
 #include <math.h>
@@ -17,16 +21,16 @@
 
 void master_calib_default(master_calib_t *c)
 {
-    static const double lim[MASTER_CALIB_JOINTS][2] = {
-        {-160, 160}, {-45, 225}, {-225, 45}, {-110, 170}, {-100, 100}, {-266, 266}};
+    /* The slave arm's ranges: DESIGN.md's table, typed once in puma560.h. */
+    const tars_puma560_joint_t *t = tars_puma560_joints();
     memset(c, 0, sizeof(*c));
     c->num_joints = MASTER_CALIB_JOINTS;
     for (int i = 0; i < MASTER_CALIB_JOINTS; i++) {
         c->joint[i].counts_per_rev = 16384;
         c->joint[i].zero = 0;
         c->joint[i].direction = 1;
-        c->joint[i].min_rad = lim[i][0] * DEG;
-        c->joint[i].max_rad = lim[i][1] * DEG;
+        c->joint[i].min_rad = t[i].min_deg * DEG;
+        c->joint[i].max_rad = t[i].max_deg * DEG;
         c->joint[i].wrap = false;
     }
     c->max_step_rad = 5 * DEG;
@@ -90,16 +94,6 @@ int master_calib_validate(const master_calib_t *c, char *err, size_t errlen)
         return -EINVAL;
     }
     return 0;
-}
-
-static char *trim(char *s)
-{
-    while (isspace((unsigned char)*s))
-        s++;
-    char *e = s + strlen(s);
-    while (e > s && isspace((unsigned char)e[-1]))
-        *--e = '\0';
-    return s;
 }
 
 static bool parse_double(const char *v, double *out)
@@ -202,7 +196,7 @@ int master_calib_load(const char *path, master_calib_t *c, char *err, size_t err
         char *hash = strchr(line, '#');
         if (hash)
             *hash = '\0';
-        char *s = trim(line);
+        char *s = tars_trim(line);
         if (!*s)
             continue;
         char *eq = strchr(s, '=');
@@ -212,7 +206,7 @@ int master_calib_load(const char *path, master_calib_t *c, char *err, size_t err
             goto out;
         }
         *eq = '\0';
-        char *key = trim(s), *val = trim(eq + 1);
+        char *key = tars_trim(s), *val = tars_trim(eq + 1);
         for (int i = 0; i < nseen; i++)
             if (strcmp(seen[i].key, key) == 0) {
                 snprintf(err, errlen, "%s:%d: %s: set twice (first on line %d)", path, lineno, key,

@@ -15,7 +15,7 @@
 #include <sstream>
 #include <vector>
 
-namespace tars::tools
+namespace tars::plan
 {
 namespace
 {
@@ -278,4 +278,4 @@ plan_t *load_plan_file(const std::string &path, std::string *err)
     return nullptr;
 }
 
-} // namespace tars::tools
+} // namespace tars::plan

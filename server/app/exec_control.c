@@ -1,6 +1,7 @@
 /* tars-server's control path: receive thread, authentication, executor glue
  * and the robot commands it produces. See control.h for the threads. */
-#include "control.h"
+#include "exec_control.h"
+#include "tars_time.h"
 
 #include <errno.h>
 #include <pthread.h>
@@ -61,13 +62,6 @@ void control_counts(control_t *c, uint64_t out[AUTH_NUM_CODES])
 {
     for (int i = 0; i < AUTH_NUM_CODES; i++)
         out[i] = c ? atomic_load_explicit(&c->counts[i], memory_order_relaxed) : 0;
-}
-
-static int64_t wall_us(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_REALTIME, &ts);
-    return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
 }
 
 /* ------------------------------------------------------------ outputs */
@@ -168,7 +162,7 @@ void control_flush(control_t *c, control_pending_t *p)
         const exec_status_t *s = &p->status[i];
         tars_plan_status_t m;
         memset(&m, 0, sizeof m);
-        m.utime = wall_us();
+        m.utime = tars_wall_us();
         m.plan_id = s->plan_id;
         memcpy(m.plan_hash, s->plan_hash, 32);
         m.state = s->state;
@@ -224,7 +218,7 @@ void control_robot_locked(control_t *c, const robot_state_t *states, int n, int 
 static void log_auth(control_t *c, const auth_result_t *why)
 {
     char line[512];
-    if (auth_log_allow(&c->auth_lim, why, robot_now_us(), line, sizeof line))
+    if (auth_log_allow(&c->auth_lim, why, tars_mono_us(), line, sizeof line))
         fprintf(stderr, "tars-server: %s\n", line);
 }
 
@@ -248,7 +242,7 @@ static void on_plan(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
     control_pending_t pend = {.request = &msg};
     exec_out_t out;
     pthread_mutex_lock(&c->mu);
-    int64_t now = robot_now_us();
+    int64_t now = tars_mono_us();
     exec_on_plan(c->x, &msg, now, c->have_latest ? &c->latest : NULL, &out);
     apply_locked(c, &out, &pend, now);
     pthread_mutex_unlock(&c->mu);
@@ -270,7 +264,7 @@ static void on_command(const lcm_recv_buf_t *rbuf, const char *channel, void *us
     control_pending_t pend = {0};
     exec_out_t out;
     pthread_mutex_lock(&c->mu);
-    int64_t now = robot_now_us();
+    int64_t now = tars_mono_us();
     exec_on_command(c->x, &msg, now, &out);
     apply_locked(c, &out, &pend, now);
     pthread_mutex_unlock(&c->mu);
@@ -285,7 +279,7 @@ static void *receive_main(void *arg)
     int64_t last_err = 0;
     while (!atomic_load(&c->quit)) {
         if (lcm_handle_timeout(c->rx, 100) < 0) {
-            int64_t now = robot_now_us();
+            int64_t now = tars_mono_us();
             if (now - last_err > 1000000) {
                 fprintf(stderr, "tars-server: LCM receive (TARS_PLAN, TARS_COMMAND): "
                                 "lcm_handle failed\n");
