@@ -424,14 +424,14 @@ static int run(server_t *s, int sig_fd)
         if (fds[1].revents) {
             uint64_t ticks;
             if (read(tfd, &ticks, sizeof ticks) < 0) { /* spurious wake-up */ }
-            uint64_t auth[AUTH_NUM_CODES];
-            control_counts(s->control, auth);
             robot_status_view_t rv = {.link = atomic_load(&s->robot_link),
                                       .reconnects = atomic_load(&s->robot_reopens),
                                       .gone_errno = atomic_load(&s->robot_gone),
                                       .gone_op = atomic_load(&s->robot_gone_op),
                                       .reopening = atomic_load(&s->robot_reopening),
                                       .spec = s->cfg.robot};
+            uint64_t auth[AUTH_NUM_CODES];
+            control_counts(s->control, auth);
             publish_status(s->lcm, &st, tars_mono_us() - s->start_us, s->cam, s->stereo,
                            s->robot ? &rv : NULL,
                            s->master ? master_pub_link(s->master) : -1,
