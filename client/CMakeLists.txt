@@ -2,4 +2,6 @@
 add_subdirectory(kin)       # robot models, FK/IK/Jacobian, tars-kin
 add_subdirectory(render)    # GL context, camera model, meshes, compositing, tars-render
 add_subdirectory(tools)     # tars-plan
-add_subdirectory(app)       # tars-client main: LCM, headless output
+add_subdirectory(operator)  # the operator's input state machine, plan authoring, scripts
+add_subdirectory(app)       # frame pipeline, headless sink, tars-client main
+add_subdirectory(ui)        # the operator's window: SDL2 + Dear ImGui

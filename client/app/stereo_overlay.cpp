@@ -76,6 +76,7 @@ struct StereoOverlay::Impl {
     std::unique_ptr<tars::kin::CollisionChecker> collide; // null: collisions off
     tars::kin::CollisionResult last_collision;
     tars::render::DrawStyle ghost_hot_style;
+    std::optional<double> phantom_gripper; // nullopt: the actual opening
 };
 
 StereoOverlay::StereoOverlay(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -95,7 +96,7 @@ std::unique_ptr<StereoOverlay> StereoOverlay::create(const tars::kin::RobotModel
         }
     }
     auto impl = std::make_unique<Impl>(Impl{robot, {left, right}, opt, {}, {}, {}, {}, {}, {},
-                                            nullptr, {}, {}, {}, {}, {}, nullptr, {}, {}});
+                                            nullptr, {}, {}, {}, {}, {}, nullptr, {}, {}, {}});
     auto styled = [&](tars::render::DrawStyle s) {
         s.segments = opt.segments;
         s.mode = opt.wireframe ? tars::render::DrawMode::Wire : tars::render::DrawMode::Solid;
@@ -144,7 +145,7 @@ bool StereoOverlay::compose(const tars::kin::JointVector &q, double gripper, cv:
     // way it is drawn where its joints say, in or out of the limits; links
     // out of them change colour instead.
     const tars::kin::JointVector &qp = m.opt.phantom ? *m.opt.phantom : q;
-    m.phantom = tars::kin::arm_geometry(m.robot, qp, gripper);
+    m.phantom = tars::kin::arm_geometry(m.robot, qp, m.phantom_gripper.value_or(gripper));
     // Highlighted: links out of their limits, and links that collide.
     std::array<bool, 8> hot_ids{};
     const auto out = joints_out_of_limits(m.robot, qp);
@@ -194,6 +195,37 @@ bool StereoOverlay::compose(const tars::kin::JointVector &q, double gripper, cv:
 const tars::kin::CollisionResult &StereoOverlay::last_collision() const
 {
     return impl_->last_collision;
+}
+
+bool StereoOverlay::set_phantom(const std::optional<tars::kin::JointVector> &q,
+                                std::optional<double> gripper, std::string *err)
+{
+    if (q && !q->allFinite()) {
+        *err = "phantom joint angles are not finite numbers";
+        return false;
+    }
+    if (gripper && !std::isfinite(*gripper)) {
+        *err = "phantom gripper opening is not a finite number";
+        return false;
+    }
+    impl_->opt.phantom = q;
+    impl_->phantom_gripper = gripper;
+    return true;
+}
+
+void StereoOverlay::set_plan(tars::SceneGeometry ghosts, tars::SceneGeometry ghosts_hot,
+                             tars::SceneGeometry trail)
+{
+    impl_->opt.plan_ghosts = std::move(ghosts);
+    impl_->opt.plan_ghosts_hot = std::move(ghosts_hot);
+    impl_->opt.plan_trail = std::move(trail);
+}
+
+void StereoOverlay::set_camera_poses(const Eigen::Isometry3d &left_T_camera_base,
+                                     const Eigen::Isometry3d &right_T_camera_base)
+{
+    impl_->cam[0].T_camera_base = left_T_camera_base;
+    impl_->cam[1].T_camera_base = right_T_camera_base;
 }
 
 } // namespace tars::client

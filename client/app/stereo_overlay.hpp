@@ -82,6 +82,18 @@ public:
     // collisions are off).
     const tars::kin::CollisionResult &last_collision() const;
 
+    // What the operator changes while the client runs (the window's phantom,
+    // plan and registration nudges); each takes effect at the next compose().
+    // A phantom of nullopt follows the actual arm; its gripper nullopt takes
+    // the actual opening. Non-finite joints are refused (false + *err).
+    bool set_phantom(const std::optional<tars::kin::JointVector> &q,
+                     std::optional<double> gripper, std::string *err);
+    void set_plan(tars::SceneGeometry ghosts, tars::SceneGeometry ghosts_hot,
+                  tars::SceneGeometry trail);
+    // T_camera_base of each eye (the calibration times a registration offset).
+    void set_camera_poses(const Eigen::Isometry3d &left_T_camera_base,
+                          const Eigen::Isometry3d &right_T_camera_base);
+
 private:
     struct Impl;
     explicit StereoOverlay(std::unique_ptr<Impl> impl);

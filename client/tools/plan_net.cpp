@@ -1,10 +1,13 @@
 // tars-plan send / stop / here over LCM. The plan is validated locally with
 // the server's own C code, signed (tars_auth), published on TARS_PLAN, and
 // followed on TARS_PLAN_STATUS by its plan_hash, while HEARTBEATs go out at
-// 20 Hz (the server stops the arm when they are missing for 200 ms).
+// 20 Hz (the server stops the arm when they are missing for 200 ms). The
+// signing and publishing are PlanLink's (plan_link.hpp), shared with the
+// operator's window.
 #include "plan_net.hpp"
 
 #include "plan_file.hpp"
+#include "plan_link.hpp"
 
 #include <algorithm>
 #include <cctype>
@@ -22,8 +25,6 @@
 #include <poll.h>
 #include <unistd.h>
 
-#include "auth.h"
-#include "exec.h"
 #include "plan.h"
 #include "tars_command_t.h"
 #include "tars_joint_state_t.h"
@@ -34,11 +35,6 @@ namespace tars::tools
 {
 namespace
 {
-
-constexpr const char *kPlan = "TARS_PLAN";
-constexpr const char *kCommand = "TARS_COMMAND";
-constexpr const char *kStatus = "TARS_PLAN_STATUS";
-constexpr int64_t kHeartbeatUs = 50000; // 20 Hz: 4 chances per 200 ms timeout
 
 volatile sig_atomic_t g_interrupted = 0;
 
@@ -54,19 +50,8 @@ int64_t mono_us()
     return int64_t(ts.tv_sec) * 1000000 + ts.tv_nsec / 1000;
 }
 
-// "tars-plan@HOST" (or "tars-plan-stop@HOST"): printable, no spaces, <= 63
-// bytes, as the verifier requires. One name per role, so `stop` run next to
-// a `send` never shares (and races) its counter sequence.
-std::string default_sender(const char *role)
-{
-    char host[64] = "localhost";
-    gethostname(host, sizeof host - 1);
-    std::string s = std::string(role) + "@";
-    for (const char *p = host; *p && s.size() < AUTH_SENDER_MAX; ++p)
-        if (std::isalnum(static_cast<unsigned char>(*p)) || *p == '.' || *p == '-' || *p == '_')
-            s += *p;
-    return s;
-}
+// One sender name per role ("tars-plan@HOST", "tars-plan-stop@HOST"), so
+// `stop` run next to a `send` never shares (and races) its counter sequence.
 
 struct Common {
     const char *key_file = nullptr;
@@ -110,68 +95,14 @@ bool common_option(int argc, char **argv, int &i, Common &c, bool *bad)
     return true;
 }
 
-bool sender_ok(const std::string &s)
+bool open_link(const Common &c, PlanLink &l)
 {
-    if (s.empty() || s.size() > AUTH_SENDER_MAX)
+    std::string err;
+    if (!l.open_url(c.key_file, c.sender, c.url, &err)) {
+        std::fprintf(stderr, "tars-plan: %s\n", err.c_str());
         return false;
-    for (char ch : s)
-        if (ch <= ' ' || ch > '~')
-            return false;
+    }
     return true;
-}
-
-// Key + LCM handle shared by send and stop.
-struct Link {
-    auth_key_t key{};
-    auth_clock_t clock{};
-    lcm_t *lcm = nullptr;
-    std::string sender;
-    ~Link()
-    {
-        tars_key_wipe(&key);
-        if (lcm)
-            lcm_destroy(lcm);
-    }
-};
-
-bool open_link(const Common &c, Link &l)
-{
-    if (!c.key_file) {
-        std::fprintf(stderr, "tars-plan: --key KEYFILE is required (make one with tars-keygen)\n");
-        return false;
-    }
-    if (!sender_ok(c.sender)) {
-        std::fprintf(stderr,
-                     "tars-plan: --sender '%s': want 1..63 printable characters, no "
-                     "spaces\n",
-                     c.sender.c_str());
-        return false;
-    }
-    char err[384];
-    if (tars_key_load(c.key_file, &l.key, err, sizeof err) < 0) {
-        std::fprintf(stderr, "tars-plan: %s\n", err);
-        return false;
-    }
-    l.lcm = lcm_create(c.url);
-    if (!l.lcm) {
-        std::fprintf(stderr, "tars-plan: LCM URL '%s': cannot create\n",
-                     c.url ? c.url : "(default)");
-        return false;
-    }
-    l.sender = c.sender;
-    return true;
-}
-
-int send_command(Link &l, int8_t what, int64_t plan_id)
-{
-    tars_command_t cmd{};
-    cmd.sender = const_cast<char *>(l.sender.c_str());
-    cmd.command = what;
-    cmd.plan_id = plan_id;
-    auth_stamp(&l.clock, &cmd.counter, &cmd.sign_utime);
-    if (auth_sign_command(&l.key, kCommand, &cmd) < 0)
-        return -EINVAL;
-    return tars_command_t_publish(l.lcm, kCommand, &cmd) < 0 ? -EIO : 0;
 }
 
 // Waits on the LCM fd until `until_us` (monotonic), dispatching messages.
@@ -190,59 +121,36 @@ void pump_until(lcm_t *lcm, int64_t until_us)
     }
 }
 
-struct Status {
-    int8_t state = -1;
-    int16_t code = 0;
-    int32_t waypoint = 0;
-    double progress = 0;
-    int64_t plan_id = 0;
-    std::string reason;
-};
+using Status = PlanStatus;
 
-// Statuses received since the caller last looked, in order (ACCEPTED and
+// The statuses of one plan (hash; nullptr: any), in order (ACCEPTED and
 // EXECUTING often arrive in one poll).
-struct StatusBox {
-    const uint8_t *hash = nullptr; // only statuses of this plan (nullptr: any)
-    std::vector<Status> queue;
-};
-
-void on_status(const lcm_recv_buf_t *, const char *, const tars_plan_status_t *m, void *user)
+std::vector<Status> statuses_of(PlanLink &l, const uint8_t *hash)
 {
-    auto *b = static_cast<StatusBox *>(user);
-    if (b->hash && std::memcmp(m->plan_hash, b->hash, 32) != 0)
-        return;
-    Status st;
-    st.state = m->state;
-    st.code = m->reason_code;
-    st.waypoint = m->waypoint;
-    st.progress = m->progress;
-    st.plan_id = m->plan_id;
-    st.reason = m->reason ? m->reason : "";
-    b->queue.push_back(st);
+    std::vector<Status> got;
+    for (Status &st : l.take_statuses())
+        if (!hash || std::memcmp(st.hash, hash, 32) == 0)
+            got.push_back(std::move(st));
+    return got;
 }
 
 void print_status(const Status &b)
 {
     if (b.code)
         std::printf("plan %lld %s (code %d %s): %s\n", static_cast<long long>(b.plan_id),
-                    exec_state_name(b.state), b.code, exec_code_name(b.code), b.reason.c_str());
+                    plan_state_name(b.state), b.code, plan_reason_name(b.code), b.reason.c_str());
     else if (b.state == TARS_PLAN_STATUS_T_EXECUTING || b.state == TARS_PLAN_STATUS_T_PAUSED)
         std::printf("plan %lld %s %3.0f%% (segment %d)\n", static_cast<long long>(b.plan_id),
-                    exec_state_name(b.state), b.progress * 100, b.waypoint);
+                    plan_state_name(b.state), b.progress * 100, b.waypoint);
     else
         std::printf("plan %lld %s: %s\n", static_cast<long long>(b.plan_id),
-                    exec_state_name(b.state), b.reason.c_str());
+                    plan_state_name(b.state), b.reason.c_str());
     std::fflush(stdout);
 }
 
-void stop_burst(Link &l, int n)
+void stop_burst(PlanLink &l, int n)
 {
-    for (int i = 0; i < n; ++i) {
-        if (send_command(l, TARS_COMMAND_T_STOP, 0) < 0)
-            std::fprintf(stderr, "tars-plan: publish STOP failed\n");
-        if (i + 1 < n)
-            usleep(20000);
-    }
+    l.stop_burst(n, 20000);
 }
 
 } // namespace
@@ -308,7 +216,7 @@ int cmd_send(int argc, char **argv)
                     plan_code_name(v.code), v.reason);
         return 1;
     }
-    Link l;
+    PlanLink l;
     if (!open_link(c, l))
         return 2;
 
@@ -318,24 +226,14 @@ int cmd_send(int argc, char **argv)
         plan->plan_id = static_cast<int64_t>(std::time(nullptr));
     }
     uint8_t hash[32];
-    plan_hash(plan, hash);
-    StatusBox box;
-    box.hash = hash;
-    tars_plan_status_t_subscribe(l.lcm, kStatus, on_status, &box);
-
-    std::vector<double *> rows(size_t(plan->num_points));
-    tars_plan_t msg{};
-    plan_to_msg(plan, rows.data(), &msg);
-    msg.sender = const_cast<char *>(l.sender.c_str());
-    auth_stamp(&l.clock, &msg.counter, &msg.sign_utime);
-    if (auth_sign_plan(&l.key, kPlan, &msg) < 0 || tars_plan_t_publish(l.lcm, kPlan, &msg) < 0) {
+    if (l.send_plan(plan, hash) < 0) {
         std::fprintf(stderr, "tars-plan: sign/publish TARS_PLAN failed\n");
         return 2;
     }
     std::signal(SIGINT, on_sigint);
     std::signal(SIGTERM, on_sigint);
     std::printf("plan %lld sent as '%s': %d waypoints, %.3f s\n",
-                static_cast<long long>(plan->plan_id), l.sender.c_str(), plan->num_points,
+                static_cast<long long>(plan->plan_id), l.sender().c_str(), plan->num_points,
                 v.duration);
     std::fflush(stdout);
 
@@ -352,23 +250,18 @@ int cmd_send(int argc, char **argv)
         }
         now = mono_us();
         if (now >= next_hb) {
-            send_command(l, TARS_COMMAND_T_HEARTBEAT, plan->plan_id);
+            l.send_command(TARS_COMMAND_T_HEARTBEAT, plan->plan_id);
             next_hb += kHeartbeatUs;
             if (next_hb < now) // we were stopped or starved: no burst of old beats
                 next_hb = now + kHeartbeatUs;
         }
-        pump_until(l.lcm, next_hb);
+        pump_until(l.lcm(), next_hb);
         now = mono_us();
-        std::vector<Status> got;
-        got.swap(box.queue);
-        for (const Status &st : got) {
+        for (const Status &st : statuses_of(l, hash)) {
             last_status = now;
             accepted = accepted || st.state == TARS_PLAN_STATUS_T_ACCEPTED ||
                        st.state == TARS_PLAN_STATUS_T_EXECUTING;
-            bool final = st.state == TARS_PLAN_STATUS_T_COMPLETED ||
-                         st.state == TARS_PLAN_STATUS_T_REJECTED ||
-                         st.state == TARS_PLAN_STATUS_T_ABORTED ||
-                         st.state == TARS_PLAN_STATUS_T_STOPPED;
+            bool final = plan_state_final(st.state);
             if (final || st.state != printed_state || now - last_print >= 1000000) {
                 print_status(st);
                 printed_state = st.state;
@@ -420,22 +313,19 @@ int cmd_stop(int argc, char **argv)
     }
     if (bad)
         return 2;
-    Link l;
+    PlanLink l;
     if (!open_link(c, l))
         return 2;
-    StatusBox box;
-    tars_plan_status_t_subscribe(l.lcm, kStatus, on_status, &box);
     stop_burst(l, count);
     int64_t end = mono_us() + int64_t(c.timeout_s * 1e6);
     while (mono_us() < end) {
-        pump_until(l.lcm, std::min(end, mono_us() + 50000));
-        for (const Status &st : box.queue) {
+        pump_until(l.lcm(), std::min(end, mono_us() + 50000));
+        for (const Status &st : statuses_of(l, nullptr)) {
             if (st.state == TARS_PLAN_STATUS_T_STOPPED) {
                 print_status(st);
                 return 0;
             }
         }
-        box.queue.clear();
     }
     std::printf("no STOPPED status from tars-server within %.1f s (STOP sent %d times)\n",
                 c.timeout_s, count);

@@ -1,0 +1,196 @@
+#include "frame_pipeline.hpp"
+
+#include <algorithm>
+
+#include "frame_decode.hpp"
+#include "lcm_input.hpp"
+
+namespace tars::client {
+namespace {
+
+tars::render::HudLink hud_link(int8_t link_state)
+{
+    switch (link_state) {
+    case tars::joint_state_t::LINK_CONNECTING: return tars::render::HudLink::Connecting;
+    case tars::joint_state_t::LINK_OK: return tars::render::HudLink::Ok;
+    case tars::joint_state_t::LINK_FAULT: return tars::render::HudLink::Fault;
+    default: return tars::render::HudLink::Unknown;
+    }
+}
+
+std::string pair_name(const PairWork &w)
+{
+    return "pair " + std::to_string(static_cast<long long>(w.msg->pair_id));
+}
+
+} // namespace
+
+std::unique_ptr<FramePipeline> FramePipeline::create(const PipelineSetup &setup, std::string *err)
+{
+    std::unique_ptr<FramePipeline> p(new FramePipeline());
+    p->setup_ = setup;
+    p->phantom_ = setup.overlay.phantom;
+    for (int e = 0; e < 2; e++) {
+        p->cam_[e] = setup.cam[e];
+        // --rectify: the overlay is drawn for the undistorted cameras and
+        // each frame is undistorted to match (rectify.hpp).
+        if (setup.rectify) {
+            if (!make_rectifier(setup.cam[e], &p->rect_[e], err))
+                return nullptr;
+            p->cam_[e] = p->rect_[e].rectified;
+        }
+    }
+    p->overlay_ = StereoOverlay::create(setup.robot, p->cam_[0], p->cam_[1], setup.overlay, err);
+    if (!p->overlay_)
+        return nullptr;
+    return p;
+}
+
+bool FramePipeline::decode(PairWork &w, bool keep_raw, std::string *err)
+{
+    if (!decode_image(w.msg->left, "left", &w.img[0], err) ||
+        !decode_image(w.msg->right, "right", &w.img[1], err)) {
+        *err = pair_name(w) + ": " + *err;
+        return false;
+    }
+    if (keep_raw) {
+        w.raw[0] = w.img[0].clone();
+        w.raw[1] = w.img[1].clone();
+    }
+    return true;
+}
+
+bool FramePipeline::rectify(PairWork &w, std::string *err)
+{
+    if (!setup_.rectify)
+        return true;
+    for (int e = 0; e < 2; e++) {
+        cv::Mat r;
+        if (!rectify_frame(rect_[e], w.img[e], &r, err)) {
+            *err = pair_name(w) + ": " + *err;
+            return false;
+        }
+        w.img[e] = r;
+    }
+    return true;
+}
+
+bool FramePipeline::overlay(PairWork &w, std::string *err)
+{
+    if (w.js) {
+        tars::kin::JointVector q;
+        for (int i = 0; i < 6; i++)
+            q[i] = w.js->q[i];
+        if (!overlay_->compose(q, w.js->gripper, w.img[0], w.img[1], err)) {
+            *err = pair_name(w) + ": " + *err;
+            return false;
+        }
+    } else {
+        no_joints_++;
+    }
+    w.index = rendered_++;
+    w.composited_us = mono_us();
+    // Same host only: capture_us is the server's CLOCK_MONOTONIC.
+    latency_.add((w.composited_us - w.msg->left.capture_us) / 1000.0);
+    // The older image's capture time: the age of the oldest data shown.
+    int64_t capture_us = std::min(w.msg->left.capture_us, w.msg->right.capture_us);
+    w.age_ms = (w.composited_us - capture_us) / 1000.0;
+    return true;
+}
+
+tars::render::HudState FramePipeline::hud_state(const PairWork &w) const
+{
+    tars::render::HudState s;
+    s.pair_id = w.msg->pair_id;
+    s.age_ms = w.age_ms;
+    if (w.js) {
+        tars::kin::JointVector q;
+        for (int i = 0; i < 6; i++)
+            q[i] = s.actual_q[static_cast<size_t>(i)] = w.js->q[i];
+        s.have_joints = true;
+        s.actual_out = joints_out_of_limits(setup_.robot, q);
+        s.link = hud_link(w.js->link_state);
+        s.enabled = w.js->flags & tars::joint_state_t::FLAG_ENABLED;
+        s.estop = w.js->flags & tars::joint_state_t::FLAG_ESTOP;
+    }
+    if (phantom_) {
+        s.phantom_fixed = true;
+        for (int i = 0; i < 6; i++)
+            s.phantom_q[static_cast<size_t>(i)] = (*phantom_)[i];
+        s.phantom_out = joints_out_of_limits(setup_.robot, *phantom_);
+    }
+    return s;
+}
+
+bool FramePipeline::hud(PairWork &w, std::string *err)
+{
+    if (!setup_.hud)
+        return true;
+    tars::render::HudState s = hud_state(w);
+    for (int e = 0; e < 2; e++) {
+        if (!tars::render::draw_hud(w.img[e], s, nullptr, err)) {
+            *err = pair_name(w) + ": " + *err;
+            return false;
+        }
+    }
+    return true;
+}
+
+bool FramePipeline::layout(PairWork &w, std::string *err)
+{
+    w.packed.release();
+    w.layout = setup_.layout;
+    if (setup_.layout == tars::render::Layout::Separate)
+        return true;
+    if (!tars::render::combine_stereo(w.img[0], w.img[1], setup_.layout, &w.packed, err)) {
+        *err = pair_name(w) + ": " + *err;
+        return false;
+    }
+    return true;
+}
+
+PairOutcome FramePipeline::process(std::unique_ptr<tars::stereo_frame_t> f,
+                                   const tars::joint_state_t *newest_joints, FrameSink &sink,
+                                   std::string *err)
+{
+    PairWork w;
+    w.msg = std::move(f);
+    if (w.msg->joints.num_joints == 6)
+        w.js = w.msg->joints;
+    else if (newest_joints && newest_joints->num_joints == 6)
+        w.js = *newest_joints;
+    if (!decode(w, sink.wants_raw(), err) || !rectify(w, err)) {
+        dropped_++;
+        return PairOutcome::kDropped;
+    }
+    if (!overlay(w, err))
+        return PairOutcome::kFatal;
+    // HUD and layout only for pairs the sink shows: the rest are logged.
+    const bool pixels = sink.wants_pixels(w.index);
+    if (pixels && (!hud(w, err) || !layout(w, err)))
+        return PairOutcome::kFatal;
+    return sink.consume(w, pixels, err) ? PairOutcome::kConsumed : PairOutcome::kFatal;
+}
+
+bool FramePipeline::set_phantom(const std::optional<tars::kin::JointVector> &q,
+                                std::optional<double> gripper, std::string *err)
+{
+    if (!overlay_->set_phantom(q, gripper, err))
+        return false;
+    phantom_ = q;
+    return true;
+}
+
+void FramePipeline::set_plan(tars::SceneGeometry ghosts, tars::SceneGeometry ghosts_hot,
+                             tars::SceneGeometry trail)
+{
+    overlay_->set_plan(std::move(ghosts), std::move(ghosts_hot), std::move(trail));
+}
+
+void FramePipeline::set_registration(const Eigen::Isometry3d &T_offset)
+{
+    overlay_->set_camera_poses(cam_[0].T_camera_base * T_offset,
+                               cam_[1].T_camera_base * T_offset);
+}
+
+} // namespace tars::client

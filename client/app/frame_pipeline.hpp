@@ -1,0 +1,118 @@
+// The client's frame pipeline: one stereo pair through
+//   receive -> decode -> (rectify) -> overlay -> HUD -> layout -> sink
+// with one method per stage. tars-client --headless (PngSink: PNG files and
+// pairs.csv) and the operator's window (ui/TextureSink) are two sinks of this
+// one path; what the operator changes while it runs (phantom, plan ghosts,
+// registration, layout) is set between pairs.
+//
+//   auto p = FramePipeline::create(setup, &err);
+//   p->set_phantom(q, gripper, &err);
+//   switch (p->process(std::move(input.latest), &input.last_joints, sink, &err)) ...
+#pragma once
+
+#include <memory>
+#include <opencv2/core.hpp>
+#include <optional>
+#include <string>
+
+#include "latency_stats.hpp"
+#include "rectify.hpp"
+#include "render/hud.hpp"
+#include "render/layout.hpp"
+#include "stereo_overlay.hpp"
+#include "tars/joint_state_t.hpp"
+#include "tars/stereo_frame_t.hpp"
+
+namespace tars::client {
+
+struct PipelineSetup {
+    tars::kin::RobotModel robot = tars::kin::RobotModel::puma560();
+    tars::render::CameraModel cam[2]; // as calibrated (raw lenses)
+    OverlayOptions overlay;
+    bool rectify = false;
+    tars::render::Layout layout = tars::render::Layout::Separate;
+    bool hud = true;
+};
+
+// One pair on its way through the stages.
+struct PairWork {
+    std::unique_ptr<tars::stereo_frame_t> msg;
+    std::optional<tars::joint_state_t> js; // the state drawn (the pair's, else the newest)
+    cv::Mat img[2];      // BGR, decoded, then rectified and composited in place
+    cv::Mat raw[2];      // the decoded video, kept when the sink wants_raw()
+    cv::Mat packed;      // after layout(); empty for Layout::Separate
+    tars::render::Layout layout = tars::render::Layout::Separate; // of `packed`
+    int64_t composited_us = 0;
+    double age_ms = 0;   // composition time minus the older image's capture time
+    long index = 0;      // 0-based count of pairs rendered so far
+};
+
+class FrameSink {
+public:
+    virtual ~FrameSink() = default;
+    // Whether pair `index` needs its HUD and layout (false: only logged).
+    virtual bool wants_pixels(long index) const = 0;
+    virtual bool wants_raw() const { return false; }
+    // pixels: HUD and layout were done for this pair. False + *err stops the client.
+    virtual bool consume(const PairWork &w, bool pixels, std::string *err) = 0;
+};
+
+enum class PairOutcome {
+    kConsumed, // the sink took it
+    kDropped,  // undecodable or unrectifiable: counted, the next pair may be fine
+    kFatal,    // rendering or the sink failed: *err says why
+};
+
+class FramePipeline {
+public:
+    // Null + *err when rectification or the overlay cannot be set up.
+    static std::unique_ptr<FramePipeline> create(const PipelineSetup &setup, std::string *err);
+
+    // The stages, in order. Each false sets *err naming the pair and eye.
+    bool decode(PairWork &w, bool keep_raw, std::string *err);
+    bool rectify(PairWork &w, std::string *err);
+    bool overlay(PairWork &w, std::string *err); // no joint state: video only
+    bool hud(PairWork &w, std::string *err);
+    bool layout(PairWork &w, std::string *err);
+
+    // All stages and the sink for one received pair; `newest_joints` (may
+    // be null) stands in when the pair carries no joint state.
+    PairOutcome process(std::unique_ptr<tars::stereo_frame_t> f,
+                        const tars::joint_state_t *newest_joints, FrameSink &sink,
+                        std::string *err);
+
+    // Set between pairs. set_phantom(nullopt, ...) makes the phantom follow
+    // the actual arm (the only arm drawn).
+    bool set_phantom(const std::optional<tars::kin::JointVector> &q,
+                     std::optional<double> gripper, std::string *err);
+    void set_plan(tars::SceneGeometry ghosts, tars::SceneGeometry ghosts_hot,
+                  tars::SceneGeometry trail);
+    // T_camera_base = calibration * T_offset (T_offset in the robot base
+    // frame: the registration nudge, both eyes alike).
+    void set_registration(const Eigen::Isometry3d &T_offset);
+    void set_layout(tars::render::Layout l) { setup_.layout = l; }
+    tars::render::Layout layout_mode() const { return setup_.layout; }
+    void set_hud(bool on) { setup_.hud = on; }
+    // The calibrated cameras the overlay draws with (rectified if asked).
+    const tars::render::CameraModel &camera(int eye) const { return cam_[eye]; }
+    const tars::kin::RobotModel &robot() const { return setup_.robot; }
+
+    long rendered() const { return rendered_; }
+    long dropped() const { return dropped_; }
+    long without_joints() const { return no_joints_; }
+    const LatencyStats &capture_to_composited() const { return latency_; }
+
+private:
+    FramePipeline() = default;
+    tars::render::HudState hud_state(const PairWork &w) const;
+
+    PipelineSetup setup_;
+    tars::render::CameraModel cam_[2]; // what the overlay draws with
+    Rectifier rect_[2];
+    std::unique_ptr<StereoOverlay> overlay_;
+    std::optional<tars::kin::JointVector> phantom_;
+    long rendered_ = 0, dropped_ = 0, no_joints_ = 0;
+    LatencyStats latency_;
+};
+
+} // namespace tars::client

@@ -1,0 +1,96 @@
+#include "headless_loop.hpp"
+
+#include <sys/stat.h>
+
+#include <atomic>
+#include <cerrno>
+#include <csignal>
+#include <cstdio>
+#include <cstring>
+
+#include "png_sink.hpp"
+
+namespace tars::client {
+namespace {
+
+std::atomic<bool> g_stop{false};
+void on_signal(int) { g_stop = true; }
+
+} // namespace
+
+int run_headless(const char *prog, const Options &o, lcm::LCM &lcm, LcmInput &in,
+                 FramePipeline &pipeline, LoopHook *hook)
+{
+    // Only now, with every input checked, touch the output folder.
+    if (mkdir(o.out_dir.c_str(), 0755) != 0 && errno != EEXIST) {
+        std::fprintf(stderr, "%s: --out %s: %s\n", prog, o.out_dir.c_str(), std::strerror(errno));
+        return 1;
+    }
+    std::string err;
+    PngSink sink;
+    if (!sink.open(o.out_dir, o.every, o.save_raw, &err)) {
+        std::fprintf(stderr, "%s: %s\n", prog, err.c_str());
+        return 1;
+    }
+    std::signal(SIGINT, on_signal);
+    std::signal(SIGTERM, on_signal);
+    const char *url = o.lcm_url.empty() ? "LCM's default URL" : o.lcm_url.c_str();
+    std::fprintf(stderr, "%s: waiting for TARS_STEREO on %s\n", prog, url);
+    int64_t last_rx = mono_us(), last_progress = 0;
+    const int64_t stop_at = o.duration_s > 0 ? mono_us() + static_cast<int64_t>(o.duration_s * 1e6)
+                                             : INT64_MAX;
+    int rc = 0;
+    while (!g_stop && (o.count == 0 || sink.written() < o.count) && mono_us() < stop_at &&
+           !(hook && hook->done())) {
+        // Drain everything queued, keeping the newest pair.
+        if (!in.drain(lcm, 100)) {
+            std::fprintf(stderr, "%s: LCM receive failed\n", prog);
+            rc = 1;
+            break;
+        }
+        if (hook && !hook->before_pair(in, pipeline)) {
+            rc = 1;
+            break;
+        }
+        if (!in.latest) {
+            if ((mono_us() - last_rx) / 1e6 > o.timeout_s) {
+                std::fprintf(stderr, "%s: no TARS_STEREO pair for %.1f s on %s; is tars-server "
+                             "running there?\n", prog, o.timeout_s, url);
+                rc = 1;
+                break;
+            }
+            continue;
+        }
+        last_rx = mono_us();
+        const int64_t pair_id = in.latest->pair_id;
+        PairOutcome out = pipeline.process(std::move(in.latest),
+                                           in.have_joints ? &in.last_joints : nullptr, sink, &err);
+        if (out == PairOutcome::kDropped) {
+            if (pipeline.dropped() <= 5)
+                std::fprintf(stderr, "%s: %s\n", prog, err.c_str());
+            continue;
+        }
+        if (out == PairOutcome::kFatal) {
+            std::fprintf(stderr, "%s: %s\n", prog, err.c_str());
+            rc = 1;
+            break;
+        }
+        if (sink.written() > 0 && (mono_us() - last_progress > 1000000 || sink.written() == o.count)) {
+            last_progress = mono_us();
+            std::fprintf(stderr, "%s: wrote %ld%s%s pairs (latest pair %lld)\n", prog,
+                         sink.written(), o.count ? "/" : "",
+                         o.count ? std::to_string(o.count).c_str() : "",
+                         static_cast<long long>(pair_id));
+        }
+    }
+    const LatencyStats &lat = pipeline.capture_to_composited();
+    std::fprintf(stderr, "%s: received %ld pairs, rendered %ld, wrote %ld to %s; skipped %ld "
+                 "(newer pair arrived), %ld without joint state, %ld undecodable; "
+                 "capture->composited median %.1f ms, p99 %.1f ms\n",
+                 prog, in.received, pipeline.rendered(), sink.written(), o.out_dir.c_str(),
+                 in.superseded, pipeline.without_joints(), pipeline.dropped(),
+                 lat.quantile_ms(0.5), lat.quantile_ms(0.99));
+    return rc;
+}
+
+} // namespace tars::client

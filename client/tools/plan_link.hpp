@@ -1,0 +1,87 @@
+// The signed side of a client: loads the shared key, stamps and signs plans
+// and commands (auth_sign_*), publishes them on TARS_PLAN / TARS_COMMAND and
+// collects TARS_PLAN_STATUS. tars-plan send/stop and the operator's window
+// both use this one implementation (docs/safety.md, "Execution").
+//
+//   PlanLink l;
+//   if (!l.open("key", tars::tools::default_sender("tars-client"), lcm, &err)) ...
+//   uint8_t hash[32];
+//   l.send_plan(plan, hash);                 // signed, published
+//   l.send_command(TARS_COMMAND_T_HEARTBEAT, plan->plan_id);   // >= 10 Hz while it runs
+//   for (const PlanStatus &s : l.take_statuses()) ...
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <lcm/lcm.h>
+
+#include "auth.h"
+#include "plan.h"
+#include "tars_plan_status_t.h"
+
+namespace tars::tools {
+
+constexpr int64_t kHeartbeatUs = 50000; // 20 Hz: 4 chances per the server's 200 ms timeout
+
+struct PlanStatus {
+    int8_t state = -1; // tars_plan_status_t constants
+    int16_t code = 0;
+    int32_t waypoint = 0;
+    double progress = 0;
+    int64_t plan_id = 0;
+    uint8_t hash[32]{};
+    std::string reason;
+};
+
+// "ROLE@HOST": printable, no spaces, <= 63 bytes, as the verifier requires.
+std::string default_sender(const char *role);
+// 1..63 printable characters, no spaces.
+bool sender_ok(const std::string &s);
+// "EXECUTING", ...; "UNKNOWN" for anything else.
+const char *plan_state_name(int8_t state);
+const char *plan_reason_name(int16_t code);
+bool plan_state_final(int8_t state); // COMPLETED, REJECTED, ABORTED, STOPPED
+
+class PlanLink {
+public:
+    PlanLink() = default;
+    PlanLink(const PlanLink &) = delete;
+    PlanLink &operator=(const PlanLink &) = delete;
+    ~PlanLink();
+
+    // Loads key_file and subscribes TARS_PLAN_STATUS on `lcm`, which stays
+    // the caller's (not destroyed here). False + *err naming the file or field.
+    bool open(const char *key_file, const std::string &sender, lcm_t *lcm, std::string *err);
+    // The same on a handle of its own for URL (null: LCM's default).
+    bool open_url(const char *key_file, const std::string &sender, const char *url,
+                  std::string *err);
+
+    // 0, or -EINVAL (signing) / -EIO (publishing).
+    int send_command(int8_t what, int64_t plan_id);
+    // Signs and publishes p; *hash_out is plan_hash(p), what statuses carry.
+    int send_plan(const plan_t *p, uint8_t hash_out[32]);
+    // n STOPs, each with a fresh counter (UDP may drop one), gap_us apart.
+    void stop_burst(int n, int gap_us);
+
+    // Statuses received since the last call, in order.
+    std::vector<PlanStatus> take_statuses();
+    lcm_t *lcm() const { return lcm_; }
+    const std::string &sender() const { return sender_; }
+    bool is_open() const { return lcm_ != nullptr; }
+
+private:
+    bool load_key(const char *key_file, const std::string &sender, std::string *err);
+    static void on_status(const lcm_recv_buf_t *, const char *, const tars_plan_status_t *m,
+                          void *user);
+    auth_key_t key_{};
+    auth_clock_t clock_{};
+    lcm_t *lcm_ = nullptr;
+    bool own_lcm_ = false;
+    std::string sender_;
+    std::vector<PlanStatus> queue_;
+    tars_plan_status_t_subscription_t *sub_ = nullptr;
+};
+
+} // namespace tars::tools

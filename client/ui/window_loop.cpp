@@ -1,0 +1,183 @@
+#include "window_loop.hpp"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+
+#include "imgui.h"
+#include "imgui_impl_sdl.h"
+#include "imgui_impl_sdlrenderer.h"
+#include "panels.hpp"
+#include "sdl_keys.hpp"
+#include "sdl_window.hpp"
+#include "texture_sink.hpp"
+#include "view_mode.hpp"
+
+namespace tars::ui {
+namespace {
+
+std::atomic<bool> g_quit{false};
+void on_signal(int) { g_quit = true; }
+
+constexpr float kPanelWidth = 430;
+
+// The video fitted into the area left of the panel column, aspect kept.
+SDL_Rect video_rect(int tex_w, int tex_h, float x0, float y0, float w, float h)
+{
+    SDL_Rect r{static_cast<int>(x0), static_cast<int>(y0), 0, 0};
+    if (tex_w <= 0 || tex_h <= 0 || w <= 0 || h <= 0)
+        return r;
+    const float s = std::min(w / tex_w, h / tex_h);
+    r.w = static_cast<int>(tex_w * s);
+    r.h = static_cast<int>(tex_h * s);
+    r.x = static_cast<int>(x0 + (w - r.w) / 2);
+    r.y = static_cast<int>(y0 + (h - r.h) / 2);
+    return r;
+}
+
+} // namespace
+
+int run_window(const char *prog, const tars::client::Options &o, lcm::LCM &lcm,
+               tars::client::LcmInput &in, tars::client::FramePipeline &pipeline,
+               tars::client::OperatorSession &session)
+{
+    using tars::client::mono_us;
+    std::string err;
+    WindowOptions wo;
+    wo.fullscreen = o.fullscreen;
+    wo.display = o.display;
+    auto win = SdlWindow::create("TARS operator", wo, &err);
+    if (!win) {
+        std::fprintf(stderr, "%s: %s\n", prog, err.c_str());
+        return 2;
+    }
+    std::signal(SIGINT, on_signal);
+    std::signal(SIGTERM, on_signal);
+    TextureSink sink(win->renderer());
+    View view = View::kLeftEye;
+    pipeline.set_layout(view_layout(view));
+    std::fprintf(stderr, "%s: window open (%s renderer); waiting for TARS_STEREO on %s\n", prog,
+                 win->renderer_name(), o.lcm_url.empty() ? "LCM's default URL" : o.lcm_url.c_str());
+    tars::client::LatencyStats ui_frame;
+    int64_t last_frame = mono_us(), fps_t0 = last_frame, last_report = last_frame;
+    long frames = 0, fps_frames = 0;
+    double fps = 0;
+    int rc = 0;
+    bool quit = false;
+    while (!quit && !g_quit && !session.done()) {
+        // Up to ~8 ms for LCM: the UI runs at >= 60 Hz, video at camera rate.
+        if (!in.drain(lcm, 8)) {
+            std::fprintf(stderr, "%s: LCM receive failed\n", prog);
+            rc = 1;
+            break;
+        }
+        const int64_t t_frame0 = mono_us();
+        SDL_Event ev;
+        while (SDL_PollEvent(&ev)) {
+            ImGui_ImplSDL2_ProcessEvent(&ev);
+            if (ev.type == SDL_QUIT ||
+                (ev.type == SDL_WINDOWEVENT && ev.window.event == SDL_WINDOWEVENT_CLOSE))
+                quit = true;
+            tars::op::Event e;
+            if (!event_from_sdl(ev, t_frame0, &e))
+                continue;
+            // Typing into a panel's field is not a jog, but STOP is always STOP.
+            if (ImGui::GetIO().WantTextInput && e.key != tars::op::Key::kEscape)
+                continue;
+            session.push(e);
+        }
+        if (!session.before_pair(in, pipeline)) {
+            rc = 1;
+            break;
+        }
+        for (tars::op::Command c : session.take_window_commands()) {
+            if (c == tars::op::Command::kCycleView) {
+                view = next_view(view);
+                pipeline.set_layout(view_layout(view));
+                sink.set_eye(view == View::kRightEye ? 1 : 0);
+                std::fprintf(stderr, "%s: view %s\n", prog, view_name(view));
+            } else if (c == tars::op::Command::kFullscreen && !win->toggle_fullscreen(&err)) {
+                std::fprintf(stderr, "%s: %s\n", prog, err.c_str());
+            }
+        }
+        bool uploaded = false;
+        if (in.latest) {
+            auto out = pipeline.process(std::move(in.latest),
+                                        in.have_joints ? &in.last_joints : nullptr, sink, &err);
+            if (out == tars::client::PairOutcome::kFatal) {
+                std::fprintf(stderr, "%s: %s\n", prog, err.c_str());
+                rc = 1;
+                break;
+            }
+            if (out == tars::client::PairOutcome::kDropped && pipeline.dropped() <= 5)
+                std::fprintf(stderr, "%s: %s\n", prog, err.c_str());
+            uploaded = out == tars::client::PairOutcome::kConsumed;
+            if (uploaded && sink.uploads() == 1)
+                std::fprintf(stderr, "%s: first pair shown (pair %lld)\n", prog,
+                             static_cast<long long>(sink.pair_id()));
+        }
+        // Draw: video, then the panels over it.
+        int ww = 0, wh = 0;
+        SDL_GetRendererOutputSize(win->renderer(), &ww, &wh);
+        win->begin_frame();
+        FrameInfo fi;
+        fi.view = view_name(view);
+        fi.renderer = win->renderer_name();
+        fi.ui_fps = fps;
+        fi.pair_id = sink.pair_id();
+        fi.fullscreen = win->fullscreen();
+        const int64_t now = mono_us();
+        const float bar = draw_hud_bar(session, fi, now);
+        const float panel_w = std::min(kPanelWidth, ww * 0.45f);
+        const float vid_w = ww - panel_w, vid_h = wh - bar - 92;
+        draw_plan_panel(session, vid_w, bar, panel_w, wh - bar, now);
+        draw_messages(session, 0, wh - 90.0f, vid_w, now);
+        const SDL_Rect vr = video_rect(sink.width(), sink.height(), 0, bar, vid_w, vid_h);
+        if (session.view().video_stale) {
+            ImDrawList *dl = ImGui::GetForegroundDrawList();
+            const char *msg = std::isfinite(session.view().video_age_ms)
+                                  ? "VIDEO STALE: no fresh TARS_STEREO"
+                                  : "NO VIDEO: waiting for TARS_STEREO";
+            dl->AddRectFilled(ImVec2(vr.x + 10.0f, bar + 10), ImVec2(vr.x + 420.0f, bar + 44),
+                              IM_COL32(120, 0, 0, 200));
+            dl->AddText(nullptr, 22, ImVec2(vr.x + 18.0f, bar + 14), IM_COL32(255, 255, 255, 255),
+                        msg);
+        }
+        ImGui::Render();
+        SDL_SetRenderDrawColor(win->renderer(), 20, 20, 24, 255);
+        SDL_RenderClear(win->renderer());
+        if (sink.texture())
+            SDL_RenderCopy(win->renderer(), sink.texture(), nullptr, &vr);
+        ImGui_ImplSDLRenderer_RenderDrawData(ImGui::GetDrawData());
+        SDL_RenderPresent(win->renderer());
+        const int64_t t_end = mono_us();
+        if (uploaded)
+            sink.presented(t_end);
+        ui_frame.add((t_end - t_frame0) / 1000.0);
+        frames++;
+        fps_frames++;
+        if (t_end - fps_t0 >= 1000000) {
+            fps = fps_frames * 1e6 / (t_end - fps_t0);
+            fps_frames = 0;
+            fps_t0 = t_end;
+        }
+        if (t_end - last_report >= 5000000) {
+            last_report = t_end;
+            std::fprintf(stderr, "%s: ui %.0f fps, frame p99 %.1f ms; %ld pairs shown, "
+                         "capture->presented p99 %.1f ms\n", prog, fps, ui_frame.quantile_ms(0.99),
+                         sink.uploads(), sink.capture_to_presented().quantile_ms(0.99));
+        }
+        last_frame = t_end;
+    }
+    (void)last_frame;
+    std::fprintf(stderr, "%s: window closed: %ld ui frames (p50 %.2f ms, p99 %.2f ms); received "
+                 "%ld pairs, shown %ld; capture->presented p50 %.1f ms, p99 %.1f ms\n",
+                 prog, frames, ui_frame.quantile_ms(0.5), ui_frame.quantile_ms(0.99), in.received,
+                 sink.uploads(), sink.capture_to_presented().quantile_ms(0.5),
+                 sink.capture_to_presented().quantile_ms(0.99));
+    return rc;
+}
+
+} // namespace tars::ui

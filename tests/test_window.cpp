@@ -1,0 +1,200 @@
+// The operator's window end to end under Xvfb: tars-lab (filmed emulated
+// lab, arm holding still) -> LCM multicast -> tars-client's SDL/ImGui
+// window; real key presses through the X server (xdotool), screenshots of
+// the X screen (ImageMagick import). The oracles: the screen's pixels, the
+// plan file the window writes (read here with yaml-cpp, not the client's
+// parser), and the plan statuses the server publishes.
+#include <yaml-cpp/yaml.h>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <thread>
+
+#include "window_test_support.hpp"
+
+#include <check.h>
+#include "check_main.h"
+
+using namespace wt;
+
+namespace {
+
+const char *kUrl = "udpm://239.255.76.68:7712?ttl=0&recv_buf_size=4194304";
+// The video's area on the 1280x800 screen: left of the 430 px panel column,
+// under the 64 px HUD bar, above the messages.
+const cv::Rect kVideo(0, 70, 840, 630);
+
+bool have_tools()
+{
+    return sh("command -v Xvfb xdotool import xdpyinfo >/dev/null 2>&1") == 0;
+}
+
+std::vector<std::string> client_args(const std::vector<std::string> &extra)
+{
+    std::vector<std::string> a = {bin("tars-client"), "--lcm", kUrl, "--calib", TARS_LAB_CALIB};
+    a.insert(a.end(), extra.begin(), extra.end());
+    return a;
+}
+
+std::vector<std::string> times(const char *key, int n)
+{
+    return std::vector<std::string>(static_cast<size_t>(n), key);
+}
+
+struct Rig {
+    Xvfb x;
+    Lab lab;
+    Client client;
+    std::string dir;
+    void up(const std::vector<std::string> &lab_extra, const std::vector<std::string> &extra)
+    {
+        dir = make_tmpdir();
+        ck_assert_msg(x.start(), "Xvfb did not start");
+        ck_assert_msg(lab.start(kUrl, lab_extra), "tars-lab did not become ready");
+        ck_assert(client.start(client_args(extra), x.name()));
+        ck_assert_msg(client.wait_for("first pair shown", 30000), "no video in the window: %s",
+                      client.log.c_str());
+    }
+    void down()
+    {
+        int rc = client.stop();
+        lab.stop();
+        x.stop();
+        ck_assert_msg(rc == 0, "tars-client exit %d on SIGTERM: %s", rc, client.log.c_str());
+        std::system(("rm -rf '" + dir + "'").c_str());
+    }
+};
+
+} // namespace
+
+START_TEST(window_shows_video_f1_moves_phantom_insert_save)
+{
+    ck_assert_msg(have_tools(), "Xvfb, xdotool, xdpyinfo or ImageMagick missing (make deps)");
+    Rig r;
+    const std::string plan = make_tmpdir() + "/rehearsal.yaml";
+    r.up({}, {"--plan", plan});
+    std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+    cv::Mat a = screenshot(r.x.name(), r.dir + "/a.png");
+    std::this_thread::sleep_for(std::chrono::milliseconds(700));
+    cv::Mat b = screenshot(r.x.name(), r.dir + "/b.png");
+    ck_assert(!a.empty() && !b.empty());
+    ck_assert_int_eq(a.cols, 1280);
+    // The window shows the lab's video: the video area is not one flat colour.
+    cv::Scalar mean, dev;
+    cv::meanStdDev(a(kVideo), mean, dev);
+    ck_assert_msg(dev[0] + dev[1] + dev[2] > 30, "the video area is flat (std %.1f)",
+                  dev[0] + dev[1] + dev[2]);
+    const int still = changed_pixels(a, b, kVideo, 90);
+    // F1 x 15: the phantom's first joint turns 15 degrees.
+    ck_assert(press_keys(r.x.name(), times("F1", 15)));
+    std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+    cv::Mat c = screenshot(r.x.name(), r.dir + "/c.png");
+    const int moved = changed_pixels(b, c, kVideo, 90);
+    ck_assert_msg(moved > 2000 && moved > 10 * still,
+                  "F1 changed %d video pixels; %d change with no key", moved, still);
+    // Insert, Ctrl+S: the plan file, read with yaml-cpp.
+    ck_assert(press_keys(r.x.name(), {"Insert", "ctrl+s"}));
+    ck_assert_msg(r.client.wait_for("saved 2 waypoints", 10000), "%s", r.client.log.c_str());
+    YAML::Node y = YAML::LoadFile(plan);
+    ck_assert_str_eq(y["robot"].as<std::string>().c_str(), "puma560");
+    ck_assert_uint_eq(y["waypoints"].size(), 2);
+    auto q0 = y["waypoints"][0]["q"].as<std::vector<double>>();
+    auto q1 = y["waypoints"][1]["q"].as<std::vector<double>>();
+    for (int i = 0; i < 6; i++)
+        ck_assert_double_eq_tol(q1[static_cast<size_t>(i)] - q0[static_cast<size_t>(i)],
+                                i == 0 ? 15 * M_PI / 180 : 0.0, 1e-9);
+    ck_assert(y["waypoints"][1]["t"].as<double>() > 0);
+    r.down();
+}
+END_TEST
+
+START_TEST(window_send_executes_and_stop_stops)
+{
+    ck_assert_msg(have_tools(), "Xvfb, xdotool, xdpyinfo or ImageMagick missing (make deps)");
+    const std::string keydir = make_tmpdir(), key = keydir + "/key";
+    ck_assert_int_eq(sh(bin("tars-keygen") + " --out " + key + " >/dev/null 2>&1"), 0);
+    Rig r;
+    r.up({"--key", key}, {"--key", key, "--plan", keydir + "/p.yaml"});
+    // Send disabled while the plan has one waypoint.
+    ck_assert(press_keys(r.x.name(), {"ctrl+Return"}));
+    ck_assert_msg(r.client.wait_for("send disabled: the plan needs at least two", 5000), "%s",
+                  r.client.log.c_str());
+    // 60 degrees on J1 at 20 % speed: several seconds to stop it in.
+    ck_assert(press_keys(r.x.name(), times("F1", 60)));
+    ck_assert(press_keys(r.x.name(), {"Insert"}));
+    ck_assert(r.client.wait_for("waypoint 1 inserted", 5000));
+    std::this_thread::sleep_for(std::chrono::milliseconds(600)); // revalidated
+    ck_assert(press_keys(r.x.name(), {"ctrl+Return"}));
+    std::this_thread::sleep_for(std::chrono::milliseconds(400));
+    cv::Mat dialog = screenshot(r.x.name(), r.dir + "/confirm.png");
+    ck_assert(!dialog.empty());
+    ck_assert(press_keys(r.x.name(), {"Return"}));
+    ck_assert_msg(r.client.wait_for("sent as", 5000), "%s", r.client.log.c_str());
+    ck_assert_msg(r.client.wait_for("EXECUTING", 5000), "the server did not execute: %s",
+                  r.client.log.c_str());
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    ck_assert(press_keys(r.x.name(), {"Escape"}));
+    ck_assert_msg(r.client.wait_for("STOPPED", 5000), "STOP did not stop the plan: %s",
+                  r.client.log.c_str());
+    ck_assert(r.client.log.find("COMPLETED") == std::string::npos);
+    r.down();
+    std::system(("rm -rf '" + keydir + "'").c_str());
+}
+END_TEST
+
+START_TEST(window_bad_input)
+{
+    ck_assert_msg(have_tools(), "Xvfb, xdotool, xdpyinfo or ImageMagick missing (make deps)");
+    // No display: a clear error that names --headless.
+    Client nd;
+    ck_assert(nd.start(client_args({}), ""));
+    nd.wait_for("--headless", 20000);
+    int rc = test_proc_wait(&nd.proc, 20000);
+    ck_assert_msg(rc == 2 && nd.log.find("DISPLAY") != std::string::npos &&
+                  nd.log.find("--headless") != std::string::npos, "exit %d: %s", rc,
+                  nd.log.c_str());
+    // A bad calibration directory: named, exit 1.
+    Client bc;
+    ck_assert(bc.start({bin("tars-client"), "--lcm", kUrl, "--calib", "/nonexistent/calib"}, ":0"));
+    bc.wait_for("/nonexistent/calib/left.yaml", 20000);
+    rc = test_proc_wait(&bc.proc, 20000);
+    ck_assert_msg(rc == 1 && bc.log.find("/nonexistent/calib/left.yaml") != std::string::npos,
+                  "exit %d: %s", rc, bc.log.c_str());
+    // An unparsable plan: said, and the window runs on (a new plan instead).
+    Rig r;
+    r.up({}, {"--plan", std::string(TARS_TEST_DATA) + "/plans/bad_q_count.yaml"});
+    ck_assert_msg(r.client.log.find("bad_q_count.yaml:") != std::string::npos &&
+                  r.client.log.find("current plan kept") != std::string::npos, "%s",
+                  r.client.log.c_str());
+    // No --key: Send is disabled and says why.
+    ck_assert(press_keys(r.x.name(), {"F2", "F2", "Insert", "ctrl+Return"}));
+    ck_assert_msg(r.client.wait_for("send disabled: no --key given", 5000), "%s",
+                  r.client.log.c_str());
+    // A resize, then the LCM stream lost: stale, and nothing crashes.
+    ck_assert(resize_window(r.x.name(), 900, 600));
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    r.lab.stop();
+    ck_assert_msg(r.client.wait_for("video stale", 5000), "%s", r.client.log.c_str());
+    cv::Mat s = screenshot(r.x.name(), r.dir + "/stale.png");
+    ck_assert(!s.empty());
+    ck_assert_int_eq(test_proc_wait(&r.client.proc, 500), -ETIMEDOUT); // still running
+    rc = r.client.stop();
+    r.x.stop();
+    ck_assert_msg(rc == 0, "exit %d: %s", rc, r.client.log.c_str());
+}
+END_TEST
+
+int main()
+{
+    Suite *s = suite_create("window");
+    TCase *t = tcase_create("xvfb");
+    tcase_set_timeout(t, 180);
+    tcase_add_test(t, window_shows_video_f1_moves_phantom_insert_save);
+    tcase_add_test(t, window_send_executes_and_stop_stops);
+    tcase_add_test(t, window_bad_input);
+    suite_add_tcase(s, t);
+    return tars_check_run(s);
+}

@@ -1,0 +1,174 @@
+#include "window_test_support.hpp"
+
+#include <opencv2/imgcodecs.hpp>
+
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <chrono>
+#include <thread>
+
+extern char **environ;
+
+namespace wt {
+
+std::string bin(const char *name) { return std::string(TARS_BIN_DIR) + "/" + name; }
+
+std::string make_tmpdir()
+{
+    char tmpl[] = "/tmp/tars-win-XXXXXX";
+    char *d = mkdtemp(tmpl);
+    return d ? d : "";
+}
+
+int sh(const std::string &cmd, std::string *out)
+{
+    FILE *p = popen(cmd.c_str(), "r");
+    if (!p)
+        return -1;
+    char buf[512];
+    std::string all;
+    while (fgets(buf, sizeof buf, p))
+        all += buf;
+    int st = pclose(p);
+    if (out)
+        *out = all;
+    return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}
+
+bool Xvfb::start()
+{
+    for (int n = 90 + getpid() % 40; n < 200; n++) {
+        struct stat st;
+        if (stat(("/tmp/.X" + std::to_string(n) + "-lock").c_str(), &st) == 0)
+            continue;
+        std::string d = ":" + std::to_string(n);
+        char *argv[] = {const_cast<char *>("/usr/bin/Xvfb"), d.data(),
+                        const_cast<char *>("-screen"), const_cast<char *>("0"),
+                        const_cast<char *>("1280x800x24"), const_cast<char *>("-nolisten"),
+                        const_cast<char *>("tcp"), nullptr};
+        if (test_proc_start(&proc, argv, nullptr, 0) != 0)
+            return false;
+        for (int i = 0; i < 100; i++) {
+            if (sh("xdpyinfo -display " + d + " >/dev/null 2>&1") == 0) {
+                display = n;
+                return true;
+            }
+            if (test_proc_wait(&proc, 100) != -ETIMEDOUT)
+                break; // it died (display taken): try the next one
+        }
+        test_proc_stop(&proc, 1000);
+    }
+    return false;
+}
+
+void Xvfb::stop()
+{
+    if (display >= 0)
+        test_proc_stop(&proc, 2000);
+    display = -1;
+}
+
+bool Lab::start(const char *url, const std::vector<std::string> &extra)
+{
+    std::vector<std::string> args = {bin("tars-lab"), "--lcm", url, "--video", "scene"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    std::vector<char *> argv;
+    for (auto &a : args)
+        argv.push_back(a.data());
+    argv.push_back(nullptr);
+    if (test_proc_start(&proc, argv.data(), nullptr, TEST_PROC_STDOUT) != 0)
+        return false;
+    char line[512];
+    if (test_proc_wait_line(&proc, "ready", 20000, line, sizeof line) != 0) {
+        test_proc_stop(&proc, 3000);
+        return false;
+    }
+    return true;
+}
+
+int Lab::stop() { return test_proc_stop(&proc, 5000); }
+
+bool Client::start(const std::vector<std::string> &args, const std::string &display)
+{
+    std::vector<std::string> env;
+    for (char **e = environ; *e; e++)
+        if (std::strncmp(*e, "DISPLAY=", 8) != 0)
+            env.push_back(*e);
+    if (!display.empty())
+        env.push_back("DISPLAY=" + display);
+    std::vector<char *> envp, argv;
+    for (auto &e : env)
+        envp.push_back(e.data());
+    envp.push_back(nullptr);
+    std::vector<std::string> a = args;
+    for (auto &s : a)
+        argv.push_back(s.data());
+    argv.push_back(nullptr);
+    return test_proc_start(&proc, argv.data(), envp.data(),
+                           TEST_PROC_STDOUT | TEST_PROC_MERGE_STDERR) == 0;
+}
+
+bool Client::wait_for(const std::string &needle, int timeout_ms)
+{
+    if (log.find(needle) != std::string::npos)
+        return true;
+    char line[2048];
+    const auto end = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
+    for (;;) {
+        const int left = static_cast<int>(std::chrono::duration_cast<std::chrono::milliseconds>(
+                                              end - std::chrono::steady_clock::now())
+                                              .count());
+        if (left <= 0)
+            return false;
+        if (test_proc_wait_line(&proc, "", left, line, sizeof line) != 0)
+            return false;
+        log += std::string(line) + "\n";
+        if (std::strstr(line, needle.c_str()))
+            return true;
+    }
+}
+
+int Client::stop() { return test_proc_stop(&proc, 5000); }
+
+bool press_keys(const std::string &display, const std::vector<std::string> &keys)
+{
+    std::string id;
+    if (sh("DISPLAY=" + display + " xdotool search --sync --name 'TARS operator' | head -n1",
+           &id) != 0 || id.empty())
+        return false;
+    id.erase(id.find_last_not_of("\n") + 1);
+    std::string cmd = "DISPLAY=" + display + " xdotool windowfocus --sync " + id + " key --delay 60";
+    for (const auto &k : keys)
+        cmd += " " + k;
+    return sh(cmd + " >/dev/null 2>&1") == 0;
+}
+
+bool resize_window(const std::string &display, int w, int h)
+{
+    return sh("DISPLAY=" + display + " xdotool search --sync --name 'TARS operator' windowsize %@ " +
+              std::to_string(w) + " " + std::to_string(h) + " >/dev/null 2>&1") == 0;
+}
+
+cv::Mat screenshot(const std::string &display, const std::string &path)
+{
+    if (sh("import -display " + display + " -window root " + path + " >/dev/null 2>&1") != 0)
+        return cv::Mat();
+    return cv::imread(path, cv::IMREAD_COLOR);
+}
+
+int changed_pixels(const cv::Mat &a, const cv::Mat &b, const cv::Rect &r, int thresh)
+{
+    int n = 0;
+    for (int y = r.y; y < r.y + r.height; y++)
+        for (int x = r.x; x < r.x + r.width; x++) {
+            const cv::Vec3b p = a.at<cv::Vec3b>(y, x), q = b.at<cv::Vec3b>(y, x);
+            n += std::abs(p[0] - q[0]) + std::abs(p[1] - q[1]) + std::abs(p[2] - q[2]) > thresh;
+        }
+    return n;
+}
+
+} // namespace wt
