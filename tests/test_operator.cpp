@@ -3,9 +3,9 @@
 // (never clamped), IK branch kept and cycled, the master arm's engage with
 // offset capture, release, staleness and scale, STOP in every state, and the
 // send gate. Plans and scripts: test_operator_plan.cpp.
-#include "test_operator.hpp"
-
 #include "kin/forward.hpp"
+
+#include "test_operator.hpp"
 
 #include "check_main.h"
 
@@ -210,17 +210,18 @@ START_TEST(branch_kept_through_cartesian_moves_and_cycled)
     auto m = puma();
     OperatorState st = ready_state();
     const std::string b0 = st.branch();
-    ck_assert_str_ne(b0.c_str(), "numeric");
+    ck_assert(b0 != "numeric");
     for (Key a : {Key::kX, Key::kY, Key::kZ}) {
         st.handle(Event::key_down(a, {}, 1000));
         for (int i = 0; i < 8; i++)
             press(st, i % 2 ? Key::kLeft : Key::kPageUp);
         st.handle(Event::key_up(a, 1000));
-        ck_assert_str_eq(st.branch().c_str(), b0.c_str());
+        ck_assert_msg(st.branch() == b0, "branch %s after Cartesian moves, was %s",
+                      st.branch().c_str(), b0.c_str());
     }
     const Eigen::Isometry3d T = tars::kin::tool_pose(m, *st.phantom_q());
     press(st, Key::kB);
-    ck_assert_str_ne(st.branch().c_str(), b0.c_str());
+    ck_assert(st.branch() != b0);
     ck_assert(last_text(st).find("IK branch") != std::string::npos);
     const Eigen::Isometry3d T2 = tars::kin::tool_pose(m, *st.phantom_q());
     ck_assert_double_eq_tol((T2.translation() - T.translation()).norm(), 0.0, 1e-9);
@@ -230,7 +231,7 @@ START_TEST(branch_kept_through_cartesian_moves_and_cycled)
     // Cycling visits every valid branch and comes back.
     for (int i = 0; i < 8 && st.branch() != b0; i++)
         press(st, Key::kB);
-    ck_assert_str_eq(st.branch().c_str(), b0.c_str());
+    ck_assert(st.branch() == b0);
 }
 END_TEST
 

@@ -1,11 +1,12 @@
 // Shared helpers of the test_operator suite (test_operator*.cpp).
 #pragma once
 
-#include <check.h>
-
 #include <string>
 
 #include "operator/operator_state.hpp"
+
+// Last: check.h defines macros (fail, ...) that clash with the C++ library.
+#include <check.h>
 
 namespace opt {
 

@@ -3,13 +3,14 @@
 // Delete retimes), save and load in tars-plan's format (an unparsable file
 // keeps the current plan), the preview along plan_sample, per-segment
 // checks with the shared validation and collisions, and --script files.
-#include "test_operator.hpp"
-
 #include <fstream>
 
+#include "kin/forward.hpp"
 #include "operator/plan_check.hpp"
 #include "operator/script.hpp"
 #include "plan_file.hpp"
+
+#include "test_operator.hpp"
 
 using namespace opt;
 
@@ -241,7 +242,7 @@ START_TEST(script_parses_and_plays_in_time)
     ck_assert(ev[1].type == Event::Type::kKeyUp);
     ev.clear();
     p.poll(1.6, 3, &ev);
-    ck_assert_uint_eq(ev.size(), 5);
+    ck_assert_uint_eq(ev.size(), 6); // down X, PageUp down+up, up X, shift+F7 down+up
     ck_assert(ev[4].key == Key::kF7 && ev[4].mods.shift);
     ev.clear();
     p.poll(2.1, 4, &ev);

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <ctime>
 
 #include "client_setup.hpp"
@@ -84,6 +85,7 @@ std::unique_ptr<OperatorSession> OperatorSession::create(const char *prog, const
             return nullptr;
         }
     }
+    s->state_.handle(tars::op::Event::tick(mono_us())); // the messages' clock
     s->state_.load_initial_plan();
     return s;
 }

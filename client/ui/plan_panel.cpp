@@ -19,15 +19,15 @@ void waypoint_table(tars::client::OperatorSession &s, int64_t now)
     const auto &pts = st.plan().points;
     const auto &segs = s.check().segments;
     if (!ImGui::BeginTable("waypoints", 5, ImGuiTableFlags_Borders | ImGuiTableFlags_RowBg |
-                                               ImGuiTableFlags_ScrollY | ImGuiTableFlags_SizingFixedFit,
+                                               ImGuiTableFlags_ScrollY,
                            ImVec2(0, 190)))
         return;
     ImGui::TableSetupScrollFreeze(0, 1);
-    ImGui::TableSetupColumn("#");
-    ImGui::TableSetupColumn("t (s)");
-    ImGui::TableSetupColumn("dt (s)");
-    ImGui::TableSetupColumn("grip");
-    ImGui::TableSetupColumn("segment");
+    ImGui::TableSetupColumn("#", ImGuiTableColumnFlags_WidthFixed, 28);
+    ImGui::TableSetupColumn("t (s)", ImGuiTableColumnFlags_WidthFixed, 52);
+    ImGui::TableSetupColumn("dt (s)", ImGuiTableColumnFlags_WidthFixed, 78);
+    ImGui::TableSetupColumn("gripper", ImGuiTableColumnFlags_WidthFixed, 96);
+    ImGui::TableSetupColumn("segment", ImGuiTableColumnFlags_WidthStretch);
     ImGui::TableHeadersRow();
     for (int k = 0; k < static_cast<int>(pts.size()); k++) {
         ImGui::PushID(k);

@@ -41,9 +41,14 @@ std::unique_ptr<SdlWindow> SdlWindow::create(const char *title, const WindowOpti
         return nullptr;
     }
     w->fullscreen_ = o.fullscreen;
-    w->ren_ = SDL_CreateRenderer(w->win_, -1,
-                                 o.software ? SDL_RENDERER_SOFTWARE : SDL_RENDERER_ACCELERATED);
-    if (!w->ren_) // no GPU (Xvfb): SDL's software renderer
+    // SDL's software renderer unless SDL_RENDER_DRIVER asks for another:
+    // an OpenGL renderer would share the thread's current-context state
+    // with the overlay's OSMesa/EGL context, and one frame upload per pair
+    // plus the panels is cheap in software (docs/operator.md, benchmarks).
+    const char *driver = std::getenv("SDL_RENDER_DRIVER");
+    const bool soft = o.software || !driver || !*driver || std::string(driver) == "software";
+    w->ren_ = SDL_CreateRenderer(w->win_, -1, soft ? SDL_RENDERER_SOFTWARE : 0);
+    if (!w->ren_ && !soft)
         w->ren_ = SDL_CreateRenderer(w->win_, -1, SDL_RENDERER_SOFTWARE);
     if (!w->ren_) {
         *err = std::string("SDL_CreateRenderer: ") + SDL_GetError();

@@ -1,6 +1,12 @@
 #!/usr/bin/env bash
-# make demo: the emulated robot site (tars-lab, arm moving) and a headless
-# client for a few seconds; composited PNG pairs land in build/demo/.
+# make demo: the operator's job on the filmed emulated lab, scripted. The
+# robot site (tars-lab --key: PUMA emulator, two emulated cameras filming
+# it, tars-server) and tars-client --headless --script demo_pick_place.script:
+# the phantom rehearses a pick-and-place over the live video while the real
+# arm holds still, the plan is previewed, validated, signed and sent, and the
+# real arm follows. Leaves in build/demo/: frames/ (composited PNG pairs),
+# contact_sheet.png (12 labelled moments), pick_place.yaml (the plan),
+# client.log and lab.log.
 # As root it runs inside a private network namespace, so no multicast packet
 # can leave the machine; otherwise on this host's loopback with ttl=0.
 set -euo pipefail
@@ -15,24 +21,48 @@ if [ -z "${TARS_IN_NETNS:-}" ] && [ "$(id -u)" = 0 ] && unshare -n true 2>/dev/n
         exec "$0" "$@"' "$0" "$@"
 fi
 
-rm -rf "$out" && mkdir -p "$out"
-echo "demo: starting tars-lab (PUMA emulator, two emulated cameras filming it, tars-server)"
-"$build/bin/tars-lab" --lcm "$url" --motion demo --video scene > "$out/lab.log" 2>&1 &
+rm -rf "$out" && mkdir -p "$out/frames"
+"$build/bin/tars-keygen" --out "$out/demo.key" > /dev/null
+echo "demo: starting tars-lab --key (PUMA emulator, two emulated cameras filming it, tars-server)"
+"$build/bin/tars-lab" --lcm "$url" --video scene --key "$out/demo.key" > "$out/lab.log" 2>&1 &
 lab=$!
 trap 'kill $lab 2>/dev/null; wait $lab 2>/dev/null || true' EXIT
-for _ in $(seq 100); do
+for _ in $(seq 200); do
     grep -q ready "$out/lab.log" && break
     kill -0 $lab 2>/dev/null || { cat "$out/lab.log"; echo "demo: tars-lab failed"; exit 1; }
     sleep 0.1
 done
-echo "demo: tars-client --headless: 12 pairs, one every 10 (about 4 s at 30 fps)"
+echo "demo: tars-client --headless --script: rehearse, preview, validate, sign, send, follow (~35 s)"
 "$build/bin/tars-client" --headless --lcm "$url" --calib "$src/firmware_shims/lab" \
-    --out "$out" --count 12 --every 10 --save-raw
+    --key "$out/demo.key" --plan "$out/pick_place.yaml" \
+    --script "$src/firmware_shims/lab/demo_pick_place.script" \
+    --out "$out/frames" --every 6 --timeout 20 2>&1 | tee "$out/client.log" | grep -v "wrote " || true
 kill $lab; wait $lab || true
 trap - EXIT
-n=$(ls "$out"/pair_*_left.png | wc -l)
+
+# The contact sheet: 12 moments spread over the run, each labelled with its
+# time and the script's latest note (client.log "note at T us: ...").
+mapfile -t frames < <(ls "$out"/frames/pair_*_left.png)
+n=${#frames[@]}
+[ "$n" -ge 12 ] || { echo "demo: only $n frames written"; exit 1; }
+t0=$(awk -F, 'NR==2{print $9}' "$out/frames/pairs.csv")
+args=()
+for i in $(seq 0 11); do
+    f=${frames[$(( i * (n - 1) / 11 ))]}
+    id=$(basename "$f" | sed -E 's/pair_0*([0-9]+)_left.png/\1/')
+    [ -n "$id" ] || id=0
+    t=$(awk -F, -v id="$id" '$1==id{print $9}' "$out/frames/pairs.csv")
+    note=$(awk -v t="$t" '/note at [0-9]+ us:/{ for (i=1;i<=NF;i++) if ($i=="at") { if ($(i+1) <= t) { sub(/.*us: /, ""); last=$0 } } } END{print last}' "$out/client.log")
+    label=$(awk -v t="$t" -v t0="$t0" -v note="$note" 'BEGIN{printf "t=%.1fs  %s", (t-t0)/1e6, note}')
+    args+=(-label "$label" "$f")
+done
+montage "${args[@]}" -tile 4x3 -geometry 400x300+4+4 -pointsize 14 -background '#202020' \
+    -fill white "$out/contact_sheet.png"
+
 echo
-echo "demo: $n composited stereo pairs in $out/"
-echo "      pair_NNNNNN_left.png / _right.png (phantom arm over the emulated video),"
-echo "      *_raw.png (the video as received), pairs.csv (timestamps, joint states),"
-echo "      lab.log (tars-lab and tars-server output)"
+grep -E "saved|sent as|plan [0-9]+ (ACCEPTED|EXECUTING|COMPLETED|REJECTED|STOPPED|ABORTED)" \
+    "$out/client.log" | sed 's/^/demo: /' || true
+echo "demo: $n composited stereo pairs in $out/frames/ (phantom and actual arm over the video)"
+echo "      contact_sheet.png (12 labelled moments), pick_place.yaml (the plan, tars-plan format),"
+echo "      client.log, lab.log"
+grep -q "COMPLETED" "$out/client.log" || { echo "demo: the plan did not complete"; exit 1; }
