@@ -208,7 +208,8 @@ END_TEST
 START_TEST(branch_kept_through_cartesian_moves_and_cycled)
 {
     auto m = puma();
-    OperatorState st = ready_state();
+    // J4 at 86 deg: the wrist-flipped branch (J4 - 180 deg) is inside J4's limits.
+    OperatorState st = ready_state(jv(0.3, -0.6, 0.4, 1.5, 0.8, -0.3));
     const std::string b0 = st.branch();
     ck_assert(b0 != "numeric");
     for (Key a : {Key::kX, Key::kY, Key::kZ}) {
@@ -221,7 +222,7 @@ START_TEST(branch_kept_through_cartesian_moves_and_cycled)
     }
     const Eigen::Isometry3d T = tars::kin::tool_pose(m, *st.phantom_q());
     press(st, Key::kB);
-    ck_assert(st.branch() != b0);
+    ck_assert_msg(st.branch() != b0, "B: still %s: %s", b0.c_str(), last_text(st).c_str());
     ck_assert(last_text(st).find("IK branch") != std::string::npos);
     const Eigen::Isometry3d T2 = tars::kin::tool_pose(m, *st.phantom_q());
     ck_assert_double_eq_tol((T2.translation() - T.translation()).norm(), 0.0, 1e-9);

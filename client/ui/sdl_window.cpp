@@ -23,6 +23,18 @@ std::unique_ptr<SdlWindow> SdlWindow::create(const char *title, const WindowOpti
                " (use --headless to run without a window)";
         return nullptr;
     }
+    // SDL's software renderer unless SDL_RENDER_DRIVER asks for another:
+    // an OpenGL renderer would share the thread's current-context state
+    // with the overlay's OSMesa/EGL context, and one frame upload per pair
+    // plus the panels is cheap in software (docs/operator.md, benchmarks).
+    const char *driver = std::getenv("SDL_RENDER_DRIVER");
+    const bool soft = o.software || !driver || !*driver || std::string(driver) == "software";
+    if (soft) {
+        // Also no GL-backed window framebuffer: SDL would otherwise probe
+        // GLX for one, on the thread whose current context is OSMesa's.
+        SDL_SetHint(SDL_HINT_RENDER_DRIVER, "software");
+        SDL_SetHint(SDL_HINT_FRAMEBUFFER_ACCELERATION, "0");
+    }
     std::unique_ptr<SdlWindow> w(new SdlWindow());
     const int displays = SDL_GetNumVideoDisplays();
     if (o.fullscreen && (o.display < 0 || o.display >= displays)) {
@@ -41,12 +53,6 @@ std::unique_ptr<SdlWindow> SdlWindow::create(const char *title, const WindowOpti
         return nullptr;
     }
     w->fullscreen_ = o.fullscreen;
-    // SDL's software renderer unless SDL_RENDER_DRIVER asks for another:
-    // an OpenGL renderer would share the thread's current-context state
-    // with the overlay's OSMesa/EGL context, and one frame upload per pair
-    // plus the panels is cheap in software (docs/operator.md, benchmarks).
-    const char *driver = std::getenv("SDL_RENDER_DRIVER");
-    const bool soft = o.software || !driver || !*driver || std::string(driver) == "software";
     w->ren_ = SDL_CreateRenderer(w->win_, -1, soft ? SDL_RENDERER_SOFTWARE : 0);
     if (!w->ren_ && !soft)
         w->ren_ = SDL_CreateRenderer(w->win_, -1, SDL_RENDERER_SOFTWARE);
