@@ -74,8 +74,15 @@ void Xvfb::stop()
 
 bool Lab::start(const char *url, const std::vector<std::string> &extra)
 {
-    std::vector<std::string> args = {bin("tars-lab"), "--lcm", url, "--video", "scene"};
+    std::vector<std::string> args = {bin("tars-lab"), "--lcm", url};
     args.insert(args.end(), extra.begin(), extra.end());
+    bool video = false;
+    for (const auto &a : extra)
+        video = video || a == "--video";
+    if (!video) { // the filmed lab by default: the arm in the video
+        args.push_back("--video");
+        args.push_back("scene");
+    }
     std::vector<char *> argv;
     for (auto &a : args)
         argv.push_back(a.data());
@@ -132,7 +139,14 @@ bool Client::wait_for(const std::string &needle, int timeout_ms)
     }
 }
 
-int Client::stop() { return test_proc_stop(&proc, 5000); }
+int Client::stop()
+{
+    int rc = test_proc_stop(&proc, 5000);
+    char line[2048];
+    while (test_proc_wait_line(&proc, "", 200, line, sizeof line) == 0)
+        log += std::string(line) + "\n"; // the closing lines, for the failure messages
+    return rc;
+}
 
 bool press_keys(const std::string &display, const std::vector<std::string> &keys)
 {
