@@ -91,7 +91,7 @@ START_TEST(ctrl_s_saves_in_tars_plan_format_and_loads_back)
     ck_assert(!st.plan_dirty());
     // tars-plan's own reader takes it, bit for bit.
     std::string err;
-    plan_t *p = tars::tools::load_plan_file(path, &err);
+    plan_t *p = tars::plan::load_plan_file(path, &err);
     ck_assert_msg(p != nullptr, "%s", err.c_str());
     ck_assert_int_eq(p->num_points, 2);
     for (int i = 0; i < 6; i++)

@@ -2,7 +2,7 @@
  * encode -> decode -> re-encode gives the same bytes and the same fields,
  * truncated input is refused, and one message crosses a real LCM instance
  * (memq://, the in-process transport) through the generated subscribe API.
- * A golden vector pins joint_state_t's wire format (docs/protocol.md). */
+ * The golden vectors that pin every type's wire format are test_proto_golden.c. */
 #include <check.h>
 #include <lcm/lcm.h>
 #include <stdio.h>
@@ -19,10 +19,7 @@
 #include "tars_server_status_t.h"
 #include "tars_stereo_frame_t.h"
 #include "check_main.h"
-
-#ifndef TARS_TEST_DATA
-#error "TARS_TEST_DATA must name tests/data"
-#endif
+#include "proto_samples.h"
 
 /* encode x; decode into *y; re-encode y; both encodings must be identical;
  * every shorter buffer must be refused by decode. Leaves y decoded (caller
@@ -48,70 +45,12 @@
         free(b_);                                                                   \
     } while (0)
 
-static double q6[6] = {0.1, -0.2, 0.3, -0.4, 0.5, -0.6};
-static double qd6[6] = {1e-3, 2e-3, -3e-3, 4e-3, -5e-3, 6e-3};
-
-static tars_joint_state_t make_joint_state(void)
-{
-    tars_joint_state_t js = {0};
-    js.utime = 1765670400000000LL;
-    js.sample_us = 123456789;
-    js.controller_us = 987654321;
-    js.seq = 42;
-    js.link_state = TARS_JOINT_STATE_T_LINK_OK;
-    js.flags = TARS_JOINT_STATE_T_FLAG_ENABLED | TARS_JOINT_STATE_T_FLAG_MOVING;
-    js.num_joints = 6;
-    js.q = q6;
-    js.qd = qd6;
-    js.gripper = 0.75;
-    return js;
-}
-
-static void check_joint_state_eq(const tars_joint_state_t *a, const tars_joint_state_t *b)
-{
-    ck_assert_int_eq(a->utime, b->utime);
-    ck_assert_int_eq(a->sample_us, b->sample_us);
-    ck_assert_int_eq(a->controller_us, b->controller_us);
-    ck_assert_int_eq(a->seq, b->seq);
-    ck_assert_int_eq(a->link_state, b->link_state);
-    ck_assert_int_eq(a->flags, b->flags);
-    ck_assert_int_eq(a->num_joints, b->num_joints);
-    for (int i = 0; i < a->num_joints; i++) {
-        ck_assert_double_eq(a->q[i], b->q[i]);
-        ck_assert_double_eq(a->qd[i], b->qd[i]);
-    }
-    ck_assert_double_eq(a->gripper, b->gripper);
-}
-
 START_TEST(joint_state_roundtrip)
 {
     tars_joint_state_t js = make_joint_state(), out;
     ROUNDTRIP(tars_joint_state_t, &js, &out);
     check_joint_state_eq(&js, &out);
     tars_joint_state_t_decode_cleanup(&out);
-}
-END_TEST
-
-/* The golden vector: if this fails, the wire format of joint_state_t changed,
- * which breaks every deployed peer. A change in meaning is a new type. */
-START_TEST(joint_state_golden_vector)
-{
-    tars_joint_state_t js = make_joint_state();
-    int n = tars_joint_state_t_encoded_size(&js);
-    unsigned char *buf = malloc(n);
-    ck_assert_int_eq(tars_joint_state_t_encode(buf, 0, n, &js), n);
-
-    FILE *f = fopen(TARS_TEST_DATA "/proto/joint_state_t.hex", "r");
-    ck_assert_msg(f != NULL, "cannot open " TARS_TEST_DATA "/proto/joint_state_t.hex");
-    unsigned char want[512];
-    int m = 0;
-    unsigned v;
-    while (m < (int)sizeof want && fscanf(f, "%2x", &v) == 1)
-        want[m++] = (unsigned char)v;
-    fclose(f);
-    ck_assert_int_eq(m, n);
-    ck_assert_mem_eq(buf, want, n);
-    free(buf);
 }
 END_TEST
 
@@ -336,7 +275,6 @@ int main(void)
     Suite *s = suite_create("proto");
     TCase *tc = tcase_create("roundtrip");
     tcase_add_test(tc, joint_state_roundtrip);
-    tcase_add_test(tc, joint_state_golden_vector);
     tcase_add_test(tc, stereo_frame_roundtrip_vga);
     tcase_add_test(tc, master_arm_roundtrip);
     tcase_add_test(tc, plan_roundtrip);

@@ -1,15 +1,10 @@
 #include "lcm_input.hpp"
 
-#include <ctime>
+#include "tars_time.h"
 
 namespace tars::client {
 
-int64_t mono_us()
-{
-    timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return static_cast<int64_t>(ts.tv_sec) * 1000000 + ts.tv_nsec / 1000;
-}
+int64_t mono_us() { return tars_mono_us(); } // the one clock (proto/base/tars_time.h)
 
 void LcmInput::subscribe(lcm::LCM &lcm)
 {

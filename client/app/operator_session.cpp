@@ -79,7 +79,7 @@ std::unique_ptr<OperatorSession> OperatorSession::create(const char *prog, const
     }
     if (!o.key_file.empty()) {
         const std::string sender =
-            o.sender.empty() ? tars::tools::default_sender("tars-client") : o.sender;
+            o.sender.empty() ? tars::plan::default_sender("tars-client") : o.sender;
         if (!s->link_.open(o.key_file.c_str(), sender, lcm.getUnderlyingLCM(), err)) {
             *err = "--key " + *err;
             return nullptr;
@@ -237,9 +237,9 @@ void OperatorSession::follow_status(int64_t now)
 {
     if (!link_.is_open())
         return;
-    for (const tars::tools::PlanStatus &st : link_.take_statuses()) {
+    for (const tars::plan::PlanStatus &st : link_.take_statuses()) {
         const bool ours = sent_ && std::memcmp(st.hash, sent_hash_, 32) == 0;
-        const bool active = !tars::tools::plan_state_final(st.state);
+        const bool active = !tars::plan::plan_state_final(st.state);
         if (!ours) {
             view_.lease = active ? "another client (plan " + std::to_string(st.plan_id) + ")"
                                  : "free";
@@ -248,13 +248,13 @@ void OperatorSession::follow_status(int64_t now)
         last_status_us_ = now;
         char b[320];
         if (st.code)
-            std::snprintf(b, sizeof b, "%s (%s): %s", tars::tools::plan_state_name(st.state),
-                          tars::tools::plan_reason_name(st.code), st.reason.c_str());
+            std::snprintf(b, sizeof b, "%s (%s): %s", tars::plan::plan_state_name(st.state),
+                          tars::plan::plan_reason_name(st.code), st.reason.c_str());
         else if (st.state == TARS_PLAN_STATUS_T_EXECUTING || st.state == TARS_PLAN_STATUS_T_PAUSED)
             std::snprintf(b, sizeof b, "%s %3.0f%% (segment %d)",
-                          tars::tools::plan_state_name(st.state), st.progress * 100, st.waypoint);
+                          tars::plan::plan_state_name(st.state), st.progress * 100, st.waypoint);
         else
-            std::snprintf(b, sizeof b, "%s", tars::tools::plan_state_name(st.state));
+            std::snprintf(b, sizeof b, "%s", tars::plan::plan_state_name(st.state));
         if (view_.plan_state != b && (st.state != TARS_PLAN_STATUS_T_EXECUTING ||
                                       view_.plan_state.rfind("EXECUTING", 0) != 0))
             log(std::string("plan ") + std::to_string(st.plan_id) + " " + b);
@@ -275,9 +275,9 @@ void OperatorSession::follow_status(int64_t now)
     }
     if (view_.plan_active && now >= next_heartbeat_) {
         link_.send_command(TARS_COMMAND_T_HEARTBEAT, sent_plan_id_);
-        next_heartbeat_ += tars::tools::kHeartbeatUs;
+        next_heartbeat_ += tars::plan::kHeartbeatUs;
         if (next_heartbeat_ < now) // we were starved: no burst of old beats
-            next_heartbeat_ = now + tars::tools::kHeartbeatUs;
+            next_heartbeat_ = now + tars::plan::kHeartbeatUs;
     }
 }
 

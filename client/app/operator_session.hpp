@@ -90,7 +90,7 @@ private:
     tars::op::OperatorState state_;
     tars::kin::CollisionChecker cc_;
     tars::op::PlanCheck check_;
-    tars::tools::PlanLink link_;
+    tars::plan::PlanLink link_;
     std::optional<tars::op::ScriptPlayer> script_;
     int64_t script_t0_ = 0; // set at the first measured joint state
     int64_t last_joints_rx_ = 0, last_master_rx_ = 0, last_check_ = 0;

@@ -39,8 +39,8 @@ PlanCheck check_plan(const PlanDoc &doc, const tars::kin::RobotModel &robot,
     }
     plan_rules_t rules;
     plan_rules_default(&rules);
-    robot_limits_t model;
-    robot_limits_puma560(&model);
+    robot_model_t model;
+    robot_model_puma560(&model);
     double qm[PLAN_JOINTS];
     if (q_measured)
         for (int i = 0; i < 6; i++)

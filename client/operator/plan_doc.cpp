@@ -92,7 +92,7 @@ bool save_plan_doc(const PlanDoc &doc, const std::string &path, std::string *err
 
 bool load_plan_doc(const std::string &path, PlanDoc *doc, std::string *err)
 {
-    plan_t *p = tars::tools::load_plan_file(path, err);
+    plan_t *p = tars::plan::load_plan_file(path, err);
     if (!p)
         return false;
     PlanPtr guard(p);

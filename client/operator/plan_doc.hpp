@@ -45,7 +45,7 @@ struct PlanDoc {
 // Writes the plan in tars-plan's YAML (every number with 17 significant
 // digits, so it loads back bit for bit). Written to PATH.tmp and renamed.
 bool save_plan_doc(const PlanDoc &doc, const std::string &path, std::string *err);
-// tars::tools::load_plan_file's strict parser; *doc untouched on error.
+// tars::plan::load_plan_file's strict parser; *doc untouched on error.
 bool load_plan_doc(const std::string &path, PlanDoc *doc, std::string *err);
 
 } // namespace tars::op

@@ -8,6 +8,7 @@
  * byte between the pty and the frame codec passes the injected line faults
  * (line_faults.h) in both directions; the controller itself is emu_ctrl.c. */
 #include "emu.h"
+#include "tars_time.h"
 #include "pty.h"
 
 #include <errno.h>
@@ -19,13 +20,6 @@
 #include <sys/stat.h>
 #include <time.h>
 #include <unistd.h>
-
-static int64_t now_us(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
-}
 
 /* ---- the line: frames out ----------------------------------------------- */
 
@@ -161,7 +155,7 @@ static bool on_signals(emu_t *e, int sfd)
 
 static void check_peer(emu_t *e)
 {
-    if (e->connected || !pty_peer_present(e->master))
+    if (e->connected || e->master < 0 || !pty_peer_present(e->master))
         return;
     /* A (re)opened slave: restore raw mode in case the last host changed it,
      * and start decoding from a clean frame boundary. Bytes still in the
@@ -185,7 +179,7 @@ static int64_t min64(int64_t a, int64_t b)
 static int run(emu_t *e, int sfd)
 {
     const int64_t period = 1000000 / e->rate_hz;
-    int64_t next = now_us() + period;
+    int64_t next = tars_mono_us() + period;
     for (;;) {
         struct pollfd p[2 + 1 + CTL_MAX_CLIENTS];
         int np = 0, i_master = -1;
@@ -197,7 +191,7 @@ static int run(emu_t *e, int sfd)
         int i_ctl = np;
         np += ctl_pollfds(&e->ctl, p + np, 1 + CTL_MAX_CLIENTS);
         int64_t due = min64(next, min64(line_next_due(&e->tx), line_next_due(&e->rx)));
-        int64_t wait = due - now_us();
+        int64_t wait = due - tars_mono_us();
         if (wait < 0)
             wait = 0;
         struct timespec to = {.tv_sec = wait / 1000000, .tv_nsec = (wait % 1000000) * 1000};
@@ -206,7 +200,7 @@ static int run(emu_t *e, int sfd)
             fprintf(stderr, PROG ": ppoll: %s\n", strerror(errno));
             return 1;
         }
-        e->now_us = now_us();
+        e->now_us = tars_mono_us();
         if (n > 0 && (p[0].revents & POLLIN) && !on_signals(e, sfd))
             return 0;
         if (n > 0 && i_master >= 0 && e->connected) {
@@ -257,6 +251,42 @@ static void remove_link(const emu_t *e)
         unlink(e->link_path);
 }
 
+/* The USB-serial adapter pulled out and put back: the controller keeps
+ * running (its watchdog holds the arm when setpoints stop), but the host's
+ * tty hangs up and its device node disappears until the adapter is back,
+ * then reappears under the same name (udev's /dev/serial/by-id link; here
+ * the --link symlink) on a new tty. */
+int emu_set_unplugged(emu_t *e, bool on, const char **what)
+{
+    if (on == e->unplugged)
+        return 0;
+    if (on) {
+        if (e->link_path)
+            remove_link(e);
+        close(e->master);
+        e->master = -1;
+        e->connected = false;
+        line_flush(&e->tx);
+        line_flush(&e->rx);
+        e->unplugged = true;
+        emu_log_event(e, "unplug on");
+        return 0;
+    }
+    int fd = pty_open(e->slave, sizeof(e->slave), what);
+    if (fd < 0)
+        return fd;
+    e->master = fd;
+    if (e->link_path && make_link(e) < 0) {
+        *what = "symlink";
+        return -EIO;
+    }
+    e->unplugged = false;
+    printf("pty %s\n", e->slave);
+    fflush(stdout);
+    emu_log_event(e, "unplug off");
+    return 0;
+}
+
 int main(int argc, char **argv)
 {
     static emu_t e; /* large (delay queues are separate); static keeps it off the stack */
@@ -277,7 +307,7 @@ int main(int argc, char **argv)
     if (e.stuck_joint)
         e.servo.stuck[e.stuck_joint - 1] = true;
     wire_decoder_init(&e.dec, e.dec_buf, sizeof(e.dec_buf));
-    e.t0_us = e.sim_us = e.now_us = now_us();
+    e.t0_us = e.sim_us = e.now_us = tars_mono_us();
     if (e.truth_name) {
         char why[256];
         e.truth = tars_truth_ring_create(e.truth_name, why, sizeof why);
@@ -317,10 +347,11 @@ int main(int argc, char **argv)
     printf("pty %s\n", e.slave);
     fflush(stdout);
     rc = run(&e, sfd);
-    if (e.link_path)
+    if (e.link_path && !e.unplugged)
         remove_link(&e);
 out_master:
-    close(e.master);
+    if (e.master >= 0)
+        close(e.master);
 out_ctl:
     ctl_close(&e.ctl);
 out_sfd:

@@ -4,7 +4,7 @@
 // both use this one implementation (docs/safety.md, "Execution").
 //
 //   PlanLink l;
-//   if (!l.open("key", tars::tools::default_sender("tars-client"), lcm, &err)) ...
+//   if (!l.open("key", tars::plan::default_sender("tars-client"), lcm, &err)) ...
 //   uint8_t hash[32];
 //   l.send_plan(plan, hash);                 // signed, published
 //   l.send_command(TARS_COMMAND_T_HEARTBEAT, plan->plan_id);   // >= 10 Hz while it runs
@@ -21,7 +21,7 @@
 #include "plan.h"
 #include "tars_plan_status_t.h"
 
-namespace tars::tools {
+namespace tars::plan {
 
 constexpr int64_t kHeartbeatUs = 50000; // 20 Hz: 4 chances per the server's 200 ms timeout
 
@@ -84,4 +84,4 @@ private:
     tars_plan_status_t_subscription_t *sub_ = nullptr;
 };
 
-} // namespace tars::tools
+} // namespace tars::plan

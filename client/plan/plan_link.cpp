@@ -5,11 +5,11 @@
 #include <cstring>
 #include <unistd.h>
 
-#include "exec.h"
+#include "exec_codes.h"
 #include "tars_command_t.h"
 #include "tars_plan_t.h"
 
-namespace tars::tools {
+namespace tars::plan {
 namespace {
 
 constexpr const char *kPlan = "TARS_PLAN";
@@ -159,4 +159,4 @@ void PlanLink::on_status(const lcm_recv_buf_t *, const char *, const tars_plan_s
         l->queue_.erase(l->queue_.begin(), l->queue_.begin() + 500);
 }
 
-} // namespace tars::tools
+} // namespace tars::plan
