@@ -1,5 +1,7 @@
 #include "operator_session.hpp"
 
+#include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -9,6 +11,7 @@
 #include "plan_ghost.hpp"
 #include "tars_command_t.h"
 #include "tars_plan_status_t.h"
+#include "tars_time.h"
 
 namespace tars::client {
 namespace {
@@ -63,6 +66,13 @@ OperatorSession::OperatorSession(const char *prog, const Options &o, const Pipel
 {
 }
 
+OperatorSession::~OperatorSession()
+{
+    heartbeat_quit_ = true;
+    if (heartbeat_.joinable())
+        heartbeat_.join();
+}
+
 std::unique_ptr<OperatorSession> OperatorSession::create(const char *prog, const Options &o,
                                                          const PipelineSetup &setup,
                                                          lcm::LCM &lcm, std::string *err)
@@ -84,6 +94,21 @@ std::unique_ptr<OperatorSession> OperatorSession::create(const char *prog, const
             *err = "--key " + *err;
             return nullptr;
         }
+        OperatorSession *raw = s.get();
+        s->heartbeat_ = std::thread([raw] {
+            int64_t next = tars_mono_us();
+            while (!raw->heartbeat_quit_) {
+                const int64_t id = raw->heartbeat_plan_;
+                const int64_t now = tars_mono_us();
+                if (id != 0 && now >= next) {
+                    raw->link_.send_command(TARS_COMMAND_T_HEARTBEAT, id);
+                    next = std::max(next + tars::plan::kHeartbeatUs, now);
+                } else if (id == 0) {
+                    next = now;
+                }
+                std::this_thread::sleep_for(std::chrono::milliseconds(5));
+            }
+        });
     }
     s->state_.handle(tars::op::Event::tick(mono_us())); // the messages' clock
     s->state_.load_initial_plan();
@@ -273,12 +298,7 @@ void OperatorSession::follow_status(int64_t now)
         stops_pending_ = 3;
         state_.set_plan_running(false, false);
     }
-    if (view_.plan_active && now >= next_heartbeat_) {
-        link_.send_command(TARS_COMMAND_T_HEARTBEAT, sent_plan_id_);
-        next_heartbeat_ += tars::plan::kHeartbeatUs;
-        if (next_heartbeat_ < now) // we were starved: no burst of old beats
-            next_heartbeat_ = now + tars::plan::kHeartbeatUs;
-    }
+    heartbeat_plan_ = view_.plan_active ? sent_plan_id_ : 0;
 }
 
 void OperatorSession::send_plan(int64_t now)
@@ -296,6 +316,7 @@ void OperatorSession::send_plan(int64_t now)
     last_status_us_ = now;
     next_heartbeat_ = now;
     view_.plan_active = true;
+    heartbeat_plan_ = sent_plan_id_; // beats start now, not at the next frame
     view_.plan_state = "SENT";
     log("plan " + std::to_string(doc.plan_id) + " sent as '" + link_.sender() + "': " +
         std::to_string(doc.points.size()) + " waypoints, hash " + hex(sent_hash_));

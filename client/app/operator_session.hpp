@@ -8,7 +8,9 @@
 
 #include <lcm/lcm-cpp.hpp>
 
+#include <atomic>
 #include <memory>
+#include <thread>
 #include <vector>
 #include <optional>
 #include <string>
@@ -47,6 +49,7 @@ struct SessionView {
 class OperatorSession : public LoopHook {
 public:
     // Loads --script and --key (errors name the file). `lcm` must outlive it.
+    ~OperatorSession() override;
     static std::unique_ptr<OperatorSession> create(const char *prog, const Options &o,
                                                    const PipelineSetup &setup, lcm::LCM &lcm,
                                                    std::string *err);
@@ -109,6 +112,12 @@ private:
     // The plan as the confirmation shows it (plan_id fixed, so the hash shown
     // is the hash sent).
     std::optional<tars::op::PlanDoc> pending_;
+    // HEARTBEATs at 20 Hz from a thread of their own while our plan is
+    // active: a slow frame (rendering, PNG files) must never starve the
+    // server's 200 ms heartbeat watchdog. 0: none due.
+    std::atomic<int64_t> heartbeat_plan_{0};
+    std::atomic<bool> heartbeat_quit_{false};
+    std::thread heartbeat_;
 };
 
 } // namespace tars::client

@@ -103,6 +103,7 @@ bool PlanLink::open_url(const char *key_file, const std::string &sender, const c
 
 int PlanLink::send_command(int8_t what, int64_t plan_id)
 {
+    std::lock_guard<std::mutex> lock(sign_mutex_);
     tars_command_t cmd{};
     cmd.sender = const_cast<char *>(sender_.c_str());
     cmd.command = what;
@@ -116,6 +117,7 @@ int PlanLink::send_command(int8_t what, int64_t plan_id)
 int PlanLink::send_plan(const plan_t *p, uint8_t hash_out[32])
 {
     plan_hash(p, hash_out);
+    std::lock_guard<std::mutex> lock(sign_mutex_);
     std::vector<double *> rows(size_t(p->num_points));
     tars_plan_t msg{};
     plan_to_msg(p, rows.data(), &msg);

@@ -12,6 +12,7 @@
 #pragma once
 
 #include <cstdint>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -58,7 +59,8 @@ public:
     bool open_url(const char *key_file, const std::string &sender, const char *url,
                   std::string *err);
 
-    // 0, or -EINVAL (signing) / -EIO (publishing).
+    // 0, or -EINVAL (signing) / -EIO (publishing). Thread-safe with
+    // send_plan: one counter sequence for every thread (a heartbeat thread).
     int send_command(int8_t what, int64_t plan_id);
     // Signs and publishes p; *hash_out is plan_hash(p), what statuses carry.
     int send_plan(const plan_t *p, uint8_t hash_out[32]);
@@ -81,6 +83,7 @@ private:
     bool own_lcm_ = false;
     std::string sender_;
     std::vector<PlanStatus> queue_;
+    std::mutex sign_mutex_; // stamping, signing and publishing
     tars_plan_status_t_subscription_t *sub_ = nullptr;
 };
 

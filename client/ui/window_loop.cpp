@@ -140,9 +140,11 @@ int run_window(const char *prog, const tars::client::Options &o, lcm::LCM &lcm,
             const char *msg = std::isfinite(session.view().video_age_ms)
                                   ? "VIDEO STALE: no fresh TARS_STEREO"
                                   : "NO VIDEO: waiting for TARS_STEREO";
-            dl->AddRectFilled(ImVec2(vr.x + 10.0f, bar + 10), ImVec2(vr.x + 420.0f, bar + 44),
+            // At the video's bottom edge: the burned-in HUD is at its top.
+            const float y = vr.h > 0 ? vr.y + vr.h - 44.0f : bar + 10.0f;
+            dl->AddRectFilled(ImVec2(vr.x + 10.0f, y), ImVec2(vr.x + 420.0f, y + 34),
                               IM_COL32(120, 0, 0, 200));
-            dl->AddText(nullptr, 22, ImVec2(vr.x + 18.0f, bar + 14), IM_COL32(255, 255, 255, 255),
+            dl->AddText(nullptr, 22, ImVec2(vr.x + 18.0f, y + 4), IM_COL32(255, 255, 255, 255),
                         msg);
         }
         ImGui::Render();

@@ -32,9 +32,9 @@ shot() { # shot MS NAME: at MS milliseconds after the first pair, 960 px wide
     import -display "$disp" -window root "$tmp/$2.png"
     convert "$tmp/$2.png" -resize 960x -colors 200 "$img/$2.png"
 }
-shot 4500 window_main
-shot 6500 window_preview
-shot 8500 window_confirm
-shot 11500 window_anaglyph
+shot 8000 window_main
+shot 16000 window_preview
+shot 23000 window_confirm
+shot 32000 window_anaglyph
 wait $cl || true
 echo "take_screenshots: $(ls "$img"/window_*.png | wc -l) screenshots in $img"

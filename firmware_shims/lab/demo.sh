@@ -36,7 +36,7 @@ echo "demo: tars-client --headless --script: rehearse, preview, validate, sign, 
 "$build/bin/tars-client" --headless --lcm "$url" --calib "$src/firmware_shims/lab" \
     --key "$out/demo.key" --plan "$out/pick_place.yaml" \
     --script "$src/firmware_shims/lab/demo_pick_place.script" \
-    --out "$out/frames" --every 6 --timeout 20 2>&1 | tee "$out/client.log" | grep -v "wrote " || true
+    --out "$out/frames" --every 2 --timeout 20 2>&1 | tee "$out/client.log" | grep -v "wrote " || true
 kill $lab; wait $lab || true
 trap - EXIT
 
