@@ -56,7 +56,7 @@ for i in $(seq 0 11); do
     label=$(awk -v t="$t" -v t0="$t0" -v note="$note" 'BEGIN{printf "t=%.1fs  %s", (t-t0)/1e6, note}')
     args+=(-label "$label" "$f")
 done
-montage "${args[@]}" -tile 4x3 -geometry 400x300+4+4 -pointsize 14 -background '#202020' \
+montage "${args[@]}" -tile 4x3 -geometry 400x300+4+4 -font DejaVu-Sans -pointsize 14 -background '#202020' \
     -fill white "$out/contact_sheet.png"
 
 echo
