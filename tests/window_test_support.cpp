@@ -2,6 +2,7 @@
 
 #include <opencv2/imgcodecs.hpp>
 
+#include <signal.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -141,11 +142,14 @@ bool Client::wait_for(const std::string &needle, int timeout_ms)
 
 int Client::stop()
 {
-    int rc = test_proc_stop(&proc, 5000);
+    // SIGTERM first and the closing lines read (for failure messages)
+    // before the wait, which closes the pipe.
+    if (proc.pid > 0)
+        kill(proc.pid, SIGTERM);
     char line[2048];
-    while (test_proc_wait_line(&proc, "", 200, line, sizeof line) == 0)
-        log += std::string(line) + "\n"; // the closing lines, for the failure messages
-    return rc;
+    while (test_proc_wait_line(&proc, "", 3000, line, sizeof line) == 0)
+        log += std::string(line) + "\n";
+    return test_proc_stop(&proc, 5000);
 }
 
 bool press_keys(const std::string &display, const std::vector<std::string> &keys)

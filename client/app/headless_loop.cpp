@@ -44,6 +44,8 @@ int run_headless(const char *prog, const Options &o, lcm::LCM &lcm, LcmInput &in
            !(hook && hook->done())) {
         // Drain everything queued, keeping the newest pair.
         if (!in.drain(lcm, 100)) {
+            if (g_stop)
+                break; // SIGTERM/SIGINT interrupted the wait: an orderly exit
             std::fprintf(stderr, "%s: LCM receive failed\n", prog);
             rc = 1;
             break;

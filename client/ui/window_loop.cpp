@@ -69,6 +69,8 @@ int run_window(const char *prog, const tars::client::Options &o, lcm::LCM &lcm,
     while (!quit && !g_quit && !session.done()) {
         // Up to ~8 ms for LCM: the UI runs at >= 60 Hz, video at camera rate.
         if (!in.drain(lcm, 8)) {
+            if (g_quit)
+                break; // SIGTERM/SIGINT interrupted the wait: an orderly exit
             std::fprintf(stderr, "%s: LCM receive failed\n", prog);
             rc = 1;
             break;
