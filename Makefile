@@ -13,7 +13,8 @@ DEB_PACKAGES := build-essential cmake ninja-build pkg-config iproute2 util-linux
 	python3-pip libglib2.0-dev libopencv-dev libeigen3-dev \
 	libosmesa6-dev libusb-1.0-0-dev libv4l-dev check libturbojpeg0-dev \
 	libyaml-cpp-dev libsodium-dev umockdev libumockdev-dev liburdfdom-dev libtinyxml-dev \
-	libegl-dev libegl-mesa0 libgl1-mesa-dri clang libclang-rt-14-dev
+	libegl-dev libegl-mesa0 libgl1-mesa-dri clang libclang-rt-14-dev \
+	libsdl2-dev libimgui-dev xvfb xauth xdotool x11-utils imagemagick fonts-dejavu-core
 
 # LCM 1.5.3 from the registry's wheel, not Debian's 1.3.1 (whose fragment
 # check wraps in 32 bits: two datagrams overwrite the heap). Pinned by
