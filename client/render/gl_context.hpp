@@ -24,12 +24,15 @@ namespace tars::render {
 
 // The GL 1.x functions the renderer and the backends use, by name without
 // the gl prefix.
+// One table, laid out by hand (clang-format would staircase it).
+// clang-format off
 #define TARS_GL_FUNCTIONS(X)                                                                   \
     X(Clear) X(ClearColor) X(ColorMaterial) X(ColorPointer) X(CullFace) X(DepthFunc)          \
     X(Disable) X(DisableClientState) X(DrawElements) X(Enable) X(EnableClientState)           \
     X(FrontFace) X(GetError) X(GetString) X(LightModelfv) X(Lightfv) X(LineWidth)             \
     X(LoadIdentity) X(LoadMatrixd) X(Materialfv) X(MatrixMode) X(NormalPointer)                \
     X(PixelStorei) X(ReadPixels) X(Scissor) X(ShadeModel) X(VertexPointer) X(Viewport)
+// clang-format on
 
 struct GlFunctions {
 #define TARS_GL_MEMBER(name) decltype(&::gl##name) name = nullptr;
