@@ -58,4 +58,6 @@ add_subdirectory(proto)
 add_subdirectory(firmware_shims)
 add_subdirectory(server)
 add_subdirectory(client)
+# make install / make deb; after client so every tool target exists.
+add_subdirectory(server/dist)
 add_subdirectory(tests)

@@ -3,3 +3,4 @@ add_subdirectory(kin)       # robot models, FK/IK/Jacobian, tars-kin
 add_subdirectory(render)    # GL context, camera model, meshes, compositing, tars-render
 add_subdirectory(tools)     # tars-plan
 add_subdirectory(app)       # tars-client main: LCM, headless output
+add_subdirectory(status)    # tars-status: live view of TARS_STATUS and channel rates

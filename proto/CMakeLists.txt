@@ -30,3 +30,7 @@ target_link_libraries(tars_proto_cpp INTERFACE PkgConfig::LCM)
 
 # The serial wire protocol between the server and robot controllers
 add_subdirectory(wire)
+# Command-line helpers every tool shares (joint lists)
+add_subdirectory(cli)
+# Host-setup diagnostics (multicast route, device groups)
+add_subdirectory(host)

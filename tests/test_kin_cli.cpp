@@ -175,7 +175,7 @@ END_TEST
 
 START_TEST(test_cli_robot_files) {
     const std::string dir = TARS_KIN_ROBOT_DIR;
-    Run r = run("fk --robot " + dir + "/bad/unknown_key.yaml 0 0 0 0 0 0", "");
+    Run r = run("fk --robot " + dir + "/bad/unknown_key.yaml 0,0,0,0,0,0", "");
     ck_assert_int_ne(r.status, 0);
     ck_assert_msg(r.err.find("unknown_key.yaml:7: joints[2].offest: unknown key") != std::string::npos, "%s",
                   r.err.c_str());
@@ -194,15 +194,23 @@ START_TEST(test_cli_robot_files) {
     rows = parse_lines(r.out);
     ck_assert(rows[0][0] >= 1);
     // Readable single-pose output, and an arm without closed form refuses ik.
-    r = run("fk 0 0 0 0 0 0", "");
+    r = run("fk 0,0,0,0,0,0", "");
     ck_assert_int_eq(r.status, 0);
     ck_assert(r.out.find("x 0.452100  y -0.150050  z 1.103630") != std::string::npos);
     r = run("ik --batch --robot " + dir + "/offset_wrist_arm.yaml", "");
     ck_assert_int_ne(r.status, 0);
     ck_assert(r.err.find("no closed-form inverse") != std::string::npos);
-    r = run("fk 1 2 3", "");
-    ck_assert_int_ne(r.status, 0);
-    ck_assert(r.err.find("expected 6 numbers, got 3") != std::string::npos);
+    // Joint lists are one comma-separated argument in rad; deg by suffix.
+    r = run("fk 1,2,3", "");
+    ck_assert_int_eq(r.status, 2);
+    ck_assert_msg(r.err.find("3 joint angles, want 6") != std::string::npos, "%s", r.err.c_str());
+    r = run("fk 0 0 0 0 0 0", "");
+    ck_assert_int_eq(r.status, 2);
+    ck_assert_msg(r.err.find("got 6 arguments") != std::string::npos, "%s", r.err.c_str());
+    Run rad = run("fk 0.3,1.5707963267948966,0,0,0,0", "");
+    Run deg = run("fk 0.3rad,90deg,0,0,0,0", "");
+    ck_assert_int_eq(deg.status, 0);
+    ck_assert_str_eq(deg.out.c_str(), rad.out.c_str());
 }
 END_TEST
 
@@ -233,7 +241,7 @@ START_TEST(test_cli_urdf) {
         for (int i = 0; i < 3; ++i) ck_assert(std::fabs(rows[n][i] - T.translation()[i]) < 1e-15);
         for (int i = 0; i < 9; ++i) ck_assert(std::fabs(rows[n][3 + i] - T.linear()(i / 3, i % 3)) < 1e-15);
     }
-    r = run("fk --robot " + dir + "/puma560.urdf 0 0 0 0 0 0", "");
+    r = run("fk --robot " + dir + "/puma560.urdf 0,0,0,0,0,0", "");
     ck_assert_int_eq(r.status, 0);
     ck_assert(r.out.find("robot puma560_urdf") != std::string::npos);
     ck_assert(r.out.find("x 0.452100  y -0.150050  z 1.103630") != std::string::npos);
@@ -242,7 +250,7 @@ START_TEST(test_cli_urdf) {
     ck_assert_int_eq(r.status, 0);
     rows = parse_lines(r.out);
     ck_assert(rows.size() == 1 && rows[0][0] >= 1);
-    r = run("fk --robot " + dir + "/bad/prismatic.urdf 0 0 0 0 0 0", "");
+    r = run("fk --robot " + dir + "/bad/prismatic.urdf 0,0,0,0,0,0", "");
     ck_assert_int_ne(r.status, 0);
     ck_assert_msg(r.err.find("prismatic.urdf:25: joint 'joint3' is prismatic: not supported") != std::string::npos,
                   "%s", r.err.c_str());

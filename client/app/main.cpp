@@ -17,6 +17,7 @@
 #include <cstdio>
 #include <cstring>
 #include <ctime>
+#include <filesystem>
 #include <memory>
 #include <string>
 #include <sys/stat.h>
@@ -24,6 +25,8 @@
 #include <vector>
 
 #include "frame_decode.hpp"
+#include "host_check.h"
+#include "joint_list.h"
 #include "lcm_url.hpp"
 #include "pair_log.hpp"
 #include "plan_ghost.hpp"
@@ -77,6 +80,8 @@ void usage(FILE *out)
         "DIR/pair_NNNNNN_left.png and _right.png (only --headless exists so far).\n"
         "  --calib DIR     DIR/left.yaml, DIR/right.yaml (ROS camera_info) and\n"
         "                  DIR/left_pose.yaml, DIR/right_pose.yaml (T_camera_base)\n"
+        "  --out DIR       where the pairs go, created with its parents (default\n"
+        "                  ./tars-client-out)\n"
         "  --count N       exit 0 after writing N pairs (default: run until SIGINT)\n"
         "  --every K       write every K-th rendered pair (default 1)\n"
         "  --timeout S     exit 1 if no pair arrives for S seconds (default 10)\n"
@@ -119,31 +124,12 @@ bool parse_long(const char *s, long lo, long hi, long *out)
     return true;
 }
 
-// "q1,...,q6" in radians, exactly six finite numbers.
+// "q1,...,q6" in radians (deg by suffix), exactly six finite numbers.
 bool parse_joints(const char *s, tars::kin::JointVector *q, std::string *why)
 {
-    int n = 0;
-    const char *p = s;
-    while (true) {
-        char *end;
-        errno = 0;
-        double v = std::strtod(p, &end);
-        if (end == p || errno || !std::isfinite(v) || (*end != ',' && *end != '\0')) {
-            *why = std::string("'") + s + "': q" + std::to_string(n + 1) +
-                   " is not a finite number (want six comma-separated angles in rad)";
-            return false;
-        }
-        if (n == 6) {
-            *why = std::string("'") + s + "': more than six joint angles";
-            return false;
-        }
-        (*q)[n++] = v;
-        if (*end == '\0')
-            break;
-        p = end + 1;
-    }
-    if (n != 6) {
-        *why = std::string("'") + s + "': " + std::to_string(n) + " joint angles, want six";
+    char err[256];
+    if (tars_joint_list_parse(s, q->data(), 6, err, sizeof err) < 0) {
+        *why = err;
         return false;
     }
     return true;
@@ -177,7 +163,8 @@ int parse_args(int argc, char **argv, Options *o)
         {nullptr, 0, nullptr, 0}};
     int c;
     long v;
-    while ((c = getopt_long(argc, argv, "", opts, nullptr)) != -1) {
+    argv[0] = const_cast<char *>(prog); // getopt's messages name the tool, not its path
+    while ((c = getopt_long(argc, argv, "h", opts, nullptr)) != -1) {
         switch (c) {
         case HEADLESS: o->headless = true; break;
         case LCM: o->lcm_url = optarg; break;
@@ -265,6 +252,7 @@ int parse_args(int argc, char **argv, Options *o)
             break;
         case HUD: o->hud = true; break;
         case NO_HUD: o->hud = false; break;
+        case 'h':
         case HELP: usage(stdout); std::exit(0);
         default: usage(stderr); return 2;
         }
@@ -399,7 +387,7 @@ int main(int argc, char **argv)
         auto loaded = tars::kin::load_robot_file(o.robot_file, &err);
         if (!loaded) {
             std::fprintf(stderr, "%s: %s\n", prog, err.c_str());
-            return 1;
+            return 2; // files the command line names are configuration: exit 2
         }
         robot = *loaded;
     }
@@ -419,13 +407,13 @@ int main(int argc, char **argv)
     if (!o.scene_file.empty() &&
         !tars::render::load_scene_file(o.scene_file, &o.overlay.scene, &err)) {
         std::fprintf(stderr, "%s: --scene %s\n", prog, err.c_str());
-        return 1;
+        return 2;
     }
     if (!o.plan_file.empty()) {
         tars::client::PlanGhost ghost;
         if (!tars::client::load_plan_ghost(o.plan_file, robot, {}, &ghost, &err)) {
             std::fprintf(stderr, "%s: --plan %s\n", prog, err.c_str());
-            return 1;
+            return 2;
         }
         // Waypoints whose arm would hit the scene or itself: those links red.
         tars::kin::CollisionChecker cc(robot, o.overlay.collision);
@@ -448,7 +436,7 @@ int main(int argc, char **argv)
     if (!tars::render::load_camera(o.left_camera, o.left_pose, &cam[0], &err) ||
         !tars::render::load_camera(o.right_camera, o.right_pose, &cam[1], &err)) {
         std::fprintf(stderr, "%s: %s\n", prog, err.c_str());
-        return 1;
+        return 2;
     }
     // --rectify: the overlay is drawn for the undistorted cameras and each
     // frame is undistorted to match (rectify.hpp).
@@ -474,6 +462,11 @@ int main(int argc, char **argv)
     }
     if (!warning.empty())
         std::fprintf(stderr, "%s: warning: %s\n", prog, warning.c_str());
+    char route_err[512];
+    if (tars_lcm_route_check(o.lcm_url.c_str(), route_err, sizeof route_err) < 0) {
+        std::fprintf(stderr, "%s: %s\n", prog, route_err);
+        return 1;
+    }
     lcm::LCM lcm(o.lcm_url);
     if (!lcm.good()) {
         std::fprintf(stderr, "%s: --lcm '%s': cannot open this LCM URL\n", prog,
@@ -481,8 +474,10 @@ int main(int argc, char **argv)
         return 2;
     }
     // Only now, with every input checked, touch the output folder.
-    if (mkdir(o.out_dir.c_str(), 0755) != 0 && errno != EEXIST) {
-        std::fprintf(stderr, "%s: --out %s: %s\n", prog, o.out_dir.c_str(), std::strerror(errno));
+    std::error_code ec;
+    std::filesystem::create_directories(o.out_dir, ec);
+    if (ec) {
+        std::fprintf(stderr, "%s: --out %s: %s\n", prog, o.out_dir.c_str(), ec.message().c_str());
         return 1;
     }
 
@@ -636,10 +631,12 @@ int main(int argc, char **argv)
         }
     }
     std::sort(latency_ms.begin(), latency_ms.end());
-    double med = latency_ms.empty() ? 0 : latency_ms[latency_ms.size() / 2];
+    char med[64] = "nothing was rendered";
+    if (!latency_ms.empty())
+        std::snprintf(med, sizeof med, "capture->composited median %.1f ms",
+                      latency_ms[latency_ms.size() / 2]);
     std::fprintf(stderr, "%s: received %ld pairs, rendered %ld, wrote %ld to %s; skipped %ld "
-                 "(newer pair arrived), %ld without joint state, %ld undecodable; "
-                 "capture->composited median %.1f ms\n",
+                 "(newer pair arrived), %ld without joint state, %ld undecodable; %s\n",
                  prog, rx.received, rendered, written, o.out_dir.c_str(), rx.superseded,
                  no_joints, errors, med);
     return rc;

@@ -23,4 +23,4 @@ target_link_libraries(tars_kin PUBLIC PkgConfig::EIGEN PkgConfig::YAMLCPP
                       PRIVATE PkgConfig::URDFDOM PkgConfig::TINYXML)
 
 add_executable(tars-kin tars_kin_main.cpp)
-target_link_libraries(tars-kin PRIVATE tars_kin)
+target_link_libraries(tars-kin PRIVATE tars_kin tars_cli)

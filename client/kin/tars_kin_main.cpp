@@ -3,6 +3,7 @@
 #include "kin/forward.hpp"
 #include "kin/ik.hpp"
 #include "kin/robot_model.hpp"
+#include "joint_list.h"
 
 #include <cerrno>
 #include <cmath>
@@ -21,12 +22,13 @@ constexpr double kPi = 3.14159265358979323846;
 
 void usage(FILE *out) {
     std::fprintf(out,
-                 "usage: tars-kin fk [--robot FILE] q1 q2 q3 q4 q5 q6\n"
+                 "usage: tars-kin fk [--robot FILE] q1,q2,q3,q4,q5,q6\n"
                  "       tars-kin fk [--robot FILE] --batch   < lines of 6 joint angles\n"
                  "       tars-kin ik [--robot FILE] x y z r11 r12 r13 r21 r22 r23 r31 r32 r33\n"
                  "       tars-kin ik [--robot FILE] --batch   < lines of 12 pose numbers\n"
                  "\n"
-                 "Angles in radians, lengths in metres. A pose is the tool pose in the robot's\n"
+                 "Angles in radians (on the command line a value may say deg: 0,45deg,...),\n"
+                 "lengths in metres. A pose is the tool pose in the robot's\n"
                  "base frame (= DH frame 0 unless the robot file sets base/tool transforms):\n"
                  "position x y z, then the rotation matrix row-major.\n"
                  "  fk --batch prints per input line: x y z r11 ... r33\n"
@@ -202,7 +204,7 @@ int main(int argc, char **argv) {
         model = load_robot_file(robot_path, &err);
         if (!model) {
             std::fprintf(stderr, "tars-kin: robot %s\n", err.c_str());
-            return 1;
+            return 2; // a file the command line names: the user's to fix
         }
     }
     if (cmd == "ik" && model->ik_structure() != IkStructure::kPumaType) {
@@ -221,7 +223,19 @@ int main(int argc, char **argv) {
     std::string line, why;
     for (const auto &a : args) line += a + " ";
     std::vector<double> v;
-    if (!parse_numbers(line, cmd == "fk" ? 6 : 12, &v, &why)) {
+    if (cmd == "fk") {
+        // One comma-separated joint list, like every tool (docs/conventions.md).
+        char err[256];
+        v.resize(6);
+        if (args.size() != 1 ||
+            tars_joint_list_parse(args[0].c_str(), v.data(), 6, err, sizeof err) < 0) {
+            if (args.size() != 1)
+                std::snprintf(err, sizeof err, "want one joint list q1,...,q6 (rad), got %zu "
+                              "arguments", args.size());
+            std::fprintf(stderr, "tars-kin: fk: %s\n", err);
+            return 2;
+        }
+    } else if (!parse_numbers(line, 12, &v, &why)) {
         std::fprintf(stderr, "tars-kin: arguments: %s\n", why.c_str());
         return 2;
     }

@@ -20,7 +20,7 @@ target_include_directories(tars_render SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 
 # The command-line renderer needs joint angles -> geometry, hence tars_kin.
 add_executable(tars-render tars_render_main.cpp)
-target_link_libraries(tars-render PRIVATE tars_render tars_kin opencv_imgcodecs)
+target_link_libraries(tars-render PRIVATE tars_render tars_kin tars_cli opencv_imgcodecs)
 
 # GL backend factory + the EGL backend (surfaceless platform + FBO). EGL is
 # optional at build time: without libEGL, make_egl_context() fails with a

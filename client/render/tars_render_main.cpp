@@ -5,9 +5,11 @@
 #include "render/camera_model.hpp"
 #include "render/renderer.hpp"
 #include "render/scene_file.hpp"
+#include "joint_list.h"
 
 #include <opencv2/imgcodecs.hpp>
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -31,7 +33,8 @@ void usage(FILE *f)
                  "Renders the PUMA 560 at joint angles q (radians) over a calibrated camera.\n"
                  "  --camera      ROS camera_info YAML (plumb_bob); sets the output size\n"
                  "  --pose        YAML with T_camera_base (4x4 row-major, base -> camera, m)\n"
-                 "  --joints      six comma-separated joint angles in radians\n"
+                 "  --joints      six comma-separated joint angles in radians (deg by\n"
+                 "                suffix: 0,45deg,...)\n"
                  "  --scene       YAML 'objects:' list (spheres, boxes, cylinders; base frame)\n"
                  "  --background  image drawn under the overlay (must match the camera size);\n"
                  "                without it the background is black\n"
@@ -45,10 +48,17 @@ void usage(FILE *f)
                  kProg);
 }
 
-[[noreturn]] void die(const std::string &msg)
+// Exit codes (docs/conventions.md): 2 for the command line or a file it
+// names, 1 for a failure while rendering or writing.
+[[noreturn]] void die(const std::string &msg, int code = 1)
 {
     std::fprintf(stderr, "%s: %s\n", kProg, msg.c_str());
-    std::exit(1);
+    std::exit(code);
+}
+
+[[noreturn]] void usage_error(const std::string &msg)
+{
+    die(msg, 2);
 }
 
 bool parse_double(const std::string &s, double *out)
@@ -105,8 +115,13 @@ int main(int argc, char **argv)
             usage(stdout);
             return 0;
         }
+        static const char *const known[] = {"--camera", "--pose",  "--joints",  "--scene",
+                                            "--background", "--out", "--mask", "--mode",
+                                            "--gl", "--segments", "--gripper"};
+        if (std::find(std::begin(known), std::end(known), a) == std::end(known))
+            usage_error("unknown option " + a + " (see --help)");
         if (i + 1 >= argc)
-            die("option " + a + " needs a value (see --help)");
+            usage_error("option " + a + " needs a value (see --help)");
         std::string v = argv[++i];
         if (a == "--camera") cam_path = v;
         else if (a == "--pose") pose_path = v;
@@ -120,58 +135,46 @@ int main(int argc, char **argv)
         else if (a == "--segments") {
             double s;
             if (!parse_double(v, &s) || s != std::floor(s) || s < 3 || s > 1024)
-                die("--segments: '" + v + "' is not an integer in 3..1024");
+                usage_error("--segments: '" + v + "' is not an integer in 3..1024");
             segments = static_cast<int>(s);
         } else if (a == "--gripper") {
             if (!parse_double(v, &gripper) || gripper < 0 || gripper > 1)
-                die("--gripper: '" + v + "' is not a number in 0..1");
-        } else
-            die("unknown option " + a + " (see --help)");
+                usage_error("--gripper: '" + v + "' is not a number in 0..1");
+        }
     }
     if (cam_path.empty() || pose_path.empty() || joints.empty() || out_path.empty())
-        die("--camera, --pose, --joints and --out are required (see --help)");
+        usage_error("--camera, --pose, --joints and --out are required (see --help)");
     if (gl_backend != "osmesa" && gl_backend != "egl" && gl_backend != "auto")
-        die("--gl: '" + gl_backend + "' is not osmesa, egl or auto");
+        usage_error("--gl: '" + gl_backend + "' is not osmesa, egl or auto");
     if (mode != "solid" && mode != "wire")
-        die("--mode: '" + mode + "' is not solid or wire");
+        usage_error("--mode: '" + mode + "' is not solid or wire");
 
     tars::kin::JointVector q;
     {
-        std::vector<std::string> parts;
-        size_t start = 0;
-        while (true) {
-            size_t c = joints.find(',', start);
-            parts.push_back(joints.substr(start, c == std::string::npos ? c : c - start));
-            if (c == std::string::npos)
-                break;
-            start = c + 1;
-        }
-        if (parts.size() != 6)
-            die("--joints: expected 6 comma-separated angles, got " + std::to_string(parts.size()));
-        for (int k = 0; k < 6; ++k)
-            if (!parse_double(parts[k], &q[k]))
-                die("--joints: q" + std::to_string(k + 1) + " '" + parts[k] + "' is not a number");
+        char why[256];
+        if (tars_joint_list_parse(joints.c_str(), q.data(), 6, why, sizeof why) < 0)
+            usage_error(std::string("--joints ") + why);
     }
 
     std::string err;
     tars::render::CameraModel cam;
     if (!tars::render::load_camera(cam_path, pose_path, &cam, &err))
-        die(err);
+        usage_error(err);
     tars::SceneGeometry scene;
     if (!scene_path.empty() && !tars::render::load_scene_file(scene_path, &scene, &err))
-        die(err);
+        usage_error(err);
 
     cv::Mat frame;
     if (!bg_path.empty()) {
         try {
             frame = cv::imread(bg_path, cv::IMREAD_COLOR);
         } catch (const cv::Exception &e) {
-            die(bg_path + ": " + e.what());
+            usage_error(bg_path + ": " + e.what());
         }
         if (frame.empty())
-            die(bg_path + ": cannot read image");
+            usage_error(bg_path + ": cannot read image");
         if (frame.cols != cam.width || frame.rows != cam.height)
-            die(bg_path + ": background is " + std::to_string(frame.cols) + "x" +
+            usage_error(bg_path + ": background is " + std::to_string(frame.cols) + "x" +
                 std::to_string(frame.rows) + " but " + cam_path + " image_width/image_height is " +
                 std::to_string(cam.width) + "x" + std::to_string(cam.height));
     } else {

@@ -5,4 +5,4 @@ target_link_libraries(tars_plan_file PUBLIC tars_plan PkgConfig::YAMLCPP)
 
 # send/stop/here: signing (tars_auth), reason names (tars_exec), LCM.
 add_executable(tars-plan tars_plan_main.cpp plan_net.cpp)
-target_link_libraries(tars-plan PRIVATE tars_plan_file tars_auth tars_exec tars_proto)
+target_link_libraries(tars-plan PRIVATE tars_plan_file tars_auth tars_exec tars_proto tars_cli tars_host)

@@ -5,6 +5,7 @@
 #include "plan_net.hpp"
 
 #include "plan_file.hpp"
+#include "host_check.h"
 
 #include <algorithm>
 #include <cctype>
@@ -39,6 +40,7 @@ constexpr const char *kPlan = "TARS_PLAN";
 constexpr const char *kCommand = "TARS_COMMAND";
 constexpr const char *kStatus = "TARS_PLAN_STATUS";
 constexpr int64_t kHeartbeatUs = 50000; // 20 Hz: 4 chances per 200 ms timeout
+constexpr int64_t kSilentUs = 1000000;   // no status at all for 1 s: stop heartbeating
 
 volatile sig_atomic_t g_interrupted = 0;
 
@@ -147,8 +149,12 @@ bool open_link(const Common &c, Link &l)
                      c.sender.c_str());
         return false;
     }
-    char err[384];
+    char err[640];
     if (tars_key_load(c.key_file, &l.key, err, sizeof err) < 0) {
+        std::fprintf(stderr, "tars-plan: %s\n", err);
+        return false;
+    }
+    if (tars_lcm_route_check(c.url, err, sizeof err) < 0) {
         std::fprintf(stderr, "tars-plan: %s\n", err);
         return false;
     }
@@ -342,7 +348,8 @@ int cmd_send(int argc, char **argv)
     const int64_t timeout_us = int64_t(c.timeout_s * 1e6);
     int64_t now = mono_us(), last_status = now, next_hb = now, last_print = 0;
     int8_t printed_state = -1;
-    bool accepted = false;
+    bool accepted = false, any_status = false;
+    const int64_t sent_us = now;
     for (;;) {
         if (g_interrupted) {
             stop_burst(l, 3);
@@ -351,7 +358,12 @@ int cmd_send(int argc, char **argv)
             return 130;
         }
         now = mono_us();
-        if (now >= next_hb) {
+        // Heartbeats keep an accepted plan alive; while the server has said
+        // nothing for a second (a key it does not know, no server), they
+        // would only fill its log.
+        if (now >= next_hb && !any_status && now - sent_us >= kSilentUs)
+            next_hb = now + kHeartbeatUs;
+        else if (now >= next_hb) {
             send_command(l, TARS_COMMAND_T_HEARTBEAT, plan->plan_id);
             next_hb += kHeartbeatUs;
             if (next_hb < now) // we were stopped or starved: no burst of old beats
@@ -363,6 +375,7 @@ int cmd_send(int argc, char **argv)
         got.swap(box.queue);
         for (const Status &st : got) {
             last_status = now;
+            any_status = true;
             accepted = accepted || st.state == TARS_PLAN_STATUS_T_ACCEPTED ||
                        st.state == TARS_PLAN_STATUS_T_EXECUTING;
             bool final = st.state == TARS_PLAN_STATUS_T_COMPLETED ||
@@ -380,9 +393,17 @@ int cmd_send(int argc, char **argv)
         if (now - last_status > timeout_us) {
             if (accepted)
                 stop_burst(l, 3); // the server went quiet mid-plan: ask it to stop anyway
-            std::printf("plan %lld: no status from tars-server for %.1f s (is it running with "
-                        "--key, on this LCM URL?)\n",
-                        static_cast<long long>(plan->plan_id), c.timeout_s);
+            if (any_status)
+                std::fprintf(stderr, "tars-plan: plan %lld: no status from tars-server for "
+                             "%.1f s (it went quiet during the plan; STOP sent)\n",
+                             static_cast<long long>(plan->plan_id), c.timeout_s);
+            else
+                std::fprintf(stderr, "tars-plan: plan %lld: no status from tars-server for "
+                             "%.1f s. Likely cause: the server does not know key id %d of %s "
+                             "(its log says UNKNOWN_KEY; give it that key file with --key); "
+                             "else it runs without --key, or on another LCM URL than '%s'\n",
+                             static_cast<long long>(plan->plan_id), c.timeout_s, l.key.id,
+                             c.key_file, c.url ? c.url : "(LCM default)");
             return 3;
         }
     }
@@ -437,8 +458,8 @@ int cmd_stop(int argc, char **argv)
         }
         box.queue.clear();
     }
-    std::printf("no STOPPED status from tars-server within %.1f s (STOP sent %d times)\n",
-                c.timeout_s, count);
+    std::fprintf(stderr, "tars-plan: stop: no STOPPED status from tars-server within %.1f s "
+                 "(STOP sent %d times)\n", c.timeout_s, count);
     return 3;
 }
 
@@ -482,6 +503,11 @@ int cmd_here(int argc, char **argv)
             std::fprintf(stderr, "tars-plan: here: unknown argument '%s'\n", a.c_str());
             return 2;
         }
+    }
+    char route_err[512];
+    if (tars_lcm_route_check(url, route_err, sizeof route_err) < 0) {
+        std::fprintf(stderr, "tars-plan: %s\n", route_err);
+        return 1;
     }
     lcm_t *lcm = lcm_create(url);
     if (!lcm) {

@@ -3,6 +3,7 @@
 // `send`, `stop` and `here` talk to tars-server (plan_net.cpp).
 #include "plan_file.hpp"
 #include "plan_net.hpp"
+#include "joint_list.h"
 
 #include <cerrno>
 #include <cmath>
@@ -25,33 +26,16 @@ void usage(FILE *f)
            "  is within 0.01 rad of that joint state. Format: docs/safety.md.\n"
            "  Prints 'ok: N waypoints, duration T s, peak tool speed V mm/s' or the reason.\n"
            "  Exit: 0 valid, 1 rejected, 2 usage or file error.\n"
-           "usage: tars-plan send --key KEYFILE [--lcm URL] [--sender NAME] [--timeout S] PLAN.yaml\n"
+           "usage: tars-plan send --key KEYFILE [--lcm URL] [--sender NAME] [--timeout S]\n"
+           "                      [--reduced-speed] PLAN.yaml\n"
            "  Validates, signs and sends the plan to tars-server, heartbeats while it runs,\n"
            "  prints its status; exit 0 COMPLETED, 1 REJECTED/ABORTED/STOPPED, 3 no status.\n"
-           "usage: tars-plan stop --key KEYFILE [--lcm URL]\n"
+           "usage: tars-plan stop --key KEYFILE [--lcm URL] [--sender NAME] [--count N]\n"
+           "                      [--timeout S]\n"
            "  Sends a signed STOP (several times) and prints the resulting status.\n"
-           "usage: tars-plan here [--lcm URL]\n"
+           "usage: tars-plan here [--lcm URL] [--timeout S]\n"
            "  Prints the robot's current joints as a first waypoint line for a plan file.\n"
            "  COMMAND --help  details of one command\n");
-}
-
-bool parse_start(const char *s, double q[PLAN_JOINTS])
-{
-    const char *p = s;
-    for (int j = 0; j < PLAN_JOINTS; ++j) {
-        char *end = nullptr;
-        errno = 0;
-        q[j] = std::strtod(p, &end);
-        if (end == p || errno || !std::isfinite(q[j]))
-            return false;
-        p = end;
-        if (j < PLAN_JOINTS - 1) {
-            if (*p != ',')
-                return false;
-            ++p;
-        }
-    }
-    return *p == '\0';
 }
 
 int cmd_validate(int argc, char **argv)
@@ -67,9 +51,12 @@ int cmd_validate(int argc, char **argv)
         } else if (a == "--reduced-speed") {
             reduced = true;
         } else if (a == "--start") {
-            if (i + 1 >= argc || !parse_start(argv[i + 1], start)) {
+            char why[256] = "no value";
+            if (i + 1 >= argc ||
+                tars_joint_list_parse(argv[i + 1], start, PLAN_JOINTS, why, sizeof why) < 0) {
                 std::fprintf(stderr, "tars-plan: --start needs 6 comma-separated finite angles "
-                                     "in rad, e.g. --start 0,0.5,-1,0,0.3,0\n");
+                                     "in rad (or with a deg suffix), e.g. --start "
+                                     "0,0.5,-1,0,0.3,0: %s\n", why);
                 return 2;
             }
             have_start = true;

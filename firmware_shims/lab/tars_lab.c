@@ -168,7 +168,7 @@ int main(int argc, char **argv)
                        .height = 480, .fps = 30, .video = "pattern", .calib = TARS_LAB_CALIB_DIR};
     static const struct option opts[] = {
         {"lcm", required_argument, 0, 'l'},    {"motion", required_argument, 0, 'm'},
-        {"width", required_argument, 0, 'w'},  {"height", required_argument, 0, 'h'},
+        {"width", required_argument, 0, 'w'},  {"height", required_argument, 0, 'y'},
         {"fps", required_argument, 0, 'f'},    {"format", required_argument, 0, 'F'},
         {"cameras", required_argument, 0, 'c'}, {"bindir", required_argument, 0, 'b'},
         {"encoding", required_argument, 0, 'e'}, {"jpeg-quality", required_argument, 0, 'q'},
@@ -177,12 +177,13 @@ int main(int argc, char **argv)
         {"key", required_argument, 0, 'k'},
         {0, 0, 0, 0}};
     int c;
-    while ((c = getopt_long(argc, argv, "", opts, NULL)) != -1) {
+    argv[0] = (char *)prog; /* getopt's messages name the tool, not its path */
+    while ((c = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
         switch (c) {
         case 'l': o.lcm = optarg; break;
         case 'm': o.motion = optarg; break;
         case 'w': o.width = atoi(optarg); break;
-        case 'h': o.height = atoi(optarg); break;
+        case 'y': o.height = atoi(optarg); break;
         case 'f': o.fps = atoi(optarg); break;
         case 'F': o.format = optarg; break;
         case 'c': o.emu_config = optarg; break;
@@ -193,6 +194,7 @@ int main(int argc, char **argv)
         case 'V': o.video = optarg; break;
         case 'C': o.calib = optarg; break;
         case 'k': o.key = optarg; break;
+        case 'h':
         case 'H': usage(stdout); return 0;
         default: usage(stderr); return 2;
         }

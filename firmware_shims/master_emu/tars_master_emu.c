@@ -60,6 +60,7 @@ int main(int argc, char **argv)
         {"fault", required_argument, 0, 'f'}, {"serial", no_argument, 0, 'S'},
         {"help", no_argument, 0, 'h'},        {0, 0, 0, 0}};
     int c;
+    argv[0] = (char *)"tars-master-emu"; /* getopt's messages name the tool, not its path */
     while ((c = getopt_long(argc, argv, "+h", opts, NULL)) != -1) {
         char word[32];
         switch (c) {

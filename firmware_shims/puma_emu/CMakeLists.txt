@@ -3,4 +3,4 @@
 add_executable(tars-puma-emu puma_emu.c emu_ctrl.c emu_args.c servo.c pty.c line_faults.c
   control.c)
 # tars_truth_ring (firmware_shims/lab_scene): --truth for the filmed lab.
-target_link_libraries(tars-puma-emu PRIVATE tars_wire tars_truth_ring m)
+target_link_libraries(tars-puma-emu PRIVATE tars_wire tars_cli tars_truth_ring m)

@@ -7,6 +7,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "joint_list.h"
+
 #define DEG (M_PI / 180.0)
 
 static void usage(FILE *f)
@@ -16,8 +18,9 @@ static void usage(FILE *f)
             "Emulates a PUMA 560 controller on a pseudo-terminal and prints\n"
             "'pty /dev/pts/N' on stdout; the host opens that device.\n"
             "  --rate HZ          STATE frame rate (default 200, 1..2000)\n"
-            "  --start q1,..,q6   start pose in degrees (default 0,45,-180,0,45,0:\n"
-            "                     Corke's qn with joint 3 wrapped into its limits)\n"
+            "  --start q1,..,q6   start pose in rad, or deg with a suffix (default\n"
+            "                     0,45deg,-180deg,0,45deg,0: Corke's qn with joint 3\n"
+            "                     wrapped into its limits)\n"
             "  --motion hold|demo hold: keep still without setpoints (default);\n"
             "                     demo: sweep joints 1,2,3,5 until a host sends setpoints\n"
             "  --link PATH        also create a symlink PATH -> the pty (removed on exit)\n"
@@ -41,26 +44,8 @@ static void usage(FILE *f)
             "                     q1..q6' at 50 Hz (urad), 'sp T SEQ q1..q6 GRIPPER' per\n"
             "                     applied setpoint, 'nak T SEQ TYPE STATUS' per refusal,\n"
             "                     'ev T TEXT' per event (estop, cut, watchdog, fault...)\n"
-            "  --help             this text\n"
+            "  -h, --help         this text\n"
             "Signals: SIGINT/SIGTERM quit; SIGUSR1 toggles the emergency stop.\n");
-}
-
-static int parse_start(const char *s, double q[SERVO_JOINTS])
-{
-    char *end;
-    for (int j = 0; j < SERVO_JOINTS; j++) {
-        errno = 0;
-        q[j] = strtod(s, &end) * DEG;
-        if (end == s || errno)
-            return -EINVAL;
-        s = end;
-        if (j < SERVO_JOINTS - 1) {
-            if (*s != ',')
-                return -EINVAL;
-            s++;
-        }
-    }
-    return *s ? -EINVAL : 0;
 }
 
 static int parse_double(const char *opt, const char *s, double lo, double hi, double *v)
@@ -110,6 +95,7 @@ int emu_parse_args(emu_t *e, int argc, char **argv)
     e->enabled = true;
     e->seed = 1;
     e->cut_after_us = -1;
+    argv[0] = (char *)PROG; /* getopt's messages name the tool, not its path */
     while ((c = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
         switch (c) {
         case 'r':
@@ -117,9 +103,10 @@ int emu_parse_args(emu_t *e, int argc, char **argv)
                 return -1;
             e->rate_hz = (int)v;
             break;
-        case 's':
-            if (parse_start(optarg, e->start) < 0) {
-                fprintf(stderr, PROG ": --start %s: want six comma-separated degrees\n", optarg);
+        case 's': {
+            char why[256];
+            if (tars_joint_list_parse(optarg, e->start, SERVO_JOINTS, why, sizeof why) < 0) {
+                fprintf(stderr, PROG ": --start %s\n", why);
                 return -1;
             }
             if (!servo_within_limits(&e->lim, e->start)) {
@@ -128,6 +115,7 @@ int emu_parse_args(emu_t *e, int argc, char **argv)
                 return -1;
             }
             break;
+        }
         case 'm':
             if (strcmp(optarg, "hold") == 0) {
                 e->motion = MOTION_HOLD;
@@ -186,8 +174,8 @@ int emu_parse_args(emu_t *e, int argc, char **argv)
         case 'h':
             usage(stdout);
             exit(0);
-        default:
-            fprintf(stderr, PROG ": bad option (try --help)\n");
+        default: /* getopt said which, naming the tool */
+            fprintf(stderr, PROG ": see --help\n");
             return -1;
         }
     }

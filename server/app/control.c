@@ -10,6 +10,7 @@
 #include <string.h>
 #include <time.h>
 
+#include "auth_log.h"
 #include "tars_plan_status_t.h"
 
 #define NOTES_PER_SECOND 20 /* log lines of the executor; the rest are counted */
@@ -19,7 +20,7 @@ struct control {
     lcm_t *rx;
     robot_link_t *link;
     auth_verifier_t *ver; /* receive thread only, once started */
-    auth_log_limiter_t auth_lim;
+    auth_log_t auth_log; /* receive thread only */
     exec_t *x;
 
     pthread_mutex_t mu; /* executor, link, latest, the fields below */
@@ -164,8 +165,8 @@ void control_robot_locked(control_t *c, const robot_state_t *states, int n, int 
 
 static void log_auth(control_t *c, const auth_result_t *why)
 {
-    char line[512];
-    if (auth_log_allow(&c->auth_lim, why, robot_now_us(), line, sizeof line))
+    char line[640];
+    if (auth_log_refused(&c->auth_log, why, robot_now_us(), line, sizeof line))
         fprintf(stderr, "tars-server: %s\n", line);
 }
 
@@ -221,6 +222,9 @@ static void *receive_main(void *arg)
     pthread_setname_np(pthread_self(), "tars-control");
     int64_t last_err = 0;
     while (!atomic_load(&c->quit)) {
+        char line[384];
+        while (auth_log_flush(&c->auth_log, robot_now_us(), line, sizeof line))
+            fprintf(stderr, "tars-server: %s\n", line);
         if (lcm_handle_timeout(c->rx, 100) < 0) {
             int64_t now = robot_now_us();
             if (now - last_err > 1000000) {
@@ -249,7 +253,7 @@ control_t *control_create(lcm_t *pub, const char *lcm_url, robot_link_t *link,
     c->link = link;
     c->logged_state = -100;
     pthread_mutex_init(&c->mu, NULL);
-    auth_log_limiter_init(&c->auth_lim, 5);
+    auth_log_init(&c->auth_log);
     c->rx = lcm_create(lcm_url && lcm_url[0] ? lcm_url : NULL);
     if (!c->rx) {
         snprintf(err, errlen, "LCM URL '%s': cannot create the receiving handle",

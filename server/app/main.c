@@ -28,11 +28,13 @@
 #include <linux/videodev2.h>
 
 #include "config.h"
+#include "host_check.h"
 #include "control.h"
 #include "lcm_buffers.h"
 #include "master_pub.h"
 #include "tars_joint_state_t.h"
 #include "publish.h"
+#include "sd_notify.h"
 #include "capture/camera.h"
 #include "capture/stereo_capture.h"
 #include "robot/robot_link.h"
@@ -183,7 +185,7 @@ static int parse_args(server_t *s, int argc, char **argv)
         {"config", required_argument, 0, 'c'}, {"left", required_argument, 0, 'L'},
         {"right", required_argument, 0, 'R'},  {"robot", required_argument, 0, 'r'},
         {"lcm", required_argument, 0, 'l'},    {"width", required_argument, 0, 'w'},
-        {"height", required_argument, 0, 'h'}, {"fps", required_argument, 0, 'f'},
+        {"height", required_argument, 0, 'y'}, {"fps", required_argument, 0, 'f'},
         {"format", required_argument, 0, 'F'}, {"buffers", required_argument, 0, 'b'},
         {"pair-tolerance-us", required_argument, 0, 't'},
         {"status-hz", required_argument, 0, 's'}, {"help", no_argument, 0, 'H'},
@@ -195,7 +197,7 @@ static int parse_args(server_t *s, int argc, char **argv)
         {0, 0, 0, 0}};
     static const struct { int opt; const char *key; } keys[] = {
         {'L', "left"},    {'R', "right"},   {'r', "robot"},
-        {'l', "lcm"},     {'w', "width"},   {'h', "height"},
+        {'l', "lcm"},     {'w', "width"},   {'y', "height"},
         {'f', "fps"},     {'F', "format"},  {'b', "buffers"},
         {'t', "pair_tolerance_us"}, {'s', "status_hz"},
         {'e', "encoding"}, {'q', "jpeg_quality"}, {'k', "key"},
@@ -203,8 +205,9 @@ static int parse_args(server_t *s, int argc, char **argv)
     char err[512];
     int c;
     server_config_defaults(&s->cfg);
-    while ((c = getopt_long(argc, argv, "", opts, NULL)) != -1) {
-        if (c == 'H') {
+    argv[0] = (char *)prog; /* getopt's messages name the tool, not its path */
+    while ((c = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
+        if (c == 'H' || c == 'h') {
             usage(stdout);
             exit(0);
         }
@@ -256,6 +259,11 @@ static int open_devices(server_t *s)
             fprintf(stderr, "%s: --key %s\n", prog, err);
             return -EACCES;
         }
+    }
+    int route = tars_lcm_route_check(url, err, sizeof err);
+    if (route < 0) {
+        fprintf(stderr, "%s: %s\n", prog, err);
+        return route;
     }
     s->lcm = lcm_create(url);
     if (!s->lcm) {
@@ -404,11 +412,22 @@ static int run(server_t *s, int sig_fd)
     struct itimerspec its = {.it_interval = {period_ns / 1000000000, period_ns % 1000000000},
                              .it_value = {period_ns / 1000000000, period_ns % 1000000000}};
     timerfd_settime(tfd, 0, &its, NULL);
-    struct pollfd fds[2] = {{.fd = sig_fd, .events = POLLIN}, {.fd = tfd, .events = POLLIN}};
+    /* systemd's watchdog (WatchdogSec): WATCHDOG=1 at half its period from
+     * this loop, so a main thread that hangs is restarted. */
+    int64_t wd_us = sd_watchdog_usec() / 2;
+    int wfd = wd_us > 0 ? timerfd_create(CLOCK_MONOTONIC, TFD_CLOEXEC) : -1;
+    if (wfd >= 0) {
+        struct itimerspec w = {.it_interval = {wd_us / 1000000, (wd_us % 1000000) * 1000},
+                               .it_value = {wd_us / 1000000, (wd_us % 1000000) * 1000}};
+        timerfd_settime(wfd, 0, &w, NULL);
+    }
+    struct pollfd fds[3] = {{.fd = sig_fd, .events = POLLIN}, {.fd = tfd, .events = POLLIN},
+                            {.fd = wfd, .events = POLLIN}};
+    sd_notify_send("READY=1");
     status_state_t st;
     status_state_init(&st);
     for (;;) {
-        if (poll(fds, 2, -1) < 0) {
+        if (poll(fds, 3, -1) < 0) {
             if (errno == EINTR)
                 continue;
             break;
@@ -419,6 +438,11 @@ static int run(server_t *s, int sig_fd)
                 fprintf(stderr, "%s: %s, shutting down\n", prog, strsignal((int)si.ssi_signo));
             break;
         }
+        if (fds[2].revents) {
+            uint64_t ticks;
+            if (read(wfd, &ticks, sizeof ticks) < 0) { /* spurious wake-up */ }
+            sd_notify_send("WATCHDOG=1");
+        }
         if (fds[1].revents) {
             uint64_t ticks;
             if (read(tfd, &ticks, sizeof ticks) < 0) { /* spurious wake-up */ }
@@ -428,7 +452,10 @@ static int run(server_t *s, int sig_fd)
                            atomic_load(&s->published));
         }
     }
+    sd_notify_send("STOPPING=1");
     close(tfd);
+    if (wfd >= 0)
+        close(wfd);
     return 0;
 }
 
@@ -472,5 +499,7 @@ int main(int argc, char **argv)
     }
     shutdown_server(&s);
     close(sig_fd);
-    return rc == 0 ? 0 : 1;
+    /* -EINVAL: the configuration (a URL, an option); -EACCES: a key file
+     * (docs/server.md): both are the user's to fix, exit 2. */
+    return rc == 0 ? 0 : rc == -EINVAL || rc == -EACCES ? 2 : 1;
 }

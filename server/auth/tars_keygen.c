@@ -7,6 +7,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 
 static void usage(FILE *f)
 {
@@ -15,9 +16,36 @@ static void usage(FILE *f)
                "  commands, as text ('id N' and 'key <64 hex>'), mode 0600, atomically.\n"
                "  Copy the same file to the server and to each client (keep it 0600).\n"
                "  --id N     key id, 0..2147483647 (default 1); the server holds keys by id\n"
-               "  --out FILE where to write; an existing FILE is refused unless --force\n"
+               "  --out FILE where to write; an existing FILE is refused unless --force;\n"
+               "             missing directories are created with mode 0700 (~/.tars)\n"
                "  --force    replace an existing FILE\n"
-               "  --help     this text\n");
+               "  -h, --help this text\n");
+}
+
+/* mkdir -p of FILE's directory, each new level 0700: a key's directory is
+ * as private as the key (the usual place, ~/.tars, rarely exists yet). */
+static int make_parents(const char *file, char *err, size_t errlen)
+{
+    char dir[4096];
+    if (snprintf(dir, sizeof dir, "%s", file) >= (int)sizeof dir)
+        return snprintf(err, errlen, "%.300s: path too long", file), -ENAMETOOLONG;
+    char *slash = strrchr(dir, '/');
+    if (!slash || slash == dir)
+        return 0;
+    *slash = '\0';
+    for (char *p = dir + 1;; p++) {
+        if (*p != '/' && *p != '\0')
+            continue;
+        char c = *p;
+        *p = '\0';
+        if (mkdir(dir, 0700) < 0 && errno != EEXIST) {
+            int e = errno;
+            snprintf(err, errlen, "cannot create directory %.300s: %s", dir, strerror(e));
+            return -e;
+        }
+        if (!(*p = c))
+            return 0;
+    }
 }
 
 int main(int argc, char **argv)
@@ -33,7 +61,8 @@ int main(int argc, char **argv)
     const char *out = NULL;
     bool force = false;
     int c;
-    while ((c = getopt_long(argc, argv, "", opts, NULL)) != -1) {
+    argv[0] = (char *)"tars-keygen"; /* getopt's messages name the tool, not its path */
+    while ((c = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
         switch (c) {
         case 'i': {
             char *end;
@@ -75,6 +104,11 @@ int main(int argc, char **argv)
         return 1;
     }
     char err[512];
+    if (make_parents(out, err, sizeof err) < 0) {
+        fprintf(stderr, "tars-keygen: --out %s: %s\n", out, err);
+        tars_key_wipe(&key);
+        return 1;
+    }
     int rc = tars_key_save(out, &key, force, err, sizeof err);
     tars_key_wipe(&key);
     if (rc < 0) {

@@ -6,7 +6,7 @@ add_library(tars_capture STATIC
   pairing.c
   stereo_capture.c)
 target_include_directories(tars_capture PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(tars_capture PUBLIC Threads::Threads)
+target_link_libraries(tars_capture PUBLIC tars_host Threads::Threads)
 
 # tars-capture-probe: capture from two cameras, print formats, pairing, timing.
 add_executable(tars-capture-probe capture_probe.c)

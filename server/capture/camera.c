@@ -5,6 +5,7 @@
  * which behaviour it protects against. All ioctls go through xioctl().
  */
 #include "camera.h"
+#include "host_check.h"
 
 #include <errno.h>
 #include <fcntl.h>
@@ -485,7 +486,9 @@ static int open_device(camera_t *cam, char *err, size_t errlen)
     cam->fd = open(cam->path, O_RDWR | O_NONBLOCK | O_CLOEXEC);
     if (cam->fd < 0) {
         r = -errno;
-        cam_err(cam, err, errlen, "open", "%s", strerror(-r));
+        char why[256];
+        cam_err(cam, err, errlen, "open", "%s", tars_open_error(cam->path, -r, "video", why,
+                                                                 sizeof why));
         goto fail;
     }
     if ((r = query_caps(cam, err, errlen)) != 0)

@@ -31,7 +31,7 @@ static void usage(FILE *out, const char *argv0)
             "  --tolerance-us N   pairing tolerance (default half a frame period)\n"
             "  --seconds N        how long to capture (default 5)\n"
             "  --publish-ms N     sleep this long per pair, as a slow publisher would (default 0)\n"
-            "  --help             this text\n",
+            "  -h, --help         this text\n",
             argv0);
 }
 
@@ -91,6 +91,7 @@ int main(int argc, char **argv)
         {"publish-ms", required_argument, NULL, 'p'}, {"help", no_argument, NULL, 'h'},
         {NULL, 0, NULL, 0}};
     int c;
+    argv[0] = (char *)"tars-capture-probe"; /* usage and getopt name the tool, not its path */
     while ((c = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
         switch (c) {
         case 'l': left_spec = optarg; break;

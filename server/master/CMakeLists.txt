@@ -8,4 +8,4 @@ target_link_libraries(tars_master_proto PUBLIC tars_wire)
 # the fault / dead-man state machine (docs/master_arm.md).
 add_library(tars_master STATIC master.c master_state.c master_calib.c master_usb.c master_serial.c)
 target_include_directories(tars_master PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(tars_master PUBLIC tars_master_proto tars_wire PkgConfig::LIBUSB Threads::Threads m)
+target_link_libraries(tars_master PUBLIC tars_master_proto tars_wire tars_host PkgConfig::LIBUSB Threads::Threads m)

@@ -13,6 +13,7 @@
 #include <unistd.h>
 
 #include "master_internal.h"
+#include "host_check.h"
 #include "wire.h"
 
 /* A frame larger than this is garbage: COBS of 40 bytes is 41. */
@@ -73,7 +74,9 @@ static int ser_open(master_transport_t *t, char *err, size_t errlen)
     return 0;
 fail:;
     int e = errno;
-    snprintf(err, errlen, "%s: %s: %s", s->spec, what, strerror(e));
+    char why[256];
+    snprintf(err, errlen, "%s: %s: %s", s->spec, what,
+             tars_open_error(s->path, e, "dialout", why, sizeof why));
     ser_close(t);
     return e == ENOENT ? -ENODEV : -e;
 }

@@ -12,6 +12,7 @@
 #include <string.h>
 
 #include "master_internal.h"
+#include "host_check.h"
 
 typedef struct {
     master_transport_t t;
@@ -110,7 +111,11 @@ static int usb_open(master_transport_t *t, char *err, size_t errlen)
         int r = map_libusb(libusb_open(list[i], &h));
         if (r) {
             rc = r;
-            snprintf(err, errlen, "%s: open: %s", u->spec, strerror(-r));
+            char node[64], why[256];
+            snprintf(node, sizeof node, "/dev/bus/usb/%03u/%03u", libusb_get_bus_number(list[i]),
+                     libusb_get_device_address(list[i]));
+            snprintf(err, errlen, "%s: open %s: %s", u->spec, node,
+                     tars_open_error(node, -r, "plugdev", why, sizeof why));
             continue;
         }
         if (!serial_matches(u, h, &d)) {

@@ -1,5 +1,6 @@
 /* The server's serial link to a robot controller; see robot_link.h. */
 #include "robot_link.h"
+#include "host_check.h"
 
 #include "wire.h"
 
@@ -189,7 +190,9 @@ robot_link_t *robot_link_create(const char *spec, char *err, size_t errlen)
     snprintf(l->name, sizeof(l->name), "%s", spec);
     l->fd = open(path, O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
     if (l->fd < 0) {
-        snprintf(err, errlen, "%s: open: %s", spec, strerror(errno));
+        char why[256];
+        snprintf(err, errlen, "%s: open: %s", spec,
+                 tars_open_error(path, errno, "dialout", why, sizeof why));
         goto fail;
     }
     if (!isatty(l->fd)) {
