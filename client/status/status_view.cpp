@@ -26,10 +26,11 @@ std::string q(const std::string &s)
     return o + "\"";
 }
 
-std::string num(double v, const char *fmt = "%.2f")
+// A number with `digits` decimals (JSON has no NaN: none reach here).
+std::string num(double v, int digits = 2)
 {
     char b[64];
-    std::snprintf(b, sizeof b, fmt, v);
+    std::snprintf(b, sizeof b, "%.*f", digits, v);
     return b;
 }
 
@@ -159,6 +160,8 @@ std::string StatusView::text(int64_t now_us) const
                           j.flags & joint_state_t::FLAG_MOVING ? ", moving" : "",
                           age_s(now_us, joints_us_));
             o += b;
+        } else {
+            o += " (no TARS_JOINT_STATE seen: no robot configured, or not connected yet)";
         }
         o += "\n";
         std::snprintf(b, sizeof b, "master   link %s", link_name(s.master_link));
@@ -167,6 +170,8 @@ std::string StatusView::text(int64_t now_us) const
             std::snprintf(b, sizeof b, "; %s, dead-man %s", master_->holding ? "HOLDING" : "live",
                           master_->buttons & master_arm_t::BUTTON_ENABLE ? "held" : "released");
             o += b;
+        } else {
+            o += " (no TARS_MASTER_ARM seen: no master arm configured, or not open yet)";
         }
         o += "\n";
         for (const std::string &f : s.faults)
@@ -205,8 +210,8 @@ std::string StatusView::json(int64_t now_us) const
     std::string o = "{";
     if (status_) {
         const server_status_t &s = *status_;
-        o += "\"server\":{\"uptime_s\":" + num(s.uptime_us / 1e6, "%.3f") +
-             ",\"status_age_s\":" + num(age_s(now_us, status_us_), "%.3f") +
+        o += "\"server\":{\"uptime_s\":" + num(s.uptime_us / 1e6, 3) +
+             ",\"status_age_s\":" + num(age_s(now_us, status_us_), 3) +
              ",\"pairs\":" + std::to_string(s.pairs) + ",\"published\":" +
              std::to_string(s.published) + ",\"unpaired\":" + std::to_string(s.unpaired) +
              ",\"skew_us_last\":" + std::to_string(s.skew_us_last) + ",\"skew_us_max\":" +
@@ -219,13 +224,17 @@ std::string StatusView::json(int64_t now_us) const
                  ",\"drops\":" + std::to_string(c.sequence_gaps) +
                  ",\"error_frames\":" + std::to_string(c.error_frames) + "}";
         }
-        o += "],\"robot\":{\"link\":" + q(link_name(s.robot_link));
+        // The server says CONNECTING for a device it does not have, too:
+        // "seen" tells whether the device's own channel was heard at all.
+        o += "],\"robot\":{\"link\":" + q(link_name(s.robot_link)) +
+             ",\"seen\":" + (joints_ ? "true" : "false");
         if (joints_)
             o += std::string(",\"enabled\":") +
                  (joints_->flags & joint_state_t::FLAG_ENABLED ? "true" : "false") +
                  ",\"estop\":" + (joints_->flags & joint_state_t::FLAG_ESTOP ? "true" : "false") +
                  ",\"moving\":" + (joints_->flags & joint_state_t::FLAG_MOVING ? "true" : "false");
-        o += "},\"master\":{\"link\":" + q(link_name(s.master_link));
+        o += "},\"master\":{\"link\":" + q(link_name(s.master_link)) +
+             ",\"seen\":" + (master_ ? "true" : "false");
         if (master_)
             o += std::string(",\"holding\":") + (master_->holding ? "true" : "false") +
                  ",\"deadman\":" +
@@ -242,7 +251,7 @@ std::string StatusView::json(int64_t now_us) const
              q(plan_state_name(plan_->state)) + ",\"reason_code\":" +
              std::to_string(plan_->reason_code) + ",\"reason\":" + q(plan_->reason) +
              ",\"waypoint\":" + std::to_string(plan_->waypoint) + ",\"progress\":" +
-             num(plan_->progress, "%.4f") + "},";
+             num(plan_->progress, 4) + "},";
     else
         o += "\"executor\":null,";
     o += "\"rejected\":{";
@@ -256,7 +265,7 @@ std::string StatusView::json(int64_t now_us) const
     first = true;
     for (const auto &kv : channels_) {
         o += std::string(first ? "" : ",") + q(kv.first) + ":{\"hz\":" + num(kv.second.hz) +
-             ",\"kbytes_per_s\":" + num(kv.second.kbytes_per_s, "%.1f") +
+             ",\"kbytes_per_s\":" + num(kv.second.kbytes_per_s, 1) +
              ",\"messages\":" + std::to_string(kv.second.messages) + "}";
         first = false;
     }
