@@ -13,9 +13,16 @@ DEB_PACKAGES := build-essential cmake ninja-build pkg-config iproute2 util-linux
 	liblcm-dev liblcm-bin libglib2.0-dev libopencv-dev libeigen3-dev \
 	libosmesa6-dev libusb-1.0-0-dev libv4l-dev check libturbojpeg0-dev \
 	libyaml-cpp-dev libsodium-dev umockdev libumockdev-dev liburdfdom-dev libtinyxml-dev \
-	libegl-dev libegl-mesa0 libgl1-mesa-dri
+	libegl-dev libegl-mesa0 libgl1-mesa-dri \
+	gcc-arm-none-eabi libnewlib-arm-none-eabi udev
 
-.PHONY: all deps test test-asan soak demo bench asan clean compile_commands.json
+.PHONY: all deps test test-asan soak demo bench asan clean compile_commands.json \
+	install deb test-deb firmware spy-jar
+
+# make install PREFIX=/usr [DESTDIR=/tmp/stage]: binaries, docs, /etc/tars,
+# udev rules, sysctl.d, systemd units (docs/bring-up.md). FHS: /etc for
+# PREFIX=/usr, PREFIX/etc otherwise.
+PREFIX ?= /usr/local
 
 all: deps $(BUILD)/build.ninja
 	ninja -C $(BUILD) $(NINJA_OPT)
@@ -39,8 +46,31 @@ deps:
 	echo "deps: installing $$missing"; \
 	apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends $$missing
 
-test: all
+test: all firmware
 	tests/run_all.sh $(BUILD)
+
+install: all
+	cmake -S . -B $(BUILD) -DCMAKE_INSTALL_PREFIX=$(PREFIX) >/dev/null
+	DESTDIR=$(DESTDIR) cmake --install $(BUILD)
+
+# One Debian package for a lab PC (CPack): build/deb/tars_*.deb.
+deb: all
+	cmake -S . -B $(BUILD) -DCMAKE_INSTALL_PREFIX=/usr >/dev/null
+	cd $(BUILD) && cpack --config CPackConfig.cmake
+	@ls -l $(BUILD)/deb/*.deb
+
+# Installs the package for real (dpkg -i), smoke-runs the installed tools,
+# removes it again. Root only; not part of make test (it changes the machine).
+test-deb: deb
+	tests/deb/test_deb.sh $(BUILD)
+
+# The controller's reference firmware for Cortex-M, with its size (docs/controller.md).
+firmware:
+	firmware_shims/controller/cortex_m/build.sh $(BUILD)/firmware
+
+# lcm-spy that decodes TARS types (docs/lcm_tools.md): build/java/tars_types.jar.
+spy-jar:
+	proto/spy_jar.sh $(BUILD)
 
 # The transport test for 10 minutes instead of 30 s (DESIGN.md: 0 lost in 10 min).
 soak: all

@@ -12,7 +12,9 @@ foreach(t ${TARS_INSTALL_TOOLS})
   endif()
 endforeach()
 
-# /etc is /etc for a /usr prefix (FHS), PREFIX/etc otherwise.
+# /etc is /etc for a /usr prefix (FHS), PREFIX/etc otherwise. Decided when
+# CMake configures: the Makefile's install and deb targets configure with
+# their prefix first.
 if(CMAKE_INSTALL_PREFIX STREQUAL "/usr")
   set(TARS_ETC /etc)
 else()
@@ -22,8 +24,10 @@ install(FILES server.conf master.conf DESTINATION ${TARS_ETC}/tars)
 install(FILES 70-tars.rules DESTINATION ${TARS_ETC}/udev/rules.d)
 install(FILES 60-tars-net.conf DESTINATION ${TARS_ETC}/sysctl.d)
 # Units where systemd looks for package units (/usr/lib/systemd/system).
-install(FILES tars-server.service tars-master.service
-        DESTINATION ${CMAKE_INSTALL_PREFIX}/lib/systemd/system)
+foreach(u tars-server tars-master)
+  configure_file(${u}.service.in ${CMAKE_CURRENT_BINARY_DIR}/${u}.service @ONLY)
+  install(FILES ${CMAKE_CURRENT_BINARY_DIR}/${u}.service DESTINATION lib/systemd/system)
+endforeach()
 install(DIRECTORY ${CMAKE_SOURCE_DIR}/docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR} FILES_MATCHING
         PATTERN "*.md")
 install(FILES ${CMAKE_SOURCE_DIR}/README.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
@@ -41,8 +45,10 @@ set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
 set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
 set(CPACK_DEBIAN_PACKAGE_DEPENDS "adduser")
 set(CPACK_DEBIAN_PACKAGE_SECTION science)
-set(CPACK_DEBIAN_PACKAGE_CONTROL_EXTRA
-    ${CMAKE_CURRENT_SOURCE_DIR}/postinst ${CMAKE_CURRENT_SOURCE_DIR}/postrm)
+# conffiles: dpkg keeps a lab's edits of /etc/tars and the udev serials.
+set(CPACK_DEBIAN_PACKAGE_CONTROL_EXTRA ${CMAKE_CURRENT_SOURCE_DIR}/postinst
+    ${CMAKE_CURRENT_SOURCE_DIR}/postrm ${CMAKE_CURRENT_SOURCE_DIR}/conffiles)
+set(CPACK_STRIP_FILES TRUE)
 set(CPACK_DEBIAN_PACKAGE_CONTROL_STRICT_PERMISSION TRUE)
 set(CPACK_OUTPUT_FILE_PREFIX ${CMAKE_BINARY_DIR}/deb)
 include(CPack)
