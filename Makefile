@@ -68,9 +68,10 @@ test-deb: deb
 firmware:
 	firmware_shims/controller/cortex_m/build.sh $(BUILD)/firmware
 
-# lcm-spy that decodes TARS types (docs/lcm_tools.md): build/java/tars_types.jar.
+# lcm-spy that decodes TARS types (docs/lcm_tools.md): build/java/tars_types.jar,
+# checked by starting lcm-spy on a virtual display.
 spy-jar:
-	proto/spy_jar.sh $(BUILD)
+	proto/spy_jar.sh $(BUILD) --check
 
 # The transport test for 10 minutes instead of 30 s (DESIGN.md: 0 lost in 10 min).
 soak: all
