@@ -69,6 +69,7 @@ START_TEST(once_json_and_page_show_the_lab)
     ck_assert_ptr_nonnull(strstr(json, "\"robot\":{\"link\":\"ok\",\"seen\":true,\"enabled\":"));
     /* The lab has no master arm: the server says CONNECTING, nothing is heard. */
     ck_assert_ptr_nonnull(strstr(json, "\"master\":{\"link\":\"connecting\",\"seen\":false"));
+    ck_assert_ptr_nonnull(strstr(json, "\"auth\":{\"accepted\":0,\"refused\":{"));
     ck_assert_double_gt(number_after(json, "\"fps\":"), 0);
     ck_assert_double_gt(number_after(json, "\"TARS_STEREO\":{\"hz\":"), 0);
     ck_assert_double_gt(number_after(json, "\"TARS_JOINT_STATE\":{\"hz\":"), 0);
@@ -78,6 +79,7 @@ START_TEST(once_json_and_page_show_the_lab)
     ck_assert_ptr_nonnull(strstr(page, "robot    link ok; enabled"));
     ck_assert_ptr_nonnull(strstr(page, "master   link connecting (no TARS_MASTER_ARM seen"));
     ck_assert_ptr_nonnull(strstr(page, "TARS_STEREO"));
+    ck_assert_ptr_nonnull(strstr(page, "auth     0 accepted on TARS_PLAN/TARS_COMMAND"));
 }
 END_TEST
 

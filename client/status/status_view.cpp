@@ -176,6 +176,17 @@ std::string StatusView::text(int64_t now_us) const
         o += "\n";
         for (const std::string &f : s.faults)
             o += "fault    " + f + "\n";
+        std::snprintf(b, sizeof b, "auth     %lld accepted on TARS_PLAN/TARS_COMMAND",
+                      static_cast<long long>(s.auth_accepted));
+        o += b;
+        for (size_t i = 0; i < s.reject_reason.size() && i < s.reject_count.size(); i++) {
+            std::snprintf(b, sizeof b, "; %s %lld", s.reject_reason[i].c_str(),
+                          static_cast<long long>(s.reject_count[i]));
+            o += b;
+        }
+        std::snprintf(b, sizeof b, "; robot tty reopened %d times; kernel UDP drops %lld\n",
+                      s.robot_reconnects, static_cast<long long>(s.rx_kernel_drops));
+        o += b;
     }
     if (plan_) {
         std::snprintf(b, sizeof b, "executor plan %lld %s%s%s, waypoint %d, %.0f %%, %.1f s ago\n",
@@ -239,7 +250,11 @@ std::string StatusView::json(int64_t now_us) const
             o += std::string(",\"holding\":") + (master_->holding ? "true" : "false") +
                  ",\"deadman\":" +
                  (master_->buttons & master_arm_t::BUTTON_ENABLE ? "true" : "false");
-        o += "},\"faults\":[";
+        o += "},\"auth\":{\"accepted\":" + std::to_string(s.auth_accepted) + ",\"refused\":{";
+        for (size_t i = 0; i < s.reject_reason.size() && i < s.reject_count.size(); i++)
+            o += (i ? "," : "") + q(s.reject_reason[i]) + ":" + std::to_string(s.reject_count[i]);
+        o += "}},\"robot_reconnects\":" + std::to_string(s.robot_reconnects) +
+             ",\"rx_kernel_drops\":" + std::to_string(s.rx_kernel_drops) + ",\"faults\":[";
         for (size_t i = 0; i < s.faults.size(); i++)
             o += (i ? "," : "") + q(s.faults[i]);
         o += "],";
