@@ -1,4 +1,5 @@
 #include "frame_rx.hpp"
+#include "tars_time.h"
 
 #include <cmath>
 #include <exception>
@@ -183,6 +184,7 @@ void FrameReceiver::on_stereo(const lcm::ReceiveBuffer *rb, const std::string &)
     if (latest)
         superseded++;
     latest = std::move(f);
+    latest_rx_us = tars_mono_us();
     bad_since_good = 0;
 }
 
@@ -197,6 +199,7 @@ void FrameReceiver::on_joints(const lcm::ReceiveBuffer *rb, const std::string &)
     }
     last_joints = std::move(js);
     have_joints = true;
+    joints_rx_us = tars_mono_us();
 }
 
 } // namespace tars::client

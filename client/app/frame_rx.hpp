@@ -44,8 +44,10 @@ bool joints_finite(const tars::joint_state_t &js);
 
 struct FrameReceiver {
     std::unique_ptr<tars::stereo_frame_t> latest; // newest good pair, not yet taken
+    int64_t latest_rx_us = 0;                     // CLOCK_MONOTONIC when it arrived
     tars::joint_state_t last_joints;              // newest good TARS_JOINT_STATE
     bool have_joints = false;
+    int64_t joints_rx_us = 0;
     long received = 0, superseded = 0;
     long undecodable = 0;     // TARS_STEREO that failed check/decode
     long bad_joints = 0;      // TARS_STEREO whose joints were not finite
