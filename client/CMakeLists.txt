@@ -6,3 +6,4 @@ add_subdirectory(tools)     # tars-plan
 add_subdirectory(operator)  # the operator's input state machine, plan authoring, scripts
 add_subdirectory(app)       # frame pipeline, headless sink, tars-client main
 add_subdirectory(ui)        # the operator's window: SDL2 + Dear ImGui
+add_subdirectory(status)    # tars-status: live view of TARS_STATUS and channel rates

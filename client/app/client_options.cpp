@@ -1,3 +1,4 @@
+#include "joint_list.h"
 #include "client_options.hpp"
 
 #include <getopt.h>
@@ -31,6 +32,8 @@ void usage(FILE *out)
         "pairs as DIR/pair_NNNNNN_left.png and _right.png.\n"
         "  --calib DIR     DIR/left.yaml, DIR/right.yaml (ROS camera_info) and\n"
         "                  DIR/left_pose.yaml, DIR/right_pose.yaml (T_camera_base)\n"
+        "  --out DIR       where the pairs go, created with its parents (default\n"
+        "                  ./tars-client-out)\n"
         "  --count N       exit 0 after writing N pairs (default: run until SIGINT)\n"
         "  --every K       write every K-th rendered pair (default 1)\n"
         "  --timeout S     exit 1 if no pair arrives for S seconds (default 10)\n"
@@ -82,31 +85,12 @@ bool parse_long(const char *s, long lo, long hi, long *out)
 
 } // namespace
 
-// "q1,...,q6" in radians, exactly six finite numbers.
+// "q1,...,q6" in radians (deg by suffix), exactly six finite numbers.
 bool parse_joints(const char *s, tars::kin::JointVector *q, std::string *why)
 {
-    int n = 0;
-    const char *p = s;
-    while (true) {
-        char *end;
-        errno = 0;
-        double v = std::strtod(p, &end);
-        if (end == p || errno || !std::isfinite(v) || (*end != ',' && *end != '\0')) {
-            *why = std::string("'") + s + "': q" + std::to_string(n + 1) +
-                   " is not a finite number (want six comma-separated angles in rad)";
-            return false;
-        }
-        if (n == 6) {
-            *why = std::string("'") + s + "': more than six joint angles";
-            return false;
-        }
-        (*q)[n++] = v;
-        if (*end == '\0')
-            break;
-        p = end + 1;
-    }
-    if (n != 6) {
-        *why = std::string("'") + s + "': " + std::to_string(n) + " joint angles, want six";
+    char err[256];
+    if (tars_joint_list_parse(s, q->data(), 6, err, sizeof err) < 0) {
+        *why = err;
         return false;
     }
     return true;
@@ -146,7 +130,8 @@ int parse_client_args(int argc, char **argv, Options *o)
         {nullptr, 0, nullptr, 0}};
     int c;
     long v;
-    while ((c = getopt_long(argc, argv, "", opts, nullptr)) != -1) {
+    argv[0] = const_cast<char *>(prog); // getopt's messages name the tool, not its path
+    while ((c = getopt_long(argc, argv, "h", opts, nullptr)) != -1) {
         switch (c) {
         case HEADLESS: o->headless = true; break;
         case LCM: o->lcm_url = optarg; break;
@@ -247,6 +232,7 @@ int parse_client_args(int argc, char **argv, Options *o)
             o->display = static_cast<int>(v);
             break;
         case FULLSCREEN: o->fullscreen = true; break;
+        case 'h':
         case HELP: usage(stdout); return -1;
         default: usage(stderr); return 2;
         }

@@ -1,5 +1,6 @@
 #include "headless_loop.hpp"
 
+#include <filesystem>
 #include <sys/stat.h>
 
 #include <atomic>
@@ -22,8 +23,10 @@ int run_headless(const char *prog, const Options &o, lcm::LCM &lcm, LcmInput &in
                  FramePipeline &pipeline, LoopHook *hook)
 {
     // Only now, with every input checked, touch the output folder.
-    if (mkdir(o.out_dir.c_str(), 0755) != 0 && errno != EEXIST) {
-        std::fprintf(stderr, "%s: --out %s: %s\n", prog, o.out_dir.c_str(), std::strerror(errno));
+    std::error_code ec;
+    std::filesystem::create_directories(o.out_dir, ec); // with its parents (--out A/B)
+    if (ec) {
+        std::fprintf(stderr, "%s: --out %s: %s\n", prog, o.out_dir.c_str(), ec.message().c_str());
         return 1;
     }
     std::string err;
@@ -88,15 +91,18 @@ int run_headless(const char *prog, const Options &o, lcm::LCM &lcm, LcmInput &in
         }
     }
     const LatencyStats &lat = pipeline.capture_to_composited();
+    char med[96] = "nothing was rendered";
+    if (lat.count())
+        std::snprintf(med, sizeof med, "capture->composited median %.1f ms, p99 %.1f ms",
+                      lat.quantile_ms(0.5), lat.quantile_ms(0.99));
     std::fprintf(stderr, "%s: received %ld pairs, rendered %ld, wrote %ld to %s; skipped %ld "
                  "(newer pair arrived), %ld without joint state, %ld undecodable, %ld with "
                  "non-finite joints, %ld of a size the calibration does not fit; %ld bad "
-                 "TARS_JOINT_STATE; capture->composited median %.1f ms, p99 %.1f ms\n",
+                 "TARS_JOINT_STATE; %s\n",
                  prog, in.received, pipeline.rendered(), sink.written(), o.out_dir.c_str(),
                  in.superseded, pipeline.without_joints(),
                  pipeline.dropped() - pipeline.size_mismatches() + in.undecodable, in.bad_joints,
-                 pipeline.size_mismatches(), in.bad_joint_state, lat.quantile_ms(0.5),
-                 lat.quantile_ms(0.99));
+                 pipeline.size_mismatches(), in.bad_joint_state, med);
     return rc;
 }
 

@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <string>
 
+#include "host_check.h"
 #include "client_options.hpp"
 #include "client_setup.hpp"
 #include "frame_pipeline.hpp"
@@ -34,7 +35,7 @@ int main(int argc, char **argv)
     PipelineSetup setup;
     if (!build_pipeline_setup(prog, o, &setup, &err)) {
         std::fprintf(stderr, "%s: %s\n", prog, err.c_str());
-        return 1;
+        return 2; // files the command line names (robot, scene, calibration): configuration
     }
     // The operator's session (window, or headless with --script) loads
     // --plan itself: a plan that does not parse is then a message, not an exit.
@@ -43,7 +44,7 @@ int main(int argc, char **argv)
     if (!o.plan_file.empty() && !session) {
         if (!load_plan_ghost(o.plan_file, setup.robot, {}, &ghost, &err)) {
             std::fprintf(stderr, "%s: --plan %s\n", prog, err.c_str());
-            return 1;
+            return 2;
         }
         highlight_plan(prog, "--plan " + o.plan_file, setup, &ghost);
     }
@@ -61,6 +62,11 @@ int main(int argc, char **argv)
     }
     if (!warning.empty())
         std::fprintf(stderr, "%s: warning: %s\n", prog, warning.c_str());
+    char route_err[512];
+    if (tars_lcm_route_check(o.lcm_url.c_str(), route_err, sizeof route_err) < 0) {
+        std::fprintf(stderr, "%s: %s\n", prog, route_err);
+        return 1;
+    }
     lcm::LCM lcm(o.lcm_url);
     if (!lcm.good()) {
         std::fprintf(stderr, "%s: --lcm '%s': cannot open this LCM URL\n", prog,

@@ -10,4 +10,4 @@ target_link_libraries(tars_plan_file PUBLIC tars_plan PkgConfig::YAMLCPP)
 
 add_library(tars_plan_net STATIC plan_net.cpp plan_link.cpp)
 target_include_directories(tars_plan_net PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(tars_plan_net PUBLIC tars_plan_file tars_auth tars_plan tars_proto)
+target_link_libraries(tars_plan_net PUBLIC tars_plan_file tars_auth tars_plan tars_proto tars_host)

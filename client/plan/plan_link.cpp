@@ -1,4 +1,5 @@
 #include "plan_link.hpp"
+#include "host_check.h"
 
 #include <cstdio>
 
@@ -93,6 +94,11 @@ bool PlanLink::open_url(const char *key_file, const std::string &sender, const c
     // The key first: a usage error is reported before any socket is made.
     if (!load_key(key_file, sender, err))
         return false;
+    char why[640];
+    if (tars_lcm_route_check(url, why, sizeof why) < 0) { // names the missing route and its fix
+        *err = why;
+        return false;
+    }
     lcm_ = lcm_create(url);
     if (!lcm_) {
         *err = std::string("LCM URL '") + (url ? url : "(default)") + "': cannot create";

@@ -80,6 +80,7 @@ public:
     lcm_t *lcm() const { return lcm_; }
     const std::string &sender() const { return sender_; }
     bool is_open() const { return lcm_ != nullptr; }
+    int32_t key_id() const { return key_.id; } // for messages: "the server does not know key id N"
 
 private:
     bool load_key(const char *key_file, const std::string &sender, std::string *err);

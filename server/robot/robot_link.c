@@ -1,5 +1,6 @@
 /* The server's serial link to a robot controller; see robot_link.h. */
 #include "robot_link.h"
+#include "host_check.h"
 #include "tars_time.h"
 
 #include "serial_port.h"
@@ -80,7 +81,9 @@ robot_link_t *robot_link_create(const char *spec, char *err, size_t errlen)
     snprintf(l->name, sizeof(l->name), "%s", spec);
     l->fd = serial_open(&l->sp, &what);
     if (l->fd < 0) {
-        snprintf(err, errlen, "%s: %s: %s", spec, what, strerror(-l->fd));
+        char why[256];
+        snprintf(err, errlen, "%s: %s: %s", spec, what,
+                 tars_open_error(l->sp.path, -l->fd, "dialout", why, sizeof why));
         goto fail;
     }
     wire_decoder_init(&l->dec, l->dec_buf, sizeof(l->dec_buf));
