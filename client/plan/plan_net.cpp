@@ -1,11 +1,15 @@
 // tars-plan send / stop / here over LCM. The plan is validated locally with
 // the server's own C code, signed (tars_auth), published on TARS_PLAN, and
 // followed on TARS_PLAN_STATUS by its plan_hash, while HEARTBEATs go out at
-// 20 Hz (the server stops the arm when they are missing for 200 ms).
+// 20 Hz (the server stops the arm when they are missing for 200 ms). The
+// signing and publishing are PlanLink's (plan_link.hpp), shared with the
+// operator's window.
 #include "plan_net.hpp"
 #include "tars_time.h"
 
 #include "plan_file.hpp"
+#include "plan_link.hpp"
+#include "host_check.h"
 
 #include <algorithm>
 #include <cctype>
@@ -23,8 +27,6 @@
 #include <poll.h>
 #include <unistd.h>
 
-#include "auth.h"
-#include "exec_codes.h"
 #include "plan.h"
 #include "tars_command_t.h"
 #include "tars_joint_state_t.h"
@@ -36,10 +38,7 @@ namespace tars::plan
 namespace
 {
 
-constexpr const char *kPlan = "TARS_PLAN";
-constexpr const char *kCommand = "TARS_COMMAND";
-constexpr const char *kStatus = "TARS_PLAN_STATUS";
-constexpr int64_t kHeartbeatUs = 50000; // 20 Hz: 4 chances per 200 ms timeout
+constexpr int64_t kSilentUs = 1000000; // no status at all for 1 s: stop heartbeating
 
 volatile sig_atomic_t g_interrupted = 0;
 
@@ -48,19 +47,8 @@ void on_sigint(int)
     g_interrupted = 1;
 }
 
-// "tars-plan@HOST" (or "tars-plan-stop@HOST"): printable, no spaces, <= 63
-// bytes, as the verifier requires. One name per role, so `stop` run next to
-// a `send` never shares (and races) its counter sequence.
-std::string default_sender(const char *role)
-{
-    char host[64] = "localhost";
-    gethostname(host, sizeof host - 1);
-    std::string s = std::string(role) + "@";
-    for (const char *p = host; *p && s.size() < AUTH_SENDER_MAX; ++p)
-        if (std::isalnum(static_cast<unsigned char>(*p)) || *p == '.' || *p == '-' || *p == '_')
-            s += *p;
-    return s;
-}
+// One sender name per role ("tars-plan@HOST", "tars-plan-stop@HOST"), so
+// `stop` run next to a `send` never shares (and races) its counter sequence.
 
 struct Common {
     const char *key_file = nullptr;
@@ -104,68 +92,14 @@ bool common_option(int argc, char **argv, int &i, Common &c, bool *bad)
     return true;
 }
 
-bool sender_ok(const std::string &s)
+bool open_link(const Common &c, PlanLink &l)
 {
-    if (s.empty() || s.size() > AUTH_SENDER_MAX)
+    std::string err;
+    if (!l.open_url(c.key_file, c.sender, c.url, &err)) {
+        std::fprintf(stderr, "tars-plan: %s\n", err.c_str());
         return false;
-    for (char ch : s)
-        if (ch <= ' ' || ch > '~')
-            return false;
+    }
     return true;
-}
-
-// Key + LCM handle shared by send and stop.
-struct Link {
-    auth_key_t key{};
-    auth_clock_t clock{};
-    lcm_t *lcm = nullptr;
-    std::string sender;
-    ~Link()
-    {
-        tars_key_wipe(&key);
-        if (lcm)
-            lcm_destroy(lcm);
-    }
-};
-
-bool open_link(const Common &c, Link &l)
-{
-    if (!c.key_file) {
-        std::fprintf(stderr, "tars-plan: --key KEYFILE is required (make one with tars-keygen)\n");
-        return false;
-    }
-    if (!sender_ok(c.sender)) {
-        std::fprintf(stderr,
-                     "tars-plan: --sender '%s': want 1..63 printable characters, no "
-                     "spaces\n",
-                     c.sender.c_str());
-        return false;
-    }
-    char err[384];
-    if (tars_key_load(c.key_file, &l.key, err, sizeof err) < 0) {
-        std::fprintf(stderr, "tars-plan: %s\n", err);
-        return false;
-    }
-    l.lcm = lcm_create(c.url);
-    if (!l.lcm) {
-        std::fprintf(stderr, "tars-plan: LCM URL '%s': cannot create\n",
-                     c.url ? c.url : "(default)");
-        return false;
-    }
-    l.sender = c.sender;
-    return true;
-}
-
-int send_command(Link &l, int8_t what, int64_t plan_id)
-{
-    tars_command_t cmd{};
-    cmd.sender = const_cast<char *>(l.sender.c_str());
-    cmd.command = what;
-    cmd.plan_id = plan_id;
-    auth_stamp(&l.clock, &cmd.counter, &cmd.sign_utime);
-    if (auth_sign_command(&l.key, kCommand, &cmd) < 0)
-        return -EINVAL;
-    return tars_command_t_publish(l.lcm, kCommand, &cmd) < 0 ? -EIO : 0;
 }
 
 // Waits on the LCM fd until `until_us` (monotonic), dispatching messages.
@@ -184,77 +118,36 @@ void pump_until(lcm_t *lcm, int64_t until_us)
     }
 }
 
-struct Status {
-    int8_t state = -1;
-    int16_t code = 0;
-    int32_t waypoint = 0;
-    double progress = 0;
-    int64_t plan_id = 0;
-    std::string reason;
-};
+using Status = PlanStatus;
 
-// Statuses received since the caller last looked, in order (ACCEPTED and
+// The statuses of one plan (hash; nullptr: any), in order (ACCEPTED and
 // EXECUTING often arrive in one poll).
-struct StatusBox {
-    const uint8_t *hash = nullptr; // only statuses of this plan (nullptr: any)
-    // Only statuses answering this request (sender, counter): another
-    // sender's rejection of the same plan file is not ours (issue 14).
-    const char *sender = nullptr;
-    int64_t counter = 0;
-    int64_t last_seq = 0; // the server numbers its statuses; older ones are late
-    long out_of_order = 0;
-    std::vector<Status> queue;
-};
-
-void on_status(const lcm_recv_buf_t *, const char *, const tars_plan_status_t *m, void *user)
+std::vector<Status> statuses_of(PlanLink &l, const uint8_t *hash)
 {
-    auto *b = static_cast<StatusBox *>(user);
-    if (b->hash && std::memcmp(m->plan_hash, b->hash, 32) != 0)
-        return;
-    if (b->sender && (std::strcmp(m->request_sender, b->sender) != 0 ||
-                      m->request_counter != b->counter))
-        return;
-    if (m->seq <= b->last_seq) {
-        // Published before one we already acted on: never let it undo that.
-        if (b->out_of_order++ == 0)
-            std::fprintf(stderr, "tars-plan: ignoring a status out of order (seq %lld after "
-                                 "%lld)\n", static_cast<long long>(m->seq),
-                         static_cast<long long>(b->last_seq));
-        return;
-    }
-    b->last_seq = m->seq;
-    Status st;
-    st.state = m->state;
-    st.code = m->reason_code;
-    st.waypoint = m->waypoint;
-    st.progress = m->progress;
-    st.plan_id = m->plan_id;
-    st.reason = m->reason ? m->reason : "";
-    b->queue.push_back(st);
+    std::vector<Status> got;
+    for (Status &st : l.take_statuses())
+        if (!hash || std::memcmp(st.hash, hash, 32) == 0)
+            got.push_back(std::move(st));
+    return got;
 }
 
 void print_status(const Status &b)
 {
     if (b.code)
         std::printf("plan %lld %s (code %d %s): %s\n", static_cast<long long>(b.plan_id),
-                    exec_state_name(b.state), b.code, exec_code_name(b.code), b.reason.c_str());
+                    plan_state_name(b.state), b.code, plan_reason_name(b.code), b.reason.c_str());
     else if (b.state == TARS_PLAN_STATUS_T_EXECUTING || b.state == TARS_PLAN_STATUS_T_PAUSED)
         std::printf("plan %lld %s %3.0f%% (segment %d)\n", static_cast<long long>(b.plan_id),
-                    exec_state_name(b.state), b.progress * 100, b.waypoint);
+                    plan_state_name(b.state), b.progress * 100, b.waypoint);
     else
         std::printf("plan %lld %s: %s\n", static_cast<long long>(b.plan_id),
-                    exec_state_name(b.state), b.reason.c_str());
+                    plan_state_name(b.state), b.reason.c_str());
     std::fflush(stdout);
 }
 
-void stop_burst(Link &l, int n)
+void stop_burst(PlanLink &l, int n)
 {
-    for (int i = 0; i < n; ++i) {
-        if (send_command(l, TARS_COMMAND_T_STOP, 0) < 0)
-            std::fprintf(stderr, "tars-plan: publish STOP failed\n");
-        if (i + 1 < n)
-            usleep(20000);
-    }
+    l.stop_burst(n, 20000);
 }
 
 } // namespace
@@ -320,7 +213,7 @@ int cmd_send(int argc, char **argv)
                     plan_code_name(v.code), v.reason);
         return 1;
     }
-    Link l;
+    PlanLink l;
     if (!open_link(c, l))
         return 2;
 
@@ -330,33 +223,22 @@ int cmd_send(int argc, char **argv)
         plan->plan_id = static_cast<int64_t>(std::time(nullptr));
     }
     uint8_t hash[32];
-    plan_hash(plan, hash);
-    StatusBox box;
-    box.hash = hash;
-    tars_plan_status_t_subscribe(l.lcm, kStatus, on_status, &box);
-
-    std::vector<double *> rows(size_t(plan->num_points));
-    tars_plan_t msg{};
-    plan_to_msg(plan, rows.data(), &msg);
-    msg.sender = const_cast<char *>(l.sender.c_str());
-    auth_stamp(&l.clock, &msg.counter, &msg.sign_utime);
-    box.sender = l.sender.c_str();
-    box.counter = msg.counter;
-    if (auth_sign_plan(&l.key, kPlan, &msg) < 0 || tars_plan_t_publish(l.lcm, kPlan, &msg) < 0) {
+    if (l.send_plan(plan, hash) < 0) {
         std::fprintf(stderr, "tars-plan: sign/publish TARS_PLAN failed\n");
         return 2;
     }
     std::signal(SIGINT, on_sigint);
     std::signal(SIGTERM, on_sigint);
     std::printf("plan %lld sent as '%s': %d waypoints, %.3f s\n",
-                static_cast<long long>(plan->plan_id), l.sender.c_str(), plan->num_points,
+                static_cast<long long>(plan->plan_id), l.sender().c_str(), plan->num_points,
                 v.duration);
     std::fflush(stdout);
 
     const int64_t timeout_us = int64_t(c.timeout_s * 1e6);
     int64_t now = tars_mono_us(), last_status = now, next_hb = now, last_print = 0;
     int8_t printed_state = -1;
-    bool accepted = false;
+    bool accepted = false, any_status = false;
+    const int64_t sent_us = now;
     for (;;) {
         if (g_interrupted) {
             stop_burst(l, 3);
@@ -365,24 +247,25 @@ int cmd_send(int argc, char **argv)
             return 130;
         }
         now = tars_mono_us();
-        if (now >= next_hb) {
-            send_command(l, TARS_COMMAND_T_HEARTBEAT, plan->plan_id);
+        // Heartbeats keep an accepted plan alive; while the server has said
+        // nothing for a second (a key it does not know, no server), they
+        // would only fill its log.
+        if (now >= next_hb && !any_status && now - sent_us >= kSilentUs)
+            next_hb = now + kHeartbeatUs;
+        else if (now >= next_hb) {
+            l.send_command(TARS_COMMAND_T_HEARTBEAT, plan->plan_id);
             next_hb += kHeartbeatUs;
             if (next_hb < now) // we were stopped or starved: no burst of old beats
                 next_hb = now + kHeartbeatUs;
         }
-        pump_until(l.lcm, next_hb);
+        pump_until(l.lcm(), next_hb);
         now = tars_mono_us();
-        std::vector<Status> got;
-        got.swap(box.queue);
-        for (const Status &st : got) {
+        for (const Status &st : statuses_of(l, hash)) {
             last_status = now;
+            any_status = true;
             accepted = accepted || st.state == TARS_PLAN_STATUS_T_ACCEPTED ||
                        st.state == TARS_PLAN_STATUS_T_EXECUTING;
-            bool final = st.state == TARS_PLAN_STATUS_T_COMPLETED ||
-                         st.state == TARS_PLAN_STATUS_T_REJECTED ||
-                         st.state == TARS_PLAN_STATUS_T_ABORTED ||
-                         st.state == TARS_PLAN_STATUS_T_STOPPED;
+            bool final = plan_state_final(st.state);
             if (final || st.state != printed_state || now - last_print >= 1000000) {
                 print_status(st);
                 printed_state = st.state;
@@ -394,9 +277,18 @@ int cmd_send(int argc, char **argv)
         if (now - last_status > timeout_us) {
             if (accepted)
                 stop_burst(l, 3); // the server went quiet mid-plan: ask it to stop anyway
-            std::printf("plan %lld: no status from tars-server for %.1f s (is it running with "
-                        "--key, on this LCM URL?)\n",
-                        static_cast<long long>(plan->plan_id), c.timeout_s);
+            if (any_status)
+                std::fprintf(stderr, "tars-plan: plan %lld: no status from tars-server for "
+                             "%.1f s (it went quiet during the plan%s)\n",
+                             static_cast<long long>(plan->plan_id), c.timeout_s,
+                             accepted ? "; STOP sent" : "");
+            else
+                std::fprintf(stderr, "tars-plan: plan %lld: no status from tars-server for "
+                             "%.1f s. Likely cause: the server does not know key id %d of %s "
+                             "(its log says UNKNOWN_KEY; give it that key file with --key); "
+                             "else it runs without --key, or on another LCM URL than '%s'\n",
+                             static_cast<long long>(plan->plan_id), c.timeout_s, l.key_id(),
+                             c.key_file, c.url ? c.url : "(LCM default)");
             return 3;
         }
     }
@@ -434,25 +326,22 @@ int cmd_stop(int argc, char **argv)
     }
     if (bad)
         return 2;
-    Link l;
+    PlanLink l;
     if (!open_link(c, l))
         return 2;
-    StatusBox box;
-    tars_plan_status_t_subscribe(l.lcm, kStatus, on_status, &box);
     stop_burst(l, count);
     int64_t end = tars_mono_us() + int64_t(c.timeout_s * 1e6);
     while (tars_mono_us() < end) {
-        pump_until(l.lcm, std::min(end, tars_mono_us() + 50000));
-        for (const Status &st : box.queue) {
+        pump_until(l.lcm(), std::min(end, tars_mono_us() + 50000));
+        for (const Status &st : statuses_of(l, nullptr)) {
             if (st.state == TARS_PLAN_STATUS_T_STOPPED) {
                 print_status(st);
                 return 0;
             }
         }
-        box.queue.clear();
     }
-    std::printf("no STOPPED status from tars-server within %.1f s (STOP sent %d times)\n",
-                c.timeout_s, count);
+    std::fprintf(stderr, "tars-plan: stop: no STOPPED status from tars-server within %.1f s "
+                 "(STOP sent %d times)\n", c.timeout_s, count);
     return 3;
 }
 
@@ -496,6 +385,11 @@ int cmd_here(int argc, char **argv)
             std::fprintf(stderr, "tars-plan: here: unknown argument '%s'\n", a.c_str());
             return 2;
         }
+    }
+    char route_err[512];
+    if (tars_lcm_route_check(url, route_err, sizeof route_err) < 0) {
+        std::fprintf(stderr, "tars-plan: %s\n", route_err);
+        return 1;
     }
     lcm_t *lcm = lcm_create(url);
     if (!lcm) {

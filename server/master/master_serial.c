@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #include "master_internal.h"
+#include "host_check.h"
 #include "serial_port.h"
 #include "wire.h"
 
@@ -49,7 +50,9 @@ static int ser_open(master_transport_t *t, char *err, size_t errlen)
     const char *what;
     int fd = serial_open(&s->sp, &what);
     if (fd < 0) {
-        snprintf(err, errlen, "%s: %s: %s", s->sp.spec, what, strerror(-fd));
+        char why[256];
+        snprintf(err, errlen, "%s: %s: %s", s->sp.spec, what,
+                 tars_open_error(s->sp.path, -fd, "dialout", why, sizeof why));
         return fd == -ENOENT ? -ENODEV : fd;
     }
     /* serial_open dropped the bytes queued before we opened (stale samples). */
