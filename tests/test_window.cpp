@@ -161,12 +161,13 @@ START_TEST(window_bad_input)
     ck_assert_msg(rc == 2 && nd.log.find("DISPLAY") != std::string::npos &&
                   nd.log.find("--headless") != std::string::npos, "exit %d: %s", rc,
                   nd.log.c_str());
-    // A bad calibration directory: named, exit 1.
+    // A bad calibration directory: named, exit 2 (a file the command line
+    // names is configuration, docs/conventions.md).
     Client bc;
     ck_assert(bc.start({bin("tars-client"), "--lcm", kUrl, "--calib", "/nonexistent/calib"}, ":0"));
     bc.wait_for("/nonexistent/calib/left.yaml", 20000);
     rc = test_proc_wait(&bc.proc, 20000);
-    ck_assert_msg(rc == 1 && bc.log.find("/nonexistent/calib/left.yaml") != std::string::npos,
+    ck_assert_msg(rc == 2 && bc.log.find("/nonexistent/calib/left.yaml") != std::string::npos,
                   "exit %d: %s", rc, bc.log.c_str());
     // An unparsable plan: said, and the window runs on (a new plan instead).
     Rig r;
