@@ -73,6 +73,7 @@ int parse_args(int argc, char **argv, Options *o)
         {"quiet", no_argument, nullptr, QUIET}, {"help", no_argument, nullptr, HELP},
         {nullptr, 0, nullptr, 0}};
     int c;
+    argv[0] = const_cast<char *>(prog); // getopt's messages name the tool, not its path
     while ((c = getopt_long(argc, argv, "h", opts, nullptr)) != -1) {
         switch (c) {
         case LCM: o->lcm_url = optarg; o->have_lcm = true; break;

@@ -131,6 +131,7 @@ int main(int argc, char **argv)
         std::fprintf(stderr, "%s: %s: '%s' is not %s\n", prog, flag, arg, want);
         return 2;
     };
+    argv[0] = const_cast<char *>(prog); // getopt's messages name the tool, not its path
     while ((c = getopt_long(argc, argv, "h", opts, nullptr)) != -1) {
         switch (c) {
         case IN: url_a = optarg; break;
