@@ -1,4 +1,5 @@
 #include "frame_pipeline.hpp"
+#include "tars_time.h"
 
 #include <algorithm>
 #include <cstdio>
@@ -133,7 +134,7 @@ bool FramePipeline::overlay(PairWork &w, std::string *err)
         no_joints_++;
     }
     w.index = rendered_++;
-    w.composited_us = mono_us();
+    w.composited_us = tars_mono_us();
     // Same host only: capture_us is the server's CLOCK_MONOTONIC.
     latency_.add((w.composited_us - w.msg->left.capture_us) / 1000.0);
     // The older image's capture time: the age of the oldest data shown.

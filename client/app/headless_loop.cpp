@@ -1,4 +1,5 @@
 #include "headless_loop.hpp"
+#include "tars_time.h"
 
 #include <filesystem>
 #include <sys/stat.h>
@@ -50,12 +51,12 @@ int run_headless(const char *prog, const Options &o, lcm::LCM &lcm, LcmInput &in
     const char *url = o.lcm_url.empty() ? "LCM's default URL" : o.lcm_url.c_str();
     if (!replay)
         std::fprintf(stderr, "%s: waiting for TARS_STEREO on %s\n", prog, url);
-    int64_t last_rx = mono_us(), last_progress = 0;
-    const int64_t stop_at = o.duration_s > 0 ? mono_us() + static_cast<int64_t>(o.duration_s * 1e6)
+    int64_t last_rx = tars_mono_us(), last_progress = 0;
+    const int64_t stop_at = o.duration_s > 0 ? tars_mono_us() + static_cast<int64_t>(o.duration_s * 1e6)
                                              : INT64_MAX;
     int rc = 0;
     int64_t logged_us = 0;
-    while (!g_stop && (o.count == 0 || sink.written() < o.count) && mono_us() < stop_at &&
+    while (!g_stop && (o.count == 0 || sink.written() < o.count) && tars_mono_us() < stop_at &&
            !(hook && hook->done())) {
         if (replay) {
             auto next = std::make_unique<tars::stereo_frame_t>();
@@ -90,7 +91,7 @@ int run_headless(const char *prog, const Options &o, lcm::LCM &lcm, LcmInput &in
             break;
         }
         if (!in.latest) {
-            if ((mono_us() - last_rx) / 1e6 > o.timeout_s) {
+            if ((tars_mono_us() - last_rx) / 1e6 > o.timeout_s) {
                 std::fprintf(stderr, "%s: no TARS_STEREO pair for %.1f s on %s; is tars-server "
                              "running there?\n", prog, o.timeout_s, url);
                 rc = 1;
@@ -98,7 +99,7 @@ int run_headless(const char *prog, const Options &o, lcm::LCM &lcm, LcmInput &in
             }
             continue;
         }
-        last_rx = mono_us();
+        last_rx = tars_mono_us();
         log_bad_datagrams(prog, in);
         pipeline.set_input_health(in.bad_since_good, in.bad_frames());
         if (!replay)
@@ -116,8 +117,8 @@ int run_headless(const char *prog, const Options &o, lcm::LCM &lcm, LcmInput &in
             rc = 1;
             break;
         }
-        if (sink.written() > 0 && (mono_us() - last_progress > 1000000 || sink.written() == o.count)) {
-            last_progress = mono_us();
+        if (sink.written() > 0 && (tars_mono_us() - last_progress > 1000000 || sink.written() == o.count)) {
+            last_progress = tars_mono_us();
             std::fprintf(stderr, "%s: wrote %ld%s%s pairs (latest pair %lld)\n", prog,
                          sink.written(), o.count ? "/" : "",
                          o.count ? std::to_string(o.count).c_str() : "",

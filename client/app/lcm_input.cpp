@@ -7,7 +7,6 @@
 
 namespace tars::client {
 
-int64_t mono_us() { return tars_mono_us(); } // the one clock (proto/base/tars_time.h)
 
 void LcmInput::subscribe(lcm::LCM &lcm)
 {
@@ -29,7 +28,7 @@ void LcmInput::on_master(const lcm::ReceiveBuffer *, const std::string &,
 {
     last_master = *m;
     have_master = true;
-    master_rx_us = mono_us();
+    master_rx_us = tars_mono_us();
 }
 
 void LcmInput::on_status(const lcm::ReceiveBuffer *, const std::string &,
@@ -37,7 +36,7 @@ void LcmInput::on_status(const lcm::ReceiveBuffer *, const std::string &,
 {
     last_status = *m;
     have_status = true;
-    status_rx_us = mono_us();
+    status_rx_us = tars_mono_us();
 }
 
 void log_bad_datagrams(const char *prog, FrameReceiver &rx)

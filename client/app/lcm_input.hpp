@@ -12,6 +12,7 @@
 #include <string>
 
 #include "frame_rx.hpp"
+#include "tars_time.h"
 #include "tars/joint_state_t.hpp"
 #include "tars/master_arm_t.hpp"
 #include "tars/server_status_t.hpp"
@@ -19,7 +20,6 @@
 
 namespace tars::client {
 
-int64_t mono_us(); // CLOCK_MONOTONIC, the clock of the server's capture_us on one host
 
 // TARS_STEREO and TARS_JOINT_STATE are decoded as untrusted bytes
 // (FrameReceiver, frame_rx.hpp: raw subscriptions, sizes checked, bad

@@ -110,7 +110,7 @@ std::unique_ptr<OperatorSession> OperatorSession::create(const char *prog, const
             }
         });
     }
-    s->state_.handle(tars::op::Event::tick(mono_us())); // the messages' clock
+    s->state_.handle(tars::op::Event::tick(tars_mono_us())); // the messages' clock
     s->state_.load_initial_plan();
     return s;
 }
@@ -132,7 +132,7 @@ std::string OperatorSession::plan_hash_hex() const
 
 bool OperatorSession::before_pair(LcmInput &in, FramePipeline &p)
 {
-    const int64_t now = mono_us();
+    const int64_t now = tars_mono_us();
     using tars::op::Event;
     if (in.have_joints && in.joints_rx_us != last_joints_rx_ && in.last_joints.num_joints == 6) {
         last_joints_rx_ = in.joints_rx_us;

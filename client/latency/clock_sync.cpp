@@ -9,7 +9,6 @@
 
 namespace tars::latency {
 
-int64_t mono_us() { return tars_mono_us(); }
 int64_t wall_us() { return tars_wall_us(); }
 
 std::string process_name()

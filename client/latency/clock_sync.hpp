@@ -16,6 +16,7 @@
 #include <string>
 
 #include "tars/clock_pong_t.hpp"
+#include "tars_time.h"
 
 namespace tars::latency {
 
@@ -70,7 +71,6 @@ private:
     OffsetEstimator est_;
 };
 
-int64_t mono_us();
 int64_t wall_us();
 // "host:pid", naming this process in pings and stamps.
 std::string process_name();

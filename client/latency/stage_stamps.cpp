@@ -1,4 +1,5 @@
 #include "stage_stamps.hpp"
+#include "tars_time.h"
 
 #include <algorithm>
 
@@ -11,9 +12,9 @@ int64_t wall_to_mono_us(int64_t recv_utime)
     // recv_utime is CLOCK_REALTIME at receipt; carried over to the
     // monotonic clock by the current difference of the two.
     if (recv_utime <= 0)
-        return mono_us();
+        return tars_mono_us();
     int64_t age = wall_us() - recv_utime;
-    return mono_us() - std::max<int64_t>(0, age);
+    return tars_mono_us() - std::max<int64_t>(0, age);
 }
 
 int64_t received_mono_us(const lcm::ReceiveBuffer *rbuf)

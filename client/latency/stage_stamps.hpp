@@ -12,6 +12,7 @@
 #include <opencv2/core.hpp>
 
 #include "clock_sync.hpp"
+#include "tars_time.h"
 #include "tars/latency_stamps_t.hpp"
 #include "tars/stereo_frame_t.hpp"
 
@@ -37,7 +38,7 @@ public:
     void tick() { pinger_.tick(); }
     // A new pair is being processed: its server stamps and receive time.
     void begin(const tars::stereo_frame_t &f, int64_t received_us);
-    void decoded() { s_.decoded_us = mono_us(); }
+    void decoded() { s_.decoded_us = tars_mono_us(); }
     void rendered(int64_t us) { s_.rendered_us = us; }
     // Composited at `us`; reads the pattern code from the left image.
     void composited(int64_t us, const cv::Mat &left_bgr);

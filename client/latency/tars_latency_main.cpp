@@ -16,6 +16,7 @@
 #include <string>
 
 #include "clock_sync.hpp"
+#include "tars_time.h"
 #include "log_reader.hpp"
 #include "stage_plot.hpp"
 #include "stage_stamps.hpp"
@@ -126,7 +127,7 @@ public:
     {
         if (!on_)
             return;
-        int64_t now = tars::latency::mono_us();
+        int64_t now = tars_mono_us();
         if (!last && now - last_us_ < (tty_ ? 250000 : 5000000))
             return;
         last_us_ = now;
@@ -172,16 +173,16 @@ int run_live(const Options &o, tars::latency::StageStats *st, tars::latency::Off
     std::signal(SIGINT, on_signal);
     std::signal(SIGTERM, on_signal);
     Progress bar(o.quiet, o.duration_s);
-    int64_t t0 = tars::latency::mono_us(), end = t0 + static_cast<int64_t>(o.duration_s * 1e6);
-    while (!g_stop && tars::latency::mono_us() < end) {
+    int64_t t0 = tars_mono_us(), end = t0 + static_cast<int64_t>(o.duration_s * 1e6);
+    while (!g_stop && tars_mono_us() < end) {
         pinger.tick();
         if (lcm.handleTimeout(50) < 0) {
             std::fprintf(stderr, "%s: --lcm %s: LCM receive failed\n", prog, o.lcm_url.c_str());
             return 1;
         }
-        bar.update((tars::latency::mono_us() - t0) / 1e6, st->frames(), st->stamps());
+        bar.update((tars_mono_us() - t0) / 1e6, st->frames(), st->stamps());
     }
-    bar.update((tars::latency::mono_us() - t0) / 1e6, st->frames(), st->stamps(), true);
+    bar.update((tars_mono_us() - t0) / 1e6, st->frames(), st->stamps(), true);
     *own = pinger.estimate();
     return 0;
 }

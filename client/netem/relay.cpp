@@ -6,7 +6,6 @@
 
 namespace tars::netem {
 
-int64_t mono_us() { return tars_mono_us(); }
 
 namespace {
 constexpr int64_t kEchoForgetUs = 5000000; // an own message not back after 5 s never will be
@@ -90,7 +89,7 @@ public:
     }
     void push(const char *channel, const void *data, size_t n)
     {
-        int64_t now = mono_us();
+        int64_t now = tars_mono_us();
         stats.received++;
         int64_t release[2] = {now, now};
         int copies = 1;
@@ -142,7 +141,7 @@ private:
                 cv_.wait(lk);
                 continue;
             }
-            int64_t due = queue_.begin()->first, now = mono_us();
+            int64_t due = queue_.begin()->first, now = tars_mono_us();
             if (due > now) {
                 cv_.wait_for(lk, std::chrono::microseconds(due - now));
                 continue;
@@ -151,7 +150,7 @@ private:
             queue_.erase(queue_.begin());
             held_bytes_ -= m.data.size();
             lk.unlock();
-            echo_->add(m.channel, m.data.data(), m.data.size(), mono_us());
+            echo_->add(m.channel, m.data.data(), m.data.size(), tars_mono_us());
             if (lcm_publish(to_, m.channel.c_str(), m.data.data(),
                             static_cast<unsigned>(m.data.size())) == 0)
                 stats.sent++;
@@ -191,7 +190,7 @@ Relay::~Relay()
 void Relay::on_a(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
     Relay *r = static_cast<Relay *>(user);
-    if (r->echo_[0].consume(channel, rbuf->data, rbuf->data_size, mono_us()))
+    if (r->echo_[0].consume(channel, rbuf->data, rbuf->data_size, tars_mono_us()))
         return;
     r->dir_[0]->push(channel, rbuf->data, rbuf->data_size);
 }
@@ -199,7 +198,7 @@ void Relay::on_a(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 void Relay::on_b(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
     Relay *r = static_cast<Relay *>(user);
-    if (r->echo_[1].consume(channel, rbuf->data, rbuf->data_size, mono_us()))
+    if (r->echo_[1].consume(channel, rbuf->data, rbuf->data_size, tars_mono_us()))
         return;
     r->dir_[1]->push(channel, rbuf->data, rbuf->data_size);
 }

@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "impairment.hpp"
+#include "tars_time.h"
 
 namespace tars::netem {
 
@@ -77,6 +78,5 @@ private:
     std::vector<lcm_subscription_t *> subs_;
 };
 
-int64_t mono_us();
 
 } // namespace tars::netem

@@ -18,6 +18,7 @@
 #include <string>
 
 #include "impairment.hpp"
+#include "tars_time.h"
 #include "relay.hpp"
 
 namespace {
@@ -269,7 +270,7 @@ int main(int argc, char **argv)
             std::fflush(stdout);
         }
         pollfd fds[2] = {{lcm_get_fileno(a), POLLIN, 0}, {lcm_get_fileno(b), POLLIN, 0}};
-        int64_t next_stats = tars::netem::mono_us() + static_cast<int64_t>(stats_s * 1e6);
+        int64_t next_stats = tars_mono_us() + static_cast<int64_t>(stats_s * 1e6);
         while (rc == 0 && !g_stop) {
             int n = poll(fds, 2, 100);
             if (n < 0 && errno != EINTR) {
@@ -285,7 +286,7 @@ int main(int argc, char **argv)
                 std::fprintf(stderr, "%s: --out %s: LCM receive failed\n", prog, url_b.c_str());
                 rc = 1;
             }
-            if (stats_s > 0 && tars::netem::mono_us() >= next_stats) {
+            if (stats_s > 0 && tars_mono_us() >= next_stats) {
                 next_stats += static_cast<int64_t>(stats_s * 1e6);
                 print_stats(relay);
             }

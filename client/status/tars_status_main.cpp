@@ -13,6 +13,7 @@
 #include <unistd.h>
 
 #include "host_check.h"
+#include "tars_time.h"
 #include "status_view.hpp"
 
 namespace {
@@ -42,12 +43,6 @@ void usage(FILE *f)
         prog);
 }
 
-int64_t mono_us()
-{
-    timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return static_cast<int64_t>(ts.tv_sec) * 1000000 + ts.tv_nsec / 1000;
-}
 
 bool parse_seconds(const char *flag, const char *v, double *out)
 {
@@ -70,7 +65,7 @@ struct Feed {
     }
     void on_any(const lcm::ReceiveBuffer *rb, const std::string &channel)
     {
-        int64_t now = mono_us();
+        int64_t now = tars_mono_us();
         view.on_message(channel, rb->data_size, now);
         if (channel == "TARS_STATUS") {
             tars::server_status_t m;
@@ -143,11 +138,11 @@ int main(int argc, char **argv)
     std::signal(SIGINT, on_signal);
     std::signal(SIGTERM, on_signal);
     const bool tty = !json && isatty(STDOUT_FILENO);
-    const int64_t start = mono_us();
+    const int64_t start = tars_mono_us();
     int64_t next = start + static_cast<int64_t>(interval_s * 1e6);
     feed.view.close_window(start);
     while (!g_stop) {
-        int64_t now = mono_us();
+        int64_t now = tars_mono_us();
         if (now < next) {
             lcm.handleTimeout(static_cast<int>((next - now) / 1000) + 1);
             continue;

@@ -1,4 +1,5 @@
 #include "window_loop.hpp"
+#include "tars_time.h"
 
 #include <algorithm>
 #include <atomic>
@@ -61,7 +62,7 @@ int run_window(const char *prog, const tars::client::Options &o, lcm::LCM &lcm,
     std::fprintf(stderr, "%s: window open (%s renderer); waiting for TARS_STEREO on %s\n", prog,
                  win->renderer_name(), o.lcm_url.empty() ? "LCM's default URL" : o.lcm_url.c_str());
     tars::client::LatencyStats ui_frame;
-    int64_t last_frame = mono_us(), fps_t0 = last_frame, last_report = last_frame;
+    int64_t last_frame = tars_mono_us(), fps_t0 = last_frame, last_report = last_frame;
     long frames = 0, fps_frames = 0;
     double fps = 0;
     int rc = 0;
@@ -77,7 +78,7 @@ int run_window(const char *prog, const tars::client::Options &o, lcm::LCM &lcm,
             rc = 1;
             break;
         }
-        const int64_t t_frame0 = mono_us();
+        const int64_t t_frame0 = tars_mono_us();
         SDL_Event ev;
         while (SDL_PollEvent(&ev)) {
             ImGui_ImplSDL2_ProcessEvent(&ev);
@@ -135,7 +136,7 @@ int run_window(const char *prog, const tars::client::Options &o, lcm::LCM &lcm,
         fi.ui_fps = fps;
         fi.pair_id = sink.pair_id();
         fi.fullscreen = win->fullscreen();
-        const int64_t now = mono_us();
+        const int64_t now = tars_mono_us();
         const float bar = draw_hud_bar(session, fi, now);
         const float panel_w = std::min(kPanelWidth, ww * 0.45f);
         const float vid_w = ww - panel_w, vid_h = wh - bar - 92;
@@ -161,7 +162,7 @@ int run_window(const char *prog, const tars::client::Options &o, lcm::LCM &lcm,
             SDL_RenderCopy(win->renderer(), sink.texture(), nullptr, &vr);
         ImGui_ImplSDLRenderer_RenderDrawData(ImGui::GetDrawData());
         SDL_RenderPresent(win->renderer());
-        const int64_t t_end = mono_us();
+        const int64_t t_end = tars_mono_us();
         if (uploaded)
             sink.presented(t_end);
         // tars-latency's last stage: the pair is on the screen.
