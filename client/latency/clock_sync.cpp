@@ -46,7 +46,7 @@ OffsetEstimate OffsetEstimator::estimate() const
 
 ClockPinger::ClockPinger(lcm::LCM *lcm, double period_s, std::function<int64_t()> now)
     : lcm_(lcm), period_us_(static_cast<int64_t>(period_s * 1e6)),
-      now_(now ? std::move(now) : std::function<int64_t()>(mono_us)), sender_(process_name())
+      now_(now ? std::move(now) : std::function<int64_t()>(tars_mono_us)), sender_(process_name())
 {
     sub_ = lcm_->subscribe(kPongChannel, &ClockPinger::on_pong, this);
 }

@@ -44,7 +44,6 @@ int run_window(const char *prog, const tars::client::Options &o, lcm::LCM &lcm,
                tars::client::LcmInput &in, tars::client::FramePipeline &pipeline,
                tars::client::OperatorSession &session)
 {
-    using tars::client::mono_us;
     std::string err;
     WindowOptions wo;
     wo.fullscreen = o.fullscreen;
