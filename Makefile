@@ -14,7 +14,7 @@ DEB_PACKAGES := build-essential cmake ninja-build pkg-config iproute2 util-linux
 	libosmesa6-dev libusb-1.0-0-dev libv4l-dev check libturbojpeg0-dev \
 	libyaml-cpp-dev libsodium-dev umockdev libumockdev-dev liburdfdom-dev libtinyxml-dev \
 	libegl-dev libegl-mesa0 libgl1-mesa-dri clang libclang-rt-14-dev \
-	libsdl2-dev libimgui-dev xvfb xauth xdotool x11-utils imagemagick fonts-dejavu-core \
+	clang-format libsdl2-dev libimgui-dev xvfb xauth xdotool x11-utils imagemagick fonts-dejavu-core \
 	gcc-arm-none-eabi libnewlib-arm-none-eabi udev
 
 # LCM 1.5.3 from the registry's wheel, not Debian's 1.3.1 (whose fragment

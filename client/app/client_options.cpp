@@ -9,18 +9,22 @@
 #include <cstdlib>
 #include <cstring>
 
-namespace tars::client {
-namespace {
+namespace tars::client
+{
+namespace
+{
 
 const char *prog = "tars-client";
 
 void usage(FILE *out)
 {
-    std::fprintf(out,
+    std::fprintf(
+        out,
         "usage: %s [--headless] [--lcm URL] (--calib DIR | --left-camera CAM.yaml\n"
         "       --left-pose POSE.yaml --right-camera CAM.yaml --right-pose POSE.yaml)\n"
         "       [--robot FILE] [--out DIR] [--count N] [--every K] [--timeout S] [--duration S]\n"
-        "       [--segments N] [--mode solid|wire] [--gl osmesa|egl|auto] [--save-raw] [--scene SCENE.yaml]\n"
+        "       [--segments N] [--mode solid|wire] [--gl osmesa|egl|auto] [--save-raw] [--scene "
+        "SCENE.yaml]\n"
         "       [--phantom q1,...,q6] [--plan PLAN.yaml] [--rectify] [--layout L]\n"
         "       [--hud | --no-hud] [--script FILE] [--key FILE] [--sender NAME]\n"
         "       [--fullscreen] [--display N] [--log FILE [--seek S]] [--no-stamps]\n"
@@ -103,52 +107,107 @@ bool parse_joints(const char *s, tars::kin::JointVector *q, std::string *why)
 
 int parse_client_args(int argc, char **argv, Options *o)
 {
-    enum { HEADLESS = 1000, LCM, CALIB, LCAM, RCAM, LPOSE, RPOSE, ROBOT, OUT, COUNT, EVERY,
-           TIMEOUT, DURATION, GL, SEGMENTS, MODE, SAVE_RAW, SCENE, PHANTOM, LAYOUT, HUD, NO_HUD, PLAN, RECTIFY,
-           SCRIPT, KEY, SENDER, DISPLAY, FULLSCREEN, LOG, SEEK, NO_STAMPS, HELP };
-    static const option opts[] = {
-        {"headless", no_argument, nullptr, HEADLESS}, {"lcm", required_argument, nullptr, LCM},
-        {"calib", required_argument, nullptr, CALIB},
-        {"left-camera", required_argument, nullptr, LCAM},
-        {"right-camera", required_argument, nullptr, RCAM},
-        {"left-pose", required_argument, nullptr, LPOSE},
-        {"right-pose", required_argument, nullptr, RPOSE},
-        {"robot", required_argument, nullptr, ROBOT}, {"out", required_argument, nullptr, OUT},
-        {"count", required_argument, nullptr, COUNT}, {"every", required_argument, nullptr, EVERY},
-        {"timeout", required_argument, nullptr, TIMEOUT},
-        {"duration", required_argument, nullptr, DURATION},
-        {"gl", required_argument, nullptr, GL},
-        {"segments", required_argument, nullptr, SEGMENTS},
-        {"mode", required_argument, nullptr, MODE}, {"save-raw", no_argument, nullptr, SAVE_RAW},
-        {"scene", required_argument, nullptr, SCENE},
-        {"phantom", required_argument, nullptr, PHANTOM},
-        {"plan", required_argument, nullptr, PLAN},
-        {"rectify", no_argument, nullptr, RECTIFY},
-        {"layout", required_argument, nullptr, LAYOUT}, {"hud", no_argument, nullptr, HUD},
-        {"no-hud", no_argument, nullptr, NO_HUD},
-        {"script", required_argument, nullptr, SCRIPT},
-        {"key", required_argument, nullptr, KEY},
-        {"sender", required_argument, nullptr, SENDER},
-        {"display", required_argument, nullptr, DISPLAY},
-        {"fullscreen", no_argument, nullptr, FULLSCREEN},
-        {"log", required_argument, nullptr, LOG}, {"seek", required_argument, nullptr, SEEK},
-        {"no-stamps", no_argument, nullptr, NO_STAMPS},
-        {"help", no_argument, nullptr, HELP},
-        {nullptr, 0, nullptr, 0}};
+    enum {
+        HEADLESS = 1000,
+        LCM,
+        CALIB,
+        LCAM,
+        RCAM,
+        LPOSE,
+        RPOSE,
+        ROBOT,
+        OUT,
+        COUNT,
+        EVERY,
+        TIMEOUT,
+        DURATION,
+        GL,
+        SEGMENTS,
+        MODE,
+        SAVE_RAW,
+        SCENE,
+        PHANTOM,
+        LAYOUT,
+        HUD,
+        NO_HUD,
+        PLAN,
+        RECTIFY,
+        SCRIPT,
+        KEY,
+        SENDER,
+        DISPLAY,
+        FULLSCREEN,
+        LOG,
+        SEEK,
+        NO_STAMPS,
+        HELP
+    };
+    static const option opts[] = {{"headless", no_argument, nullptr, HEADLESS},
+                                  {"lcm", required_argument, nullptr, LCM},
+                                  {"calib", required_argument, nullptr, CALIB},
+                                  {"left-camera", required_argument, nullptr, LCAM},
+                                  {"right-camera", required_argument, nullptr, RCAM},
+                                  {"left-pose", required_argument, nullptr, LPOSE},
+                                  {"right-pose", required_argument, nullptr, RPOSE},
+                                  {"robot", required_argument, nullptr, ROBOT},
+                                  {"out", required_argument, nullptr, OUT},
+                                  {"count", required_argument, nullptr, COUNT},
+                                  {"every", required_argument, nullptr, EVERY},
+                                  {"timeout", required_argument, nullptr, TIMEOUT},
+                                  {"duration", required_argument, nullptr, DURATION},
+                                  {"gl", required_argument, nullptr, GL},
+                                  {"segments", required_argument, nullptr, SEGMENTS},
+                                  {"mode", required_argument, nullptr, MODE},
+                                  {"save-raw", no_argument, nullptr, SAVE_RAW},
+                                  {"scene", required_argument, nullptr, SCENE},
+                                  {"phantom", required_argument, nullptr, PHANTOM},
+                                  {"plan", required_argument, nullptr, PLAN},
+                                  {"rectify", no_argument, nullptr, RECTIFY},
+                                  {"layout", required_argument, nullptr, LAYOUT},
+                                  {"hud", no_argument, nullptr, HUD},
+                                  {"no-hud", no_argument, nullptr, NO_HUD},
+                                  {"script", required_argument, nullptr, SCRIPT},
+                                  {"key", required_argument, nullptr, KEY},
+                                  {"sender", required_argument, nullptr, SENDER},
+                                  {"display", required_argument, nullptr, DISPLAY},
+                                  {"fullscreen", no_argument, nullptr, FULLSCREEN},
+                                  {"log", required_argument, nullptr, LOG},
+                                  {"seek", required_argument, nullptr, SEEK},
+                                  {"no-stamps", no_argument, nullptr, NO_STAMPS},
+                                  {"help", no_argument, nullptr, HELP},
+                                  {nullptr, 0, nullptr, 0}};
     int c;
     long v;
     argv[0] = const_cast<char *>(prog); // getopt's messages name the tool, not its path
     while ((c = getopt_long(argc, argv, "h", opts, nullptr)) != -1) {
         switch (c) {
-        case HEADLESS: o->headless = true; break;
-        case LCM: o->lcm_url = optarg; break;
-        case CALIB: o->calib_dir = optarg; break;
-        case LCAM: o->left_camera = optarg; break;
-        case RCAM: o->right_camera = optarg; break;
-        case LPOSE: o->left_pose = optarg; break;
-        case RPOSE: o->right_pose = optarg; break;
-        case ROBOT: o->robot_file = optarg; break;
-        case OUT: o->out_dir = optarg; break;
+        case HEADLESS:
+            o->headless = true;
+            break;
+        case LCM:
+            o->lcm_url = optarg;
+            break;
+        case CALIB:
+            o->calib_dir = optarg;
+            break;
+        case LCAM:
+            o->left_camera = optarg;
+            break;
+        case RCAM:
+            o->right_camera = optarg;
+            break;
+        case LPOSE:
+            o->left_pose = optarg;
+            break;
+        case RPOSE:
+            o->right_pose = optarg;
+            break;
+        case ROBOT:
+            o->robot_file = optarg;
+            break;
+        case OUT:
+            o->out_dir = optarg;
+            break;
         case COUNT:
             if (!parse_long(optarg, 1, 1000000000, &o->count)) {
                 std::fprintf(stderr, "%s: --count: '%s' is not a positive number\n", prog, optarg);
@@ -183,7 +242,8 @@ int parse_client_args(int argc, char **argv, Options *o)
             char *end;
             o->timeout_s = std::strtod(optarg, &end);
             if (end == optarg || *end || !(o->timeout_s > 0) || o->timeout_s > 1e6) {
-                std::fprintf(stderr, "%s: --timeout: '%s' is not a time in seconds\n", prog, optarg);
+                std::fprintf(stderr, "%s: --timeout: '%s' is not a time in seconds\n", prog,
+                             optarg);
                 return 2;
             }
             break;
@@ -203,10 +263,18 @@ int parse_client_args(int argc, char **argv, Options *o)
                 return 2;
             }
             break;
-        case SAVE_RAW: o->save_raw = true; break;
-        case SCENE: o->scene_file = optarg; break;
-        case PLAN: o->plan_file = optarg; break;
-        case RECTIFY: o->rectify = true; break;
+        case SAVE_RAW:
+            o->save_raw = true;
+            break;
+        case SCENE:
+            o->scene_file = optarg;
+            break;
+        case PLAN:
+            o->plan_file = optarg;
+            break;
+        case RECTIFY:
+            o->rectify = true;
+            break;
         case PHANTOM: {
             tars::kin::JointVector q;
             std::string why;
@@ -220,16 +288,28 @@ int parse_client_args(int argc, char **argv, Options *o)
         }
         case LAYOUT:
             if (!tars::render::parse_layout(optarg, &o->layout)) {
-                std::fprintf(stderr, "%s: --layout: '%s' is not separate, side-by-side, "
-                             "above-below, interlaced or anaglyph\n", prog, optarg);
+                std::fprintf(stderr,
+                             "%s: --layout: '%s' is not separate, side-by-side, "
+                             "above-below, interlaced or anaglyph\n",
+                             prog, optarg);
                 return 2;
             }
             break;
-        case HUD: o->hud = true; break;
-        case NO_HUD: o->hud = false; break;
-        case SCRIPT: o->script_file = optarg; break;
-        case KEY: o->key_file = optarg; break;
-        case SENDER: o->sender = optarg; break;
+        case HUD:
+            o->hud = true;
+            break;
+        case NO_HUD:
+            o->hud = false;
+            break;
+        case SCRIPT:
+            o->script_file = optarg;
+            break;
+        case KEY:
+            o->key_file = optarg;
+            break;
+        case SENDER:
+            o->sender = optarg;
+            break;
         case DISPLAY:
             if (!parse_long(optarg, 0, 63, &v)) {
                 std::fprintf(stderr, "%s: --display: '%s' is not a display index 0..63\n", prog,
@@ -238,8 +318,12 @@ int parse_client_args(int argc, char **argv, Options *o)
             }
             o->display = static_cast<int>(v);
             break;
-        case FULLSCREEN: o->fullscreen = true; break;
-        case LOG: o->log_file = optarg; break;
+        case FULLSCREEN:
+            o->fullscreen = true;
+            break;
+        case LOG:
+            o->log_file = optarg;
+            break;
         case SEEK: {
             char *end;
             o->seek_s = std::strtod(optarg, &end);
@@ -249,10 +333,16 @@ int parse_client_args(int argc, char **argv, Options *o)
             }
             break;
         }
-        case NO_STAMPS: o->stamps = false; break;
+        case NO_STAMPS:
+            o->stamps = false;
+            break;
         case 'h':
-        case HELP: usage(stdout); return -1;
-        default: usage(stderr); return 2;
+        case HELP:
+            usage(stdout);
+            return -1;
+        default:
+            usage(stderr);
+            return 2;
         }
     }
     if (optind < argc) {
@@ -274,7 +364,7 @@ int parse_client_args(int argc, char **argv, Options *o)
         in(&o->left_pose, "left_pose.yaml");
         in(&o->right_pose, "right_pose.yaml");
     }
-    const char *missing = o->left_camera.empty()  ? "--left-camera"
+    const char *missing = o->left_camera.empty()    ? "--left-camera"
                           : o->right_camera.empty() ? "--right-camera"
                           : o->left_pose.empty()    ? "--left-pose"
                           : o->right_pose.empty()   ? "--right-pose"
@@ -285,6 +375,5 @@ int parse_client_args(int argc, char **argv, Options *o)
     }
     return 0;
 }
-
 
 } // namespace tars::client

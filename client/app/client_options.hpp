@@ -7,7 +7,8 @@
 #include "render/layout.hpp"
 #include "stereo_overlay.hpp"
 
-namespace tars::client {
+namespace tars::client
+{
 
 struct Options {
     bool headless = false;
@@ -16,7 +17,7 @@ struct Options {
     std::string left_camera, right_camera, left_pose, right_pose;
     std::string robot_file;
     std::string out_dir = "tars-client-out";
-    long count = 0;     // 0 = until stopped
+    long count = 0; // 0 = until stopped
     long every = 1;
     bool save_raw = false;
     double timeout_s = 10.0;
@@ -28,17 +29,16 @@ struct Options {
     std::string plan_file;
     bool rectify = false;
     // The operator's window and scripted sessions (docs/operator.md).
-    std::string script_file;   // --script: timed key / master-arm events
-    std::string key_file;      // --key: signs plans and commands (Send)
-    std::string sender;        // --sender: the name plans are signed with
-    int display = 0;           // --display N: the monitor for --fullscreen
+    std::string script_file; // --script: timed key / master-arm events
+    std::string key_file;    // --key: signs plans and commands (Send)
+    std::string sender;      // --sender: the name plans are signed with
+    int display = 0;         // --display N: the monitor for --fullscreen
     bool fullscreen = false;
     bool phantom_given = false; // --phantom was on the command line
-    std::string log_file; // --log: pairs from an lcm-logger file instead of LCM (headless)
-    double seek_s = 0;    // --seek: start this far into --log
-    bool stamps = true;   // publish TARS_LATENCY stage stamps (live only; --no-stamps)
+    std::string log_file;       // --log: pairs from an lcm-logger file instead of LCM (headless)
+    double seek_s = 0;          // --seek: start this far into --log
+    bool stamps = true;         // publish TARS_LATENCY stage stamps (live only; --no-stamps)
 };
-
 
 // Parses argv into *o. 0 when the client should run; 2 (usage error, the
 // message printed) otherwise; -1 after printing --help (exit 0).

@@ -5,7 +5,8 @@
 
 #include "render/scene_file.hpp"
 
-namespace tars::client {
+namespace tars::client
+{
 
 void highlight_plan(const char *prog, const std::string &what, const PipelineSetup &setup,
                     PlanGhost *ghost)
@@ -23,8 +24,10 @@ void highlight_plan(const char *prog, const std::string &what, const PipelineSet
                 links += (links.empty() ? "" : ",") +
                          (i == 7 ? std::string("gripper") : std::to_string(i));
         if (!links.empty())
-            std::fprintf(stderr, "%s: warning: %s: waypoints[%zu] collides (links %s); "
-                         "drawing them red\n", prog, what.c_str(), k, links.c_str());
+            std::fprintf(stderr,
+                         "%s: warning: %s: waypoints[%zu] collides (links %s); "
+                         "drawing them red\n",
+                         prog, what.c_str(), k, links.c_str());
     }
 }
 
@@ -44,7 +47,8 @@ bool build_pipeline_setup(const char *prog, Options &o, PipelineSetup *setup, st
         auto out = joints_out_of_limits(robot, *o.overlay.phantom);
         for (int i = 0; i < 6; i++) {
             if (out[static_cast<size_t>(i)])
-                std::fprintf(stderr, "%s: warning: --phantom q%d = %.4f rad (%.1f deg) is "
+                std::fprintf(stderr,
+                             "%s: warning: --phantom q%d = %.4f rad (%.1f deg) is "
                              "outside %s's limits [%.1f, %.1f] deg; drawing that link red\n",
                              prog, i + 1, (*o.overlay.phantom)[i],
                              (*o.overlay.phantom)[i] * 180 / M_PI, robot.name().c_str(),

@@ -8,7 +8,8 @@
 #include "frame_pipeline.hpp"
 #include "plan_ghost.hpp"
 
-namespace tars::client {
+namespace tars::client
+{
 
 // Loads everything the options name into *setup. False + *err ("--scene
 // FILE: ..."); warnings (phantom out of limits, colliding plan waypoints)

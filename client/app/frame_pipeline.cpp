@@ -7,16 +7,22 @@
 #include "frame_decode.hpp"
 #include "lcm_input.hpp"
 
-namespace tars::client {
-namespace {
+namespace tars::client
+{
+namespace
+{
 
 tars::render::HudLink hud_link(int8_t link_state)
 {
     switch (link_state) {
-    case tars::joint_state_t::LINK_CONNECTING: return tars::render::HudLink::Connecting;
-    case tars::joint_state_t::LINK_OK: return tars::render::HudLink::Ok;
-    case tars::joint_state_t::LINK_FAULT: return tars::render::HudLink::Fault;
-    default: return tars::render::HudLink::Unknown;
+    case tars::joint_state_t::LINK_CONNECTING:
+        return tars::render::HudLink::Connecting;
+    case tars::joint_state_t::LINK_OK:
+        return tars::render::HudLink::Ok;
+    case tars::joint_state_t::LINK_FAULT:
+        return tars::render::HudLink::Fault;
+    default:
+        return tars::render::HudLink::Unknown;
     }
 }
 
@@ -83,7 +89,8 @@ bool FramePipeline::fit_size(PairWork &w, std::string *err)
         cam_[e] = scaled[e];
         fitted_[e] = w.img[e].size();
     }
-    overlay_->set_camera_poses(cam_[0].T_camera_base * T_offset_, cam_[1].T_camera_base * T_offset_);
+    overlay_->set_camera_poses(cam_[0].T_camera_base * T_offset_,
+                               cam_[1].T_camera_base * T_offset_);
     return true;
 }
 
@@ -260,8 +267,7 @@ void FramePipeline::set_plan(tars::SceneGeometry ghosts, tars::SceneGeometry gho
 void FramePipeline::set_registration(const Eigen::Isometry3d &T_offset)
 {
     T_offset_ = T_offset;
-    overlay_->set_camera_poses(cam_[0].T_camera_base * T_offset,
-                               cam_[1].T_camera_base * T_offset);
+    overlay_->set_camera_poses(cam_[0].T_camera_base * T_offset, cam_[1].T_camera_base * T_offset);
 }
 
 } // namespace tars::client

@@ -24,7 +24,8 @@
 #include "tars/joint_state_t.hpp"
 #include "tars/stereo_frame_t.hpp"
 
-namespace tars::client {
+namespace tars::client
+{
 
 struct PipelineSetup {
     tars::kin::RobotModel robot = tars::kin::RobotModel::puma560();
@@ -39,22 +40,26 @@ struct PipelineSetup {
 struct PairWork {
     std::unique_ptr<tars::stereo_frame_t> msg;
     std::optional<tars::joint_state_t> js; // the state drawn (the pair's, else the newest)
-    bool js_newest = false; // js is the newest TARS_JOINT_STATE, not the pair's own
-    cv::Mat img[2];      // BGR, decoded, then rectified and composited in place
-    cv::Mat raw[2];      // the decoded video, kept when the sink wants_raw()
-    cv::Mat packed;      // after layout(); empty for Layout::Separate
+    bool js_newest = false;                // js is the newest TARS_JOINT_STATE, not the pair's own
+    cv::Mat img[2];                        // BGR, decoded, then rectified and composited in place
+    cv::Mat raw[2];                        // the decoded video, kept when the sink wants_raw()
+    cv::Mat packed;                        // after layout(); empty for Layout::Separate
     tars::render::Layout layout = tars::render::Layout::Separate; // of `packed`
     int64_t composited_us = 0;
-    double age_ms = 0;   // composition time minus the older image's capture time
-    long index = 0;      // 0-based count of pairs rendered so far
+    double age_ms = 0; // composition time minus the older image's capture time
+    long index = 0;    // 0-based count of pairs rendered so far
 };
 
-class FrameSink {
-public:
+class FrameSink
+{
+  public:
     virtual ~FrameSink() = default;
     // Whether pair `index` needs its HUD and layout (false: only logged).
     virtual bool wants_pixels(long index) const = 0;
-    virtual bool wants_raw() const { return false; }
+    virtual bool wants_raw() const
+    {
+        return false;
+    }
     // pixels: HUD and layout were done for this pair. False + *err stops the client.
     virtual bool consume(const PairWork &w, bool pixels, std::string *err) = 0;
 };
@@ -65,8 +70,9 @@ enum class PairOutcome {
     kFatal,    // rendering or the sink failed: *err says why
 };
 
-class FramePipeline {
-public:
+class FramePipeline
+{
+  public:
     // Null + *err when rectification or the overlay cannot be set up.
     static std::unique_ptr<FramePipeline> create(const PipelineSetup &setup, std::string *err);
 
@@ -85,16 +91,25 @@ public:
 
     // Set between pairs. set_phantom(nullopt, ...) makes the phantom follow
     // the actual arm (the only arm drawn).
-    bool set_phantom(const std::optional<tars::kin::JointVector> &q,
-                     std::optional<double> gripper, std::string *err);
+    bool set_phantom(const std::optional<tars::kin::JointVector> &q, std::optional<double> gripper,
+                     std::string *err);
     void set_plan(tars::SceneGeometry ghosts, tars::SceneGeometry ghosts_hot,
                   tars::SceneGeometry trail);
     // T_camera_base = calibration * T_offset (T_offset in the robot base
     // frame: the registration nudge, both eyes alike).
     void set_registration(const Eigen::Isometry3d &T_offset);
-    void set_layout(tars::render::Layout l) { setup_.layout = l; }
-    tars::render::Layout layout_mode() const { return setup_.layout; }
-    void set_hud(bool on) { setup_.hud = on; }
+    void set_layout(tars::render::Layout l)
+    {
+        setup_.layout = l;
+    }
+    tars::render::Layout layout_mode() const
+    {
+        return setup_.layout;
+    }
+    void set_hud(bool on)
+    {
+        setup_.hud = on;
+    }
     // What the receive stage dropped (FrameReceiver): bad datagrams since the
     // newest good pair (the HUD then says STALE) and in all, for the HUD.
     void set_input_health(long skipped_bad, long bad_frames)
@@ -110,23 +125,53 @@ public:
         stamps_ = s;
         defer_publish_ = publish_when_displayed;
     }
-    tars::latency::StageReporter *stamps() const { return stamps_; }
+    tars::latency::StageReporter *stamps() const
+    {
+        return stamps_;
+    }
     // The next pair's CLOCK_MONOTONIC receive time (LCM's, for its stamps).
-    void set_received_us(int64_t us) { received_us_ = us; }
+    void set_received_us(int64_t us)
+    {
+        received_us_ = us;
+    }
     // From a log (--log): the logger's receive time of the next pair, so
     // the HUD shows the age the data had when it was recorded; 0 = live.
-    void set_logged_us(int64_t us) { logged_us_ = us; }
+    void set_logged_us(int64_t us)
+    {
+        logged_us_ = us;
+    }
     // The calibrated cameras the overlay draws with (rectified if asked).
-    const tars::render::CameraModel &camera(int eye) const { return cam_[eye]; }
-    const tars::kin::RobotModel &robot() const { return setup_.robot; }
+    const tars::render::CameraModel &camera(int eye) const
+    {
+        return cam_[eye];
+    }
+    const tars::kin::RobotModel &robot() const
+    {
+        return setup_.robot;
+    }
 
-    long rendered() const { return rendered_; }
-    long dropped() const { return dropped_; }
-    long without_joints() const { return no_joints_; }
-    long size_mismatches() const { return bad_size_; } // of dropped(): the calibration did not fit
-    const LatencyStats &capture_to_composited() const { return latency_; }
+    long rendered() const
+    {
+        return rendered_;
+    }
+    long dropped() const
+    {
+        return dropped_;
+    }
+    long without_joints() const
+    {
+        return no_joints_;
+    }
+    long size_mismatches() const
+    {
+        return bad_size_;
+    } // of dropped(): the calibration did not fit
+    const LatencyStats &capture_to_composited() const
+    {
+        return latency_;
+    }
 
-private:
+  private:
     FramePipeline() = default;
     tars::render::HudState hud_state(const PairWork &w) const;
     // Images of another size than the calibration: the same aspect ratio
@@ -140,7 +185,7 @@ private:
     std::optional<tars::kin::JointVector> phantom_;
     long rendered_ = 0, dropped_ = 0, no_joints_ = 0, bad_size_ = 0;
     long skipped_bad_ = 0, bad_frames_ = 0;
-    cv::Size fitted_[2];       // image sizes the overlay is set up for
+    cv::Size fitted_[2]; // image sizes the overlay is set up for
     // Kept so the overlay can be made again for a scaled calibration.
     std::optional<double> phantom_gripper_;
     tars::SceneGeometry ghosts_, ghosts_hot_, trail_;

@@ -13,11 +13,16 @@
 #include "log_replay.hpp"
 #include "png_sink.hpp"
 
-namespace tars::client {
-namespace {
+namespace tars::client
+{
+namespace
+{
 
 std::atomic<bool> g_stop{false};
-void on_signal(int) { g_stop = true; }
+void on_signal(int)
+{
+    g_stop = true;
+}
 
 } // namespace
 
@@ -52,8 +57,8 @@ int run_headless(const char *prog, const Options &o, lcm::LCM &lcm, LcmInput &in
     if (!replay)
         std::fprintf(stderr, "%s: waiting for TARS_STEREO on %s\n", prog, url);
     int64_t last_rx = tars_mono_us(), last_progress = 0;
-    const int64_t stop_at = o.duration_s > 0 ? tars_mono_us() + static_cast<int64_t>(o.duration_s * 1e6)
-                                             : INT64_MAX;
+    const int64_t stop_at =
+        o.duration_s > 0 ? tars_mono_us() + static_cast<int64_t>(o.duration_s * 1e6) : INT64_MAX;
     int rc = 0;
     int64_t logged_us = 0;
     while (!g_stop && (o.count == 0 || sink.written() < o.count) && tars_mono_us() < stop_at &&
@@ -92,8 +97,10 @@ int run_headless(const char *prog, const Options &o, lcm::LCM &lcm, LcmInput &in
         }
         if (!in.latest) {
             if ((tars_mono_us() - last_rx) / 1e6 > o.timeout_s) {
-                std::fprintf(stderr, "%s: no TARS_STEREO pair for %.1f s on %s; is tars-server "
-                             "running there?\n", prog, o.timeout_s, url);
+                std::fprintf(stderr,
+                             "%s: no TARS_STEREO pair for %.1f s on %s; is tars-server "
+                             "running there?\n",
+                             prog, o.timeout_s, url);
                 rc = 1;
                 break;
             }
@@ -117,7 +124,8 @@ int run_headless(const char *prog, const Options &o, lcm::LCM &lcm, LcmInput &in
             rc = 1;
             break;
         }
-        if (sink.written() > 0 && (tars_mono_us() - last_progress > 1000000 || sink.written() == o.count)) {
+        if (sink.written() > 0 &&
+            (tars_mono_us() - last_progress > 1000000 || sink.written() == o.count)) {
             last_progress = tars_mono_us();
             std::fprintf(stderr, "%s: wrote %ld%s%s pairs (latest pair %lld)\n", prog,
                          sink.written(), o.count ? "/" : "",
@@ -132,7 +140,8 @@ int run_headless(const char *prog, const Options &o, lcm::LCM &lcm, LcmInput &in
     else if (lat.count())
         std::snprintf(med, sizeof med, "capture->composited median %.1f ms, p99 %.1f ms",
                       lat.quantile_ms(0.5), lat.quantile_ms(0.99));
-    std::fprintf(stderr, "%s: received %ld pairs, rendered %ld, wrote %ld to %s; skipped %ld "
+    std::fprintf(stderr,
+                 "%s: received %ld pairs, rendered %ld, wrote %ld to %s; skipped %ld "
                  "(newer pair arrived), %ld without joint state, %ld undecodable, %ld with "
                  "non-finite joints, %ld of a size the calibration does not fit; %ld bad "
                  "TARS_JOINT_STATE; %s\n",

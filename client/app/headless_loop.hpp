@@ -11,7 +11,8 @@
 #include "frame_pipeline.hpp"
 #include "lcm_input.hpp"
 
-namespace tars::client {
+namespace tars::client
+{
 
 // Called once per loop iteration with the input just drained, before the
 // newest pair (if any) goes through the pipeline. False stops the loop
@@ -19,7 +20,10 @@ namespace tars::client {
 struct LoopHook {
     virtual ~LoopHook() = default;
     virtual bool before_pair(LcmInput &in, FramePipeline &p) = 0;
-    virtual bool done() const { return false; } // e.g. the script has ended
+    virtual bool done() const
+    {
+        return false;
+    } // e.g. the script has ended
 };
 
 // Returns the exit code (0, or 1 on a runtime failure).

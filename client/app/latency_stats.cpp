@@ -3,7 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
-namespace tars::client {
+namespace tars::client
+{
 
 LatencyStats::LatencyStats() : bins_(kBins + 1, 0) {}
 

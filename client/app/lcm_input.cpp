@@ -4,9 +4,8 @@
 
 #include <cstdio>
 
-
-namespace tars::client {
-
+namespace tars::client
+{
 
 void LcmInput::subscribe(lcm::LCM &lcm)
 {

@@ -18,8 +18,8 @@
 #include "tars/server_status_t.hpp"
 #include "tars/stereo_frame_t.hpp"
 
-namespace tars::client {
-
+namespace tars::client
+{
 
 // TARS_STEREO and TARS_JOINT_STATE are decoded as untrusted bytes
 // (FrameReceiver, frame_rx.hpp: raw subscriptions, sizes checked, bad
@@ -40,8 +40,7 @@ struct LcmInput : FrameReceiver {
     bool drain(lcm::LCM &lcm, int wait_ms);
 
     void on_master(const lcm::ReceiveBuffer *, const std::string &, const tars::master_arm_t *m);
-    void on_status(const lcm::ReceiveBuffer *, const std::string &,
-                   const tars::server_status_t *m);
+    void on_status(const lcm::ReceiveBuffer *, const std::string &, const tars::server_status_t *m);
 };
 
 // Prints the reason of each new bad TARS_STEREO datagram, the first five

@@ -2,7 +2,8 @@
 
 #include "frame_rx.hpp"
 
-namespace tars::client {
+namespace tars::client
+{
 
 bool LogReplay::open(const std::string &path, double seek_s, std::string *err)
 {
@@ -48,7 +49,8 @@ int LogReplay::next(const std::function<void(const tars::joint_state_t &)> &on_j
                 *logged_us = ev.timestamp_us;
                 return 1;
             }
-            undecodable(("stereo_frame_t (" + (why.empty() ? "joints not finite" : why) + ")").c_str());
+            undecodable(
+                ("stereo_frame_t (" + (why.empty() ? "joints not finite" : why) + ")").c_str());
         }
     }
 }

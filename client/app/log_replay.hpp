@@ -13,10 +13,12 @@
 #include "tars/joint_state_t.hpp"
 #include "tars/stereo_frame_t.hpp"
 
-namespace tars::client {
+namespace tars::client
+{
 
-class LogReplay {
-public:
+class LogReplay
+{
+  public:
     // seek_s: start at the first event this many seconds into the log.
     bool open(const std::string &path, double seek_s, std::string *err);
     // Reads up to and including the next TARS_STEREO pair, calling
@@ -27,9 +29,12 @@ public:
     int next(const std::function<void(const tars::joint_state_t &)> &on_joints,
              tars::stereo_frame_t *frame, int64_t *logged_us, std::vector<std::string> *warnings);
     // True when anything was wrong with the log so far.
-    bool damaged() const { return damaged_; }
+    bool damaged() const
+    {
+        return damaged_;
+    }
 
-private:
+  private:
     tars::latency::LogReader log_;
     bool damaged_ = false;
 };

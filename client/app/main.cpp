@@ -22,7 +22,8 @@
 #include "stage_stamps.hpp"
 #include "ui/window_loop.hpp"
 
-namespace {
+namespace
+{
 const char *prog = "tars-client";
 } // namespace
 
@@ -73,8 +74,7 @@ int main(int argc, char **argv)
     // --log needs no network: a private in-process bus.
     lcm::LCM lcm(from_log ? "memq://" : o.lcm_url);
     if (!lcm.good()) {
-        std::fprintf(stderr, "%s: --lcm '%s': cannot open this LCM URL\n", prog,
-                     o.lcm_url.c_str());
+        std::fprintf(stderr, "%s: --lcm '%s': cannot open this LCM URL\n", prog, o.lcm_url.c_str());
         return 2;
     }
     LcmInput in;

@@ -13,8 +13,10 @@
 #include "tars_plan_status_t.h"
 #include "tars_time.h"
 
-namespace tars::client {
-namespace {
+namespace tars::client
+{
+namespace
+{
 
 tars::op::OperatorConfig op_config(const Options &o)
 {
@@ -74,8 +76,8 @@ OperatorSession::~OperatorSession()
 }
 
 std::unique_ptr<OperatorSession> OperatorSession::create(const char *prog, const Options &o,
-                                                         const PipelineSetup &setup,
-                                                         lcm::LCM &lcm, std::string *err)
+                                                         const PipelineSetup &setup, lcm::LCM &lcm,
+                                                         std::string *err)
 {
     std::unique_ptr<OperatorSession> s(new OperatorSession(prog, o, setup));
     s->follow_actual_ = o.headless && o.script_file.empty() && !o.phantom_given;
@@ -266,8 +268,8 @@ void OperatorSession::follow_status(int64_t now)
         const bool ours = sent_ && std::memcmp(st.hash, sent_hash_, 32) == 0;
         const bool active = !tars::plan::plan_state_final(st.state);
         if (!ours) {
-            view_.lease = active ? "another client (plan " + std::to_string(st.plan_id) + ")"
-                                 : "free";
+            view_.lease =
+                active ? "another client (plan " + std::to_string(st.plan_id) + ")" : "free";
             continue;
         }
         last_status_us_ = now;
@@ -318,8 +320,8 @@ void OperatorSession::send_plan(int64_t now)
     view_.plan_active = true;
     heartbeat_plan_ = sent_plan_id_; // beats start now, not at the next frame
     view_.plan_state = "SENT";
-    log("plan " + std::to_string(doc.plan_id) + " sent as '" + link_.sender() + "': " +
-        std::to_string(doc.points.size()) + " waypoints, hash " + hex(sent_hash_));
+    log("plan " + std::to_string(doc.plan_id) + " sent as '" + link_.sender() +
+        "': " + std::to_string(doc.points.size()) + " waypoints, hash " + hex(sent_hash_));
 }
 
 void OperatorSession::save_registration()
@@ -352,7 +354,9 @@ void OperatorSession::run_commands(FramePipeline &p, int64_t now)
             }
             stops_pending_ = 3; // one now, two more on the next steps (UDP may drop one)
             break;
-        case Command::kSend: send_plan(now); break;
+        case Command::kSend:
+            send_plan(now);
+            break;
         case Command::kPause:
         case Command::kResume:
             if (link_.is_open())
@@ -360,9 +364,14 @@ void OperatorSession::run_commands(FramePipeline &p, int64_t now)
                                                         : TARS_COMMAND_T_RESUME,
                                    sent_plan_id_);
             break;
-        case Command::kRegistrationChanged: p.set_registration(state_.registration()); break;
-        case Command::kSaveRegistration: save_registration(); break;
-        case Command::kPlanChanged: break; // refresh_plan looks at the revision
+        case Command::kRegistrationChanged:
+            p.set_registration(state_.registration());
+            break;
+        case Command::kSaveRegistration:
+            save_registration();
+            break;
+        case Command::kPlanChanged:
+            break; // refresh_plan looks at the revision
         case Command::kCycleView:
         case Command::kFullscreen:
             pending_window_.push_back(c); // the window's business

@@ -24,30 +24,32 @@
 #include "operator/script.hpp"
 #include "plan_link.hpp"
 
-namespace tars::client {
+namespace tars::client
+{
 
 // Older data than this is stale: the age turns red and Send is disabled.
 constexpr int64_t kStaleVideoUs = 500000;
 constexpr int64_t kStaleJointsUs = 250000;
 
 struct SessionView {
-    double video_age_ms = NAN;  // now - the newest pair's older capture time
+    double video_age_ms = NAN; // now - the newest pair's older capture time
     bool video_stale = true;
     bool joints_stale = true;
-    int8_t robot_link = -1;     // joint_state_t::LINK_*, -1 unknown
+    int8_t robot_link = -1; // joint_state_t::LINK_*, -1 unknown
     bool estop = false, enabled = false;
     int cameras_streaming = -1; // from TARS_STATUS; -1 unknown
     int cameras = 0;
     bool status_stale = true;
     bool master_seen = false, master_link_ok = false;
-    std::string lease;          // who holds it, as far as the statuses tell
-    std::string plan_state;     // of our last sent plan: "EXECUTING 40% (segment 1)", ...
+    std::string lease;      // who holds it, as far as the statuses tell
+    std::string plan_state; // of our last sent plan: "EXECUTING 40% (segment 1)", ...
     double plan_progress = 0;
-    bool plan_active = false;   // ours: sent, not final
+    bool plan_active = false; // ours: sent, not final
 };
 
-class OperatorSession : public LoopHook {
-public:
+class OperatorSession : public LoopHook
+{
+  public:
     // Loads --script and --key (errors name the file). `lcm` must outlive it.
     ~OperatorSession() override;
     static std::unique_ptr<OperatorSession> create(const char *prog, const Options &o,
@@ -57,18 +59,42 @@ public:
     // One step: new measured/master data and due script events into the
     // state machine, its commands carried out, the pipeline updated.
     bool before_pair(LcmInput &in, FramePipeline &p) override;
-    bool done() const override { return script_ && script_->quit(); }
+    bool done() const override
+    {
+        return script_ && script_->quit();
+    }
 
-    void push(const tars::op::Event &e) { state_.handle(e); }
-    tars::op::OperatorState &state() { return state_; }
-    const tars::op::OperatorState &state() const { return state_; }
-    const tars::op::PlanCheck &check() const { return check_; }
-    const SessionView &view() const { return view_; }
-    bool have_key() const { return link_.is_open(); }
+    void push(const tars::op::Event &e)
+    {
+        state_.handle(e);
+    }
+    tars::op::OperatorState &state()
+    {
+        return state_;
+    }
+    const tars::op::OperatorState &state() const
+    {
+        return state_;
+    }
+    const tars::op::PlanCheck &check() const
+    {
+        return check_;
+    }
+    const SessionView &view() const
+    {
+        return view_;
+    }
+    bool have_key() const
+    {
+        return link_.is_open();
+    }
     // SHA-256 (hex) of the plan as it would be sent now, "" if none.
     std::string plan_hash_hex() const;
     // Counts of commands actually published (tests read the log lines).
-    long stops_sent() const { return stops_sent_; }
+    long stops_sent() const
+    {
+        return stops_sent_;
+    }
     // View and fullscreen commands, for the window (headless: ignored).
     std::vector<tars::op::Command> take_window_commands()
     {
@@ -77,7 +103,7 @@ public:
         return c;
     }
 
-private:
+  private:
     OperatorSession(const char *prog, const Options &o, const PipelineSetup &setup);
     void run_commands(FramePipeline &p, int64_t now);
     void refresh_plan(FramePipeline &p, int64_t now);

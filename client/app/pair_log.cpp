@@ -3,7 +3,8 @@
 #include <cerrno>
 #include <cstring>
 
-namespace tars::client {
+namespace tars::client
+{
 
 PairLog::~PairLog()
 {

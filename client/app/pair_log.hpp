@@ -10,10 +10,12 @@
 #include "tars/joint_state_t.hpp"
 #include "tars/stereo_frame_t.hpp"
 
-namespace tars::client {
+namespace tars::client
+{
 
-class PairLog {
-public:
+class PairLog
+{
+  public:
     PairLog() = default;
     PairLog(const PairLog &) = delete;
     PairLog &operator=(const PairLog &) = delete;
@@ -22,10 +24,10 @@ public:
     bool open(const std::string &path, std::string *err);
     // js may be null (no joint state known: the q columns are empty); png
     // says whether this pair's PNG files were written.
-    bool append(const tars::stereo_frame_t &f, const tars::joint_state_t *js,
-                int64_t composited_us, bool png, std::string *err);
+    bool append(const tars::stereo_frame_t &f, const tars::joint_state_t *js, int64_t composited_us,
+                bool png, std::string *err);
 
-private:
+  private:
     std::FILE *f_ = nullptr;
     std::string path_;
 };

@@ -6,7 +6,8 @@
 #include <cstdio>
 #include <cstring>
 
-namespace tars::client {
+namespace tars::client
+{
 
 bool write_png(const std::string &path, const cv::Mat &bgr, std::string *err)
 {

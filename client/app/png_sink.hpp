@@ -9,21 +9,32 @@
 #include "frame_pipeline.hpp"
 #include "pair_log.hpp"
 
-namespace tars::client {
+namespace tars::client
+{
 
 // PNG written to a temporary name and renamed: a reader never sees half a file.
 bool write_png(const std::string &path, const cv::Mat &bgr, std::string *err);
 
-class PngSink : public FrameSink {
-public:
+class PngSink : public FrameSink
+{
+  public:
     // Opens DIR/pairs.csv (DIR must exist).
     bool open(const std::string &dir, long every, bool save_raw, std::string *err);
-    bool wants_pixels(long index) const override { return index % every_ == 0; }
-    bool wants_raw() const override { return save_raw_; }
+    bool wants_pixels(long index) const override
+    {
+        return index % every_ == 0;
+    }
+    bool wants_raw() const override
+    {
+        return save_raw_;
+    }
     bool consume(const PairWork &w, bool pixels, std::string *err) override;
-    long written() const { return written_; }
+    long written() const
+    {
+        return written_;
+    }
 
-private:
+  private:
     std::string dir_;
     long every_ = 1;
     bool save_raw_ = false;

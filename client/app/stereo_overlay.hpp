@@ -17,10 +17,11 @@
 #include "render/renderer.hpp"
 #include "scene/primitives.hpp"
 
-namespace tars::client {
+namespace tars::client
+{
 
 struct OverlayOptions {
-    int segments = 50;      // cylinder segments (thesis: 8, 50, 100)
+    int segments = 50; // cylinder segments (thesis: 8, 50, 100)
     bool wireframe = false;
     // A fixed phantom (rad, drawn exactly as given, never clamped into the
     // limits): the actual arm is then drawn in DrawStyle::actual() and the
@@ -62,8 +63,9 @@ void split_violating_links(tars::SceneGeometry *g, const std::array<bool, 6> &ou
 void split_links(tars::SceneGeometry *g, const std::array<bool, 8> &hot_ids,
                  tars::SceneGeometry *hot);
 
-class StereoOverlay {
-public:
+class StereoOverlay
+{
+  public:
     // Null + *err when a camera cannot be set up (GL context, distortion map).
     static std::unique_ptr<StereoOverlay> create(const tars::kin::RobotModel &robot,
                                                  const tars::render::CameraModel &left,
@@ -88,15 +90,15 @@ public:
     // plan and registration nudges); each takes effect at the next compose().
     // A phantom of nullopt follows the actual arm; its gripper nullopt takes
     // the actual opening. Non-finite joints are refused (false + *err).
-    bool set_phantom(const std::optional<tars::kin::JointVector> &q,
-                     std::optional<double> gripper, std::string *err);
+    bool set_phantom(const std::optional<tars::kin::JointVector> &q, std::optional<double> gripper,
+                     std::string *err);
     void set_plan(tars::SceneGeometry ghosts, tars::SceneGeometry ghosts_hot,
                   tars::SceneGeometry trail);
     // T_camera_base of each eye (the calibration times a registration offset).
     void set_camera_poses(const Eigen::Isometry3d &left_T_camera_base,
                           const Eigen::Isometry3d &right_T_camera_base);
 
-private:
+  private:
     struct Impl;
     explicit StereoOverlay(std::unique_ptr<Impl> impl);
     std::unique_ptr<Impl> impl_;

@@ -7,9 +7,13 @@
 #include "tars/clock_ping_t.hpp"
 #include "tars_time.h"
 
-namespace tars::latency {
+namespace tars::latency
+{
 
-int64_t wall_us() { return tars_wall_us(); }
+int64_t wall_us()
+{
+    return tars_wall_us();
+}
 
 std::string process_name()
 {
@@ -34,8 +38,9 @@ OffsetEstimate OffsetEstimator::estimate() const
     OffsetEstimate e;
     if (samples_.empty())
         return e;
-    auto best = std::min_element(samples_.begin(), samples_.end(),
-                                 [](const Sample &a, const Sample &b) { return a.delay < b.delay; });
+    auto best =
+        std::min_element(samples_.begin(), samples_.end(),
+                         [](const Sample &a, const Sample &b) { return a.delay < b.delay; });
     e.valid = true;
     // Rounded away from the exact half-values so the bound stays a bound.
     e.offset_us = best->offset2 >= 0 ? best->offset2 / 2 : -((-best->offset2) / 2);

@@ -18,27 +18,29 @@
 #include "tars/clock_pong_t.hpp"
 #include "tars_time.h"
 
-namespace tars::latency {
+namespace tars::latency
+{
 
 inline constexpr const char *kPingChannel = "TARS_CLOCK_PING";
 inline constexpr const char *kPongChannel = "TARS_CLOCK_PONG";
 
 struct OffsetEstimate {
     bool valid = false;
-    int64_t offset_us = 0;      // our clock - server clock
+    int64_t offset_us = 0;       // our clock - server clock
     int64_t uncertainty_us = -1; // |true - estimate| <= this
     long samples = 0;            // exchanges in the window
 };
 
 // The pure estimator: no clock, no I/O.
-class OffsetEstimator {
-public:
+class OffsetEstimator
+{
+  public:
     explicit OffsetEstimator(size_t window = 32) : window_(window) {}
     // Ignores impossible samples (t4 < t1, t3 < t2, or a negative delay).
     void add(int64_t t1, int64_t t2, int64_t t3, int64_t t4);
     OffsetEstimate estimate() const;
 
-private:
+  private:
     struct Sample {
         int64_t offset2, delay; // 2 * offset (exact), delay
     };
@@ -47,19 +49,28 @@ private:
 };
 
 // Sends pings on an LCM handle the caller pumps, and keeps the estimate.
-class ClockPinger {
-public:
+class ClockPinger
+{
+  public:
     // now: this host's CLOCK_MONOTONIC µs (replaceable for tests).
-    ClockPinger(lcm::LCM *lcm, double period_s = 0.25,
-                std::function<int64_t()> now = nullptr);
+    ClockPinger(lcm::LCM *lcm, double period_s = 0.25, std::function<int64_t()> now = nullptr);
     ~ClockPinger();
     // Sends a ping when one is due; call from the loop that handles lcm.
     void tick();
-    OffsetEstimate estimate() const { return est_.estimate(); }
-    long pongs() const { return pongs_; }
-    const std::string &sender() const { return sender_; }
+    OffsetEstimate estimate() const
+    {
+        return est_.estimate();
+    }
+    long pongs() const
+    {
+        return pongs_;
+    }
+    const std::string &sender() const
+    {
+        return sender_;
+    }
 
-private:
+  private:
     void on_pong(const lcm::ReceiveBuffer *, const std::string &, const tars::clock_pong_t *m);
     lcm::LCM *lcm_;
     lcm::Subscription *sub_ = nullptr;

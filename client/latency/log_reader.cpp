@@ -7,9 +7,11 @@
 #include <cstdint>
 #include <cstring>
 
-namespace tars::latency {
+namespace tars::latency
+{
 
-namespace {
+namespace
+{
 // magic, event number, timestamp, channel length, data length
 constexpr int64_t kEventHeader = 4 + 8 + 8 + 4 + 4;
 } // namespace
@@ -35,8 +37,9 @@ bool LogReader::open(const std::string &path, std::string *err)
     // The first timestamp (for seeking by time), then back to the start.
     const lcm::LogEvent *e = log_->readNextEvent();
     if (!e) {
-        *err = path + (size_ == 0 ? ": empty log file" : ": no LCM log event at offset 0 "
-                                                          "(not an lcm-logger file, or corrupt)");
+        *err = path + (size_ == 0 ? ": empty log file"
+                                  : ": no LCM log event at offset 0 "
+                                    "(not an lcm-logger file, or corrupt)");
         return false;
     }
     first_us_ = e->timestamp;
@@ -45,13 +48,14 @@ bool LogReader::open(const std::string &path, std::string *err)
     return true;
 }
 
-namespace {
+namespace
+{
 
 bool read_be(FILE *fp, int64_t at, int n, int64_t *out)
 {
     unsigned char b[8];
-    if (std::fseek(fp, at, SEEK_SET) != 0 || std::fread(b, 1, static_cast<size_t>(n), fp) !=
-                                                 static_cast<size_t>(n))
+    if (std::fseek(fp, at, SEEK_SET) != 0 ||
+        std::fread(b, 1, static_cast<size_t>(n), fp) != static_cast<size_t>(n))
         return false;
     uint64_t v = 0;
     for (int i = 0; i < n; i++)
@@ -152,8 +156,7 @@ int LogReader::next(LogEventView *ev, std::string *err)
         skipped_ += static_cast<long>(next - before);
         if (damage.empty())
             damage = path_ + ": corrupt log: " + std::to_string(next - bad_at) +
-                     " bytes at offset " + std::to_string(bad_at) +
-                     " are not an LCM event" +
+                     " bytes at offset " + std::to_string(bad_at) + " are not an LCM event" +
                      (header ? " (so the event at offset " + std::to_string(before) +
                                    " before them is lost too)"
                              : std::string()) +

@@ -11,7 +11,8 @@
 #include <memory>
 #include <string>
 
-namespace tars::latency {
+namespace tars::latency
+{
 
 struct LogEventView {
     int64_t timestamp_us = 0; // the logger's wall clock at receipt
@@ -21,8 +22,9 @@ struct LogEventView {
     int32_t size = 0;
 };
 
-class LogReader {
-public:
+class LogReader
+{
+  public:
     // False + *err ("FILE: reason") when the file cannot be opened as a log.
     bool open(const std::string &path, std::string *err);
     // 1: *ev filled (valid until the next call); 0: clean end of file;
@@ -32,11 +34,20 @@ public:
     int next(LogEventView *ev, std::string *err);
     // Seeks to the first event at or after the log's first timestamp + s.
     bool seek_seconds(double s, std::string *err);
-    int64_t first_timestamp_us() const { return first_us_; }
-    long skipped_bytes() const { return skipped_; }
-    const std::string &path() const { return path_; }
+    int64_t first_timestamp_us() const
+    {
+        return first_us_;
+    }
+    long skipped_bytes() const
+    {
+        return skipped_;
+    }
+    const std::string &path() const
+    {
+        return path_;
+    }
 
-private:
+  private:
     std::unique_ptr<lcm::LogFile> log_;
     std::string path_;
     int64_t size_ = 0, expect_ = 0, first_us_ = 0;

@@ -9,9 +9,11 @@
 
 #include "stage_stats.hpp"
 
-namespace tars::latency {
+namespace tars::latency
+{
 
-namespace {
+namespace
+{
 
 constexpr int kRowH = 150, kPanelW = 520, kMargin = 40, kTitleH = 22;
 

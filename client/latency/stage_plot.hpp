@@ -5,7 +5,8 @@
 #include <string>
 #include <vector>
 
-namespace tars::latency {
+namespace tars::latency
+{
 
 bool write_stage_plot(const std::string &path,
                       const std::map<std::string, std::vector<double>> &stages, std::string *err);

@@ -5,7 +5,8 @@
 
 #include "pattern_code.h"
 
-namespace tars::latency {
+namespace tars::latency
+{
 
 int64_t wall_to_mono_us(int64_t recv_utime)
 {

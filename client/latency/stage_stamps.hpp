@@ -16,7 +16,8 @@
 #include "tars/latency_stamps_t.hpp"
 #include "tars/stereo_frame_t.hpp"
 
-namespace tars::latency {
+namespace tars::latency
+{
 
 inline constexpr const char *kStampsChannel = "TARS_LATENCY";
 
@@ -30,24 +31,40 @@ int64_t wall_to_mono_us(int64_t recv_utime);
 // tars-v4l2emu (pattern_code.h), or 0 when there is none.
 int64_t decode_code_us(const cv::Mat &bgr);
 
-class StageReporter {
-public:
+class StageReporter
+{
+  public:
     // lcm: the client's handle; pings go out on it and pongs come back on
     // it, so the caller's loop must keep handling it and call tick().
     explicit StageReporter(lcm::LCM *lcm);
-    void tick() { pinger_.tick(); }
+    void tick()
+    {
+        pinger_.tick();
+    }
     // A new pair is being processed: its server stamps and receive time.
     void begin(const tars::stereo_frame_t &f, int64_t received_us);
-    void decoded() { s_.decoded_us = tars_mono_us(); }
-    void rendered(int64_t us) { s_.rendered_us = us; }
+    void decoded()
+    {
+        s_.decoded_us = tars_mono_us();
+    }
+    void rendered(int64_t us)
+    {
+        s_.rendered_us = us;
+    }
     // Composited at `us`; reads the pattern code from the left image.
     void composited(int64_t us, const cv::Mat &left_bgr);
-    void displayed(int64_t us) { s_.displayed_us = us; }
+    void displayed(int64_t us)
+    {
+        s_.displayed_us = us;
+    }
     // Publishes the stamps of the current pair (once per pair).
     void publish();
-    OffsetEstimate offset() const { return pinger_.estimate(); }
+    OffsetEstimate offset() const
+    {
+        return pinger_.estimate();
+    }
 
-private:
+  private:
     lcm::LCM *lcm_;
     ClockPinger pinger_;
     tars::latency_stamps_t s_{};

@@ -6,7 +6,8 @@
 #include <cstdio>
 #include <cstring>
 
-namespace tars::latency {
+namespace tars::latency
+{
 
 double percentile(std::vector<double> v, double p)
 {
@@ -105,13 +106,15 @@ bool StageStats::write_json(const std::string &path, const OffsetEstimate &own,
     std::fprintf(f, "{\n");
     for (const auto &[name, v] : stages_) {
         Summary s = summarize(v);
-        std::fprintf(f, "  \"%s\": {\"p50\": %.4f, \"p90\": %.4f, \"p99\": %.4f, \"max\": %.4f, "
-                        "\"min\": %.4f, \"mean\": %.4f, \"n\": %ld},\n",
+        std::fprintf(f,
+                     "  \"%s\": {\"p50\": %.4f, \"p90\": %.4f, \"p99\": %.4f, \"max\": %.4f, "
+                     "\"min\": %.4f, \"mean\": %.4f, \"n\": %ld},\n",
                      name.c_str(), s.p50, s.p90, s.p99, s.max, s.min, s.mean, s.n);
     }
     if (own.valid)
-        std::fprintf(f, "  \"clock\": {\"offset_us\": %lld, \"uncertainty_us\": %lld, "
-                        "\"samples\": %ld},\n",
+        std::fprintf(f,
+                     "  \"clock\": {\"offset_us\": %lld, \"uncertainty_us\": %lld, "
+                     "\"samples\": %ld},\n",
                      static_cast<long long>(own.offset_us),
                      static_cast<long long>(own.uncertainty_us), own.samples);
     std::fprintf(f, "  \"clients\": {");
@@ -131,7 +134,8 @@ bool StageStats::write_json(const std::string &path, const OffsetEstimate &own,
         first = false;
     }
     std::fprintf(f, "%s},\n", first ? "" : "\n  ");
-    std::fprintf(f, "  \"counts\": {\"frames\": %ld, \"stamps\": %ld, \"unsynchronised\": %ld}\n}\n",
+    std::fprintf(f,
+                 "  \"counts\": {\"frames\": %ld, \"stamps\": %ld, \"unsynchronised\": %ld}\n}\n",
                  frames_, stamps_, unsynced_);
     bool ok = std::fflush(f) == 0 && !std::ferror(f);
     ok = std::fclose(f) == 0 && ok;

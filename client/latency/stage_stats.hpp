@@ -13,7 +13,8 @@
 #include "tars/latency_stamps_t.hpp"
 #include "tars/stereo_frame_t.hpp"
 
-namespace tars::latency {
+namespace tars::latency
+{
 
 struct Summary {
     long n = 0;
@@ -29,23 +30,39 @@ struct ClientInfo {
     OffsetEstimate offset; // the client's latest estimate
 };
 
-class StageStats {
-public:
+class StageStats
+{
+  public:
     // same_host: take client - server offset as 0 for clients without an
     // estimate (only right when they share the server's machine).
     explicit StageStats(bool same_host = false) : same_host_(same_host) {}
     void add_frame(const tars::stereo_frame_t &f);
     void add_stamps(const tars::latency_stamps_t &s);
-    const std::map<std::string, std::vector<double>> &stages() const { return stages_; }
-    long frames() const { return frames_; }
-    long stamps() const { return stamps_; }
-    long unsynchronised() const { return unsynced_; }
-    const std::map<std::string, ClientInfo> &clients() const { return clients_; }
+    const std::map<std::string, std::vector<double>> &stages() const
+    {
+        return stages_;
+    }
+    long frames() const
+    {
+        return frames_;
+    }
+    long stamps() const
+    {
+        return stamps_;
+    }
+    long unsynchronised() const
+    {
+        return unsynced_;
+    }
+    const std::map<std::string, ClientInfo> &clients() const
+    {
+        return clients_;
+    }
     // The JSON file: one object per stage, then "clock" (tars-latency's own
     // offset to the server, when it has one), "clients" and "counts".
     bool write_json(const std::string &path, const OffsetEstimate &own, std::string *err) const;
 
-private:
+  private:
     void put(const char *name, int64_t from_us, int64_t to_us);
     bool same_host_;
     std::map<std::string, std::vector<double>> stages_;

@@ -22,11 +22,15 @@
 #include "stage_stamps.hpp"
 #include "stage_stats.hpp"
 
-namespace {
+namespace
+{
 
 const char *prog = "tars-latency";
 volatile std::sig_atomic_t g_stop = 0;
-void on_signal(int) { g_stop = 1; }
+void on_signal(int)
+{
+    g_stop = 1;
+}
 
 struct Options {
     std::string lcm_url, log_file, json, plot;
@@ -36,7 +40,8 @@ struct Options {
 
 void usage(FILE *out)
 {
-    std::fprintf(out,
+    std::fprintf(
+        out,
         "usage: %s --lcm URL --duration S --json FILE [--plot FILE.png] [--same-host]\n"
         "       [--no-frames] [--quiet]\n"
         "       %s --log LOGFILE [--duration S] --json FILE [--plot FILE.png] [--same-host]\n"
@@ -66,19 +71,27 @@ void usage(FILE *out)
 int parse_args(int argc, char **argv, Options *o)
 {
     enum { LCM = 1000, LOG, DURATION, JSON, PLOT, SAME, NOFRAMES, QUIET, HELP };
-    static const option opts[] = {
-        {"lcm", required_argument, nullptr, LCM}, {"log", required_argument, nullptr, LOG},
-        {"duration", required_argument, nullptr, DURATION},
-        {"json", required_argument, nullptr, JSON}, {"plot", required_argument, nullptr, PLOT},
-        {"same-host", no_argument, nullptr, SAME}, {"no-frames", no_argument, nullptr, NOFRAMES},
-        {"quiet", no_argument, nullptr, QUIET}, {"help", no_argument, nullptr, HELP},
-        {nullptr, 0, nullptr, 0}};
+    static const option opts[] = {{"lcm", required_argument, nullptr, LCM},
+                                  {"log", required_argument, nullptr, LOG},
+                                  {"duration", required_argument, nullptr, DURATION},
+                                  {"json", required_argument, nullptr, JSON},
+                                  {"plot", required_argument, nullptr, PLOT},
+                                  {"same-host", no_argument, nullptr, SAME},
+                                  {"no-frames", no_argument, nullptr, NOFRAMES},
+                                  {"quiet", no_argument, nullptr, QUIET},
+                                  {"help", no_argument, nullptr, HELP},
+                                  {nullptr, 0, nullptr, 0}};
     int c;
     argv[0] = const_cast<char *>(prog); // getopt's messages name the tool, not its path
     while ((c = getopt_long(argc, argv, "h", opts, nullptr)) != -1) {
         switch (c) {
-        case LCM: o->lcm_url = optarg; o->have_lcm = true; break;
-        case LOG: o->log_file = optarg; break;
+        case LCM:
+            o->lcm_url = optarg;
+            o->have_lcm = true;
+            break;
+        case LOG:
+            o->log_file = optarg;
+            break;
         case DURATION: {
             char *end;
             errno = 0;
@@ -90,14 +103,28 @@ int parse_args(int argc, char **argv, Options *o)
             }
             break;
         }
-        case JSON: o->json = optarg; break;
-        case PLOT: o->plot = optarg; break;
-        case SAME: o->same_host = true; break;
-        case NOFRAMES: o->frames = false; break;
-        case QUIET: o->quiet = true; break;
+        case JSON:
+            o->json = optarg;
+            break;
+        case PLOT:
+            o->plot = optarg;
+            break;
+        case SAME:
+            o->same_host = true;
+            break;
+        case NOFRAMES:
+            o->frames = false;
+            break;
+        case QUIET:
+            o->quiet = true;
+            break;
         case 'h':
-        case HELP: usage(stdout); std::exit(0);
-        default: usage(stderr); return 2;
+        case HELP:
+            usage(stdout);
+            std::exit(0);
+        default:
+            usage(stderr);
+            return 2;
         }
     }
     if (optind < argc) {
@@ -120,8 +147,9 @@ int parse_args(int argc, char **argv, Options *o)
 }
 
 // "[#####-----] 12.0/30 s, 360 pairs, 358 stamps"; in place on a terminal.
-class Progress {
-public:
+class Progress
+{
+  public:
     Progress(bool quiet, double total_s) : on_(!quiet), tty_(isatty(2)), total_(total_s) {}
     void update(double done_s, long frames, long stamps, bool last = false)
     {
@@ -136,11 +164,10 @@ public:
         std::string bar(static_cast<size_t>(f * width), '#');
         bar.resize(width, '-');
         std::fprintf(stderr, "%s%s: [%s] %.1f/%.0f s, %ld pairs, %ld stamps%s", tty_ ? "\r" : "",
-                     prog, bar.c_str(), done_s, total_, frames, stamps,
-                     tty_ && !last ? "" : "\n");
+                     prog, bar.c_str(), done_s, total_, frames, stamps, tty_ && !last ? "" : "\n");
     }
 
-private:
+  private:
     bool on_, tty_;
     double total_;
     int64_t last_us_ = 0;
@@ -150,8 +177,7 @@ int run_live(const Options &o, tars::latency::StageStats *st, tars::latency::Off
 {
     lcm::LCM lcm(o.lcm_url);
     if (!lcm.good()) {
-        std::fprintf(stderr, "%s: --lcm '%s': cannot open this LCM URL\n", prog,
-                     o.lcm_url.c_str());
+        std::fprintf(stderr, "%s: --lcm '%s': cannot open this LCM URL\n", prog, o.lcm_url.c_str());
         return 2;
     }
     struct Sink {
@@ -196,8 +222,9 @@ int run_log(const Options &o, tars::latency::StageStats *st)
         return 1;
     }
     Progress bar(o.quiet, o.duration_s);
-    int64_t end = o.duration_s > 0 ? log.first_timestamp_us() + static_cast<int64_t>(o.duration_s * 1e6)
-                                   : INT64_MAX;
+    int64_t end = o.duration_s > 0
+                      ? log.first_timestamp_us() + static_cast<int64_t>(o.duration_s * 1e6)
+                      : INT64_MAX;
     tars::latency::LogEventView ev;
     long bad = 0;
     int r;
@@ -213,20 +240,21 @@ int run_log(const Options &o, tars::latency::StageStats *st)
             if (f.decode(ev.data, 0, ev.size) == ev.size)
                 st->add_frame(f);
             else if (bad++ < 5)
-                std::fprintf(stderr, "%s: --log %s: TARS_STEREO event at offset %lld does not "
-                             "decode as stereo_frame_t\n", prog, o.log_file.c_str(),
-                             static_cast<long long>(ev.offset));
+                std::fprintf(stderr,
+                             "%s: --log %s: TARS_STEREO event at offset %lld does not "
+                             "decode as stereo_frame_t\n",
+                             prog, o.log_file.c_str(), static_cast<long long>(ev.offset));
         } else if (ev.channel == tars::latency::kStampsChannel) {
             tars::latency_stamps_t s;
             if (s.decode(ev.data, 0, ev.size) == ev.size)
                 st->add_stamps(s);
             else if (bad++ < 5)
-                std::fprintf(stderr, "%s: --log %s: TARS_LATENCY event at offset %lld does not "
-                             "decode as latency_stamps_t\n", prog, o.log_file.c_str(),
-                             static_cast<long long>(ev.offset));
+                std::fprintf(stderr,
+                             "%s: --log %s: TARS_LATENCY event at offset %lld does not "
+                             "decode as latency_stamps_t\n",
+                             prog, o.log_file.c_str(), static_cast<long long>(ev.offset));
         }
-        bar.update((ev.timestamp_us - log.first_timestamp_us()) / 1e6, st->frames(),
-                   st->stamps());
+        bar.update((ev.timestamp_us - log.first_timestamp_us()) / 1e6, st->frames(), st->stamps());
     }
     bar.update((ev.timestamp_us - log.first_timestamp_us()) / 1e6, st->frames(), st->stamps(),
                true);
@@ -264,14 +292,17 @@ int main(int argc, char **argv)
                      prog, static_cast<long long>(own.offset_us),
                      static_cast<long long>(own.uncertainty_us), own.samples);
     if (st.unsynchronised())
-        std::fprintf(stderr, "%s: warning: %ld stamps without a clock estimate; their "
+        std::fprintf(stderr,
+                     "%s: warning: %ld stamps without a clock estimate; their "
                      "server-to-client stages are left out (--same-host takes the offset as 0)\n",
                      prog, st.unsynchronised());
     if (rc)
         return rc;
     if (st.stages().empty() && !own.valid) {
-        std::fprintf(stderr, "%s: nothing measured: no TARS_STEREO, TARS_LATENCY or clock answer "
-                     "on %s\n", prog, o.have_lcm ? o.lcm_url.c_str() : o.log_file.c_str());
+        std::fprintf(stderr,
+                     "%s: nothing measured: no TARS_STEREO, TARS_LATENCY or clock answer "
+                     "on %s\n",
+                     prog, o.have_lcm ? o.lcm_url.c_str() : o.log_file.c_str());
         return 1;
     }
     return 0;

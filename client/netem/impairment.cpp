@@ -3,9 +3,11 @@
 #include <algorithm>
 #include <cmath>
 
-namespace tars::netem {
+namespace tars::netem
+{
 
-namespace {
+namespace
+{
 
 struct Preset {
     const char *name;

@@ -8,15 +8,16 @@
 #include <random>
 #include <string>
 
-namespace tars::netem {
+namespace tars::netem
+{
 
 struct Impairment {
-    double delay_ms = 0;     // one-way delay added to every impaired message
-    double jitter_ms = 0;    // delay uniform in [delay - jitter, delay + jitter], >= 0
-    double loss = 0;         // probability 0..1 that a message is dropped
-    double duplicate = 0;    // probability 0..1 that it is sent twice
-    double reorder = 0;      // probability 0..1 that it is sent at once, overtaking delayed ones
-    double rate_kbit = 0;    // link rate in kbit/s (1000 bit/s); 0 = unlimited
+    double delay_ms = 0;  // one-way delay added to every impaired message
+    double jitter_ms = 0; // delay uniform in [delay - jitter, delay + jitter], >= 0
+    double loss = 0;      // probability 0..1 that a message is dropped
+    double duplicate = 0; // probability 0..1 that it is sent twice
+    double reorder = 0;   // probability 0..1 that it is sent at once, overtaking delayed ones
+    double rate_kbit = 0; // link rate in kbit/s (1000 bit/s); 0 = unlimited
     bool any() const
     {
         return delay_ms > 0 || jitter_ms > 0 || loss > 0 || duplicate > 0 || reorder > 0 ||
@@ -31,15 +32,19 @@ bool preset(const std::string &name, Impairment *out);
 std::string preset_names();
 
 // One direction's decisions. Not thread-safe: one per direction.
-class Impairer {
-public:
+class Impairer
+{
+  public:
     Impairer(const Impairment &imp, uint64_t seed) : imp_(imp), rng_(seed) {}
     // For a message of `bytes` arriving at now_us: how many copies to send
     // (0 = lost, 1, or 2 = duplicated) and when each is released.
     int decide(int64_t now_us, size_t bytes, int64_t release_us[2], bool *reordered);
 
-private:
-    double uniform() { return std::uniform_real_distribution<double>(0, 1)(rng_); }
+  private:
+    double uniform()
+    {
+        return std::uniform_real_distribution<double>(0, 1)(rng_);
+    }
     int64_t delay_us();
     Impairment imp_;
     std::mt19937_64 rng_;

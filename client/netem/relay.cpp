@@ -4,10 +4,11 @@
 
 #include "tars_time.h"
 
-namespace tars::netem {
+namespace tars::netem
+{
 
-
-namespace {
+namespace
+{
 constexpr int64_t kEchoForgetUs = 5000000; // an own message not back after 5 s never will be
 }
 
@@ -67,8 +68,9 @@ bool EchoFilter::consume(const std::string &channel, const void *data, size_t n,
 // One direction: a queue ordered by release time and a thread that
 // publishes each message when its time comes (publishing a big frame blocks
 // for milliseconds; the receiving side must never wait for it).
-class Direction {
-public:
+class Direction
+{
+  public:
     Direction(lcm_t *to, EchoFilter *to_echo, const Impairment &imp, const std::string &impair_re,
               size_t queue_bytes, uint64_t seed)
         : to_(to), echo_(to_echo), impairer_(imp, seed), impaired_(imp.any()),
@@ -76,7 +78,10 @@ public:
           thread_([this] { run(); })
     {
     }
-    ~Direction() { stop(); }
+    ~Direction()
+    {
+        stop();
+    }
     void stop()
     {
         {
@@ -128,7 +133,7 @@ public:
     }
     DirectionStats stats;
 
-private:
+  private:
     struct Msg {
         std::string channel;
         std::vector<unsigned char> data;
@@ -226,7 +231,13 @@ void Relay::stop()
             d->stop();
 }
 
-const DirectionStats &Relay::stats(int dir) const { return dir_[dir]->stats; }
-size_t Relay::held(int dir) const { return dir_[dir]->held(); }
+const DirectionStats &Relay::stats(int dir) const
+{
+    return dir_[dir]->stats;
+}
+size_t Relay::held(int dir) const
+{
+    return dir_[dir]->held();
+}
 
 } // namespace tars::netem

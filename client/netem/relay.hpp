@@ -25,17 +25,19 @@
 #include "impairment.hpp"
 #include "tars_time.h"
 
-namespace tars::netem {
+namespace tars::netem
+{
 
 // Hashes (channel + payload) of the messages one handle published, counted,
 // each forgotten after a few seconds if it never came back.
-class EchoFilter {
-public:
+class EchoFilter
+{
+  public:
     void add(const std::string &channel, const void *data, size_t n, int64_t now_us);
     // True (and forgets one instance) when this message is one we published.
     bool consume(const std::string &channel, const void *data, size_t n, int64_t now_us);
 
-private:
+  private:
     static uint64_t hash(const std::string &channel, const void *data, size_t n);
     void expire(int64_t now_us);
     std::mutex mu_;
@@ -49,7 +51,7 @@ struct DirectionStats {
 };
 
 struct RelayConfig {
-    Impairment a_to_b, b_to_a;       // per direction (both equal unless a flag says otherwise)
+    Impairment a_to_b, b_to_a;          // per direction (both equal unless a flag says otherwise)
     std::string impair_channels = ".*"; // channels that get the impairments (full match)
     size_t queue_bytes = 1024ul << 20;  // per direction; a message beyond it is dropped (overflow)
     uint64_t seed = 1;
@@ -57,8 +59,9 @@ struct RelayConfig {
 
 class Direction;
 
-class Relay {
-public:
+class Relay
+{
+  public:
     // a and b stay owned by the caller and must outlive the relay.
     Relay(lcm_t *a, lcm_t *b, const RelayConfig &cfg);
     ~Relay();
@@ -69,7 +72,7 @@ public:
     const DirectionStats &stats(int dir) const; // 0 = A->B, 1 = B->A
     size_t held(int dir) const;
 
-private:
+  private:
     static void on_a(const lcm_recv_buf_t *rbuf, const char *channel, void *user);
     static void on_b(const lcm_recv_buf_t *rbuf, const char *channel, void *user);
     lcm_t *a_, *b_;
@@ -77,6 +80,5 @@ private:
     std::unique_ptr<Direction> dir_[2];
     std::vector<lcm_subscription_t *> subs_;
 };
-
 
 } // namespace tars::netem

@@ -21,15 +21,20 @@
 #include "tars_time.h"
 #include "relay.hpp"
 
-namespace {
+namespace
+{
 
 const char *prog = "tars-netem";
 volatile std::sig_atomic_t g_stop = 0;
-void on_signal(int) { g_stop = 1; }
+void on_signal(int)
+{
+    g_stop = 1;
+}
 
 void usage(FILE *out)
 {
-    std::fprintf(out,
+    std::fprintf(
+        out,
         "usage: %s --in URL_A --out URL_B [--delay-ms D] [--jitter-ms J] [--loss P]\n"
         "       [--channels REGEX] [--duplicate P] [--reorder P] [--rate-kbit R]\n"
         "       [--preset NAME] [--direction both|a-to-b|b-to-a] [--impair-channels REGEX]\n"
@@ -93,11 +98,12 @@ void print_stats(const tars::netem::Relay &r)
     const char *names[2] = {"A->B", "B->A"};
     for (int d = 0; d < 2; d++) {
         const auto &s = r.stats(d);
-        std::fprintf(stderr, "%s: %s: received %ld, sent %ld, lost %ld, duplicated %ld, "
+        std::fprintf(stderr,
+                     "%s: %s: received %ld, sent %ld, lost %ld, duplicated %ld, "
                      "reordered %ld, queue overflow %ld, publish failed %ld, held %zu\n",
                      prog, names[d], s.received.load(), s.sent.load(), s.lost.load(),
-                     s.duplicated.load(), s.reordered.load(), s.overflow.load(),
-                     s.failed.load(), r.held(d));
+                     s.duplicated.load(), s.reordered.load(), s.overflow.load(), s.failed.load(),
+                     r.held(d));
     }
 }
 
@@ -105,24 +111,41 @@ void print_stats(const tars::netem::Relay &r)
 
 int main(int argc, char **argv)
 {
-    enum { IN = 1000, OUT, DELAY, JITTER, LOSS, CHANNELS, DUP, REORDER, RATE, PRESET, DIRECTION,
-           IMPAIR, QUEUE, SEED, STATS, HELP };
-    static const option opts[] = {
-        {"in", required_argument, nullptr, IN}, {"out", required_argument, nullptr, OUT},
-        {"delay-ms", required_argument, nullptr, DELAY},
-        {"jitter-ms", required_argument, nullptr, JITTER},
-        {"loss", required_argument, nullptr, LOSS},
-        {"channels", required_argument, nullptr, CHANNELS},
-        {"duplicate", required_argument, nullptr, DUP},
-        {"reorder", required_argument, nullptr, REORDER},
-        {"rate-kbit", required_argument, nullptr, RATE},
-        {"preset", required_argument, nullptr, PRESET},
-        {"direction", required_argument, nullptr, DIRECTION},
-        {"impair-channels", required_argument, nullptr, IMPAIR},
-        {"queue-mb", required_argument, nullptr, QUEUE},
-        {"seed", required_argument, nullptr, SEED},
-        {"stats-interval", required_argument, nullptr, STATS},
-        {"help", no_argument, nullptr, HELP}, {nullptr, 0, nullptr, 0}};
+    enum {
+        IN = 1000,
+        OUT,
+        DELAY,
+        JITTER,
+        LOSS,
+        CHANNELS,
+        DUP,
+        REORDER,
+        RATE,
+        PRESET,
+        DIRECTION,
+        IMPAIR,
+        QUEUE,
+        SEED,
+        STATS,
+        HELP
+    };
+    static const option opts[] = {{"in", required_argument, nullptr, IN},
+                                  {"out", required_argument, nullptr, OUT},
+                                  {"delay-ms", required_argument, nullptr, DELAY},
+                                  {"jitter-ms", required_argument, nullptr, JITTER},
+                                  {"loss", required_argument, nullptr, LOSS},
+                                  {"channels", required_argument, nullptr, CHANNELS},
+                                  {"duplicate", required_argument, nullptr, DUP},
+                                  {"reorder", required_argument, nullptr, REORDER},
+                                  {"rate-kbit", required_argument, nullptr, RATE},
+                                  {"preset", required_argument, nullptr, PRESET},
+                                  {"direction", required_argument, nullptr, DIRECTION},
+                                  {"impair-channels", required_argument, nullptr, IMPAIR},
+                                  {"queue-mb", required_argument, nullptr, QUEUE},
+                                  {"seed", required_argument, nullptr, SEED},
+                                  {"stats-interval", required_argument, nullptr, STATS},
+                                  {"help", no_argument, nullptr, HELP},
+                                  {nullptr, 0, nullptr, 0}};
     std::string url_a, url_b, channels = ".*", preset_name, direction = "both";
     tars::netem::RelayConfig cfg;
     Overrides ov;
@@ -135,8 +158,12 @@ int main(int argc, char **argv)
     argv[0] = const_cast<char *>(prog); // getopt's messages name the tool, not its path
     while ((c = getopt_long(argc, argv, "h", opts, nullptr)) != -1) {
         switch (c) {
-        case IN: url_a = optarg; break;
-        case OUT: url_b = optarg; break;
+        case IN:
+            url_a = optarg;
+            break;
+        case OUT:
+            url_b = optarg;
+            break;
         case DELAY:
             if (!parse_double(optarg, 0, 60000, &v))
                 return bad("--delay-ms", optarg, "a delay of 0..60000 ms");
@@ -167,10 +194,18 @@ int main(int argc, char **argv)
                 return bad("--rate-kbit", optarg, "a rate of 1..1e8 kbit/s");
             ov.rate = v;
             break;
-        case CHANNELS: channels = optarg; break;
-        case IMPAIR: cfg.impair_channels = optarg; break;
-        case PRESET: preset_name = optarg; break;
-        case DIRECTION: direction = optarg; break;
+        case CHANNELS:
+            channels = optarg;
+            break;
+        case IMPAIR:
+            cfg.impair_channels = optarg;
+            break;
+        case PRESET:
+            preset_name = optarg;
+            break;
+        case DIRECTION:
+            direction = optarg;
+            break;
         case QUEUE:
             if (!parse_double(optarg, 1, 65536, &queue_mb))
                 return bad("--queue-mb", optarg, "1..65536 MB");
@@ -184,8 +219,12 @@ int main(int argc, char **argv)
                 return bad("--stats-interval", optarg, "0.1..86400 s");
             break;
         case 'h':
-        case HELP: usage(stdout); return 0;
-        default: usage(stderr); return 2;
+        case HELP:
+            usage(stdout);
+            return 0;
+        default:
+            usage(stderr);
+            return 2;
         }
     }
     if (optind < argc) {
@@ -199,8 +238,10 @@ int main(int argc, char **argv)
     }
     if (url_a == url_b) {
         // Same bus on both sides: every relayed message would be relayed again.
-        std::fprintf(stderr, "%s: --in and --out are the same URL '%s'; the relay needs two "
-                     "separate buses (e.g. two ports)\n", prog, url_a.c_str());
+        std::fprintf(stderr,
+                     "%s: --in and --out are the same URL '%s'; the relay needs two "
+                     "separate buses (e.g. two ports)\n",
+                     prog, url_a.c_str());
         return 2;
     }
     tars::netem::Impairment imp;
@@ -209,12 +250,18 @@ int main(int argc, char **argv)
                      tars::netem::preset_names().c_str());
         return 2;
     }
-    if (ov.delay) imp.delay_ms = *ov.delay;
-    if (ov.jitter) imp.jitter_ms = *ov.jitter;
-    if (ov.loss) imp.loss = *ov.loss;
-    if (ov.duplicate) imp.duplicate = *ov.duplicate;
-    if (ov.reorder) imp.reorder = *ov.reorder;
-    if (ov.rate) imp.rate_kbit = *ov.rate;
+    if (ov.delay)
+        imp.delay_ms = *ov.delay;
+    if (ov.jitter)
+        imp.jitter_ms = *ov.jitter;
+    if (ov.loss)
+        imp.loss = *ov.loss;
+    if (ov.duplicate)
+        imp.duplicate = *ov.duplicate;
+    if (ov.reorder)
+        imp.reorder = *ov.reorder;
+    if (ov.rate)
+        imp.rate_kbit = *ov.rate;
     if (direction == "both") {
         cfg.a_to_b = cfg.b_to_a = imp;
     } else if (direction == "a-to-b") {
@@ -260,12 +307,11 @@ int main(int argc, char **argv)
         if (imp.rate_kbit > 0)
             std::snprintf(rate, sizeof rate, "%.6g", imp.rate_kbit);
         if (rc == 0) {
-            std::fprintf(stderr, "%s: relaying %s <-> %s: delay %.3g ms, jitter %.3g ms, loss %.3g, "
-                         "duplicate %.3g, reorder %.3g, rate %s kbit/s (%s)\n", prog,
-                         url_a.c_str(), url_b.c_str(), imp.delay_ms, imp.jitter_ms, imp.loss,
-                         imp.duplicate, imp.reorder,
-                         rate,
-                         direction.c_str());
+            std::fprintf(stderr,
+                         "%s: relaying %s <-> %s: delay %.3g ms, jitter %.3g ms, loss %.3g, "
+                         "duplicate %.3g, reorder %.3g, rate %s kbit/s (%s)\n",
+                         prog, url_a.c_str(), url_b.c_str(), imp.delay_ms, imp.jitter_ms, imp.loss,
+                         imp.duplicate, imp.reorder, rate, direction.c_str());
             std::printf("%s: ready\n", prog);
             std::fflush(stdout);
         }

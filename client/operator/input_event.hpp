@@ -10,22 +10,23 @@
 #include "keys.hpp"
 #include "kin/robot_model.hpp"
 
-namespace tars::op {
+namespace tars::op
+{
 
 enum class Action : uint8_t {
-    kStop,          // always honoured, in every state, dialogs included
-    kRequestSend,   // opens the confirmation (if Send is enabled)
-    kConfirmSend,   // the confirmation's "Send": a Command::kSend
+    kStop,        // always honoured, in every state, dialogs included
+    kRequestSend, // opens the confirmation (if Send is enabled)
+    kConfirmSend, // the confirmation's "Send": a Command::kSend
     kCancelSend,
-    kPauseResume,   // the running plan
-    kInsert,        // append the phantom's pose as a waypoint
-    kDelete,        // remove the selected waypoint
-    kSelect,        // index = the waypoint
-    kSetDuration,   // index k >= 1: t_k - t_{k-1} = value (later waypoints shift)
-    kSetGripper,    // index, value 0..1
-    kSave,          // to the plan path
-    kOpen,          // path = the plan file to load (empty: the plan path)
-    kNewPlan,       // one waypoint: the measured pose
+    kPauseResume, // the running plan
+    kInsert,      // append the phantom's pose as a waypoint
+    kDelete,      // remove the selected waypoint
+    kSelect,      // index = the waypoint
+    kSetDuration, // index k >= 1: t_k - t_{k-1} = value (later waypoints shift)
+    kSetGripper,  // index, value 0..1
+    kSave,        // to the plan path
+    kOpen,        // path = the plan file to load (empty: the plan path)
+    kNewPlan,     // one waypoint: the measured pose
     kCycleView,
     kCycleFrame,
     kCycleBranch,
@@ -64,29 +65,51 @@ struct Event {
     std::string path;
     MasterSample master;
     tars::kin::JointVector q = tars::kin::JointVector::Zero(); // kMeasured
-    double gripper = 0;                                         // kMeasured
+    double gripper = 0;                                        // kMeasured
 
-    static Event key_down(Key k, Mods m, int64_t now) {
-        Event e; e.type = Type::kKeyDown; e.key = k; e.mods = m; e.now_us = now; return e;
+    static Event key_down(Key k, Mods m, int64_t now)
+    {
+        Event e;
+        e.type = Type::kKeyDown;
+        e.key = k;
+        e.mods = m;
+        e.now_us = now;
+        return e;
     }
-    static Event key_up(Key k, int64_t now) {
-        Event e; e.type = Type::kKeyUp; e.key = k; e.now_us = now; return e;
+    static Event key_up(Key k, int64_t now)
+    {
+        Event e;
+        e.type = Type::kKeyUp;
+        e.key = k;
+        e.now_us = now;
+        return e;
     }
-    static Event act(Action a, int64_t now, int index = -1, double value = 0) {
-        Event e; e.type = Type::kAction; e.action = a; e.now_us = now; e.index = index;
-        e.value = value; return e;
+    static Event act(Action a, int64_t now, int index = -1, double value = 0)
+    {
+        Event e;
+        e.type = Type::kAction;
+        e.action = a;
+        e.now_us = now;
+        e.index = index;
+        e.value = value;
+        return e;
     }
-    static Event tick(int64_t now) { Event e; e.now_us = now; return e; }
+    static Event tick(int64_t now)
+    {
+        Event e;
+        e.now_us = now;
+        return e;
+    }
 };
 
 enum class Command : uint8_t {
-    kStop,               // publish a signed STOP now
-    kSend,               // sign and publish the plan (the gate was open)
+    kStop, // publish a signed STOP now
+    kSend, // sign and publish the plan (the gate was open)
     kPause,
     kResume,
     kCycleView,
     kFullscreen,
-    kPlanChanged,        // redraw ghosts, revalidate
+    kPlanChanged, // redraw ghosts, revalidate
     kRegistrationChanged,
     kSaveRegistration,
 };

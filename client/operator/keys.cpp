@@ -4,8 +4,10 @@
 #include <cctype>
 #include <strings.h>
 
-namespace tars::op {
-namespace {
+namespace tars::op
+{
+namespace
+{
 
 struct Named {
     Key key;
@@ -13,16 +15,21 @@ struct Named {
 };
 
 constexpr Named kNames[] = {
-    {Key::kF1, "F1"},         {Key::kF2, "F2"},         {Key::kF3, "F3"},
-    {Key::kF4, "F4"},         {Key::kF5, "F5"},         {Key::kF6, "F6"},
-    {Key::kF7, "F7"},         {Key::kF11, "F11"},       {Key::kPageUp, "PageUp"},
-    {Key::kPageDown, "PageDown"}, {Key::kLeft, "Left"}, {Key::kRight, "Right"},
-    {Key::kHome, "Home"},     {Key::kEnd, "End"},       {Key::kUp, "Up"},
-    {Key::kDown, "Down"},     {Key::kX, "X"},           {Key::kY, "Y"},
-    {Key::kZ, "Z"},           {Key::kInsert, "Insert"}, {Key::kDelete, "Delete"},
-    {Key::kEscape, "Escape"}, {Key::kReturn, "Return"}, {Key::kSpace, "Space"},
-    {Key::kB, "B"},           {Key::kL, "L"},           {Key::kN, "N"},
-    {Key::kO, "O"},           {Key::kP, "P"},           {Key::kR, "R"},
+    {Key::kF1, "F1"},         {Key::kF2, "F2"},
+    {Key::kF3, "F3"},         {Key::kF4, "F4"},
+    {Key::kF5, "F5"},         {Key::kF6, "F6"},
+    {Key::kF7, "F7"},         {Key::kF11, "F11"},
+    {Key::kPageUp, "PageUp"}, {Key::kPageDown, "PageDown"},
+    {Key::kLeft, "Left"},     {Key::kRight, "Right"},
+    {Key::kHome, "Home"},     {Key::kEnd, "End"},
+    {Key::kUp, "Up"},         {Key::kDown, "Down"},
+    {Key::kX, "X"},           {Key::kY, "Y"},
+    {Key::kZ, "Z"},           {Key::kInsert, "Insert"},
+    {Key::kDelete, "Delete"}, {Key::kEscape, "Escape"},
+    {Key::kReturn, "Return"}, {Key::kSpace, "Space"},
+    {Key::kB, "B"},           {Key::kL, "L"},
+    {Key::kN, "N"},           {Key::kO, "O"},
+    {Key::kP, "P"},           {Key::kR, "R"},
     {Key::kS, "S"},           {Key::kV, "V"},
 };
 

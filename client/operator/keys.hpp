@@ -7,14 +7,35 @@
 #include <cstdint>
 #include <string>
 
-namespace tars::op {
+namespace tars::op
+{
 
 enum class Key : uint8_t {
     kNone,
-    kF1, kF2, kF3, kF4, kF5, kF6, kF7, kF11,
-    kPageUp, kPageDown, kLeft, kRight, kHome, kEnd, kUp, kDown,
-    kX, kY, kZ,
-    kInsert, kDelete, kEscape, kReturn, kSpace,
+    kF1,
+    kF2,
+    kF3,
+    kF4,
+    kF5,
+    kF6,
+    kF7,
+    kF11,
+    kPageUp,
+    kPageDown,
+    kLeft,
+    kRight,
+    kHome,
+    kEnd,
+    kUp,
+    kDown,
+    kX,
+    kY,
+    kZ,
+    kInsert,
+    kDelete,
+    kEscape,
+    kReturn,
+    kSpace,
     kB, // cycle the IK branch
     kL, // preview loop on/off
     kN, // (Ctrl) new plan from the measured pose

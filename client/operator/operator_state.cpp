@@ -6,8 +6,10 @@
 #include <cmath>
 #include <cstdio>
 
-namespace tars::op {
-namespace {
+namespace tars::op
+{
+namespace
+{
 
 constexpr double kDeg = 180.0 / M_PI;
 
@@ -19,8 +21,14 @@ int axis_of(Key k)
 bool is_motion(Key k)
 {
     switch (k) {
-    case Key::kPageUp: case Key::kPageDown: case Key::kLeft: case Key::kRight:
-    case Key::kHome: case Key::kEnd: case Key::kUp: case Key::kDown:
+    case Key::kPageUp:
+    case Key::kPageDown:
+    case Key::kLeft:
+    case Key::kRight:
+    case Key::kHome:
+    case Key::kEnd:
+    case Key::kUp:
+    case Key::kDown:
         return true;
     default:
         return false;
@@ -104,12 +112,18 @@ void OperatorState::handle(const Event &e)
 {
     now_ = e.now_us;
     switch (e.type) {
-    case Event::Type::kKeyDown: on_key(e); break;
+    case Event::Type::kKeyDown:
+        on_key(e);
+        break;
     case Event::Type::kKeyUp:
         held_[static_cast<size_t>(e.key)] = false;
         break;
-    case Event::Type::kAction: on_action(e); break;
-    case Event::Type::kMaster: on_master(e); break;
+    case Event::Type::kAction:
+        on_action(e);
+        break;
+    case Event::Type::kMaster:
+        on_master(e);
+        break;
     case Event::Type::kMeasured:
         measured_ = e.q;
         measured_gripper_ = e.gripper;
@@ -121,7 +135,9 @@ void OperatorState::handle(const Event &e)
         if (plan_.points.empty() && !plan_from_file_)
             new_plan();
         break;
-    case Event::Type::kTick: on_tick(e.now_us); break;
+    case Event::Type::kTick:
+        on_tick(e.now_us);
+        break;
     }
 }
 
@@ -151,8 +167,8 @@ void OperatorState::on_key(const Event &e)
     if (const int axis = axis_of(k); axis >= 0) {
         if (e.repeat)
             return;
-        for (Key m : {Key::kPageUp, Key::kPageDown, Key::kLeft, Key::kRight, Key::kHome,
-                      Key::kEnd, Key::kUp, Key::kDown})
+        for (Key m : {Key::kPageUp, Key::kPageDown, Key::kLeft, Key::kRight, Key::kHome, Key::kEnd,
+                      Key::kUp, Key::kDown})
             if (held_[static_cast<size_t>(m)])
                 chord(m, axis);
         return;
@@ -173,7 +189,12 @@ void OperatorState::on_key(const Event &e)
         return; // only jogging repeats; a held Insert must not add ten waypoints
     const double sign = e.mods.shift ? -1 : 1;
     switch (k) {
-    case Key::kF1: case Key::kF2: case Key::kF3: case Key::kF4: case Key::kF5: case Key::kF6:
+    case Key::kF1:
+    case Key::kF2:
+    case Key::kF3:
+    case Key::kF4:
+    case Key::kF5:
+    case Key::kF6:
         if (!phantom_) {
             say(MessageLevel::kRefused, "no phantom yet: waiting for the measured joint state");
             return;
@@ -186,16 +207,28 @@ void OperatorState::on_key(const Event &e)
         preview_.active = false;
         say(MessageLevel::kInfo, e.mods.shift ? "gripper closed" : "gripper open");
         break;
-    case Key::kF11: out_.push_back(Command::kFullscreen); break;
-    case Key::kInsert: insert_waypoint(); break;
-    case Key::kDelete: delete_waypoint(selected_); break;
+    case Key::kF11:
+        out_.push_back(Command::kFullscreen);
+        break;
+    case Key::kInsert:
+        insert_waypoint();
+        break;
+    case Key::kDelete:
+        delete_waypoint(selected_);
+        break;
     case Key::kReturn:
         if (e.mods.ctrl)
             on_action(Event::act(Action::kRequestSend, now_));
         break;
-    case Key::kSpace: on_action(Event::act(Action::kPreviewToggle, now_)); break;
-    case Key::kB: on_action(Event::act(Action::kCycleBranch, now_)); break;
-    case Key::kL: on_action(Event::act(Action::kPreviewLoop, now_)); break;
+    case Key::kSpace:
+        on_action(Event::act(Action::kPreviewToggle, now_));
+        break;
+    case Key::kB:
+        on_action(Event::act(Action::kCycleBranch, now_));
+        break;
+    case Key::kL:
+        on_action(Event::act(Action::kPreviewLoop, now_));
+        break;
     case Key::kN:
         if (e.mods.ctrl)
             new_plan();
@@ -204,24 +237,30 @@ void OperatorState::on_key(const Event &e)
         if (e.mods.ctrl)
             open_plan(cfg_.plan_path);
         break;
-    case Key::kP: on_action(Event::act(Action::kPauseResume, now_)); break;
-    case Key::kR: on_action(Event::act(Action::kCycleFrame, now_)); break;
+    case Key::kP:
+        on_action(Event::act(Action::kPauseResume, now_));
+        break;
+    case Key::kR:
+        on_action(Event::act(Action::kCycleFrame, now_));
+        break;
     case Key::kS:
         if (e.mods.ctrl && e.mods.shift)
             out_.push_back(Command::kSaveRegistration);
         else if (e.mods.ctrl)
             save_plan();
         break;
-    case Key::kV: out_.push_back(Command::kCycleView); break;
-    default: break;
+    case Key::kV:
+        out_.push_back(Command::kCycleView);
+        break;
+    default:
+        break;
     }
 }
 
 void OperatorState::chord(Key motion, int axis)
 {
     static const char *axes = "XYZ";
-    if (motion == Key::kHome || motion == Key::kEnd || motion == Key::kUp ||
-        motion == Key::kDown) {
+    if (motion == Key::kHome || motion == Key::kEnd || motion == Key::kUp || motion == Key::kDown) {
         // Registration: the robot base's pose in the cameras, both eyes
         // alike. Home/End move the camera along the axis (thesis: "camera
         // position"), Up/Down turn it about the axis ("camera target").
@@ -249,11 +288,20 @@ void OperatorState::chord(Key motion, int axis)
     }
     double dx = 0, rot = 0;
     switch (motion) {
-    case Key::kPageUp: dx = steps_.linear_m; break;
-    case Key::kPageDown: dx = -steps_.linear_m; break;
-    case Key::kLeft: rot = steps_.angle_rad; break;   // Table 3.1: left = +ve
-    case Key::kRight: rot = -steps_.angle_rad; break;
-    default: return;
+    case Key::kPageUp:
+        dx = steps_.linear_m;
+        break;
+    case Key::kPageDown:
+        dx = -steps_.linear_m;
+        break;
+    case Key::kLeft:
+        rot = steps_.angle_rad;
+        break; // Table 3.1: left = +ve
+    case Key::kRight:
+        rot = -steps_.angle_rad;
+        break;
+    default:
+        return;
     }
     apply(jog_cartesian(robot_, *phantom_, axis, dx, rot, frame_));
 }
@@ -336,8 +384,8 @@ void OperatorState::delete_waypoint(int k)
     // Keep every other segment's duration; retime only the joined one.
     std::vector<double> dt(static_cast<size_t>(n), 0.0);
     for (int j = 1; j < n; j++)
-        dt[static_cast<size_t>(j)] = plan_.points[static_cast<size_t>(j)].t -
-                                     plan_.points[static_cast<size_t>(j - 1)].t;
+        dt[static_cast<size_t>(j)] =
+            plan_.points[static_cast<size_t>(j)].t - plan_.points[static_cast<size_t>(j - 1)].t;
     plan_.points.erase(plan_.points.begin() + k);
     dt.erase(dt.begin() + k);
     if (!plan_.points.empty()) {
@@ -371,8 +419,8 @@ void OperatorState::save_plan()
         return;
     }
     dirty_ = false;
-    say(MessageLevel::kInfo, "saved " + std::to_string(plan_.points.size()) + " waypoints to " +
-                                 cfg_.plan_path);
+    say(MessageLevel::kInfo,
+        "saved " + std::to_string(plan_.points.size()) + " waypoints to " + cfg_.plan_path);
 }
 
 void OperatorState::open_plan(const std::string &path)
@@ -396,8 +444,8 @@ void OperatorState::open_plan(const std::string &path)
     preview_ = Preview{};
     plan_changed();
     dirty_ = false;
-    say(MessageLevel::kInfo, "opened " + p + ": " + std::to_string(plan_.points.size()) +
-                                 " waypoints");
+    say(MessageLevel::kInfo,
+        "opened " + p + ": " + std::to_string(plan_.points.size()) + " waypoints");
 }
 
 void OperatorState::load_initial_plan()
@@ -412,7 +460,9 @@ void OperatorState::on_action(const Event &e)
 {
     const int n = static_cast<int>(plan_.points.size());
     switch (e.action) {
-    case Action::kStop: stop(); break;
+    case Action::kStop:
+        stop();
+        break;
     case Action::kRequestSend:
         if (!gate_open_)
             say(MessageLevel::kRefused, "send disabled: " + gate_reason_);
@@ -439,8 +489,12 @@ void OperatorState::on_action(const Event &e)
         else
             say(MessageLevel::kRefused, "pause: no plan is running");
         break;
-    case Action::kInsert: insert_waypoint(); break;
-    case Action::kDelete: delete_waypoint(e.index >= 0 ? e.index : selected_); break;
+    case Action::kInsert:
+        insert_waypoint();
+        break;
+    case Action::kDelete:
+        delete_waypoint(e.index >= 0 ? e.index : selected_);
+        break;
     case Action::kSelect:
         if (e.index >= 0 && e.index < n)
             selected_ = e.index;
@@ -460,10 +514,18 @@ void OperatorState::on_action(const Event &e)
             plan_changed();
         }
         break;
-    case Action::kSave: save_plan(); break;
-    case Action::kOpen: open_plan(e.path); break;
-    case Action::kNewPlan: new_plan(); break;
-    case Action::kCycleView: out_.push_back(Command::kCycleView); break;
+    case Action::kSave:
+        save_plan();
+        break;
+    case Action::kOpen:
+        open_plan(e.path);
+        break;
+    case Action::kNewPlan:
+        new_plan();
+        break;
+    case Action::kCycleView:
+        out_.push_back(Command::kCycleView);
+        break;
     case Action::kCycleFrame:
         frame_ = frame_ == tars::kin::JogFrame::kBase    ? tars::kin::JogFrame::kWrist
                  : frame_ == tars::kin::JogFrame::kWrist ? tars::kin::JogFrame::kTool
@@ -474,46 +536,60 @@ void OperatorState::on_action(const Event &e)
         if (phantom_)
             apply(cycle_branch(robot_, *phantom_));
         break;
-    case Action::kFullscreen: out_.push_back(Command::kFullscreen); break;
+    case Action::kFullscreen:
+        out_.push_back(Command::kFullscreen);
+        break;
     case Action::kPreviewToggle:
         if (!plan_c_ || n < 2) {
             say(MessageLevel::kRefused, "preview: the plan needs two waypoints");
             break;
         }
         if (!preview_.active || preview_.t >= plan_duration(plan_c_.get()))
-            preview_.t = preview_.active && preview_.t < plan_duration(plan_c_.get()) ? preview_.t : 0;
+            preview_.t =
+                preview_.active && preview_.t < plan_duration(plan_c_.get()) ? preview_.t : 0;
         preview_.active = true;
         preview_.playing = !preview_.playing;
         preview_last_us_ = now_;
         break;
-    case Action::kPreviewStop: preview_ = Preview{false, false, preview_.loop, preview_.speed, 0}; break;
+    case Action::kPreviewStop:
+        preview_ = Preview{false, false, preview_.loop, preview_.speed, 0};
+        break;
     case Action::kPreviewSeek:
         if (plan_c_ && std::isfinite(e.value)) {
             preview_.active = true;
             preview_.t = std::clamp(e.value, 0.0, plan_duration(plan_c_.get()));
         }
         break;
-    case Action::kPreviewLoop: preview_.loop = !preview_.loop; break;
+    case Action::kPreviewLoop:
+        preview_.loop = !preview_.loop;
+        break;
     case Action::kPreviewSpeed:
         if (std::isfinite(e.value))
             preview_.speed = std::clamp(e.value, 0.1, 4.0);
         break;
     case Action::kSetJointStep:
-        if (e.value > 0 && e.value <= 30) steps_.joint_rad = e.value / kDeg;
+        if (e.value > 0 && e.value <= 30)
+            steps_.joint_rad = e.value / kDeg;
         break;
     case Action::kSetLinearStep:
-        if (e.value > 0 && e.value <= 100) steps_.linear_m = e.value / 1000;
+        if (e.value > 0 && e.value <= 100)
+            steps_.linear_m = e.value / 1000;
         break;
     case Action::kSetAngleStep:
-        if (e.value > 0 && e.value <= 30) steps_.angle_rad = e.value / kDeg;
+        if (e.value > 0 && e.value <= 30)
+            steps_.angle_rad = e.value / kDeg;
         break;
     case Action::kSetSpeed:
-        if (e.value >= 1 && e.value <= 100) steps_.speed_pct = e.value;
+        if (e.value >= 1 && e.value <= 100)
+            steps_.speed_pct = e.value;
         break;
     case Action::kSetMasterScale:
-        if (e.value > 0 && e.value <= 4) steps_.master_scale = e.value;
+        if (e.value > 0 && e.value <= 4)
+            steps_.master_scale = e.value;
         break;
-    case Action::kSaveRegistration: out_.push_back(Command::kSaveRegistration); break;
+    case Action::kSaveRegistration:
+        out_.push_back(Command::kSaveRegistration);
+        break;
     }
 }
 
@@ -554,8 +630,10 @@ void OperatorState::on_master(const Event &e)
         // Said once per excursion, not at 100 Hz.
         master_refusing_ = true;
         char b[160];
-        std::snprintf(b, sizeof b, "master arm: J%d would be %.1f deg, outside its limits; "
-                      "phantom held", r.joint + 1, r.joint >= 0 ? target[r.joint] * kDeg : 0.0);
+        std::snprintf(b, sizeof b,
+                      "master arm: J%d would be %.1f deg, outside its limits; "
+                      "phantom held",
+                      r.joint + 1, r.joint >= 0 ? target[r.joint] * kDeg : 0.0);
         say(MessageLevel::kRefused, b);
     }
     if (m.gripper && !master_gripper_was_)

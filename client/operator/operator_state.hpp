@@ -29,22 +29,23 @@
 #include "phantom_jog.hpp"
 #include "plan_doc.hpp"
 
-namespace tars::op {
+namespace tars::op
+{
 
 struct Steps {
-    double joint_rad = M_PI / 180;  // 1 deg
-    double linear_m = 0.005;        // 5 mm
-    double angle_rad = M_PI / 180;  // 1 deg
-    double speed_pct = 20;          // waypoint timing: % of the joint limits
-    double reg_linear_m = 0.002;    // registration nudge
+    double joint_rad = M_PI / 180; // 1 deg
+    double linear_m = 0.005;       // 5 mm
+    double angle_rad = M_PI / 180; // 1 deg
+    double speed_pct = 20;         // waypoint timing: % of the joint limits
+    double reg_linear_m = 0.002;   // registration nudge
     double reg_angle_rad = 0.1 * M_PI / 180;
-    double master_scale = 1.0;      // phantom motion per master-arm motion
+    double master_scale = 1.0; // phantom motion per master-arm motion
 };
 
 struct OperatorConfig {
-    std::string plan_path;          // --plan: loaded at start, Ctrl+S target
+    std::string plan_path;                         // --plan: loaded at start, Ctrl+S target
     std::optional<tars::kin::JointVector> phantom; // --phantom: the start pose
-    int64_t master_stale_us = 200000; // older master data = not engaged
+    int64_t master_stale_us = 200000;              // older master data = not engaged
 };
 
 enum class MessageLevel : uint8_t { kInfo, kWarning, kRefused, kError };
@@ -62,8 +63,9 @@ struct Preview {
     double t = 0;
 };
 
-class OperatorState {
-public:
+class OperatorState
+{
+  public:
     OperatorState(const tars::kin::RobotModel &robot, OperatorConfig cfg);
 
     void handle(const Event &e);
@@ -78,35 +80,92 @@ public:
     // first measured joint state).
     std::optional<tars::kin::JointVector> display_q() const;
     double display_gripper() const;
-    const std::optional<tars::kin::JointVector> &phantom_q() const { return phantom_; }
-    double phantom_gripper() const { return gripper_; }
-    tars::kin::JogFrame frame() const { return frame_; }
+    const std::optional<tars::kin::JointVector> &phantom_q() const
+    {
+        return phantom_;
+    }
+    double phantom_gripper() const
+    {
+        return gripper_;
+    }
+    tars::kin::JogFrame frame() const
+    {
+        return frame_;
+    }
     std::string branch() const;
-    const Steps &steps() const { return steps_; }
-    const Eigen::Isometry3d &registration() const { return registration_; }
+    const Steps &steps() const
+    {
+        return steps_;
+    }
+    const Eigen::Isometry3d &registration() const
+    {
+        return registration_;
+    }
 
-    const PlanDoc &plan() const { return plan_; }
-    const plan_t *plan_c() const { return plan_c_.get(); } // null when < 1 waypoint
-    int plan_revision() const { return revision_; }
-    int selected() const { return selected_; }
-    bool plan_dirty() const { return dirty_; }
-    const std::string &plan_path() const { return cfg_.plan_path; }
-    const Preview &preview() const { return preview_; }
+    const PlanDoc &plan() const
+    {
+        return plan_;
+    }
+    const plan_t *plan_c() const
+    {
+        return plan_c_.get();
+    } // null when < 1 waypoint
+    int plan_revision() const
+    {
+        return revision_;
+    }
+    int selected() const
+    {
+        return selected_;
+    }
+    bool plan_dirty() const
+    {
+        return dirty_;
+    }
+    const std::string &plan_path() const
+    {
+        return cfg_.plan_path;
+    }
+    const Preview &preview() const
+    {
+        return preview_;
+    }
 
-    bool master_engaged() const { return engaged_; }
-    bool confirm_pending() const { return confirm_; }
-    bool send_gate_open() const { return gate_open_; }
-    const std::string &send_gate_reason() const { return gate_reason_; }
-    const std::optional<tars::kin::JointVector> &measured_q() const { return measured_; }
+    bool master_engaged() const
+    {
+        return engaged_;
+    }
+    bool confirm_pending() const
+    {
+        return confirm_;
+    }
+    bool send_gate_open() const
+    {
+        return gate_open_;
+    }
+    const std::string &send_gate_reason() const
+    {
+        return gate_reason_;
+    }
+    const std::optional<tars::kin::JointVector> &measured_q() const
+    {
+        return measured_;
+    }
 
     // The newest messages, oldest first (at most 50 kept).
-    const std::vector<Message> &messages() const { return messages_; }
-    const Message *last_message() const { return messages_.empty() ? nullptr : &messages_.back(); }
+    const std::vector<Message> &messages() const
+    {
+        return messages_;
+    }
+    const Message *last_message() const
+    {
+        return messages_.empty() ? nullptr : &messages_.back();
+    }
 
     // Loads cfg.plan_path if it exists (a message either way). Call once.
     void load_initial_plan();
 
-private:
+  private:
     void on_key(const Event &e);
     void on_action(const Event &e);
     void on_master(const Event &e);

@@ -7,8 +7,10 @@
 #include "kin/ik.hpp"
 #include "kin/jacobian.hpp"
 
-namespace tars::op {
-namespace {
+namespace tars::op
+{
+namespace
+{
 
 constexpr double kDeg = 180.0 / M_PI;
 
@@ -24,9 +26,10 @@ std::string limit_message(const tars::kin::RobotModel &m, const tars::kin::Joint
                           int j, const char *what)
 {
     char b[200];
-    std::snprintf(b, sizeof b, "%s refused: J%d would be %.1f deg, outside its limits "
-                  "[%.1f, %.1f] deg", what, j + 1, target[j] * kDeg, m.limits(j).min * kDeg,
-                  m.limits(j).max * kDeg);
+    std::snprintf(b, sizeof b,
+                  "%s refused: J%d would be %.1f deg, outside its limits "
+                  "[%.1f, %.1f] deg",
+                  what, j + 1, target[j] * kDeg, m.limits(j).min * kDeg, m.limits(j).max * kDeg);
     return b;
 }
 
@@ -35,9 +38,12 @@ std::string limit_message(const tars::kin::RobotModel &m, const tars::kin::Joint
 const char *frame_name(tars::kin::JogFrame f)
 {
     switch (f) {
-    case tars::kin::JogFrame::kBase: return "BASE";
-    case tars::kin::JogFrame::kWrist: return "WRIST";
-    case tars::kin::JogFrame::kTool: return "TOOL";
+    case tars::kin::JogFrame::kBase:
+        return "BASE";
+    case tars::kin::JogFrame::kWrist:
+        return "WRIST";
+    case tars::kin::JogFrame::kTool:
+        return "TOOL";
     }
     return "?";
 }
@@ -82,8 +88,8 @@ JogOutcome jog_joint(const tars::kin::RobotModel &m, const tars::kin::JointVecto
     return o;
 }
 
-JogOutcome jog_cartesian(const tars::kin::RobotModel &m, const tars::kin::JointVector &q,
-                         int axis, double dX_m, double rot_rad, tars::kin::JogFrame frame,
+JogOutcome jog_cartesian(const tars::kin::RobotModel &m, const tars::kin::JointVector &q, int axis,
+                         double dX_m, double rot_rad, tars::kin::JogFrame frame,
                          const SingularityGuard &guard)
 {
     if (axis < 0 || axis > 2)
@@ -98,21 +104,23 @@ JogOutcome jog_cartesian(const tars::kin::RobotModel &m, const tars::kin::JointV
                       rot_rad * kDeg);
     Eigen::Vector3d dX = Eigen::Vector3d::Zero();
     dX[axis] = dX_m;
-    Eigen::Matrix3d dM =
-        Eigen::AngleAxisd(rot_rad, Eigen::Vector3d::Unit(axis)).toRotationMatrix();
+    Eigen::Matrix3d dM = Eigen::AngleAxisd(rot_rad, Eigen::Vector3d::Unit(axis)).toRotationMatrix();
     auto r = tars::kin::move_cartesian_increment(m, q, dX, dM, frame);
     using S = tars::kin::MoveStatus;
     switch (r.status) {
-    case S::kOk: break;
+    case S::kOk:
+        break;
     case S::kJointLimit:
-        return refused(q, std::string(what) + " refused: " +
-                              (r.joint >= 0 ? "J" + std::to_string(r.joint + 1) + " would leave "
-                                              "its limits"
-                                            : std::string("every IK branch leaves the joint limits")));
+        return refused(q,
+                       std::string(what) + " refused: " +
+                           (r.joint >= 0 ? "J" + std::to_string(r.joint + 1) +
+                                               " would leave "
+                                               "its limits"
+                                         : std::string("every IK branch leaves the joint limits")));
     case S::kBranchJump: {
         char b[200];
-        std::snprintf(b, sizeof b, "%s refused: singular (J%d would jump more than %.0f deg)",
-                      what, r.joint + 1, tars::kin::JogOptions().max_joint_jump * kDeg);
+        std::snprintf(b, sizeof b, "%s refused: singular (J%d would jump more than %.0f deg)", what,
+                      r.joint + 1, tars::kin::JogOptions().max_joint_jump * kDeg);
         return refused(q, b);
     }
     default:
@@ -165,7 +173,8 @@ JogOutcome cycle_branch(const tars::kin::RobotModel &m, const tars::kin::JointVe
     JogOutcome o;
     o.ok = true;
     o.q = s.q;
-    o.message = "IK branch " + tars::kin::branch_name(cur) + " -> " + tars::kin::branch_name(s.branch);
+    o.message =
+        "IK branch " + tars::kin::branch_name(cur) + " -> " + tars::kin::branch_name(s.branch);
     return o;
 }
 

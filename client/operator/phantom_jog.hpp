@@ -11,12 +11,14 @@
 #include "kin/jog.hpp"
 #include "kin/robot_model.hpp"
 
-namespace tars::op {
+namespace tars::op
+{
 
 struct JogOutcome {
     bool ok = false;
-    tars::kin::JointVector q = tars::kin::JointVector::Zero(); // the new pose (the old one if refused)
-    std::string message; // why refused, or what changed (branch cycling)
+    tars::kin::JointVector q =
+        tars::kin::JointVector::Zero(); // the new pose (the old one if refused)
+    std::string message;                // why refused, or what changed (branch cycling)
 };
 
 struct SingularityGuard {
@@ -36,8 +38,8 @@ std::string branch_label(const tars::kin::RobotModel &m, const tars::kin::JointV
 JogOutcome jog_joint(const tars::kin::RobotModel &m, const tars::kin::JointVector &q, int joint,
                      double delta_rad);
 // dX (m) along, and rotation (rad) about, `axis` (0 x, 1 y, 2 z) of `frame`.
-JogOutcome jog_cartesian(const tars::kin::RobotModel &m, const tars::kin::JointVector &q,
-                         int axis, double dX_m, double rot_rad, tars::kin::JogFrame frame,
+JogOutcome jog_cartesian(const tars::kin::RobotModel &m, const tars::kin::JointVector &q, int axis,
+                         double dX_m, double rot_rad, tars::kin::JogFrame frame,
                          const SingularityGuard &guard = {});
 // The same tool pose on the next valid branch (in branch order, wrapping).
 JogOutcome cycle_branch(const tars::kin::RobotModel &m, const tars::kin::JointVector &q);

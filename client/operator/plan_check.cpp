@@ -5,8 +5,10 @@
 
 #include "kin/arm_geometry.hpp"
 
-namespace tars::op {
-namespace {
+namespace tars::op
+{
+namespace
+{
 
 std::string verdict_text(const plan_verdict_t &v)
 {

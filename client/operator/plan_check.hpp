@@ -14,7 +14,8 @@
 #include "plan_doc.hpp"
 #include "scene/primitives.hpp"
 
-namespace tars::op {
+namespace tars::op
+{
 
 struct SegmentCheck {
     bool ok = true;
@@ -22,8 +23,8 @@ struct SegmentCheck {
 };
 
 struct PlanCheck {
-    bool ok = false;       // the whole plan passes: Send may be enabled
-    std::string summary;   // one line: "ok: 4 waypoints, 6.20 s" or the first problem
+    bool ok = false;     // the whole plan passes: Send may be enabled
+    std::string summary; // one line: "ok: 4 waypoints, 6.20 s" or the first problem
     plan_code_t code = PLAN_OK;
     std::vector<SegmentCheck> segments; // [k]: waypoint k -> k+1
 };

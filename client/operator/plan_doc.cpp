@@ -8,7 +8,8 @@
 
 #include "plan_file.hpp" // tars-plan's reader: one parser for one format
 
-namespace tars::op {
+namespace tars::op
+{
 
 double segment_time(const tars::kin::RobotModel &robot, const tars::kin::JointVector &a,
                     const tars::kin::JointVector &b, double speed_pct)

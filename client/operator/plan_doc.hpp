@@ -11,7 +11,8 @@
 #include "kin/robot_model.hpp"
 #include "plan.h" // C, the plan code both server and client use
 
-namespace tars::op {
+namespace tars::op
+{
 
 struct Waypoint {
     tars::kin::JointVector q = tars::kin::JointVector::Zero();
@@ -20,7 +21,10 @@ struct Waypoint {
 };
 
 struct PlanDeleter {
-    void operator()(plan_t *p) const { plan_destroy(p); }
+    void operator()(plan_t *p) const
+    {
+        plan_destroy(p);
+    }
 };
 using PlanPtr = std::unique_ptr<plan_t, PlanDeleter>;
 

@@ -8,8 +8,10 @@
 #include <fstream>
 #include <sstream>
 
-namespace tars::op {
-namespace {
+namespace tars::op
+{
+namespace
+{
 
 struct NamedAction {
     const char *name;
@@ -18,17 +20,28 @@ struct NamedAction {
 };
 
 constexpr NamedAction kActions[] = {
-    {"stop", Action::kStop, false},           {"send", Action::kRequestSend, false},
-    {"confirm", Action::kConfirmSend, false}, {"cancel", Action::kCancelSend, false},
-    {"pause", Action::kPauseResume, false},   {"insert", Action::kInsert, false},
-    {"delete", Action::kDelete, false},       {"save", Action::kSave, false},
-    {"new", Action::kNewPlan, false},         {"view", Action::kCycleView, false},
-    {"frame", Action::kCycleFrame, false},    {"branch", Action::kCycleBranch, false},
-    {"preview", Action::kPreviewToggle, false}, {"preview-stop", Action::kPreviewStop, false},
-    {"loop", Action::kPreviewLoop, false},    {"seek", Action::kPreviewSeek, true},
-    {"preview-speed", Action::kPreviewSpeed, true}, {"joint-step", Action::kSetJointStep, true},
-    {"linear-step", Action::kSetLinearStep, true}, {"angle-step", Action::kSetAngleStep, true},
-    {"speed", Action::kSetSpeed, true},       {"master-scale", Action::kSetMasterScale, true},
+    {"stop", Action::kStop, false},
+    {"send", Action::kRequestSend, false},
+    {"confirm", Action::kConfirmSend, false},
+    {"cancel", Action::kCancelSend, false},
+    {"pause", Action::kPauseResume, false},
+    {"insert", Action::kInsert, false},
+    {"delete", Action::kDelete, false},
+    {"save", Action::kSave, false},
+    {"new", Action::kNewPlan, false},
+    {"view", Action::kCycleView, false},
+    {"frame", Action::kCycleFrame, false},
+    {"branch", Action::kCycleBranch, false},
+    {"preview", Action::kPreviewToggle, false},
+    {"preview-stop", Action::kPreviewStop, false},
+    {"loop", Action::kPreviewLoop, false},
+    {"seek", Action::kPreviewSeek, true},
+    {"preview-speed", Action::kPreviewSpeed, true},
+    {"joint-step", Action::kSetJointStep, true},
+    {"linear-step", Action::kSetLinearStep, true},
+    {"angle-step", Action::kSetAngleStep, true},
+    {"speed", Action::kSetSpeed, true},
+    {"master-scale", Action::kSetMasterScale, true},
     {"save-registration", Action::kSaveRegistration, false},
 };
 
@@ -90,9 +103,10 @@ bool load_script(const std::string &path, std::vector<ScriptLine> *out, std::str
             Key k;
             Mods m;
             if (!parse_key_chord(arg, &k, &m)) {
-                *err = at + "'" + arg + "' is not a key (F1..F7, F11, PageUp, PageDown, Left, "
-                            "Right, Home, End, Up, Down, X, Y, Z, Insert, Delete, Escape, "
-                            "Return, Space, B, L, N, O, P, R, S, V; shift+ / ctrl+)";
+                *err = at + "'" + arg +
+                       "' is not a key (F1..F7, F11, PageUp, PageDown, Left, "
+                       "Right, Home, End, Up, Down, X, Y, Z, Insert, Delete, Escape, "
+                       "Return, Space, B, L, N, O, P, R, S, V; shift+ / ctrl+)";
                 return false;
             }
             long count = 1;
@@ -130,17 +144,21 @@ bool load_script(const std::string &path, std::vector<ScriptLine> *out, std::str
                     ms.q[n++] = v;
                 }
                 if (n != 6) {
-                    *err = at + "master: '" + arg + "' has " + std::to_string(n) +
-                           " angles, want six";
+                    *err =
+                        at + "master: '" + arg + "' has " + std::to_string(n) + " angles, want six";
                     return false;
                 }
                 ms.link_ok = true;
                 std::string flag;
                 while (in >> flag) {
-                    if (flag == "enable") ms.enable = true;
-                    else if (flag == "gripper") ms.gripper = true;
-                    else if (flag == "holding") ms.holding = true;
-                    else if (flag == "fault") ms.link_ok = false;
+                    if (flag == "enable")
+                        ms.enable = true;
+                    else if (flag == "gripper")
+                        ms.gripper = true;
+                    else if (flag == "holding")
+                        ms.holding = true;
+                    else if (flag == "fault")
+                        ms.link_ok = false;
                     else {
                         *err = at + "master: unknown flag '" + flag +
                                "' (enable, gripper, holding, fault)";
@@ -188,7 +206,8 @@ bool load_script(const std::string &path, std::vector<ScriptLine> *out, std::str
             sl.quit = true;
             lines.push_back(sl);
         } else {
-            *err = at + "'" + what + "' is not an event (key, down, up, master, action, open, note, quit)";
+            *err = at + "'" + what +
+                   "' is not an event (key, down, up, master, action, open, note, quit)";
             return false;
         }
     }

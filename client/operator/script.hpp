@@ -25,15 +25,16 @@
 
 #include "input_event.hpp"
 
-namespace tars::op {
+namespace tars::op
+{
 
 struct ScriptLine {
     double t = 0;
-    Event event;                       // key events come as down + up
+    Event event; // key events come as down + up
     bool quit = false;
-    bool master_set = false;           // "master ...": start sending `master`
-    bool master_off = false;           // "master off"
-    std::string note;                  // "note ...": logged when due
+    bool master_set = false; // "master ...": start sending `master`
+    bool master_off = false; // "master off"
+    std::string note;        // "note ...": logged when due
 };
 
 // Parses PATH; false + *err naming PATH:LINE and the field at fault.
@@ -42,15 +43,25 @@ bool load_script(const std::string &path, std::vector<ScriptLine> *out, std::str
 // "preview", "preview-stop", "loop", "frame", "branch", "view", "new", ...
 std::string script_action_names();
 
-class ScriptPlayer {
-public:
+class ScriptPlayer
+{
+  public:
     explicit ScriptPlayer(std::vector<ScriptLine> lines) : lines_(std::move(lines)) {}
     // The events due by `t_s` (seconds since start) stamped with now_us, in
     // order; plus the current master-arm sample, as a device would send it.
     void poll(double t_s, int64_t now_us, std::vector<Event> *out);
-    bool finished() const { return quit_ || (next_ >= lines_.size() && !master_); }
-    bool quit() const { return quit_; }
-    size_t remaining() const { return lines_.size() - next_; }
+    bool finished() const
+    {
+        return quit_ || (next_ >= lines_.size() && !master_);
+    }
+    bool quit() const
+    {
+        return quit_;
+    }
+    size_t remaining() const
+    {
+        return lines_.size() - next_;
+    }
     // The notes that came due since the last call.
     std::vector<std::string> take_notes()
     {
@@ -59,7 +70,7 @@ public:
         return n;
     }
 
-private:
+  private:
     std::vector<ScriptLine> lines_;
     size_t next_ = 0;
     bool quit_ = false;

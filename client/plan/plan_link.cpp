@@ -12,8 +12,10 @@
 #include "tars_command_t.h"
 #include "tars_plan_t.h"
 
-namespace tars::plan {
-namespace {
+namespace tars::plan
+{
+namespace
+{
 
 constexpr const char *kPlan = "TARS_PLAN";
 constexpr const char *kCommand = "TARS_COMMAND";
@@ -42,8 +44,14 @@ bool sender_ok(const std::string &s)
     return true;
 }
 
-const char *plan_state_name(int8_t state) { return exec_state_name(state); }
-const char *plan_reason_name(int16_t code) { return exec_code_name(code); }
+const char *plan_state_name(int8_t state)
+{
+    return exec_state_name(state);
+}
+const char *plan_reason_name(int16_t code)
+{
+    return exec_code_name(code);
+}
 
 bool plan_state_final(int8_t s)
 {
@@ -159,9 +167,10 @@ std::vector<PlanStatus> PlanLink::take_statuses()
             continue; // not an answer to our plan
         if (st.seq <= last_seq_) {
             if (out_of_order_++ == 0)
-                std::fprintf(stderr, "tars-plan: ignoring a status out of order (seq %lld after "
-                                     "%lld)\n", static_cast<long long>(st.seq),
-                             static_cast<long long>(last_seq_));
+                std::fprintf(stderr,
+                             "tars-plan: ignoring a status out of order (seq %lld after "
+                             "%lld)\n",
+                             static_cast<long long>(st.seq), static_cast<long long>(last_seq_));
             continue;
         }
         last_seq_ = st.seq;

@@ -22,7 +22,8 @@
 #include "plan.h"
 #include "tars_plan_status_t.h"
 
-namespace tars::plan {
+namespace tars::plan
+{
 
 constexpr int64_t kHeartbeatUs = 50000; // 20 Hz: 4 chances per the server's 200 ms timeout
 
@@ -34,8 +35,8 @@ struct PlanStatus {
     int64_t plan_id = 0;
     uint8_t hash[32]{};
     std::string reason;
-    int64_t seq = 0;             // the server's publication order
-    std::string request_sender;  // the TARS_PLAN this status answers
+    int64_t seq = 0;            // the server's publication order
+    std::string request_sender; // the TARS_PLAN this status answers
     int64_t request_counter = 0;
 };
 
@@ -48,8 +49,9 @@ const char *plan_state_name(int8_t state);
 const char *plan_reason_name(int16_t code);
 bool plan_state_final(int8_t state); // COMPLETED, REJECTED, ABORTED, STOPPED
 
-class PlanLink {
-public:
+class PlanLink
+{
+  public:
     PlanLink() = default;
     PlanLink(const PlanLink &) = delete;
     PlanLink &operator=(const PlanLink &) = delete;
@@ -76,13 +78,28 @@ public:
     // in the server's publication order (a late one never undoes a newer).
     // Before this link sent a plan (tars-plan stop): every status.
     std::vector<PlanStatus> take_statuses();
-    long statuses_out_of_order() const { return out_of_order_; }
-    lcm_t *lcm() const { return lcm_; }
-    const std::string &sender() const { return sender_; }
-    bool is_open() const { return lcm_ != nullptr; }
-    int32_t key_id() const { return key_.id; } // for messages: "the server does not know key id N"
+    long statuses_out_of_order() const
+    {
+        return out_of_order_;
+    }
+    lcm_t *lcm() const
+    {
+        return lcm_;
+    }
+    const std::string &sender() const
+    {
+        return sender_;
+    }
+    bool is_open() const
+    {
+        return lcm_ != nullptr;
+    }
+    int32_t key_id() const
+    {
+        return key_.id;
+    } // for messages: "the server does not know key id N"
 
-private:
+  private:
     bool load_key(const char *key_file, const std::string &sender, std::string *err);
     static void on_status(const lcm_recv_buf_t *, const char *, const tars_plan_status_t *m,
                           void *user);

@@ -278,12 +278,14 @@ int cmd_send(int argc, char **argv)
             if (accepted)
                 stop_burst(l, 3); // the server went quiet mid-plan: ask it to stop anyway
             if (any_status)
-                std::fprintf(stderr, "tars-plan: plan %lld: no status from tars-server for "
+                std::fprintf(stderr,
+                             "tars-plan: plan %lld: no status from tars-server for "
                              "%.1f s (it went quiet during the plan%s)\n",
                              static_cast<long long>(plan->plan_id), c.timeout_s,
                              accepted ? "; STOP sent" : "");
             else
-                std::fprintf(stderr, "tars-plan: plan %lld: no status from tars-server for "
+                std::fprintf(stderr,
+                             "tars-plan: plan %lld: no status from tars-server for "
                              "%.1f s. Likely cause: the server does not know key id %d of %s "
                              "(its log says UNKNOWN_KEY; give it that key file with --key); "
                              "else it runs without --key, or on another LCM URL than '%s'\n",
@@ -340,8 +342,10 @@ int cmd_stop(int argc, char **argv)
             }
         }
     }
-    std::fprintf(stderr, "tars-plan: stop: no STOPPED status from tars-server within %.1f s "
-                 "(STOP sent %d times)\n", c.timeout_s, count);
+    std::fprintf(stderr,
+                 "tars-plan: stop: no STOPPED status from tars-server within %.1f s "
+                 "(STOP sent %d times)\n",
+                 c.timeout_s, count);
     return 3;
 }
 

@@ -20,7 +20,8 @@
 #include <memory>
 #include <string>
 
-namespace tars::render {
+namespace tars::render
+{
 
 // The GL 1.x functions the renderer and the backends use, by name without
 // the gl prefix.
@@ -47,11 +48,12 @@ void default_llvmpipe_threads();
 
 // Fills *out through `get` (a backend's GetProcAddress). False + *err naming
 // the first missing function.
-bool load_gl_functions(void *(*get)(const char *name), const std::string &backend,
-                       GlFunctions *out, std::string *err);
+bool load_gl_functions(void *(*get)(const char *name), const std::string &backend, GlFunctions *out,
+                       std::string *err);
 
-class GlContext {
-public:
+class GlContext
+{
+  public:
     virtual ~GlContext() = default;
     // Binds the context to the calling thread. Must be called before any GL
     // call (a context is used by one thread at a time).
@@ -69,9 +71,12 @@ public:
     // A short description for messages/benchmarks (e.g. "osmesa llvmpipe").
     virtual std::string describe() const = 0;
     // This context's GL entry points (valid while it is current).
-    const GlFunctions &gl() const { return gl_; }
+    const GlFunctions &gl() const
+    {
+        return gl_;
+    }
 
-protected:
+  protected:
     // Which of our contexts the calling thread made current last. Backends
     // skip their (costly) MakeCurrent when it is this one. Tracked here, not
     // asked of the libraries: OSMesa and Mesa's EGL driver share one GL

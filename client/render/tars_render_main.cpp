@@ -19,7 +19,8 @@
 #include <unistd.h>
 #include <vector>
 
-namespace {
+namespace
+{
 
 const char *kProg = "tars-render";
 
@@ -115,23 +116,32 @@ int main(int argc, char **argv)
             usage(stdout);
             return 0;
         }
-        static const char *const known[] = {"--camera", "--pose",  "--joints",  "--scene",
-                                            "--background", "--out", "--mask", "--mode",
-                                            "--gl", "--segments", "--gripper"};
+        static const char *const known[] = {"--camera",     "--pose",     "--joints", "--scene",
+                                            "--background", "--out",      "--mask",   "--mode",
+                                            "--gl",         "--segments", "--gripper"};
         if (std::find(std::begin(known), std::end(known), a) == std::end(known))
             usage_error("unknown option " + a + " (see --help)");
         if (i + 1 >= argc)
             usage_error("option " + a + " needs a value (see --help)");
         std::string v = argv[++i];
-        if (a == "--camera") cam_path = v;
-        else if (a == "--pose") pose_path = v;
-        else if (a == "--joints") joints = v;
-        else if (a == "--scene") scene_path = v;
-        else if (a == "--background") bg_path = v;
-        else if (a == "--out") out_path = v;
-        else if (a == "--mask") mask_path = v;
-        else if (a == "--mode") mode = v;
-        else if (a == "--gl") gl_backend = v;
+        if (a == "--camera")
+            cam_path = v;
+        else if (a == "--pose")
+            pose_path = v;
+        else if (a == "--joints")
+            joints = v;
+        else if (a == "--scene")
+            scene_path = v;
+        else if (a == "--background")
+            bg_path = v;
+        else if (a == "--out")
+            out_path = v;
+        else if (a == "--mask")
+            mask_path = v;
+        else if (a == "--mode")
+            mode = v;
+        else if (a == "--gl")
+            gl_backend = v;
         else if (a == "--segments") {
             double s;
             if (!parse_double(v, &s) || s != std::floor(s) || s < 3 || s > 1024)
@@ -175,8 +185,9 @@ int main(int argc, char **argv)
             usage_error(bg_path + ": cannot read image");
         if (frame.cols != cam.width || frame.rows != cam.height)
             usage_error(bg_path + ": background is " + std::to_string(frame.cols) + "x" +
-                std::to_string(frame.rows) + " but " + cam_path + " image_width/image_height is " +
-                std::to_string(cam.width) + "x" + std::to_string(cam.height));
+                        std::to_string(frame.rows) + " but " + cam_path +
+                        " image_width/image_height is " + std::to_string(cam.width) + "x" +
+                        std::to_string(cam.height));
     } else {
         frame = cv::Mat::zeros(cam.height, cam.width, CV_8UC3);
     }

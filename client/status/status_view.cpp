@@ -3,9 +3,11 @@
 
 #include <cstdio>
 
-namespace tars::status {
+namespace tars::status
+{
 
-namespace {
+namespace
+{
 
 // JSON string escaping for the few characters device names and reasons may hold.
 std::string q(const std::string &s)
@@ -34,36 +36,49 @@ std::string num(double v, int digits = 2)
     return b;
 }
 
-double age_s(int64_t now_us, int64_t then_us) { return (now_us - then_us) / 1e6; }
+double age_s(int64_t now_us, int64_t then_us)
+{
+    return (now_us - then_us) / 1e6;
+}
 
 } // namespace
 
 const char *camera_state_name(int8_t s)
 {
     switch (s) {
-    case camera_status_t::STATE_CLOSED: return "closed";
-    case camera_status_t::STATE_STREAMING: return "streaming";
-    case camera_status_t::STATE_STALLED: return "stalled";
-    case camera_status_t::STATE_GONE: return "gone";
-    default: return "?";
+    case camera_status_t::STATE_CLOSED:
+        return "closed";
+    case camera_status_t::STATE_STREAMING:
+        return "streaming";
+    case camera_status_t::STATE_STALLED:
+        return "stalled";
+    case camera_status_t::STATE_GONE:
+        return "gone";
+    default:
+        return "?";
     }
 }
 
 const char *link_name(int8_t link)
 {
     switch (link) {
-    case joint_state_t::LINK_CONNECTING: return "connecting";
-    case joint_state_t::LINK_OK: return "ok";
-    case joint_state_t::LINK_FAULT: return "fault";
-    case -1: return "none";
-    default: return "?";
+    case joint_state_t::LINK_CONNECTING:
+        return "connecting";
+    case joint_state_t::LINK_OK:
+        return "ok";
+    case joint_state_t::LINK_FAULT:
+        return "fault";
+    case -1:
+        return "none";
+    default:
+        return "?";
     }
 }
 
 const char *plan_state_name(int8_t s)
 {
-    static const char *const names[] = {"RECEIVED", "REJECTED", "ACCEPTED", "EXECUTING",
-                                        "PAUSED",   "COMPLETED", "ABORTED", "STOPPED"};
+    static const char *const names[] = {"RECEIVED", "REJECTED",  "ACCEPTED", "EXECUTING",
+                                        "PAUSED",   "COMPLETED", "ABORTED",  "STOPPED"};
     return s >= 0 && s < 8 ? names[s] : "?";
 }
 
@@ -134,19 +149,21 @@ std::string StatusView::text(int64_t now_us) const
         o += "server   no TARS_STATUS yet (is tars-server running on this LCM URL?)\n";
     } else {
         const server_status_t &s = *status_;
-        std::snprintf(b, sizeof b, "server   up %.1f s, status %.1f s ago; pairs %lld, "
+        std::snprintf(b, sizeof b,
+                      "server   up %.1f s, status %.1f s ago; pairs %lld, "
                       "published %lld, unpaired %lld, skew %d us (max %d)\n",
-                      s.uptime_us / 1e6, age_s(now_us, status_us_),
-                      static_cast<long long>(s.pairs), static_cast<long long>(s.published),
-                      static_cast<long long>(s.unpaired), s.skew_us_last, s.skew_us_max);
+                      s.uptime_us / 1e6, age_s(now_us, status_us_), static_cast<long long>(s.pairs),
+                      static_cast<long long>(s.published), static_cast<long long>(s.unpaired),
+                      s.skew_us_last, s.skew_us_max);
         o += b;
         if (s.num_cameras == 0)
             o += "cameras  none\n";
         for (const camera_status_t &c : s.cameras) {
-            std::snprintf(b, sizeof b, "camera   %-6s %-22s %-9s %6.2f fps  frames %lld  "
-                          "drops %lld  errors %lld\n", c.name.c_str(), c.device.c_str(),
-                          camera_state_name(c.state), c.fps, static_cast<long long>(c.frames),
-                          static_cast<long long>(c.sequence_gaps),
+            std::snprintf(b, sizeof b,
+                          "camera   %-6s %-22s %-9s %6.2f fps  frames %lld  "
+                          "drops %lld  errors %lld\n",
+                          c.name.c_str(), c.device.c_str(), camera_state_name(c.state), c.fps,
+                          static_cast<long long>(c.frames), static_cast<long long>(c.sequence_gaps),
                           static_cast<long long>(c.error_frames));
             o += b;
         }
@@ -223,14 +240,15 @@ std::string StatusView::json(int64_t now_us) const
         const server_status_t &s = *status_;
         o += "\"server\":{\"uptime_s\":" + num(s.uptime_us / 1e6, 3) +
              ",\"status_age_s\":" + num(age_s(now_us, status_us_), 3) +
-             ",\"pairs\":" + std::to_string(s.pairs) + ",\"published\":" +
-             std::to_string(s.published) + ",\"unpaired\":" + std::to_string(s.unpaired) +
-             ",\"skew_us_last\":" + std::to_string(s.skew_us_last) + ",\"skew_us_max\":" +
-             std::to_string(s.skew_us_max) + "},\"cameras\":[";
+             ",\"pairs\":" + std::to_string(s.pairs) +
+             ",\"published\":" + std::to_string(s.published) +
+             ",\"unpaired\":" + std::to_string(s.unpaired) +
+             ",\"skew_us_last\":" + std::to_string(s.skew_us_last) +
+             ",\"skew_us_max\":" + std::to_string(s.skew_us_max) + "},\"cameras\":[";
         for (size_t i = 0; i < s.cameras.size(); i++) {
             const camera_status_t &c = s.cameras[i];
-            o += std::string(i ? "," : "") + "{\"name\":" + q(c.name) + ",\"device\":" +
-                 q(c.device) + ",\"state\":" + q(camera_state_name(c.state)) +
+            o += std::string(i ? "," : "") + "{\"name\":" + q(c.name) +
+                 ",\"device\":" + q(c.device) + ",\"state\":" + q(camera_state_name(c.state)) +
                  ",\"fps\":" + num(c.fps) + ",\"frames\":" + std::to_string(c.frames) +
                  ",\"drops\":" + std::to_string(c.sequence_gaps) +
                  ",\"error_frames\":" + std::to_string(c.error_frames) + "}";
@@ -262,11 +280,12 @@ std::string StatusView::json(int64_t now_us) const
         o += "\"server\":null,";
     }
     if (plan_)
-        o += "\"executor\":{\"plan_id\":" + std::to_string(plan_->plan_id) + ",\"state\":" +
-             q(plan_state_name(plan_->state)) + ",\"reason_code\":" +
-             std::to_string(plan_->reason_code) + ",\"reason\":" + q(plan_->reason) +
-             ",\"waypoint\":" + std::to_string(plan_->waypoint) + ",\"progress\":" +
-             num(plan_->progress, 4) + "},";
+        o += "\"executor\":{\"plan_id\":" + std::to_string(plan_->plan_id) +
+             ",\"state\":" + q(plan_state_name(plan_->state)) +
+             ",\"reason_code\":" + std::to_string(plan_->reason_code) +
+             ",\"reason\":" + q(plan_->reason) +
+             ",\"waypoint\":" + std::to_string(plan_->waypoint) +
+             ",\"progress\":" + num(plan_->progress, 4) + "},";
     else
         o += "\"executor\":null,";
     o += "\"rejected\":{";

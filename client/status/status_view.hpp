@@ -15,15 +15,17 @@
 #include "tars/plan_status_t.hpp"
 #include "tars/server_status_t.hpp"
 
-namespace tars::status {
+namespace tars::status
+{
 
 struct ChannelCount {
-    int64_t messages = 0, bytes = 0;       // since start
+    int64_t messages = 0, bytes = 0; // since start
     int64_t window_messages = 0, window_bytes = 0;
-    double hz = 0, kbytes_per_s = 0;        // over the last closed window
+    double hz = 0, kbytes_per_s = 0; // over the last closed window
 };
 
-class StatusView {
+class StatusView
+{
   public:
     // now_us: CLOCK_MONOTONIC of the caller.
     void on_message(const std::string &channel, int64_t size, int64_t now_us);
@@ -34,9 +36,12 @@ class StatusView {
     // Closes the rate window: hz and kB/s per channel over [last close, now].
     void close_window(int64_t now_us);
 
-    bool have_status() const { return status_.has_value(); }
-    std::string text(int64_t now_us) const;   // the page, lines of <= 100 columns
-    std::string json(int64_t now_us) const;   // one object, one line
+    bool have_status() const
+    {
+        return status_.has_value();
+    }
+    std::string text(int64_t now_us) const; // the page, lines of <= 100 columns
+    std::string json(int64_t now_us) const; // one object, one line
 
   private:
     std::map<std::string, ChannelCount> channels_;

@@ -16,16 +16,21 @@
 #include "tars_time.h"
 #include "status_view.hpp"
 
-namespace {
+namespace
+{
 
 const char *prog = "tars-status";
 volatile std::sig_atomic_t g_stop = 0;
 
-void on_signal(int) { g_stop = 1; }
+void on_signal(int)
+{
+    g_stop = 1;
+}
 
 void usage(FILE *f)
 {
-    std::fprintf(f,
+    std::fprintf(
+        f,
         "usage: %s [--lcm URL] [--once] [--json] [--interval S] [--timeout S]\n"
         "Shows what a TARS site publishes: per camera its state, rate, drops (sequence\n"
         "gaps) and error frames; the robot link (enabled, e-stop); the master arm;\n"
@@ -43,14 +48,13 @@ void usage(FILE *f)
         prog);
 }
 
-
 bool parse_seconds(const char *flag, const char *v, double *out)
 {
     char *end;
     double s = std::strtod(v, &end);
     if (end == v || *end || !(s > 0) || s > 3600) {
-        std::fprintf(stderr, "%s: %s: '%s' is not a time in seconds (0 < S <= 3600)\n", prog,
-                     flag, v);
+        std::fprintf(stderr, "%s: %s: '%s' is not a time in seconds (0 < S <= 3600)\n", prog, flag,
+                     v);
         return false;
     }
     *out = s;
@@ -152,9 +156,10 @@ int main(int argc, char **argv)
         if (once && !feed.view.have_status()) {
             if (now - start < static_cast<int64_t>(timeout_s * 1e6))
                 continue; // rates keep being measured until the first TARS_STATUS
-            std::fprintf(stderr, "%s: no TARS_STATUS within %.1f s on '%s' (is tars-server "
-                         "running on this LCM URL? docs/bring-up.md)\n", prog, timeout_s,
-                         url.empty() ? "(LCM default)" : url.c_str());
+            std::fprintf(stderr,
+                         "%s: no TARS_STATUS within %.1f s on '%s' (is tars-server "
+                         "running on this LCM URL? docs/bring-up.md)\n",
+                         prog, timeout_s, url.empty() ? "(LCM default)" : url.c_str());
             return 1;
         }
         std::string page = json ? feed.view.json(now) + "\n" : feed.view.text(now);

@@ -54,9 +54,11 @@ int cmd_validate(int argc, char **argv)
             char why[256] = "no value";
             if (i + 1 >= argc ||
                 tars_joint_list_parse(argv[i + 1], start, PLAN_JOINTS, why, sizeof why) < 0) {
-                std::fprintf(stderr, "tars-plan: --start needs 6 comma-separated finite angles "
-                                     "in rad (or with a deg suffix), e.g. --start "
-                                     "0,0.5,-1,0,0.3,0: %s\n", why);
+                std::fprintf(stderr,
+                             "tars-plan: --start needs 6 comma-separated finite angles "
+                             "in rad (or with a deg suffix), e.g. --start "
+                             "0,0.5,-1,0,0.3,0: %s\n",
+                             why);
                 return 2;
             }
             have_start = true;

@@ -6,8 +6,10 @@
 #include "panels.hpp"
 #include "operator/phantom_jog.hpp"
 
-namespace tars::ui {
-namespace {
+namespace tars::ui
+{
+namespace
+{
 
 const ImVec4 kRed(1.0f, 0.25f, 0.25f, 1.0f), kGreen(0.35f, 0.9f, 0.35f, 1.0f),
     kAmber(1.0f, 0.75f, 0.2f, 1.0f), kGrey(0.7f, 0.7f, 0.7f, 1.0f);
@@ -29,10 +31,14 @@ __attribute__((format(printf, 3, 4))) void item(const char *label, const ImVec4 
 const char *link_name(int8_t l)
 {
     switch (l) {
-    case 0: return "CONNECTING";
-    case 1: return "OK";
-    case 2: return "FAULT";
-    default: return "unknown";
+    case 0:
+        return "CONNECTING";
+    case 1:
+        return "OK";
+    case 2:
+        return "FAULT";
+    default:
+        return "unknown";
     }
 }
 
@@ -54,9 +60,9 @@ float draw_hud_bar(tars::client::OperatorSession &s, const FrameInfo &f, int64_t
     const float h = 64;
     ImGui::SetNextWindowPos(ImVec2(0, 0));
     ImGui::SetNextWindowSize(ImVec2(io.DisplaySize.x, h));
-    ImGui::Begin("HUD", nullptr, ImGuiWindowFlags_NoDecoration | ImGuiWindowFlags_NoMove |
-                                     ImGuiWindowFlags_NoSavedSettings |
-                                     ImGuiWindowFlags_NoBringToFrontOnFocus);
+    ImGui::Begin("HUD", nullptr,
+                 ImGuiWindowFlags_NoDecoration | ImGuiWindowFlags_NoMove |
+                     ImGuiWindowFlags_NoSavedSettings | ImGuiWindowFlags_NoBringToFrontOnFocus);
     const auto &v = s.view();
     if (std::isfinite(v.video_age_ms))
         item("data age", v.video_stale ? kRed : kGreen, v.video_stale ? "%.0f ms STALE" : "%.0f ms",
@@ -82,7 +88,9 @@ float draw_hud_bar(tars::client::OperatorSession &s, const FrameInfo &f, int64_t
          st.steps().joint_rad * 180 / M_PI, st.steps().linear_m * 1000,
          st.steps().angle_rad * 180 / M_PI, st.steps().speed_pct);
     item("master", st.master_engaged() ? kGreen : kGrey, "%s",
-         st.master_engaged() ? "ENGAGED" : v.master_seen ? "not engaged" : "no data");
+         st.master_engaged() ? "ENGAGED"
+         : v.master_seen     ? "not engaged"
+                             : "no data");
     item("view", kGrey, "%s%s (V)", f.view, f.fullscreen ? ", fullscreen" : "");
     item("ui", kGrey, "%.0f fps, %s", f.ui_fps, f.renderer);
     ImGui::SetCursorPos(ImVec2(io.DisplaySize.x - 130, 8));
@@ -99,9 +107,9 @@ void draw_messages(const tars::client::OperatorSession &s, float x0, float y0, f
     ImGui::SetNextWindowPos(ImVec2(x0, y0));
     ImGui::SetNextWindowSize(ImVec2(width, 88));
     ImGui::SetNextWindowBgAlpha(0.75f);
-    ImGui::Begin("Messages", nullptr, ImGuiWindowFlags_NoDecoration | ImGuiWindowFlags_NoMove |
-                                          ImGuiWindowFlags_NoSavedSettings |
-                                          ImGuiWindowFlags_NoFocusOnAppearing);
+    ImGui::Begin("Messages", nullptr,
+                 ImGuiWindowFlags_NoDecoration | ImGuiWindowFlags_NoMove |
+                     ImGuiWindowFlags_NoSavedSettings | ImGuiWindowFlags_NoFocusOnAppearing);
     const size_t n = msgs.size(), from = n > 4 ? n - 4 : 0;
     for (size_t i = from; i < n; i++) {
         const auto &m = msgs[i];

@@ -8,7 +8,8 @@
 
 #include "operator_session.hpp"
 
-namespace tars::ui {
+namespace tars::ui
+{
 
 struct FrameInfo {
     const char *view = "";

@@ -4,8 +4,10 @@
 #include "imgui.h"
 #include "panels.hpp"
 
-namespace tars::ui {
-namespace {
+namespace tars::ui
+{
+namespace
+{
 
 using tars::op::Action;
 using tars::op::Event;
@@ -18,8 +20,9 @@ void waypoint_table(tars::client::OperatorSession &s, int64_t now)
     const auto &st = s.state();
     const auto &pts = st.plan().points;
     const auto &segs = s.check().segments;
-    if (!ImGui::BeginTable("waypoints", 5, ImGuiTableFlags_Borders | ImGuiTableFlags_RowBg |
-                                               ImGuiTableFlags_ScrollY,
+    if (!ImGui::BeginTable("waypoints", 5,
+                           ImGuiTableFlags_Borders | ImGuiTableFlags_RowBg |
+                               ImGuiTableFlags_ScrollY,
                            ImVec2(0, 190)))
         return;
     ImGui::TableSetupScrollFreeze(0, 1);
@@ -35,8 +38,9 @@ void waypoint_table(tars::client::OperatorSession &s, int64_t now)
         ImGui::TableNextColumn();
         char label[16];
         std::snprintf(label, sizeof label, "%d", k);
-        if (ImGui::Selectable(label, st.selected() == k, ImGuiSelectableFlags_SpanAllColumns |
-                                                              ImGuiSelectableFlags_AllowItemOverlap))
+        if (ImGui::Selectable(label, st.selected() == k,
+                              ImGuiSelectableFlags_SpanAllColumns |
+                                  ImGuiSelectableFlags_AllowItemOverlap))
             s.push(Event::act(Action::kSelect, now, k));
         ImGui::TableNextColumn();
         ImGui::Text("%.2f", pts[static_cast<size_t>(k)].t);
@@ -77,9 +81,9 @@ void draw_plan_panel(tars::client::OperatorSession &s, float x0, float y0, float
 {
     ImGui::SetNextWindowPos(ImVec2(x0, y0));
     ImGui::SetNextWindowSize(ImVec2(width, height));
-    ImGui::Begin("Plan", nullptr, ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoResize |
-                                      ImGuiWindowFlags_NoCollapse |
-                                      ImGuiWindowFlags_NoSavedSettings);
+    ImGui::Begin("Plan", nullptr,
+                 ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoResize | ImGuiWindowFlags_NoCollapse |
+                     ImGuiWindowFlags_NoSavedSettings);
     const auto &st = s.state();
     ImGui::Text("%s%s", st.plan_path().empty() ? "(no --plan file)" : st.plan_path().c_str(),
                 st.plan_dirty() ? "  *unsaved*" : "");
@@ -113,7 +117,8 @@ void draw_plan_panel(tars::client::OperatorSession &s, float x0, float y0, float
     ImGui::TextWrapped("%s", c.summary.c_str());
     for (size_t k = 0; k < c.segments.size(); k++)
         if (!c.segments[k].ok)
-            ImGui::TextColored(kRed, "segment %zu-%zu: %s", k, k + 1, c.segments[k].problem.c_str());
+            ImGui::TextColored(kRed, "segment %zu-%zu: %s", k, k + 1,
+                               c.segments[k].problem.c_str());
 
     // Preview over the live video along plan_sample (what the server runs).
     ImGui::Separator();
@@ -140,8 +145,10 @@ void draw_plan_panel(tars::client::OperatorSession &s, float x0, float y0, float
     // Steps and speed of the phantom.
     ImGui::Separator();
     const auto &sp = st.steps();
-    float js = static_cast<float>(sp.joint_rad * 180 / M_PI), ls = static_cast<float>(sp.linear_m * 1000),
-          as = static_cast<float>(sp.angle_rad * 180 / M_PI), pct = static_cast<float>(sp.speed_pct);
+    float js = static_cast<float>(sp.joint_rad * 180 / M_PI),
+          ls = static_cast<float>(sp.linear_m * 1000),
+          as = static_cast<float>(sp.angle_rad * 180 / M_PI),
+          pct = static_cast<float>(sp.speed_pct);
     ImGui::SetNextItemWidth(width / 2 - 70);
     if (ImGui::DragFloat("joint deg", &js, 0.1f, 0.1f, 30.0f, "%.1f"))
         s.push(Event::act(Action::kSetJointStep, now, -1, js));

@@ -5,7 +5,8 @@
 
 #include "operator/input_event.hpp"
 
-namespace tars::ui {
+namespace tars::ui
+{
 
 // kNone for keys the operator map does not use.
 tars::op::Key key_from_sdl(SDL_Keycode k);

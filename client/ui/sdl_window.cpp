@@ -6,7 +6,8 @@
 #include "imgui_impl_sdl.h"
 #include "imgui_impl_sdlrenderer.h"
 
-namespace tars::ui {
+namespace tars::ui
+{
 
 std::unique_ptr<SdlWindow> SdlWindow::create(const char *title, const WindowOptions &o,
                                              std::string *err)

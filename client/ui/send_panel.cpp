@@ -3,7 +3,8 @@
 #include "imgui.h"
 #include "panels.hpp"
 
-namespace tars::ui {
+namespace tars::ui
+{
 
 using tars::op::Action;
 using tars::op::Event;

@@ -1,6 +1,7 @@
 #include "texture_sink.hpp"
 
-namespace tars::ui {
+namespace tars::ui
+{
 
 TextureSink::~TextureSink()
 {

@@ -12,29 +12,55 @@
 #include "frame_pipeline.hpp"
 #include "latency_stats.hpp"
 
-namespace tars::ui {
+namespace tars::ui
+{
 
-class TextureSink : public tars::client::FrameSink {
-public:
+class TextureSink : public tars::client::FrameSink
+{
+  public:
     explicit TextureSink(SDL_Renderer *r) : renderer_(r) {}
     ~TextureSink() override;
     TextureSink(const TextureSink &) = delete;
     TextureSink &operator=(const TextureSink &) = delete;
 
-    void set_eye(int eye) { eye_ = eye; } // for Layout::Separate: 0 left, 1 right
-    bool wants_pixels(long) const override { return true; }
+    void set_eye(int eye)
+    {
+        eye_ = eye;
+    } // for Layout::Separate: 0 left, 1 right
+    bool wants_pixels(long) const override
+    {
+        return true;
+    }
     bool consume(const tars::client::PairWork &w, bool pixels, std::string *err) override;
 
-    SDL_Texture *texture() const { return tex_; }
-    int width() const { return w_; }
-    int height() const { return h_; }
-    int64_t pair_id() const { return pair_id_; }
+    SDL_Texture *texture() const
+    {
+        return tex_;
+    }
+    int width() const
+    {
+        return w_;
+    }
+    int height() const
+    {
+        return h_;
+    }
+    int64_t pair_id() const
+    {
+        return pair_id_;
+    }
     // After the frame with the newest upload was presented.
     void presented(int64_t now_us);
-    const tars::client::LatencyStats &capture_to_presented() const { return latency_; }
-    long uploads() const { return uploads_; }
+    const tars::client::LatencyStats &capture_to_presented() const
+    {
+        return latency_;
+    }
+    long uploads() const
+    {
+        return uploads_;
+    }
 
-private:
+  private:
     SDL_Renderer *renderer_;
     SDL_Texture *tex_ = nullptr;
     int w_ = 0, h_ = 0, eye_ = 0;

@@ -2,17 +2,24 @@
 
 #include <cstring>
 
-namespace tars::ui {
+namespace tars::ui
+{
 
 View next_view(View v)
 {
     switch (v) {
-    case View::kLeftEye: return View::kRightEye;
-    case View::kRightEye: return View::kSideBySide;
-    case View::kSideBySide: return View::kAboveBelow;
-    case View::kAboveBelow: return View::kInterlaced;
-    case View::kInterlaced: return View::kAnaglyph;
-    case View::kAnaglyph: return View::kLeftEye;
+    case View::kLeftEye:
+        return View::kRightEye;
+    case View::kRightEye:
+        return View::kSideBySide;
+    case View::kSideBySide:
+        return View::kAboveBelow;
+    case View::kAboveBelow:
+        return View::kInterlaced;
+    case View::kInterlaced:
+        return View::kAnaglyph;
+    case View::kAnaglyph:
+        return View::kLeftEye;
     }
     return View::kLeftEye;
 }
@@ -20,12 +27,18 @@ View next_view(View v)
 const char *view_name(View v)
 {
     switch (v) {
-    case View::kLeftEye: return "left eye";
-    case View::kRightEye: return "right eye";
-    case View::kSideBySide: return "side-by-side";
-    case View::kAboveBelow: return "above-below";
-    case View::kInterlaced: return "interlaced";
-    case View::kAnaglyph: return "anaglyph";
+    case View::kLeftEye:
+        return "left eye";
+    case View::kRightEye:
+        return "right eye";
+    case View::kSideBySide:
+        return "side-by-side";
+    case View::kAboveBelow:
+        return "above-below";
+    case View::kInterlaced:
+        return "interlaced";
+    case View::kAnaglyph:
+        return "anaglyph";
     }
     return "?";
 }
@@ -33,11 +46,16 @@ const char *view_name(View v)
 tars::render::Layout view_layout(View v)
 {
     switch (v) {
-    case View::kSideBySide: return tars::render::Layout::SideBySide;
-    case View::kAboveBelow: return tars::render::Layout::AboveBelow;
-    case View::kInterlaced: return tars::render::Layout::Interlaced;
-    case View::kAnaglyph: return tars::render::Layout::Anaglyph;
-    default: return tars::render::Layout::Separate;
+    case View::kSideBySide:
+        return tars::render::Layout::SideBySide;
+    case View::kAboveBelow:
+        return tars::render::Layout::AboveBelow;
+    case View::kInterlaced:
+        return tars::render::Layout::Interlaced;
+    case View::kAnaglyph:
+        return tars::render::Layout::Anaglyph;
+    default:
+        return tars::render::Layout::Separate;
     }
 }
 

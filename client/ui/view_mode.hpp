@@ -4,7 +4,8 @@
 
 #include "render/layout.hpp"
 
-namespace tars::ui {
+namespace tars::ui
+{
 
 enum class View { kLeftEye, kRightEye, kSideBySide, kAboveBelow, kInterlaced, kAnaglyph };
 

@@ -16,11 +16,16 @@
 #include "texture_sink.hpp"
 #include "view_mode.hpp"
 
-namespace tars::ui {
-namespace {
+namespace tars::ui
+{
+namespace
+{
 
 std::atomic<bool> g_quit{false};
-void on_signal(int) { g_quit = true; }
+void on_signal(int)
+{
+    g_quit = true;
+}
 
 constexpr float kPanelWidth = 430;
 
@@ -179,14 +184,17 @@ int run_window(const char *prog, const tars::client::Options &o, lcm::LCM &lcm,
         }
         if (t_end - last_report >= 5000000) {
             last_report = t_end;
-            std::fprintf(stderr, "%s: ui %.0f fps, frame p99 %.1f ms; %ld pairs shown, "
-                         "capture->presented p99 %.1f ms\n", prog, fps, ui_frame.quantile_ms(0.99),
-                         sink.uploads(), sink.capture_to_presented().quantile_ms(0.99));
+            std::fprintf(stderr,
+                         "%s: ui %.0f fps, frame p99 %.1f ms; %ld pairs shown, "
+                         "capture->presented p99 %.1f ms\n",
+                         prog, fps, ui_frame.quantile_ms(0.99), sink.uploads(),
+                         sink.capture_to_presented().quantile_ms(0.99));
         }
         last_frame = t_end;
     }
     (void)last_frame;
-    std::fprintf(stderr, "%s: window closed: %ld ui frames (p50 %.2f ms, p99 %.2f ms); received "
+    std::fprintf(stderr,
+                 "%s: window closed: %ld ui frames (p50 %.2f ms, p99 %.2f ms); received "
                  "%ld pairs, shown %ld; capture->presented p50 %.1f ms, p99 %.1f ms\n",
                  prog, frames, ui_frame.quantile_ms(0.5), ui_frame.quantile_ms(0.99), in.received,
                  sink.uploads(), sink.capture_to_presented().quantile_ms(0.5),

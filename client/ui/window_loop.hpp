@@ -11,7 +11,8 @@
 #include "lcm_input.hpp"
 #include "operator_session.hpp"
 
-namespace tars::ui {
+namespace tars::ui
+{
 
 // Exit code: 0 when the window was closed, 1 on a runtime failure, 2 when
 // no window can be opened (no display: the message names --headless).

@@ -24,14 +24,17 @@ typedef struct {
 /* Unimation's figures are of this order (shoulder ~1.5 rad/s, wrist ~3 rad/s). */
 static inline const tars_puma560_joint_t *tars_puma560_joints(void)
 {
+    /* One row per joint: a, alpha, d, offset, min, max, vel_max, acc_max. */
+    /* clang-format off */
     static const tars_puma560_joint_t j[TARS_PUMA560_JOINTS] = {
-        {0.0, 90, 0.67183, 0, -160, 160, 1.5, 3.0},
-        {0.4318, 0, 0.0, 0, -45, 225, 1.5, 3.0},
-        {0.0203, -90, 0.15005, 0, -225, 45, 1.5, 3.0},
-        {0.0, 90, 0.4318, 0, -110, 170, 3.0, 6.0},
-        {0.0, -90, 0.0, 0, -100, 100, 3.0, 6.0},
-        {0.0, 0, 0.0, 0, -266, 266, 3.0, 6.0},
+        {0.0,     90, 0.67183, 0, -160, 160, 1.5, 3.0},
+        {0.4318,   0, 0.0,     0,  -45, 225, 1.5, 3.0},
+        {0.0203, -90, 0.15005, 0, -225,  45, 1.5, 3.0},
+        {0.0,     90, 0.4318,  0, -110, 170, 3.0, 6.0},
+        {0.0,    -90, 0.0,     0, -100, 100, 3.0, 6.0},
+        {0.0,      0, 0.0,     0, -266, 266, 3.0, 6.0},
     };
+    /* clang-format on */
     return j;
 }
 

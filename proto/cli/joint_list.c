@@ -16,8 +16,10 @@ int tars_joint_list_parse(const char *s, double *q, int n, char *err, size_t err
         return -EINVAL;
     }
     if (strchr(s, ' ') && !strchr(s, ',')) {
-        snprintf(err, errlen, "'%s': joint lists are one comma-separated argument "
-                              "(q1,q2,...), not spaces", s);
+        snprintf(err, errlen,
+                 "'%s': joint lists are one comma-separated argument "
+                 "(q1,q2,...), not spaces",
+                 s);
         return -EINVAL;
     }
     const char *p = s;
@@ -28,8 +30,9 @@ int tars_joint_list_parse(const char *s, double *q, int n, char *err, size_t err
         const char *tok_end = strchr(p, ',');
         size_t tok_len = tok_end ? (size_t)(tok_end - p) : strlen(p);
         if (end == p || errno || !isfinite(x)) {
-            snprintf(err, errlen, "'%s': q%d '%.*s' is not a finite number (want %d "
-                                  "comma-separated angles in rad, or with a deg suffix)",
+            snprintf(err, errlen,
+                     "'%s': q%d '%.*s' is not a finite number (want %d "
+                     "comma-separated angles in rad, or with a deg suffix)",
                      s, k + 1, (int)tok_len, p, n);
             return -EINVAL;
         }
@@ -40,8 +43,10 @@ int tars_joint_list_parse(const char *s, double *q, int n, char *err, size_t err
             end += 3;
         }
         if (*end != ',' && *end != '\0') {
-            snprintf(err, errlen, "'%s': q%d '%.*s': unknown unit (want rad, the default, "
-                                  "or deg)", s, k + 1, (int)tok_len, p);
+            snprintf(err, errlen,
+                     "'%s': q%d '%.*s': unknown unit (want rad, the default, "
+                     "or deg)",
+                     s, k + 1, (int)tok_len, p);
             return -EINVAL;
         }
         if (k == n) {

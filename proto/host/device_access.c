@@ -7,8 +7,7 @@
 #include <string.h>
 #include <sys/stat.h>
 
-const char *tars_open_error(const char *path, int err, const char *group, char *buf,
-                            size_t buflen)
+const char *tars_open_error(const char *path, int err, const char *group, char *buf, size_t buflen)
 {
     if (err != EACCES && err != EPERM) {
         snprintf(buf, buflen, "%s", strerror(err));
@@ -23,7 +22,9 @@ const char *tars_open_error(const char *path, int err, const char *group, char *
         if (g && g->gr_name[0])
             name = g->gr_name;
     }
-    snprintf(buf, buflen, "%s (join group '%s': sudo usermod -aG %s $USER, then log in "
-                          "again; docs/bring-up.md)", strerror(err), name, name);
+    snprintf(buf, buflen,
+             "%s (join group '%s': sudo usermod -aG %s $USER, then log in "
+             "again; docs/bring-up.md)",
+             strerror(err), name, name);
     return buf;
 }

@@ -27,8 +27,7 @@ int tars_lcm_route_check(const char *url, char *err, size_t errlen);
  * (or `group` when the node's group is root, e.g. before a udev rule is
  * installed): "Permission denied (join group 'video': sudo usermod -aG
  * video $USER, then log in again)". Returns buf. */
-const char *tars_open_error(const char *path, int err, const char *group, char *buf,
-                            size_t buflen);
+const char *tars_open_error(const char *path, int err, const char *group, char *buf, size_t buflen);
 
 #ifdef __cplusplus
 }

@@ -87,7 +87,8 @@ static int route_interface(struct in_addr group, char *name, size_t len)
     while (fgets(line, sizeof line, f)) {
         unsigned dst, gw, flags, refcnt, use, metric, mask;
         if (sscanf(line, "%16s %x %x %x %u %u %u %x", ifn, &dst, &gw, &flags, &refcnt, &use,
-                   &metric, &mask) != 8 || !(flags & 1u /* RTF_UP */))
+                   &metric, &mask) != 8 ||
+            !(flags & 1u /* RTF_UP */))
             continue;
         if ((group.s_addr & mask) != dst)
             continue;
@@ -115,15 +116,16 @@ int tars_lcm_route_check(const char *url, char *err, size_t errlen)
     if (kind == 0)
         return 0; /* memq://, file://, udp://: no multicast route involved */
     if (kind < 0) {
-        snprintf(err, errlen, "LCM URL '%s': no multicast group address (want "
-                              "udpm://239.255.76.67:7667?ttl=0)", url);
+        snprintf(err, errlen,
+                 "LCM URL '%s': no multicast group address (want "
+                 "udpm://239.255.76.67:7667?ttl=0)",
+                 url);
         return -EINVAL;
     }
     char gs[INET_ADDRSTRLEN];
     inet_ntop(AF_INET, &group, gs, sizeof gs);
     if ((ntohl(group.s_addr) >> 28) != 0xE) {
-        snprintf(err, errlen, "LCM URL '%s': %s is not a multicast address (224.0.0.0/4)",
-                 url, gs);
+        snprintf(err, errlen, "LCM URL '%s': %s is not a multicast address (224.0.0.0/4)", url, gs);
         return -EINVAL;
     }
     struct ifaddrs *ifs = NULL;
@@ -138,17 +140,19 @@ int tars_lcm_route_check(const char *url, char *err, size_t errlen)
         rc = 0; /* cannot check: let LCM say what it says */
         goto out;
     }
-    struct sockaddr_in to = {.sin_family = AF_INET, .sin_port = htons((uint16_t)port),
-                             .sin_addr = group};
+    struct sockaddr_in to = {
+        .sin_family = AF_INET, .sin_port = htons((uint16_t)port), .sin_addr = group};
     if (connect(fd, (struct sockaddr *)&to, sizeof to) < 0) {
         int e = errno;
         if (e == ENETUNREACH || e == EHOSTUNREACH) {
-            const char *lo_fix = (lof & IFF_MULTICAST) ? "" : "sudo ip link set lo multicast on && ";
+            const char *lo_fix =
+                (lof & IFF_MULTICAST) ? "" : "sudo ip link set lo multicast on && ";
             snprintf(err, errlen,
                      "LCM URL '%s': no route to the multicast group %s, so LCM cannot join "
                      "it. Fix, on one machine: %ssudo ip route add 224.0.0.0/4 dev lo; "
                      "between two PCs: sudo ip route add 224.0.0.0/4 dev %s "
-                     "(docs/bring-up.md)", url, gs, lo_fix, lan);
+                     "(docs/bring-up.md)",
+                     url, gs, lo_fix, lan);
             rc = -ENETUNREACH;
         }
         goto out;
@@ -162,12 +166,15 @@ int tars_lcm_route_check(const char *url, char *err, size_t errlen)
     if (ioctl(fd, SIOCGIFFLAGS, &ifr) < 0)
         goto out;
     if (!(ifr.ifr_flags & IFF_UP)) {
-        snprintf(err, errlen, "LCM URL '%s': the route to %s leaves by %s, which is down. "
-                              "Fix: sudo ip link set %s up", url, gs, ifn, ifn);
+        snprintf(err, errlen,
+                 "LCM URL '%s': the route to %s leaves by %s, which is down. "
+                 "Fix: sudo ip link set %s up",
+                 url, gs, ifn, ifn);
         rc = -ENETDOWN;
     } else if (!(ifr.ifr_flags & IFF_MULTICAST)) {
-        snprintf(err, errlen, "LCM URL '%s': the route to %s leaves by %s, which has no "
-                              "MULTICAST flag. Fix: sudo ip link set %s multicast on",
+        snprintf(err, errlen,
+                 "LCM URL '%s': the route to %s leaves by %s, which has no "
+                 "MULTICAST flag. Fix: sudo ip link set %s multicast on",
                  url, gs, ifn, ifn);
         rc = -ENETDOWN;
     }

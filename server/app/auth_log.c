@@ -41,9 +41,10 @@ int auth_log_refused(auth_log_t *l, const auth_result_t *why, int64_t now_us, ch
         return 0;
     }
     if (s->held)
-        snprintf(line, linelen, "auth: %s (and %" PRIu64 " more like it from '%s' in the "
-                 "last %.1f s)", why->reason, s->held, s->sender,
-                 (double)(now_us - s->printed_us) / 1e6);
+        snprintf(line, linelen,
+                 "auth: %s (and %" PRIu64 " more like it from '%s' in the "
+                 "last %.1f s)",
+                 why->reason, s->held, s->sender, (double)(now_us - s->printed_us) / 1e6);
     else
         snprintf(line, linelen, "auth: %s", why->reason);
     s->held = 0;
@@ -57,9 +58,8 @@ int auth_log_flush(auth_log_t *l, int64_t now_us, char *line, size_t linelen)
         auth_log_slot_t *s = &l->slot[i];
         if (!s->used || !s->held || now_us - s->printed_us < PERIOD_US)
             continue;
-        snprintf(line, linelen, "auth: %" PRIu64 " more %s from '%s' in the last %.1f s",
-                 s->held, auth_code_name(s->code), s->sender,
-                 (double)(now_us - s->printed_us) / 1e6);
+        snprintf(line, linelen, "auth: %" PRIu64 " more %s from '%s' in the last %.1f s", s->held,
+                 auth_code_name(s->code), s->sender, (double)(now_us - s->printed_us) / 1e6);
         s->held = 0;
         s->printed_us = now_us;
         return 1;

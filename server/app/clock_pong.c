@@ -14,8 +14,8 @@ struct clock_pong {
     long answered;
 };
 
-static void on_ping(const lcm_recv_buf_t *rbuf, const char *channel,
-                    const tars_clock_ping_t *m, void *user)
+static void on_ping(const lcm_recv_buf_t *rbuf, const char *channel, const tars_clock_ping_t *m,
+                    void *user)
 {
     clock_pong_t *p = user;
     (void)rbuf;
@@ -56,4 +56,7 @@ void clock_pong_destroy(clock_pong_t *p)
     free(p);
 }
 
-long clock_pong_answered(const clock_pong_t *p) { return p ? p->answered : 0; }
+long clock_pong_answered(const clock_pong_t *p)
+{
+    return p ? p->answered : 0;
+}
