@@ -9,3 +9,6 @@ target_compile_definitions(test_exec_e2e PRIVATE
   TARS_BIN_DIR="${CMAKE_BINARY_DIR}/bin"
   TARS_PUMA_EMU="$<TARGET_FILE:tars-puma-emu>")
 add_dependencies(test_exec_e2e tars-server tars-plan tars-puma-emu)
+
+# server/exec/stream.c: direct teleoperation's streaming executor, pure.
+tars_check_test(test_stream SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/test_stream.c LIBS tars_exec m)

@@ -11,6 +11,7 @@
 #include "exec_codes.h"
 #include "tars_command_t.h"
 #include "tars_plan_t.h"
+#include "tars_teleop_t.h"
 
 namespace tars::plan
 {
@@ -19,6 +20,7 @@ namespace
 
 constexpr const char *kPlan = "TARS_PLAN";
 constexpr const char *kCommand = "TARS_COMMAND";
+constexpr const char *kTeleop = "TARS_TELEOP";
 constexpr const char *kStatus = "TARS_PLAN_STATUS";
 
 } // namespace
@@ -128,6 +130,25 @@ int PlanLink::send_command(int8_t what, int64_t plan_id)
     if (auth_sign_command(&key_, kCommand, &cmd) < 0)
         return -EINVAL;
     return tars_command_t_publish(lcm_, kCommand, &cmd) < 0 ? -EIO : 0;
+}
+
+int PlanLink::send_teleop(int64_t session_id, int64_t seq, bool deadman, const double q[6],
+                          double gripper, int64_t sample_us)
+{
+    std::lock_guard<std::mutex> lock(sign_mutex_);
+    tars_teleop_t msg{};
+    msg.sender = const_cast<char *>(sender_.c_str());
+    msg.session_id = session_id;
+    msg.seq = seq;
+    msg.sample_us = sample_us;
+    msg.deadman = deadman;
+    for (int j = 0; j < 6; j++)
+        msg.q[j] = q[j];
+    msg.gripper = gripper;
+    auth_stamp(&clock_, &msg.counter, &msg.sign_utime);
+    if (auth_sign_teleop(&key_, kTeleop, &msg) < 0)
+        return -EINVAL;
+    return tars_teleop_t_publish(lcm_, kTeleop, &msg) < 0 ? -EIO : 0;
 }
 
 int PlanLink::send_plan(const plan_t *p, uint8_t hash_out[32])

@@ -1,7 +1,8 @@
 // The signed side of a client: loads the shared key, stamps and signs plans
 // and commands (auth_sign_*), publishes them on TARS_PLAN / TARS_COMMAND and
 // collects TARS_PLAN_STATUS. tars-plan send/stop and the operator's window
-// both use this one implementation (docs/safety.md, "Execution").
+// both use this one implementation; tars-teleop streams teleop_t through it (docs/safety.md,
+// "Execution").
 //
 //   PlanLink l;
 //   if (!l.open("key", tars::plan::default_sender("tars-client"), lcm, &err)) ...
@@ -67,6 +68,11 @@ class PlanLink
     // 0, or -EINVAL (signing) / -EIO (publishing). Thread-safe with
     // send_plan: one counter sequence for every thread (a heartbeat thread).
     int send_command(int8_t what, int64_t plan_id);
+    // One target of a direct-teleoperation stream (teleop_t on TARS_TELEOP,
+    // docs/protocol.md): the same key and counter sequence as the commands,
+    // because the server's replay state is per sender. 0, -EINVAL, -EIO.
+    int send_teleop(int64_t session_id, int64_t seq, bool deadman, const double q[6],
+                    double gripper, int64_t sample_us);
     // Signs and publishes p; *hash_out is plan_hash(p), what statuses carry.
     int send_plan(const plan_t *p, uint8_t hash_out[32]);
     // n STOPs, each with a fresh counter (UDP may drop one), gap_us apart.

@@ -1,4 +1,4 @@
-/* Authentication of client -> server messages (plan_t, command_t): shared
+/* Authentication of client -> server messages (plan_t, command_t, teleop_t): shared
  * keys, HMAC-SHA256 signing, verification of the raw received bytes before
  * anything is decoded, and replay protection. docs/safety.md ("Signed
  * messages") and docs/protocol.md ("Signing") describe the rules; this file
@@ -35,6 +35,7 @@
 
 #include "tars_command_t.h"
 #include "tars_plan_t.h"
+#include "tars_teleop_t.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -90,10 +91,12 @@ void auth_stamp(auth_clock_t *clock, int64_t *counter, int64_t *sign_utime);
  * sender). -EINVAL for a NULL/invalid message, -ENOMEM. */
 int auth_sign_plan(const auth_key_t *key, const char *channel, tars_plan_t *msg);
 int auth_sign_command(const auth_key_t *key, const char *channel, tars_command_t *msg);
+int auth_sign_teleop(const auth_key_t *key, const char *channel, tars_teleop_t *msg);
 
 /* LCM type fingerprints (the first 8 bytes of an encoding). */
 int64_t auth_fingerprint_plan(void);
 int64_t auth_fingerprint_command(void);
+int64_t auth_fingerprint_teleop(void);
 
 /* --- verification (server) --- */
 
@@ -158,6 +161,8 @@ auth_code_t auth_open_plan(auth_verifier_t *v, const char *channel, const void *
                            tars_plan_t *out, auth_result_t *why);
 auth_code_t auth_open_command(auth_verifier_t *v, const char *channel, const void *buf, size_t len,
                               tars_command_t *out, auth_result_t *why);
+auth_code_t auth_open_teleop(auth_verifier_t *v, const char *channel, const void *buf, size_t len,
+                             tars_teleop_t *out, auth_result_t *why);
 
 /* Results counted per code since creation. */
 void auth_verifier_counts(const auth_verifier_t *v, uint64_t counts[AUTH_NUM_CODES]);

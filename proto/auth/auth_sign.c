@@ -105,6 +105,11 @@ int64_t auth_fingerprint_command(void)
     return __tars_command_t_get_hash();
 }
 
+int64_t auth_fingerprint_teleop(void)
+{
+    return __tars_teleop_t_get_hash();
+}
+
 void auth_stamp(auth_clock_t *clock, int64_t *counter, int64_t *sign_utime)
 {
     struct timespec ts;
@@ -167,6 +172,25 @@ int auth_sign_command(const auth_key_t *key, const char *channel, tars_command_t
     if (!buf)
         return -ENOMEM;
     int rc = tars_command_t_encode(buf, 0, n, msg) == n ? 0 : -EINVAL;
+    if (rc == 0)
+        rc = sign_encoded(key, channel, buf, n, msg->mac);
+    free(buf);
+    return rc;
+}
+
+int auth_sign_teleop(const auth_key_t *key, const char *channel, tars_teleop_t *msg)
+{
+    if (!msg || !sign_args_ok(key, channel, msg->sender))
+        return -EINVAL;
+    msg->key_id = key->id;
+    memset(msg->mac, 0, sizeof msg->mac);
+    int n = tars_teleop_t_encoded_size(msg);
+    if (n <= 0)
+        return -EINVAL;
+    uint8_t *buf = malloc((size_t)n);
+    if (!buf)
+        return -ENOMEM;
+    int rc = tars_teleop_t_encode(buf, 0, n, msg) == n ? 0 : -EINVAL;
     if (rc == 0)
         rc = sign_encoded(key, channel, buf, n, msg->mac);
     free(buf);

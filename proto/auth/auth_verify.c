@@ -137,6 +137,8 @@ static const char *type_name(int64_t fp)
         return "plan_t";
     if (fp == auth_fingerprint_command())
         return "command_t";
+    if (fp == auth_fingerprint_teleop())
+        return "teleop_t";
     return "unknown type";
 }
 
@@ -362,6 +364,27 @@ auth_code_t auth_open_command(auth_verifier_t *v, const char *channel, const voi
                        len - header_end);
         else if (tars_command_t_decode(buf, 0, (int)len, out) != (int)len) {
             tars_command_t_decode_cleanup(out);
+            memset(out, 0, sizeof *out);
+            c = result(why, AUTH_MALFORMED, true, "LCM decode failed");
+        }
+    }
+    v->counts[c]++;
+    return c;
+}
+
+auth_code_t auth_open_teleop(auth_verifier_t *v, const char *channel, const void *buf, size_t len,
+                             tars_teleop_t *out, auth_result_t *why)
+{
+    size_t header_end = 0;
+    memset(out, 0, sizeof *out);
+    auth_code_t c = verify(v, channel, buf, len, why, &header_end);
+    if (c == AUTH_OK) {
+        /* session_id, seq, sample_us (3 x int64), deadman (int8), q[6], gripper */
+        if (len - header_end != 81)
+            c = result(why, AUTH_MALFORMED, true, "payload is %zu bytes, expected 81",
+                       len - header_end);
+        else if (tars_teleop_t_decode(buf, 0, (int)len, out) != (int)len) {
+            tars_teleop_t_decode_cleanup(out);
             memset(out, 0, sizeof *out);
             c = result(why, AUTH_MALFORMED, true, "LCM decode failed");
         }

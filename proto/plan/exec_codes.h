@@ -27,6 +27,12 @@ typedef enum {
     EXEC_ERR_DISABLED = 111,         /* DISABLE command during a plan */
     EXEC_ERR_NOT_SETTLED = 112,      /* end of plan reached, arm did not settle in time */
     EXEC_ERR_BAD_PLAN = 113,         /* plan message not convertible (sizes, robot name) */
+    /* Direct teleoperation (server/exec/stream.h, docs/safety.md) */
+    EXEC_ERR_DEADMAN = 114,      /* dead-man not held: stream start refused, or released: STOP */
+    EXEC_ERR_STREAM_STALE = 115, /* no stream target for longer than the stop timeout */
+    EXEC_ERR_STREAM_ORDER = 116, /* target of an old session, or seq not above the last */
+    EXEC_ERR_STREAM_RATE = 117,  /* targets faster than the server's stream rate limit */
+    EXEC_ERR_STREAM_JUMP = 118,  /* target too far from the arm (start) or the last target */
     EXEC_ERR_MAX
 } exec_code_t;
 

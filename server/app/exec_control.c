@@ -12,6 +12,7 @@
 #include <time.h>
 
 #include "auth_log.h"
+#include "stream.h"
 #include "tars_plan_status_t.h"
 
 #define NOTES_PER_SECOND 20 /* log lines of the executor; the rest are counted */
@@ -23,6 +24,7 @@ struct control {
     auth_verifier_t *ver; /* receive thread only, once started */
     auth_log_t auth_log;  /* receive thread only */
     exec_t *x;
+    stream_t *s; /* direct teleoperation (stream.h): exclusive with plans */
 
     pthread_mutex_t mu; /* executor, link, latest, the fields below */
     robot_state_t latest;
@@ -91,11 +93,17 @@ static void add_note(control_t *c, control_pending_t *p, const char *line, int64
 /* Lock held. The order is the executor's contract: STOP, DISABLE, ENABLE,
  * setpoint. A STOP the tty refuses (-EAGAIN: output buffer full) is retried
  * before anything else on every later call until it is on the wire. */
-static void apply_locked(control_t *c, const exec_out_t *o, control_pending_t *p, int64_t now_us)
+static void apply_out(control_t *c, const exec_out_t *o, control_pending_t *p, int64_t now_us,
+                      bool from_stream)
 {
     char line[384];
-    if (o->stop)
+    if (o->stop) {
         c->stop_pending = 1;
+        /* Whoever asked, both executors learn of it: the next plan or
+         * session re-arms, and a running session never outlives it. */
+        exec_note_stop(c->x);
+        stream_note_stop(c->s);
+    }
     if (c->stop_pending) {
         int rc = robot_link_send_stop(c->link);
         if (rc == 0) {
@@ -125,8 +133,10 @@ static void apply_locked(control_t *c, const exec_out_t *o, control_pending_t *p
             c->run_counter = p->request->counter;
         }
         snprintf(p->sender[i], sizeof p->sender[i], "%s",
-                 p->request ? p->request->sender : c->run_sender);
-        p->counter[i] = p->request ? p->request->counter : c->run_counter;
+                 p->request    ? p->request->sender
+                 : from_stream ? o->st.sender
+                               : c->run_sender);
+        p->counter[i] = p->request ? p->request->counter : from_stream ? 0 : c->run_counter;
     }
     if (o->note[0]) {
         add_note(c, p, o->note, now_us);
@@ -139,6 +149,11 @@ static void apply_locked(control_t *c, const exec_out_t *o, control_pending_t *p
         c->logged_state = o->st.state;
         c->logged_plan = o->st.plan_id;
     }
+}
+
+static void apply_locked(control_t *c, const exec_out_t *o, control_pending_t *p, int64_t now_us)
+{
+    apply_out(c, o, p, now_us, false);
 }
 
 void control_flush(control_t *c, control_pending_t *p)
@@ -213,6 +228,10 @@ void control_robot_locked(control_t *c, const robot_state_t *states, int n, int 
     apply_locked(c, &out, pend, now_us);
     exec_tick(c->x, now_us, c->have_latest ? &c->latest : NULL, &out);
     apply_locked(c, &out, pend, now_us);
+    stream_on_link(c->s, link_state, now_us, &out);
+    apply_out(c, &out, pend, now_us, true);
+    stream_tick(c->s, now_us, c->have_latest ? &c->latest : NULL, &out);
+    apply_out(c, &out, pend, now_us, true);
 }
 
 /* ------------------------------------------------------------ receive thread */
@@ -245,7 +264,8 @@ static void on_plan(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
     exec_out_t out;
     pthread_mutex_lock(&c->mu);
     int64_t now = tars_mono_us();
-    exec_on_plan(c->x, &msg, now, c->have_latest ? &c->latest : NULL, &out);
+    if (!stream_refuse_plan(c->s, &msg, now, &out))
+        exec_on_plan(c->x, &msg, now, c->have_latest ? &c->latest : NULL, &out);
     apply_locked(c, &out, &pend, now);
     pthread_mutex_unlock(&c->mu);
     tars_plan_t_decode_cleanup(&msg);
@@ -269,8 +289,39 @@ static void on_command(const lcm_recv_buf_t *rbuf, const char *channel, void *us
     int64_t now = tars_mono_us();
     exec_on_command(c->x, &msg, now, &out);
     apply_locked(c, &out, &pend, now);
+    stream_on_command(c->s, &msg, now, &out);
+    apply_out(c, &out, &pend, now, true);
     pthread_mutex_unlock(&c->mu);
     tars_command_t_decode_cleanup(&msg);
+    control_flush(c, &pend);
+}
+
+static bool plan_active(const exec_t *x)
+{
+    exec_state_t s = exec_state(x);
+    return s == EXEC_ACCEPTED || s == EXEC_EXECUTING || s == EXEC_PAUSED;
+}
+
+static void on_teleop(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+{
+    control_t *c = user;
+    tars_teleop_t msg;
+    auth_result_t why;
+    auth_code_t code = auth_open_teleop(c->ver, channel, rbuf->data, rbuf->data_size, &msg, &why);
+    copy_counts(c);
+    if (code != AUTH_OK) {
+        log_auth(c, &why);
+        return;
+    }
+    control_pending_t pend = {0};
+    exec_out_t out;
+    pthread_mutex_lock(&c->mu);
+    int64_t now = tars_mono_us();
+    stream_on_target(c->s, &msg, now, c->have_latest ? &c->latest : NULL,
+                     exec_lease_holder(c->x, now), plan_active(c->x), &out);
+    apply_out(c, &out, &pend, now, true);
+    pthread_mutex_unlock(&c->mu);
+    tars_teleop_t_decode_cleanup(&msg);
     control_flush(c, &pend);
 }
 
@@ -326,14 +377,31 @@ control_t *control_create(lcm_t *pub, const char *lcm_url, robot_link_t *link,
     }
     c->ver = auth_verifier_create(NULL);
     c->x = exec_create(cfg);
-    if (!c->ver || !c->x) {
+    /* The stream obeys the server's own envelope: the same robot model,
+     * workspace box and heartbeat timeout as plans. */
+    exec_config_t ecfg;
+    if (cfg)
+        ecfg = *cfg;
+    else
+        exec_config_default(&ecfg);
+    stream_config_t scfg;
+    stream_config_default(&scfg);
+    scfg.model = ecfg.model;
+    memcpy(scfg.workspace_min, ecfg.rules.workspace_min, sizeof scfg.workspace_min);
+    memcpy(scfg.workspace_max, ecfg.rules.workspace_max, sizeof scfg.workspace_max);
+    scfg.heartbeat_timeout_us = ecfg.heartbeat_timeout_us;
+    scfg.state_timeout_us = ecfg.state_timeout_us;
+    scfg.lease_grace_us = ecfg.lease_grace_us;
+    c->s = stream_create(&scfg);
+    if (!c->ver || !c->x || !c->s) {
         snprintf(err, errlen,
                  "control: cannot create the verifier/executor (config out of "
                  "range or no memory)");
         goto fail;
     }
     if (auth_verifier_add_channel(c->ver, TARS_CHANNEL_PLAN, auth_fingerprint_plan()) < 0 ||
-        auth_verifier_add_channel(c->ver, TARS_CHANNEL_COMMAND, auth_fingerprint_command()) < 0) {
+        auth_verifier_add_channel(c->ver, TARS_CHANNEL_COMMAND, auth_fingerprint_command()) < 0 ||
+        auth_verifier_add_channel(c->ver, TARS_CHANNEL_TELEOP, auth_fingerprint_teleop()) < 0) {
         snprintf(err, errlen, "control: cannot register the signed channels");
         goto fail;
     }
@@ -364,7 +432,8 @@ int control_add_key(control_t *c, const char *path, char *err, size_t errlen)
 int control_start(control_t *c)
 {
     if (!lcm_subscribe(c->rx, TARS_CHANNEL_PLAN, on_plan, c) ||
-        !lcm_subscribe(c->rx, TARS_CHANNEL_COMMAND, on_command, c))
+        !lcm_subscribe(c->rx, TARS_CHANNEL_COMMAND, on_command, c) ||
+        !lcm_subscribe(c->rx, TARS_CHANNEL_TELEOP, on_teleop, c))
         return -ENOMEM;
     int rc = pthread_create(&c->thread, NULL, receive_main, c);
     if (rc)
@@ -391,6 +460,12 @@ void control_destroy(control_t *c)
             fprintf(stderr, "tars-server: exec: shutting down during a plan: STOP sent\n");
         }
     }
+    if (c->s && stream_active(c->s)) {
+        pthread_mutex_lock(&c->mu);
+        robot_link_send_stop(c->link);
+        pthread_mutex_unlock(&c->mu);
+        fprintf(stderr, "tars-server: teleop: shutting down during a session: STOP sent\n");
+    }
     if (c->ver) {
         uint64_t n[AUTH_NUM_CODES];
         auth_verifier_counts(c->ver, n);
@@ -409,6 +484,7 @@ void control_destroy(control_t *c)
         }
     }
     exec_destroy(c->x);
+    stream_destroy(c->s);
     auth_verifier_destroy(c->ver);
     if (c->rx)
         lcm_destroy(c->rx);

@@ -4,7 +4,7 @@
  *
  * Threads and locking:
  *   receive thread  (control_start): its own LCM handle, RAW lcm_subscribe
- *                   on TARS_PLAN and TARS_COMMAND, auth_open_* before
+ *                   on TARS_PLAN, TARS_COMMAND and TARS_TELEOP, auth_open_* before
  *                   anything else (the verifier belongs to this thread),
  *                   then the executor under the control lock. A STOP goes
  *                   to the controller from this thread, at once.
@@ -12,7 +12,8 @@
  *                   of the robot link and calls control_robot_locked() after
  *                   each read/tick; it publishes afterwards (control_flush)
  *                   so no LCM send happens under the lock.
- * The lock guards the executor, the robot link and the latest state. */
+ * The lock guards both executors (plans: exec.h; direct teleoperation:
+ * stream.h), the robot link and the latest state. */
 #ifndef TARS_SERVER_EXEC_CONTROL_H
 #define TARS_SERVER_EXEC_CONTROL_H
 
@@ -27,6 +28,7 @@
 #define TARS_CHANNEL_PLAN "TARS_PLAN"
 #define TARS_CHANNEL_COMMAND "TARS_COMMAND"
 #define TARS_CHANNEL_PLAN_STATUS "TARS_PLAN_STATUS"
+#define TARS_CHANNEL_TELEOP "TARS_TELEOP" /* teleop_t: direct teleoperation (stream.h) */
 
 typedef struct control control_t;
 

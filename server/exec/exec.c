@@ -409,6 +409,11 @@ int exec_on_command(exec_t *x, const tars_command_t *cmd, int64_t now_us, exec_o
     return EXEC_ERR_NO_PLAN;
 }
 
+void exec_note_stop(exec_t *x)
+{
+    x->armed = false;
+}
+
 /* ------------------------------------------------------------ link */
 
 void exec_on_link(exec_t *x, int link_state, int64_t now_us, exec_out_t *out)

@@ -113,6 +113,10 @@ void exec_on_link(exec_t *x, int link_state, int64_t now_us, exec_out_t *out);
  * and the periodic status. latest may be NULL (no state yet). */
 void exec_tick(exec_t *x, int64_t now_us, const robot_state_t *latest, exec_out_t *out);
 
+/* Someone else (the streaming executor, stream.h) sent the controller a
+ * STOP: the next accepted plan must re-arm it with ENABLE. */
+void exec_note_stop(exec_t *x);
+
 /* Read-only views (tests, server log). */
 exec_state_t exec_state(const exec_t *x);
 /* Lease holder's name, or NULL when no lease is held at now_us. */
