@@ -35,6 +35,7 @@
 #include "tars_plan_t.h"
 #include "tars_server_status_t.h"
 #include "tars_stereo_frame_t.h"
+#include "tars_teleop_t.h"
 #include "check_main.h"
 #include "proto_samples.h"
 
@@ -75,8 +76,8 @@ static void expect_vector(const char *name, const unsigned char *got, int n, byt
         int at = 0;
         while (at < n && at < want.n && got[at] == want.b[at])
             at++;
-        fprintf(stderr, "%s: encoding differs from the vector at byte %d (%d vs %d bytes):\n",
-                name, at, n, want.n);
+        fprintf(stderr, "%s: encoding differs from the vector at byte %d (%d vs %d bytes):\n", name,
+                at, n, want.n);
         for (int i = 0; i < n; i++)
             fprintf(stderr, "%02x%s", got[i], i % 16 == 15 || i == n - 1 ? "\n" : "");
     }
@@ -85,18 +86,18 @@ static void expect_vector(const char *name, const unsigned char *got, int n, byt
 
 /* encode x, compare with the vector, decode the vector into *y, re-encode y
  * and compare again. Leaves y decoded (caller checks fields, cleans up). */
-#define GOLDEN(T, name, x, y)                                                        \
-    do {                                                                             \
-        bytes_t v_ = load_vector(name);                                              \
-        int n_ = T##_encoded_size(x);                                                \
-        unsigned char *a_ = malloc((size_t)n_);                                      \
-        ck_assert_int_eq(T##_encode(a_, 0, n_, x), n_);                              \
-        expect_vector(name, a_, n_, v_);                                             \
-        ck_assert_int_eq(T##_decode(v_.b, 0, v_.n, y), v_.n);                        \
-        ck_assert_int_eq(T##_encode(a_, 0, n_, y), n_);                              \
-        expect_vector(name " (re-encoded from the vector)", a_, n_, v_);             \
-        free(a_);                                                                    \
-        free(v_.b);                                                                  \
+#define GOLDEN(T, name, x, y)                                                                      \
+    do {                                                                                           \
+        bytes_t v_ = load_vector(name);                                                            \
+        int n_ = T##_encoded_size(x);                                                              \
+        unsigned char *a_ = malloc((size_t)n_);                                                    \
+        ck_assert_int_eq(T##_encode(a_, 0, n_, x), n_);                                            \
+        expect_vector(name, a_, n_, v_);                                                           \
+        ck_assert_int_eq(T##_decode(v_.b, 0, v_.n, y), v_.n);                                      \
+        ck_assert_int_eq(T##_encode(a_, 0, n_, y), n_);                                            \
+        expect_vector(name " (re-encoded from the vector)", a_, n_, v_);                           \
+        free(a_);                                                                                  \
+        free(v_.b);                                                                                \
     } while (0)
 
 /* ------------------------------------------------------------ the messages */
@@ -197,8 +198,8 @@ START_TEST(master_arm_t_vector)
                            .seq = 7,
                            .link_state = TARS_MASTER_ARM_T_LINK_FAULT,
                            .holding = 1,
-                           .buttons = TARS_MASTER_ARM_T_BUTTON_ENABLE |
-                                      TARS_MASTER_ARM_T_BUTTON_GRIPPER,
+                           .buttons =
+                               TARS_MASTER_ARM_T_BUTTON_ENABLE | TARS_MASTER_ARM_T_BUTTON_GRIPPER,
                            .num_joints = 6,
                            .counts = counts,
                            .q = q6},
@@ -251,10 +252,20 @@ START_TEST(plan_status_t_vector)
 END_TEST
 
 static tars_camera_status_t cams[2] = {
-    {.name = "left", .device = "v4l2:/dev/video0", .state = TARS_CAMERA_STATUS_T_STATE_STREAMING,
-     .fps = 30.0f, .frames = 900, .error_frames = 1, .sequence_gaps = 2},
-    {.name = "right", .device = "v4l2:/dev/video1", .state = TARS_CAMERA_STATUS_T_STATE_GONE,
-     .fps = 12.5f, .frames = 375, .error_frames = 4, .sequence_gaps = 5},
+    {.name = "left",
+     .device = "v4l2:/dev/video0",
+     .state = TARS_CAMERA_STATUS_T_STATE_STREAMING,
+     .fps = 30.0f,
+     .frames = 900,
+     .error_frames = 1,
+     .sequence_gaps = 2},
+    {.name = "right",
+     .device = "v4l2:/dev/video1",
+     .state = TARS_CAMERA_STATUS_T_STATE_GONE,
+     .fps = 12.5f,
+     .frames = 375,
+     .error_frames = 4,
+     .sequence_gaps = 5},
 };
 
 static void check_camera_status(const tars_camera_status_t *a, const tars_camera_status_t *b)
@@ -526,10 +537,68 @@ START_TEST(command_t_vector_and_the_hand_parser)
 }
 END_TEST
 
+/* Direct teleoperation's stream target (docs/protocol.md, "Teleoperation stream"). */
+START_TEST(teleop_t_vector_and_the_hand_parser)
+{
+    tars_teleop_t t = {.key_id = 3,
+                       .counter = 1765670400000003LL,
+                       .sign_utime = SIGN_UTIME,
+                       .sender = "operator-a",
+                       .session_id = 1765670400000000LL,
+                       .seq = 42,
+                       .sample_us = 123456789,
+                       .deadman = 1,
+                       .q = {0.1, 0.785, -3.1416, 0, 0.785, -0.5},
+                       .gripper = 1.0},
+                  out;
+    auth_key_t k = test_key();
+    ck_assert_int_eq(auth_sign_teleop(&k, "TARS_TELEOP", &t), 0);
+    GOLDEN(tars_teleop_t, "teleop_t", &t, &out);
+    ck_assert_int_eq(out.seq, 42);
+    ck_assert_int_eq(out.deadman, 1);
+    ck_assert_double_eq(out.q[2], -3.1416);
+
+    bytes_t v = load_vector("teleop_t");
+    auth_header_t h = hand_header(&v, auth_fingerprint_teleop());
+    ck_assert_str_eq(h.sender, "operator-a");
+    /* the fixed 81-byte payload auth_open_teleop insists on */
+    ck_assert_int_eq(v.n - (int)h.header_end, 81);
+    ck_assert_int_eq((int64_t)auth_be64(v.b + h.header_end), t.session_id);
+    ck_assert_int_eq((int64_t)auth_be64(v.b + h.header_end + 8), 42);
+    uint8_t mac[32];
+    documented_mac("TARS_TELEOP", &v, h.mac_offset, mac);
+    ck_assert_mem_eq(mac, out.mac, 32);
+
+    auth_verifier_t *ver = verifier_for("TARS_TELEOP", auth_fingerprint_teleop());
+    tars_teleop_t opened;
+    auth_result_t why;
+    ck_assert_msg(auth_open_teleop(ver, "TARS_TELEOP", v.b, (size_t)v.n, &opened, &why) == AUTH_OK,
+                  "%s", why.reason);
+    ck_assert_double_eq(opened.q[5], -0.5);
+    tars_teleop_t_decode_cleanup(&opened);
+    /* the same bytes again: a replay */
+    ck_assert_int_eq(auth_open_teleop(ver, "TARS_TELEOP", v.b, (size_t)v.n, &opened, &why),
+                     AUTH_REPLAY);
+    /* one byte short: refused (the MAC covers every byte), never decoded */
+    ck_assert_int_ne(auth_open_teleop(ver, "TARS_TELEOP", v.b, (size_t)v.n - 1, &opened, &why),
+                     AUTH_OK);
+    /* a command channel does not take teleop bytes */
+    auth_verifier_add_channel(ver, "TARS_COMMAND", auth_fingerprint_command());
+    tars_command_t cmd;
+    ck_assert_int_eq(auth_open_command(ver, "TARS_COMMAND", v.b, (size_t)v.n, &cmd, &why),
+                     AUTH_WRONG_CHANNEL);
+    auth_verifier_destroy(ver);
+    free(v.b);
+    tars_teleop_t_decode_cleanup(&out);
+}
+END_TEST
+
 /* The latency harness's types (docs/latency.md). */
 START_TEST(clock_ping_t_vector)
 {
-    tars_clock_ping_t p = {.utime = 1765670400000020LL, .sender = "opstation:4242", .seq = 7,
+    tars_clock_ping_t p = {.utime = 1765670400000020LL,
+                           .sender = "opstation:4242",
+                           .seq = 7,
                            .t1_us = 123456789012LL},
                       out;
     GOLDEN(tars_clock_ping_t, "clock_ping_t", &p, &out);
@@ -543,8 +612,11 @@ END_TEST
 
 START_TEST(clock_pong_t_vector)
 {
-    tars_clock_pong_t p = {.utime = 1765670400000030LL, .sender = "opstation:4242", .seq = 7,
-                           .t1_us = 123456789012LL, .t2_us = 987654321098LL,
+    tars_clock_pong_t p = {.utime = 1765670400000030LL,
+                           .sender = "opstation:4242",
+                           .seq = 7,
+                           .t1_us = 123456789012LL,
+                           .t2_us = 987654321098LL,
                            .t3_us = 987654321140LL},
                       out;
     GOLDEN(tars_clock_pong_t, "clock_pong_t", &p, &out);
@@ -595,10 +667,10 @@ END_TEST
 /* Every type in proto/ has a vector: a new .lcm without one fails here. */
 START_TEST(every_lcm_type_has_a_vector)
 {
-    static const char *const types[] = {"camera_status_t", "clock_ping_t",    "clock_pong_t",
-                                        "command_t",       "image_t",         "joint_state_t",
-                                        "latency_stamps_t", "master_arm_t",   "plan_status_t",
-                                        "plan_t",          "server_status_t", "stereo_frame_t"};
+    static const char *const types[] = {
+        "camera_status_t", "clock_ping_t",     "clock_pong_t", "command_t",     "image_t",
+        "joint_state_t",   "latency_stamps_t", "master_arm_t", "plan_status_t", "plan_t",
+        "server_status_t", "stereo_frame_t",   "teleop_t"};
     glob_t g;
     ck_assert_int_eq(glob(TARS_PROTO_DIR "/*.lcm", 0, NULL, &g), 0);
     int n = 0;
@@ -635,6 +707,7 @@ int main(void)
     tcase_add_test(tc, server_status_t_vector);
     tcase_add_test(tc, plan_t_vector_and_the_hand_parser);
     tcase_add_test(tc, command_t_vector_and_the_hand_parser);
+    tcase_add_test(tc, teleop_t_vector_and_the_hand_parser);
     tcase_add_test(tc, clock_ping_t_vector);
     tcase_add_test(tc, clock_pong_t_vector);
     tcase_add_test(tc, latency_stamps_t_vector);
