@@ -4,7 +4,8 @@ target_compile_definitions(test_cli PRIVATE TARS_BIN_DIR="${CMAKE_BINARY_DIR}/bi
                            TARS_LAB_CALIB="${CMAKE_SOURCE_DIR}/firmware_shims/lab")
 # Runs whatever is built; depending on the tools makes "ninja test_cli" build them.
 foreach(t tars-server tars-client tars-lab tars-kin tars-render tars-plan tars-keygen
-          tars-puma-emu tars-master-emu tars-capture-probe tars-status tars-ctrl-host)
+          tars-puma-emu tars-master-emu tars-capture-probe tars-status tars-ctrl-host
+          tars-teleop)
   if(TARGET ${t})
     add_dependencies(test_cli ${t})
   endif()

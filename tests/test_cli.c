@@ -61,6 +61,7 @@ static const tool_case_t cases[] = {
     {"tars-latency", {"--lcm"}, {0}, 0},
     {"tars-netem", {"--in"}, {0}, 0},
     {"tars-point", {"--lcm"}, {"--pixel", "1,1"}, 1},
+    {"tars-teleop", {"--key"}, {""}, 1},
 };
 
 typedef struct run {
@@ -94,8 +95,7 @@ static void list_tools(void)
         char path[512];
         struct stat st;
         snprintf(path, sizeof path, "%s/%s", TARS_BIN_DIR, e->d_name);
-        if (e->d_name[0] == '.' || stat(path, &st) || !S_ISREG(st.st_mode) ||
-            access(path, X_OK))
+        if (e->d_name[0] == '.' || stat(path, &st) || !S_ISREG(st.st_mode) || access(path, X_OK))
             continue;
         snprintf(tool_names[num_tools++], sizeof tool_names[0], "%.63s", e->d_name);
     }
@@ -183,7 +183,8 @@ static void run_tool(const char *name, const char *const *args, run_t *r)
     r->status = killed ? -1 : WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
     char cmd[600];
     snprintf(cmd, sizeof cmd, "rm -rf '%s'", home);
-    if (system(cmd)) { /* a leftover scratch dir in /tmp is harmless */ }
+    if (system(cmd)) { /* a leftover scratch dir in /tmp is harmless */
+    }
 }
 
 static void describe(const char *name, const char *const *args, char *out, size_t outlen)
@@ -220,10 +221,10 @@ static void check_usage_error(const char *name, const char *const *args)
     char want[96];
     snprintf(want, sizeof want, "%s: ", name);
     ck_assert_msg(!strncmp(r.err, want, strlen(want)),
-                  "%s: the first stderr line should start with '%s', it is: %.160s", what,
-                  want, r.err);
-    ck_assert_msg(!strstr(r.err, TARS_BIN_DIR), "%s: names the tool by its path: %.300s",
-                  what, r.err);
+                  "%s: the first stderr line should start with '%s', it is: %.160s", what, want,
+                  r.err);
+    ck_assert_msg(!strstr(r.err, TARS_BIN_DIR), "%s: names the tool by its path: %.300s", what,
+                  r.err);
 }
 
 START_TEST(every_tool_is_found)
@@ -268,8 +269,10 @@ START_TEST(missing_value_exits_2)
     ck_assert_int_lt(_i, num_tools);
     const char *name = tool_names[_i];
     const tool_case_t *tc = case_for(name);
-    ck_assert_msg(tc, "%s is in build/bin but not in tests/test_cli.c's table of cases: "
-                      "add its missing-value and missing-required runs", name);
+    ck_assert_msg(tc,
+                  "%s is in build/bin but not in tests/test_cli.c's table of cases: "
+                  "add its missing-value and missing-required runs",
+                  name);
     check_usage_error(name, tc->missing_value);
 }
 END_TEST
@@ -307,9 +310,15 @@ START_TEST(paths_are_created_and_empty_summaries_say_so)
     ck_assert_int_eq(st.st_mode & 0777, 0600);
 
     snprintf(out, sizeof out, "%s/A/B", dir);
-    const char *cargs[MAX_ARGS] = {"--headless", "--calib", TARS_LAB_CALIB, "--lcm",
+    const char *cargs[MAX_ARGS] = {"--headless",
+                                   "--calib",
+                                   TARS_LAB_CALIB,
+                                   "--lcm",
                                    "udpm://239.255.76.67:7768?ttl=0&recv_buf_size=4194304",
-                                   "--out", out, "--duration", "1"};
+                                   "--out",
+                                   out,
+                                   "--duration",
+                                   "1"};
     run_tool("tars-client", cargs, &r);
     ck_assert_msg(r.status == 0, "tars-client: exit %d: %s", r.status, r.err);
     ck_assert_int_eq(stat(out, &st), 0);
@@ -318,7 +327,8 @@ START_TEST(paths_are_created_and_empty_summaries_say_so)
                       strstr(r.err, "nothing was rendered") && !strstr(r.err, "median"),
                   "%s", r.err);
     snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
-    if (system(cmd)) { /* leftover temp dir */ }
+    if (system(cmd)) { /* leftover temp dir */
+    }
 }
 END_TEST
 
