@@ -1,0 +1,373 @@
+/* End to end direct teleoperation with real processes: tars-puma-emu on a
+ * pty, tars-server --key, tars-teleop --key, over real UDP multicast (run
+ * from tests/run_all.sh: private network namespace). The test plays the
+ * operator site's master arm (it publishes TARS_MASTER_ARM, as tars-server
+ * does with a master-arm DAQ) and watches TARS_JOINT_STATE and
+ * TARS_PLAN_STATUS; it captures raw TARS_TELEOP datagrams to replay them.
+ * No test asserts a duration (docs/conventions.md). */
+#include <check.h>
+#include <math.h>
+#include <poll.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include <lcm/lcm.h>
+
+#include "auth.h"
+#include "check_main.h"
+#include "exec_codes.h"
+#include "proc_util.h"
+#include "tars_joint_state_t.h"
+#include "tars_master_arm_t.h"
+#include "tars_plan_status_t.h"
+#include "tars_time.h"
+
+#if !defined(TARS_BIN_DIR) || !defined(TARS_PUMA_EMU)
+#error "TARS_BIN_DIR and TARS_PUMA_EMU must be defined by the build"
+#endif
+
+#define DEG (M_PI / 180.0)
+static const double QN[6] = {0, 45 * DEG, -180 * DEG, 0, 45 * DEG, 0}; /* emulator start */
+
+static char dir[128], key_path[192], url[128], pty[128];
+static test_proc_t emu, srv, tele;
+static lcm_t *lcm;
+
+static struct {
+    double q[6];
+    int64_t n;
+} joints;
+
+static struct {
+    int8_t state;
+    int16_t code;
+    char reason[320];
+    int64_t n;
+    int refusals[EXEC_ERR_MAX + 1];
+} status;
+
+static struct {
+    uint8_t bytes[64][512];
+    size_t len[64];
+    int n;
+} captured;
+
+static void on_joints(const lcm_recv_buf_t *rb, const char *ch, const tars_joint_state_t *m,
+                      void *u)
+{
+    if (m->num_joints != 6)
+        return;
+    memcpy(joints.q, m->q, sizeof joints.q);
+    joints.n++;
+}
+
+static void on_status(const lcm_recv_buf_t *rb, const char *ch, const tars_plan_status_t *m,
+                      void *u)
+{
+    if (!m->reason || strncmp(m->reason, "teleop:", 7) != 0)
+        return; /* plans' statuses are test_exec_e2e's */
+    status.state = m->state;
+    status.code = m->reason_code;
+    snprintf(status.reason, sizeof status.reason, "%s", m->reason);
+    if (m->reason_code > 0 && m->reason_code <= EXEC_ERR_MAX)
+        status.refusals[m->reason_code]++;
+    status.n++;
+}
+
+static void on_teleop_raw(const lcm_recv_buf_t *rb, const char *ch, void *u)
+{
+    if (captured.n < 64 && rb->data_size <= sizeof captured.bytes[0]) {
+        memcpy(captured.bytes[captured.n], rb->data, rb->data_size);
+        captured.len[captured.n++] = rb->data_size;
+    }
+}
+
+static void pump(int ms)
+{
+    int64_t end = tars_mono_us() + (int64_t)ms * 1000;
+    for (;;) {
+        int64_t left = end - tars_mono_us();
+        if (left <= 0)
+            return;
+        struct pollfd p = {.fd = lcm_get_fileno(lcm), .events = POLLIN};
+        if (poll(&p, 1, (int)(left / 1000) + 1) > 0)
+            lcm_handle(lcm);
+    }
+}
+
+static double dist(const double a[6], const double b[6])
+{
+    double d = 0;
+    for (int j = 0; j < 6; j++)
+        d = fmax(d, fabs(a[j] - b[j]));
+    return d;
+}
+
+/* ------------------------------------------------------------ the master arm */
+
+static int32_t master_seq;
+
+static void publish_master(const double q[6], bool deadman)
+{
+    int32_t counts[6] = {0};
+    tars_master_arm_t m = {.utime = tars_wall_us(),
+                           .sample_us = tars_mono_us(),
+                           .seq = ++master_seq,
+                           .link_state = TARS_MASTER_ARM_T_LINK_OK,
+                           .holding = 0,
+                           .buttons = deadman ? TARS_MASTER_ARM_T_BUTTON_ENABLE : 0,
+                           .num_joints = 6,
+                           .counts = counts,
+                           .q = (double *)q};
+    ck_assert_int_eq(tars_master_arm_t_publish(lcm, "TARS_MASTER_ARM", &m), 0);
+}
+
+/* The operator holds the dead-man and moves J1 by dq over ms, at 100 Hz
+ * (from the arm's pose q0); q_out is the master's last pose. */
+static void move_master(const double q0[6], double dq, int ms, bool deadman, double q_out[6])
+{
+    double q[6];
+    memcpy(q, q0, sizeof q);
+    int n = ms / 10;
+    for (int k = 1; k <= n; k++) {
+        q[0] = q0[0] + dq * (double)k / n;
+        publish_master(q, deadman);
+        pump(10);
+    }
+    if (q_out)
+        memcpy(q_out, q, sizeof q);
+}
+
+static void hold_master(const double q[6], int ms, bool deadman)
+{
+    for (int k = 0; k < ms / 10; k++) {
+        publish_master(q, deadman);
+        pump(10);
+    }
+}
+
+/* Pumps until a teleop status with this state (and code, if non-zero). */
+static bool wait_status(int8_t state, int16_t code, int ms)
+{
+    int64_t end = tars_mono_us() + (int64_t)ms * 1000;
+    while (tars_mono_us() < end) {
+        pump(10);
+        if (status.state == state && (!code || status.code == code))
+            return true;
+    }
+    return false;
+}
+
+/* Two readings 300 ms apart agree, with new samples in between. */
+static bool arm_still(void)
+{
+    double a[6];
+    pump(300);
+    memcpy(a, joints.q, sizeof a);
+    int64_t n = joints.n;
+    pump(300);
+    ck_assert_msg(joints.n > n, "no new TARS_JOINT_STATE in 300 ms");
+    return dist(a, joints.q) < 1e-4;
+}
+
+/* ------------------------------------------------------------ processes */
+
+static void start_teleop(void)
+{
+    char *targv[] = {TARS_BIN_DIR "/tars-teleop", "--key", key_path, "--lcm", url, NULL};
+    char line[256];
+    ck_assert_int_eq(test_proc_start(&tele, targv, NULL, TEST_PROC_STDOUT | TEST_PROC_MERGE_STDERR),
+                     0);
+    ck_assert_int_eq(test_proc_wait_line(&tele, "following", 5000, line, sizeof line), 0);
+}
+
+static void setup_port(int port)
+{
+    memset(&status, 0, sizeof status);
+    memset(&joints, 0, sizeof joints);
+    captured.n = 0;
+    snprintf(dir, sizeof dir, "/tmp/tars-teleop-e2e-XXXXXX");
+    ck_assert_ptr_nonnull(mkdtemp(dir));
+    snprintf(key_path, sizeof key_path, "%s/key", dir);
+    auth_key_t k;
+    char err[256];
+    ck_assert_int_eq(tars_key_generate(1, &k), 0);
+    ck_assert_msg(tars_key_save(key_path, &k, false, err, sizeof err) == 0, "%s", err);
+    snprintf(url, sizeof url, "udpm://239.255.76.67:%d?ttl=0", port);
+
+    char *eargv[] = {TARS_PUMA_EMU, NULL};
+    char line[256];
+    ck_assert_int_eq(test_proc_start(&emu, eargv, NULL, TEST_PROC_STDOUT), 0);
+    ck_assert_int_eq(test_proc_wait_line(&emu, "pty ", 5000, line, sizeof line), 0);
+    ck_assert_int_eq(sscanf(line, "pty %127s", pty), 1);
+
+    lcm = lcm_create(url);
+    ck_assert_msg(lcm != NULL, "lcm_create %s (multicast route? run via tests/run_all.sh)", url);
+    tars_joint_state_t_subscribe(lcm, "TARS_JOINT_STATE", on_joints, NULL);
+    tars_plan_status_t_subscribe(lcm, "TARS_PLAN_STATUS", on_status, NULL);
+    lcm_subscribe(lcm, "TARS_TELEOP", on_teleop_raw, NULL);
+
+    static char spec[160];
+    snprintf(spec, sizeof spec, "serial:%s", pty);
+    char *sargv[] = {
+        TARS_BIN_DIR "/tars-server", "--robot", spec, "--lcm", url, "--key", key_path, NULL};
+    ck_assert_int_eq(test_proc_start(&srv, sargv, NULL, TEST_PROC_STDOUT | TEST_PROC_MERGE_STDERR),
+                     0);
+    ck_assert_msg(test_proc_wait_line(&srv, "link ok", 5000, line, sizeof line) == 0,
+                  "tars-server did not reach the emulator");
+    pump(300);
+    ck_assert_msg(joints.n > 0, "no TARS_JOINT_STATE on %s", url);
+    ck_assert_double_le(dist(joints.q, QN), 1e-5);
+    start_teleop();
+}
+
+static void teardown(void)
+{
+    if (tele.pid > 0)
+        test_proc_stop(&tele, 2000);
+    if (srv.pid > 0)
+        test_proc_stop(&srv, 2000);
+    if (emu.pid > 0)
+        test_proc_stop(&emu, 2000);
+    if (lcm)
+        lcm_destroy(lcm);
+    lcm = NULL;
+    char cmd[256];
+    snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
+    if (dir[0] && system(cmd)) { /* best effort */
+    }
+}
+
+/* tars-plan stop, as another operator would (its own sender). */
+static void plan_stop(void)
+{
+    char *argv[] = {TARS_BIN_DIR "/tars-plan", "stop", "--key", key_path, "--lcm", url, NULL};
+    test_proc_t p;
+    ck_assert_int_eq(test_proc_start(&p, argv, NULL, TEST_PROC_STDOUT | TEST_PROC_MERGE_STDERR), 0);
+    test_proc_wait(&p, 10000);
+}
+
+/* ------------------------------------------------------------ tests */
+
+START_TEST(master_arm_drives_the_real_arm)
+{
+    setup_port(7761);
+    hold_master(QN, 200, false);
+    double q[6];
+    move_master(QN, 0.3, 2000, true, q);
+    ck_assert_msg(status.n > 0 && status.state == TARS_PLAN_STATUS_T_EXECUTING,
+                  "no EXECUTING teleop status (state %d: %s)", status.state, status.reason);
+    hold_master(q, 500, true);
+    ck_assert_msg(dist(joints.q, q) < 0.005, "arm %.4f rad from the master", dist(joints.q, q));
+    /* Release: the session ends with a STOP, the arm stays. */
+    hold_master(q, 200, false);
+    ck_assert(wait_status(TARS_PLAN_STATUS_T_STOPPED, EXEC_ERR_DEADMAN, 2000));
+    ck_assert(arm_still());
+    ck_assert_msg(dist(joints.q, q) < 0.005, "arm moved after release");
+}
+END_TEST
+
+START_TEST(stop_wins_and_nothing_restarts)
+{
+    setup_port(7762);
+    hold_master(QN, 200, false);
+    double q[6];
+    move_master(QN, 0.2, 1000, true, q);
+    ck_assert_int_eq(status.state, TARS_PLAN_STATUS_T_EXECUTING);
+    plan_stop();
+    ck_assert(wait_status(TARS_PLAN_STATUS_T_STOPPED, EXEC_ERR_STOP_COMMAND, 2000));
+    double at_stop[6];
+    pump(200);
+    memcpy(at_stop, joints.q, sizeof at_stop);
+    /* The operator keeps the dead-man held and keeps moving: nothing moves. */
+    double q2[6];
+    move_master(q, 0.15, 1000, true, q2);
+    ck_assert(arm_still());
+    ck_assert_msg(dist(joints.q, at_stop) < 1e-3, "the arm moved after STOP");
+    /* Release, press again: a new session drives it. */
+    hold_master(q2, 300, false);
+    double from[6], back[6]; /* the operator aligns the master with the arm first */
+    memcpy(from, joints.q, sizeof from);
+    move_master(from, 0.1, 800, true, back);
+    hold_master(back, 500, true);
+    ck_assert_msg(dist(joints.q, back) < 0.005, "no new session after release and press");
+}
+END_TEST
+
+START_TEST(stale_stream_holds_then_stops)
+{
+    setup_port(7763);
+    hold_master(QN, 200, false);
+    double q[6];
+    move_master(QN, 0.25, 1000, true, q);
+    /* The master arm falls silent (tars-teleop keeps its heartbeats). */
+    ck_assert(wait_status(TARS_PLAN_STATUS_T_PAUSED, EXEC_ERR_STREAM_STALE, 2000));
+    ck_assert(arm_still());
+    ck_assert(wait_status(TARS_PLAN_STATUS_T_ABORTED, EXEC_ERR_STREAM_STALE, 3000));
+    ck_assert(arm_still());
+}
+END_TEST
+
+START_TEST(killed_teleop_client_stops_the_arm)
+{
+    setup_port(7764);
+    hold_master(QN, 200, false);
+    move_master(QN, 0.15, 600, true, NULL);
+    ck_assert_int_eq(kill(tele.pid, SIGKILL), 0);
+    test_proc_wait(&tele, 3000);
+    tele.pid = 0;
+    /* Targets stop too (nobody forwards the master); the heartbeat goes first. */
+    ck_assert(wait_status(TARS_PLAN_STATUS_T_ABORTED, EXEC_ERR_HEARTBEAT_LOST, 2000));
+    ck_assert(arm_still());
+}
+END_TEST
+
+START_TEST(replayed_and_jumping_targets_are_refused)
+{
+    setup_port(7765);
+    hold_master(QN, 200, false);
+    captured.n = 0;
+    double q[6];
+    move_master(QN, 0.3, 1500, true, q);
+    hold_master(q, 400, true);
+    ck_assert_int_ge(captured.n, 20);
+    ck_assert_double_le(dist(joints.q, q), 0.005);
+    /* Replay the first targets of this very session (near QN): REPLAY. */
+    for (int i = 0; i < 10; i++)
+        if (captured.len[i] > 0)
+            ck_assert_int_eq(
+                lcm_publish(lcm, "TARS_TELEOP", captured.bytes[i], (unsigned)captured.len[i]), 0);
+    char line[512];
+    ck_assert_msg(test_proc_wait_line(&srv, "REPLAY", 3000, line, sizeof line) == 0,
+                  "no REPLAY in the server log");
+    hold_master(q, 300, true);
+    ck_assert_msg(dist(joints.q, q) < 0.005, "a replayed target moved the arm");
+    /* A master that jumps 0.4 rad (a glitch): refused, the arm stays. */
+    double far[6];
+    memcpy(far, q, sizeof far);
+    far[0] += 0.4;
+    hold_master(far, 200, true);
+    ck_assert_msg(status.refusals[EXEC_ERR_STREAM_JUMP] > 0, "no STREAM_JUMP status (%d: %s)",
+                  status.code, status.reason);
+    ck_assert_msg(dist(joints.q, q) < 0.005, "the arm followed a jump");
+}
+END_TEST
+
+int main(void)
+{
+    signal(SIGPIPE, SIG_IGN);
+    Suite *s = suite_create("teleop_e2e");
+    TCase *t = tcase_create("teleop");
+    tcase_add_checked_fixture(t, NULL, teardown);
+    tcase_set_timeout(t, 60);
+    tcase_add_test(t, master_arm_drives_the_real_arm);
+    tcase_add_test(t, stop_wins_and_nothing_restarts);
+    tcase_add_test(t, stale_stream_holds_then_stops);
+    tcase_add_test(t, killed_teleop_client_stops_the_arm);
+    tcase_add_test(t, replayed_and_jumping_targets_are_refused);
+    suite_add_tcase(s, t);
+    return tars_check_run(s);
+}
