@@ -28,7 +28,7 @@ LCM_ROOT    := build/third_party/lcm-$(LCM_VERSION)
 FUZZ_DIR     ?= $(BUILD)/fuzz
 FUZZ_SECONDS ?= 60
 
-.PHONY: all deps deps-debian deps-lcm fuzz test test-asan soak demo bench asan clean compile_commands.json \
+.PHONY: all deps deps-debian deps-lcm fuzz test test-asan soak demo bench teleop-experiment asan clean compile_commands.json \
 	install deb test-deb firmware spy-jar
 
 # make install PREFIX=/usr [DESTDIR=/tmp/stage]: binaries, docs, /etc/tars,
@@ -132,6 +132,11 @@ demo: all
 
 bench: all
 	tests/bench/run_bench.sh $(BUILD)
+
+# The delay experiment of docs/latency.md (direct teleoperation against
+# plan-then-execute at 0..4 s through tars-netem); minutes, not a bench metric.
+teleop-experiment: all
+	tests/bench/teleop_experiment.sh $(BUILD) "$(or $(SEEDS),1 2)"
 
 clean:
 	rm -rf $(BUILD) compile_commands.json

@@ -32,8 +32,19 @@ A="udpm://239.255.76.67:7791?ttl=0"
 B="udpm://239.255.76.67:7792?ttl=0"
 : > "$out/results.jsonl"
 
+# A run the machine spoiled (the emulator starved into a link fault under
+# load) is kept in results.jsonl as not completed and tried again, up to 3
+# times; results.md counts the runs that did not complete.
 one_run() { # mode delay_s seed
-    local mode=$1 d=$2 seed=$3 ms
+    local attempt
+    for attempt in 1 2 3; do
+        one_attempt "$@" && return 0
+    done
+    return 0
+}
+
+one_attempt() { # mode delay_s seed
+    local mode=$1 d=$2 seed=$3 ms rc
     ms=$(python3 -c "print(int(round($d*1000)))")
     pids=()
     "$bin/tars-puma-emu" > "$work/emu.out" 2>&1 &
@@ -53,13 +64,16 @@ one_run() { # mode delay_s seed
     if "$build/bench/teleop_task" run --mode "$mode" --robot-lcm "$A" --operator-lcm "$B" \
         --key "$work/key" --delay-s "$d" --seed "$seed" >> "$out/results.jsonl" 2> "$work/task.err"; then
         echo "teleop-experiment: $mode at $d s (seed $seed): $(tail -1 "$out/results.jsonl")" >&2
+        rc=0
     else
+        rc=1
         echo "teleop-experiment: $mode at $d s (seed $seed) FAILED: $(cat "$work/task.err")" >&2
         tail -5 "$work/srv.log" >&2
     fi
     for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done
     wait 2>/dev/null || true
     pids=()
+    return $rc
 }
 
 for seed in $seeds; do

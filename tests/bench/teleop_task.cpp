@@ -97,6 +97,21 @@ struct Run {
     int32_t master_seq = 0;
     int moves = 0;
     robot_model_t model;
+    int64_t deadline_us = 0;
+    std::string failure;
+
+    // The server ended the teleop session (a fault, a stop): the run failed.
+    bool teleop_ended()
+    {
+        for (const tars::plan::PlanStatus &s : link.take_statuses())
+            if (s.reason.rfind("teleop:", 0) == 0 &&
+                (s.state == TARS_PLAN_STATUS_T_ABORTED || s.state == TARS_PLAN_STATUS_T_STOPPED ||
+                 s.state == TARS_PLAN_STATUS_T_REJECTED))
+                failure = std::string(tars::plan::plan_state_name(s.state)) + ": " + s.reason;
+        if (failure.empty() && tars_mono_us() > deadline_us)
+            failure = "no completion before the deadline";
+        return !failure.empty();
+    }
 
     void pump(int ms)
     {
@@ -216,8 +231,9 @@ bool run_teleop(Run &r)
             });
             master = to;
             // Wait for the arm (as seen) to catch up with the master.
-            int64_t give_up = tars_mono_us() + 20000000;
-            while (qdist(r.seen.q, master) > 0.002 && tars_mono_us() < give_up) {
+            while (qdist(r.seen.q, master) > 0.002) {
+                if (r.teleop_ended())
+                    return false;
                 r.master(master, true);
                 r.pump(10);
             }
@@ -317,6 +333,15 @@ bool run_plan(Run &r, const char **why)
     return false;
 }
 
+std::string json_safe(const char *s)
+{
+    std::string o;
+    for (; *s; ++s)
+        if (*s != '"' && *s != '\\' && static_cast<unsigned char>(*s) >= 32)
+            o += *s;
+    return o;
+}
+
 int cmd_run(int argc, char **argv)
 {
     std::string mode, url_a, url_b, key;
@@ -370,7 +395,11 @@ int cmd_run(int argc, char **argv)
     r.real.record = true;
     int64_t t0 = tars_mono_us();
     const char *why = "task not completed";
+    r.deadline_us = t0 + int64_t((60 + 40 * delay_s) * 1e6);
+    r.link.take_statuses();
     bool ok = mode == "teleop" ? run_teleop(r) : run_plan(r, &why);
+    if (!ok && !r.failure.empty())
+        why = r.failure.c_str();
     double completion = (tars_mono_us() - t0) * 1e-6;
     r.pump(200);
     r.real.record = false;
@@ -406,9 +435,10 @@ int cmd_run(int argc, char **argv)
     std::printf("{\"mode\": \"%s\", \"delay_s\": %.3f, \"seed\": %u, \"completed\": %s, "
                 "\"completion_s\": %.3f, \"path_error_mean_mm\": %.2f, "
                 "\"path_error_max_mm\": %.2f, \"final_error_mm\": %.2f, \"hand_moves\": %d, "
-                "\"samples\": %ld}\n",
+                "\"samples\": %ld, \"note\": \"%s\"}\n",
                 mode.c_str(), delay_s, seed, ok ? "true" : "false", completion,
-                n ? 1e3 * sum / n : 0.0, 1e3 * worst, final_mm, r.moves, n);
+                n ? 1e3 * sum / n : 0.0, 1e3 * worst, final_mm, r.moves, n,
+                ok ? "" : json_safe(why).c_str());
     if (!ok)
         std::fprintf(stderr, "teleop_task: %s\n", why);
     std::fflush(stdout);
