@@ -180,19 +180,22 @@ static void halt(stream_t *s, exec_out_t *out, exec_state_t to, int code, const 
              (long long)s->session_id, exec_state_name(to), exec_code_name(code), reason);
 }
 
-/* A refused target: counted, a note, and a status when the reason changes
- * or at most every status period (a 100 Hz stream of refusals must not
- * become a 100 Hz status flood). The arm keeps its last good target. */
+/* A refused target: counted, and a note and a status when the reason
+ * changes or at most every status period (a 100 Hz stream of refusals must
+ * not become a 100 Hz status flood). The arm keeps its last good target. */
 static int refuse(stream_t *s, exec_out_t *out, const tars_teleop_t *msg, int code,
                   const char *reason, int64_t now_us)
 {
     if (code >= 0 && code < REFUSAL_CODES)
         s->refused[code]++;
-    snprintf(out->note, sizeof out->note, "teleop: target %lld/%lld from '%s' refused (%s): %s",
-             (long long)msg->session_id, (long long)msg->seq, msg->sender ? msg->sender : "",
-             exec_code_name(code), reason);
+    /* The log line goes with the status: a relay that bunches datagrams
+     * (STREAM_RATE) must not crowd more important lines out of the
+     * server's rate-limited log. */
     if (code != s->last_refusal_code ||
         now_us - s->last_refusal_status_us >= s->cfg.status_period_us) {
+        snprintf(out->note, sizeof out->note, "teleop: target %lld/%lld from '%s' refused (%s): %s",
+                 (long long)msg->session_id, (long long)msg->seq, msg->sender ? msg->sender : "",
+                 exec_code_name(code), reason);
         int8_t st = stream_active(s) ? (int8_t)s->state : (int8_t)EXEC_STATUS_REJECTED;
         int64_t keep = s->session_id;
         if (!stream_active(s))
