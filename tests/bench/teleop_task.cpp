@@ -484,6 +484,7 @@ int cmd_plot(int argc, char **argv)
         for (auto &s : series)
             for (auto &v : s.second)
                 ymax = std::max(ymax, v[1 + panel] * 1.15);
+        ymax = 4 * std::ceil(ymax / 4); // ticks at whole numbers
         cv::rectangle(img, {x0, y0}, {x1, y1}, cv::Scalar(0, 0, 0));
         cv::putText(img, titles[panel], {x0, 28}, cv::FONT_HERSHEY_SIMPLEX, 0.55,
                     cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
