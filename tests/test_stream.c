@@ -18,6 +18,7 @@
 #define MS 1000LL
 #define TICK_US (5 * MS) /* tars-server's 200 Hz control rate */
 #define DEG (M_PI / 180.0)
+#define WALL0 1700000000000000LL /* the server's wall clock at R.now == 0 */
 
 /* The emulator's start pose (tests/test_exec_e2e.c), inside the default box. */
 static const double QN[6] = {0, 45 * DEG, -180 * DEG, 0, 45 * DEG, 0};
@@ -38,6 +39,13 @@ typedef struct {
     bool plan_active;
     const char *plan_holder;
     int64_t target_us; /* when the last target was taken */
+    bool stuck;        /* the controller ignores setpoints (the arm stays put) */
+    /* The motion the setpoints actually sent ask for (not the executor's
+     * own velocity): per joint, as fractions of the model's limits. */
+    bool have_sp, have_v;
+    double sp_q[6], sp_v[6];
+    int64_t sp_us;
+    double worst_v, worst_a, worst_step; /* step: |dq| / (vel_max * 20 ms) */
 } rig_t;
 
 static rig_t R;
@@ -54,9 +62,31 @@ static void apply(const exec_out_t *o)
         R.stops++;
     if (o->enable)
         R.enables++;
+    if (o->stop)
+        R.have_sp = R.have_v = false; /* the next session starts at rest */
     if (o->setpoint) {
         R.setpoints++;
-        memcpy(R.st.q, o->q, sizeof R.st.q); /* a perfect controller */
+        if (R.have_sp && R.now > R.sp_us) {
+            double dt = (R.now - R.sp_us) * 1e-6, v[6];
+            for (int j = 0; j < 6; j++) {
+                double vm = R.cfg.model.vel_max[j], am = R.cfg.model.acc_max[j];
+                v[j] = (o->q[j] - R.sp_q[j]) / dt;
+                R.worst_v = fmax(R.worst_v, fabs(v[j]) / vm);
+                R.worst_step = fmax(R.worst_step, fabs(o->q[j] - R.sp_q[j]) / (vm * 0.02));
+                if (R.have_v)
+                    R.worst_a = fmax(R.worst_a, fabs(v[j] - R.sp_v[j]) / dt / am);
+            }
+            memcpy(R.sp_v, v, sizeof v);
+            R.have_v = true;
+        } else if (!R.have_sp) {
+            memset(R.sp_v, 0, sizeof R.sp_v); /* a session starts from rest */
+            R.have_v = true;
+        }
+        memcpy(R.sp_q, o->q, sizeof R.sp_q);
+        R.sp_us = R.now;
+        R.have_sp = true;
+        if (!R.stuck)
+            memcpy(R.st.q, o->q, sizeof R.st.q); /* a perfect controller */
     }
 }
 
@@ -130,6 +160,7 @@ static tars_teleop_t target_msg(const char *who, int64_t session, int64_t seq, c
     m.deadman = deadman;
     memcpy(m.q, q, sizeof m.q);
     m.gripper = 1.0;
+    m.sign_utime = WALL0 + R.now; /* signed just now */
     return m;
 }
 
@@ -138,7 +169,8 @@ static int send_q(const double q[6])
 {
     tars_teleop_t m = target_msg(R.sender, R.session, ++R.seq, q, true);
     exec_out_t o;
-    int rc = stream_on_target(R.s, &m, R.now, &R.st, R.plan_holder, R.plan_active, &o);
+    int rc =
+        stream_on_target(R.s, &m, R.now, WALL0 + R.now, &R.st, R.plan_holder, R.plan_active, &o);
     apply(&o);
     if (rc == 0)
         R.target_us = R.now;
@@ -148,7 +180,8 @@ static int send_q(const double q[6])
 static int send_msg(const tars_teleop_t *m)
 {
     exec_out_t o;
-    int rc = stream_on_target(R.s, m, R.now, &R.st, R.plan_holder, R.plan_active, &o);
+    int rc =
+        stream_on_target(R.s, m, R.now, WALL0 + R.now, &R.st, R.plan_holder, R.plan_active, &o);
     apply(&o);
     return rc;
 }
@@ -230,11 +263,9 @@ START_TEST(setpoints_respect_velocity_and_acceleration)
 {
     srand(1234 + (unsigned)_i);
     start_session(1);
-    double q[6], good[6], prev_p[6], prev_v[6];
+    double q[6], good[6];
     memcpy(q, QN, sizeof q);
     memcpy(good, QN, sizeof good);
-    stream_setpoint(R.s, prev_p, prev_v);
-    double worst_v = 0, worst_a = 0;
     for (int k = 0; k < 3000; k++) {
         if (k % 10 == 0)
             heartbeat(R.sender);
@@ -254,20 +285,14 @@ START_TEST(setpoints_respect_velocity_and_acceleration)
         int64_t dt_us = 3 * MS + rand() % (6 * MS);
         tick_dt(dt_us);
         ck_assert_msg(stream_active(R.s), "stopped: %s", R.last.note);
-        double p[6], v[6];
-        stream_setpoint(R.s, p, v);
-        double dt = dt_us * 1e-6;
-        for (int j = 0; j < 6; j++) {
-            double vm = R.cfg.model.vel_max[j], am = R.cfg.model.acc_max[j];
-            worst_v = fmax(worst_v, fabs(p[j] - prev_p[j]) / dt / vm);
-            worst_a = fmax(worst_a, fabs(v[j] - prev_v[j]) / dt / am);
-        }
-        memcpy(prev_p, p, sizeof p);
-        memcpy(prev_v, v, sizeof v);
+        ck_assert(R.last.setpoint);
     }
-    ck_assert_msg(worst_v <= 1 + 1e-9, "velocity %.6f x vel_max", worst_v);
-    ck_assert_msg(worst_a <= 1 + 1e-9, "acceleration %.6f x acc_max", worst_a);
-    ck_assert_msg(worst_v > 0.5, "the property was not exercised (peak %.3f x vel_max)", worst_v);
+    /* From the setpoints sent: velocity = their difference over the time
+     * between them, acceleration = the difference of that. */
+    ck_assert_msg(R.worst_v <= 1 + 1e-9, "velocity %.6f x vel_max", R.worst_v);
+    ck_assert_msg(R.worst_a <= 1 + 1e-9, "acceleration %.6f x acc_max", R.worst_a);
+    ck_assert_msg(R.worst_v > 0.5, "the property was not exercised (peak %.3f x vel_max)",
+                  R.worst_v);
 }
 END_TEST
 
@@ -481,6 +506,248 @@ START_TEST(deadman_release_stops)
 }
 END_TEST
 
+/* Finding 1: the in-session release is lost. tars-teleop's later releases
+ * carry new session ids (and its repeats of the release may arrive out of
+ * seq order): each must stop the session at once, not be refused as
+ * STREAM_ORDER while the arm goes on to the last target. */
+START_TEST(a_lost_release_still_stops)
+{
+    int how = _i; /* 0 idle release (new session id, seq 1), 1 repeat with an old seq */
+    start_session(1000);
+    stream_for(200, sine_j1);
+    int sp = R.setpoints;
+    tars_teleop_t m = how == 0 ? target_msg(R.sender, 2000, 1, R.st.q, false)
+                               : target_msg(R.sender, 1000, R.seq - 3, R.st.q, false);
+    ck_assert_int_eq(send_msg(&m), 0);
+    ck_assert(R.last.stop);
+    ck_assert_int_eq(stream_state(R.s), EXEC_STOPPED);
+    ck_assert_int_eq(R.st_last.reason_code, EXEC_ERR_DEADMAN);
+    run_heartbeats(300);
+    ck_assert_int_eq(R.setpoints, sp);
+    /* That release counts: the next press starts a session. */
+    start_session(3000);
+}
+END_TEST
+
+/* Finding 1, the quick re-press: a new session from the holder while the
+ * old one is active (its release was lost) ends the old one; it does not
+ * start the new one, and the old session's heartbeats cannot keep it. */
+START_TEST(a_new_session_while_active_stops_the_old_one)
+{
+    start_session(1000);
+    stream_for(200, sine_j1);
+    int sp = R.setpoints;
+    tars_teleop_t m = target_msg(R.sender, 2000, 1, R.st.q, true);
+    ck_assert_int_eq(send_msg(&m), EXEC_ERR_DEADMAN);
+    ck_assert(R.last.stop);
+    ck_assert_int_eq(stream_state(R.s), EXEC_STOPPED);
+    ck_assert_int_eq(R.st_last.reason_code, EXEC_ERR_DEADMAN);
+    m = target_msg(R.sender, 2000, 2, R.st.q, true);
+    ck_assert_int_eq(send_msg(&m), EXEC_ERR_DEADMAN); /* release first */
+    run_heartbeats(100);
+    ck_assert_int_eq(R.setpoints, sp);
+    tars_teleop_t rel = target_msg(R.sender, 2500, 1, R.st.q, false);
+    ck_assert_int_eq(send_msg(&rel), 0);
+    start_session(3000);
+}
+END_TEST
+
+/* Finding 2: a target signed longer ago than max_age_us (a buffering link)
+ * never moves the arm: refused as STREAM_STALE, the arm holds, then stops;
+ * a late first target starts nothing; a late release still stops. */
+START_TEST(late_targets_are_refused)
+{
+    double q[6];
+    memcpy(q, R.st.q, sizeof q);
+    tars_teleop_t m = target_msg(R.sender, 1, 1, q, true);
+    m.sign_utime -= R.cfg.max_age_us + 1;
+    ck_assert_int_eq(send_msg(&m), EXEC_ERR_STREAM_STALE);
+    ck_assert(!stream_active(R.s));
+    ck_assert_ptr_nonnull(strstr(R.last.note, "old"));
+    start_session(2);
+    stream_for(100, NULL);
+    double held[6];
+    memcpy(held, R.st.q, sizeof held);
+    int64_t last_good = R.now;
+    int refused = 0;
+    while (stream_active(R.s)) {
+        if ((R.now - last_good) % (50 * MS) == 0)
+            heartbeat(R.sender);
+        if ((R.now - last_good) % (10 * MS) == 0) {
+            q[0] += 0.01; /* the master moves; its targets arrive 2 s late */
+            m = target_msg(R.sender, 2, ++R.seq, q, true);
+            m.sign_utime -= 2000 * MS;
+            refused += send_msg(&m) == EXEC_ERR_STREAM_STALE;
+        }
+        tick_dt(TICK_US);
+        ck_assert_msg(max_dist(R.st.q, held) == 0, "a late target moved the arm");
+    }
+    ck_assert_int_gt(refused, 50);
+    ck_assert_int_eq(stream_state(R.s), EXEC_ABORTED);
+    ck_assert_int_eq(R.st_last.reason_code, EXEC_ERR_STREAM_STALE);
+    ck_assert_int_le(R.now - last_good, R.cfg.stop_after_us + TICK_US);
+    /* Just inside the window: taken. A late release: stops. */
+    tars_teleop_t rel = target_msg(R.sender, 3, 1, R.st.q, false);
+    ck_assert_int_eq(send_msg(&rel), 0);
+    m = target_msg(R.sender, 4, 1, R.st.q, true);
+    m.sign_utime -= R.cfg.max_age_us;
+    ck_assert_int_eq(send_msg(&m), 0);
+    R.session = 4;
+    R.seq = 1;
+    stream_for(50, NULL);
+    rel = target_msg(R.sender, 4, ++R.seq, R.st.q, false);
+    rel.sign_utime -= 10 * R.cfg.max_age_us;
+    ck_assert_int_eq(send_msg(&rel), 0);
+    ck_assert_int_eq(stream_state(R.s), EXEC_STOPPED);
+    ck_assert_int_eq(R.st_last.reason_code, EXEC_ERR_DEADMAN);
+}
+END_TEST
+
+/* Finding 3: the stream checks that the controller executes its setpoints.
+ * 0: drives drop out; 1: the controller latches HOLD; 2: the arm stops
+ * following (stuck joint, setpoints ignored); 3: the session's ENABLE never
+ * takes effect (the controller stays in HOLD after the last STOP). */
+START_TEST(a_controller_not_executing_ends_the_session)
+{
+    int what = _i;
+    static const int codes[] = {EXEC_ERR_DISABLED, EXEC_ERR_CONTROLLER_FAULT, EXEC_ERR_FOLLOWING,
+                                EXEC_ERR_ROBOT_NOT_READY};
+    if (what == 3)
+        R.st.flags |= WIRE_FLAG_HOLD;
+    start_session(1);
+    if (what != 3)
+        stream_for(100, sine_j1);
+    int sp = R.setpoints;
+    if (what == 0)
+        R.st.flags &= ~(uint32_t)WIRE_FLAG_ENABLED;
+    else if (what == 1)
+        R.st.flags |= WIRE_FLAG_HOLD;
+    else if (what == 2)
+        R.stuck = true;
+    int ticks = 0;
+    double q[6];
+    memcpy(q, QN, sizeof q);
+    for (; stream_active(R.s) && ticks < 200; ticks++) {
+        if (ticks % 10 == 0)
+            heartbeat(R.sender);
+        if (ticks % 2 == 0) {
+            q[0] = fmin(q[0] + 0.01, 0.3);
+            send_q(q);
+        }
+        tick_dt(TICK_US);
+    }
+    ck_assert_msg(!stream_active(R.s), "still %s after %d ticks",
+                  exec_state_name(stream_state(R.s)), ticks);
+    ck_assert(R.last.stop);
+    ck_assert_int_eq(stream_state(R.s), EXEC_ABORTED);
+    ck_assert_int_eq(R.st_last.reason_code, codes[what]);
+    if (what < 2)
+        ck_assert_int_eq(R.setpoints, sp); /* not one setpoint to a controller not executing */
+    if (what == 2) /* stopped within the following bound (+ a tick of motion) */
+        ck_assert_double_le(fabs(R.sp_q[0] - R.st.q[0]),
+                            R.cfg.following_error_rad +
+                                R.cfg.model.vel_max[0] *
+                                    (R.cfg.following_window_us * 1e-6 + 0.010));
+    if (what == 3) {
+        ck_assert_int_eq(R.setpoints, 0);
+        ck_assert_int_le(ticks * TICK_US, R.cfg.enable_timeout_us + TICK_US);
+    }
+}
+END_TEST
+
+/* Finding 4: the "released since the last STOP" acknowledgement is per
+ * sender: another station's idle releases do not unlock a stuck button. */
+START_TEST(a_release_from_another_station_does_not_unlock)
+{
+    start_session(1);
+    stream_for(100, sine_j1);
+    command("op1", TARS_COMMAND_T_STOP);
+    ck_assert(!stream_active(R.s));
+    R.now += R.cfg.lease_grace_us; /* op1's lease is over */
+    R.st.host_us = R.now;
+    tars_teleop_t rel = target_msg("op2", 5, 1, R.st.q, false);
+    ck_assert_int_eq(send_msg(&rel), 0);
+    R.session = 6;
+    R.seq = 0;
+    ck_assert_int_eq(send_q(R.st.q), EXEC_ERR_DEADMAN); /* op1's button is still held */
+    ck_assert_ptr_nonnull(strstr(R.last.note, "op2"));
+    ck_assert(!stream_active(R.s));
+    rel = target_msg("op1", 7, 1, R.st.q, false);
+    ck_assert_int_eq(send_msg(&rel), 0);
+    start_session(8);
+}
+END_TEST
+
+/* Finding 5: a stalled robot thread (one 100 ms tick) must not become one
+ * setpoint step of vel_max * 100 ms. */
+START_TEST(a_stalled_tick_is_not_a_jump)
+{
+    int j6 = 5; /* the wrist: no workspace box in the way */
+    start_session(1);
+    double q[6];
+    memcpy(q, QN, sizeof q);
+    for (int k = 0; k < 100; k++) { /* J6 up to full speed */
+        tick_dt(TICK_US);
+        if (k % 10 == 0)
+            heartbeat(R.sender);
+        if (k % 2 == 0) {
+            q[j6] = fmin(q[j6] + 0.19, 2.0);
+            ck_assert_int_eq(send_q(q), 0);
+        }
+    }
+    double v[6];
+    stream_setpoint(R.s, NULL, v);
+    double vm = R.cfg.model.vel_max[j6];
+    ck_assert_double_ge(fabs(v[j6]), 0.9 * vm);
+    heartbeat(R.sender);
+    double before = R.st.q[j6];
+    tick_dt(100 * MS); /* the robot thread stalled */
+    ck_assert(R.last.setpoint);
+    ck_assert_msg(fabs(R.st.q[j6] - before) <= vm * 0.02 * (1 + 1e-9),
+                  "one setpoint moved J6 %.4f rad", fabs(R.st.q[j6] - before));
+    ck_assert_msg(R.worst_step <= 1 + 1e-9, "a setpoint step of %.3f x vel_max * 20 ms",
+                  R.worst_step);
+}
+END_TEST
+
+/* Finding 6: streaming at and around a joint limit, random tick spacing:
+ * the setpoints sent never pass the limit and never ask for more than the
+ * acceleration limit (computed from the setpoints, not the executor's v). */
+START_TEST(near_the_joint_limits)
+{
+    srand(777 + (unsigned)_i);
+    int j6 = 5;
+    double top = R.cfg.model.q_max[j6];
+    R.st.q[j6] = top - 0.15;
+    start_session(1);
+    double q[6];
+    memcpy(q, R.st.q, sizeof q);
+    double worst_over = 0;
+    tick_dt(TICK_US);
+    for (int k = 0; k < 4000; k++) {
+        if (k % 10 == 0)
+            heartbeat(R.sender);
+        if (k % 3 == 0) {
+            /* Mostly the limit itself, sometimes back off and return. */
+            double want = rand() % 4 ? top : top - 0.19 * rand() / RAND_MAX;
+            double nq = fmin(top, fmax(want, q[j6] - 0.19));
+            if (fabs(nq - q[j6]) < 0.2) {
+                q[j6] = nq;
+                if (send_q(q) != 0)
+                    ck_abort_msg("refused: %s", R.last.note);
+            }
+        }
+        int64_t dt_us = 2 * MS + rand() % (10 * MS);
+        tick_dt(dt_us);
+        ck_assert_msg(stream_active(R.s), "stopped at tick %d: %s", k, R.last.note);
+        worst_over = fmax(worst_over, R.st.q[j6] - top);
+    }
+    ck_assert_msg(worst_over <= 0, "J6 %.3g rad past its limit", worst_over);
+    ck_assert_msg(R.worst_a <= 1 + 1e-9, "acceleration %.6f x acc_max", R.worst_a);
+    ck_assert_msg(R.worst_v > 0.1, "not exercised (peak %.3f x vel_max)", R.worst_v);
+}
+END_TEST
+
 START_TEST(heartbeat_loss_at_exactly_200_ms)
 {
     start_session(1);
@@ -575,7 +842,7 @@ static const breach_t BREACHES[] = {
     {"nan", PLAN_ERR_NOT_FINITE},          {"joint_limit", PLAN_ERR_JOINT_LIMIT},
     {"workspace", PLAN_ERR_WORKSPACE},     {"gripper", PLAN_ERR_GRIPPER},
     {"jump", EXEC_ERR_STREAM_JUMP},        {"old_seq", EXEC_ERR_STREAM_ORDER},
-    {"replay", EXEC_ERR_STREAM_ORDER},     {"other_session", EXEC_ERR_STREAM_ORDER},
+    {"replay", EXEC_ERR_STREAM_ORDER},     {"older_session", EXEC_ERR_STREAM_ORDER},
     {"other_sender", EXEC_ERR_LEASE_HELD},
 };
 
@@ -638,8 +905,10 @@ START_TEST(every_breach_is_refused_with_its_reason)
     } else if (!strcmp(b->name, "replay")) {
         m.seq = R.seq; /* the last good one again */
         m.q[0] = 0.07;
-    } else if (!strcmp(b->name, "other_session")) {
-        m.session_id = 9;
+    } else if (!strcmp(b->name, "older_session")) {
+        /* (a NEWER session from the holder ends this one: see
+         * a_new_session_while_active_stops_the_old_one) */
+        m.session_id = 0;
         m.q[0] = 0.07;
     } else if (!strcmp(b->name, "other_sender")) {
         m.sender = (char *)"op2";
@@ -693,6 +962,10 @@ static const start_refusal_t START_REFUSALS[] = {
     {"estop", EXEC_ERR_ROBOT_NOT_READY},
     {"no_link", EXEC_ERR_ROBOT_NOT_READY},
     {"stale_state", EXEC_ERR_ROBOT_NOT_READY},
+    /* Finding 7: the session starts from rest, as the smoother assumes. */
+    {"arm_moving", EXEC_ERR_ROBOT_NOT_READY},
+    {"controller_moving", EXEC_ERR_ROBOT_NOT_READY},
+    {"late", EXEC_ERR_STREAM_STALE},
 };
 
 START_TEST(session_start_refusals)
@@ -716,6 +989,12 @@ START_TEST(session_start_refusals)
         stream_on_link(R.s, ROBOT_LINK_FAULT, R.now, &o);
     } else if (!strcmp(r->name, "stale_state")) {
         R.now += R.cfg.state_timeout_us + 1;
+    } else if (!strcmp(r->name, "arm_moving")) {
+        R.st.qd[1] = 0.3; /* coasting after the last STOP, say */
+    } else if (!strcmp(r->name, "controller_moving")) {
+        R.st.flags |= WIRE_FLAG_MOVING;
+    } else if (!strcmp(r->name, "late")) {
+        m.sign_utime -= R.cfg.max_age_us + 1;
     }
     int rc = send_msg(&m);
     ck_assert_int_eq(rc, r->code);
@@ -871,6 +1150,13 @@ static Suite *suite(void)
     tcase_add_test(t, stream_resumes_after_a_hold);
     tcase_add_loop_test(t, no_setpoint_after_stop_in_every_state, 0, 4);
     tcase_add_test(t, deadman_release_stops);
+    tcase_add_loop_test(t, a_lost_release_still_stops, 0, 2);
+    tcase_add_test(t, a_new_session_while_active_stops_the_old_one);
+    tcase_add_test(t, late_targets_are_refused);
+    tcase_add_loop_test(t, a_controller_not_executing_ends_the_session, 0, 4);
+    tcase_add_test(t, a_release_from_another_station_does_not_unlock);
+    tcase_add_test(t, a_stalled_tick_is_not_a_jump);
+    tcase_add_loop_test(t, near_the_joint_limits, 0, 5);
     tcase_add_test(t, heartbeat_loss_at_exactly_200_ms);
     tcase_add_test(t, heartbeats_from_others_do_not_count);
     tcase_add_loop_test(t, protective_stops, 0, 5);

@@ -23,6 +23,8 @@
 #include "tars_joint_state_t.h"
 #include "tars_master_arm_t.h"
 #include "tars_plan_status_t.h"
+#include "tars_server_status_t.h"
+#include "tars_teleop_t.h"
 #include "tars_time.h"
 
 #if !defined(TARS_BIN_DIR) || !defined(TARS_PUMA_EMU)
@@ -35,6 +37,8 @@ static const double QN[6] = {0, 45 * DEG, -180 * DEG, 0, 45 * DEG, 0}; /* emulat
 static char dir[128], key_path[192], url[128], pty[128];
 static test_proc_t emu, srv, tele;
 static lcm_t *lcm;
+static auth_key_t key;        /* the lab's key: the test signs as "other" with it */
+static int64_t master_age_us; /* publish_master's samples are this old */
 
 static struct {
     double q[6];
@@ -53,7 +57,25 @@ static struct {
     uint8_t bytes[64][512];
     size_t len[64];
     int n;
+    uint8_t latest[512]; /* the newest datagram, always */
+    size_t latest_len;
+    int64_t session; /* the newest session with the dead-man held */
+    int releases;    /* datagrams releasing that session (its id, dead-man up) */
 } captured;
+
+static struct {
+    int64_t replay; /* TARS_STATUS's REPLAY refusals */
+    int64_t n;
+} server;
+
+static void on_server_status(const lcm_recv_buf_t *rb, const char *ch,
+                             const tars_server_status_t *m, void *u)
+{
+    for (int i = 0; i < m->num_rejects; i++)
+        if (!strcmp(m->reject_reason[i], "REPLAY"))
+            server.replay = m->reject_count[i];
+    server.n++;
+}
 
 static void on_joints(const lcm_recv_buf_t *rb, const char *ch, const tars_joint_state_t *m,
                       void *u)
@@ -83,6 +105,42 @@ static void on_teleop_raw(const lcm_recv_buf_t *rb, const char *ch, void *u)
         memcpy(captured.bytes[captured.n], rb->data, rb->data_size);
         captured.len[captured.n++] = rb->data_size;
     }
+    if (rb->data_size <= sizeof captured.latest) {
+        memcpy(captured.latest, rb->data, rb->data_size);
+        captured.latest_len = rb->data_size;
+    }
+    tars_teleop_t m;
+    if (tars_teleop_t_decode(rb->data, 0, (int)rb->data_size, &m) < 0)
+        return;
+    if (m.deadman && m.session_id != captured.session) {
+        captured.session = m.session_id;
+        captured.releases = 0;
+    } else if (!m.deadman && m.session_id == captured.session) {
+        captured.releases++;
+    }
+    tars_teleop_t_decode_cleanup(&m);
+}
+
+/* A command signed with the lab's key by another station ("other"). */
+static void send_command_as_other(int8_t what)
+{
+    tars_command_t c;
+    memset(&c, 0, sizeof c);
+    c.sender = "other";
+    c.command = what;
+    c.counter = tars_wall_us();
+    c.sign_utime = tars_wall_us();
+    ck_assert_int_eq(auth_sign_command(&key, "TARS_COMMAND", &c), 0);
+    ck_assert_int_eq(tars_command_t_publish(lcm, "TARS_COMMAND", &c), 0);
+}
+
+/* Pumps until TARS_STATUS's REPLAY count is at least n (or ms pass). */
+static int64_t wait_replay(int64_t n, int ms)
+{
+    int64_t end = tars_mono_us() + (int64_t)ms * 1000;
+    while (tars_mono_us() < end && server.replay < n)
+        pump(20);
+    return server.replay;
 }
 
 static void pump(int ms)
@@ -113,7 +171,7 @@ static int32_t master_seq;
 static void publish_master(const double q[6], bool deadman)
 {
     int32_t counts[6] = {0};
-    tars_master_arm_t m = {.utime = tars_wall_us(),
+    tars_master_arm_t m = {.utime = tars_wall_us() - master_age_us,
                            .sample_us = tars_mono_us(),
                            .seq = ++master_seq,
                            .link_state = TARS_MASTER_ARM_T_LINK_OK,
@@ -188,14 +246,15 @@ static void setup_port(int port)
 {
     memset(&status, 0, sizeof status);
     memset(&joints, 0, sizeof joints);
-    captured.n = 0;
+    memset(&captured, 0, sizeof captured);
+    memset(&server, 0, sizeof server);
+    master_age_us = 0;
     snprintf(dir, sizeof dir, "/tmp/tars-teleop-e2e-XXXXXX");
     ck_assert_ptr_nonnull(mkdtemp(dir));
     snprintf(key_path, sizeof key_path, "%s/key", dir);
-    auth_key_t k;
     char err[256];
-    ck_assert_int_eq(tars_key_generate(1, &k), 0);
-    ck_assert_msg(tars_key_save(key_path, &k, false, err, sizeof err) == 0, "%s", err);
+    ck_assert_int_eq(tars_key_generate(1, &key), 0);
+    ck_assert_msg(tars_key_save(key_path, &key, false, err, sizeof err) == 0, "%s", err);
     snprintf(url, sizeof url, "udpm://239.255.76.67:%d?ttl=0", port);
 
     char *eargv[] = {TARS_PUMA_EMU, NULL};
@@ -209,6 +268,7 @@ static void setup_port(int port)
     tars_joint_state_t_subscribe(lcm, "TARS_JOINT_STATE", on_joints, NULL);
     tars_plan_status_t_subscribe(lcm, "TARS_PLAN_STATUS", on_status, NULL);
     lcm_subscribe(lcm, "TARS_TELEOP", on_teleop_raw, NULL);
+    tars_server_status_t_subscribe(lcm, "TARS_STATUS", on_server_status, NULL);
 
     static char spec[160];
     snprintf(spec, sizeof spec, "serial:%s", pty);
@@ -262,9 +322,15 @@ START_TEST(master_arm_drives_the_real_arm)
                   "no EXECUTING teleop status (state %d: %s)", status.state, status.reason);
     hold_master(q, 500, true);
     ck_assert_msg(dist(joints.q, q) < 0.005, "arm %.4f rad from the master", dist(joints.q, q));
-    /* Release: the session ends with a STOP, the arm stays. */
+    /* Release: the session ends with a STOP, the arm stays. tars-teleop
+     * sends the release three times (one lost datagram must not keep the
+     * arm streaming), each with the session's id. */
+    int64_t session = captured.session;
     hold_master(q, 200, false);
     ck_assert(wait_status(TARS_PLAN_STATUS_T_STOPPED, EXEC_ERR_DEADMAN, 2000));
+    pump(100);
+    ck_assert_int_eq(captured.session, session);
+    ck_assert_int_eq(captured.releases, 3);
     ck_assert(arm_still());
     ck_assert_msg(dist(joints.q, q) < 0.005, "arm moved after release");
 }
@@ -335,14 +401,24 @@ START_TEST(replayed_and_jumping_targets_are_refused)
     hold_master(q, 400, true);
     ck_assert_int_ge(captured.n, 20);
     ck_assert_double_le(dist(joints.q, q), 0.005);
-    /* Replay the first targets of this very session (near QN): REPLAY. */
-    for (int i = 0; i < 10; i++)
-        if (captured.len[i] > 0)
-            ck_assert_int_eq(
-                lcm_publish(lcm, "TARS_TELEOP", captured.bytes[i], (unsigned)captured.len[i]), 0);
-    char line[512];
-    ck_assert_msg(test_proc_wait_line(&srv, "REPLAY", 3000, line, sizeof line) == 0,
-                  "no REPLAY in the server log");
+    /* Replay the LATEST target (the stream's own ORDER check would refuse an
+     * old one anyway): the authentication layer must catch every copy, so
+     * TARS_STATUS's REPLAY count rises by exactly the number replayed. */
+    while (server.n == 0) /* TARS_STATUS comes once a second */
+        pump(20);
+    int64_t replay0 = server.replay;
+    uint8_t last[512];
+    size_t last_len = captured.latest_len;
+    memcpy(last, captured.latest, last_len);
+    ck_assert_uint_gt(last_len, 0);
+    const int copies = 5;
+    for (int i = 0; i < copies; i++)
+        ck_assert_int_eq(lcm_publish(lcm, "TARS_TELEOP", last, (unsigned)last_len), 0);
+    int64_t n0 = server.n;
+    ck_assert_int_eq(wait_replay(replay0 + copies, 3000), replay0 + copies);
+    while (server.n < n0 + 2) /* one more status: no further REPLAY trickles in */
+        pump(20);
+    ck_assert_int_eq(server.replay, replay0 + copies);
     hold_master(q, 300, true);
     ck_assert_msg(dist(joints.q, q) < 0.005, "a replayed target moved the arm");
     /* A master that jumps 0.4 rad (a glitch): refused, the arm stays. */
@@ -353,6 +429,56 @@ START_TEST(replayed_and_jumping_targets_are_refused)
     ck_assert_msg(status.refusals[EXEC_ERR_STREAM_JUMP] > 0, "no STREAM_JUMP status (%d: %s)",
                   status.code, status.reason);
     ck_assert_msg(dist(joints.q, q) < 0.005, "the arm followed a jump");
+}
+END_TEST
+
+/* tars-teleop streams only master samples younger than --max-age-ms (250):
+ * a master arm seen through a 1 s buffer does not drive the real arm. */
+START_TEST(old_master_samples_are_not_streamed)
+{
+    setup_port(7766);
+    hold_master(QN, 200, false);
+    master_age_us = 1000000;
+    move_master(QN, 0.2, 800, true, NULL);
+    ck_assert_msg(status.n == 0, "a session from old samples (%d: %s)", status.state,
+                  status.reason);
+    ck_assert(arm_still());
+    ck_assert_double_le(dist(joints.q, QN), 1e-3);
+    /* Fresh samples again (released, pressed): it drives. */
+    master_age_us = 0;
+    hold_master(QN, 300, false);
+    double q[6];
+    move_master(QN, 0.1, 800, true, q);
+    hold_master(q, 500, true);
+    ck_assert_msg(dist(joints.q, q) < 0.005, "arm %.4f rad from the master", dist(joints.q, q));
+}
+END_TEST
+
+/* The glue of exec_control.c: a STOP the plan executor sends (here for
+ * another station's DISABLE) ends the teleop session at once, and ENABLE
+ * from anyone but the teleop lease holder is refused. */
+START_TEST(the_plan_side_stop_ends_the_session)
+{
+    setup_port(7767);
+    hold_master(QN, 200, false);
+    double q[6];
+    move_master(QN, 0.15, 800, true, q);
+    ck_assert_int_eq(status.state, TARS_PLAN_STATUS_T_EXECUTING);
+    send_command_as_other(TARS_COMMAND_T_DISABLE);
+    ck_assert(wait_status(TARS_PLAN_STATUS_T_STOPPED, EXEC_ERR_STOP_COMMAND, 2000));
+    ck_assert_msg(strstr(status.reason, "controller was sent a STOP"), "%s", status.reason);
+    /* Within the session's lease grace (2 s): not another station's ENABLE. */
+    send_command_as_other(TARS_COMMAND_T_ENABLE);
+    char line[512];
+    ck_assert_msg(
+        test_proc_wait_line(&srv, "ENABLE from 'other' refused", 3000, line, sizeof line) == 0,
+        "another station's ENABLE was not refused");
+    double at_stop[6];
+    pump(200);
+    memcpy(at_stop, joints.q, sizeof at_stop);
+    move_master(q, 0.1, 500, true, NULL); /* the operator keeps moving */
+    ck_assert(arm_still());
+    ck_assert_msg(dist(joints.q, at_stop) < 1e-3, "the arm moved after the STOP");
 }
 END_TEST
 
@@ -368,6 +494,8 @@ int main(void)
     tcase_add_test(t, stale_stream_holds_then_stops);
     tcase_add_test(t, killed_teleop_client_stops_the_arm);
     tcase_add_test(t, replayed_and_jumping_targets_are_refused);
+    tcase_add_test(t, old_master_samples_are_not_streamed);
+    tcase_add_test(t, the_plan_side_stop_ends_the_session);
     suite_add_tcase(s, t);
     return tars_check_run(s);
 }

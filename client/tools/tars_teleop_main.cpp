@@ -8,7 +8,10 @@
 // Sessions: each press of the dead-man starts a new session (id = wall
 // clock µs, so always above the last); a release ends it (the server
 // stops). When the server ends a session (STOP, stale stream, breach...)
-// nothing restarts until the operator releases and presses again.
+// nothing restarts until the operator releases and presses again. A
+// release is sent three times, 20 ms apart (one lost datagram must not
+// leave the arm streaming), and master samples older than --max-age-ms
+// (their utime against our wall clock) are never streamed.
 #include "plan_link.hpp"
 #include "tars_time.h"
 
@@ -38,11 +41,13 @@ void on_signal(int)
 void usage(FILE *f)
 {
     std::fprintf(f, "usage: tars-teleop --key KEYFILE [--lcm URL] [--sender NAME] [--rate HZ]\n"
-                    "                   [--master-channel NAME]\n"
+                    "                   [--master-channel NAME] [--max-age-ms MS]\n"
                     "  Drives the real arm from the master arm: streams TARS_MASTER_ARM samples\n"
                     "  as signed targets on TARS_TELEOP while the dead-man switch is held, with\n"
                     "  HEARTBEATs at 20 Hz. The server enforces the envelope (docs/safety.md).\n"
                     "  --rate HZ   at most this many targets a second (default 100, 1..400)\n"
+                    "  --max-age-ms MS  master samples older than this (utime) are not sent\n"
+                    "              (default 250, 1..10000; the server refuses old targets too)\n"
                     "  Runs until SIGINT/SIGTERM, then sends STOP. Exit 0; 1 LCM failure;\n"
                     "  2 usage, key or sender error.\n");
 }
@@ -50,6 +55,11 @@ void usage(FILE *f)
 struct Teleop {
     tars::plan::PlanLink link;
     int64_t min_gap_us = 10000;
+    int64_t max_age_us = 250000;
+    long dropped_old = 0;
+    int releases_left = 0; // repeats of the last release still to send
+    double release_q[6] = {0, 0, 0, 0, 0, 0};
+    double release_gripper = 1.0;
     bool in_session = false;
     bool need_release = false; // the server ended our session while the dead-man was held
     int64_t session = 0, seq = 0;
@@ -64,6 +74,7 @@ void on_master(const lcm_recv_buf_t *, const char *, const tars_master_arm_t *m,
     if (m->num_joints != 6)
         return;
     int64_t now = tars_mono_us();
+    bool old = tars_wall_us() - m->utime > t->max_age_us;
     bool ok = m->link_state == TARS_MASTER_ARM_T_LINK_OK && !m->holding;
     bool deadman = ok && (m->buttons & TARS_MASTER_ARM_T_BUTTON_ENABLE);
     double gripper = (m->buttons & TARS_MASTER_ARM_T_BUTTON_GRIPPER) ? 0.0 : 1.0;
@@ -71,6 +82,10 @@ void on_master(const lcm_recv_buf_t *, const char *, const tars_master_arm_t *m,
         t->need_release = false;
         if (t->in_session) { // the release: the server stops the session
             t->link.send_teleop(t->session, ++t->seq, false, m->q, gripper, m->sample_us);
+            t->releases_left = 2; // and twice more from the main loop
+            std::memcpy(t->release_q, m->q, sizeof t->release_q);
+            t->release_gripper = gripper;
+            t->last_release_us = now;
             t->in_session = false;
             std::printf("teleop: session %lld: dead-man released\n",
                         static_cast<long long>(t->session));
@@ -85,6 +100,10 @@ void on_master(const lcm_recv_buf_t *, const char *, const tars_master_arm_t *m,
     }
     if (t->need_release)
         return;
+    if (old) { // a late sample is the master arm as it was, not as it is
+        t->dropped_old++;
+        return;
+    }
     if (!t->in_session) {
         t->in_session = true;
         t->session = tars_wall_us();
@@ -126,7 +145,7 @@ int main(int argc, char **argv)
 {
     const char *key = nullptr, *url = nullptr, *channel = "TARS_MASTER_ARM";
     std::string sender = tars::plan::default_sender("tars-teleop");
-    double rate = 100;
+    double rate = 100, max_age_ms = 250;
     for (int i = 1; i < argc; ++i) {
         std::string a = argv[i];
         auto value = [&]() -> const char * {
@@ -147,6 +166,15 @@ int main(int argc, char **argv)
             sender = value();
         } else if (a == "--master-channel") {
             channel = value();
+        } else if (a == "--max-age-ms") {
+            const char *v = value();
+            char *end = nullptr;
+            double ms = std::strtod(v, &end);
+            if (end == v || *end || !(ms >= 1 && ms <= 10000)) {
+                std::fprintf(stderr, "tars-teleop: --max-age-ms %s: want 1..10000 ms\n", v);
+                return 2;
+            }
+            max_age_ms = ms;
         } else if (a == "--rate") {
             const char *v = value();
             char *end = nullptr;
@@ -173,6 +201,7 @@ int main(int argc, char **argv)
     }
     Teleop t;
     t.min_gap_us = int64_t(1e6 / rate);
+    t.max_age_us = int64_t(max_age_ms * 1000);
     std::string err;
     if (!t.link.open_url(key, sender, url, &err)) {
         std::fprintf(stderr, "tars-teleop: %s\n", err.c_str());
@@ -193,6 +222,13 @@ int main(int argc, char **argv)
             return 1;
         }
         int64_t now = tars_mono_us();
+        if (t.releases_left > 0 && !t.in_session && now - t.last_release_us >= 20000) {
+            // The repeats of a release carry the ended session's id and the
+            // next seq; the server takes any of them as the release.
+            t.link.send_teleop(t.session, ++t.seq, false, t.release_q, t.release_gripper, 0);
+            t.releases_left--;
+            t.last_release_us = now;
+        }
         if (t.in_session && now - t.last_hb_us >= tars::plan::kHeartbeatUs) {
             t.link.send_command(TARS_COMMAND_T_HEARTBEAT, 0);
             t.last_hb_us = now;
@@ -200,6 +236,8 @@ int main(int argc, char **argv)
         follow_statuses(t);
     }
     t.link.stop_burst(3, 20000);
-    std::printf("tars-teleop: stopped (STOP sent); %ld targets streamed\n", t.targets);
+    std::printf("tars-teleop: stopped (STOP sent); %ld targets streamed, %ld old master samples "
+                "dropped\n",
+                t.targets, t.dropped_old);
     return 0;
 }

@@ -30,6 +30,10 @@ struct control {
     robot_state_t latest;
     int have_latest;
     int stop_pending; /* a STOP the tty could not take yet: resend first */
+    /* An ENABLE asked for while a STOP was outstanding (or refused by the
+     * tty): sent right after that STOP, so a session or plan that counts
+     * the controller as armed never streams setpoints to a stopped one. */
+    int enable_pending;
     int64_t note_window_us;
     int note_lines;
     uint64_t notes_suppressed;
@@ -103,6 +107,7 @@ static void apply_out(control_t *c, const exec_out_t *o, control_pending_t *p, i
          * session re-arms, and a running session never outlives it. */
         exec_note_stop(c->x);
         stream_note_stop(c->s);
+        c->enable_pending = 0;
     }
     if (c->stop_pending) {
         int rc = robot_link_send_stop(c->link);
@@ -114,10 +119,14 @@ static void apply_out(control_t *c, const exec_out_t *o, control_pending_t *p, i
             add_note(c, p, line, now_us);
         }
     }
-    if (o->disable)
+    if (o->disable) {
         robot_link_send_enable(c->link, false);
-    if (o->enable && !c->stop_pending)
-        robot_link_send_enable(c->link, true);
+        c->enable_pending = 0;
+    }
+    if (o->enable)
+        c->enable_pending = 1;
+    if (c->enable_pending && !c->stop_pending && robot_link_send_enable(c->link, true) == 0)
+        c->enable_pending = 0;
     /* Setpoints only when no STOP is outstanding: a STOP that did not make
      * it out must not be overtaken by motion. -EAGAIN: the next supersedes. */
     if (o->setpoint && !c->stop_pending)
@@ -287,8 +296,21 @@ static void on_command(const lcm_recv_buf_t *rbuf, const char *channel, void *us
     exec_out_t out;
     pthread_mutex_lock(&c->mu);
     int64_t now = tars_mono_us();
-    exec_on_command(c->x, &msg, now, &out);
-    apply_locked(c, &out, &pend, now);
+    /* ENABLE re-arms the controller where it is: never in the middle of a
+     * teleoperation session, nor from anyone but the stream's lease holder
+     * (DISABLE, a stop with brakes, is let through from anyone). */
+    const char *holder = stream_lease_holder(c->s, now);
+    if (msg.command == TARS_COMMAND_T_ENABLE &&
+        (stream_active(c->s) || (holder && strcmp(holder, msg.sender) != 0))) {
+        char line[256];
+        snprintf(line, sizeof line, "exec: ENABLE from '%s' refused (LEASE_HELD): %s", msg.sender,
+                 stream_active(c->s) ? "a teleoperation session is active"
+                                     : "another sender holds the teleoperation lease");
+        add_note(c, &pend, line, now);
+    } else {
+        exec_on_command(c->x, &msg, now, &out);
+        apply_locked(c, &out, &pend, now);
+    }
     stream_on_command(c->s, &msg, now, &out);
     apply_out(c, &out, &pend, now, true);
     pthread_mutex_unlock(&c->mu);
@@ -317,7 +339,7 @@ static void on_teleop(const lcm_recv_buf_t *rbuf, const char *channel, void *use
     exec_out_t out;
     pthread_mutex_lock(&c->mu);
     int64_t now = tars_mono_us();
-    stream_on_target(c->s, &msg, now, c->have_latest ? &c->latest : NULL,
+    stream_on_target(c->s, &msg, now, tars_wall_us(), c->have_latest ? &c->latest : NULL,
                      exec_lease_holder(c->x, now), plan_active(c->x), &out);
     apply_out(c, &out, &pend, now, true);
     pthread_mutex_unlock(&c->mu);

@@ -11,6 +11,12 @@
 #include "wire.h"
 
 #define REFUSAL_CODES (EXEC_ERR_MAX + 1)
+/* The longest step the smoother takes: a stalled robot thread (a late tick)
+ * must not turn into one big setpoint jump (vel_max * the stall). */
+#define DT_MAX_S 0.02
+/* Setpoints remembered for the following-error check: 64 ticks at 200 Hz
+ * are 320 ms, more than any following window. */
+#define SP_RING 64
 
 struct stream {
     stream_config_t cfg;
@@ -34,9 +40,19 @@ struct stream {
     double p[PLAN_JOINTS], v[PLAN_JOINTS];
     int64_t last_tick_us; /* < 0: no tick in this session yet */
 
-    bool armed;         /* false after any STOP: the next session re-enables */
-    bool released;      /* dead-man seen released since the last STOP */
-    bool external_stop; /* stream_note_stop during a session: end it next tick */
+    /* Setpoints sent in this session, for the following-error check. */
+    struct {
+        int64_t us;
+        double q[PLAN_JOINTS];
+    } sp[SP_RING];
+    int sp_next, sp_count;
+    int64_t start_us; /* when the session started */
+    bool confirmed;   /* the controller was seen ENABLED, not HOLDing */
+
+    bool armed;           /* false after any STOP: the next session re-enables */
+    bool released;        /* dead-man seen released since the last STOP ... */
+    char released_by[64]; /* ... by this sender ("" and released: nothing stopped yet) */
+    bool external_stop;   /* stream_note_stop during a session: end it next tick */
     bool estop;
     int last_link;
     int64_t last_status_us;
@@ -66,6 +82,11 @@ void stream_config_default(stream_config_t *cfg)
     cfg->jump_max_rad = 0.2;
     cfg->lease_grace_us = 2000000;
     cfg->status_period_us = 100000;
+    cfg->max_age_us = 250000;
+    cfg->start_speed_max = 0.02;
+    cfg->following_error_rad = 0.05;
+    cfg->following_window_us = 100000;
+    cfg->enable_timeout_us = 200000;
 }
 
 stream_t *stream_create(const stream_config_t *cfg)
@@ -79,7 +100,9 @@ stream_t *stream_create(const stream_config_t *cfg)
         !(cfg->acc_scale > 0 && cfg->acc_scale <= 1) || cfg->heartbeat_timeout_us <= 0 ||
         cfg->state_timeout_us <= 0 || cfg->hold_after_us <= 0 ||
         cfg->stop_after_us <= cfg->hold_after_us || cfg->min_interval_us < 0 ||
-        !(cfg->start_tolerance_rad > 0) || !(cfg->jump_max_rad > 0) || cfg->status_period_us <= 0)
+        !(cfg->start_tolerance_rad > 0) || !(cfg->jump_max_rad > 0) || cfg->status_period_us <= 0 ||
+        cfg->max_age_us <= 0 || !(cfg->start_speed_max >= 0) || !(cfg->following_error_rad > 0) ||
+        cfg->following_window_us < 0 || cfg->enable_timeout_us <= 0)
         return NULL;
     for (int j = 0; j < PLAN_JOINTS; j++)
         if (!(cfg->model.vel_max[j] > 0) || !(cfg->model.acc_max[j] > 0))
@@ -170,6 +193,7 @@ static void halt(stream_t *s, exec_out_t *out, exec_state_t to, int code, const 
     bool was_active = stream_active(s);
     s->armed = false;
     s->released = false;
+    s->released_by[0] = '\0';
     s->external_stop = false;
     s->state = to;
     memset(s->v, 0, sizeof s->v);
@@ -287,7 +311,31 @@ static double worst_distance(const double *a, const double *b, int *joint)
 
 /* ------------------------------------------------------------ targets */
 
-static int start_session(stream_t *s, const tars_teleop_t *msg, int64_t now_us,
+/* Refusal reason if the target is older than max_age_us (signed at
+ * sign_utime, the sender's wall clock, against ours), else NULL. */
+static const char *too_old(const stream_t *s, const tars_teleop_t *msg, int64_t wall_us, char *buf,
+                           size_t len)
+{
+    int64_t age = wall_us - msg->sign_utime;
+    if (age <= s->cfg.max_age_us)
+        return NULL;
+    snprintf(buf, len,
+             "target is %.1f ms old (limit %.1f ms): the link is too slow or the clocks "
+             "are not in step",
+             age / 1000.0, s->cfg.max_age_us / 1000.0);
+    return buf;
+}
+
+static void remember_setpoint(stream_t *s, int64_t us)
+{
+    s->sp[s->sp_next].us = us;
+    memcpy(s->sp[s->sp_next].q, s->p, sizeof s->p);
+    s->sp_next = (s->sp_next + 1) % SP_RING;
+    if (s->sp_count < SP_RING)
+        s->sp_count++;
+}
+
+static int start_session(stream_t *s, const tars_teleop_t *msg, int64_t now_us, int64_t wall_us,
                          const robot_state_t *latest, const char *sender, exec_out_t *out)
 {
     char why[320], buf[240];
@@ -296,6 +344,14 @@ static int start_session(stream_t *s, const tars_teleop_t *msg, int64_t now_us,
     if (!s->released)
         return refuse(s, out, msg, EXEC_ERR_DEADMAN,
                       "release the dead-man switch once after a STOP before a new session", now_us);
+    /* Another station's released dead-man says nothing about this one's. */
+    if (s->released_by[0] && strcmp(s->released_by, sender) != 0) {
+        snprintf(why, sizeof why,
+                 "release the dead-man switch once after a STOP before a new session (the last "
+                 "release came from '%s')",
+                 s->released_by);
+        return refuse(s, out, msg, EXEC_ERR_DEADMAN, why, now_us);
+    }
     if (s->session_id != 0 && msg->session_id <= s->session_id) {
         snprintf(why, sizeof why, "session %lld is not above the last session %lld",
                  (long long)msg->session_id, (long long)s->session_id);
@@ -306,6 +362,21 @@ static int start_session(stream_t *s, const tars_teleop_t *msg, int64_t now_us,
         snprintf(why, sizeof why, "robot not ready: %s", nr);
         return refuse(s, out, msg, EXEC_ERR_ROBOT_NOT_READY, why, now_us);
     }
+    /* Smoothing starts at rest: an arm still coasting (a STOP not yet
+     * settled, a plan's last motion) would make the first setpoints a
+     * velocity step. */
+    for (int k = 0; k < PLAN_JOINTS; k++)
+        if ((latest->flags & WIRE_FLAG_MOVING) ||
+            !(fabs(latest->qd[k]) <= s->cfg.start_speed_max)) {
+            snprintf(why, sizeof why,
+                     "robot not ready: the arm is moving (J%d %.4f rad/s, limit %.4f%s): wait for "
+                     "it to come to rest",
+                     k + 1, latest->qd[k], s->cfg.start_speed_max,
+                     (latest->flags & WIRE_FLAG_MOVING) ? ", controller MOVING" : "");
+            return refuse(s, out, msg, EXEC_ERR_ROBOT_NOT_READY, why, now_us);
+        }
+    if (too_old(s, msg, wall_us, buf, sizeof buf))
+        return refuse(s, out, msg, EXEC_ERR_STREAM_STALE, buf, now_us);
     int code = envelope(s, msg->q, msg->gripper, buf, sizeof buf);
     if (code != PLAN_OK)
         return refuse(s, out, msg, code, buf, now_us);
@@ -329,6 +400,10 @@ static int start_session(stream_t *s, const tars_teleop_t *msg, int64_t now_us,
      * is where the arm is, never where the old session left off. */
     memcpy(s->p, latest->q, sizeof s->p);
     memset(s->v, 0, sizeof s->v);
+    s->sp_next = s->sp_count = 0;
+    remember_setpoint(s, now_us);
+    s->start_us = now_us;
+    s->confirmed = false;
     s->last_tick_us = -1;
     s->external_stop = false;
     s->last_refusal_code = -1;
@@ -342,7 +417,7 @@ static int start_session(stream_t *s, const tars_teleop_t *msg, int64_t now_us,
     return 0;
 }
 
-int stream_on_target(stream_t *s, const tars_teleop_t *msg, int64_t now_us,
+int stream_on_target(stream_t *s, const tars_teleop_t *msg, int64_t now_us, int64_t wall_us,
                      const robot_state_t *latest, const char *plan_holder, bool plan_active,
                      exec_out_t *out)
 {
@@ -365,6 +440,7 @@ int stream_on_target(stream_t *s, const tars_teleop_t *msg, int64_t now_us,
          * acknowledgement after a STOP: it allows the next session. */
         if (!msg->deadman && msg->session_id > s->session_id) {
             s->released = true;
+            snprintf(s->released_by, sizeof s->released_by, "%s", sender);
             return 0;
         }
         if (msg->session_id == s->session_id && s->session_id != 0) {
@@ -372,7 +448,27 @@ int stream_on_target(stream_t *s, const tars_teleop_t *msg, int64_t now_us,
                      (long long)s->session_id, exec_state_name(s->state));
             return refuse(s, out, msg, EXEC_ERR_STREAM_ORDER, why, now_us);
         }
-        return start_session(s, msg, now_us, latest, sender, out);
+        return start_session(s, msg, now_us, wall_us, latest, sender, out);
+    }
+    /* The holder's released dead-man stops the session first of all: the
+     * in-session release may have been lost, and tars-teleop's later
+     * releases carry new session ids (and any seq). */
+    if (!msg->deadman && msg->session_id >= s->session_id) {
+        halt(s, out, EXEC_STOPPED, EXEC_ERR_DEADMAN, "dead-man switch released", now_us);
+        s->released = true; /* this message is the release */
+        snprintf(s->released_by, sizeof s->released_by, "%s", sender);
+        return 0;
+    }
+    /* A new session from the holder while this one is active: its release
+     * was lost. End this one; the new one needs a release and a press. */
+    if (msg->session_id > s->session_id) {
+        snprintf(why, sizeof why,
+                 "session %lld from '%s' while session %lld is active: its release was lost",
+                 (long long)msg->session_id, sender, (long long)s->session_id);
+        halt(s, out, EXEC_STOPPED, EXEC_ERR_DEADMAN, why, now_us);
+        if (s->refused[EXEC_ERR_DEADMAN] < UINT64_MAX)
+            s->refused[EXEC_ERR_DEADMAN]++;
+        return EXEC_ERR_DEADMAN;
     }
     if (msg->session_id != s->session_id || msg->seq <= s->last_seq) {
         snprintf(why, sizeof why, "session %lld seq %lld: the stream is at session %lld seq %lld",
@@ -380,11 +476,9 @@ int stream_on_target(stream_t *s, const tars_teleop_t *msg, int64_t now_us,
                  (long long)s->last_seq);
         return refuse(s, out, msg, EXEC_ERR_STREAM_ORDER, why, now_us);
     }
-    if (!msg->deadman) {
-        halt(s, out, EXEC_STOPPED, EXEC_ERR_DEADMAN, "dead-man switch released", now_us);
-        s->released = true; /* this message is the release */
-        return 0;
-    }
+    /* A late target is refused like a missing one: hold, then STALE. */
+    if (too_old(s, msg, wall_us, buf, sizeof buf))
+        return refuse(s, out, msg, EXEC_ERR_STREAM_STALE, buf, now_us);
     if (now_us - s->rate_us < s->cfg.min_interval_us) {
         snprintf(why, sizeof why, "%.2f ms after the last target (limit %.2f ms)",
                  (now_us - s->rate_us) / 1000.0, s->cfg.min_interval_us / 1000.0);
@@ -430,6 +524,7 @@ void stream_on_command(stream_t *s, const tars_command_t *cmd, int64_t now_us, e
             out->stop = true;
             s->armed = false;
             s->released = false;
+            s->released_by[0] = '\0';
         }
         return;
     }
@@ -503,8 +598,10 @@ void stream_on_link(stream_t *s, int link_state, int64_t now_us, exec_out_t *out
 /* One step of the per-joint second-order rate limiter: the velocity that
  * would still stop exactly at the target under full deceleration, capped at
  * vmax, approached with at most amax*dt change. |v| <= vmax and |dv/dt| <=
- * amax hold by construction; hold = true brakes to rest. */
-static void smooth(stream_t *s, double dt, bool hold)
+ * amax hold by construction; hold = true brakes to rest. A step that would
+ * pass a joint limit is clamped to it only when that keeps |dv/dt| <= amax;
+ * otherwise it returns the joint (the caller stops), else -1. */
+static int smooth(stream_t *s, double dt, bool hold)
 {
     for (int j = 0; j < PLAN_JOINTS; j++) {
         double a = s->amax[j], vm = s->vmax[j];
@@ -533,10 +630,89 @@ static void smooth(stream_t *s, double dt, bool hold)
         if (q > s->cfg.model.q_max[j] || q < s->cfg.model.q_min[j]) {
             q = fmin(fmax(q, s->cfg.model.q_min[j]), s->cfg.model.q_max[j]);
             v = (q - s->p[j]) / dt;
+            if (fabs(v - s->v[j]) > a * dt * (1 + 1e-12))
+                return j;
         }
         s->v[j] = v;
         s->p[j] = q;
     }
+    return -1;
+}
+
+/* Distance of the measured joints from the range the setpoints covered over
+ * the following window before the measurement (the controller lags its
+ * setpoints; the window absorbs the lag). Returns the worst joint, or -1. */
+static int following_error(const stream_t *s, const robot_state_t *st, double *err)
+{
+    *err = 0;
+    if (s->sp_count == 0)
+        return -1;
+    double lo[PLAN_JOINTS], hi[PLAN_JOINTS];
+    for (int j = 0; j < PLAN_JOINTS; j++)
+        lo[j] = INFINITY, hi[j] = -INFINITY;
+    int64_t from = st->host_us - s->cfg.following_window_us;
+    for (int i = 0; i < s->sp_count; i++) {
+        const int k = (s->sp_next - 1 - i + SP_RING) % SP_RING;
+        for (int j = 0; j < PLAN_JOINTS; j++) {
+            lo[j] = fmin(lo[j], s->sp[k].q[j]);
+            hi[j] = fmax(hi[j], s->sp[k].q[j]);
+        }
+        if (s->sp[k].us < from) /* the setpoint in force when the window began */
+            break;
+    }
+    int worst = -1;
+    for (int j = 0; j < PLAN_JOINTS; j++) {
+        double d =
+            isfinite(st->q[j]) ? fmax(0.0, fmax(lo[j] - st->q[j], st->q[j] - hi[j])) : INFINITY;
+        if (d > *err) {
+            *err = d;
+            worst = j;
+        }
+    }
+    return worst;
+}
+
+/* The controller executes our setpoints: after the session's ENABLE it must
+ * be seen ENABLED and not HOLDing (in a state read after the start) within
+ * enable_timeout_us, stay so, and follow. true if halted. */
+static bool controller_checks(stream_t *s, int64_t now_us, const robot_state_t *latest,
+                              exec_out_t *out)
+{
+    char why[320];
+    bool enabled = latest->flags & WIRE_FLAG_ENABLED, hold = latest->flags & WIRE_FLAG_HOLD;
+    if (!s->confirmed) {
+        if (enabled && !hold && latest->host_us > s->start_us) {
+            s->confirmed = true;
+        } else if (now_us - s->start_us > s->cfg.enable_timeout_us) {
+            snprintf(why, sizeof why,
+                     "the controller is %s %.1f ms after the session's ENABLE (limit %.1f ms)",
+                     !enabled ? "not ENABLED" : "still HOLDing", (now_us - s->start_us) / 1000.0,
+                     s->cfg.enable_timeout_us / 1000.0);
+            halt(s, out, EXEC_ABORTED, EXEC_ERR_ROBOT_NOT_READY, why, now_us);
+            return true;
+        }
+        return false;
+    }
+    if (!enabled) {
+        halt(s, out, EXEC_ABORTED, EXEC_ERR_DISABLED, "the controller's drives are not ENABLED",
+             now_us);
+        return true;
+    }
+    if (hold) {
+        halt(s, out, EXEC_ABORTED, EXEC_ERR_CONTROLLER_FAULT,
+             "the controller is HOLDing (STOP latched or its watchdog expired)", now_us);
+        return true;
+    }
+    double err;
+    int j = following_error(s, latest, &err);
+    if (j >= 0 && err > s->cfg.following_error_rad) {
+        snprintf(why, sizeof why,
+                 "J%d measured %.4f rad is %.4f rad from the recent setpoints (limit %.4f)", j + 1,
+                 latest->q[j], err, s->cfg.following_error_rad);
+        halt(s, out, EXEC_ABORTED, EXEC_ERR_FOLLOWING, why, now_us);
+        return true;
+    }
+    return false;
 }
 
 void stream_tick(stream_t *s, int64_t now_us, const robot_state_t *latest, exec_out_t *out)
@@ -587,6 +763,14 @@ void stream_tick(stream_t *s, int64_t now_us, const robot_state_t *latest, exec_
         halt(s, out, EXEC_ABORTED, EXEC_ERR_STREAM_STALE, why, now_us);
         return;
     }
+    if (controller_checks(s, now_us, latest, out))
+        return;
+    if (!s->confirmed) {
+        /* Not yet executing: no setpoint, and the smoother waits at the
+         * measured pose. */
+        s->last_tick_us = now_us;
+        return;
+    }
     bool changed = false;
     if (s->state == EXEC_ACCEPTED) {
         s->state = EXEC_EXECUTING;
@@ -600,13 +784,22 @@ void stream_tick(stream_t *s, int64_t now_us, const robot_state_t *latest, exec_
         changed = false;
     }
     double dt = s->last_tick_us < 0 ? 0 : (double)(now_us - s->last_tick_us) * 1e-6;
+    dt = fmin(dt, DT_MAX_S);
     s->last_tick_us = now_us;
     if (dt > 0) {
         double p0[PLAN_JOINTS];
         memcpy(p0, s->p, sizeof p0);
         double v0[PLAN_JOINTS];
         memcpy(v0, s->v, sizeof v0);
-        smooth(s, dt, s->state == EXEC_PAUSED);
+        int lj = smooth(s, dt, s->state == EXEC_PAUSED);
+        if (lj >= 0) {
+            memcpy(s->p, p0, sizeof p0);
+            memcpy(s->v, v0, sizeof v0);
+            snprintf(why, sizeof why,
+                     "J%d cannot stop at its joint limit within the acceleration limit", lj + 1);
+            halt(s, out, EXEC_ABORTED, PLAN_ERR_JOINT_LIMIT, why, now_us);
+            return;
+        }
         /* The path between two good targets is the limiter's, not a
          * straight line: check every setpoint, and stop rather than leave
          * the envelope. */
@@ -622,6 +815,7 @@ void stream_tick(stream_t *s, int64_t now_us, const robot_state_t *latest, exec_
     }
     out->setpoint = true;
     memcpy(out->q, s->p, sizeof s->p);
+    remember_setpoint(s, now_us);
     out->gripper = s->gripper;
     if (changed)
         status(s, out, (int8_t)s->state, 0, "streaming", now_us);

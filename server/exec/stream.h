@@ -12,7 +12,7 @@
  *   stream_config_t cfg; stream_config_default(&cfg);
  *   stream_t *s = stream_create(&cfg);
  *   // after auth_open_teleop() said AUTH_OK:
- *   stream_on_target(s, &msg, now, &latest, exec_lease_holder(x, now),
+ *   stream_on_target(s, &msg, now, wall_now, &latest, exec_lease_holder(x, now),
  *                    exec_is_active, &out);                          apply(out)
  *   // after auth_open_command():  stream_on_command(s, &cmd, now, &out)
  *   // before exec_on_plan():      if (stream_refuse_plan(s, &plan, now, &out)) apply(out)
@@ -50,6 +50,15 @@ typedef struct {
     double jump_max_rad;          /* 0.2: target vs the previous target, per joint */
     int64_t lease_grace_us;       /* 2 s: lease kept after a session ends */
     int64_t status_period_us;     /* 100 ms: status while streaming */
+    /* A target older than this (its sign_utime against the server's wall
+     * clock) is refused (STREAM_STALE): over a slow link the arm must not
+     * follow the master as it was long ago. Needs the two sites' clocks in
+     * step to well under it (NTP). Releases of the dead-man are never late. */
+    int64_t max_age_us;          /* 250 ms */
+    double start_speed_max;      /* 0.02 rad/s: |qd| per joint at a session start */
+    double following_error_rad;  /* 0.05: measured vs the recent setpoints -> ABORT */
+    int64_t following_window_us; /* 100 ms: the controller's lag allowed for */
+    int64_t enable_timeout_us;   /* 200 ms: ENABLED without HOLD seen, else ABORT */
 } stream_config_t;
 
 void stream_config_default(stream_config_t *cfg);
@@ -63,11 +72,14 @@ void stream_destroy(stream_t *s);
 /* An authenticated target. plan_holder: the plan executor's lease holder
  * (NULL if none); plan_active: a plan is accepted/executing/paused. Starts a
  * session (new session_id, dead-man held, robot ready, target within
- * start_tolerance of the measured pose, the dead-man seen released since
- * the last STOP) or updates its target. Returns 0 when taken, else the
+ * start_tolerance of the measured pose and at rest, not older than
+ * max_age_us by wall_us (the server's wall clock), the dead-man seen released
+ * by this sender since the last STOP) or updates its target. A released
+ * dead-man from the holder with a session id >= the current one stops an
+ * active session, whatever its seq (the release may have been lost). Returns 0 when taken, else the
  * reason code; a refused target never moves the arm (it keeps the last
  * good one), and out.note names the reason. */
-int stream_on_target(stream_t *s, const tars_teleop_t *msg, int64_t now_us,
+int stream_on_target(stream_t *s, const tars_teleop_t *msg, int64_t now_us, int64_t wall_us,
                      const robot_state_t *latest, const char *plan_holder, bool plan_active,
                      exec_out_t *out);
 
