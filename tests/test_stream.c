@@ -498,6 +498,14 @@ START_TEST(deadman_release_stops)
     ck_assert(R.last.stop);
     ck_assert_int_eq(stream_state(R.s), EXEC_STOPPED);
     ck_assert_int_eq(R.st_last.reason_code, EXEC_ERR_DEADMAN);
+    /* tars-teleop repeats the release twice: taken quietly, no refusal. */
+    int statuses = R.statuses;
+    for (int i = 0; i < 2; i++) {
+        m = target_msg(R.sender, 1, ++R.seq, R.st.q, false);
+        ck_assert_int_eq(send_msg(&m), 0);
+    }
+    ck_assert_int_eq(R.statuses, statuses);
+    ck_assert_int_eq(R.st_last.state, EXEC_STOPPED);
     int sp = R.setpoints;
     run_heartbeats(300);
     ck_assert_int_eq(R.setpoints, sp);

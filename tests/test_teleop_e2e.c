@@ -121,6 +121,8 @@ static void on_teleop_raw(const lcm_recv_buf_t *rb, const char *ch, void *u)
     tars_teleop_t_decode_cleanup(&m);
 }
 
+static void pump(int ms);
+
 /* A command signed with the lab's key by another station ("other"). */
 static void send_command_as_other(int8_t what)
 {

@@ -443,6 +443,11 @@ int stream_on_target(stream_t *s, const tars_teleop_t *msg, int64_t now_us, int6
             snprintf(s->released_by, sizeof s->released_by, "%s", sender);
             return 0;
         }
+        /* The repeats of the release that ended this session: nothing to
+         * do (and no refusal to report). Not an acknowledgement of a later
+         * STOP: they may have been signed before it. */
+        if (!msg->deadman && msg->session_id == s->session_id && s->session_id != 0)
+            return 0;
         if (msg->session_id == s->session_id && s->session_id != 0) {
             snprintf(why, sizeof why, "session %lld was %s; start a new session",
                      (long long)s->session_id, exec_state_name(s->state));
