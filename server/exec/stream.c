@@ -635,7 +635,7 @@ static int smooth(stream_t *s, double dt, bool hold)
         if (q > s->cfg.model.q_max[j] || q < s->cfg.model.q_min[j]) {
             q = fmin(fmax(q, s->cfg.model.q_min[j]), s->cfg.model.q_max[j]);
             v = (q - s->p[j]) / dt;
-            if (fabs(v - s->v[j]) > a * dt * (1 + 1e-12))
+            if (fabs(v - s->v[j]) > a * dt * (1 + 1e-9))
                 return j;
         }
         s->v[j] = v;
