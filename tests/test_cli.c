@@ -147,7 +147,7 @@ static void run_tool(const char *name, const char *const *args, run_t *r)
     size_t len[2] = {0, 0};
     char *buf[2] = {r->out, r->err};
     struct pollfd pfd[2] = {{.fd = po[0], .events = POLLIN}, {.fd = pe[0], .events = POLLIN}};
-    long long deadline = mono_ms() + 10000;
+    long long deadline = mono_ms() + 30000; /* only a hung tool takes this long */
     int open_fds = 2, killed = 0;
     while (open_fds > 0) {
         long long left = deadline - mono_ms();
@@ -225,6 +225,31 @@ static void check_usage_error(const char *name, const char *const *args)
     ck_assert_msg(!strstr(r.err, TARS_BIN_DIR), "%s: names the tool by its path: %.300s",
                   what, r.err);
 }
+
+/* Numbers a person mistypes are refused whole (exit 2, the flag named),
+ * never read as their leading digits or as 0. */
+static const struct {
+    const char *name;
+    const char *args[MAX_ARGS];
+    const char *flag; /* the message names it */
+} bad_numbers[] = {
+    {"tars-plan", {"here", "--timeout", "two"}, "--timeout"},
+    {"tars-plan", {"here", "--timeout", "0"}, "--timeout"},
+    {"tars-plan", {"stop", "--count", "3x"}, "--count"},
+    {"tars-plan", {"stop", "--count", "0"}, "--count"},
+};
+
+START_TEST(bad_numbers_exit_2)
+{
+    run_t r;
+    char what[256];
+    describe(bad_numbers[_i].name, bad_numbers[_i].args, what, sizeof what);
+    check_usage_error(bad_numbers[_i].name, bad_numbers[_i].args);
+    run_tool(bad_numbers[_i].name, bad_numbers[_i].args, &r);
+    ck_assert_msg(strstr(r.err, bad_numbers[_i].flag), "%s: the message does not name %s: %.300s",
+                  what, bad_numbers[_i].flag, r.err);
+}
+END_TEST
 
 START_TEST(every_tool_is_found)
 {
@@ -335,6 +360,7 @@ int main(void)
     tcase_add_loop_test(tc, unknown_flag_exits_2, 0, n);
     tcase_add_loop_test(tc, missing_value_exits_2, 0, n);
     tcase_add_loop_test(tc, missing_required_exits_2, 0, n);
+    tcase_add_loop_test(tc, bad_numbers_exit_2, 0, (int)(sizeof bad_numbers / sizeof bad_numbers[0]));
     suite_add_tcase(s, tc);
     TCase *paths = tcase_create("paths");
     tcase_set_timeout(paths, 60);

@@ -193,6 +193,9 @@ START_TEST(every_subscriber_survives_malformed_lcm_and_still_works)
                   send_rc, out);
     if (failed_safe)
         fprintf(stderr, "test_lcm_attack: the attack delayed heartbeats: HEARTBEAT_LOST\n");
+    /* The garbage on TARS_PLAN_STATUS is counted, not printed: the operator's
+     * terminal shows the plan's progress, not one line per bad datagram. */
+    ck_assert_msg(!strstr(out, "decoding"), "tars-plan send printed decode errors:\n%s", out);
 
     /* The server takes and runs the next plan. */
     ck_assert_msg(here(URL_A, out, sizeof out) == 0, "tars-plan here after the attack: %s", out);

@@ -62,8 +62,7 @@ bool plan_state_final(int8_t s)
 PlanLink::~PlanLink()
 {
     tars_key_wipe(&key_);
-    if (lcm_ && sub_)
-        tars_plan_status_t_unsubscribe(lcm_, sub_);
+    sub_.unsubscribe(); // before the LCM it lives on
     if (lcm_ && own_lcm_)
         lcm_destroy(lcm_);
 }
@@ -92,7 +91,7 @@ bool PlanLink::open(const char *key_file, const std::string &sender, lcm_t *lcm,
     if (!load_key(key_file, sender, err))
         return false;
     lcm_ = lcm;
-    sub_ = tars_plan_status_t_subscribe(lcm_, kStatus, on_status, this);
+    sub_.subscribe(lcm_, kStatus, on_status, this);
     return true;
 }
 
@@ -113,7 +112,7 @@ bool PlanLink::open_url(const char *key_file, const std::string &sender, const c
         return false;
     }
     own_lcm_ = true;
-    sub_ = tars_plan_status_t_subscribe(lcm_, kStatus, on_status, this);
+    sub_.subscribe(lcm_, kStatus, on_status, this);
     return true;
 }
 

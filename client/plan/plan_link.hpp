@@ -20,6 +20,7 @@
 
 #include "auth.h"
 #include "plan.h"
+#include "checked_sub.hpp"
 #include "tars_plan_status_t.h"
 
 namespace tars::plan
@@ -82,6 +83,11 @@ class PlanLink
     {
         return out_of_order_;
     }
+    // TARS_PLAN_STATUS datagrams that did not decode (counted, never printed).
+    uint64_t statuses_undecodable() const
+    {
+        return sub_.undecodable();
+    }
     lcm_t *lcm() const
     {
         return lcm_;
@@ -113,7 +119,8 @@ class PlanLink
     int64_t last_seq_ = 0;     // of the last status of that plan taken
     long out_of_order_ = 0;
     std::mutex sign_mutex_; // stamping, signing and publishing
-    tars_plan_status_t_subscription_t *sub_ = nullptr;
+    CheckedSub<tars_plan_status_t, tars_plan_status_t_decode, tars_plan_status_t_decode_cleanup>
+        sub_;
 };
 
 } // namespace tars::plan

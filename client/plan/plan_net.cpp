@@ -6,6 +6,7 @@
 // operator's window.
 #include "plan_net.hpp"
 #include "tars_time.h"
+#include "tars_parse.h"
 
 #include "plan_file.hpp"
 #include "plan_link.hpp"
@@ -308,8 +309,7 @@ int cmd_stop(int argc, char **argv)
         if (common_option(argc, argv, i, c, &bad))
             continue;
         if (a == "--count" && i + 1 < argc) {
-            count = std::atoi(argv[++i]);
-            if (count < 1 || count > 100) {
+            if (tars_parse_int(argv[++i], 1, 100, &count) < 0) {
                 std::fprintf(stderr, "tars-plan: --count %s: want 1..100\n", argv[i]);
                 return 2;
             }
@@ -377,7 +377,11 @@ int cmd_here(int argc, char **argv)
         if (a == "--lcm" && i + 1 < argc) {
             url = argv[++i];
         } else if (a == "--timeout" && i + 1 < argc) {
-            timeout_s = std::atof(argv[++i]);
+            if (tars_parse_double(argv[++i], 0.001, 3600, &timeout_s) < 0) {
+                std::fprintf(stderr, "tars-plan: --timeout %s: want seconds, 0 < S <= 3600\n",
+                             argv[i]);
+                return 2;
+            }
         } else if (a == "--help" || a == "-h") {
             std::printf("usage: tars-plan here [--lcm URL] [--timeout S]\n"
                         "  Prints the robot's current joint state (TARS_JOINT_STATE) as a plan\n"
@@ -401,10 +405,13 @@ int cmd_here(int argc, char **argv)
         return 2;
     }
     JointBox b;
-    tars_joint_state_t_subscribe(lcm, "TARS_JOINT_STATE", on_joints, &b);
+    CheckedSub<tars_joint_state_t, tars_joint_state_t_decode, tars_joint_state_t_decode_cleanup>
+        sub;
+    sub.subscribe(lcm, "TARS_JOINT_STATE", on_joints, &b);
     int64_t end = tars_mono_us() + int64_t(timeout_s * 1e6);
     while (!b.got && tars_mono_us() < end)
         pump_until(lcm, std::min(end, tars_mono_us() + 50000));
+    sub.unsubscribe();
     lcm_destroy(lcm);
     if (!b.got) {
         std::fprintf(stderr, "tars-plan: no TARS_JOINT_STATE within %.1f s\n", timeout_s);
