@@ -414,6 +414,25 @@ control_t *control_create(lcm_t *pub, const char *lcm_url, robot_link_t *link,
     scfg.heartbeat_timeout_us = ecfg.heartbeat_timeout_us;
     scfg.state_timeout_us = ecfg.state_timeout_us;
     scfg.lease_grace_us = ecfg.lease_grace_us;
+    scfg.following_error_rad = ecfg.following_error_rad;
+    scfg.following_window_us = ecfg.following_window_us;
+    /* The teleop age window (docs/safety.md): 250 ms unless the site (or
+     * the delay experiment, which streams through seconds of delay on
+     * purpose) says otherwise; never above auth's own 5 s window. */
+    const char *age = getenv("TARS_TELEOP_MAX_AGE_MS");
+    if (age && age[0]) {
+        char *end = NULL;
+        double ms = strtod(age, &end);
+        if (end == age || *end || !(ms >= 1 && ms <= 5000)) {
+            snprintf(err, errlen, "TARS_TELEOP_MAX_AGE_MS '%s': want 1..5000 (ms)", age);
+            goto fail;
+        }
+        scfg.max_age_us = (int64_t)(ms * 1000);
+        fprintf(stderr,
+                "tars-server: teleop: targets up to %.0f ms old are taken "
+                "(TARS_TELEOP_MAX_AGE_MS)\n",
+                ms);
+    }
     c->s = stream_create(&scfg);
     if (!c->ver || !c->x || !c->s) {
         snprintf(err, errlen,
