@@ -244,6 +244,8 @@ static void start_teleop(void)
     ck_assert_int_eq(test_proc_wait_line(&tele, "following", 5000, line, sizeof line), 0);
 }
 
+static char *const *server_env; /* NULL: inherit */
+
 static void setup_port(int port)
 {
     memset(&status, 0, sizeof status);
@@ -276,8 +278,8 @@ static void setup_port(int port)
     snprintf(spec, sizeof spec, "serial:%s", pty);
     char *sargv[] = {
         TARS_BIN_DIR "/tars-server", "--robot", spec, "--lcm", url, "--key", key_path, NULL};
-    ck_assert_int_eq(test_proc_start(&srv, sargv, NULL, TEST_PROC_STDOUT | TEST_PROC_MERGE_STDERR),
-                     0);
+    ck_assert_int_eq(
+        test_proc_start(&srv, sargv, server_env, TEST_PROC_STDOUT | TEST_PROC_MERGE_STDERR), 0);
     ck_assert_msg(test_proc_wait_line(&srv, "link ok", 5000, line, sizeof line) == 0,
                   "tars-server did not reach the emulator");
     pump(300);
@@ -372,7 +374,9 @@ START_TEST(stale_stream_holds_then_stops)
     double q[6];
     move_master(QN, 0.25, 1000, true, q);
     /* The master arm falls silent (tars-teleop keeps its heartbeats). */
-    ck_assert(wait_status(TARS_PLAN_STATUS_T_PAUSED, EXEC_ERR_STREAM_STALE, 2000));
+    ck_assert_msg(wait_status(TARS_PLAN_STATUS_T_PAUSED, EXEC_ERR_STREAM_STALE, 2000),
+                  "no PAUSED/STREAM_STALE: state %d code %d: %s", status.state, status.code,
+                  status.reason);
     ck_assert(arm_still());
     ck_assert(wait_status(TARS_PLAN_STATUS_T_ABORTED, EXEC_ERR_STREAM_STALE, 3000));
     ck_assert(arm_still());
@@ -484,6 +488,70 @@ START_TEST(the_plan_side_stop_ends_the_session)
 }
 END_TEST
 
+/* The server's age window comes from TARS_TELEOP_MAX_AGE_MS: a bad value
+ * is a configuration error naming it; a wider one (the delay experiment's)
+ * takes a target signed 1 s ago, which the default 250 ms refuses. */
+static void send_old_target(int64_t session, int64_t age_us)
+{
+    tars_teleop_t m;
+    memset(&m, 0, sizeof m);
+    m.sender = "other";
+    m.counter = tars_wall_us();
+    m.sign_utime = tars_wall_us() - age_us;
+    m.session_id = session;
+    m.seq = 1;
+    m.deadman = 1;
+    memcpy(m.q, joints.q, sizeof m.q);
+    m.gripper = 1.0;
+    ck_assert_int_eq(auth_sign_teleop(&key, "TARS_TELEOP", &m), 0);
+    ck_assert_int_eq(tars_teleop_t_publish(lcm, "TARS_TELEOP", &m), 0);
+}
+
+START_TEST(the_age_window_is_configurable)
+{
+    static char *bad_env[] = {"TARS_TELEOP_MAX_AGE_MS=oops", NULL};
+    static char *wide_env[] = {"TARS_TELEOP_MAX_AGE_MS=3000", NULL};
+    int which = _i; /* 0 default, 1 bad, 2 wide */
+    if (which == 1) {
+        server_env = bad_env;
+        snprintf(dir, sizeof dir, "/tmp/tars-teleop-e2e-XXXXXX");
+        ck_assert_ptr_nonnull(mkdtemp(dir));
+        snprintf(key_path, sizeof key_path, "%s/key", dir);
+        char err[256], line[256];
+        ck_assert_int_eq(tars_key_generate(1, &key), 0);
+        ck_assert_msg(tars_key_save(key_path, &key, false, err, sizeof err) == 0, "%s", err);
+        char *eargv[] = {TARS_PUMA_EMU, NULL};
+        ck_assert_int_eq(test_proc_start(&emu, eargv, NULL, TEST_PROC_STDOUT), 0);
+        ck_assert_int_eq(test_proc_wait_line(&emu, "pty ", 5000, line, sizeof line), 0);
+        ck_assert_int_eq(sscanf(line, "pty %127s", pty), 1);
+        static char spec[160];
+        snprintf(spec, sizeof spec, "serial:%s", pty);
+        char *sargv[] = {TARS_BIN_DIR "/tars-server",       "--robot", spec,     "--lcm",
+                         "udpm://239.255.76.67:7769?ttl=0", "--key",   key_path, NULL};
+        ck_assert_int_eq(
+            test_proc_start(&srv, sargv, server_env, TEST_PROC_STDOUT | TEST_PROC_MERGE_STDERR), 0);
+        ck_assert_msg(test_proc_wait_line(&srv, "TARS_TELEOP_MAX_AGE_MS 'oops'", 5000, line,
+                                          sizeof line) == 0,
+                      "no message naming TARS_TELEOP_MAX_AGE_MS");
+        ck_assert_int_eq(test_proc_wait(&srv, 5000), 2);
+        srv.pid = 0;
+        server_env = NULL;
+        return;
+    }
+    server_env = which == 2 ? wide_env : NULL;
+    setup_port(7768);
+    server_env = NULL;
+    pump(1500); /* the verifier refuses what was signed before the server started */
+    send_old_target(tars_wall_us(), 1000000);
+    if (which == 0)
+        ck_assert_msg(wait_status(TARS_PLAN_STATUS_T_REJECTED, EXEC_ERR_STREAM_STALE, 3000),
+                      "state %d code %d: %s", status.state, status.code, status.reason);
+    else /* taken: a session starts, and ends without heartbeats from "other" */
+        ck_assert_msg(wait_status(TARS_PLAN_STATUS_T_ABORTED, EXEC_ERR_HEARTBEAT_LOST, 3000),
+                      "state %d code %d: %s", status.state, status.code, status.reason);
+}
+END_TEST
+
 int main(void)
 {
     signal(SIGPIPE, SIG_IGN);
@@ -498,6 +566,7 @@ int main(void)
     tcase_add_test(t, replayed_and_jumping_targets_are_refused);
     tcase_add_test(t, old_master_samples_are_not_streamed);
     tcase_add_test(t, the_plan_side_stop_ends_the_session);
+    tcase_add_loop_test(t, the_age_window_is_configurable, 0, 3);
     suite_add_tcase(s, t);
     return tars_check_run(s);
 }
