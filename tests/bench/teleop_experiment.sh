@@ -52,7 +52,12 @@ one_attempt() { # mode delay_s seed
     for _ in $(seq 50); do grep -q '^pty ' "$work/emu.out" && break; sleep 0.1; done
     local pty
     pty=$(awk '/^pty /{print $2; exit}' "$work/emu.out")
-    "$bin/tars-server" --robot "serial:$pty" --lcm "$A" --key "$work/key" > "$work/srv.log" 2>&1 &
+    # The server refuses teleop targets older than 250 ms by default (a safe
+    # lab runs direct teleoperation only over a short link); the experiment
+    # measures what a lab would see if it accepted the delay, so it opens the
+    # window to the largest value (5 s, above the 4 s the sweep reaches).
+    TARS_TELEOP_MAX_AGE_MS=5000 \
+        "$bin/tars-server" --robot "serial:$pty" --lcm "$A" --key "$work/key" > "$work/srv.log" 2>&1 &
     pids+=($!)
     "$bin/tars-netem" --in "$A" --out "$B" --delay-ms "$ms" > "$work/netem.log" 2>&1 &
     pids+=($!)
