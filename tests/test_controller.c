@@ -121,7 +121,11 @@ static void on_joints(const lcm_recv_buf_t *rb, const char *ch, const tars_joint
         last_q0 = m->q[0];
 }
 
-START_TEST(plan_completes_on_the_firmware_sources)
+/* The controller started by argv (it prints `marker` then its pty's path
+ * on one line; merged stderr), tars-server --key on that pty, and a signed
+ * 1.5 s plan from the emulators' start pose: the link must come up at that
+ * pose and the plan complete with the arm at its last waypoint. */
+static void plan_completes_on(char *const argv[], const char *marker, const char *who)
 {
     char dir[] = "/tmp/tars-ctrl-XXXXXX";
     ck_assert_ptr_nonnull(mkdtemp(dir));
@@ -139,26 +143,30 @@ START_TEST(plan_completes_on_the_firmware_sources)
     const char *url = "udpm://239.255.76.67:7765?ttl=0";
     lcm_t *lcm = lcm_create(url);
     ck_assert_ptr_nonnull(lcm);
+    last_q0 = NAN;
     tars_joint_state_t_subscribe(lcm, "TARS_JOINT_STATE", on_joints, NULL);
 
     test_proc_t host, srv, op;
-    char *host_argv[] = {TARS_BIN_DIR "/tars-ctrl-host", NULL};
-    ck_assert_int_eq(test_proc_start(&host, host_argv, NULL, TEST_PROC_STDOUT), 0);
-    char line[512], robot[600];
-    ck_assert_int_eq(test_proc_wait_line(&host, "pty ", 10000, line, sizeof line), 0);
-    snprintf(robot, sizeof robot, "serial:%s", line + 4);
-    char *srv_argv[] = {TARS_BIN_DIR "/tars-server", "--robot", robot, "--key", key, "--lcm",
-                        (char *)url, NULL};
+    ck_assert_int_eq(test_proc_start(&host, argv, NULL, TEST_PROC_STDOUT | TEST_PROC_MERGE_STDERR),
+                     0);
+    char line[512], robot[600], pty[256];
+    ck_assert_msg(test_proc_wait_line(&host, marker, 20000, line, sizeof line) == 0,
+                  "%s did not print its pty ('%s')", who, marker);
+    const char *at = strstr(line, "/dev/");
+    ck_assert_msg(at && sscanf(at, "%255[^ )]", pty) == 1, "no pty in '%s'", line);
+    snprintf(robot, sizeof robot, "serial:%s", pty);
+    char *srv_argv[] = {
+        TARS_BIN_DIR "/tars-server", "--robot", robot, "--key", key, "--lcm", (char *)url, NULL};
     ck_assert_int_eq(test_proc_start(&srv, srv_argv, NULL, 0), 0);
     /* Wait for the link: joint states from the controller library. */
     for (int i = 0; i < 150 && isnan(last_q0); i++)
         lcm_handle_timeout(lcm, 100);
-    ck_assert_msg(!isnan(last_q0), "no TARS_JOINT_STATE with link ok from tars-ctrl-host");
+    ck_assert_msg(!isnan(last_q0), "no TARS_JOINT_STATE with link ok from %s", who);
     ck_assert_double_lt(fabs(last_q0), 1e-5);
-    char *op_argv[] = {TARS_BIN_DIR "/tars-plan", "send", "--key", key, "--lcm", (char *)url,
-                       plan, NULL};
-    ck_assert_int_eq(test_proc_start(&op, op_argv, NULL,
-                                     TEST_PROC_STDOUT | TEST_PROC_MERGE_STDERR), 0);
+    char *op_argv[] = {
+        TARS_BIN_DIR "/tars-plan", "send", "--key", key, "--lcm", (char *)url, plan, NULL};
+    ck_assert_int_eq(test_proc_start(&op, op_argv, NULL, TEST_PROC_STDOUT | TEST_PROC_MERGE_STDERR),
+                     0);
     int completed = test_proc_wait_line(&op, "COMPLETED", 30000, line, sizeof line) == 0;
     int op_rc = test_proc_wait(&op, 10000);
     /* Joint states queued while we waited are old: drain for 1.5 s so the
@@ -169,9 +177,46 @@ START_TEST(plan_completes_on_the_firmware_sources)
     test_proc_stop(&host, 3000);
     lcm_destroy(lcm);
     snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
-    if (system(cmd)) { /* leftover temp dir */ }
-    ck_assert_msg(completed && op_rc == 0, "tars-plan exit %d, last line '%s'", op_rc, line);
-    ck_assert_msg(fabs(last_q0 - 0.3) < 0.01, "q1 %.4f after the plan, want 0.3", last_q0);
+    if (system(cmd)) { /* leftover temp dir */
+    }
+    ck_assert_msg(completed && op_rc == 0, "%s: tars-plan exit %d, last line '%s'", who, op_rc,
+                  line);
+    ck_assert_msg(fabs(last_q0 - 0.3) < 0.01, "%s: q1 %.4f after the plan, want 0.3", who, last_q0);
+}
+
+START_TEST(plan_completes_on_the_firmware_sources)
+{
+    char *argv[] = {TARS_BIN_DIR "/tars-ctrl-host", NULL};
+    plan_completes_on(argv, "pty ", "tars-ctrl-host");
+}
+END_TEST
+
+/* The reference firmware itself, the ARM binary, on an emulated Cortex-M4
+ * (QEMU's netduinoplus2, an STM32F405 like the reference board's F411 at
+ * these addresses): its USART2 on a pty, its SysTick servo loop, its
+ * interrupt-driven UART, against the real server. */
+START_TEST(plan_completes_on_the_firmware_in_qemu)
+{
+    static char elf[512];
+    snprintf(elf, sizeof elf, "%s/tars_ctrl_fw_qemu.elf", TARS_FIRMWARE_DIR);
+    ck_assert_msg(access(elf, R_OK) == 0, "%s missing: run `make firmware` (make test does)", elf);
+    ck_assert_msg(system("command -v qemu-system-arm >/dev/null") == 0,
+                  "qemu-system-arm not found: apt-get install qemu-system-arm (make deps)");
+    char *argv[] = {"/usr/bin/env",
+                    "qemu-system-arm",
+                    "-M",
+                    "netduinoplus2",
+                    "-nographic",
+                    "-monitor",
+                    "none",
+                    "-serial",
+                    "null",
+                    "-serial",
+                    "pty",
+                    "-kernel",
+                    elf,
+                    NULL};
+    plan_completes_on(argv, "(label serial1)", "the firmware in qemu-system-arm");
 }
 END_TEST
 
@@ -184,6 +229,7 @@ int main(void)
     TCase *e2e = tcase_create("host");
     tcase_set_timeout(e2e, 90);
     tcase_add_test(e2e, plan_completes_on_the_firmware_sources);
+    tcase_add_test(e2e, plan_completes_on_the_firmware_in_qemu);
     suite_add_tcase(s, e2e);
     return tars_check_run(s);
 }

@@ -627,8 +627,18 @@ END_TEST
 
 START_TEST(lease_refuses_others_but_not_their_stop)
 {
+    const int64_t t0 = R.now;
+    exec_lease_t l;
+    exec_lease(R.x, R.now, &l);
+    ck_assert_str_eq(l.holder, "");
+    ck_assert_int_eq(l.expires_in_us, 0);
     start_plan();
     step(TICK_US);
+    /* What TARS_STATUS publishes: op1, held while the plan is active. */
+    exec_lease(R.x, R.now, &l);
+    ck_assert_str_eq(l.holder, "op1");
+    ck_assert_int_eq(l.age_us, R.now - t0);
+    ck_assert_int_eq(l.expires_in_us, -1);
     exec_out_t o = send_plan("op2", 11);
     ck_assert_int_eq(o.st.state, TARS_PLAN_STATUS_T_REJECTED);
     ck_assert_int_eq(o.st.reason_code, EXEC_ERR_LEASE_HELD);
@@ -643,6 +653,19 @@ START_TEST(lease_refuses_others_but_not_their_stop)
     /* Grace after the plan: still op1's. */
     o = send_plan("op2", 12);
     ck_assert_int_eq(o.st.reason_code, EXEC_ERR_LEASE_HELD);
+    exec_lease(R.x, R.now, &l);
+    ck_assert_str_eq(l.holder, "op1");
+    ck_assert_int_eq(l.age_us, R.now - t0);
+    ck_assert_int_gt(l.expires_in_us, 0);
+    ck_assert_int_le(l.expires_in_us, 2000 * MS);
+    R.now += l.expires_in_us - 1;
+    exec_lease(R.x, R.now, &l);
+    ck_assert_str_eq(l.holder, "op1");
+    ck_assert_int_eq(l.expires_in_us, 1);
+    R.now += 1;
+    exec_lease(R.x, R.now, &l);
+    ck_assert_str_eq(l.holder, "");
+    ck_assert_int_eq(l.age_us, 0);
     R.now += 2500 * MS;
     R.st.host_us = R.now;
     ck_assert_ptr_null(exec_lease_holder(R.x, R.now));

@@ -89,10 +89,9 @@ std::unique_ptr<OperatorSession> OperatorSession::create(const char *prog, const
         }
         s->script_.emplace(std::move(lines));
     }
+    s->sender_ = o.sender.empty() ? tars::plan::default_sender("tars-client") : o.sender;
     if (!o.key_file.empty()) {
-        const std::string sender =
-            o.sender.empty() ? tars::plan::default_sender("tars-client") : o.sender;
-        if (!s->link_.open(o.key_file.c_str(), sender, lcm.getUnderlyingLCM(), err)) {
+        if (!s->link_.open(o.key_file.c_str(), s->sender_, lcm.getUnderlyingLCM(), err)) {
             *err = "--key " + *err;
             return nullptr;
         }
@@ -237,6 +236,20 @@ void OperatorSession::update_view(const LcmInput &in, int64_t now)
         for (const auto &c : in.last_status.cameras)
             v.cameras_streaming += c.state == tars::camera_status_t::STATE_STREAMING;
     }
+    // The lease as the server publishes it; unknown while TARS_STATUS is stale.
+    if (in.have_status && !v.status_stale) {
+        v.lease = lease_words(in.last_status, sender_, &v.lease_other);
+        if (in.last_status.lease_holder != lease_logged_) {
+            lease_logged_ = in.last_status.lease_holder;
+            log(lease_logged_.empty()
+                    ? "lease free"
+                    : "lease held by '" + lease_logged_ + "'" +
+                          (v.lease_other ? " (another client)" : " (this client)"));
+        }
+    } else {
+        v.lease = in.have_status ? "unknown (TARS_STATUS stale)" : "unknown (no TARS_STATUS)";
+        v.lease_other = false;
+    }
     v.master_seen = in.have_master && now - in.master_rx_us < 1000000;
     v.master_link_ok = v.master_seen && in.last_master.link_state == tars::master_arm_t::LINK_OK;
     // The send gate: every reason Send must stay disabled, first one shown.
@@ -253,11 +266,28 @@ void OperatorSession::update_view(const LcmInput &in, int64_t now)
         why = "emergency stop active";
     else if (v.plan_active)
         why = "a plan is running";
+    else if (v.lease_other)
+        why = "the control lease is held by '" + in.last_status.lease_holder +
+              "' (the server would refuse our plan: LEASE_HELD)";
     else if (state_.plan().points.size() < 2)
         why = "the plan needs at least two waypoints (Insert)";
     else if (!check_.ok)
         why = "plan invalid: " + check_.summary;
     state_.set_send_gate(why.empty(), why);
+}
+
+std::string lease_words(const tars::server_status_t &s, const std::string &me, bool *other)
+{
+    *other = !s.lease_holder.empty() && s.lease_holder != me;
+    if (s.lease_holder.empty())
+        return "free";
+    char b[200];
+    int n = std::snprintf(b, sizeof b,
+                          *other ? "'%s' (another client), %.1f s" : "this client (%s), %.1f s",
+                          s.lease_holder.c_str(), s.lease_age_us / 1e6);
+    if (s.lease_expires_us >= 0 && n > 0 && static_cast<size_t>(n) < sizeof b)
+        std::snprintf(b + n, sizeof b - n, ", lapses in %.1f s", s.lease_expires_us / 1e6);
+    return b;
 }
 
 void OperatorSession::follow_status(int64_t now)
@@ -267,11 +297,8 @@ void OperatorSession::follow_status(int64_t now)
     for (const tars::plan::PlanStatus &st : link_.take_statuses()) {
         const bool ours = sent_ && std::memcmp(st.hash, sent_hash_, 32) == 0;
         const bool active = !tars::plan::plan_state_final(st.state);
-        if (!ours) {
-            view_.lease =
-                active ? "another client (plan " + std::to_string(st.plan_id) + ")" : "free";
+        if (!ours)
             continue;
-        }
         last_status_us_ = now;
         char b[320];
         if (st.code)
@@ -288,7 +315,6 @@ void OperatorSession::follow_status(int64_t now)
         view_.plan_state = b;
         view_.plan_progress = st.progress;
         view_.plan_active = active;
-        view_.lease = active ? "this client (" + link_.sender() + ")" : "free";
         state_.set_plan_running(active && st.state != TARS_PLAN_STATUS_T_RECEIVED,
                                 st.state == TARS_PLAN_STATUS_T_PAUSED);
     }

@@ -41,11 +41,17 @@ struct SessionView {
     int cameras = 0;
     bool status_stale = true;
     bool master_seen = false, master_link_ok = false;
-    std::string lease;      // who holds it, as far as the statuses tell
-    std::string plan_state; // of our last sent plan: "EXECUTING 40% (segment 1)", ...
+    std::string lease;        // who holds the control lease: TARS_STATUS's lease_holder
+    bool lease_other = false; // held by another sender: our plans would be refused
+    std::string plan_state;   // of our last sent plan: "EXECUTING 40% (segment 1)", ...
     double plan_progress = 0;
     bool plan_active = false; // ours: sent, not final
 };
+
+// The lease as the HUD shows it, from TARS_STATUS (me: our sender name):
+// "free", "this client (me), 4.1 s" or "'op2@lab' (another client), 4.1 s,
+// lapses in 1.2 s". *other: held by someone else.
+std::string lease_words(const tars::server_status_t &s, const std::string &me, bool *other);
 
 class OperatorSession : public LoopHook
 {
@@ -120,6 +126,7 @@ class OperatorSession : public LoopHook
     tars::kin::CollisionChecker cc_;
     tars::op::PlanCheck check_;
     tars::plan::PlanLink link_;
+    std::string sender_; // --sender, or tars-client@HOST: the name our plans carry
     std::optional<tars::op::ScriptPlayer> script_;
     int64_t script_t0_ = 0; // set at the first measured joint state
     int64_t last_joints_rx_ = 0, last_master_rx_ = 0, last_check_ = 0;
@@ -134,6 +141,7 @@ class OperatorSession : public LoopHook
     int stops_pending_ = 0;
     long stops_sent_ = 0;
     SessionView view_;
+    std::string lease_logged_ = "\x01"; // the holder last logged (never a sender name)
     std::vector<tars::op::Command> pending_window_;
     // The plan as the confirmation shows it (plan_id fixed, so the hash shown
     // is the hash sent).

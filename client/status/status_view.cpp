@@ -82,6 +82,20 @@ const char *plan_state_name(int8_t s)
     return s >= 0 && s < 8 ? names[s] : "?";
 }
 
+std::string lease_text(const server_status_t &s)
+{
+    if (s.lease_holder.empty())
+        return "free (the next accepted plan takes it)";
+    char b[256];
+    if (s.lease_expires_us < 0)
+        std::snprintf(b, sizeof b, "held by '%s' for %.1f s; its plan is active",
+                      s.lease_holder.c_str(), s.lease_age_us / 1e6);
+    else
+        std::snprintf(b, sizeof b, "held by '%s' for %.1f s; lapses in %.1f s",
+                      s.lease_holder.c_str(), s.lease_age_us / 1e6, s.lease_expires_us / 1e6);
+    return b;
+}
+
 void StatusView::on_message(const std::string &channel, int64_t size, int64_t now_us)
 {
     if (window_start_us_ < 0)
@@ -214,6 +228,8 @@ std::string StatusView::text(int64_t now_us) const
     } else {
         o += "executor no TARS_PLAN_STATUS seen (idle, or the server runs without --key)\n";
     }
+    if (status_)
+        o += "lease    " + lease_text(*status_) + "\n";
     int64_t total = 0;
     for (const auto &kv : rejected_)
         total += kv.second;
@@ -275,7 +291,9 @@ std::string StatusView::json(int64_t now_us) const
              ",\"rx_kernel_drops\":" + std::to_string(s.rx_kernel_drops) + ",\"faults\":[";
         for (size_t i = 0; i < s.faults.size(); i++)
             o += (i ? "," : "") + q(s.faults[i]);
-        o += "],";
+        o += "],\"lease\":{\"holder\":" + (s.lease_holder.empty() ? "null" : q(s.lease_holder)) +
+             ",\"age_s\":" + num(s.lease_age_us / 1e6, 3) + ",\"expires_in_s\":" +
+             (s.lease_expires_us < 0 ? "null" : num(s.lease_expires_us / 1e6, 3)) + "},";
     } else {
         o += "\"server\":null,";
     }

@@ -63,5 +63,8 @@ class StatusView
 const char *camera_state_name(int8_t s);
 const char *link_name(int8_t link); // -1: "none"
 const char *plan_state_name(int8_t s);
+// TARS_STATUS's control lease in words: "free (...)", "held by 'op1@lab'
+// for 3.2 s; its plan is active" or "...; lapses in 1.4 s".
+std::string lease_text(const server_status_t &s);
 
 } // namespace tars::status

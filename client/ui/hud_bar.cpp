@@ -77,7 +77,7 @@ float draw_hud_bar(tars::client::OperatorSession &s, const FrameInfo &f, int64_t
     item("robot", v.robot_link == 1 && !v.joints_stale ? kGreen : kRed, "%s%s",
          link_name(v.robot_link), v.joints_stale ? " (stale)" : "");
     item("e-stop", v.estop ? kRed : kGreen, "%s", v.estop ? "ACTIVE" : "clear");
-    item("lease", kGrey, "%s", v.lease.empty() ? "free" : v.lease.c_str());
+    item("lease", v.lease_other ? kAmber : kGrey, "%s", v.lease.c_str());
     item("plan", v.plan_active ? kAmber : kGrey, "%s",
          v.plan_state.empty() ? "not sent" : v.plan_state.c_str());
     ImGui::NewLine();

@@ -274,6 +274,13 @@ static void on_command(const lcm_recv_buf_t *rbuf, const char *channel, void *us
     control_flush(c, &pend);
 }
 
+void control_lease(control_t *c, exec_lease_t *out)
+{
+    pthread_mutex_lock(&c->mu);
+    exec_lease(c->x, tars_mono_us(), out);
+    pthread_mutex_unlock(&c->mu);
+}
+
 static void *receive_main(void *arg)
 {
     control_t *c = arg;

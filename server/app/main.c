@@ -483,9 +483,13 @@ static int run(server_t *s, int sig_fd)
                                       .spec = s->cfg.robot};
             uint64_t auth[AUTH_NUM_CODES];
             control_counts(s->control, auth);
+            exec_lease_t lease;
+            if (s->control)
+                control_lease(s->control, &lease);
             publish_status(s->lcm, &st, tars_mono_us() - s->start_us, s->cam, s->stereo,
                            s->robot ? &rv : NULL, s->master ? master_pub_link(s->master) : -1,
-                           atomic_load(&s->published), s->control ? auth : NULL);
+                           atomic_load(&s->published), s->control ? auth : NULL,
+                           s->control ? &lease : NULL);
         }
     }
     sd_notify_send("STOPPING=1");

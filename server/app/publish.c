@@ -111,7 +111,7 @@ void status_state_init(status_state_t *st)
 
 int publish_status(lcm_t *lcm, status_state_t *st, int64_t uptime_us, camera_t *const cams[2],
                    stereo_capture_t *stereo, const robot_status_view_t *robot, int master_link,
-                   int64_t published, const uint64_t *auth_counts)
+                   int64_t published, const uint64_t *auth_counts, const exec_lease_t *lease)
 {
     tars_server_status_t s;
     tars_camera_status_t cs[2];
@@ -190,6 +190,9 @@ int publish_status(lcm_t *lcm, status_state_t *st, int64_t uptime_us, camera_t *
         }
     }
     s.rx_kernel_drops = udp_drops_self();
+    s.lease_holder = lease ? (char *)lease->holder : "";
+    s.lease_age_us = lease ? lease->age_us : 0;
+    s.lease_expires_us = lease ? lease->expires_in_us : 0;
     st->last_us = now;
     return tars_server_status_t_publish(lcm, TARS_CHANNEL_STATUS, &s) == 0 ? 0 : -EIO;
 }

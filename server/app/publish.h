@@ -11,6 +11,7 @@
 #include "robot/robot_history.h"
 #include "robot/robot_link.h"
 #include "encode.h"
+#include "exec.h"
 
 #define TARS_CHANNEL_STEREO "TARS_STEREO"
 #define TARS_CHANNEL_JOINT_STATE "TARS_JOINT_STATE"
@@ -45,10 +46,10 @@ typedef struct {
 
 /* TARS_STATUS from the current counters. cams/stereo/robot may be NULL (no
  * robot); master_link is the master arm's link (master_arm_t.LINK_*), -1 =
- * none. */
+ * none; lease NULL = no executor (published as free). */
 int publish_status(lcm_t *lcm, status_state_t *st, int64_t uptime_us, camera_t *const cams[2],
                    stereo_capture_t *stereo, const robot_status_view_t *robot, int master_link,
-                   int64_t published, const uint64_t *auth_counts);
+                   int64_t published, const uint64_t *auth_counts, const exec_lease_t *lease);
 
 /* Datagrams the kernel dropped on this process's UDP sockets (receive
  * buffer full), from /proc/net/udp and udp6; -1 if unreadable. */

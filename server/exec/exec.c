@@ -32,6 +32,7 @@ struct exec {
 
     /* Lease: held by `holder` while a plan is active, and until lease_until_us after. */
     char holder[64];
+    int64_t lease_since_us; /* when `holder` took it */
     int64_t lease_until_us;
     int64_t last_heartbeat_us;
 
@@ -145,6 +146,17 @@ const char *exec_lease_holder(const exec_t *x, int64_t now_us)
     if (active(x) || now_us < x->lease_until_us)
         return x->holder;
     return NULL;
+}
+
+void exec_lease(const exec_t *x, int64_t now_us, exec_lease_t *out)
+{
+    memset(out, 0, sizeof *out);
+    const char *h = exec_lease_holder(x, now_us);
+    if (!h)
+        return;
+    snprintf(out->holder, sizeof out->holder, "%s", h);
+    out->age_us = now_us - x->lease_since_us;
+    out->expires_in_us = active(x) ? -1 : x->lease_until_us - now_us;
 }
 
 static void out_clear(exec_out_t *out)
@@ -293,6 +305,8 @@ void exec_on_plan(exec_t *x, const tars_plan_t *msg, int64_t now_us, const robot
     memcpy(x->hash, h, 32);
     x->plan_id = p->plan_id;
     copy_name(x->plan_sender, sender);
+    if (!holder) /* free (or lapsed): the lease is taken now; its holder keeps the age */
+        x->lease_since_us = now_us;
     copy_name(x->holder, sender);
     x->last_heartbeat_us = now_us; /* the plan itself proves the holder is alive */
     x->tau = 0;

@@ -117,6 +117,16 @@ void exec_tick(exec_t *x, int64_t now_us, const robot_state_t *latest, exec_out_
 exec_state_t exec_state(const exec_t *x);
 /* Lease holder's name, or NULL when no lease is held at now_us. */
 const char *exec_lease_holder(const exec_t *x, int64_t now_us);
+/* The lease at now_us, for TARS_STATUS: holder "" when free; age since the
+ * holder took it (a plan of theirs accepted while the lease was free or
+ * another's had lapsed); expires_in_us -1 while their plan is active (the
+ * grace starts when it ends), else what is left of the grace; 0 when free. */
+typedef struct {
+    char holder[64];
+    int64_t age_us;
+    int64_t expires_in_us;
+} exec_lease_t;
+void exec_lease(const exec_t *x, int64_t now_us, exec_lease_t *out);
 /* The plan clock (s into the plan) and time scale (0..1). */
 double exec_plan_time(const exec_t *x);
 double exec_time_scale(const exec_t *x);

@@ -10,7 +10,9 @@
 
 #define REG(addr) (*(volatile uint32_t *)(addr))
 
-#define CORE_HZ 16000000u
+#ifndef CORE_HZ
+#define CORE_HZ 16000000u /* HSI; the QEMU build (netduinoplus2) passes its 168 MHz */
+#endif
 #define BAUD 115200u
 
 /* RCC */
@@ -34,6 +36,7 @@
 #define USART_CR1_RE (1u << 2)
 /* NVIC, SysTick */
 #define NVIC_ISER1 REG(0xE000E104)
+#define NVIC_ISPR1 REG(0xE000E204)
 #define USART2_IRQN 38u
 #define SYST_CSR REG(0xE000E010)
 #define SYST_RVR REG(0xE000E014)

@@ -38,7 +38,10 @@ void USART2_IRQHandler(void)
             rx_overruns++; /* the decoder resyncs at the next delimiter */
         }
     }
-    if ((sr & USART_SR_TXE) && (USART2_CR1 & USART_CR1_TXEIE)) {
+    /* As many bytes as the data register takes now: one or two on silicon
+     * (TXE drops at each write), all of them on an emulated USART whose
+     * writes complete at once (QEMU). */
+    while ((USART2_CR1 & USART_CR1_TXEIE) && (USART2_SR & USART_SR_TXE)) {
         if (tx_tail != tx_head) {
             USART2_DR = tx_ring[tx_tail];
             tx_tail = (tx_tail + 1) & (RING - 1);
@@ -69,6 +72,10 @@ static void uart_tx(void *user, const uint8_t *frame, uint32_t len)
         tx_head = (tx_head + 1) & (RING - 1);
     }
     USART2_CR1 |= USART_CR1_TXEIE;
+    /* Pend the USART interrupt too: TXE is already set, and an interrupt
+     * controller (or an emulated USART: QEMU 7.2's raises no TXE interrupt)
+     * that saw no edge would leave the frame in the ring. */
+    NVIC_ISPR1 = 1u << (USART2_IRQN - 32u);
 }
 
 static uint32_t now_us(void)
@@ -84,10 +91,10 @@ static uint32_t now_us(void)
 
 static void board_init(void)
 {
-    RCC_AHB1ENR |= 1u;        /* GPIOA */
-    RCC_APB1ENR |= 1u << 17;  /* USART2 */
-    GPIOA_MODER = (GPIOA_MODER & ~(0xFu << 4)) | (0xAu << 4);   /* PA2, PA3: AF */
-    GPIOA_AFRL = (GPIOA_AFRL & ~(0xFFu << 8)) | (0x77u << 8);   /* AF7 = USART2 */
+    RCC_AHB1ENR |= 1u;                                        /* GPIOA */
+    RCC_APB1ENR |= 1u << 17;                                  /* USART2 */
+    GPIOA_MODER = (GPIOA_MODER & ~(0xFu << 4)) | (0xAu << 4); /* PA2, PA3: AF */
+    GPIOA_AFRL = (GPIOA_AFRL & ~(0xFFu << 8)) | (0x77u << 8); /* AF7 = USART2 */
     USART2_BRR = (CORE_HZ + BAUD / 2) / BAUD;
     USART2_CR1 = USART_CR1_UE | USART_CR1_TE | USART_CR1_RE | USART_CR1_RXNEIE;
     NVIC_ISER1 = 1u << (USART2_IRQN - 32u);

@@ -5,7 +5,10 @@
  * encoder read-out and the amplifier commands (docs/controller.md). */
 #include "servo_hook.h"
 
-static int32_t pos[CTRL_JOINTS];
+/* The ideal servo's pose at power-up: the emulators' start pose (0, 45°,
+ * -180°, 0, 45°, 0), as tars-ctrl-host, in µrad. A real board reads its
+ * encoders here instead. */
+static int32_t pos[CTRL_JOINTS] = {0, 785398, -3141593, 0, 785398, 0};
 
 void servo_hook_init(int32_t q_urad[CTRL_JOINTS])
 {
