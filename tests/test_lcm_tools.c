@@ -71,7 +71,7 @@ START_TEST(record_replay_render)
     ck_assert_int_eq(test_proc_start(&lab, lab_argv, NULL, TEST_PROC_STDOUT), 0);
     char line[512];
     ck_assert_int_eq(test_proc_wait_line(&lab, "ready", 30000, line, sizeof line), 0);
-    char *logger_argv[] = {"/usr/bin/lcm-logger", "-q", url_opt, log, NULL};
+    char *logger_argv[] = {TARS_LCM_BIN "/lcm-logger", "-q", url_opt, log, NULL};
     ck_assert_int_eq(test_proc_start(&logger, logger_argv, NULL, 0), 0);
     sleep(4);
     test_proc_stop(&logger, 3000); /* SIGTERM: lcm-logger closes the file */
@@ -89,7 +89,7 @@ START_TEST(record_replay_render)
                                      TEST_PROC_STDOUT | TEST_PROC_MERGE_STDERR), 0);
     ck_assert_int_eq(test_proc_wait_line(&client, "waiting for TARS_STEREO", 20000, line,
                                          sizeof line), 0);
-    char *player_argv[] = {"/usr/bin/lcm-logplayer", play_opt, log, NULL};
+    char *player_argv[] = {TARS_LCM_BIN "/lcm-logplayer", play_opt, log, NULL};
     ck_assert_int_eq(test_proc_start(&player, player_argv, NULL, 0), 0);
     int got = test_proc_wait_line(&client, "received", 30000, line, sizeof line);
     int rc = test_proc_wait(&client, 10000);

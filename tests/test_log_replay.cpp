@@ -23,6 +23,9 @@
 #include <check.h>
 #include "check_main.h"
 
+#ifndef TARS_LCM_BIN
+#error "TARS_LCM_BIN must name the pinned LCM's bin directory"
+#endif
 #ifndef TARS_BIN_DIR
 #error "TARS_BIN_DIR must name build/bin"
 #endif
@@ -38,24 +41,11 @@ std::string url(int port)
 }
 std::string bin(const char *name) { return std::string(TARS_BIN_DIR) + "/" + name; }
 
-// LCM's own tools, wherever PATH has them (Debian's liblcm-bin: /usr/bin).
-// Their long options: lcm-logger 1.3's -l is in its help but not parsed.
+// LCM's own tools: the pinned LCM 1.5.3's (make deps unpacks them beside
+// the library we link; Debian's liblcm-bin is 1.3.1 and not a dependency).
 std::string lcm_tool(const char *name)
 {
-    const char *path = std::getenv("PATH");
-    std::string dirs = path ? path : "/usr/bin";
-    size_t at = 0;
-    while (at <= dirs.size()) {
-        size_t end = dirs.find(':', at);
-        std::string d = dirs.substr(at, end == std::string::npos ? std::string::npos : end - at);
-        std::string f = (d.empty() ? "." : d) + "/" + name;
-        if (access(f.c_str(), X_OK) == 0)
-            return f;
-        if (end == std::string::npos)
-            break;
-        at = end + 1;
-    }
-    return std::string("/usr/bin/") + name;
+    return std::string(TARS_LCM_BIN) + "/" + name;
 }
 
 std::string make_tmpdir()
