@@ -29,7 +29,7 @@ FUZZ_DIR     ?= $(BUILD)/fuzz
 FUZZ_SECONDS ?= 60
 
 .PHONY: all deps deps-debian deps-lcm fuzz test test-asan soak demo bench asan clean compile_commands.json \
-	install deb test-deb firmware spy-jar
+	install deb test-deb test-systemd firmware spy-jar
 
 # make install PREFIX=/usr [DESTDIR=/tmp/stage]: binaries, docs, /etc/tars,
 # udev rules, sysctl.d, systemd units (docs/bring-up.md). FHS: /etc for
@@ -98,6 +98,11 @@ deb: all
 # removes it again. Root only; not part of make test (it changes the machine).
 test-deb: deb
 	tests/deb/test_deb.sh $(BUILD)
+
+# The installed units under a real systemd (PID 1 of private namespaces, on
+# an overlay of /: the machine is not changed). Root only; not in make test.
+test-systemd: deb
+	tests/deb/test_systemd.sh $(BUILD)
 
 # The controller's reference firmware for Cortex-M, with its size (docs/controller.md).
 firmware:

@@ -6,8 +6,8 @@
 // real holder at each step: the statuses themselves (alice, held while her
 // plan is active; then lapsing; then free), `tars-status --once --json` and
 // its page, and the operator session that feeds the window's HUD (a
-// headless `tars-client --script --sender carol`, which logs each holder it
-// is shown and calls alice "another client"). No time is asserted: the test
+// headless `tars-client --script --sender carol`, which logs the HUD's lease
+// text once per holder and calls alice "another client"). No time is asserted: the test
 // waits for each state, with generous limits.
 #include <lcm/lcm-cpp.hpp>
 #include <signal.h>
@@ -268,7 +268,7 @@ START_TEST(two_senders_see_the_real_holder)
     carol.wait(10000);
     const std::string log = carol.drain();
     std::printf("tars-client (carol):\n%s", log.c_str());
-    const size_t a = log.find("tars-client: lease held by 'alice' (another client)");
+    const size_t a = log.find("tars-client: lease 'alice' (another client), ");
     ck_assert_msg(a != std::string::npos, "%s", log.c_str());
     ck_assert_msg(log.find("tars-client: lease free", a) != std::string::npos, "%s", log.c_str());
     ck_assert_int_eq(lab.wait(0) == -ETIMEDOUT, 1); // the lab still runs

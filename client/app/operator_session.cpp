@@ -241,10 +241,7 @@ void OperatorSession::update_view(const LcmInput &in, int64_t now)
         v.lease = lease_words(in.last_status, sender_, &v.lease_other);
         if (in.last_status.lease_holder != lease_logged_) {
             lease_logged_ = in.last_status.lease_holder;
-            log(lease_logged_.empty()
-                    ? "lease free"
-                    : "lease held by '" + lease_logged_ + "'" +
-                          (v.lease_other ? " (another client)" : " (this client)"));
+            log("lease " + v.lease); // what the HUD shows, once per holder
         }
     } else {
         v.lease = in.have_status ? "unknown (TARS_STATUS stale)" : "unknown (no TARS_STATUS)";
