@@ -135,7 +135,14 @@ cat > \$r/etc/tars/server.conf <<CONF
 robot = serial:/run/tars-emu/robot
 lcm = udpm://239.255.76.67:7769?ttl=0
 CONF
-mkdir -p \$r/etc/systemd/system/multi-user.target.wants
+# Units that could reach outside the namespaces (the kernel's modules,
+# binfmt, the clock) or that have no business here: masked in the overlay.
+for u in timers.target systemd-timesyncd.service systemd-modules-load.service \
+         systemd-binfmt.service proc-sys-fs-binfmt_misc.automount systemd-pstore.service \
+         e2scrub_reap.service systemd-udevd.service systemd-udev-trigger.service \
+         systemd-sysctl.service systemd-hwdb-update.service getty.target; do
+    ln -sf /dev/null \$r/etc/systemd/system/\$u
+done
 cat > \$r/etc/systemd/system/tars-test-net.service <<UNIT
 [Unit]
 Description=test: multicast route on lo
