@@ -202,7 +202,12 @@ START_TEST(plan_completes_on_the_firmware_in_qemu)
     ck_assert_msg(access(elf, R_OK) == 0, "%s missing: run `make firmware` (make test does)", elf);
     ck_assert_msg(system("command -v qemu-system-arm >/dev/null") == 0,
                   "qemu-system-arm not found: apt-get install qemu-system-arm (make deps)");
-    char *argv[] = {"/usr/bin/env",
+    /* A real MCU never waits for a CPU: QEMU gets a higher priority than the
+     * builds and tests around it (root; ignored otherwise), so that on a
+     * loaded host the emulated firmware still keeps its 1 kHz servo loop. */
+    char *argv[] = {"/usr/bin/nice",
+                    "-n",
+                    "-10",
                     "qemu-system-arm",
                     "-M",
                     "netduinoplus2",

@@ -13,11 +13,20 @@
 #ifndef CORE_HZ
 #define CORE_HZ 16000000u /* HSI; the QEMU build (netduinoplus2) passes its 168 MHz */
 #endif
+#ifndef TIMCLK_HZ
+#define TIMCLK_HZ CORE_HZ /* APB1 timer clock (APB1 prescaler 1); QEMU's model: 1 GHz */
+#endif
 #define BAUD 115200u
 
 /* RCC */
 #define RCC_AHB1ENR REG(0x40023830)
 #define RCC_APB1ENR REG(0x40023840)
+/* TIM2: 32-bit general-purpose timer on APB1 */
+#define TIM2_CR1 REG(0x40000000)
+#define TIM2_EGR REG(0x40000014)
+#define TIM2_CNT REG(0x40000024)
+#define TIM2_PSC REG(0x40000028)
+#define TIM2_ARR REG(0x4000002C)
 /* GPIOA */
 #define GPIOA_MODER REG(0x40020000)
 #define GPIOA_AFRL REG(0x40020020)

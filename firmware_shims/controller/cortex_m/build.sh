@@ -24,9 +24,9 @@ $cc $flags -nostartfiles --specs=nano.specs --specs=nosys.specs -Wl,--gc-section
     -o "$out/tars_ctrl_fw.elf"
 arm-none-eabi-objcopy -O binary "$out/tars_ctrl_fw.elf" "$out/tars_ctrl_fw.bin"
 # The same firmware for QEMU's netduinoplus2 (an STM32F405: USART2 and
-# SysTick at the same addresses), which clocks the core at 168 MHz: only
-# CORE_HZ differs. tests/test_controller.c runs it against tars-server.
-$cc $flags -DCORE_HZ=168000000u -nostartfiles --specs=nano.specs --specs=nosys.specs \
+# SysTick and TIM2 at the same addresses), which clocks the core at 168 MHz
+# and its timers at 1 GHz: only CORE_HZ and TIMCLK_HZ differ. tests/test_controller.c runs it against tars-server.
+$cc $flags -DCORE_HZ=168000000u -DTIMCLK_HZ=1000000000u -nostartfiles --specs=nano.specs --specs=nosys.specs \
     -Wl,--gc-sections -T "$here/link.ld" \
     "$here/startup.c" "$here/main.c" "$here/servo_hook.c" "$out/libtars_ctrl.a" \
     -o "$out/tars_ctrl_fw_qemu.elf"

@@ -2,6 +2,7 @@
  * library (../ctrl.c) on an STM32F4. Three pieces meet here:
  *   USART2 interrupt  received bytes into a ring; frames to send out of one
  *   SysTick (1 kHz)   the servo-loop hook and ctrl_tick (watchdog, STATE)
+ *   TIM2              free-running 1 MHz: the controller's clock
  *   IWDG              the hardware watchdog, fed from the main loop only:
  *                     a firmware that hangs resets the board, and the
  *                     drives come up off (ENABLE is needed again)
@@ -17,7 +18,7 @@
 
 static volatile uint8_t rx_ring[RING], tx_ring[RING];
 static volatile uint32_t rx_head, rx_tail, tx_head, tx_tail;
-static volatile uint32_t ticks_ms, rx_overruns, tx_drops;
+static volatile uint32_t rx_overruns, tx_drops;
 static volatile uint32_t servo_due;
 
 static ctrl_t ctl;
@@ -53,7 +54,6 @@ void USART2_IRQHandler(void)
 
 void SysTick_Handler(void)
 {
-    ticks_ms++;
     servo_due = 1;
 }
 
@@ -78,15 +78,15 @@ static void uart_tx(void *user, const uint8_t *frame, uint32_t len)
     NVIC_ISPR1 = 1u << (USART2_IRQN - 32u);
 }
 
+/* Time from TIM2, a free-running 32-bit counter at 1 MHz (wraps with the
+ * wire's controller_us): never late, whatever delays an interrupt. A clock
+ * counted in SysTick interrupts lost every tick that came late (seen in
+ * QEMU on a loaded host: the controller's time ran at a third of real
+ * time, so the arm moved at a third of its speed and the server aborted
+ * the plan for a following error). */
 static uint32_t now_us(void)
 {
-    /* ms from SysTick plus the counter's progress within the ms. */
-    uint32_t ms, cvr;
-    do {
-        ms = ticks_ms;
-        cvr = SYST_CVR;
-    } while (ms != ticks_ms);
-    return ms * 1000u + (CORE_HZ / 1000u - 1u - cvr) / (CORE_HZ / 1000000u);
+    return TIM2_CNT;
 }
 
 static void board_init(void)
@@ -98,6 +98,12 @@ static void board_init(void)
     USART2_BRR = (CORE_HZ + BAUD / 2) / BAUD;
     USART2_CR1 = USART_CR1_UE | USART_CR1_TE | USART_CR1_RE | USART_CR1_RXNEIE;
     NVIC_ISER1 = 1u << (USART2_IRQN - 32u);
+    RCC_APB1ENR |= 1u;                        /* TIM2 */
+    TIM2_PSC = TIMCLK_HZ / 1000000u - 1u;     /* 1 MHz */
+    TIM2_ARR = 0xFFFFFFFFu;
+    TIM2_EGR = 1u; /* update event: the prescaler takes effect */
+    TIM2_CNT = 0;
+    TIM2_CR1 = 1u; /* CEN */
     SYST_RVR = CORE_HZ / 1000u - 1u;
     SYST_CVR = 0;
     SYST_CSR = 7u; /* core clock, interrupt, enable */
