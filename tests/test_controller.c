@@ -123,9 +123,10 @@ static void on_joints(const lcm_recv_buf_t *rb, const char *ch, const tars_joint
 
 /* The controller started by argv (it prints `marker` then its pty's path
  * on one line; merged stderr), tars-server --key on that pty, and a signed
- * 1.5 s plan from the emulators' start pose: the link must come up at that
+ * plan of `seconds` from the emulators' start pose: the link must come up at that
  * pose and the plan complete with the arm at its last waypoint. */
-static void plan_completes_on(char *const argv[], const char *marker, const char *who)
+static void plan_completes_on(char *const argv[], const char *marker, const char *who,
+                              double seconds)
 {
     char dir[] = "/tmp/tars-ctrl-XXXXXX";
     ck_assert_ptr_nonnull(mkdtemp(dir));
@@ -136,9 +137,11 @@ static void plan_completes_on(char *const argv[], const char *marker, const char
     ck_assert_int_eq(system(cmd), 0);
     FILE *f = fopen(plan, "w");
     ck_assert_ptr_nonnull(f);
-    fprintf(f, "robot: puma560\nplan_id: 5\nwaypoints:\n"
-               "  - {q: [0, 0.785398163, -3.141592654, 0, 0.785398163, 0], t: 0.0}\n"
-               "  - {q: [0.3, 0.785398163, -3.141592654, 0, 0.785398163, 0], t: 1.5}\n");
+    fprintf(f,
+            "robot: puma560\nplan_id: 5\nwaypoints:\n"
+            "  - {q: [0, 0.785398163, -3.141592654, 0, 0.785398163, 0], t: 0.0}\n"
+            "  - {q: [0.3, 0.785398163, -3.141592654, 0, 0.785398163, 0], t: %.1f}\n",
+            seconds);
     fclose(f);
     const char *url = "udpm://239.255.76.67:7765?ttl=0";
     lcm_t *lcm = lcm_create(url);
@@ -187,7 +190,7 @@ static void plan_completes_on(char *const argv[], const char *marker, const char
 START_TEST(plan_completes_on_the_firmware_sources)
 {
     char *argv[] = {TARS_BIN_DIR "/tars-ctrl-host", NULL};
-    plan_completes_on(argv, "pty ", "tars-ctrl-host");
+    plan_completes_on(argv, "pty ", "tars-ctrl-host", 1.5);
 }
 END_TEST
 
@@ -221,7 +224,11 @@ START_TEST(plan_completes_on_the_firmware_in_qemu)
                     "-kernel",
                     elf,
                     NULL};
-    plan_completes_on(argv, "(label serial1)", "the firmware in qemu-system-arm");
+    /* Slower than the host's plan (0.05 rad/s: the server's 0.05 rad
+     * following limit is then 1 s of lag): an emulated MCU on a loaded
+     * host answers in bursts, which is QEMU's scheduling, not the
+     * firmware's servo loop. */
+    plan_completes_on(argv, "(label serial1)", "the firmware in qemu-system-arm", 6.0);
 }
 END_TEST
 

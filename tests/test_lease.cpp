@@ -271,8 +271,9 @@ START_TEST(two_senders_see_the_real_holder)
     const size_t a = log.find("tars-client: lease 'alice' (another client), ");
     ck_assert_msg(a != std::string::npos, "%s", log.c_str());
     ck_assert_msg(log.find("tars-client: lease free", a) != std::string::npos, "%s", log.c_str());
-    ck_assert_int_eq(lab.wait(0) == -ETIMEDOUT, 1); // the lab still runs
-    std::system(("rm -rf '" + dir + "'").c_str());
+    ck_assert_int_eq(lab.wait(0) == -ETIMEDOUT, 1);           // the lab still runs
+    if (std::system(("rm -rf '" + dir + "'").c_str()) != 0) { /* leftover temp dir */
+    }
 }
 END_TEST
 
