@@ -19,13 +19,19 @@
 #     (RestartPreventExitStatus=2), and the journal names the field;
 #   - tars-master.service is refused while tars-server runs (Conflicts=).
 # Root only (namespaces, overlayfs). Prints one line per check, exits 1 on
-# the first failure. BUILD defaults to build; the package comes from
-# BUILD/deb (make deb), the emulator from BUILD/bin.
+# the first failure. BUILD defaults to build; the emulator comes from
+# BUILD/bin. What is installed: the package BUILD/deb/tars_*.deb (make deb)
+# with dpkg -i; or, with --make-install, `cmake --install BUILD` (make
+# install at the prefix BUILD was configured with) plus the package's
+# postinst (the tars user and groups).
 set -u
 build=$(cd "${1:-build}" && pwd)
+src=$(cd "$(dirname "$0")/../.." && pwd)
+mode=deb
+[ "${2:-}" = --make-install ] && mode=install
 deb=$(ls "$build"/deb/tars_*.deb 2>/dev/null | head -n 1)
 [ "$(id -u)" = 0 ] || { echo "test-systemd: needs root (namespaces, overlayfs)"; exit 2; }
-[ -n "$deb" ] || { echo "test-systemd: no package in $build/deb (make deb)"; exit 2; }
+[ $mode = install ] || [ -n "$deb" ] || { echo "test-systemd: no package in $build/deb (make deb; or --make-install)"; exit 2; }
 [ -x /lib/systemd/systemd ] || { echo "test-systemd: /lib/systemd/systemd missing (apt-get install systemd)"; exit 2; }
 tmp=$(mktemp -d /tmp/tars-systemd-XXXXXX)
 trap 'rm -rf "$tmp"' EXIT
@@ -38,6 +44,7 @@ cat > "$tmp/driver.sh" <<'DRIVER'
 #!/bin/bash
 set -u
 out=/srv/tars-result/log
+. /srv/tars-result/env # CONF, BINDIR: where the install put them
 n=0
 ok() { n=$((n + 1)); echo "ok $n - $*" >> $out; }
 fail() { echo "FAIL - $*" >> $out; journalctl --no-pager -n 60 >> $out 2>&1;
@@ -59,7 +66,7 @@ for g in video dialout plugdev; do
     grep -qw $g <<<"$groups" || fail "MainPID $pid lacks group $g ($groups)"
 done
 ok "runs as user tars with groups video, dialout, plugdev"
-tars-status --lcm "$url" --once --json > /tmp/status.json 2>&1 || fail "tars-status: $(cat /tmp/status.json)"
+"$BINDIR/tars-status" --lcm "$url" --once --json > /tmp/status.json 2>&1 || fail "tars-status: $(cat /tmp/status.json)"
 grep -q '"robot":{"link":"ok"' /tmp/status.json || fail "tars-status: $(cat /tmp/status.json)"
 ok "the installed tars-status sees the service's robot link ok"
 
@@ -92,7 +99,7 @@ systemctl reset-failed tars-master 2>/dev/null
 systemctl start tars-server || fail "tars-server did not start again after tars-master"
 
 # A configuration error: exit 2, not restarted.
-echo 'width = wide' >> /etc/tars/server.conf
+echo 'width = wide' >> "$CONF"
 systemctl restart tars-server 2>/dev/null
 wait_for 20 bash -c '[ "$(systemctl show -p ActiveState --value tars-server)" = failed ]' ||
     fail "a bad config did not leave the unit failed ($(show ActiveState))"
@@ -127,11 +134,21 @@ mount -t tmpfs tmpfs \$r/run
 mount -t tmpfs tmpfs \$r/tmp
 mkdir -p \$r/srv/tars-result
 mount --bind "$tmp/result" \$r/srv/tars-result
-cp "$deb" \$r/tmp/tars.deb
-chroot \$r dpkg -i /tmp/tars.deb > "$tmp/result/dpkg.log" 2>&1
+if [ $mode = deb ]; then
+    cp "$deb" \$r/tmp/tars.deb
+    chroot \$r dpkg -i /tmp/tars.deb > "$tmp/result/dpkg.log" 2>&1
+else
+    chroot \$r cmake --install "$build" > "$tmp/result/dpkg.log" 2>&1
+    chroot \$r sh "$src/server/dist/postinst" configure >> "$tmp/result/dpkg.log" 2>&1
+fi
+unit=\$(ls \$r/usr/lib/systemd/system/tars-server.service \$r/usr/local/lib/systemd/system/tars-server.service 2>/dev/null | head -n 1)
+conf=\$(sed -n 's/^ExecStart=.*--config \([^ ]*\).*/\1/p' "\$unit")
+bindir=\$(dirname "\$(sed -n 's/^ExecStart=\([^ ]*\).*/\1/p' "\$unit")")
+echo "CONF=\$conf" > "$tmp/result/env"
+echo "BINDIR=\$bindir" >> "$tmp/result/env"
 # The site: the emulated controller on a pty behind a stable name (as udev
 # gives /dev/tars/robot), owned by the tars user, and multicast on lo.
-cat > \$r/etc/tars/server.conf <<CONF
+cat > \$r/\$conf <<CONF
 robot = serial:/run/tars-emu/robot
 lcm = udpm://239.255.76.67:7769?ttl=0
 CONF
@@ -173,17 +190,17 @@ Requires=tars-test-net.service tars-test-emu.service
 After=tars-test-net.service tars-test-emu.service
 [Service]
 Type=oneshot
-ExecStart=/bin/bash $tmp/driver.sh
+ExecStart=/bin/bash /srv/tars-result/driver.sh
+ExecStopPost=/bin/systemctl --no-block poweroff
 StandardOutput=journal+console
 UNIT
-mkdir -p \$r/$tmp
-cp "$tmp/driver.sh" \$r/$tmp/driver.sh
 export container=tars-test
 exec chroot \$r /lib/systemd/systemd --system --unit=tars-test.target --log-level=notice
 INNER
 mkdir -p "$tmp/ov"
+cp "$tmp/driver.sh" "$tmp/result/driver.sh"
 chmod +x "$tmp/inner.sh"
-timeout 180 unshare --pid --fork --mount --net --uts --ipc bash "$tmp/inner.sh" \
+timeout 240 unshare --kill-child=SIGKILL --pid --fork --mount --net --uts --ipc bash "$tmp/inner.sh" \
     > "$tmp/systemd.log" 2>&1
 rc=$?
 cat "$tmp/result/log"
