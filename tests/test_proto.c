@@ -24,25 +24,25 @@
 /* encode x; decode into *y; re-encode y; both encodings must be identical;
  * every shorter buffer must be refused by decode. Leaves y decoded (caller
  * compares fields and cleans up). */
-#define ROUNDTRIP(T, x, y)                                                                         \
-    do {                                                                                           \
-        int n_ = T##_encoded_size(x);                                                              \
-        ck_assert_int_gt(n_, 0);                                                                   \
-        unsigned char *a_ = malloc(n_), *b_ = malloc(n_);                                          \
-        ck_assert_int_eq(T##_encode(a_, 0, n_, x), n_);                                            \
-        ck_assert_int_eq(T##_decode(a_, 0, n_, y), n_);                                            \
-        ck_assert_int_eq(T##_encoded_size(y), n_);                                                 \
-        ck_assert_int_eq(T##_encode(b_, 0, n_, y), n_);                                            \
-        ck_assert_mem_eq(a_, b_, n_);                                                              \
-        for (int cut_ = 0; cut_ < n_; cut_ += (n_ > 4096 ? 997 : 1)) {                             \
-            T tmp_;                                                                                \
-            ck_assert_msg(T##_decode(a_, 0, cut_, &tmp_) < 0, #T " decoded from %d of %d bytes",   \
-                          cut_, n_);                                                               \
-            /* lcm-gen's decode keeps what it allocated when it fails, and a                       \
-             * partial message cannot be cleaned up safely: tests/lsan.supp. */                    \
-        }                                                                                          \
-        free(a_);                                                                                  \
-        free(b_);                                                                                  \
+#define ROUNDTRIP(T, x, y)                                                          \
+    do {                                                                            \
+        int n_ = T##_encoded_size(x);                                               \
+        ck_assert_int_gt(n_, 0);                                                    \
+        unsigned char *a_ = malloc(n_), *b_ = malloc(n_);                           \
+        ck_assert_int_eq(T##_encode(a_, 0, n_, x), n_);                             \
+        ck_assert_int_eq(T##_decode(a_, 0, n_, y), n_);                             \
+        ck_assert_int_eq(T##_encoded_size(y), n_);                                  \
+        ck_assert_int_eq(T##_encode(b_, 0, n_, y), n_);                             \
+        ck_assert_mem_eq(a_, b_, n_);                                               \
+        for (int cut_ = 0; cut_ < n_; cut_ += (n_ > 4096 ? 997 : 1)) {              \
+            T tmp_;                                                                 \
+            ck_assert_msg(T##_decode(a_, 0, cut_, &tmp_) < 0,                       \
+                          #T " decoded from %d of %d bytes", cut_, n_);             \
+            /* lcm-gen's decode keeps what it allocated when it fails, and a      \
+             * partial message cannot be cleaned up safely: tests/lsan.supp. */   \
+        }                                                                           \
+        free(a_);                                                                   \
+        free(b_);                                                                   \
     } while (0)
 
 START_TEST(joint_state_roundtrip)
@@ -209,13 +209,8 @@ END_TEST
 START_TEST(server_status_roundtrip)
 {
     tars_camera_status_t cams[2] = {
-        {.name = "left",
-         .device = "v4l2:/dev/video0",
-         .state = 1,
-         .fps = 30.0f,
-         .frames = 900,
-         .error_frames = 1,
-         .sequence_gaps = 2},
+        {.name = "left", .device = "v4l2:/dev/video0", .state = 1, .fps = 30.0f,
+         .frames = 900, .error_frames = 1, .sequence_gaps = 2},
         {.name = "right", .device = "v4l2:/dev/video1", .state = 3, .fps = 0.0f},
     };
     char *faults[1] = {"right camera v4l2:/dev/video1: unplugged"};

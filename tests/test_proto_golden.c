@@ -75,8 +75,8 @@ static void expect_vector(const char *name, const unsigned char *got, int n, byt
         int at = 0;
         while (at < n && at < want.n && got[at] == want.b[at])
             at++;
-        fprintf(stderr, "%s: encoding differs from the vector at byte %d (%d vs %d bytes):\n", name,
-                at, n, want.n);
+        fprintf(stderr, "%s: encoding differs from the vector at byte %d (%d vs %d bytes):\n",
+                name, at, n, want.n);
         for (int i = 0; i < n; i++)
             fprintf(stderr, "%02x%s", got[i], i % 16 == 15 || i == n - 1 ? "\n" : "");
     }
@@ -85,18 +85,18 @@ static void expect_vector(const char *name, const unsigned char *got, int n, byt
 
 /* encode x, compare with the vector, decode the vector into *y, re-encode y
  * and compare again. Leaves y decoded (caller checks fields, cleans up). */
-#define GOLDEN(T, name, x, y)                                                                      \
-    do {                                                                                           \
-        bytes_t v_ = load_vector(name);                                                            \
-        int n_ = T##_encoded_size(x);                                                              \
-        unsigned char *a_ = malloc((size_t)n_);                                                    \
-        ck_assert_int_eq(T##_encode(a_, 0, n_, x), n_);                                            \
-        expect_vector(name, a_, n_, v_);                                                           \
-        ck_assert_int_eq(T##_decode(v_.b, 0, v_.n, y), v_.n);                                      \
-        ck_assert_int_eq(T##_encode(a_, 0, n_, y), n_);                                            \
-        expect_vector(name " (re-encoded from the vector)", a_, n_, v_);                           \
-        free(a_);                                                                                  \
-        free(v_.b);                                                                                \
+#define GOLDEN(T, name, x, y)                                                        \
+    do {                                                                             \
+        bytes_t v_ = load_vector(name);                                              \
+        int n_ = T##_encoded_size(x);                                                \
+        unsigned char *a_ = malloc((size_t)n_);                                      \
+        ck_assert_int_eq(T##_encode(a_, 0, n_, x), n_);                              \
+        expect_vector(name, a_, n_, v_);                                             \
+        ck_assert_int_eq(T##_decode(v_.b, 0, v_.n, y), v_.n);                        \
+        ck_assert_int_eq(T##_encode(a_, 0, n_, y), n_);                              \
+        expect_vector(name " (re-encoded from the vector)", a_, n_, v_);             \
+        free(a_);                                                                    \
+        free(v_.b);                                                                  \
     } while (0)
 
 /* ------------------------------------------------------------ the messages */
@@ -197,8 +197,8 @@ START_TEST(master_arm_t_vector)
                            .seq = 7,
                            .link_state = TARS_MASTER_ARM_T_LINK_FAULT,
                            .holding = 1,
-                           .buttons =
-                               TARS_MASTER_ARM_T_BUTTON_ENABLE | TARS_MASTER_ARM_T_BUTTON_GRIPPER,
+                           .buttons = TARS_MASTER_ARM_T_BUTTON_ENABLE |
+                                      TARS_MASTER_ARM_T_BUTTON_GRIPPER,
                            .num_joints = 6,
                            .counts = counts,
                            .q = q6},
@@ -251,20 +251,10 @@ START_TEST(plan_status_t_vector)
 END_TEST
 
 static tars_camera_status_t cams[2] = {
-    {.name = "left",
-     .device = "v4l2:/dev/video0",
-     .state = TARS_CAMERA_STATUS_T_STATE_STREAMING,
-     .fps = 30.0f,
-     .frames = 900,
-     .error_frames = 1,
-     .sequence_gaps = 2},
-    {.name = "right",
-     .device = "v4l2:/dev/video1",
-     .state = TARS_CAMERA_STATUS_T_STATE_GONE,
-     .fps = 12.5f,
-     .frames = 375,
-     .error_frames = 4,
-     .sequence_gaps = 5},
+    {.name = "left", .device = "v4l2:/dev/video0", .state = TARS_CAMERA_STATUS_T_STATE_STREAMING,
+     .fps = 30.0f, .frames = 900, .error_frames = 1, .sequence_gaps = 2},
+    {.name = "right", .device = "v4l2:/dev/video1", .state = TARS_CAMERA_STATUS_T_STATE_GONE,
+     .fps = 12.5f, .frames = 375, .error_frames = 4, .sequence_gaps = 5},
 };
 
 static void check_camera_status(const tars_camera_status_t *a, const tars_camera_status_t *b)
@@ -545,9 +535,7 @@ END_TEST
 /* The latency harness's types (docs/latency.md). */
 START_TEST(clock_ping_t_vector)
 {
-    tars_clock_ping_t p = {.utime = 1765670400000020LL,
-                           .sender = "opstation:4242",
-                           .seq = 7,
+    tars_clock_ping_t p = {.utime = 1765670400000020LL, .sender = "opstation:4242", .seq = 7,
                            .t1_us = 123456789012LL},
                       out;
     GOLDEN(tars_clock_ping_t, "clock_ping_t", &p, &out);
@@ -561,11 +549,8 @@ END_TEST
 
 START_TEST(clock_pong_t_vector)
 {
-    tars_clock_pong_t p = {.utime = 1765670400000030LL,
-                           .sender = "opstation:4242",
-                           .seq = 7,
-                           .t1_us = 123456789012LL,
-                           .t2_us = 987654321098LL,
+    tars_clock_pong_t p = {.utime = 1765670400000030LL, .sender = "opstation:4242", .seq = 7,
+                           .t1_us = 123456789012LL, .t2_us = 987654321098LL,
                            .t3_us = 987654321140LL},
                       out;
     GOLDEN(tars_clock_pong_t, "clock_pong_t", &p, &out);
@@ -616,10 +601,10 @@ END_TEST
 /* Every type in proto/ has a vector: a new .lcm without one fails here. */
 START_TEST(every_lcm_type_has_a_vector)
 {
-    static const char *const types[] = {"camera_status_t",  "clock_ping_t",    "clock_pong_t",
-                                        "command_t",        "image_t",         "joint_state_t",
-                                        "latency_stamps_t", "master_arm_t",    "plan_status_t",
-                                        "plan_t",           "server_status_t", "stereo_frame_t"};
+    static const char *const types[] = {"camera_status_t", "clock_ping_t",    "clock_pong_t",
+                                        "command_t",       "image_t",         "joint_state_t",
+                                        "latency_stamps_t", "master_arm_t",   "plan_status_t",
+                                        "plan_t",          "server_status_t", "stereo_frame_t"};
     glob_t g;
     ck_assert_int_eq(glob(TARS_PROTO_DIR "/*.lcm", 0, NULL, &g), 0);
     int n = 0;
