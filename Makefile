@@ -15,7 +15,7 @@ DEB_PACKAGES := build-essential cmake ninja-build pkg-config iproute2 util-linux
 	libyaml-cpp-dev libsodium-dev umockdev libumockdev-dev liburdfdom-dev libtinyxml-dev \
 	libegl-dev libegl-mesa0 libgl1-mesa-dri clang libclang-rt-14-dev \
 	clang-format libsdl2-dev libimgui-dev xvfb xauth xdotool x11-utils imagemagick fonts-dejavu-core \
-	gcc-arm-none-eabi libnewlib-arm-none-eabi udev
+	gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm udev
 
 # LCM 1.5.3 from the registry's wheel, not Debian's 1.3.1 (whose fragment
 # check wraps in 32 bits: two datagrams overwrite the heap). Pinned by
@@ -29,7 +29,7 @@ FUZZ_DIR     ?= $(BUILD)/fuzz
 FUZZ_SECONDS ?= 60
 
 .PHONY: all deps deps-debian deps-lcm fuzz test test-asan soak demo bench teleop-experiment asan clean compile_commands.json \
-	install deb test-deb firmware spy-jar
+	install deb test-deb test-systemd firmware spy-jar
 
 # make install PREFIX=/usr [DESTDIR=/tmp/stage]: binaries, docs, /etc/tars,
 # udev rules, sysctl.d, systemd units (docs/bring-up.md). FHS: /etc for
@@ -98,6 +98,11 @@ deb: all
 # removes it again. Root only; not part of make test (it changes the machine).
 test-deb: deb
 	tests/deb/test_deb.sh $(BUILD)
+
+# The installed units under a real systemd (PID 1 of private namespaces, on
+# an overlay of /: the machine is not changed). Root only; not in make test.
+test-systemd: deb
+	tests/deb/test_systemd.sh $(BUILD)
 
 # The controller's reference firmware for Cortex-M, with its size (docs/controller.md).
 firmware:

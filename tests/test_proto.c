@@ -228,11 +228,15 @@ START_TEST(server_status_roundtrip)
     s.master_link = TARS_MASTER_ARM_T_LINK_CONNECTING;
     s.num_faults = 1;
     s.faults = faults;
+    s.lease_holder = "op2@lab";
+    s.lease_expires_us = 1500000;
     ROUNDTRIP(tars_server_status_t, &s, &out);
     ck_assert_str_eq(out.cameras[0].device, "v4l2:/dev/video0");
     ck_assert_int_eq(out.cameras[1].state, 3);
     ck_assert_int_eq(out.cameras[0].frames, 900);
     ck_assert_str_eq(out.faults[0], faults[0]);
+    ck_assert_str_eq(out.lease_holder, "op2@lab");
+    ck_assert_int_eq(out.lease_expires_us, 1500000);
     tars_server_status_t_decode_cleanup(&out);
 }
 END_TEST
