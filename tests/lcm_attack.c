@@ -120,8 +120,8 @@ static size_t put_tail(lcm_attack_t *a, size_t off, const char *channel, const v
     return off + len;
 }
 
-int lcm_attack_send_lc02(lcm_attack_t *a, uint32_t seqno, const char *channel,
-                         const void *payload, size_t len)
+int lcm_attack_send_lc02(lcm_attack_t *a, uint32_t seqno, const char *channel, const void *payload,
+                         size_t len)
 {
     size_t off = put32(a->buf, LC02);
     off += put32(a->buf + off, seqno);
@@ -129,10 +129,51 @@ int lcm_attack_send_lc02(lcm_attack_t *a, uint32_t seqno, const char *channel,
     return lcm_attack_send_raw(a, a->buf, off);
 }
 
+size_t lcm_attack_make_lc02(uint8_t *out, uint32_t seqno, const char *channel, const void *payload,
+                            size_t len)
+{
+    size_t off = put32(out, LC02);
+    off += put32(out + off, seqno);
+    size_t c = strlen(channel) + 1;
+    memcpy(out + off, channel, c);
+    off += c;
+    memcpy(out + off, payload, len);
+    return off + len;
+}
+
+int lcm_attack_send_batch(lcm_attack_t *a, const void *const *bytes, const size_t *lens, int n)
+{
+    enum { B = 64 };
+    struct mmsghdr m[B];
+    struct iovec v[B];
+    int done = 0;
+    while (done < n) {
+        int k = n - done < B ? n - done : B;
+        for (int i = 0; i < k; i++) {
+            v[i] = (struct iovec){.iov_base = (void *)bytes[done + i], .iov_len = lens[done + i]};
+            m[i] = (struct mmsghdr){.msg_hdr = {.msg_name = &a->to,
+                                                .msg_namelen = sizeof a->to,
+                                                .msg_iov = &v[i],
+                                                .msg_iovlen = 1}};
+        }
+        int got = sendmmsg(a->fd, m, (unsigned)k, 0);
+        if (got < 0) {
+            if (errno == EINTR)
+                continue;
+            if (errno == ENOBUFS || errno == EAGAIN) { /* our own send queue: wait for it */
+                usleep(1000);
+                continue;
+            }
+            return -errno;
+        }
+        done += got;
+    }
+    return 0;
+}
+
 int lcm_attack_send_lc03(lcm_attack_t *a, uint32_t seqno, uint32_t msg_size,
-                         uint32_t fragment_offset, uint16_t fragment_no,
-                         uint16_t fragments_in_msg, const char *channel, const void *data,
-                         size_t len)
+                         uint32_t fragment_offset, uint16_t fragment_no, uint16_t fragments_in_msg,
+                         const char *channel, const void *data, size_t len)
 {
     size_t off = put32(a->buf, LC03);
     off += put32(a->buf + off, seqno);
@@ -144,12 +185,12 @@ int lcm_attack_send_lc03(lcm_attack_t *a, uint32_t seqno, uint32_t msg_size,
     return lcm_attack_send_raw(a, a->buf, off);
 }
 
-#define TRY(call)                                                                              \
-    do {                                                                                       \
-        int rc_ = (call);                                                                      \
-        if (rc_ < 0)                                                                           \
-            return rc_;                                                                        \
-        sent++;                                                                                \
+#define TRY(call)                                                                                  \
+    do {                                                                                           \
+        int rc_ = (call);                                                                          \
+        if (rc_ < 0)                                                                               \
+            return rc_;                                                                            \
+        sent++;                                                                                    \
     } while (0)
 
 int lcm_attack_barrage(lcm_attack_t *a, const char *ch, uint32_t s)

@@ -244,14 +244,23 @@ START_TEST(replay_equal_and_lower_counter)
     n = signed_command(&k, "TARS_COMMAND", "op2", 5, NOW0, &b);
     ck_assert_int_eq(auth_verify_raw(v, "TARS_COMMAND", b, (size_t)n, &why), AUTH_OK);
     free(b);
-    /* and one counter sequence per sender covers both message types */
-    n = signed_plan(&k, "TARS_PLAN", "op2", 5, NOW0, &b);
+    /* Each channel has its own sequence: the server reads TARS_COMMAND off
+     * its own socket, so a HEARTBEAT signed after a plan can overtake it
+     * (issue 14); a plan whose counter is below that command's is new... */
+    n = signed_plan(&k, "TARS_PLAN", "op2", 4, NOW0, &b);
+    ck_assert_int_eq(auth_verify_raw(v, "TARS_PLAN", b, (size_t)n, &why), AUTH_OK);
+    /* ... and its replay is refused, naming the channel */
     ck_assert_int_eq(auth_verify_raw(v, "TARS_PLAN", b, (size_t)n, &why), AUTH_REPLAY);
+    ck_assert_ptr_nonnull(strstr(why.reason, "counter 4 <= last accepted 4 on TARS_PLAN"));
+    free(b);
+    /* the command sequence is unchanged by it */
+    n = signed_command(&k, "TARS_COMMAND", "op2", 5, NOW0, &b);
+    ck_assert_int_eq(auth_verify_raw(v, "TARS_COMMAND", b, (size_t)n, &why), AUTH_REPLAY);
     free(b);
     uint64_t counts[AUTH_NUM_CODES];
     auth_verifier_counts(v, counts);
-    ck_assert_uint_eq(counts[AUTH_REPLAY], 3);
-    ck_assert_uint_eq(counts[AUTH_OK], 3);
+    ck_assert_uint_eq(counts[AUTH_REPLAY], 4);
+    ck_assert_uint_eq(counts[AUTH_OK], 4);
     auth_verifier_destroy(v);
 }
 END_TEST

@@ -25,7 +25,11 @@ typedef struct {
     bool used;
     int32_t key_id;
     char sender[AUTH_SENDER_MAX + 1];
-    int64_t last_counter;
+    /* Per channel: plans and commands arrive on two receive paths that may
+     * reorder them (docs/safety.md "Floods"), and a MAC binds its channel,
+     * so a message can never be replayed onto another one. */
+    int64_t last_counter[AUTH_MAX_CHANNELS];
+    bool seen[AUTH_MAX_CHANNELS];
     int64_t max_utime; /* newest sign_utime accepted: decides when the entry may be evicted */
 } sender_state_t;
 
@@ -262,9 +266,11 @@ static auth_code_t verify(auth_verifier_t *v, const char *channel, const void *d
         if (!free_slot && (!e->used || e->max_utime < now - w))
             free_slot = e;
     }
-    if (s && h.counter <= s->last_counter)
-        return result(why, AUTH_REPLAY, true, "counter %" PRId64 " <= last accepted %" PRId64,
-                      h.counter, s->last_counter);
+    int ci = (int)(ch - v->channels);
+    if (s && s->seen[ci] && h.counter <= s->last_counter[ci])
+        return result(why, AUTH_REPLAY, true,
+                      "counter %" PRId64 " <= last accepted %" PRId64 " on %s", h.counter,
+                      s->last_counter[ci], ch->name);
     if (!s) {
         if (!free_slot)
             return result(why, AUTH_TOO_MANY_SENDERS, true, "%d senders active within the window",
@@ -276,7 +282,8 @@ static auth_code_t verify(auth_verifier_t *v, const char *channel, const void *d
         memcpy(s->sender, h.sender, sizeof s->sender);
         s->max_utime = h.sign_utime;
     }
-    s->last_counter = h.counter;
+    s->last_counter[ci] = h.counter;
+    s->seen[ci] = true;
     if (h.sign_utime > s->max_utime)
         s->max_utime = h.sign_utime;
     return result(why, AUTH_OK, true, "accepted");

@@ -9,7 +9,7 @@ const char *exec_code_name(int code)
     static const char *names[] = {
         "LEASE_HELD",      "BUSY",       "ROBOT_NOT_READY", "STOP_COMMAND",     "HEARTBEAT_LOST",
         "FOLLOWING_ERROR", "LINK_FAULT", "ESTOP",           "CONTROLLER_FAULT", "NO_PLAN",
-        "UNSUPPORTED",     "DISABLED",   "NOT_SETTLED",     "BAD_PLAN"};
+        "UNSUPPORTED",     "DISABLED",   "NOT_SETTLED",     "BAD_PLAN",         "COMMANDS_LOST"};
     if (code == 0)
         return "OK";
     if (code > 0 && code < PLAN_ERR_NUM_CODES)

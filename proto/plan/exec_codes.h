@@ -27,6 +27,7 @@ typedef enum {
     EXEC_ERR_DISABLED = 111,         /* DISABLE command during a plan */
     EXEC_ERR_NOT_SETTLED = 112,      /* end of plan reached, arm did not settle in time */
     EXEC_ERR_BAD_PLAN = 113,         /* plan message not convertible (sizes, robot name) */
+    EXEC_ERR_COMMANDS_LOST = 114,    /* the kernel dropped datagrams on the command socket */
     EXEC_ERR_MAX
 } exec_code_t;
 

@@ -185,6 +185,8 @@ static const server_config_key_t keys[] = {
     {"following_error_rad", "following-error-rad", 1, set_double, FIELD(following_error_rad), 0.001,
      0.5, "0.001..0.5 rad"},
     {"reduced_speed", "reduced-speed", 0, set_bool, FIELD(reduced_speed), 0, 0, "0 or 1"},
+    {"command_rcvbuf", "command-rcvbuf", 1, set_int, FIELD(command_rcvbuf), 0, 1 << 30,
+     "a size in bytes (0..1073741824; 0 = 16 MiB)"},
     {"master", "master", 1, set_master, FIELD(master), 0, 0,
      "usb:VID:PID[?serial=S] or serial:/path"},
     {"master_calib", "master-calib", 1, set_text, FIELD(master_calib), 0, 0, "a file"},

@@ -28,6 +28,7 @@ typedef struct server_config {
     int num_keys;
     double following_error_rad; /* 0 = the executor's default */
     int reduced_speed;          /* 1: plans must keep the flange <= 250 mm/s */
+    int command_rcvbuf;         /* TARS_COMMAND socket's buffer, bytes; 0 = 16 MiB */
 } server_config_t;
 
 void server_config_defaults(server_config_t *cfg);

@@ -4,6 +4,7 @@
 #include "tars_time.h"
 
 #include <errno.h>
+#include <poll.h>
 #include <pthread.h>
 #include <stdatomic.h>
 #include <stdio.h>
@@ -12,13 +13,20 @@
 #include <time.h>
 
 #include "auth_log.h"
+#include "cmd_rx.h"
+#include "rt_sched.h"
 #include "tars_plan_status_t.h"
 
 #define NOTES_PER_SECOND 20 /* log lines of the executor; the rest are counted */
 
 struct control {
     lcm_t *pub;
-    lcm_t *rx;
+    lcm_t *rx;               /* TARS_PLAN (and TARS_COMMAND when there is no cmd socket) */
+    cmd_rx_t *cmd;           /* TARS_COMMAND's own socket (udpm:// URLs): cmd_rx.h */
+    uint64_t cmd_drops_seen; /* receive thread: kernel drops already acted on */
+    int64_t rate_window_us;  /* receive thread: the arrival rate's window */
+    uint64_t rate_window_n;
+    _Atomic uint64_t cmd_rate; /* datagrams/s on the cmd socket, last full second */
     robot_link_t *link;
     auth_verifier_t *ver; /* receive thread only, once started */
     auth_log_t auth_log;  /* receive thread only */
@@ -63,6 +71,26 @@ void control_counts(control_t *c, uint64_t out[AUTH_NUM_CODES])
 {
     for (int i = 0; i < AUTH_NUM_CODES; i++)
         out[i] = c ? atomic_load_explicit(&c->counts[i], memory_order_relaxed) : 0;
+    if (c && c->cmd) {
+        /* fragments and oversize datagrams on TARS_COMMAND never reach the verifier */
+        cmd_rx_stats_t st;
+        cmd_rx_stats(c->cmd, &st);
+        out[AUTH_MALFORMED] += st.malformed;
+    }
+}
+
+void control_cmd_stats(control_t *c, control_cmd_stats_t *out)
+{
+    memset(out, 0, sizeof *out);
+    if (!c || !c->cmd)
+        return;
+    cmd_rx_stats_t st;
+    cmd_rx_stats(c->cmd, &st);
+    out->have_socket = 1;
+    out->datagrams = st.datagrams;
+    out->kernel_drops = st.kernel_drops;
+    out->rate = atomic_load(&c->cmd_rate);
+    out->rcvbuf_bytes = st.rcvbuf_bytes;
 }
 
 /* ------------------------------------------------------------ outputs */
@@ -252,13 +280,11 @@ static void on_plan(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
     control_flush(c, &pend);
 }
 
-static void on_command(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+static void handle_command(control_t *c, const char *channel, const void *data, size_t len)
 {
-    control_t *c = user;
     tars_command_t msg;
     auth_result_t why;
-    auth_code_t code = auth_open_command(c->ver, channel, rbuf->data, rbuf->data_size, &msg, &why);
-    copy_counts(c);
+    auth_code_t code = auth_open_command(c->ver, channel, data, len, &msg, &why);
     if (code != AUTH_OK) {
         log_auth(c, &why);
         return;
@@ -274,16 +300,87 @@ static void on_command(const lcm_recv_buf_t *rbuf, const char *channel, void *us
     control_flush(c, &pend);
 }
 
+static void on_command(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+{
+    control_t *c = user;
+    handle_command(c, channel, rbuf->data, rbuf->data_size);
+    copy_counts(c);
+}
+
+static void on_command_bytes(const uint8_t *payload, size_t len, void *user)
+{
+    handle_command(user, TARS_CHANNEL_COMMAND, payload, len);
+}
+
+/* After reading the cmd socket: datagrams the kernel dropped on it may have
+ * held a STOP, so a running plan must not go on (fail safe, and say why). */
+static void check_commands_lost(control_t *c, int64_t now)
+{
+    cmd_rx_stats_t st;
+    cmd_rx_stats(c->cmd, &st);
+    if (now - c->rate_window_us >= 1000000) {
+        uint64_t n = st.datagrams + st.kernel_drops;
+        if (c->rate_window_us)
+            atomic_store(&c->cmd_rate, (uint64_t)((double)(n - c->rate_window_n) * 1e6 /
+                                                  (double)(now - c->rate_window_us)));
+        c->rate_window_us = now;
+        c->rate_window_n = n;
+    }
+    if (st.kernel_drops == c->cmd_drops_seen)
+        return;
+    uint64_t lost = st.kernel_drops - c->cmd_drops_seen;
+    c->cmd_drops_seen = st.kernel_drops;
+    char why[320];
+    snprintf(why, sizeof why,
+             "the kernel dropped %llu datagrams on " TARS_CHANNEL_COMMAND
+             " (receive buffer %d bytes full; %llu datagrams/s arriving): a STOP may be "
+             "among them",
+             (unsigned long long)lost, st.rcvbuf_bytes,
+             (unsigned long long)atomic_load(&c->cmd_rate));
+    control_pending_t pend = {0};
+    exec_out_t out;
+    pthread_mutex_lock(&c->mu);
+    exec_on_commands_lost(c->x, why, now, &out);
+    apply_locked(c, &out, &pend, now);
+    pthread_mutex_unlock(&c->mu);
+    control_flush(c, &pend);
+}
+
+/* Commands first: the command socket is emptied (up to a bound, so a plan
+ * still gets read under a flood) before LCM hands over one TARS_PLAN. */
 static void *receive_main(void *arg)
 {
     control_t *c = arg;
     pthread_setname_np(pthread_self(), "tars-control");
     int64_t last_err = 0;
+    int rt = tars_thread_rt(TARS_RT_PRIO_CONTROL);
+    if (rt < 0)
+        fprintf(stderr, "tars-server: control thread: normal priority (SCHED_FIFO %d: %s)\n",
+                TARS_RT_PRIO_CONTROL, strerror(-rt));
     while (!atomic_load(&c->quit)) {
         char line[384];
         while (auth_log_flush(&c->auth_log, tars_mono_us(), line, sizeof line))
             fprintf(stderr, "tars-server: %s\n", line);
-        if (lcm_handle_timeout(c->rx, 100) < 0) {
+        int lcm_rc = 0;
+        if (c->cmd) {
+            struct pollfd fds[2] = {{.fd = cmd_rx_fd(c->cmd), .events = POLLIN},
+                                    {.fd = lcm_get_fileno(c->rx), .events = POLLIN}};
+            int n = poll(fds, 2, 100);
+            int got = cmd_rx_drain(c->cmd, 4096, on_command_bytes, c);
+            if (got < 0 && tars_mono_us() - last_err > 1000000) {
+                fprintf(stderr, "tars-server: " TARS_CHANNEL_COMMAND " socket: %s\n",
+                        strerror(-got));
+                last_err = tars_mono_us();
+            }
+            if (got > 0)
+                copy_counts(c);
+            check_commands_lost(c, tars_mono_us());
+            if (n > 0 && (fds[1].revents & POLLIN))
+                lcm_rc = lcm_handle_timeout(c->rx, 0);
+        } else {
+            lcm_rc = lcm_handle_timeout(c->rx, 100);
+        }
+        if (lcm_rc < 0) {
             int64_t now = tars_mono_us();
             if (now - last_err > 1000000) {
                 fprintf(stderr, "tars-server: LCM receive (TARS_PLAN, TARS_COMMAND): "
@@ -324,6 +421,10 @@ control_t *control_create(lcm_t *pub, const char *lcm_url, robot_link_t *link,
                  lcm_url && lcm_url[0] ? lcm_url : "(default)");
         goto fail;
     }
+    /* TARS_COMMAND off its own socket when the URL has one (cmd_rx.h). */
+    c->cmd = cmd_rx_open(lcm_url, TARS_CHANNEL_COMMAND, err, errlen);
+    if (!c->cmd && err[0])
+        goto fail;
     c->ver = auth_verifier_create(NULL);
     c->x = exec_create(cfg);
     if (!c->ver || !c->x) {
@@ -361,10 +462,15 @@ int control_add_key(control_t *c, const char *path, char *err, size_t errlen)
     return rc;
 }
 
+int control_set_command_rcvbuf(control_t *c, int bytes)
+{
+    return c->cmd ? cmd_rx_set_rcvbuf(c->cmd, bytes) : 0;
+}
+
 int control_start(control_t *c)
 {
     if (!lcm_subscribe(c->rx, TARS_CHANNEL_PLAN, on_plan, c) ||
-        !lcm_subscribe(c->rx, TARS_CHANNEL_COMMAND, on_command, c))
+        (!c->cmd && !lcm_subscribe(c->rx, TARS_CHANNEL_COMMAND, on_command, c)))
         return -ENOMEM;
     int rc = pthread_create(&c->thread, NULL, receive_main, c);
     if (rc)
@@ -412,6 +518,7 @@ void control_destroy(control_t *c)
     auth_verifier_destroy(c->ver);
     if (c->rx)
         lcm_destroy(c->rx);
+    cmd_rx_close(c->cmd);
     pthread_mutex_destroy(&c->mu);
     pthread_mutex_destroy(&c->pub_mu);
     pthread_cond_destroy(&c->pub_cv);

@@ -4,10 +4,14 @@
  *
  * Threads and locking:
  *   receive thread  (control_start): its own LCM handle, RAW lcm_subscribe
- *                   on TARS_PLAN and TARS_COMMAND, auth_open_* before
- *                   anything else (the verifier belongs to this thread),
- *                   then the executor under the control lock. A STOP goes
- *                   to the controller from this thread, at once.
+ *                   on TARS_PLAN, and TARS_COMMAND off its own socket
+ *                   (cmd_rx.h; through LCM too when the URL is not udpm),
+ *                   read first; auth_open_* before anything else (the
+ *                   verifier belongs to this thread), then the executor
+ *                   under the control lock. A STOP goes to the controller
+ *                   from this thread, at once. Datagrams the kernel dropped
+ *                   on the command socket abort a running plan
+ *                   (COMMANDS_LOST): one of them may have been a STOP.
  *   robot thread    holds the control lock (control_lock) around every use
  *                   of the robot link and calls control_robot_locked() after
  *                   each read/tick; it publishes afterwards (control_flush)
@@ -50,6 +54,9 @@ control_t *control_create(lcm_t *pub, const char *lcm_url, robot_link_t *link,
 /* Loads a key file (tars_key_load's checks: missing, wrong size, readable by
  * others...); err names the file. 0 or -errno. Before control_start. */
 int control_add_key(control_t *c, const char *path, char *err, size_t errlen);
+/* TARS_COMMAND's socket buffer (cmd_rx_set_rcvbuf; 0 = default); returns
+ * the bytes granted, or 0 when commands come through LCM. Before start. */
+int control_set_command_rcvbuf(control_t *c, int bytes);
 /* Subscribes and starts the receive thread. 0 or -errno. */
 int control_start(control_t *c);
 /* Stops the thread, sends a last STOP if a plan was active, frees. NULL ok. */
@@ -69,5 +76,15 @@ void control_flush(control_t *c, control_pending_t *pend);
 /* The verifier's results per auth_code_t since start (any thread; c NULL:
  * all zero). */
 void control_counts(control_t *c, uint64_t out[AUTH_NUM_CODES]);
+
+/* TARS_COMMAND's own socket (cmd_rx.h), for TARS_STATUS (any thread). */
+typedef struct {
+    int have_socket;       /* 0: commands come through LCM (not a udpm:// URL) */
+    uint64_t datagrams;    /* read off it, any channel */
+    uint64_t kernel_drops; /* dropped by the kernel (buffer full) */
+    uint64_t rate;         /* datagrams/s arriving, last full second */
+    int rcvbuf_bytes;
+} control_cmd_stats_t;
+void control_cmd_stats(control_t *c, control_cmd_stats_t *out);
 
 #endif

@@ -36,6 +36,7 @@
 #include "master_pub.h"
 #include "tars_joint_state_t.h"
 #include "publish.h"
+#include "rt_sched.h"
 #include "sd_notify.h"
 #include "capture/camera.h"
 #include "capture/stereo_capture.h"
@@ -53,6 +54,7 @@ static void usage(FILE *out)
             "       [--buffers N] [--pair-tolerance-us US] [--status-hz HZ]\n"
             "       [--encoding raw|jpeg] [--jpeg-quality Q]\n"
             "       [--key FILE]... [--following-error-rad R] [--reduced-speed]\n"
+            "       [--command-rcvbuf BYTES]\n"
             "       [--master usb:VID:PID|serial:/dev/ttyACM0] [--master-calib FILE]\n"
             "\n"
             "Captures a stereo camera pair and publishes it on TARS_STEREO, reads the robot\n"
@@ -65,8 +67,10 @@ static void usage(FILE *out)
             "execution on --robot: signed TARS_PLAN / TARS_COMMAND in, TARS_PLAN_STATUS out\n"
             "(docs/safety.md). --following-error-rad R aborts a plan when a joint is\n"
             "more than R from its recent setpoints (default 0.05); --reduced-speed also\n"
-            "limits the flange to 250 mm/s. Config keys: key, following_error_rad,\n"
-            "reduced_speed (0/1).\n"
+            "limits the flange to 250 mm/s. TARS_COMMAND is read off its own socket;\n"
+            "--command-rcvbuf BYTES sizes its buffer (default 16 MiB): a datagram the\n"
+            "kernel drops there aborts a running plan (COMMANDS_LOST). Config keys: key,\n"
+            "following_error_rad, reduced_speed (0/1), command_rcvbuf.\n"
             "--master SPEC reads the operator's master arm (a USB DAQ board, or its serial\n"
             "variant) and publishes TARS_MASTER_ARM; --master-calib FILE gives its\n"
             "counts->angles calibration (docs/master_arm.md). Config keys: master,\n"
@@ -132,6 +136,12 @@ static void *robot_main(void *arg)
 {
     server_t *s = arg;
     pthread_setname_np(pthread_self(), "tars-robot");
+    int rt = tars_thread_rt(TARS_RT_PRIO_ROBOT);
+    if (rt < 0)
+        fprintf(stderr,
+                "%s: robot thread: normal priority (SCHED_FIFO %d: %s; give the service "
+                "CAP_SYS_NICE or LimitRTPRIO=%d, docs/server.md)\n",
+                prog, TARS_RT_PRIO_ROBOT, strerror(-rt), TARS_RT_PRIO_ROBOT);
     struct pollfd fds[2] = {{.fd = -1, .events = POLLIN},
                             {.fd = s->robot_stop_fd, .events = POLLIN}};
     robot_state_t states[32];
@@ -321,6 +331,11 @@ static int open_devices(server_t *s)
                 return -EACCES;
             }
         }
+        int granted = control_set_command_rcvbuf(s->control, s->cfg.command_rcvbuf);
+        if (granted > 0)
+            fprintf(stderr,
+                    "%s: " TARS_CHANNEL_COMMAND " on its own socket, receive buffer %d bytes\n",
+                    prog, granted);
     }
     s->history = robot_history_create(256);
     if (!s->history)
@@ -424,6 +439,22 @@ static void shutdown_server(server_t *s)
         lcm_destroy(s->lcm);
 }
 
+/* A fault line while TARS_COMMAND's socket overflows (the kernel dropped
+ * datagrams since the last status) or arrives faster than any client
+ * sends (docs/safety.md "Floods"): the operator sees why a plan aborted. */
+static void command_flood_fault(control_t *c, status_state_t *st, uint64_t *drops_before)
+{
+    control_cmd_stats_t cs;
+    control_cmd_stats(c, &cs);
+    st->control_fault[0] = '\0';
+    if (cs.have_socket && (cs.kernel_drops > *drops_before || cs.rate > 10000))
+        snprintf(st->control_fault, sizeof st->control_fault,
+                 "TARS_COMMAND flooded: %llu datagrams/s, %llu dropped by the kernel since "
+                 "start (a plan is aborted when any is dropped)",
+                 (unsigned long long)cs.rate, (unsigned long long)cs.kernel_drops);
+    *drops_before = cs.kernel_drops;
+}
+
 /* Main thread: wait for SIGINT/SIGTERM, publish TARS_STATUS on a timer. */
 static int run(server_t *s, int sig_fd)
 {
@@ -451,6 +482,7 @@ static int run(server_t *s, int sig_fd)
     sd_notify_send("READY=1");
     status_state_t st;
     status_state_init(&st);
+    uint64_t cmd_drops = 0;
     for (;;) {
         if (poll(fds, 4, -1) < 0) {
             if (errno == EINTR)
@@ -483,6 +515,7 @@ static int run(server_t *s, int sig_fd)
                                       .spec = s->cfg.robot};
             uint64_t auth[AUTH_NUM_CODES];
             control_counts(s->control, auth);
+            command_flood_fault(s->control, &st, &cmd_drops);
             publish_status(s->lcm, &st, tars_mono_us() - s->start_us, s->cam, s->stereo,
                            s->robot ? &rv : NULL, s->master ? master_pub_link(s->master) : -1,
                            atomic_load(&s->published), s->control ? auth : NULL);

@@ -178,6 +178,11 @@ int publish_status(lcm_t *lcm, status_state_t *st, int64_t uptime_us, camera_t *
         faults[s.num_faults] = fault_text[s.num_faults];
         s.num_faults++;
     }
+    if (st->control_fault[0] && s.num_faults < 4) {
+        snprintf(fault_text[s.num_faults], sizeof fault_text[0], "%s", st->control_fault);
+        faults[s.num_faults] = fault_text[s.num_faults];
+        s.num_faults++;
+    }
     char *reasons[AUTH_NUM_CODES];
     int64_t counts[AUTH_NUM_CODES];
     s.reject_reason = reasons;

@@ -29,6 +29,9 @@ int publish_joint_state(lcm_t *lcm, const robot_state_t *st, int link_state);
 typedef struct status_state {
     int64_t last_us;
     int64_t last_frames[2];
+    /* Set by the caller before publish_status: one more fault line ("" =
+     * none), e.g. the command channel's flood (main.c). */
+    char control_fault[300];
 } status_state_t;
 
 void status_state_init(status_state_t *st);

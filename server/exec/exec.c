@@ -435,6 +435,13 @@ void exec_on_link(exec_t *x, int link_state, int64_t now_us, exec_out_t *out)
     }
 }
 
+void exec_on_commands_lost(exec_t *x, const char *why, int64_t now_us, exec_out_t *out)
+{
+    out_clear(out);
+    if (active(x))
+        halt(x, out, EXEC_ABORTED, EXEC_ERR_COMMANDS_LOST, why, now_us);
+}
+
 /* ------------------------------------------------------------ tick */
 
 static void remember_setpoint(exec_t *x, int64_t now_us, const double q[PLAN_JOINTS])

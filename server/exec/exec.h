@@ -108,6 +108,12 @@ int exec_on_command(exec_t *x, const tars_command_t *cmd, int64_t now_us, exec_o
  * every transition into OK asks for a STOP first (never resume). */
 void exec_on_link(exec_t *x, int link_state, int64_t now_us, exec_out_t *out);
 
+/* The server could not read every command datagram (the kernel dropped
+ * some on the command socket: a flood beyond what it can read). One of
+ * them may have been a STOP, so an active plan is aborted (COMMANDS_LOST,
+ * `why` in the reason) and STOP sent; otherwise nothing happens. */
+void exec_on_commands_lost(exec_t *x, const char *why, int64_t now_us, exec_out_t *out);
+
 /* One control tick: checks (e-stop, fault, stale state, heartbeat,
  * following error), then the setpoint at the plan clock, the settle phase,
  * and the periodic status. latest may be NULL (no state yet). */

@@ -3,17 +3,23 @@
  * tars-plan send run as processes over real multicast (tests/bench/
  * run_bench.sh provides the namespace); this bench sends garbage on
  * TARS_COMMAND and TARS_PLAN (the command type's fingerprint, then junk:
- * each costs the server a verification) at rising rates, each for the
- * whole of a 3 s plan, and sees whether the plan completes. At the last
- * rate it also sends a signed STOP mid-plan and times it to the STOPPED
- * status.
+ * each costs the server a verification) at rising rates (sendmmsg batches),
+ * each for the whole of a 3 s plan, until a plan does not complete. Then,
+ * under the highest rate a plan survived, three signed STOPs mid-plan.
+ * The server's own log decides (tars-plan's socket drowns like everyone's).
  *
  *   flood_max_rate_plan_survives  highest offered rate (datagrams/s) at which
- *                                 the plan completed (0: none)
+ *                                 the server completed the plan (0: none)
  *   flood_sent_rate_at_max        what this bench managed to send at that rate
+ *   flood_max_rate_client_hears   ... at which tars-plan send also heard the
+ *                                 COMPLETED (exit 0)
  *   flood_stop_to_stopped_ms      signed STOP published -> the server's log says
- *                                 STOPPED, under flood_max_rate_plan_survives (-1:
- *                                 none within 1 s of the flood's end)
+ *                                 STOPPED, the slowest of three under
+ *                                 flood_max_rate_plan_survives (-1: one did not)
+ *   flood_failsafe_rate           the first offered rate the plan did not
+ *                                 survive (0: all did), and what was sent
+ *   flood_failsafe_ms             flood start -> the server's ABORTED (-1: none)
+ *   flood_failsafe_code           that abort's reason code (114 COMMANDS_LOST)
  *   flood_kernel_drops            the server's UDP receive-buffer drops, from
  *                                 its last TARS_STATUS */
 #include <errno.h>
@@ -28,6 +34,7 @@
 #include <lcm/lcm.h>
 
 #include "auth.h"
+#include "exec_codes.h"
 #include "lcm_attack.h"
 #include "proc_util.h"
 #include "tars_command_t.h"
@@ -38,7 +45,10 @@
 #error "TARS_BIN_DIR must be defined by the build"
 #endif
 
-#define URL "udpm://239.255.76.67:7781?ttl=0"
+/* Every process asks for a 16 MB receive buffer (DESIGN.md: the URL's
+ * recv_buf_size); without it tars-plan's own socket overflows at ~3e4/s and
+ * it hears no status although the server completed the plan. */
+#define URL "udpm://239.255.76.67:7781?ttl=0&recv_buf_size=16777216"
 
 static int64_t now_us(void)
 {
@@ -54,7 +64,8 @@ static void die(const char *what)
 }
 
 static char dir[128], key_path[192];
-static int64_t stopped_at, kernel_drops = -1;
+static int64_t stopped_at, aborted_at, completed_at, kernel_drops = -1;
+static char abort_line[512];
 
 static void on_status(const lcm_recv_buf_t *rb, const char *ch, const tars_plan_status_t *m,
                       void *u)
@@ -99,8 +110,57 @@ static void write_plan(const char *path, long id, double dq)
     fclose(f);
 }
 
-/* Garbage at `rate` per second for `us`, paced per millisecond; returns the
- * rate actually sent. If stop_after_us >= 0, publishes a signed STOP then. */
+/* Starts tars-plan send on the plan file; 0 once it says EXECUTING, else
+ * -1 after printing what it said instead. */
+static int start_send(test_proc_t *send, const char *plan)
+{
+    char *argv[] = {
+        TARS_BIN_DIR "/tars-plan", "send", "--key", key_path, "--lcm", URL, (char *)plan, NULL};
+    char line[512];
+    if (test_proc_start(send, argv, NULL, TEST_PROC_STDOUT | TEST_PROC_MERGE_STDERR) < 0)
+        return -1;
+    int64_t end = now_us() + 10000000;
+    while (now_us() < end && test_proc_wait_line(send, "", 1000, line, sizeof line) != -EPIPE) {
+        if (strstr(line, "EXECUTING"))
+            return 0;
+        if (line[0])
+            fprintf(stderr, "bench_flood: tars-plan: %s\n", line);
+        line[0] = 0;
+    }
+    test_proc_stop(send, 2000);
+    return -1;
+}
+
+/* A line of the server's executor log: the STOP's effect, or an abort. */
+static void server_said(const char *line, int64_t stop_sent)
+{
+    fprintf(stderr, "bench_flood: server: %s\n", line);
+    if (stop_sent && !stopped_at && strstr(line, "STOPPED"))
+        stopped_at = now_us();
+    if (!completed_at && strstr(line, "COMPLETED"))
+        completed_at = now_us();
+    if (!aborted_at && strstr(line, "ABORTED")) {
+        aborted_at = now_us();
+        snprintf(abort_line, sizeof abort_line, "%s", line);
+    }
+}
+
+/* The reason code an "ABORTED (NAME)" line names, 0 if none. */
+static int abort_code(const char *line)
+{
+    const char *p = strstr(line, "ABORTED (");
+    for (int c = EXEC_ERR_LEASE_HELD; p && c < EXEC_ERR_MAX; c++) {
+        char want[64];
+        snprintf(want, sizeof want, "ABORTED (%s)", exec_code_name(c));
+        if (!strncmp(p, want, strlen(want)))
+            return c;
+    }
+    return 0;
+}
+
+/* Garbage at `rate` per second for `us`, paced per millisecond and sent in
+ * batches (sendmmsg); returns the rate actually sent. If stop_after_us >= 0,
+ * publishes a signed STOP then. */
 static double flood(lcm_attack_t *a, double rate, int64_t us, lcm_t *l, const auth_key_t *key,
                     int64_t stop_after_us, int64_t *stop_sent, test_proc_t *srv)
 {
@@ -111,17 +171,28 @@ static double flood(lcm_attack_t *a, double rate, int64_t us, lcm_t *l, const au
     int64_t fp = auth_fingerprint_command();
     for (int i = 0; i < 8; i++)
         junk[i] = (uint8_t)((uint64_t)fp >> (56 - 8 * i));
+    enum { BATCH = 256 };
+    static uint8_t dgram[BATCH][160];
+    const void *ptr[BATCH];
+    size_t len[BATCH];
+    static uint32_t seq = 1;
     int64_t t0 = now_us(), sent = 0;
-    uint32_t seq = 1;
     for (;;) {
         int64_t t = now_us() - t0;
         if (t >= us)
             break;
         int64_t due = (int64_t)(rate * (double)t / 1e6);
         while (sent < due) {
-            lcm_attack_send_lc02(a, seq++, (sent & 1) ? "TARS_PLAN" : "TARS_COMMAND", junk,
-                                 sizeof junk);
-            sent++;
+            int k = due - sent < BATCH ? (int)(due - sent) : BATCH;
+            for (int i = 0; i < k; i++) {
+                len[i] = lcm_attack_make_lc02(dgram[i], seq++,
+                                              ((sent + i) & 1) ? "TARS_PLAN" : "TARS_COMMAND", junk,
+                                              sizeof junk);
+                ptr[i] = dgram[i];
+            }
+            if (lcm_attack_send_batch(a, ptr, len, k) < 0)
+                die("sendmmsg failed");
+            sent += k;
         }
         if (stop_after_us >= 0 && !*stop_sent && t >= stop_after_us) {
             static auth_clock_t clk;
@@ -134,10 +205,9 @@ static double flood(lcm_attack_t *a, double rate, int64_t us, lcm_t *l, const au
         }
         /* The server says what it did on its log (our own socket drowns in
          * the flood like everyone's: TARS_PLAN_STATUS may be lost here). */
-        if (srv && *stop_sent && !stopped_at &&
-            test_proc_wait_line(srv, "STOPPED", 1, line, sizeof line) == 0)
-            stopped_at = now_us();
-        struct timespec ts = {0, 500000};
+        while (srv && test_proc_wait_line(srv, "exec: plan", 1, line, sizeof line) == 0)
+            server_said(line, *stop_sent);
+        struct timespec ts = {0, 200000};
         nanosleep(&ts, NULL);
     }
     return (double)sent * 1e6 / (double)(now_us() - t0);
@@ -155,15 +225,20 @@ int main(void)
         die("cannot make a key");
 
     test_proc_t emu, srv;
-    char *eargv[] = {TARS_BIN_DIR "/tars-puma-emu", NULL};
+    /* The emulator stands for the controller, which has a CPU of its own:
+     * on this one shared machine it runs SCHED_FIFO (when we may), so a
+     * state it is late with is not blamed on the server under test. */
+    char *eargv_rt[] = {"/usr/bin/chrt", "-f", "50", TARS_BIN_DIR "/tars-puma-emu", NULL};
+    char *eargv_plain[] = {TARS_BIN_DIR "/tars-puma-emu", NULL};
+    char **eargv = system("chrt -f 50 true 2>/dev/null") == 0 ? eargv_rt : eargv_plain;
     char line[512], pty[128], spec[160];
     if (test_proc_start(&emu, eargv, NULL, TEST_PROC_STDOUT) < 0 ||
         test_proc_wait_line(&emu, "pty ", 5000, line, sizeof line) < 0 ||
         sscanf(line, "pty %127s", pty) != 1)
         die("tars-puma-emu did not start");
     snprintf(spec, sizeof spec, "serial:%s", pty);
-    char *sargv[] = {TARS_BIN_DIR "/tars-server", "--robot", spec, "--lcm", URL, "--key",
-                     key_path, NULL};
+    char *sargv[] = {
+        TARS_BIN_DIR "/tars-server", "--robot", spec, "--lcm", URL, "--key", key_path, NULL};
     if (test_proc_start(&srv, sargv, NULL, TEST_PROC_STDOUT | TEST_PROC_MERGE_STDERR) < 0 ||
         test_proc_wait_line(&srv, "link ok", 5000, line, sizeof line) < 0)
         die("tars-server did not reach the emulator");
@@ -174,66 +249,100 @@ int main(void)
     tars_plan_status_t_subscribe(l, "TARS_PLAN_STATUS", on_status, NULL);
     tars_server_status_t_subscribe(l, "TARS_STATUS", on_server, NULL);
 
-    const double rates[] = {1e3, 1e4, 3e4, 1e5};
-    double best = 0, best_sent = 0;
+    /* Rising rates until a plan does not complete; that one says how the
+     * server failed safe (which abort, how long after the flood began). */
+    const double rates[] = {1e3, 1e4, 3e4, 1e5, 2e5, 4e5};
+    double best = 0, best_client = 0, best_sent = 0, fail_rate = 0, fail_sent = 0, fail_ms = -1;
+    int fail_code = 0;
     char plan[256];
     snprintf(plan, sizeof plan, "%s/plan.yaml", dir);
     for (size_t r = 0; r < sizeof rates / sizeof rates[0]; r++) {
         write_plan(plan, 1500 + (long)r, r % 2 ? -0.3 : 0.3);
         test_proc_t send;
-        char *pargv[] = {TARS_BIN_DIR "/tars-plan", "send", "--key", key_path, "--lcm", URL, plan,
-                         NULL};
-        if (test_proc_start(&send, pargv, NULL, TEST_PROC_STDOUT | TEST_PROC_MERGE_STDERR) < 0 ||
-            test_proc_wait_line(&send, "EXECUTING", 10000, line, sizeof line) < 0)
+        if (start_send(&send, plan) < 0) {
+            while (test_proc_wait_line(&srv, "", 500, line, sizeof line) == 0)
+                fprintf(stderr, "bench_flood: server: %s\n", line);
             die("the plan did not start");
-        int64_t unused = 0;
-        double got = flood(a, rates[r], 4000000, l, &key, -1, &unused, NULL);
+        }
+        while (test_proc_wait_line(&srv, "", 1, line, sizeof line) == 0) {
+        }
+        int64_t unused = 0, t0 = now_us();
+        aborted_at = completed_at = 0;
+        abort_line[0] = 0;
+        double got = flood(a, rates[r], 4000000, l, &key, -1, &unused, &srv);
         /* its final status line: COMPLETED, or why it stopped (fail-safe) */
         char last[512] = "";
         while (test_proc_wait_line(&send, "plan ", 10000, line, sizeof line) == 0)
             snprintf(last, sizeof last, "%s", line);
         int rc = test_proc_wait(&send, 10000);
+        while (!aborted_at && !completed_at &&
+               test_proc_wait_line(&srv, "exec: plan", 2000, line, sizeof line) == 0)
+            server_said(line, 0);
         fprintf(stderr, "bench_flood: %.0f datagrams/s offered (%.0f sent): %s\n", rates[r], got,
                 last);
-        if (rc != 0) {
-            if (rc < 0)
-                test_proc_stop(&send, 2000);
+        /* The server's word decides (its log): the plan ran to the end.
+         * tars-plan's exit says whether the operator's client heard it. */
+        if (rc == 0 && best_client == best)
+            best_client = rates[r];
+        if (rc < 0)
+            test_proc_stop(&send, 2000);
+        if (!completed_at) {
+            fail_rate = rates[r];
+            fail_sent = got;
+            if (aborted_at) {
+                fail_ms = (double)(aborted_at - t0) / 1000.0;
+                fail_code = abort_code(abort_line);
+                fprintf(stderr, "bench_flood: failed safe %.1f ms into the flood: %s\n", fail_ms,
+                        abort_line);
+            }
             break;
         }
         best = rates[r];
         best_sent = got;
     }
 
-    /* STOP under the highest rate a plan survived: a plan, the flood, a
-     * signed STOP at 1 s. */
+    /* STOP under the highest rate a plan survived, three times: a plan, the
+     * flood, a signed STOP at 1 s; the slowest of the three is reported. */
     double stop_ms = -1;
-    write_plan(plan, 1600, 0.3);
-    test_proc_t send;
-    char *pargv[] = {TARS_BIN_DIR "/tars-plan", "send", "--key", key_path, "--lcm", URL, plan,
-                     NULL};
-    if (test_proc_start(&send, pargv, NULL, TEST_PROC_STDOUT | TEST_PROC_MERGE_STDERR) == 0 &&
-        test_proc_wait_line(&send, "EXECUTING", 10000, line, sizeof line) == 0) {
+    int stops_seen = 0;
+    for (int k = 0; k < 3; k++) {
+        write_plan(plan, 1600 + k, k % 2 ? -0.3 : 0.3);
+        test_proc_t send;
+        if (start_send(&send, plan) < 0) {
+            fprintf(stderr, "bench_flood: the STOP plan did not start executing\n");
+            break;
+        }
         int64_t stop_sent = 0;
         stopped_at = 0;
+        aborted_at = 0;
         /* what the server logged before the STOP is not the answer */
         while (test_proc_wait_line(&srv, "", 1, line, sizeof line) == 0) {
         }
         flood(a, best > 0 ? best : rates[0], 2000000, l, &key, 1000000, &stop_sent, &srv);
-        if (!stopped_at && test_proc_wait_line(&srv, "STOPPED", 1000, line, sizeof line) == 0)
-            stopped_at = now_us();
-        if (stopped_at && stop_sent)
-            stop_ms = (double)(stopped_at - stop_sent) / 1000.0;
+        while (!stopped_at && test_proc_wait_line(&srv, "exec: plan", 1000, line, sizeof line) == 0)
+            server_said(line, stop_sent);
+        if (stopped_at && stop_sent) {
+            double ms = (double)(stopped_at - stop_sent) / 1000.0;
+            stop_ms = ms > stop_ms ? ms : stop_ms;
+            stops_seen++;
+        }
         int rc = test_proc_wait(&send, 5000);
-        fprintf(stderr, "bench_flood: STOP under the flood: %s, tars-plan send exit %d\n",
+        fprintf(stderr, "bench_flood: STOP %d under the flood: %s, tars-plan send exit %d\n", k + 1,
                 stopped_at ? "STOPPED logged" : "no STOPPED logged", rc);
-    } else {
-        fprintf(stderr, "bench_flood: the STOP plan did not start executing\n");
+        if (rc < 0)
+            test_proc_stop(&send, 2000);
     }
+    if (stops_seen < 3)
+        stop_ms = -1;            /* a STOP that never took effect is no latency */
     for (int i = 0; i < 20; i++) /* a TARS_STATUS with the drops */
         lcm_handle_timeout(l, 100);
     printf("{\"flood_max_rate_plan_survives\": %.0f, \"flood_sent_rate_at_max\": %.0f, "
-           "\"flood_stop_to_stopped_ms\": %.2f, \"flood_kernel_drops\": %lld}\n",
-           best, best_sent, stop_ms, (long long)kernel_drops);
+           "\"flood_stop_to_stopped_ms\": %.2f, \"flood_kernel_drops\": %lld, "
+           "\"flood_failsafe_rate\": %.0f, \"flood_failsafe_sent_rate\": %.0f, "
+           "\"flood_failsafe_ms\": %.1f, \"flood_failsafe_code\": %d, "
+           "\"flood_max_rate_client_hears\": %.0f}\n",
+           best, best_sent, stop_ms, (long long)kernel_drops, fail_rate, fail_sent, fail_ms,
+           fail_code, best_client);
     lcm_destroy(l);
     lcm_attack_destroy(a);
     test_proc_stop(&srv, 3000);
