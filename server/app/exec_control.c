@@ -17,6 +17,7 @@
 #include "rt_sched.h"
 #include "tars_plan_status_t.h"
 
+#define COALESCE_AT 64      /* datagrams in one drain: a flood (receive_main) */
 #define NOTES_PER_SECOND 20 /* log lines of the executor; the rest are counted */
 
 struct control {
@@ -375,8 +376,18 @@ static void *receive_main(void *arg)
             if (got > 0)
                 copy_counts(c);
             check_commands_lost(c, tars_mono_us());
-            if (n > 0 && (fds[1].revents & POLLIN))
-                lcm_rc = lcm_handle_timeout(c->rx, 0);
+            /* Then what LCM has queued (30 a subscription; it drops the
+             * newest when full, so take them all, up to a bound). */
+            for (int k = 0; n > 0 && (fds[1].revents & POLLIN) && k < 64; k++)
+                if ((lcm_rc = lcm_handle_timeout(c->rx, 0)) <= 0)
+                    break;
+            /* A full batch means a flood: let 1 ms of it gather in the
+             * buffer rather than wake (and, at real-time priority, preempt
+             * everyone) per datagram. A STOP waits at most that long. */
+            if (got >= COALESCE_AT) {
+                struct timespec ts = {0, 1000 * 1000};
+                nanosleep(&ts, NULL);
+            }
         } else {
             lcm_rc = lcm_handle_timeout(c->rx, 100);
         }

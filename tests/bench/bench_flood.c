@@ -110,6 +110,14 @@ static void write_plan(const char *path, long id, double dq)
     fclose(f);
 }
 
+/* Between rounds: every receiver's socket (16 MB each) still holds garbage
+ * of the last flood; 2 s lets them drain, so the next round starts clean. */
+static void settle(void)
+{
+    struct timespec ts = {2, 0};
+    nanosleep(&ts, NULL);
+}
+
 /* Starts tars-plan send on the plan file; 0 once it says EXECUTING, else
  * -1 after printing what it said instead. */
 static int start_send(test_proc_t *send, const char *plan)
@@ -257,12 +265,15 @@ int main(void)
     char plan[256];
     snprintf(plan, sizeof plan, "%s/plan.yaml", dir);
     for (size_t r = 0; r < sizeof rates / sizeof rates[0]; r++) {
+        settle();
         write_plan(plan, 1500 + (long)r, r % 2 ? -0.3 : 0.3);
         test_proc_t send;
         if (start_send(&send, plan) < 0) {
             while (test_proc_wait_line(&srv, "", 500, line, sizeof line) == 0)
                 fprintf(stderr, "bench_flood: server: %s\n", line);
-            die("the plan did not start");
+            fprintf(stderr, "bench_flood: the plan at %.0f/s did not start\n", rates[r]);
+            fail_rate = rates[r];
+            break;
         }
         while (test_proc_wait_line(&srv, "", 1, line, sizeof line) == 0) {
         }
@@ -306,9 +317,12 @@ int main(void)
     double stop_ms = -1;
     int stops_seen = 0;
     for (int k = 0; k < 3; k++) {
+        settle();
         write_plan(plan, 1600 + k, k % 2 ? -0.3 : 0.3);
         test_proc_t send;
         if (start_send(&send, plan) < 0) {
+            while (test_proc_wait_line(&srv, "", 500, line, sizeof line) == 0)
+                fprintf(stderr, "bench_flood: server: %s\n", line);
             fprintf(stderr, "bench_flood: the STOP plan did not start executing\n");
             break;
         }
