@@ -410,6 +410,99 @@ START_TEST(signed_but_malformed_payload)
 }
 END_TEST
 
+/* Re-signs b (sender "op1": the MAC sits at bytes 36..67) over its first n
+ * bytes, as a key holder with a buggy encoder would. */
+static void resign(const auth_key_t *k, const char *channel, uint8_t *b, size_t n)
+{
+    size_t c = strlen(channel) + 1;
+    uint8_t *msg = malloc(c + n);
+    ck_assert_ptr_nonnull(msg);
+    memset(b + 36, 0, 32);
+    memcpy(msg, channel, c);
+    memcpy(msg + c, b, n);
+    crypto_auth_hmacsha256(b + 36, msg, c + n, k->bytes);
+    free(msg);
+}
+
+/* Every payload check of docs/safety.md ("Verification"), each on a message
+ * its key holder signed: MALFORMED, never decoded. Offsets for sender "op1",
+ * robot "puma560", 3 waypoints: num_joints at 88, num_points at 89. */
+START_TEST(signed_payload_checks_each)
+{
+    auth_key_t k = test_key(1, 0x10);
+    enum { NJ = 88, NP = 89 };
+    for (int variant = 0; variant < 7; variant++) {
+        auth_verifier_t *v = make_verifier();
+        tars_plan_t m = make_plan("op1", 10 + variant, NOW0);
+        ck_assert_int_eq(auth_sign_plan(&k, "TARS_PLAN", &m), 0);
+        int n = tars_plan_t_encoded_size(&m);
+        uint8_t *b = calloc(1, (size_t)n + 16);
+        ck_assert_ptr_nonnull(b);
+        tars_plan_t_encode(b, 0, n, &m);
+        ck_assert_uint_eq(b[NJ], 6);
+        size_t len = (size_t)n;
+        const char *what = "";
+        switch (variant) {
+        case 0: /* num_points over the limit (10000) */
+            b[NP] = 0, b[NP + 1] = 0, b[NP + 2] = 0x27, b[NP + 3] = 0x11; /* 10001 */
+            what = "num_points 10001";
+            break;
+        case 1: /* a negative num_joints */
+            b[NJ] = 0xff;
+            what = "num_joints -1";
+            break;
+        case 2: /* robot string without its NUL */
+            b[87] = 'X';
+            what = "robot without NUL";
+            break;
+        case 3: /* arrays do not fill the message: 8 bytes too many */
+            len += 8;
+            what = "8 bytes after the arrays";
+            break;
+        case 4: /* ... or 8 bytes too few */
+            len -= 8;
+            what = "8 bytes short";
+            break;
+        case 5: /* num_points claims fewer than the arrays hold */
+            b[NP + 3] = 2;
+            what = "num_points 2 for 3 waypoints";
+            break;
+        case 6: /* the sender string without its NUL (header) */
+            b[35] = '!';
+            what = "sender without NUL";
+            break;
+        }
+        resign(&k, "TARS_PLAN", b, len);
+        auth_result_t why;
+        tars_plan_t out;
+        auth_code_t c = auth_open_plan(v, "TARS_PLAN", b, len, &out, &why);
+        if (c == AUTH_OK)
+            tars_plan_t_decode_cleanup(&out);
+        ck_assert_msg(c == AUTH_MALFORMED, "%s: %s (%s)", what, auth_code_name(c), why.reason);
+        free(b);
+        auth_verifier_destroy(v);
+    }
+    /* A non-printable or spaced sender, on a command: MALFORMED before any
+     * key is looked up (the sender goes into log lines). */
+    for (int variant = 0; variant < 2; variant++) {
+        auth_verifier_t *v = make_verifier();
+        uint8_t *b;
+        int n = signed_command(&k, "TARS_COMMAND", "op1", 50, NOW0, &b);
+        b[34] = variant ? ' ' : 0x01; /* "op1" -> "o\x01" / "o " */
+        resign(&k, "TARS_COMMAND", b, (size_t)n);
+        auth_result_t why;
+        tars_command_t out;
+        auth_code_t c = auth_open_command(v, "TARS_COMMAND", b, (size_t)n, &out, &why);
+        if (c == AUTH_OK)
+            tars_command_t_decode_cleanup(&out);
+        ck_assert_msg(c == AUTH_MALFORMED, "sender variant %d: %s (%s)", variant, auth_code_name(c),
+                      why.reason);
+        free(b);
+        auth_verifier_destroy(v);
+    }
+}
+END_TEST
+
 START_TEST(sign_refuses_bad_sender)
 {
     auth_key_t k = test_key(1, 0x10);
@@ -583,6 +676,47 @@ START_TEST(key_load_refuses_content)
 }
 END_TEST
 
+/* A key file is a small regular file: 4 KiB passes, 4097 bytes, a FIFO
+ * (which must not block the server at start) and a directory do not. */
+START_TEST(key_load_refuses_big_fifo_and_directory)
+{
+    char p[128], err[512];
+    auth_key_t k;
+    snprintf(p, sizeof p, "%s/key", g_dir);
+    char text[4200];
+    size_t key_len = strlen(GOOD_KEY);
+    for (int size = 4096; size <= 4097; size++) {
+        /* GOOD_KEY, then '#' comment lines up to exactly `size` bytes */
+        memset(text, '#', sizeof text);
+        memcpy(text, GOOD_KEY, key_len);
+        for (int i = (int)key_len + 63; i < size; i += 64)
+            text[i] = '\n';
+        text[size - 1] = '\n';
+        text[size] = '\0';
+        write_file(p, text, 0600);
+        struct stat st;
+        ck_assert_int_eq(stat(p, &st), 0);
+        ck_assert_int_eq(st.st_size, size);
+        int rc = tars_key_load(p, &k, err, sizeof err);
+        if (size == 4096) {
+            ck_assert_msg(rc == 0, "4096 bytes: %s", err);
+        } else {
+            ck_assert_int_eq(rc, -EINVAL);
+            ck_assert_msg(strstr(err, "too large") && strstr(err, p), "%s", err);
+        }
+    }
+    char fifo[128], dirp[128];
+    snprintf(fifo, sizeof fifo, "%s/fifo", g_dir);
+    ck_assert_int_eq(mkfifo(fifo, 0600), 0);
+    ck_assert_int_eq(tars_key_load(fifo, &k, err, sizeof err), -EINVAL);
+    ck_assert_msg(strstr(err, "not a regular file") && strstr(err, fifo), "%s", err);
+    snprintf(dirp, sizeof dirp, "%s/dir", g_dir);
+    ck_assert_int_eq(mkdir(dirp, 0700), 0);
+    ck_assert_int_eq(tars_key_load(dirp, &k, err, sizeof err), -EINVAL);
+    ck_assert_msg(strstr(err, "not a regular file") && strstr(err, dirp), "%s", err);
+}
+END_TEST
+
 START_TEST(key_load_missing_and_owner)
 {
     char p[128];
@@ -698,6 +832,7 @@ static Suite *auth_suite(void)
     tcase_add_test(rej, plan_bytes_on_command_channel);
     tcase_add_test(rej, truncated_every_length);
     tcase_add_test(rej, signed_but_malformed_payload);
+    tcase_add_test(rej, signed_payload_checks_each);
     tcase_add_test(rej, sender_table_full);
     tcase_add_test(rej, log_limiter);
     suite_add_tcase(s, rej);
@@ -709,6 +844,7 @@ static Suite *auth_suite(void)
     tcase_add_test(keys, key_load_refuses_modes);
     tcase_add_test(keys, key_load_refuses_content);
     tcase_add_test(keys, key_load_missing_and_owner);
+    tcase_add_test(keys, key_load_refuses_big_fifo_and_directory);
     tcase_add_test(keys, key_save_load_round_trip);
     tcase_add_test(keys, keygen_cli);
     suite_add_tcase(s, keys);

@@ -276,6 +276,81 @@ START_TEST(velocity_from_interpolation_not_waypoints)
 }
 END_TEST
 
+/* The documented default limit (docs/safety.md: max_points 10000): a plan
+ * of exactly 10000 waypoints passes the rule, 10001 do not. */
+START_TEST(too_many_points_at_the_default_limit)
+{
+    ck_assert_int_eq(g_rules.max_points, 10000);
+    for (int n = 10000; n <= 10001; n++) {
+        plan_t *p = plan_create(6, n);
+        ck_assert_ptr_nonnull(p);
+        snprintf(p->robot, sizeof p->robot, "puma560");
+        for (int k = 0; k < n; k++) {
+            p->t[k] = 0.01 * k;
+            for (int j = 0; j < 6; j++)
+                plan_q(p, k)[j] = 0;
+            p->gripper[k] = 0.5;
+        }
+        plan_verdict_t v;
+        plan_code_t c = check(p, NULL, &v);
+        if (n == 10000)
+            ck_assert_msg(c == PLAN_OK, "10000 points: %s", v.reason);
+        else
+            ck_assert_msg(c == PLAN_ERR_TOO_MANY_POINTS, "10001 points: %s", v.reason);
+        plan_destroy(p);
+    }
+}
+END_TEST
+
+/* Every face of the workspace box: a face exactly at the flange passes,
+ * 1 µm inside the flange's side rejects, and the reason names the axis. */
+START_TEST(workspace_every_face)
+{
+    double T[16], q0[6] = {0};
+    robot_fk(&g_model, q0, T);
+    const double at[3] = {T[3], T[7], T[11]};
+    static const char *const axis[3] = {"x outside", "y outside", "z outside"};
+    for (int a = 0; a < 3; a++) {
+        for (int face = 0; face < 2; face++) {
+            plan_rules_default(&g_rules);
+            double *lim = face ? &g_rules.workspace_max[a] : &g_rules.workspace_min[a];
+            plan_t *p = move1(0, 0, 0, 1.0); /* standing still at qz */
+            *lim = at[a];
+            plan_verdict_t v;
+            ck_assert_msg(check(p, NULL, &v) == PLAN_OK, "axis %d face %d at the flange: %s", a,
+                          face, v.reason);
+            *lim = at[a] + (face ? -1e-6 : 1e-6);
+            ck_assert_msg(check(p, NULL, &v) == PLAN_ERR_WORKSPACE, "axis %d face %d: %s", a, face,
+                          v.reason);
+            ck_assert_msg(strstr(v.reason, axis[a]), "axis %d face %d: %s", a, face, v.reason);
+            plan_destroy(p);
+        }
+    }
+}
+END_TEST
+
+/* The hash's byte layout as docs/safety.md states it ("Plan hash"): the
+ * digest below was computed from that text with Python's hashlib (13 bytes
+ * "TARS plan v1\0", plan_id int64, robot length uint64 + bytes, num_joints
+ * and num_points uint64, then t, q[0..5], gripper per waypoint; big-endian
+ * IEEE-754), not with this library. */
+START_TEST(hash_golden_vector)
+{
+    const double rows[2][7] = {{0, 0, 0, 0, 0, 0, 0}, {1.5, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6}};
+    plan_t *p = mk(2, rows);
+    p->plan_id = 7;
+    p->gripper[0] = 1.0;
+    p->gripper[1] = 0.5;
+    uint8_t h[32];
+    plan_hash(p, h);
+    char hex[65];
+    for (int i = 0; i < 32; i++)
+        snprintf(hex + 2 * i, 3, "%02x", h[i]);
+    ck_assert_str_eq(hex, "0cecd1cb9c20dac66a7f13db0c9531c5d7e35995e1fc2d0ceaa84d75095ffaba");
+    plan_destroy(p);
+}
+END_TEST
+
 START_TEST(workspace_boundary)
 {
     double T[16], q0[6] = {0};
@@ -623,6 +698,9 @@ static Suite *plan_suite(void)
     tcase_add_test(rules, acceleration_boundary);
     tcase_add_test(rules, velocity_from_interpolation_not_waypoints);
     tcase_add_test(rules, workspace_boundary);
+    tcase_add_test(rules, workspace_every_face);
+    tcase_add_test(rules, too_many_points_at_the_default_limit);
+    tcase_add_test(rules, hash_golden_vector);
     tcase_add_test(rules, tool_speed_boundary);
     tcase_add_test(rules, start_state_boundary);
     suite_add_tcase(s, rules);

@@ -116,8 +116,10 @@ int tars_key_load(const char *path, auth_key_t *out, char *err, size_t errlen)
         return -EINVAL;
     /* O_NOFOLLOW: the checks below must be about the file we read, not a
      * symlink's target somebody can swap; fstat on the open fd avoids the
-     * stat-then-open race. */
-    int fd = open(path, O_RDONLY | O_NOFOLLOW | O_CLOEXEC | O_NOCTTY);
+     * stat-then-open race. O_NONBLOCK: opening a FIFO would otherwise wait
+     * for a writer, and the server would hang at start instead of saying
+     * "not a regular file" (it changes nothing for a regular file). */
+    int fd = open(path, O_RDONLY | O_NOFOLLOW | O_CLOEXEC | O_NOCTTY | O_NONBLOCK);
     if (fd < 0) {
         rc = -errno;
         return fail(err, errlen, rc, "key file %s: %s", path, strerror(-rc));
