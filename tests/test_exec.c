@@ -68,6 +68,7 @@ typedef struct {
     double target[6]; /* last setpoint it received */
     bool have_target;
     double lag_s;    /* first-order lag, 0 = perfect tracking */
+    double bias[6];  /* the arm settles this far from its setpoint (per joint) */
     int stuck_joint; /* -1 none */
     int setpoints, stops, enables;
     double last_sp[6];
@@ -129,7 +130,7 @@ static void step(int64_t dt_us)
             if (j == R.stuck_joint)
                 continue;
             double a = R.lag_s > 0 ? 1 - exp(-dt / R.lag_s) : 1;
-            R.st.q[j] += a * (R.target[j] - R.st.q[j]);
+            R.st.q[j] += a * (R.target[j] + R.bias[j] - R.st.q[j]);
         }
     }
     R.st.host_us = R.now;
@@ -702,6 +703,203 @@ START_TEST(exactly_the_validated_plan_runs)
 }
 END_TEST
 
+/* ------------------------------------------------------------ reason codes */
+
+/* A plan pair of the same test: setpoints frozen from here on. */
+static void assert_no_more_setpoints(void)
+{
+    int n = R.setpoints;
+    run(500, "op1");
+    ck_assert_int_eq(R.setpoints, n);
+}
+
+START_TEST(controller_fault_at_acceptance_is_not_ready)
+{
+    R.st.flags = WIRE_FLAG_ENABLED | WIRE_FLAG_FAULT;
+    exec_out_t o = send_plan("op1", 7);
+    ck_assert_int_eq(o.st.state, TARS_PLAN_STATUS_T_REJECTED);
+    ck_assert_int_eq(o.st.reason_code, EXEC_ERR_ROBOT_NOT_READY);
+    ck_assert_msg(strstr(o.st.reason, "FAULT"), "%s", o.st.reason);
+    ck_assert(!o.enable && !o.setpoint);
+    ck_assert_int_eq(exec_state(R.x), EXEC_IDLE);
+    assert_no_more_setpoints();
+}
+END_TEST
+
+START_TEST(controller_fault_mid_plan_aborts)
+{
+    start_plan();
+    run(500, "op1");
+    ck_assert_int_eq(exec_state(R.x), EXEC_EXECUTING);
+    int stops = R.stops;
+    R.st.flags |= WIRE_FLAG_FAULT;
+    step(TICK_US);
+    ck_assert_int_eq(exec_state(R.x), EXEC_ABORTED);
+    ck_assert_int_eq(R.st_last.reason_code, EXEC_ERR_CONTROLLER_FAULT);
+    ck_assert_int_eq(R.stops, stops + 1);
+    assert_no_more_setpoints();
+}
+END_TEST
+
+START_TEST(disable_during_a_plan_stops_and_disables)
+{
+    start_plan();
+    run(500, "op1");
+    ck_assert_int_eq(cmd("op1", TARS_COMMAND_T_DISABLE), 0);
+    ck_assert(R.last.stop && R.last.disable && !R.last.setpoint);
+    ck_assert_int_eq(exec_state(R.x), EXEC_STOPPED);
+    ck_assert_int_eq(R.st_last.reason_code, EXEC_ERR_DISABLED);
+    ck_assert_msg(strstr(R.st_last.reason, "op1"), "%s", R.st_last.reason);
+    assert_no_more_setpoints();
+}
+END_TEST
+
+/* The arm ends 0.01 rad off on J4 (inside the following error, outside the
+ * settle tolerance): the final setpoint is held for 2 s, then NOT_SETTLED. */
+START_TEST(not_settled_two_seconds_after_the_end)
+{
+    R.bias[3] = 0.01;
+    start_plan();
+    run(3000, "op1");
+    int held = R.setpoints;
+    run(1900, "op1"); /* the plan's end plus 1.9 s: still holding */
+    ck_assert_int_eq(exec_state(R.x), EXEC_EXECUTING);
+    ck_assert_int_gt(R.setpoints, held);
+    run(300, "op1");
+    ck_assert_int_eq(exec_state(R.x), EXEC_ABORTED);
+    ck_assert_int_eq(R.st_last.reason_code, EXEC_ERR_NOT_SETTLED);
+    ck_assert(R.last.stop || R.stops > 0);
+    assert_no_more_setpoints();
+}
+END_TEST
+
+/* HOME and an unknown command are refused (UNSUPPORTED) and change nothing:
+ * the plan goes on to the end. */
+START_TEST(unsupported_commands_change_nothing)
+{
+    start_plan();
+    run(500, "op1");
+    int stops = R.stops;
+    ck_assert_int_eq(cmd("op1", TARS_COMMAND_T_HOME), EXEC_ERR_UNSUPPORTED);
+    ck_assert_msg(strstr(R.last.note, "UNSUPPORTED"), "%s", R.last.note);
+    ck_assert_int_eq(cmd("op1", 99), EXEC_ERR_UNSUPPORTED);
+    ck_assert_int_eq(cmd("op1", -3), EXEC_ERR_UNSUPPORTED);
+    ck_assert(!R.last.stop && !R.last.setpoint && !R.last.status);
+    ck_assert_int_eq(R.stops, stops);
+    ck_assert_int_eq(exec_state(R.x), EXEC_EXECUTING);
+    run(4000, "op1");
+    ck_assert_int_eq(exec_state(R.x), EXEC_COMPLETED);
+}
+END_TEST
+
+/* ENABLE re-arms a stopped controller (and only when no plan is active);
+ * the next plan then needs no ENABLE of its own. */
+START_TEST(enable_re_arms_after_a_stop)
+{
+    start_plan();
+    run(500, "op1");
+    int enables = R.enables;
+    ck_assert_int_eq(cmd("op1", TARS_COMMAND_T_ENABLE), 0); /* during a plan: nothing */
+    ck_assert_int_eq(R.enables, enables);
+    cmd("op1", TARS_COMMAND_T_STOP);
+    ck_assert_int_eq(cmd("op1", TARS_COMMAND_T_ENABLE), 0);
+    ck_assert(R.last.enable && !R.last.setpoint && !R.last.stop);
+    ck_assert_int_eq(R.enables, enables + 1);
+    ck_assert_int_eq(exec_state(R.x), EXEC_STOPPED); /* re-armed, nothing moves */
+    assert_no_more_setpoints();
+    static plan_msg_t m;
+    make_plan(&m, "op1", 8);
+    for (int k = 0; k < 3; k++)
+        for (int j = 0; j < 6; j++)
+            m.rows[k][j] = R.st.q[j];
+    m.rows[2][0] += 0.1;
+    exec_out_t o;
+    exec_on_plan(R.x, &m.msg, R.now, &R.st, &o);
+    ck_assert_msg(o.st.state == TARS_PLAN_STATUS_T_ACCEPTED, "%s", o.st.reason);
+    ck_assert(!o.enable);
+    apply(&o);
+    run(4000, "op1");
+    ck_assert_int_eq(exec_state(R.x), EXEC_COMPLETED);
+}
+END_TEST
+
+/* Two breaches in the same tick: the first in docs/safety.md's order of
+ * checks names the abort (link, stale state, controller FAULT, heartbeat,
+ * following error). */
+START_TEST(two_breaches_follow_the_documented_order)
+{
+    enum { STALE, FAULT, HEARTBEAT, FOLLOWING };
+    static const struct {
+        int a, b, want;
+    } pairs[] = {{STALE, FAULT, EXEC_ERR_LINK_FAULT},
+                 {FAULT, HEARTBEAT, EXEC_ERR_CONTROLLER_FAULT},
+                 {FAULT, FOLLOWING, EXEC_ERR_CONTROLLER_FAULT},
+                 {HEARTBEAT, FOLLOWING, EXEC_ERR_HEARTBEAT_LOST},
+                 {STALE, HEARTBEAT, EXEC_ERR_LINK_FAULT}};
+    for (size_t i = 0; i < sizeof pairs / sizeof pairs[0]; i++) {
+        teardown();
+        setup();
+        start_plan();
+        run(500, "op1");
+        ck_assert_int_eq(exec_state(R.x), EXEC_EXECUTING);
+        /* both breaches become true between this tick and the next */
+        int64_t next = R.now + TICK_US;
+        int which[2] = {pairs[i].a, pairs[i].b};
+        robot_state_t st = R.st;
+        st.host_us = next;
+        for (int k = 0; k < 2; k++) {
+            switch (which[k]) {
+            case STALE:
+                st.host_us = next - 60 * MS;
+                break;
+            case FAULT:
+                st.flags |= WIRE_FLAG_FAULT;
+                break;
+            case HEARTBEAT: /* below: the tick comes 250 ms late */
+                break;
+            case FOLLOWING:
+                st.q[3] += 0.2;
+                break;
+            }
+        }
+        if (which[0] == HEARTBEAT || which[1] == HEARTBEAT)
+            next += 250 * MS, st.host_us = which[0] == STALE ? next - 60 * MS : next;
+        exec_out_t o;
+        exec_tick(R.x, next, &st, &o);
+        ck_assert_msg(o.status && o.st.state == EXEC_ABORTED && o.st.reason_code == pairs[i].want,
+                      "pair %zu: want %s, got state %d %s: %s", i, exec_code_name(pairs[i].want),
+                      o.st.state, exec_code_name(o.st.reason_code), o.st.reason);
+        ck_assert(o.stop && !o.setpoint);
+    }
+}
+END_TEST
+
+/* The following-error threshold at its edge: J4's setpoints stay 0 all plan
+ * long, so its error is exactly the arm's offset. 1 µrad inside passes the
+ * whole plan; 1 µrad outside aborts at once. */
+START_TEST(following_error_at_its_edge)
+{
+    exec_config_t cfg;
+    exec_config_default(&cfg);
+    for (int outside = 0; outside < 2; outside++) {
+        teardown();
+        setup();
+        R.bias[3] = cfg.following_error_rad + (outside ? 1e-6 : -1e-6);
+        start_plan();
+        run(2500, "op1");
+        if (outside) {
+            ck_assert_int_eq(exec_state(R.x), EXEC_ABORTED);
+            ck_assert_int_eq(R.st_last.reason_code, EXEC_ERR_FOLLOWING);
+            ck_assert_msg(strstr(R.st_last.reason, "J4"), "%s", R.st_last.reason);
+            ck_assert_int_le(R.setpoints, 3); /* caught at the first measurement */
+        } else {
+            ck_assert_msg(exec_state(R.x) == EXEC_EXECUTING, "inside the limit: %s",
+                          R.st_last.reason);
+        }
+    }
+}
+END_TEST
+
 START_TEST(names_and_config)
 {
     ck_assert_str_eq(exec_code_name(EXEC_ERR_HEARTBEAT_LOST), "HEARTBEAT_LOST");
@@ -743,6 +941,14 @@ static Suite *suite(void)
     tcase_add_test(t, stale_state_aborts);
     tcase_add_test(t, lease_refuses_others_but_not_their_stop);
     tcase_add_test(t, exactly_the_validated_plan_runs);
+    tcase_add_test(t, controller_fault_at_acceptance_is_not_ready);
+    tcase_add_test(t, controller_fault_mid_plan_aborts);
+    tcase_add_test(t, disable_during_a_plan_stops_and_disables);
+    tcase_add_test(t, not_settled_two_seconds_after_the_end);
+    tcase_add_test(t, unsupported_commands_change_nothing);
+    tcase_add_test(t, enable_re_arms_after_a_stop);
+    tcase_add_test(t, two_breaches_follow_the_documented_order);
+    tcase_add_test(t, following_error_at_its_edge);
     tcase_add_test(t, names_and_config);
     suite_add_tcase(s, t);
     return s;
