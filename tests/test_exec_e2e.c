@@ -57,8 +57,8 @@ static struct {
     int64_t n;
     int accepted_seen;
     int64_t last_seq;
-    int out_of_order;      /* a status numbered at or below one already seen */
-    int executing_early;   /* EXECUTING of a plan before its ACCEPTED */
+    int out_of_order;    /* a status numbered at or below one already seen */
+    int executing_early; /* EXECUTING of a plan before its ACCEPTED */
     int64_t accepted_plan;
 } status;
 
@@ -287,8 +287,16 @@ START_TEST(another_senders_rejection_does_not_end_a_running_send)
     ck_assert_int_eq(test_proc_wait_line(&p, "EXECUTING", 5000, line, sizeof line), 0);
     static char path[256];
     snprintf(path, sizeof path, "%s/long.yaml", dir);
-    char *argv[] = {TARS_BIN_DIR "/tars-plan", "send", "--key", key_path, "--lcm", url,
-                    "--sender", "bob", path, NULL};
+    char *argv[] = {TARS_BIN_DIR "/tars-plan",
+                    "send",
+                    "--key",
+                    key_path,
+                    "--lcm",
+                    url,
+                    "--sender",
+                    "bob",
+                    path,
+                    NULL};
     test_proc_t bob;
     ck_assert_int_eq(test_proc_start(&bob, argv, NULL, TEST_PROC_STDOUT | TEST_PROC_MERGE_STDERR),
                      0);
@@ -434,6 +442,51 @@ START_TEST(kill_9_of_the_server_leaves_the_emulator_watchdog_to_stop)
 }
 END_TEST
 
+/* A clean shutdown mid-plan (SIGTERM, as systemd stops the service) sends
+ * STOP itself: the server says so, exits 0, and the controller it let go of
+ * is holding, short of the plan's end. */
+START_TEST(sigterm_mid_plan_sends_stop)
+{
+    setup_port(7739);
+    write_plan("long.yaml", 6, QN, QA, 4.0);
+    test_proc_t p;
+    start_plan_send(&p, "long.yaml", "1");
+    char line[512];
+    ck_assert_int_eq(test_proc_wait_line(&p, "EXECUTING", 5000, line, sizeof line), 0);
+    pump(800);
+    ck_assert_double_gt(dist(joints.q, QN), 0.01); /* it was moving */
+    ck_assert_int_eq(kill(srv.pid, SIGTERM), 0);
+    ck_assert_msg(test_proc_wait_line(&srv, "shutting down during a plan: STOP sent", 5000, line,
+                                      sizeof line) == 0,
+                  "no STOP on shutdown in the server log");
+    ck_assert_int_eq(test_proc_wait(&srv, 5000), 0);
+    srv.pid = 0;
+    char spec[160], err[256];
+    snprintf(spec, sizeof spec, "serial:%s", pty);
+    robot_link_t *l = robot_link_create(spec, err, sizeof err);
+    ck_assert_msg(l != NULL, "%s", err);
+    robot_state_t st[64], first = {0}, last = {0};
+    int have = 0;
+    int64_t begin = tars_mono_us() + 200000, end = begin + 500000;
+    while (tars_mono_us() < end) {
+        struct pollfd pf = {.fd = robot_link_fd(l), .events = POLLIN};
+        int got = 0;
+        if (poll(&pf, 1, 20) > 0 && robot_link_on_readable(l, st, 64, &got) == 0 && got &&
+            tars_mono_us() >= begin) {
+            if (!have++)
+                first = st[got - 1];
+            last = st[got - 1];
+        }
+    }
+    robot_link_destroy(l);
+    ck_assert_int_gt(have, 0);
+    ck_assert_msg(last.flags & WIRE_FLAG_HOLD, "emulator not holding (flags 0x%x)", last.flags);
+    ck_assert_double_le(dist(first.q, last.q), 1e-4);
+    ck_assert_double_gt(dist(last.q, QA), 0.05);
+    ck_assert_int_ne(test_proc_wait(&p, 5000), 0); /* the send did not complete */
+}
+END_TEST
+
 START_TEST(stop_from_another_client_wins)
 {
     setup_port(7737);
@@ -494,6 +547,7 @@ int main(void)
     tcase_add_test(t, heartbeat_loss_mid_motion_stops_the_arm);
     tcase_add_test(t, link_cut_mid_motion_aborts_and_stays_stopped);
     tcase_add_test(t, kill_9_of_the_server_leaves_the_emulator_watchdog_to_stop);
+    tcase_add_test(t, sigterm_mid_plan_sends_stop);
     tcase_add_test(t, stop_from_another_client_wins);
     tcase_add_test(t, server_refuses_a_key_readable_by_others);
     suite_add_tcase(s, t);
