@@ -1,0 +1,5 @@
+# tars-server's control glue (server/app/exec_control.c) against a robot
+# link on a real pty whose other end the test holds: the STOP retry when the
+# tty refuses it (-EAGAIN).
+tars_check_test(test_exec_control SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_exec_control.c
+                LIBS tars_server_app)
