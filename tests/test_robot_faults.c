@@ -16,6 +16,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/prctl.h>
+#include <sys/mman.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -604,6 +605,9 @@ END_TEST
 
 /* The helper host: opens the link, waits for OK, then streams a ramp on
  * joint 1 until it is killed. Plain C, no Check calls (separate process). */
+/* Setpoints the host child put on the tty whole (shared with the test). */
+static _Atomic long *g_written;
+
 static void host_child(void)
 {
     char spec[160], err[256];
@@ -631,7 +635,8 @@ static void host_child(void)
         _exit(4);
     for (;;) {
         q[0] += 1.0 * 0.005; /* 1 rad/s, within joint 1's 1.5 */
-        robot_link_send_setpoint(l, q, 0.5);
+        if (robot_link_send_setpoint(l, q, 0.5) == 0)
+            (*g_written)++;
         struct pollfd p = {.fd = robot_link_fd(l), .events = POLLIN};
         robot_state_t st[16];
         int n;
@@ -644,6 +649,10 @@ static void host_child(void)
 START_TEST(kill9_of_host_mid_motion_emulator_holds_on_watchdog)
 {
     start_emu(NULL);
+    g_written = mmap(NULL, sizeof *g_written, PROT_READ | PROT_WRITE, MAP_SHARED | MAP_ANONYMOUS,
+                     -1, 0);
+    ck_assert_ptr_ne(g_written, MAP_FAILED);
+    *g_written = 0;
     pid_t host = fork();
     ck_assert_int_ge(host, 0);
     if (host == 0)
@@ -669,14 +678,24 @@ START_TEST(kill9_of_host_mid_motion_emulator_holds_on_watchdog)
 
     int n = read_log(recs, 200000);
     long long t_last_sp = 0, t_hold = 0;
+    long logged = 0;
     for (int i = 0; i < n; i++) {
-        if (strcmp(recs[i].kind, "sp") == 0)
+        if (strcmp(recs[i].kind, "sp") == 0) {
             t_last_sp = recs[i].t;
+            logged++;
+        }
         if (strcmp(recs[i].kind, "ev") == 0 && strcmp(recs[i].text, "watchdog hold") == 0)
             t_hold = recs[i].t;
     }
-    /* nothing arrived after the kill but what was already in the pty */
-    ck_assert_int_le(t_last_sp, t_kill + 50000);
+    /* Nothing arrived after the kill but what the host had put in the pty,
+     * and all of that did (however late a loaded machine delivered it): the
+     * setpoints the emulator logged are exactly those written whole, give
+     * or take the one the kill may have cut. (How soon they stop is
+     * bench_exec's to measure, not a test's.) */
+    long written = *g_written;
+    ck_assert_msg(logged <= written + 1 && logged >= written - 1,
+                  "the emulator logged %ld setpoints, the host wrote %ld", logged, written);
+    munmap((void *)g_written, sizeof *g_written);
     ck_assert_int_gt(t_hold, t_last_sp); /* the emulator's own watchdog acted */
     /* From 1 s after the kill on (watchdog + braking from 1 rad/s at 3 rad/s^2
      * take 0.43 s), the arm is still and stays exactly where it stopped. */

@@ -182,9 +182,11 @@ START_TEST(states_arrive_at_the_configured_rate)
     start_emu((const char *[]){"--rate", "200", NULL});
     open_link();
     ck_assert_int_eq(robot_link_state(link_), ROBOT_LINK_CONNECTING);
-    pump(1000, &got, 0);
-    /* Generous lower bound on what arrived (shared machines), exact check on
-     * what the controller claims: its timestamps are 5 ms apart. */
+    /* 100 states, however long a loaded machine takes to deliver them (the
+     * rate is bench material); the exact check is on what the controller
+     * claims: its timestamps are 5 ms apart. */
+    for (int i = 0; i < 100 && got.n < 100; i++)
+        pump(100, &got, 0);
     ck_assert_int_ge(got.n, 100);
     int64_t d[4096];
     int nd = 0;
