@@ -185,6 +185,7 @@ START_TEST(states_arrive_at_the_configured_rate)
     /* 100 states, however long a loaded machine takes to deliver them (the
      * rate is bench material); the exact check is on what the controller
      * claims: its timestamps are 5 ms apart. */
+    pump(1000, &got, 0);
     for (int i = 0; i < 100 && got.n < 100; i++)
         pump(100, &got, 0);
     ck_assert_int_ge(got.n, 100);
