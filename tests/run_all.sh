@@ -37,7 +37,10 @@ export LSAN_OPTIONS="${LSAN_OPTIONS:+$LSAN_OPTIONS:}suppressions=$(cd "$(dirname
 export TARS_BUILD="$build"
 # Check prints "NN%: Checks: C, Failures: F, Errors: E" per suite; we add
 # them up. A suite that dies without that line counts as one failed check.
-checks=0 bad=0 failed_names=()
+# A check that could not run here (no EGL driver, ...) passes in Check's
+# count but prints a line starting "SKIP " (docs/conventions.md): those are
+# counted as skipped, not passed, and named in the summary.
+checks=0 bad=0 skipped=0 failed_names=() skip_lines=()
 log=$(mktemp)
 trap 'rm -f "$log"' EXIT
 # TARS_SUITES="a b" runs only those suites (make soak).
@@ -60,6 +63,9 @@ while read -r suite; do
     else
         checks=$((checks + 1)); bad=$((bad + 1))
     fi
+    while IFS= read -r s; do
+        skipped=$((skipped + 1)); skip_lines+=("$name: $s")
+    done < <(grep -E '^SKIP ' "$log" || true)
     if [ "$rc" -ne 0 ]; then
         failed_names+=("$name")
         [ -n "$line" ] && [ "$(sed -E 's/.*Failures: ([0-9]+), Errors: ([0-9]+).*/\1\2/' <<<"$line")" = 00 ] &&
@@ -68,5 +74,6 @@ while read -r suite; do
 done < <(cat "$list"; for l in "$here"/lint_*.sh; do [ -x "$l" ] && echo "lint:$l"; done)
 echo
 [ ${#failed_names[@]} -eq 0 ] || echo "failed suites: ${failed_names[*]}"
-echo "Checks: $((checks - bad)) passed, $bad failed"
+for s in "${skip_lines[@]}"; do echo "skipped: $s"; done
+echo "Checks: $((checks - bad - skipped)) passed, $bad failed, $skipped skipped"
 [ ${#failed_names[@]} -eq 0 ]
