@@ -1,13 +1,20 @@
 // bench_exec: latencies of the control path, measured where they matter —
-// on the controller's side of the serial line. The bench IS the controller:
-// it opens a pty, speaks the wire protocol (STATE at 200 Hz, tracks
-// SETPOINTs perfectly, latches STOP until ENABLE) and runs a real
-// tars-server --key on the other end, over real multicast (run it from
-// tests/bench/run_bench.sh, which provides the network namespace).
+// on the controller's side of the serial line. The controller is
+// tars-puma-emu on a pty (at SCHED_FIFO 50 when we may: it stands for a
+// controller with a CPU of its own) with its --log, the emulator's own
+// record of every STATE, applied SETPOINT, refused command (NAK) and event
+// (stop, enable) with its CLOCK_MONOTONIC time; a real tars-server --key
+// drives it, over real multicast (tests/bench/run_bench.sh provides the
+// network namespace). The figures come from that log after the run:
 //
-//   command_to_motion_ms  signed plan published -> first SETPOINT on the wire
-//   stop_latency_ms       signed STOP published -> STOP frame on the wire
-//                         (and no SETPOINT after it: setpoints_after_stop)
+//   command_to_motion_ms  signed plan published -> the emulator applied its
+//                         first SETPOINT (p50, p99 and max over 100 plans)
+//   stop_latency_ms       signed STOP published -> the emulator's "stop"
+//   setpoints_after_stop  SETPOINTs that reached the emulator (applied or
+//                         refused) after any STOP and before the next ENABLE,
+//                         over the whole run (the server's own stops too)
+//   exec_plans_missing    plans that produced no setpoint (refused: a loaded
+//                         machine's state older than its limit, ...)
 //   robot_state_hz        TARS_JOINT_STATE messages per second seen by a client
 #include <algorithm>
 #include <cerrno>
@@ -50,93 +57,20 @@ namespace
     std::exit(1);
 }
 
-// The emulated controller on the pty master.
-struct Controller {
-    int fd = -1;
-    wire_decoder_t dec{};
-    uint8_t buf[WIRE_MAX_BODY];
-    uint16_t seq = 0, setpoint_seq = 0;
-    double q[6] = {0, 0.785398, -3.141593, 0, 0.785398, 0};
-    bool latched = false;
-    int64_t next_state_us = 0, t0 = 0;
-    // Events seen since the last reset by the bench.
-    int64_t first_setpoint_us = 0, stop_us = 0;
-    int setpoints_after_stop = 0;
-
-    void send(wire_msg_t &m)
-    {
-        uint8_t frame[WIRE_MAX_FRAME];
-        size_t n;
-        m.seq = seq++;
-        if (wire_encode(&m, frame, sizeof frame, &n) == 0 && write(fd, frame, n) < 0) {
-            // host not reading yet: drop, like a UART
-        }
-    }
-    void state()
-    {
-        wire_msg_t m{};
-        m.type = WIRE_MSG_STATE;
-        m.u.state.controller_us = uint32_t(tars_mono_us() - t0);
-        m.u.state.setpoint_seq = setpoint_seq;
-        m.u.state.flags = WIRE_FLAG_ENABLED | (latched ? WIRE_FLAG_HOLD : 0);
-        for (int j = 0; j < 6; ++j)
-            m.u.state.q_urad[j] = wire_rad_to_urad(q[j]);
-        m.u.state.gripper = 0;
-        send(m);
-    }
-    void on_msg(const wire_msg_t &m, int64_t t)
-    {
-        if (m.type == WIRE_MSG_SETPOINT) {
-            if (stop_us)
-                ++setpoints_after_stop;
-            if (latched)
-                return; // a real controller NAKs; the count above is what matters
-            if (!first_setpoint_us)
-                first_setpoint_us = t;
-            for (int j = 0; j < 6; ++j)
-                q[j] = wire_urad_to_rad(m.u.setpoint.q_urad[j]);
-            setpoint_seq = m.seq;
-        } else if (m.type == WIRE_MSG_STOP) {
-            latched = true;
-            if (!stop_us)
-                stop_us = t;
-        } else if (m.type == WIRE_MSG_ENABLE) {
-            latched = false;
-        } else if (m.type == WIRE_MSG_HELLO) {
-            wire_msg_t v{};
-            v.type = WIRE_MSG_VERSION;
-            v.u.version.firmware = 0x0100;
-            v.u.version.num_joints = 6;
-            v.u.version.state_rate_hz = 200;
-            std::snprintf(v.u.version.model, sizeof v.u.version.model, "PUMA560");
-            send(v);
-        }
-    }
-    void readable()
-    {
-        uint8_t in[512];
-        ssize_t n = read(fd, in, sizeof in);
-        int64_t t = tars_mono_us();
-        size_t off = 0, used;
-        wire_msg_t m;
-        while (n > 0 && off < size_t(n)) {
-            if (wire_decoder_feed(&dec, in + off, size_t(n) - off, &used, &m) == 1)
-                on_msg(m, t);
-            off += used;
-        }
-    }
-};
-
 struct Client {
     lcm_t *lcm = nullptr;
     auth_key_t key{};
     auth_clock_t clock{};
     int64_t joint_states = 0;
+    double q[6] = {0};
 };
 
-void on_joints(const lcm_recv_buf_t *, const char *, const tars_joint_state_t *, void *u)
+void on_joints(const lcm_recv_buf_t *, const char *, const tars_joint_state_t *m, void *u)
 {
-    static_cast<Client *>(u)->joint_states++;
+    auto *c = static_cast<Client *>(u);
+    c->joint_states++;
+    if (m->num_joints == 6)
+        std::memcpy(c->q, m->q, sizeof c->q);
 }
 
 void command(Client &c, int8_t what)
@@ -169,30 +103,52 @@ void send_plan(Client &c, const double from[6], double dq, int64_t id)
     plan_destroy(p);
 }
 
-// Serves the controller and LCM until `until` (monotonic µs) or `done()`.
-template <class F> void serve(Controller &ctl, Client &c, int64_t until, F done, int64_t *next_hb)
+// Serves LCM (and the heartbeat) until `until` (monotonic µs).
+void serve(Client &c, int64_t until, int64_t *next_hb)
 {
-    while (tars_mono_us() < until && !done()) {
+    while (tars_mono_us() < until) {
         int64_t t = tars_mono_us();
-        if (t >= ctl.next_state_us) {
-            ctl.state();
-            ctl.next_state_us += 5000;
-            if (ctl.next_state_us < t)
-                ctl.next_state_us = t + 5000;
-        }
         if (next_hb && t >= *next_hb) {
             command(c, TARS_COMMAND_T_HEARTBEAT);
             *next_hb = t + 50000;
         }
-        pollfd p[2] = {{ctl.fd, POLLIN, 0}, {lcm_get_fileno(c.lcm), POLLIN, 0}};
-        int64_t wait = std::max<int64_t>(0, std::min(ctl.next_state_us, until) - tars_mono_us());
-        if (poll(p, 2, int(wait / 1000)) > 0) {
-            if (p[0].revents & POLLIN)
-                ctl.readable();
-            if (p[1].revents & POLLIN)
-                lcm_handle(c.lcm);
-        }
+        pollfd p = {lcm_get_fileno(c.lcm), POLLIN, 0};
+        int64_t wait = std::min<int64_t>(until, next_hb ? *next_hb : until) - tars_mono_us();
+        if (poll(&p, 1, int(std::max<int64_t>(0, wait) / 1000) + 1) > 0)
+            lcm_handle(c.lcm);
     }
+}
+
+// One line of the emulator's --log that matters here.
+struct Rec {
+    char kind; // 's' applied setpoint, 'n' refused setpoint, 'S' stop, 'E' enable
+    int64_t t; // CLOCK_MONOTONIC µs, the emulator's
+};
+
+std::vector<Rec> read_log(const std::string &path)
+{
+    std::vector<Rec> out;
+    FILE *f = std::fopen(path.c_str(), "r");
+    if (!f)
+        die("cannot read the emulator's log");
+    char line[256];
+    while (std::fgets(line, sizeof line, f)) {
+        long long t;
+        unsigned seq, type, status;
+        char text[96];
+        if (std::sscanf(line, "sp %lld", &t) == 1)
+            out.push_back({'s', t});
+        else if (std::sscanf(line, "nak %lld %u %x %u", &t, &seq, &type, &status) == 4 &&
+                 type == WIRE_MSG_SETPOINT)
+            out.push_back({'n', t});
+        else if (std::sscanf(line, "ev %lld %95[^\n]", &t, text) == 2 && !std::strcmp(text, "stop"))
+            out.push_back({'S', t});
+        else if (std::sscanf(line, "ev %lld %95[^\n]", &t, text) == 2 &&
+                 !std::strcmp(text, "enable"))
+            out.push_back({'E', t});
+    }
+    std::fclose(f);
+    return out;
 }
 
 double pct(std::vector<double> v, double p)
@@ -209,12 +165,13 @@ double pct(std::vector<double> v, double p)
 int main(int argc, char **argv)
 {
     if (argc > 1) {
-        std::printf("usage: bench_exec\n  Prints a JSON object: command_to_motion_ms_p50/p99, "
-                    "stop_latency_ms_p50/p99, setpoints_after_stop, robot_state_hz.\n"
+        std::printf("usage: bench_exec\n  Prints a JSON object: command_to_motion_ms_p50/p99/max, "
+                    "stop_latency_ms_p50/p99/max, setpoints_after_stop, robot_state_hz, "
+                    "exec_plans_missing.\n"
                     "  Needs loopback multicast (tests/bench/run_bench.sh provides it).\n");
         return 0;
     }
-    const int iterations = 40;
+    const int iterations = 100; // p99 of 100 is the second largest, not the max
     char dir[] = "/tmp/tars-bench-exec-XXXXXX";
     if (!mkdtemp(dir))
         die("mkdtemp failed");
@@ -225,13 +182,24 @@ int main(int argc, char **argv)
         tars_key_save(key_path.c_str(), &c.key, false, err, sizeof err) < 0)
         die("cannot write a key");
 
-    Controller ctl;
-    ctl.fd = posix_openpt(O_RDWR | O_NOCTTY | O_NONBLOCK);
-    if (ctl.fd < 0 || grantpt(ctl.fd) < 0 || unlockpt(ctl.fd) < 0)
-        die("posix_openpt failed");
-    std::string spec = std::string("serial:") + ptsname(ctl.fd);
-    wire_decoder_init(&ctl.dec, ctl.buf, sizeof ctl.buf);
-    ctl.t0 = ctl.next_state_us = tars_mono_us();
+    // The controller: tars-puma-emu with its log.
+    std::string log_path = std::string(dir) + "/emu.log";
+    test_proc_t emu;
+    bool rt = std::system("chrt -f 50 true 2>/dev/null") == 0;
+    char *eargv_rt[] = {const_cast<char *>("/usr/bin/chrt"),
+                        const_cast<char *>("-f"),
+                        const_cast<char *>("50"),
+                        const_cast<char *>(TARS_BIN_DIR "/tars-puma-emu"),
+                        const_cast<char *>("--log"),
+                        const_cast<char *>(log_path.c_str()),
+                        nullptr};
+    char **eargv = rt ? eargv_rt : eargv_rt + 3;
+    char line[256], pty[128];
+    if (test_proc_start(&emu, eargv, nullptr, TEST_PROC_STDOUT) < 0 ||
+        test_proc_wait_line(&emu, "pty ", 5000, line, sizeof line) < 0 ||
+        std::sscanf(line, "pty %127s", pty) != 1)
+        die("tars-puma-emu did not start");
+    std::string spec = std::string("serial:") + pty;
 
     const char *url = "udpm://239.255.76.67:7741?ttl=0";
     c.lcm = lcm_create(url);
@@ -251,56 +219,71 @@ int main(int argc, char **argv)
     // The server's log goes to our stderr (not a pipe nobody drains).
     if (test_proc_start(&srv, sargv, nullptr, 0) < 0)
         die("cannot start tars-server");
-    serve(
-        ctl, c, tars_mono_us() + 1500000, [] { return false; }, nullptr);
+    serve(c, tars_mono_us() + 1500000, nullptr);
+    if (c.joint_states == 0)
+        die("no TARS_JOINT_STATE from the server");
 
-    std::vector<double> motion_ms, stop_ms;
-    int after_stop = 0, retries = 0;
+    std::vector<int64_t> t_plan, t_stop;
     int64_t states0 = c.joint_states, t_states0 = tars_mono_us();
     int64_t hb = tars_mono_us();
     for (int i = 0; i < iterations; ++i) {
-        ctl.first_setpoint_us = ctl.stop_us = 0;
-        ctl.setpoints_after_stop = 0;
         double from[6];
-        std::memcpy(from, ctl.q, sizeof from);
-        // A plan can be refused for a reason of the moment (the server's
-        // latest state older than its limit on a loaded machine): try again
-        // a few times, and count it, before calling the run broken.
-        int64_t t_plan = 0;
-        for (int attempt = 0; attempt < 3 && !ctl.first_setpoint_us; attempt++) {
-            if (attempt)
-                retries++;
-            t_plan = tars_mono_us();
-            send_plan(c, from, (i % 2) ? -0.2 : 0.2, 100 * (i + 1) + attempt);
-            serve(
-                ctl, c, t_plan + 2000000, [&] { return ctl.first_setpoint_us != 0; }, &hb);
-        }
-        if (!ctl.first_setpoint_us)
-            die("no setpoint within 2 s of a plan, 3 times (see the tars-server log above)");
-        motion_ms.push_back((ctl.first_setpoint_us - t_plan) / 1000.0);
-        serve(
-            ctl, c, tars_mono_us() + 150000, [] { return false; }, &hb); // in motion
-        int64_t t_stop = tars_mono_us();
+        std::memcpy(from, c.q, sizeof from);
+        t_plan.push_back(tars_mono_us());
+        send_plan(c, from, (i % 2) ? -0.2 : 0.2, 100 * (i + 1));
+        serve(c, t_plan.back() + 300000, &hb); // in motion
+        t_stop.push_back(tars_mono_us());
         command(c, TARS_COMMAND_T_STOP);
-        serve(
-            ctl, c, t_stop + 2000000, [&] { return ctl.stop_us != 0; }, &hb);
-        if (!ctl.stop_us)
-            die("no STOP on the wire within 2 s of the STOP command");
-        stop_ms.push_back((ctl.stop_us - t_stop) / 1000.0);
-        serve(
-            ctl, c, tars_mono_us() + 100000, [] { return false; }, &hb);
-        after_stop += ctl.setpoints_after_stop;
+        serve(c, t_stop.back() + 400000, &hb); // stopped, at rest for the next plan
     }
     double hz = double(c.joint_states - states0) / ((tars_mono_us() - t_states0) / 1e6);
     test_proc_stop(&srv, 2000);
+    serve(c, tars_mono_us() + 300000, nullptr); // what the server's exit STOP did
+    test_proc_stop(&emu, 2000);                 // flushes its log
+
+    std::vector<Rec> log = read_log(log_path);
+    std::vector<double> motion_ms, stop_ms;
+    int missing = 0;
+    for (int i = 0; i < iterations; ++i) {
+        int64_t end = i + 1 < iterations ? t_plan[i + 1] : INT64_MAX;
+        int64_t sp = 0, st = 0;
+        for (const Rec &r : log) {
+            if (!sp && r.kind == 's' && r.t >= t_plan[i] && r.t < t_stop[i])
+                sp = r.t;
+            if (!st && r.kind == 'S' && r.t >= t_stop[i] && r.t < end)
+                st = r.t;
+        }
+        if (sp)
+            motion_ms.push_back((sp - t_plan[i]) / 1000.0);
+        else
+            missing++;
+        if (st)
+            stop_ms.push_back((st - t_stop[i]) / 1000.0);
+    }
+    if (stop_ms.size() < size_t(iterations) / 2)
+        die("fewer than half the STOPs reached the emulator");
+    // Over the whole run: any setpoint that reached the controller while a
+    // STOP was latched (the server's own STOP on connect and on exit too).
+    int after_stop = 0;
+    bool latched = false;
+    for (const Rec &r : log) {
+        if (r.kind == 'S')
+            latched = true;
+        else if (r.kind == 'E')
+            latched = false;
+        else if (latched)
+            after_stop++;
+    }
     std::string rm = std::string("rm -rf '") + dir + "'";
     if (std::system(rm.c_str())) {
     }
     std::printf("{\"command_to_motion_ms_p50\": %.3f, \"command_to_motion_ms_p99\": %.3f, "
+                "\"command_to_motion_ms_max\": %.3f, "
                 "\"stop_latency_ms_p50\": %.3f, \"stop_latency_ms_p99\": %.3f, "
+                "\"stop_latency_ms_max\": %.3f, "
                 "\"setpoints_after_stop\": %d, \"robot_state_hz\": %.1f, "
-                "\"exec_plan_retries\": %d}\n",
-                pct(motion_ms, 50), pct(motion_ms, 99), pct(stop_ms, 50), pct(stop_ms, 99),
-                after_stop, hz, retries);
+                "\"exec_plans_missing\": %d}\n",
+                pct(motion_ms, 50), pct(motion_ms, 99), pct(motion_ms, 100), pct(stop_ms, 50),
+                pct(stop_ms, 99), pct(stop_ms, 100), after_stop, hz, missing);
     return 0;
 }
