@@ -4,7 +4,7 @@
 tars_check_test(test_exec SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/test_exec.c LIBS tars_exec m)
 
 tars_check_test(test_exec_e2e SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/test_exec_e2e.c
-                LIBS tars_auth tars_robot tars_proto tars_test_proc m)
+                LIBS tars_auth tars_robot tars_proto tars_test_proc tars_test_puma_ctl m)
 target_compile_definitions(test_exec_e2e PRIVATE
   TARS_BIN_DIR="${CMAKE_BINARY_DIR}/bin"
   TARS_PUMA_EMU="$<TARGET_FILE:tars-puma-emu>")

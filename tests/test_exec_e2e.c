@@ -24,6 +24,7 @@
 #include "auth.h"
 #include "tars_time.h"
 #include "proc_util.h"
+#include "puma_ctl.h"
 #include "robot_link.h"
 #include "tars_joint_state_t.h"
 #include "tars_plan_status_t.h"
@@ -37,9 +38,34 @@
 static const double QN[6] = {0, 45 * DEG, -180 * DEG, 0, 45 * DEG, 0}; /* emulator start */
 static const double QA[6] = {0.5, 55 * DEG, -170 * DEG, 0.2, 35 * DEG, 0.4};
 
-static char dir[128], key_path[192], url[128], pty[128];
+static char dir[128], key_path[192], url[128], pty[128], ctl_path[108];
 static test_proc_t emu, srv;
 static lcm_t *lcm;
+static int ctl_fd = -1; /* the emulator's --control socket: its own counters */
+
+static bool arm_still_ms(int ms);
+
+/* Every setpoint that reached the controller, applied or refused (the
+ * emulator's count, not the server's word). */
+static long long emu_setpoints(void)
+{
+    return puma_ctl_stat(ctl_fd, "setpoints_applied") + puma_ctl_stat(ctl_fd, "refused_other") +
+           puma_ctl_stat(ctl_fd, "refused_jump") + puma_ctl_stat(ctl_fd, "refused_limit");
+}
+
+/* After a STOP or an abort: once the emulator has taken one STOP more than
+ * `stops_before` (frames before it in the pty are then all read), not one
+ * setpoint more reaches it while the arm is seen standing still. */
+static void no_setpoint_after_the_stop(long long stops_before)
+{
+    int64_t end = tars_mono_us() + 3000000;
+    while (puma_ctl_stat(ctl_fd, "stops") <= stops_before && tars_mono_us() < end)
+        usleep(10000);
+    ck_assert_int_gt(puma_ctl_stat(ctl_fd, "stops"), stops_before);
+    long long n = emu_setpoints();
+    ck_assert(arm_still_ms(600));
+    ck_assert_int_eq(emu_setpoints(), n);
+}
 
 /* ------------------------------------------------------------ observers */
 
@@ -199,11 +225,13 @@ static void setup_port(int port)
     ck_assert_msg(tars_key_save(key_path, &k, false, err, sizeof err) == 0, "%s", err);
     snprintf(url, sizeof url, "udpm://239.255.76.67:%d?ttl=0", port);
 
-    char *eargv[] = {TARS_PUMA_EMU, NULL};
+    snprintf(ctl_path, sizeof ctl_path, "/tmp/tars-exec-e2e-ctl-%d-%d", (int)getpid(), port);
+    char *eargv[] = {TARS_PUMA_EMU, "--control", ctl_path, NULL};
     char line[256];
     ck_assert_int_eq(test_proc_start(&emu, eargv, NULL, TEST_PROC_STDOUT), 0);
     ck_assert_int_eq(test_proc_wait_line(&emu, "pty ", 5000, line, sizeof line), 0);
     ck_assert_int_eq(sscanf(line, "pty %127s", pty), 1);
+    ctl_fd = puma_ctl_connect(ctl_path);
 
     lcm = lcm_create(url);
     ck_assert_msg(lcm != NULL, "lcm_create %s (multicast route? run via tests/run_all.sh)", url);
@@ -227,6 +255,9 @@ static void setup_port(int port)
 
 static void teardown(void)
 {
+    if (ctl_fd >= 0)
+        close(ctl_fd);
+    ctl_fd = -1;
     if (srv.pid > 0)
         test_proc_stop(&srv, 2000);
     if (emu.pid > 0)
@@ -244,12 +275,17 @@ static void teardown(void)
  * did arrive in between (a server that stopped publishing must not pass). */
 static bool arm_still(void)
 {
+    return arm_still_ms(600);
+}
+
+static bool arm_still_ms(int ms)
+{
     double a[6];
-    pump(300);
+    pump(ms / 2);
     memcpy(a, joints.q, sizeof a);
     int64_t n = joints.n;
-    pump(300);
-    ck_assert_msg(joints.n > n, "no new TARS_JOINT_STATE in 300 ms");
+    pump(ms / 2);
+    ck_assert_msg(joints.n > n, "no new TARS_JOINT_STATE in %d ms", ms / 2);
     return dist(a, joints.q) < 1e-4;
 }
 
@@ -318,10 +354,12 @@ START_TEST(rejected_plan_exits_1_with_the_reason)
     double zero[6] = {0, 0, 0, 0, 0, 0}, to[6] = {0.2, 0, 0, 0, 0, 0};
     write_plan("z.yaml", 6, zero, to, 1.0);
     char out[4096];
+    long long sp0 = emu_setpoints();
     int rc = plan_send("z.yaml", out, sizeof out);
     ck_assert_msg(rc == 1, "exit %d:\n%s", rc, out);
     ck_assert_msg(strstr(out, "REJECTED") && strstr(out, "START_STATE"), "%s", out);
     ck_assert(arm_still());
+    ck_assert_int_eq(emu_setpoints(), sp0); /* the controller got nothing */
     ck_assert_double_le(dist(joints.q, QN), 1e-5);
 }
 END_TEST
@@ -341,6 +379,8 @@ START_TEST(replayed_and_cross_channel_bytes_are_rejected)
     /* The arm is back where "there" starts: only replay protection can
      * refuse its bytes now. */
     int accepted = status.accepted_seen;
+    ck_assert(arm_still());
+    long long sp0 = emu_setpoints();
     ck_assert_int_eq(lcm_publish(lcm, "TARS_PLAN", captured.bytes, (unsigned)captured.len), 0);
     char line[512];
     ck_assert_msg(test_proc_wait_line(&srv, "REPLAY", 3000, line, sizeof line) == 0,
@@ -352,6 +392,7 @@ START_TEST(replayed_and_cross_channel_bytes_are_rejected)
     ck_assert(arm_still());
     ck_assert_double_le(dist(joints.q, QN), 0.01);
     ck_assert_int_eq(status.accepted_seen, accepted);
+    ck_assert_int_eq(emu_setpoints(), sp0); /* neither replay moved anything */
 }
 END_TEST
 
@@ -364,12 +405,13 @@ START_TEST(heartbeat_loss_mid_motion_stops_the_arm)
     char line[512];
     ck_assert_int_eq(test_proc_wait_line(&p, "EXECUTING", 5000, line, sizeof line), 0);
     pump(500);
+    long long stops = puma_ctl_stat(ctl_fd, "stops");
     ck_assert_int_eq(kill(p.pid, SIGSTOP), 0);
     int64_t t0 = tars_mono_us();
     ck_assert(wait_status(TARS_PLAN_STATUS_T_ABORTED, 104 /* HEARTBEAT_LOST */, 3000));
     fprintf(stderr, "heartbeat loss: ABORTED %.0f ms after SIGSTOP of tars-plan\n",
             (tars_mono_us() - t0) / 1000.0);
-    ck_assert(arm_still());
+    no_setpoint_after_the_stop(stops);
     ck_assert_double_gt(dist(joints.q, QA), 0.05); /* it did not finish */
     kill(p.pid, SIGCONT);
     ck_assert_int_eq(test_proc_wait(&p, 5000), 1);
@@ -495,6 +537,7 @@ START_TEST(stop_from_another_client_wins)
     start_plan_send(&p, "long.yaml", NULL);
     char line[512];
     ck_assert_int_eq(test_proc_wait_line(&p, "EXECUTING", 5000, line, sizeof line), 0);
+    long long stops = puma_ctl_stat(ctl_fd, "stops");
     test_proc_t s;
     char *argv[] = {TARS_BIN_DIR "/tars-plan", "stop", "--key", key_path, "--lcm", url, NULL};
     ck_assert_int_eq(test_proc_start(&s, argv, NULL, TEST_PROC_STDOUT | TEST_PROC_MERGE_STDERR), 0);
@@ -502,7 +545,7 @@ START_TEST(stop_from_another_client_wins)
     ck_assert_int_eq(test_proc_wait(&s, 5000), 0);
     ck_assert_int_eq(test_proc_wait_line(&p, "STOP_COMMAND", 5000, line, sizeof line), 0);
     ck_assert_int_eq(test_proc_wait(&p, 5000), 1);
-    ck_assert(arm_still());
+    no_setpoint_after_the_stop(stops);
     ck_assert_double_gt(dist(joints.q, QA), 0.05);
 }
 END_TEST

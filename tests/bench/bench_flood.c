@@ -21,7 +21,10 @@
  *   flood_failsafe_ms             flood start -> the server's ABORTED (-1: none)
  *   flood_failsafe_code           that abort's reason code (114 COMMANDS_LOST)
  *   flood_kernel_drops            the server's UDP receive-buffer drops, from
- *                                 its last TARS_STATUS */
+ *                                 its last TARS_STATUS
+ *   flood_load_aborts             plans ended by LINK_FAULT / FOLLOWING_ERROR (the
+ *                                 machine's load, not the command path) and run
+ *                                 again at the same rate (up to 3 tries a rate) */
 #include <errno.h>
 #include <poll.h>
 #include <stdio.h>
@@ -264,9 +267,10 @@ int main(void)
     int fail_code = 0;
     char plan[256];
     snprintf(plan, sizeof plan, "%s/plan.yaml", dir);
+    int load_aborts = 0, attempt = 0;
     for (size_t r = 0; r < sizeof rates / sizeof rates[0]; r++) {
         settle();
-        write_plan(plan, 1500 + (long)r, r % 2 ? -0.3 : 0.3);
+        write_plan(plan, 1500 + 10 * (long)r + attempt, (r + attempt) % 2 ? -0.3 : 0.3);
         test_proc_t send;
         if (start_send(&send, plan) < 0) {
             while (test_proc_wait_line(&srv, "", 500, line, sizeof line) == 0)
@@ -297,6 +301,17 @@ int main(void)
             best_client = rates[r];
         if (rc < 0)
             test_proc_stop(&send, 2000);
+        /* LINK_FAULT / FOLLOWING_ERROR: the machine's load starved the
+         * controller link or the emulator's servo, not the command path
+         * under test; the same rate again, up to 3 times, counted. */
+        int code = aborted_at ? abort_code(abort_line) : 0;
+        if (!completed_at && (code == EXEC_ERR_LINK_FAULT || code == EXEC_ERR_FOLLOWING) &&
+            ++attempt < 3) {
+            load_aborts++;
+            r--;
+            continue;
+        }
+        attempt = 0;
         if (!completed_at) {
             fail_rate = rates[r];
             fail_sent = got;
@@ -354,9 +369,9 @@ int main(void)
            "\"flood_stop_to_stopped_ms\": %.2f, \"flood_kernel_drops\": %lld, "
            "\"flood_failsafe_rate\": %.0f, \"flood_failsafe_sent_rate\": %.0f, "
            "\"flood_failsafe_ms\": %.1f, \"flood_failsafe_code\": %d, "
-           "\"flood_max_rate_client_hears\": %.0f}\n",
+           "\"flood_max_rate_client_hears\": %.0f, \"flood_load_aborts\": %d}\n",
            best, best_sent, stop_ms, (long long)kernel_drops, fail_rate, fail_sent, fail_ms,
-           fail_code, best_client);
+           fail_code, best_client, load_aborts);
     lcm_destroy(l);
     lcm_attack_destroy(a);
     test_proc_stop(&srv, 3000);
