@@ -341,7 +341,15 @@ START_TEST(another_senders_rejection_does_not_end_a_running_send)
     ck_assert_int_eq(test_proc_wait(&bob, 5000), 1);
     /* The first send saw none of it: it goes on to COMPLETED, exit 0. */
     int got = test_proc_wait_line(&p, "COMPLETED", 10000, line, sizeof line);
-    ck_assert_msg(got == 0, "the first send did not reach COMPLETED (%d)", got);
+    if (got != 0) {
+        char said[2048] = "";
+        size_t off = 0;
+        while (off < sizeof said && test_proc_wait_line(&srv, "exec: plan", 500, line,
+                                                        sizeof line) == 0)
+            off += (size_t)snprintf(said + off, sizeof said - off, "%s\n", line);
+        ck_abort_msg("the first send did not reach COMPLETED (%d); the server said:\n%s", got,
+                     said);
+    }
     ck_assert_int_eq(test_proc_wait(&p, 5000), 0);
     pump(200);
     ck_assert_double_le(dist(joints.q, QA), 0.01);
