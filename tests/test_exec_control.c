@@ -75,16 +75,27 @@ START_TEST(a_refused_stop_is_retried_until_it_is_on_the_wire)
     int fd = robot_link_fd(link);
     int fl = fcntl(fd, F_GETFL);
     ck_assert_int_eq(fcntl(fd, F_SETFL, fl | O_NONBLOCK), 0);
+    /* Until not even one byte fits, twice in a row after a pause: the
+     * kernel moves data from the tty's flip buffers into the line buffer
+     * in the background, which frees room again for a while. */
     static uint8_t junk[1024];
     memset(junk, 0x55, sizeof junk); /* no 0x00: no frame delimiter */
     size_t filled = 0;
-    for (int i = 0; i < 100000; i++) {
-        ssize_t w = write(fd, junk, sizeof junk);
-        if (w < 0) {
-            ck_assert_int_eq(errno, EAGAIN);
-            break;
+    for (int full = 0, i = 0; full < 2 && i < 1000; i++) {
+        int wrote = 0;
+        for (size_t chunk = sizeof junk; chunk > 0; chunk /= 2) {
+            for (;;) {
+                ssize_t w = write(fd, junk, chunk);
+                if (w <= 0) {
+                    ck_assert_int_eq(errno, EAGAIN);
+                    break;
+                }
+                filled += (size_t)w;
+                wrote = 1;
+            }
         }
-        filled += (size_t)w;
+        full = wrote ? 0 : full + 1;
+        usleep(50000);
     }
     ck_assert_uint_gt(filled, 0);
 
