@@ -336,6 +336,14 @@ static int open_devices(server_t *s)
             fprintf(stderr,
                     "%s: " TARS_CHANNEL_COMMAND " on its own socket, receive buffer %d bytes\n",
                     prog, granted);
+        /* Every datagram on the group lands in it (video too), and one the
+         * kernel drops aborts a running plan: say when it is small. */
+        if (granted > 0 && granted < 4 * 1024 * 1024)
+            fprintf(stderr,
+                    "%s: warning: " TARS_CHANNEL_COMMAND "'s receive buffer is only %d bytes; a "
+                    "stall of the control thread under video or a flood aborts plans "
+                    "(COMMANDS_LOST): as root, sysctl -w net.core.rmem_max=8388608\n",
+                    prog, granted);
     }
     s->history = robot_history_create(256);
     if (!s->history)
