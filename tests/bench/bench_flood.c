@@ -187,13 +187,16 @@ static double flood(lcm_attack_t *a, double rate, int64_t us, lcm_t *l, const au
     const void *ptr[BATCH];
     size_t len[BATCH];
     static uint32_t seq = 1;
-    int64_t t0 = now_us(), sent = 0;
+    int64_t t0 = now_us(), sent = 0, skipped = 0;
     for (;;) {
         int64_t t = now_us() - t0;
         if (t >= us)
             break;
-        int64_t due = (int64_t)(rate * (double)t / 1e6);
-        while (sent < due) {
+        int64_t due = (int64_t)(rate * (double)t / 1e6) - skipped;
+        /* One batch a turn, so the STOP below goes out on time even when
+         * this sender cannot keep up with the offered rate (then it sends
+         * what it can, and says so in the rate it returns). */
+        if (sent < due) {
             int k = due - sent < BATCH ? (int)(due - sent) : BATCH;
             for (int i = 0; i < k; i++) {
                 len[i] = lcm_attack_make_lc02(dgram[i], seq++,
@@ -204,6 +207,8 @@ static double flood(lcm_attack_t *a, double rate, int64_t us, lcm_t *l, const au
             if (lcm_attack_send_batch(a, ptr, len, k) < 0)
                 die("sendmmsg failed");
             sent += k;
+            if (due - sent > (int64_t)(rate / 100)) /* > 10 ms behind: drop the backlog */
+                skipped += due - sent - (int64_t)(rate / 100);
         }
         if (stop_after_us >= 0 && !*stop_sent && t >= stop_after_us) {
             static auth_clock_t clk;
@@ -219,7 +224,8 @@ static double flood(lcm_attack_t *a, double rate, int64_t us, lcm_t *l, const au
         while (srv && test_proc_wait_line(srv, "exec: plan", 1, line, sizeof line) == 0)
             server_said(line, *stop_sent);
         struct timespec ts = {0, 200000};
-        nanosleep(&ts, NULL);
+        if (sent >= (int64_t)(rate * (double)(now_us() - t0) / 1e6) - skipped)
+            nanosleep(&ts, NULL); /* caught up: wait for the next datagrams' time */
     }
     return (double)sent * 1e6 / (double)(now_us() - t0);
 }
