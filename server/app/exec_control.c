@@ -15,6 +15,7 @@
 #include "auth_log.h"
 #include "cmd_rx.h"
 #include "rt_sched.h"
+#include "stream.h"
 #include "tars_plan_status_t.h"
 
 #define COALESCE_AT 64      /* datagrams in one drain: a flood (receive_main) */
@@ -32,11 +33,16 @@ struct control {
     auth_verifier_t *ver; /* receive thread only, once started */
     auth_log_t auth_log;  /* receive thread only */
     exec_t *x;
+    stream_t *s; /* direct teleoperation (stream.h): exclusive with plans */
 
     pthread_mutex_t mu; /* executor, link, latest, the fields below */
     robot_state_t latest;
     int have_latest;
     int stop_pending; /* a STOP the tty could not take yet: resend first */
+    /* An ENABLE asked for while a STOP was outstanding (or refused by the
+     * tty): sent right after that STOP, so a session or plan that counts
+     * the controller as armed never streams setpoints to a stopped one. */
+    int enable_pending;
     int64_t note_window_us;
     int note_lines;
     uint64_t notes_suppressed;
@@ -120,11 +126,18 @@ static void add_note(control_t *c, control_pending_t *p, const char *line, int64
 /* Lock held. The order is the executor's contract: STOP, DISABLE, ENABLE,
  * setpoint. A STOP the tty refuses (-EAGAIN: output buffer full) is retried
  * before anything else on every later call until it is on the wire. */
-static void apply_locked(control_t *c, const exec_out_t *o, control_pending_t *p, int64_t now_us)
+static void apply_out(control_t *c, const exec_out_t *o, control_pending_t *p, int64_t now_us,
+                      bool from_stream)
 {
     char line[384];
-    if (o->stop)
+    if (o->stop) {
         c->stop_pending = 1;
+        /* Whoever asked, both executors learn of it: the next plan or
+         * session re-arms, and a running session never outlives it. */
+        exec_note_stop(c->x);
+        stream_note_stop(c->s);
+        c->enable_pending = 0;
+    }
     if (c->stop_pending) {
         int rc = robot_link_send_stop(c->link);
         if (rc == 0) {
@@ -135,10 +148,14 @@ static void apply_locked(control_t *c, const exec_out_t *o, control_pending_t *p
             add_note(c, p, line, now_us);
         }
     }
-    if (o->disable)
+    if (o->disable) {
         robot_link_send_enable(c->link, false);
-    if (o->enable && !c->stop_pending)
-        robot_link_send_enable(c->link, true);
+        c->enable_pending = 0;
+    }
+    if (o->enable)
+        c->enable_pending = 1;
+    if (c->enable_pending && !c->stop_pending && robot_link_send_enable(c->link, true) == 0)
+        c->enable_pending = 0;
     /* Setpoints only when no STOP is outstanding: a STOP that did not make
      * it out must not be overtaken by motion. -EAGAIN: the next supersedes. */
     if (o->setpoint && !c->stop_pending)
@@ -154,8 +171,10 @@ static void apply_locked(control_t *c, const exec_out_t *o, control_pending_t *p
             c->run_counter = p->request->counter;
         }
         snprintf(p->sender[i], sizeof p->sender[i], "%s",
-                 p->request ? p->request->sender : c->run_sender);
-        p->counter[i] = p->request ? p->request->counter : c->run_counter;
+                 p->request    ? p->request->sender
+                 : from_stream ? o->st.sender
+                               : c->run_sender);
+        p->counter[i] = p->request ? p->request->counter : from_stream ? 0 : c->run_counter;
     }
     if (o->note[0]) {
         add_note(c, p, o->note, now_us);
@@ -168,6 +187,11 @@ static void apply_locked(control_t *c, const exec_out_t *o, control_pending_t *p
         c->logged_state = o->st.state;
         c->logged_plan = o->st.plan_id;
     }
+}
+
+static void apply_locked(control_t *c, const exec_out_t *o, control_pending_t *p, int64_t now_us)
+{
+    apply_out(c, o, p, now_us, false);
 }
 
 void control_flush(control_t *c, control_pending_t *p)
@@ -242,6 +266,10 @@ void control_robot_locked(control_t *c, const robot_state_t *states, int n, int 
     apply_locked(c, &out, pend, now_us);
     exec_tick(c->x, now_us, c->have_latest ? &c->latest : NULL, &out);
     apply_locked(c, &out, pend, now_us);
+    stream_on_link(c->s, link_state, now_us, &out);
+    apply_out(c, &out, pend, now_us, true);
+    stream_tick(c->s, now_us, c->have_latest ? &c->latest : NULL, &out);
+    apply_out(c, &out, pend, now_us, true);
 }
 
 /* ------------------------------------------------------------ receive thread */
@@ -274,7 +302,8 @@ static void on_plan(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
     exec_out_t out;
     pthread_mutex_lock(&c->mu);
     int64_t now = tars_mono_us();
-    exec_on_plan(c->x, &msg, now, c->have_latest ? &c->latest : NULL, &out);
+    if (!stream_refuse_plan(c->s, &msg, now, &out))
+        exec_on_plan(c->x, &msg, now, c->have_latest ? &c->latest : NULL, &out);
     apply_locked(c, &out, &pend, now);
     pthread_mutex_unlock(&c->mu);
     tars_plan_t_decode_cleanup(&msg);
@@ -294,10 +323,54 @@ static void handle_command(control_t *c, const char *channel, const void *data, 
     exec_out_t out;
     pthread_mutex_lock(&c->mu);
     int64_t now = tars_mono_us();
-    exec_on_command(c->x, &msg, now, &out);
-    apply_locked(c, &out, &pend, now);
+    /* ENABLE re-arms the controller where it is: never in the middle of a
+     * teleoperation session, nor from anyone but the stream's lease holder
+     * (DISABLE, a stop with brakes, is let through from anyone). */
+    const char *holder = stream_lease_holder(c->s, now);
+    if (msg.command == TARS_COMMAND_T_ENABLE &&
+        (stream_active(c->s) || (holder && strcmp(holder, msg.sender) != 0))) {
+        char line[256];
+        snprintf(line, sizeof line, "exec: ENABLE from '%s' refused (LEASE_HELD): %s", msg.sender,
+                 stream_active(c->s) ? "a teleoperation session is active"
+                                     : "another sender holds the teleoperation lease");
+        add_note(c, &pend, line, now);
+    } else {
+        exec_on_command(c->x, &msg, now, &out);
+        apply_locked(c, &out, &pend, now);
+    }
+    stream_on_command(c->s, &msg, now, &out);
+    apply_out(c, &out, &pend, now, true);
     pthread_mutex_unlock(&c->mu);
     tars_command_t_decode_cleanup(&msg);
+    control_flush(c, &pend);
+}
+
+static bool plan_active(const exec_t *x)
+{
+    exec_state_t s = exec_state(x);
+    return s == EXEC_ACCEPTED || s == EXEC_EXECUTING || s == EXEC_PAUSED;
+}
+
+static void on_teleop(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+{
+    control_t *c = user;
+    tars_teleop_t msg;
+    auth_result_t why;
+    auth_code_t code = auth_open_teleop(c->ver, channel, rbuf->data, rbuf->data_size, &msg, &why);
+    copy_counts(c);
+    if (code != AUTH_OK) {
+        log_auth(c, &why);
+        return;
+    }
+    control_pending_t pend = {0};
+    exec_out_t out;
+    pthread_mutex_lock(&c->mu);
+    int64_t now = tars_mono_us();
+    stream_on_target(c->s, &msg, now, tars_wall_us(), c->have_latest ? &c->latest : NULL,
+                     exec_lease_holder(c->x, now), plan_active(c->x), &out);
+    apply_out(c, &out, &pend, now, true);
+    pthread_mutex_unlock(&c->mu);
+    tars_teleop_t_decode_cleanup(&msg);
     control_flush(c, &pend);
 }
 
@@ -342,13 +415,19 @@ static void check_commands_lost(control_t *c, int64_t now)
     exec_out_t out;
     pthread_mutex_lock(&c->mu);
     exec_on_commands_lost(c->x, why, now, &out);
+    if (!out.stop && stream_active(c->s)) {
+        /* a teleoperation session is stopped alike (apply_out ends it) */
+        out.stop = true;
+        snprintf(out.note, sizeof out.note, "stream: session stopped (COMMANDS_LOST): %s", why);
+    }
     apply_locked(c, &out, &pend, now);
     pthread_mutex_unlock(&c->mu);
     control_flush(c, &pend);
 }
 
 /* Commands first: the command socket is emptied (up to a bound, so a plan
- * still gets read under a flood) before LCM hands over one TARS_PLAN. */
+ * still gets read under a flood) before LCM hands over the queued TARS_PLAN and TARS_TELEOP
+ * messages. */
 static void *receive_main(void *arg)
 {
     control_t *c = arg;
@@ -438,14 +517,50 @@ control_t *control_create(lcm_t *pub, const char *lcm_url, robot_link_t *link,
         goto fail;
     c->ver = auth_verifier_create(NULL);
     c->x = exec_create(cfg);
-    if (!c->ver || !c->x) {
+    /* The stream obeys the server's own envelope: the same robot model,
+     * workspace box and heartbeat timeout as plans. */
+    exec_config_t ecfg;
+    if (cfg)
+        ecfg = *cfg;
+    else
+        exec_config_default(&ecfg);
+    stream_config_t scfg;
+    stream_config_default(&scfg);
+    scfg.model = ecfg.model;
+    memcpy(scfg.workspace_min, ecfg.rules.workspace_min, sizeof scfg.workspace_min);
+    memcpy(scfg.workspace_max, ecfg.rules.workspace_max, sizeof scfg.workspace_max);
+    scfg.heartbeat_timeout_us = ecfg.heartbeat_timeout_us;
+    scfg.state_timeout_us = ecfg.state_timeout_us;
+    scfg.lease_grace_us = ecfg.lease_grace_us;
+    scfg.following_error_rad = ecfg.following_error_rad;
+    scfg.following_window_us = ecfg.following_window_us;
+    /* The teleop age window (docs/safety.md): 250 ms unless the site (or
+     * the delay experiment, which streams through seconds of delay on
+     * purpose) says otherwise; never above auth's own 5 s window. */
+    const char *age = getenv("TARS_TELEOP_MAX_AGE_MS");
+    if (age && age[0]) {
+        char *end = NULL;
+        double ms = strtod(age, &end);
+        if (end == age || *end || !(ms >= 1 && ms <= 5000)) {
+            snprintf(err, errlen, "TARS_TELEOP_MAX_AGE_MS '%s': want 1..5000 (ms)", age);
+            goto fail;
+        }
+        scfg.max_age_us = (int64_t)(ms * 1000);
+        fprintf(stderr,
+                "tars-server: teleop: targets up to %.0f ms old are taken "
+                "(TARS_TELEOP_MAX_AGE_MS)\n",
+                ms);
+    }
+    c->s = stream_create(&scfg);
+    if (!c->ver || !c->x || !c->s) {
         snprintf(err, errlen,
                  "control: cannot create the verifier/executor (config out of "
                  "range or no memory)");
         goto fail;
     }
     if (auth_verifier_add_channel(c->ver, TARS_CHANNEL_PLAN, auth_fingerprint_plan()) < 0 ||
-        auth_verifier_add_channel(c->ver, TARS_CHANNEL_COMMAND, auth_fingerprint_command()) < 0) {
+        auth_verifier_add_channel(c->ver, TARS_CHANNEL_COMMAND, auth_fingerprint_command()) < 0 ||
+        auth_verifier_add_channel(c->ver, TARS_CHANNEL_TELEOP, auth_fingerprint_teleop()) < 0) {
         snprintf(err, errlen, "control: cannot register the signed channels");
         goto fail;
     }
@@ -481,7 +596,8 @@ int control_set_command_rcvbuf(control_t *c, int bytes)
 int control_start(control_t *c)
 {
     if (!lcm_subscribe(c->rx, TARS_CHANNEL_PLAN, on_plan, c) ||
-        (!c->cmd && !lcm_subscribe(c->rx, TARS_CHANNEL_COMMAND, on_command, c)))
+        (!c->cmd && !lcm_subscribe(c->rx, TARS_CHANNEL_COMMAND, on_command, c)) ||
+        !lcm_subscribe(c->rx, TARS_CHANNEL_TELEOP, on_teleop, c))
         return -ENOMEM;
     int rc = pthread_create(&c->thread, NULL, receive_main, c);
     if (rc)
@@ -508,6 +624,12 @@ void control_destroy(control_t *c)
             fprintf(stderr, "tars-server: exec: shutting down during a plan: STOP sent\n");
         }
     }
+    if (c->s && stream_active(c->s)) {
+        pthread_mutex_lock(&c->mu);
+        robot_link_send_stop(c->link);
+        pthread_mutex_unlock(&c->mu);
+        fprintf(stderr, "tars-server: teleop: shutting down during a session: STOP sent\n");
+    }
     if (c->ver) {
         uint64_t n[AUTH_NUM_CODES];
         auth_verifier_counts(c->ver, n);
@@ -526,6 +648,7 @@ void control_destroy(control_t *c)
         }
     }
     exec_destroy(c->x);
+    stream_destroy(c->s);
     auth_verifier_destroy(c->ver);
     if (c->rx)
         lcm_destroy(c->rx);

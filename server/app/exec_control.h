@@ -4,19 +4,21 @@
  *
  * Threads and locking:
  *   receive thread  (control_start): its own LCM handle, RAW lcm_subscribe
- *                   on TARS_PLAN, and TARS_COMMAND off its own socket
- *                   (cmd_rx.h; through LCM too when the URL is not udpm),
- *                   read first; auth_open_* before anything else (the
- *                   verifier belongs to this thread), then the executor
- *                   under the control lock. A STOP goes to the controller
- *                   from this thread, at once. Datagrams the kernel dropped
- *                   on the command socket abort a running plan
- *                   (COMMANDS_LOST): one of them may have been a STOP.
+ *                   on TARS_PLAN and TARS_TELEOP, and TARS_COMMAND off its
+ *                   own socket (cmd_rx.h; through LCM too when the URL is
+ *                   not udpm), read first; auth_open_* before anything else
+ *                   (the verifier belongs to this thread), then the
+ *                   executor under the control lock. A STOP goes to the
+ *                   controller from this thread, at once. Datagrams the
+ *                   kernel dropped on the command socket abort a running
+ *                   plan or teleoperation session (COMMANDS_LOST): one of
+ *                   them may have been a STOP.
  *   robot thread    holds the control lock (control_lock) around every use
  *                   of the robot link and calls control_robot_locked() after
  *                   each read/tick; it publishes afterwards (control_flush)
  *                   so no LCM send happens under the lock.
- * The lock guards the executor, the robot link and the latest state. */
+ * The lock guards both executors (plans: exec.h; direct teleoperation:
+ * stream.h), the robot link and the latest state. */
 #ifndef TARS_SERVER_EXEC_CONTROL_H
 #define TARS_SERVER_EXEC_CONTROL_H
 
@@ -31,6 +33,7 @@
 #define TARS_CHANNEL_PLAN "TARS_PLAN"
 #define TARS_CHANNEL_COMMAND "TARS_COMMAND"
 #define TARS_CHANNEL_PLAN_STATUS "TARS_PLAN_STATUS"
+#define TARS_CHANNEL_TELEOP "TARS_TELEOP" /* teleop_t: direct teleoperation (stream.h) */
 
 typedef struct control control_t;
 

@@ -119,6 +119,10 @@ void exec_on_commands_lost(exec_t *x, const char *why, int64_t now_us, exec_out_
  * and the periodic status. latest may be NULL (no state yet). */
 void exec_tick(exec_t *x, int64_t now_us, const robot_state_t *latest, exec_out_t *out);
 
+/* Someone else (the streaming executor, stream.h) sent the controller a
+ * STOP: the next accepted plan must re-arm it with ENABLE. */
+void exec_note_stop(exec_t *x);
+
 /* Read-only views (tests, server log). */
 exec_state_t exec_state(const exec_t *x);
 /* Lease holder's name, or NULL when no lease is held at now_us. */

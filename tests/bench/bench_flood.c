@@ -19,7 +19,7 @@
  *   flood_failsafe_rate           the first offered rate the plan did not
  *                                 survive (0: all did), and what was sent
  *   flood_failsafe_ms             flood start -> the server's ABORTED (-1: none)
- *   flood_failsafe_code           that abort's reason code (114 COMMANDS_LOST)
+ *   flood_failsafe_code           that abort's reason code (119 COMMANDS_LOST)
  *   flood_kernel_drops            the server's UDP receive-buffer drops, from
  *                                 its last TARS_STATUS
  *   flood_load_aborts             plans ended by LINK_FAULT / FOLLOWING_ERROR (the
