@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Runs every libFuzzer target of a fuzz build tree for a set time each
 # (make fuzz; .ci/run with FUZZ_SECONDS=30). Seeds: tests/fuzz/corpus/<t>/
-# (read-only); new inputs go to FUZZ_DIR/corpus/<t>/, crash/leak/timeout
+# (read-only), with the keys and tokens of its format in tests/fuzz/dict/<t>.dict
+# when there is one; new inputs go to FUZZ_DIR/corpus/<t>/, crash/leak/timeout
 # files to FUZZ_DIR/crashes/<t>/ (kept: reproduce with `FUZZ_DIR/tests/<t>
 # FILE`). Prints one line per target (execs, execs/s, coverage) and writes
 # FUZZ_DIR/results.json; exits 1 if any target found a crash.
@@ -18,10 +19,12 @@ while read -r t; do
     seeds="$src/corpus/$t" work="$dir/corpus/$t" crashes="$dir/crashes/$t"
     mkdir -p "$work" "$crashes" "$seeds"
     log="$dir/$t.log"
+    dict=()
+    [ -f "$src/dict/$t.dict" ] && dict=(-dict="$src/dict/$t.dict")
     # -rss_limit_mb: a decoder that allocates what a message claims (2.2 GB
     # for size 0x7fffffff) fails; ASan and OpenCV alone stay near 500 MB.
     "$dir/tests/$t" -max_total_time="$secs" -rss_limit_mb=2048 -timeout=10 \
-        -print_final_stats=1 -artifact_prefix="$crashes/" "$work" "$seeds" >"$log" 2>&1
+        -print_final_stats=1 -artifact_prefix="$crashes/" "${dict[@]}" "$work" "$seeds" >"$log" 2>&1
     rc=$?
     execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -n 1)
     rate=$(sed -n 's/^stat::average_exec_per_sec: *//p' "$log" | tail -n 1)
