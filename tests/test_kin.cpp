@@ -8,6 +8,7 @@
 #include "kin/jacobian.hpp"
 #include "kin/jog.hpp"
 #include "kin/robot_model.hpp"
+#include "mem_limit.hpp"
 
 #include <check.h>
 
@@ -543,6 +544,26 @@ START_TEST(test_robot_file_errors) {
 }
 END_TEST
 
+// Found while fuzzing the loaders (issue 14): yaml-cpp builds every value of
+// a file before the loader looks at it (~500 bytes and ~10 us each), so a
+// robot file of 10^6 values took minutes and half a gigabyte to refuse. Now
+// they are counted first and refused at 4096, within a 64 MB allowance.
+START_TEST(test_huge_robot_file_refused_before_it_is_built) {
+    limit_address_space(64ul << 20);
+    std::string text = "name: big\nconvention: standard_dh\njoints: [0";
+    for (int k = 1; k < 1000000; ++k) text += ", 0";
+    text += "]\n";
+    std::string err;
+    ck_assert(!load_robot_yaml(text, "big.yaml", &err));
+    ck_assert_msg(err == "big.yaml:3: more than 4096 values", "%s", err.c_str());
+    ck_assert(!load_robot_yaml("joints: " + std::string(100, '['), "deep.yaml", &err));
+    ck_assert_msg(err == "deep.yaml:1: nested deeper than 16 levels", "%s", err.c_str());
+    // the DH files of the tree are far inside the budget
+    ck_assert_msg(load_robot_file(kRobots + "/narrow_limits.yaml", &err).has_value(), "%s",
+                  err.c_str());
+}
+END_TEST
+
 START_TEST(test_arm_geometry) {
     for (const char *file : {"puma560.yaml", "puma_mounted.yaml", "no_offset_arm.yaml"}) {
         const RobotModel m = load(file);
@@ -613,6 +634,7 @@ static Suite *kin_suite() {
     TCase *file = tcase_create("robot_file");
     tcase_add_test(file, test_robot_file_puma_matches_builtin);
     tcase_add_test(file, test_robot_file_errors);
+    tcase_add_test(file, test_huge_robot_file_refused_before_it_is_built);
     tcase_add_test(file, test_arm_geometry);
     suite_add_tcase(s, file);
     return s;

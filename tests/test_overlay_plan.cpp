@@ -2,6 +2,7 @@
 // waypoints, trail points are FK of the server's own plan_sample at their
 // times, errors name the file and field, and the roles show in a render.
 #include "test_overlay.hpp"
+#include "mem_limit.hpp"
 
 #include "kin/arm_geometry.hpp"
 #include "kin/forward.hpp"
@@ -166,6 +167,45 @@ START_TEST(too_many_waypoints_refused_while_reading)
 }
 END_TEST
 
+// Found while fuzzing the loaders (issue 14): one waypoint with 10^6 joint
+// values took 50 s and 480 MB in yaml-cpp before the loader refused it. Now
+// the values are counted before a document is built: refused within a
+// 128 MB address-space allowance, with the line and the budget named.
+START_TEST(huge_plan_refused_before_it_is_built)
+{
+    limit_address_space(128ul << 20);
+    std::string err;
+    char path[] = "/tmp/tars-hugeplan-XXXXXX";
+    int fd = mkstemp(path);
+    ck_assert_int_ge(fd, 0);
+    FILE *f = fdopen(fd, "w");
+    std::fprintf(f, "robot: puma560\nplan_id: 3\nwaypoints:\n  - {t: 0.0, q: [0");
+    for (int k = 1; k < 1000000; k++)
+        std::fputs(", 0", f);
+    std::fprintf(f, "]}\n  - {q: [0, 0, 0, 0, 0, 0], t: 1.0}\n");
+    std::fclose(f);
+    ck_assert(tars::plan::load_plan_file(path, &err) == nullptr);
+    ck_assert_msg(err.find(std::string(path) + ":4: more than 161024 values") != std::string::npos,
+                  "%s", err.c_str());
+    // nested beyond any plan's shape
+    f = std::fopen(path, "w");
+    std::fprintf(f, "robot: puma560\nwaypoints: %s%s\n", std::string(200, '[').c_str(),
+                 std::string(200, ']').c_str());
+    std::fclose(f);
+    ck_assert(tars::plan::load_plan_file(path, &err) == nullptr);
+    ck_assert_msg(err.find("nested deeper than 8 levels") != std::string::npos, "%s", err.c_str());
+    // more bytes than any plan: refused before parsing at all
+    f = std::fopen(path, "w");
+    std::string comment = "#" + std::string(1 << 20, 'x') + "\n";
+    for (int k = 0; k < 17; k++)
+        std::fputs(comment.c_str(), f);
+    std::fclose(f);
+    ck_assert(tars::plan::load_plan_file(path, &err) == nullptr);
+    ck_assert_msg(err.find("larger than 16777216 bytes") != std::string::npos, "%s", err.c_str());
+    std::remove(path);
+}
+END_TEST
+
 // Ghosts and trail in the client's overlay: ghost pixels are faint
 // (alpha 0.35 over black video: dim), trail pixels magenta.
 START_TEST(ghost_and_trail_rendered)
@@ -209,6 +249,7 @@ Suite *overlay_plan_suite()
     tcase_add_test(tc, trail_is_fk_of_plan_sample);
     tcase_add_test(tc, plan_errors_name_file_and_field);
     tcase_add_test(tc, too_many_waypoints_refused_while_reading);
+    tcase_add_test(tc, huge_plan_refused_before_it_is_built);
     tcase_add_test(tc, ghost_and_trail_rendered);
     suite_add_tcase(s, tc);
     return s;

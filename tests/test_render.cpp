@@ -31,6 +31,7 @@
 #endif
 
 #include "render_test_support.hpp"
+#include "mem_limit.hpp"
 #include "check_main.h"
 
 using tars::render::CameraModel;
@@ -150,6 +151,34 @@ START_TEST(scene_file_loads_and_rejects)
                   err.c_str());
     ck_assert(!tars::render::load_scene_file(kCams + "nope.yaml", &g, &err));
     ck_assert_msg(err.find("nope.yaml") != std::string::npos, "%s", err.c_str());
+}
+END_TEST
+
+// Found while fuzzing the loaders (issue 14): yaml-cpp builds every value of
+// a file before the loader looks at it, so a calibration or scene file of
+// 10^6 values took minutes and half a gigabyte to refuse. Now the values are
+// counted first: refused within a 128 MB address-space allowance.
+START_TEST(huge_yaml_files_refused_before_they_are_built)
+{
+    limit_address_space(128ul << 20);
+    char path[] = "/tmp/tars-hugeyaml-XXXXXX";
+    int fd = mkstemp(path);
+    ck_assert_int_ge(fd, 0);
+    std::string text = "image_width: 640\nimage_height: 480\ncamera_matrix: {rows: 3, cols: 3, "
+                       "data: [0";
+    for (int k = 1; k < 1000000; ++k)
+        text += ", 0";
+    text += "]}\n";
+    ck_assert(write(fd, text.data(), text.size()) == ssize_t(text.size()));
+    close(fd);
+    tars::render::CameraModel cam;
+    std::string err;
+    ck_assert(!tars::render::load_camera_info(path, &cam, &err));
+    ck_assert_msg(err == std::string(path) + ":3: more than 200000 values", "%s", err.c_str());
+    tars::SceneGeometry g;
+    ck_assert(!tars::render::load_scene_file(path, &g, &err));
+    ck_assert_msg(err == std::string(path) + ":3: more than 200000 values", "%s", err.c_str());
+    std::remove(path);
 }
 END_TEST
 
@@ -470,6 +499,7 @@ int main(void)
     tcase_add_test(files, camera_info_errors_name_file_and_field);
     tcase_add_test(files, camera_pose_errors_name_file_and_field);
     tcase_add_test(files, scene_file_loads_and_rejects);
+    tcase_add_test(files, huge_yaml_files_refused_before_they_are_built);
     suite_add_tcase(s, files);
 
     TCase *draw = tcase_create("draw");

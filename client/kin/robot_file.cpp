@@ -4,6 +4,7 @@
 // rejected (a typo like "offest" must not silently become 0), and yaml-cpp's
 // exceptions are caught here so none escape the module.
 #include "kin/robot_model.hpp"
+#include "yaml/yaml_budget.hpp"
 
 #include <yaml-cpp/yaml.h>
 
@@ -20,10 +21,12 @@ namespace
 
 // Physically plausible bounds of a robot description (issue 14: `a: 1e308`
 // was accepted). Generous for any arm a lab has; a typo is refused.
-constexpr double kMaxLinkM = 10.0;     // |a|, |d|
-constexpr double kMaxRadiusM = 2.0;    // link radius
-constexpr double kMaxVelRad = 100.0;   // rad/s
-constexpr double kMaxAccRad = 10000.0; // rad/s^2
+constexpr double kMaxLinkM = 10.0;            // |a|, |d|
+constexpr double kMaxRadiusM = 2.0;           // link radius
+constexpr double kMaxVelRad = 100.0;          // rad/s
+constexpr double kMaxAccRad = 10000.0;        // rad/s^2
+constexpr std::size_t kMaxRobotValues = 4096; // a DH file has ~100, a URDF wrapper ~30
+constexpr int kMaxRobotDepth = 16;
 
 constexpr double kPi = 3.14159265358979323846;
 
@@ -235,23 +238,15 @@ bool ends_with(const std::string &s, const char *suffix)
     return s.size() >= n && s.compare(s.size() - n, n, suffix) == 0;
 }
 
+// At most yaml::kMaxFileBytes (a URDF is refused at 8 MiB by the URDF reader
+// anyway), so a FIFO or a device named as a robot file cannot hang the load.
 bool read_text(const std::string &path, std::string *text, std::string *err)
 {
-    std::ifstream in(path, std::ios::binary);
-    if (!in) {
-        if (err)
-            *err = path + ": cannot open";
-        return false;
-    }
-    std::ostringstream ss;
-    ss << in.rdbuf();
-    if (in.bad()) {
-        if (err)
-            *err = path + ": read error";
-        return false;
-    }
-    *text = ss.str();
-    return true;
+    std::string why;
+    const int rc = yaml::read_bounded(path, yaml::kMaxFileBytes, text, &why);
+    if (rc != 0 && err)
+        *err = path + (rc > 0 ? ": cannot open" : ": " + why);
+    return rc == 0;
 }
 
 RobotDescription parse(const YAML::Node &root, const std::string &source)
@@ -338,6 +333,14 @@ std::optional<RobotModel> load_robot_yaml(const std::string &text, const std::st
                                           std::string *err)
 {
     try {
+        // A robot file is ~40 values; the budget stops a huge one before
+        // yaml-cpp builds it (yaml/yaml_budget.hpp).
+        yaml::BudgetError be;
+        if (!yaml::within_budget(text, kMaxRobotValues, kMaxRobotDepth, &be)) {
+            if (err)
+                *err = source + ":" + std::to_string(be.line) + ": " + be.what;
+            return std::nullopt;
+        }
         YAML::Node root = YAML::Load(text);
         if (root.IsMap() && root["urdf"]) {
             UrdfWrapper w = parse_wrapper(root, source);

@@ -5,7 +5,7 @@
 #   STOP and the current pose, over LCM (proto/auth/ for the signatures);
 #   PlanLink (plan_link.hpp) is the signing/publishing part the window uses too.
 add_library(tars_plan_file STATIC plan_file.cpp)
-target_include_directories(tars_plan_file PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(tars_plan_file PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} PRIVATE ${CMAKE_SOURCE_DIR}/client)
 target_link_libraries(tars_plan_file PUBLIC tars_plan PkgConfig::YAMLCPP)
 
 add_library(tars_plan_net STATIC plan_net.cpp plan_link.cpp)

@@ -1,6 +1,7 @@
 // Plan file parser; see plan_file.hpp. yaml-cpp throws: every exception is
 // caught here and turned into a one-line error (docs/conventions.md).
 #include "plan_file.hpp"
+#include "yaml/yaml_budget.hpp"
 
 #include <yaml-cpp/eventhandler.h>
 #include <yaml-cpp/yaml.h>
@@ -250,9 +251,10 @@ class WaypointCounter : public YAML::EventHandler
 
 plan_t *load_plan_file(const std::string &path, std::string *err)
 {
-    std::ifstream in(path);
-    if (!in) {
-        *err = path + ": cannot open: " + std::strerror(errno);
+    std::string text, why;
+    const int rc = yaml::read_bounded(path, yaml::kMaxFileBytes, &text, &why);
+    if (rc != 0) {
+        *err = path + (rc > 0 ? ": cannot open: " : ": ") + why;
         return nullptr;
     }
     Reader rd(path);
@@ -260,6 +262,7 @@ plan_t *load_plan_file(const std::string &path, std::string *err)
         plan_rules_t rules;
         plan_rules_default(&rules);
         try {
+            std::istringstream in(text);
             WaypointCounter count(rules.max_points);
             YAML::Parser scan(in);
             while (scan.HandleNextDocument(count)) {
@@ -269,9 +272,17 @@ plan_t *load_plan_file(const std::string &path, std::string *err)
                    std::to_string(rules.max_points) + " (TOO_MANY_POINTS; refused while reading)";
             return nullptr;
         }
-        in.clear();
-        in.seekg(0);
-        YAML::Node root = YAML::Load(in);
+        // Few waypoints can still hold a million values (one q of 10^6
+        // numbers: 50 s and 480 MB in yaml-cpp before the loader said no).
+        // A waypoint is at most 14 values; the rest of a plan file a handful.
+        yaml::BudgetError be;
+        if (!yaml::within_budget(text, 16 * (static_cast<std::size_t>(rules.max_points) + 64), 8,
+                                 &be)) {
+            *err = path + ":" + std::to_string(be.line) + ": " + be.what +
+                   " (a plan file has 6 joint values, t and gripper per waypoint)";
+            return nullptr;
+        }
+        YAML::Node root = YAML::Load(text);
         if (!root.IsDefined() || root.IsNull()) {
             *err = path + ": empty file";
             return nullptr;

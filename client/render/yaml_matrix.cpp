@@ -1,4 +1,5 @@
 #include "render/yaml_matrix.hpp"
+#include "yaml/yaml_budget.hpp"
 
 #include <cerrno>
 #include <cmath>
@@ -11,6 +12,11 @@ namespace tars::render
 
 namespace
 {
+
+// Calibration files hold ~50 values, a scene ~10 per object: 200,000 is a
+// scene of 20,000 objects, and ~1 s of yaml-cpp on the target machine.
+constexpr std::size_t kMaxValues = 200000;
+constexpr int kMaxDepth = 32;
 
 void set_err(std::string *err, const std::string &msg)
 {
@@ -58,16 +64,20 @@ bool child(const YAML::Node &node, const std::string &key, YAML::Node *out, std:
 bool yaml_load_file(const std::string &path, YAML::Node *out, std::string *err)
 {
     // Read it ourselves so that a missing file reports errno, not yaml-cpp's
-    // generic "bad file".
-    std::ifstream in(path);
-    if (!in) {
-        set_err(err, path + ": " + std::strerror(errno ? errno : ENOENT));
+    // generic "bad file"; bounded, and counted before yaml-cpp builds it
+    // (yaml/yaml_budget.hpp: a huge file would take minutes and gigabytes).
+    std::string text, why;
+    if (yaml::read_bounded(path, yaml::kMaxFileBytes, &text, &why) != 0) {
+        set_err(err, path + ": " + why);
         return false;
     }
-    std::stringstream ss;
-    ss << in.rdbuf();
+    yaml::BudgetError be;
+    if (!yaml::within_budget(text, kMaxValues, kMaxDepth, &be)) {
+        set_err(err, path + ":" + std::to_string(be.line) + ": " + be.what);
+        return false;
+    }
     try {
-        *out = YAML::Load(ss.str());
+        *out = YAML::Load(text);
     } catch (const YAML::Exception &e) {
         set_err(err, path + ": YAML parse error at line " + std::to_string(e.mark.line + 1) + ": " +
                          e.msg);

@@ -1,0 +1,157 @@
+// Bounds on a YAML file before yaml-cpp builds a document from it, shared by
+// every client loader (camera_info, poses, scenes, robot files, plans).
+//
+// Why: yaml-cpp builds a node of a few hundred bytes for every value, at
+// ~10 µs each on the 2-core target machine, so a 5 MB plan whose one
+// waypoint has 10^6 joint values took 50 s and 480 MB before the loader
+// refused it (issue 14, found while fuzzing the loaders). The first pass
+// below only counts parse events, builds nothing, and stops at the first
+// value past the budget.
+//
+//   std::string text, why;
+//   tars::yaml::BudgetError be;
+//   if (tars::yaml::read_bounded(path, tars::yaml::kMaxFileBytes, &text, &why) != 0)
+//       fail(path + ": " + why);                      // "No such file or directory"
+//   if (!tars::yaml::within_budget(text, 4096, 16, &be))
+//       fail(path + ":" + std::to_string(be.line) + ": " + be.what); // "f.yaml:7: more than 4096
+//       values"
+//   YAML::Node root = YAML::Load(text);
+#pragma once
+
+#include <yaml-cpp/eventhandler.h>
+#include <yaml-cpp/yaml.h>
+
+#include <cerrno>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+namespace tars::yaml
+{
+
+// No TARS YAML file comes near this (the largest, a 10,000-waypoint plan,
+// is ~1 MB); it also stops a FIFO or a device named as a file.
+constexpr std::size_t kMaxFileBytes = 16u << 20;
+
+// Reads at most max_bytes of path into *text. 0; or the errno of a file
+// that cannot be opened, with *why its strerror() text; or -1 with *why
+// "larger than N bytes" or "read error".
+inline int read_bounded(const std::string &path, std::size_t max_bytes, std::string *text,
+                        std::string *why)
+{
+    errno = 0;
+    std::ifstream in(path, std::ios::binary);
+    if (!in) {
+        const int e = errno ? errno : ENOENT;
+        *why = std::strerror(e);
+        return e;
+    }
+    std::string buf;
+    char chunk[65536];
+    while (in) {
+        in.read(chunk, sizeof chunk);
+        buf.append(chunk, static_cast<std::size_t>(in.gcount()));
+        if (buf.size() > max_bytes) {
+            *why = "larger than " + std::to_string(max_bytes) + " bytes";
+            return -1;
+        }
+    }
+    if (in.bad()) {
+        *why = "read error";
+        return -1;
+    }
+    *text = std::move(buf);
+    return 0;
+}
+
+// Counts every scalar, null, alias and collection; throws at the first one
+// past the budget or the first collection nested deeper than max_depth.
+class NodeBudget : public YAML::EventHandler
+{
+  public:
+    struct Exceeded {
+        YAML::Mark mark;
+        std::string what;
+    };
+    NodeBudget(std::size_t max_nodes, int max_depth) : max_nodes_(max_nodes), max_depth_(max_depth)
+    {
+    }
+    void OnDocumentStart(const YAML::Mark &) override {}
+    void OnDocumentEnd() override {}
+    void OnNull(const YAML::Mark &m, YAML::anchor_t) override
+    {
+        node(m);
+    }
+    void OnAlias(const YAML::Mark &m, YAML::anchor_t) override
+    {
+        node(m);
+    }
+    void OnScalar(const YAML::Mark &m, const std::string &, YAML::anchor_t,
+                  const std::string &) override
+    {
+        node(m);
+    }
+    void OnSequenceStart(const YAML::Mark &m, const std::string &, YAML::anchor_t,
+                         YAML::EmitterStyle::value) override
+    {
+        open(m);
+    }
+    void OnSequenceEnd() override
+    {
+        depth_--;
+    }
+    void OnMapStart(const YAML::Mark &m, const std::string &, YAML::anchor_t,
+                    YAML::EmitterStyle::value) override
+    {
+        open(m);
+    }
+    void OnMapEnd() override
+    {
+        depth_--;
+    }
+
+  private:
+    void node(const YAML::Mark &m)
+    {
+        if (++nodes_ > max_nodes_)
+            throw Exceeded{m, "more than " + std::to_string(max_nodes_) + " values"};
+    }
+    void open(const YAML::Mark &m)
+    {
+        node(m);
+        if (++depth_ > max_depth_)
+            throw Exceeded{m, "nested deeper than " + std::to_string(max_depth_) + " levels"};
+    }
+    std::size_t max_nodes_, nodes_ = 0;
+    int max_depth_, depth_ = 0;
+};
+
+// Where and why a text is over its budget.
+struct BudgetError {
+    int line = 0;     // 1-based
+    std::string what; // "more than 4096 values", "nested deeper than 16 levels"
+};
+
+// True when every document of text stays within the budget; false with *e
+// filled at the first value past it. A syntax error ends the count and
+// returns true: the loader then reports it as it always has.
+inline bool within_budget(const std::string &text, std::size_t max_nodes, int max_depth,
+                          BudgetError *e)
+{
+    std::istringstream in(text);
+    NodeBudget budget(max_nodes, max_depth);
+    try {
+        YAML::Parser scan(in);
+        while (scan.HandleNextDocument(budget)) {
+        }
+    } catch (const NodeBudget::Exceeded &x) {
+        e->line = x.mark.line + 1;
+        e->what = x.what;
+        return false;
+    } catch (const YAML::Exception &) {
+    }
+    return true;
+}
+
+} // namespace tars::yaml
