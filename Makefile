@@ -27,8 +27,9 @@ LCM_ROOT    := build/third_party/lcm-$(LCM_VERSION)
 
 FUZZ_DIR     ?= $(BUILD)/fuzz
 FUZZ_SECONDS ?= 60
+SOAK_S       ?= 120
 
-.PHONY: all deps deps-debian deps-lcm fuzz test test-asan soak demo bench asan clean compile_commands.json \
+.PHONY: all deps deps-debian deps-lcm fuzz test test-asan soak soak-transport demo bench asan clean compile_commands.json \
 	install deb test-deb firmware spy-jar
 
 # make install PREFIX=/usr [DESTDIR=/tmp/stage]: binaries, docs, /etc/tars,
@@ -108,8 +109,14 @@ firmware:
 spy-jar:
 	proto/spy_jar.sh $(BUILD) --check
 
-# The transport test for 10 minutes instead of 30 s (DESIGN.md: 0 lost in 10 min).
+# The robot site under camera faults, serial noise and unplugs, with plans in
+# a loop, for SOAK_S seconds (hours if you like); reports pairs lost, plans
+# without a final status, and RSS/fd/thread growth (docs/safety.md, "Soak").
 soak: all
+	tests/soak/run_soak.sh $(BUILD) $(SOAK_S)
+
+# The transport test for 10 minutes instead of 30 s (DESIGN.md: 0 lost in 10 min).
+soak-transport: all
 	TARS_TRANSPORT_SECONDS=600 TARS_SUITES=test_transport tests/run_all.sh $(BUILD)
 
 asan:
