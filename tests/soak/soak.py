@@ -176,8 +176,7 @@ def main():
     import lcm  # noqa: E402  (LCM 1.5.3's own binding, from the pinned wheel)
 
     out = os.environ.get("SOAK_OUT") or f"{build}/soak"
-    shutil.rmtree(out, ignore_errors=True)
-    os.makedirs(out)
+    os.makedirs(out, exist_ok=True)  # its files are overwritten, nothing else is touched
     tmp = tempfile.mkdtemp(prefix="tars-soak-")
     key, link, ctl = f"{tmp}/key", f"{tmp}/robot", f"{tmp}/emu.sock"
     if run([f"{bindir}/tars-keygen", "--out", key], 10)[0] != 0:
