@@ -13,9 +13,11 @@ while the cameras drop frames, jitter, return error buffers, and the right
 one is unplugged and plugged back once (the emulator's faults).
 
 It watches, over the whole run:
-  * every TARS_STEREO pair: pair_id increases by 1 per pair formed and
-    dropped_pairs counts those the server superseded (latest-pair policy),
-    so any other gap is a pair lost in transport;
+  * what is lost, counted as make bench's transport_raw_vga30_lost counts it:
+    camera frames skipped beyond the injected drops (sequence gaps), pairs
+    the server formed but replaced before publishing (latest-pair policy:
+    stereo_frame_t.dropped_pairs), and pairs published but never received
+    (gaps in pair_id that dropped_pairs does not explain);
   * every plan that got no final status;
   * RSS, open fds and threads of every process, every few seconds
     (rss.csv), and fits the growth after the warm-up;
@@ -195,8 +197,10 @@ def main():
     # Camera faults (docs/v4l2emu.md, "Faults"): the right camera is unplugged
     # a third of the way in and comes back 2 s later.
     unplug_at = int(fps * secs / 3)
-    cams = (f"/dev/video0?name=left&width=320&height=240&fps={fps}&drop=0.002&jitter_us=3000&seed=11;"
-            f"/dev/video1?name=right&width=320&height=240&fps={fps}&phase_us=4000&drop_every=600"
+    drop_p, drop_every = 0.002, 600  # left: random drops; right: every 600th frame
+    cams = (f"/dev/video0?name=left&width=320&height=240&fps={fps}&drop={drop_p}&jitter_us=3000"
+            f"&seed=11;/dev/video1?name=right&width=320&height=240&fps={fps}&phase_us=4000"
+            f"&drop_every={drop_every}"
             f"&error_every=900&unplug_after={unplug_at}&replug_after_ms=2000")
     emu = start("emu", [f"{bindir}/tars-puma-emu", "--link", link, "--control", ctl,
                         "--ber", "1e-6", "--drop-bytes", "1e-6", "--seed", "5"])
@@ -329,66 +333,84 @@ def main():
         n, mt, mr = len(t), sum(t) / len(t), sum(r) / len(r)
         var = sum((x - mt) ** 2 for x in t)
         slope = sum((x - mt) * (y - mr) for x, y in zip(t, r)) / var if var else 0.0
-        growth = r[-1] - r[0]
-        leaks[name] = {"rss_kb_start": ss[0][2], "rss_kb_warm": r[0], "rss_kb_end": r[-1],
-                       "rss_kb_max": max(s[2] for s in ss), "rss_kb_per_hour": round(slope * 3600, 1),
-                       "fds_warm": warm[0][3], "fds_end": warm[-1][3], "fds_max": max(s[3] for s in ss),
-                       "threads_warm": warm[0][4], "threads_end": warm[-1][4], "samples": n}
-        if growth > max(RSS_SLACK_KB, RSS_SLACK_FRAC * r[0]):
-            leaked.append(f"{name}: RSS grew {growth} kB after the warm-up ({r[0]} -> {r[-1]} kB)")
+        # A leak grows to the end; a cache or the allocator settles. So the
+        # verdict is on the second half of the run after the warm-up.
+        half = [x for x in warm if x[0] >= (warm[0][0] + warm[-1][0]) / 2]
+        growth = half[-1][2] - half[0][2]
+        leaks[name] = {"rss_kb_start": ss[0][2], "rss_kb_warm": r[0], "rss_kb_half": half[0][2],
+                       "rss_kb_end": r[-1], "rss_kb_max": max(x[2] for x in ss),
+                       "rss_kb_per_hour_fit": round(slope * 3600, 1),
+                       "fds_warm": warm[0][3], "fds_end": warm[-1][3],
+                       "fds_max": max(x[3] for x in ss), "threads_warm": warm[0][4],
+                       "threads_end": warm[-1][4], "samples": n}
+        if growth > max(RSS_SLACK_KB, RSS_SLACK_FRAC * half[0][2]):
+            leaked.append(f"{name}: RSS grew {growth} kB over the second half "
+                          f"({half[0][2]} -> {half[-1][2]} kB)")
         if warm[-1][3] > warm[0][3] + 2:
             leaked.append(f"{name}: open fds {warm[0][3]} -> {warm[-1][3]}")
         if warm[-1][4] > warm[0][4] + 1:
             leaked.append(f"{name}: threads {warm[0][4]} -> {warm[-1][4]}")
 
-    cams = status.get("cameras", [])
-    srv = status.get("server") or {}
-    # pair_id counts the pairs formed; the server's dropped_pairs counts those
-    # it formed but superseded (latest-pair policy) before publishing. A gap
-    # that dropped_pairs does not explain was lost between it and us.
+    # What counts as lost is what make bench's transport_raw_vga30_lost counts
+    # (docs/performance.md): frames the cameras skipped, pairs the server
+    # formed but replaced before publishing (dropped_pairs; pair_id counts
+    # pairs formed), and pairs published but not received. Camera skips are
+    # counted beyond the ones injected (4 sigma of the random draws + 2).
     superseded = watch.dropped_last - watch.dropped_first
-    lost = watch.gaps - superseded + watch.backwards
+    transport = watch.gaps - superseded + watch.backwards
+    camera_lost = 0
+    cam_rows = []
+    for c in status.get("cameras", []):
+        seen = (c.get("frames") or 0) + (c.get("drops") or 0)
+        inj = drop_p * seen if c.get("name") == "left" else seen / drop_every
+        beyond = max(0, (c.get("drops") or 0) - int(inj + 4 * math.sqrt(inj) + 2))
+        camera_lost += beyond
+        cam_rows.append((c, round(inj), beyond))
+    lost = transport + superseded + camera_lost
     unanswered = sum(v for k, v in plans.items() if k.startswith("NO_STATUS"))
     ok = (not died and not leaked and lost == 0 and unanswered == 0 and watch.received > 0 and
-          sum(plans.values()) > 0)
+          sum(plans.values()) > 0 and len(cam_rows) == 2)  # no camera status: cannot judge
     report = {
         "seconds": round(elapsed, 1),
         "plans": plans,
         "plans_sent": sum(plans.values()),
+        "plans_without_final_status": unanswered,
         "pose_read_failures": pose_err,
         "pairs_received": watch.received,
-        "pairs_lost_in_transport": watch.gaps - (watch.dropped_last - watch.dropped_first),
-        "plans_without_final_status": unanswered,
-        "pair_id_backwards": watch.backwards,
-        "pairs_superseded_at_server": watch.dropped_last - watch.dropped_first,
-        "server": srv,
-        "cameras": cams,
+        "lost_total": lost,
+        "pairs_lost_in_transport": transport,
+        "pairs_superseded_at_server": superseded,
+        "camera_frames_skipped_beyond_injected": camera_lost,
+        "server": status.get("server") or {},
+        "cameras": status.get("cameras", []),
         "robot_reconnects": status.get("robot_reconnects"),
         "faults_at_end": status.get("faults"),
         "emulator": {k: emu_stats[k] for k in sorted(emu_stats)},
         "processes": leaks,
         "died": died,
         "leaked": leaked,
+        "verdict": "clean" if ok else "FAILED",
     }
-    report["verdict"] = "clean" if ok else "FAILED"
     with open(f"{out}/report.json", "w") as f:
         json.dump(report, f, indent=1)
     lines = [f"soak: {elapsed:.0f} s; plans {sum(plans.values())}: " +
              ", ".join(f"{k} {v}" for k, v in sorted(plans.items())),
-             f"soak: pairs received {watch.received}, lost in transport {lost - watch.backwards}, "
-             f"out of order {watch.backwards}, superseded at the server "
-             f"{watch.dropped_last - watch.dropped_first}"]
-    for c in cams:
+             f"soak: pairs received {watch.received}; lost {lost}: {transport} in transport, "
+             f"{superseded} superseded at the server, {camera_lost} camera frames skipped beyond "
+             f"the injected drops"]
+    for c, inj, beyond in cam_rows:
         lines.append(f"soak: camera {c.get('name')}: {c.get('state')}, frames {c.get('frames')}, "
-                     f"driver drops {c.get('drops')}, error frames {c.get('error_frames')}")
+                     f"driver drops {c.get('drops')} (injected ~{inj}, beyond {beyond}), "
+                     f"error frames {c.get('error_frames')}")
     lines.append(f"soak: robot reconnects {status.get('robot_reconnects')}, emulator "
                  f"rx_crc_errors {emu_stats.get('rx_crc_errors')}, setpoints_applied "
                  f"{emu_stats.get('setpoints_applied')}")
     for name, l in leaks.items():
         lines.append(f"soak: {name}: RSS {l['rss_kb_start']} kB at start, {l['rss_kb_warm']} after "
-                     f"warm-up, {l['rss_kb_end']} at end (max {l['rss_kb_max']}, fit "
-                     f"{l['rss_kb_per_hour']:+.0f} kB/h); fds {l['fds_warm']} -> {l['fds_end']}; "
-                     f"threads {l['threads_warm']} -> {l['threads_end']}")
+                     f"warm-up, {l['rss_kb_half']} at half-time, {l['rss_kb_end']} at end (max "
+                     f"{l['rss_kb_max']}, fit {l['rss_kb_per_hour_fit']:+.0f} kB/h); fds "
+                     f"{l['fds_warm']} -> {l['fds_end']}; threads {l['threads_warm']} -> "
+                     f"{l['threads_end']}")
     for d in died:
         lines.append(f"soak: {d[0]} exited ({d[1]}) at {d[2]} s")
     lines += [f"soak: leak: {x}" for x in leaked]
