@@ -40,7 +40,7 @@ export TARS_BUILD="$build"
 checks=0 bad=0 failed_names=()
 log=$(mktemp)
 trap 'rm -f "$log"' EXIT
-# TARS_SUITES="a b" runs only those suites (make soak).
+# TARS_SUITES="a b" runs only those suites (make soak-transport, make test-asan).
 # The suites, then the static checks (tests/lint_*.sh: the floors of
 # docs/architecture.md, the formatting), which print Check's summary line too.
 here=$(cd "$(dirname "$0")" && pwd)
