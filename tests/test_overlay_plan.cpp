@@ -16,6 +16,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <string>
+#include <unistd.h>
 
 #include <check.h>
 
@@ -206,6 +207,24 @@ START_TEST(huge_plan_refused_before_it_is_built)
 }
 END_TEST
 
+// Found by fuzz_scene (issue 14): on a text that starts with ',' yaml-cpp's
+// HandleNextDocument returns true forever without reading a byte, and the
+// waypoint count looped on it: `tars-plan validate` never returned.
+START_TEST(plan_starting_with_a_comma_is_refused)
+{
+    char path[] = "/tmp/tars-commaplan-XXXXXX";
+    int fd = mkstemp(path);
+    ck_assert_int_ge(fd, 0);
+    const char text[] = ", robot: puma560\nwaypoints:\n  - {q: [0, 0, 0, 0, 0, 0], t: 0.0}\n";
+    ck_assert(write(fd, text, sizeof text - 1) == ssize_t(sizeof text - 1));
+    close(fd);
+    std::string err;
+    ck_assert(tars::plan::load_plan_file(path, &err) == nullptr);
+    ck_assert_msg(err.find(path) == 0, "%s", err.c_str());
+    std::remove(path);
+}
+END_TEST
+
 // Ghosts and trail in the client's overlay: ghost pixels are faint
 // (alpha 0.35 over black video: dim), trail pixels magenta.
 START_TEST(ghost_and_trail_rendered)
@@ -250,6 +269,7 @@ Suite *overlay_plan_suite()
     tcase_add_test(tc, plan_errors_name_file_and_field);
     tcase_add_test(tc, too_many_waypoints_refused_while_reading);
     tcase_add_test(tc, huge_plan_refused_before_it_is_built);
+    tcase_add_test(tc, plan_starting_with_a_comma_is_refused);
     tcase_add_test(tc, ghost_and_trail_rendered);
     suite_add_tcase(s, tc);
     return s;

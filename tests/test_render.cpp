@@ -178,6 +178,17 @@ START_TEST(huge_yaml_files_refused_before_they_are_built)
     tars::SceneGeometry g;
     ck_assert(!tars::render::load_scene_file(path, &g, &err));
     ck_assert_msg(err == std::string(path) + ":3: more than 200000 values", "%s", err.c_str());
+    // Found by fuzz_scene: a text starting with ',' made yaml-cpp's parser
+    // return document after document without reading a byte; the count
+    // looked at every one (411 MB and a minute for 103 bytes).
+    const std::string comma = ", position: [0.5]objects:\n  - {type: sphere, id: 9, radius: 1}\n";
+    std::FILE *f = std::fopen(path, "w");
+    std::fputs(comma.c_str(), f);
+    std::fclose(f);
+    ck_assert(!tars::render::load_scene_file(path, &g, &err));
+    ck_assert_msg(err == std::string(path) + ": top level is not a YAML map", "%s", err.c_str());
+    ck_assert(!tars::render::load_camera_info(path, &cam, &err));
+    ck_assert_msg(err == std::string(path) + ": top level is not a YAML map", "%s", err.c_str());
     std::remove(path);
 }
 END_TEST

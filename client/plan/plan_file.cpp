@@ -265,8 +265,9 @@ plan_t *load_plan_file(const std::string &path, std::string *err)
             std::istringstream in(text);
             WaypointCounter count(rules.max_points);
             YAML::Parser scan(in);
-            while (scan.HandleNextDocument(count)) {
-            }
+            // One document, the one YAML::Load reads; a loop here never
+            // ended on a file starting with ',' (yaml_budget.hpp says why).
+            scan.HandleNextDocument(count);
         } catch (const WaypointCounter::TooMany &t) {
             *err = path + ":" + std::to_string(t.mark.line + 1) + ": waypoints: more than " +
                    std::to_string(rules.max_points) + " (TOO_MANY_POINTS; refused while reading)";

@@ -133,7 +133,8 @@ struct BudgetError {
     std::string what; // "more than 4096 values", "nested deeper than 16 levels"
 };
 
-// True when every document of text stays within the budget; false with *e
+// True when the first document of text (the one YAML::Load builds) stays
+// within the budget; false with *e
 // filled at the first value past it. A syntax error ends the count and
 // returns true: the loader then reports it as it always has.
 inline bool within_budget(const std::string &text, std::size_t max_nodes, int max_depth,
@@ -142,9 +143,12 @@ inline bool within_budget(const std::string &text, std::size_t max_nodes, int ma
     std::istringstream in(text);
     NodeBudget budget(max_nodes, max_depth);
     try {
+        // The first document only: it is the one YAML::Load builds. And never
+        // in a loop: on a text that starts with ',' yaml-cpp 0.7's
+        // HandleNextDocument returns true forever without consuming a byte
+        // (found by fuzz_scene; it hung tars-plan's waypoint count).
         YAML::Parser scan(in);
-        while (scan.HandleNextDocument(budget)) {
-        }
+        scan.HandleNextDocument(budget);
     } catch (const NodeBudget::Exceeded &x) {
         e->line = x.mark.line + 1;
         e->what = x.what;
