@@ -151,8 +151,10 @@ START_TEST(too_many_waypoints_refused_while_reading)
     for (bool flow : {false, true}) {
         std::string big = write_big_plan(flow ? 50000 : 200000, flow);
         ck_assert(tars::plan::load_plan_file(big, &err) == nullptr);
-        ck_assert_msg(err.find("waypoints: more than 10000 (TOO_MANY_POINTS") != std::string::npos,
-                      "%s", err.c_str());
+        // Block style is counted waypoint by waypoint; one flow sequence of
+        // 50,000 is refused for its values before yaml-cpp scans it whole.
+        const char *why = flow ? "more than 161024 values" : "waypoints: more than 10000 (TOO_MANY_POINTS";
+        ck_assert_msg(err.find(why) != std::string::npos, "%s", err.c_str());
         std::remove(big.c_str());
         std::string over = write_big_plan(10001, flow);
         ck_assert(tars::plan::load_plan_file(over, &err) == nullptr);

@@ -171,11 +171,17 @@ plan_t *parse(const Reader &rd, const YAML::Node &root)
 // A first pass over the file's parse events, with no document built: counts
 // the items of the top-level `waypoints` sequence and stops at the server's
 // limit (issue 14: 200,000 waypoints took 4.8 s and 1 GB before the
-// validator said TOO_MANY_POINTS).
+// validator said TOO_MANY_POINTS). It also counts every value against the
+// file's budget (yaml/yaml_budget.hpp), in the same pass: yaml-cpp's scanner
+// holds a flow sequence's tokens until it ends, so one waypoint with 10^6
+// values must be stopped while it is read, not after.
 class WaypointCounter : public YAML::EventHandler
 {
   public:
-    explicit WaypointCounter(long limit) : limit_(limit) {}
+    WaypointCounter(long limit, std::size_t max_values, int max_depth)
+        : limit_(limit), budget_(max_values, max_depth)
+    {
+    }
     struct TooMany {
         YAML::Mark mark;
     };
@@ -222,6 +228,7 @@ class WaypointCounter : public YAML::EventHandler
   private:
     void value(const YAML::Mark &m)
     {
+        budget_.OnNull(m, 0);
         if (depth_ == 1)
             key_pending_ = false;
         else if (in_waypoints_ && depth_ == 2 && ++count_ > limit_)
@@ -229,6 +236,7 @@ class WaypointCounter : public YAML::EventHandler
     }
     void open(const YAML::Mark &m, bool seq)
     {
+        budget_.OnMapStart(m, "", 0, YAML::EmitterStyle::Default);
         if (depth_ == 1) { // the value of a top-level key
             in_waypoints_ = seq && waypoints_key_;
             key_pending_ = false;
@@ -239,10 +247,12 @@ class WaypointCounter : public YAML::EventHandler
     }
     void close()
     {
+        budget_.OnMapEnd();
         if (--depth_ == 1)
             in_waypoints_ = false;
     }
     long limit_, count_ = 0;
+    yaml::NodeBudget budget_;
     int depth_ = 0;
     bool key_pending_ = false, waypoints_key_ = false, in_waypoints_ = false;
 };
@@ -262,8 +272,18 @@ plan_t *load_plan_file(const std::string &path, std::string *err)
         plan_rules_t rules;
         plan_rules_default(&rules);
         try {
+            // Few waypoints can still hold a million values (one q of 10^6
+            // numbers: 50 s and 480 MB in yaml-cpp before the loader said
+            // no). A waypoint is at most 14 values; the rest a handful.
+            const std::size_t max_values = 16 * (static_cast<std::size_t>(rules.max_points) + 64);
+            yaml::BudgetError be;
+            if (!yaml::flow_within_budget(text, max_values, &be)) {
+                *err = path + ":" + std::to_string(be.line) + ": " + be.what +
+                       " (a plan file has 6 joint values, t and gripper per waypoint)";
+                return nullptr;
+            }
             std::istringstream in(text);
-            WaypointCounter count(rules.max_points);
+            WaypointCounter count(rules.max_points, max_values, 8);
             YAML::Parser scan(in);
             // One document, the one YAML::Load reads; a loop here never
             // ended on a file starting with ',' (yaml_budget.hpp says why).
@@ -272,14 +292,8 @@ plan_t *load_plan_file(const std::string &path, std::string *err)
             *err = path + ":" + std::to_string(t.mark.line + 1) + ": waypoints: more than " +
                    std::to_string(rules.max_points) + " (TOO_MANY_POINTS; refused while reading)";
             return nullptr;
-        }
-        // Few waypoints can still hold a million values (one q of 10^6
-        // numbers: 50 s and 480 MB in yaml-cpp before the loader said no).
-        // A waypoint is at most 14 values; the rest of a plan file a handful.
-        yaml::BudgetError be;
-        if (!yaml::within_budget(text, 16 * (static_cast<std::size_t>(rules.max_points) + 64), 8,
-                                 &be)) {
-            *err = path + ":" + std::to_string(be.line) + ": " + be.what +
+        } catch (const yaml::NodeBudget::Exceeded &x) {
+            *err = path + ":" + std::to_string(x.mark.line + 1) + ": " + x.what +
                    " (a plan file has 6 joint values, t and gripper per waypoint)";
             return nullptr;
         }

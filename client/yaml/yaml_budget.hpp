@@ -137,9 +137,46 @@ struct BudgetError {
 // within the budget; false with *e
 // filled at the first value past it. A syntax error ends the count and
 // returns true: the loader then reports it as it always has.
+// The lexical half of within_budget(): the values of each outermost flow
+// collection, counted by their separators (for a caller that runs its own
+// event pass, as the plan loader does).
+inline bool flow_within_budget(const std::string &text, std::size_t max_nodes, BudgetError *e)
+{
+    // yaml-cpp scans a whole outermost flow collection ([a, b, ...] or
+    // {k: v, ...}) before it reports its first event (280 MB and 3.6 s for
+    // 10^6 values), so the items of each are first counted by their
+    // separators, outside comments, in one linear pass: a comma or an
+    // opening bracket per value at most. Block collections stream.
+    std::size_t flow = 0;
+    int line = 1, depth = 0;
+    bool comment = false;
+    for (std::size_t i = 0; i < text.size(); i++) {
+        const char c = text[i];
+        if (c == '\n') {
+            line++, comment = false;
+        } else if (comment) {
+        } else if (c == '#' && (i == 0 || text[i - 1] == ' ' || text[i - 1] == '\t')) {
+            comment = true;
+        } else if (c == ']' || c == '}') {
+            if (depth > 0 && --depth == 0)
+                flow = 0;
+        } else if (c == ',' || c == '[' || c == '{') {
+            depth += c != ',';
+            if (depth > 0 && ++flow > max_nodes) {
+                e->line = line;
+                e->what = "more than " + std::to_string(max_nodes) + " values";
+                return false;
+            }
+        }
+    }
+    return true;
+}
+
 inline bool within_budget(const std::string &text, std::size_t max_nodes, int max_depth,
                           BudgetError *e)
 {
+    if (!flow_within_budget(text, max_nodes, e))
+        return false;
     std::istringstream in(text);
     NodeBudget budget(max_nodes, max_depth);
     try {
