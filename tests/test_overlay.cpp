@@ -1,6 +1,7 @@
 // test_overlay: the last parts of the AR overlay (docs/rendering.md):
 // per-link vertex reuse, collision highlighting, plan ghost and trail, and
-// the rectified-video option. One suite per source file.
+// the rectified-video option, red at joints beyond their limits and on
+// failing plan segments. One suite per source file.
 #include "test_overlay.hpp"
 
 #include <cstdlib>
@@ -11,6 +12,7 @@ int main()
     srunner_add_suite(sr, overlay_plan_suite());
     srunner_add_suite(sr, overlay_collision_suite());
     srunner_add_suite(sr, overlay_rectify_suite());
+    srunner_add_suite(sr, overlay_limits_suite());
     srunner_run_all(sr, CK_NORMAL);
     int failed = srunner_ntests_failed(sr);
     srunner_free(sr);

@@ -32,3 +32,4 @@ Suite *overlay_cache_suite();
 Suite *overlay_plan_suite();
 Suite *overlay_collision_suite();
 Suite *overlay_rectify_suite();
+Suite *overlay_limits_suite();

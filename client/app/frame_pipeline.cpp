@@ -83,7 +83,7 @@ bool FramePipeline::fit_size(PairWork &w, std::string *err)
     }
     std::fprintf(stderr, "tars-client: left %s; right %s\n", why[0].c_str(), why[1].c_str());
     re->set_phantom(phantom_, phantom_gripper_, &why_overlay);
-    re->set_plan(ghosts_, ghosts_hot_, trail_);
+    re->set_plan(ghosts_, ghosts_hot_, trail_, trail_hot_);
     overlay_ = std::move(re);
     for (int e = 0; e < 2; e++) {
         cam_[e] = scaled[e];
@@ -256,12 +256,14 @@ bool FramePipeline::set_phantom(const std::optional<tars::kin::JointVector> &q,
 }
 
 void FramePipeline::set_plan(tars::SceneGeometry ghosts, tars::SceneGeometry ghosts_hot,
-                             tars::SceneGeometry trail)
+                             tars::SceneGeometry trail, tars::SceneGeometry trail_hot)
 {
     ghosts_ = ghosts;
     ghosts_hot_ = ghosts_hot;
     trail_ = trail;
-    overlay_->set_plan(std::move(ghosts), std::move(ghosts_hot), std::move(trail));
+    trail_hot_ = trail_hot;
+    overlay_->set_plan(std::move(ghosts), std::move(ghosts_hot), std::move(trail),
+                       std::move(trail_hot));
 }
 
 void FramePipeline::set_registration(const Eigen::Isometry3d &T_offset)

@@ -94,7 +94,7 @@ class FramePipeline
     bool set_phantom(const std::optional<tars::kin::JointVector> &q, std::optional<double> gripper,
                      std::string *err);
     void set_plan(tars::SceneGeometry ghosts, tars::SceneGeometry ghosts_hot,
-                  tars::SceneGeometry trail);
+                  tars::SceneGeometry trail, tars::SceneGeometry trail_hot = {});
     // T_camera_base = calibration * T_offset (T_offset in the robot base
     // frame: the registration nudge, both eyes alike).
     void set_registration(const Eigen::Isometry3d &T_offset);
@@ -188,7 +188,7 @@ class FramePipeline
     cv::Size fitted_[2]; // image sizes the overlay is set up for
     // Kept so the overlay can be made again for a scaled calibration.
     std::optional<double> phantom_gripper_;
-    tars::SceneGeometry ghosts_, ghosts_hot_, trail_;
+    tars::SceneGeometry ghosts_, ghosts_hot_, trail_, trail_hot_;
     Eigen::Isometry3d T_offset_ = Eigen::Isometry3d::Identity();
     LatencyStats latency_;
     tars::latency::StageReporter *stamps_ = nullptr;

@@ -17,6 +17,8 @@
 #include "headless_loop.hpp"
 #include "lcm_input.hpp"
 #include "lcm_url.hpp"
+#include "operator/plan_check.hpp"
+#include "operator/plan_doc.hpp"
 #include "operator_session.hpp"
 #include "plan_ghost.hpp"
 #include "stage_stamps.hpp"
@@ -50,14 +52,29 @@ int main(int argc, char **argv)
             return 2;
         }
         highlight_plan(prog, "--plan " + o.plan_file, setup, &ghost);
+        // The checks the window runs (no measured pose here: the start-state
+        // rule needs the operator's session), said and drawn red.
+        tars::op::PlanDoc doc;
+        if (tars::op::load_plan_doc(o.plan_file, &doc, &err)) {
+            tars::kin::CollisionChecker cc(setup.robot, setup.overlay.collision);
+            const auto chk =
+                tars::op::check_plan(doc, setup.robot, cc, setup.overlay.scene, std::nullopt);
+            std::vector<bool> fails;
+            for (const auto &sc : chk.segments)
+                fails.push_back(!sc.ok);
+            for (const std::string &line : tars::op::check_failure_lines(chk))
+                std::fprintf(stderr, "%s: --plan %s: %s\n", prog, o.plan_file.c_str(),
+                             line.c_str());
+            mark_plan_problems(setup.robot, fails, false, &ghost);
+        }
     }
     auto pipeline = FramePipeline::create(setup, &err);
     if (!pipeline) {
         std::fprintf(stderr, "%s: %s\n", prog, err.c_str());
         return 1;
     }
-    pipeline->set_plan(std::move(ghost.ghosts), std::move(ghost.ghosts_hot),
-                       std::move(ghost.trail));
+    pipeline->set_plan(std::move(ghost.ghosts), std::move(ghost.ghosts_hot), std::move(ghost.trail),
+                       std::move(ghost.trail_hot));
     std::string warning;
     if (!check_lcm_url(o.lcm_url, 2 * 640 * 480 * 3, &warning, &err)) {
         std::fprintf(stderr, "%s: --lcm %s\n", prog, err.c_str());

@@ -87,10 +87,58 @@ bool make_plan_ghost(const plan_t *p, const tars::kin::RobotModel &robot,
     }
     for (size_t i = 1; i < out->trail_points.size(); ++i) {
         const Eigen::Vector3d &a = out->trail_points[i - 1], &b = out->trail_points[i];
-        if ((b - a).norm() > 1e-6) // holds (q unchanged) give no cylinder axis
-            out->trail.cylinders.push_back({a, b, opt.trail_radius, kMaskTrail});
+        if ((b - a).norm() <= 1e-6) // holds (q unchanged) give no cylinder axis
+            continue;
+        out->trail.cylinders.push_back({a, b, opt.trail_radius, kMaskTrail});
+        // The segment the piece starts in: the last waypoint at or before it.
+        const double *end = p->t + p->num_points;
+        const auto k = std::upper_bound(p->t, end, out->trail_t[i - 1]) - p->t - 1;
+        out->trail_segment.push_back(
+            static_cast<int>(std::clamp<long>(k, 0, std::max(0, p->num_points - 2))));
     }
     return true;
+}
+
+void mark_plan_problems(const tars::kin::RobotModel &robot, const std::vector<bool> &segment_fails,
+                        bool start_wrong, PlanGhost *g)
+{
+    tars::SceneGeometry keep;
+    std::vector<int> keep_segment;
+    g->trail_hot.cylinders.clear();
+    for (size_t c = 0; c < g->trail.cylinders.size(); ++c) {
+        const int k = c < g->trail_segment.size() ? g->trail_segment[c] : -1;
+        const bool hot = k >= 0 && static_cast<size_t>(k) < segment_fails.size() &&
+                         segment_fails[static_cast<size_t>(k)];
+        if (hot) {
+            g->trail_hot.cylinders.push_back(g->trail.cylinders[c]);
+        } else {
+            keep.cylinders.push_back(g->trail.cylinders[c]);
+            keep_segment.push_back(k);
+        }
+    }
+    g->trail.cylinders = std::move(keep.cylinders);
+    g->trail_segment = std::move(keep_segment);
+    // The ghosts, rebuilt per waypoint: collision, limit and start marks.
+    g->ghosts = tars::SceneGeometry();
+    g->ghosts_hot = tars::SceneGeometry();
+    tars::SceneGeometry hot;
+    for (size_t k = 0; k < g->waypoint_q.size(); ++k) {
+        tars::SceneGeometry a =
+            tars::kin::arm_geometry(robot, g->waypoint_q[k], g->waypoint_gripper[k]);
+        std::array<bool, 8> ids{};
+        if (k < g->waypoint_collision.size())
+            ids = g->waypoint_collision[k].hit;
+        const auto out = joints_out_of_limits(robot, g->waypoint_q[k]);
+        for (size_t i = 0; i < 6; ++i)
+            ids[i + 1] = ids[i + 1] || out[i] || (k == 0 && start_wrong);
+        ids[tars::kMaskGripper] = ids[tars::kMaskGripper] || out[5] || (k == 0 && start_wrong);
+        split_links(&a, ids, &hot);
+        for (int i = 0; i < 6; ++i)
+            if (out[static_cast<size_t>(i)])
+                append(&hot, tars::kin::joint_ring(robot, g->waypoint_q[k], i + 1));
+        append(&g->ghosts, a);
+        append(&g->ghosts_hot, hot);
+    }
 }
 
 int highlight_ghost_collisions(const tars::kin::CollisionChecker &cc,

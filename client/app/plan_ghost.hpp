@@ -33,7 +33,9 @@ struct PlanGhost {
     tars::SceneGeometry ghosts;                                 // all ghost arms, link ids 1..7
     tars::SceneGeometry ghosts_hot;                             // their colliding links (see below)
     std::vector<tars::kin::CollisionResult> waypoint_collision; // per waypoint, if tested
-    tars::SceneGeometry trail; // cylinders + a sphere per waypoint, kMaskTrail
+    tars::SceneGeometry trail;      // cylinders + a sphere per waypoint, kMaskTrail
+    std::vector<int> trail_segment; // per trail cylinder: its segment k (waypoint k -> k+1)
+    tars::SceneGeometry trail_hot;  // the trail of failing segments (mark_plan_problems)
 };
 
 // Builds the ghosts and trail of a validated-shape plan (6 joints, >= 1
@@ -48,6 +50,16 @@ bool make_plan_ghost(const plan_t *p, const tars::kin::RobotModel &robot,
 int highlight_ghost_collisions(const tars::kin::CollisionChecker &cc,
                                const tars::kin::RobotModel &robot, const tars::SceneGeometry &scene,
                                PlanGhost *g);
+
+// The plan check's verdict drawn (docs/operator.md, "Authoring, preview and
+// checks"): the trail of every segment k with segment_fails[k] moves to
+// trail_hot (drawn red); on every ghost the links of joints beyond their
+// limits, with a ring at each such joint (kin::joint_ring), move to
+// ghosts_hot; with start_wrong (the plan does not start where the arm is)
+// the whole first ghost does. Keeps highlight_ghost_collisions' red links.
+// Call once, on a ghost fresh from make_plan_ghost.
+void mark_plan_problems(const tars::kin::RobotModel &robot, const std::vector<bool> &segment_fails,
+                        bool start_wrong, PlanGhost *g);
 
 // Loads PATH with tars::plan::load_plan_file (errors name file:line and the
 // field) and builds its ghost. Errors are prefixed with PATH.

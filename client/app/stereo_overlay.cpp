@@ -56,6 +56,13 @@ void split_links(tars::SceneGeometry *g, const std::array<bool, 8> &hot_ids,
     move(g->spheres, hot->spheres);
 }
 
+void append_geometry(tars::SceneGeometry *to, const tars::SceneGeometry &g)
+{
+    to->cylinders.insert(to->cylinders.end(), g.cylinders.begin(), g.cylinders.end());
+    to->boxes.insert(to->boxes.end(), g.boxes.begin(), g.boxes.end());
+    to->spheres.insert(to->spheres.end(), g.spheres.begin(), g.spheres.end());
+}
+
 void split_violating_links(tars::SceneGeometry *g, const std::array<bool, 6> &out,
                            tars::SceneGeometry *hot)
 {
@@ -78,7 +85,7 @@ struct StereoOverlay::Impl {
     std::vector<tars::render::DrawItem> items;
     std::unique_ptr<tars::kin::CollisionChecker> collide; // null: collisions off
     tars::kin::CollisionResult last_collision;
-    tars::render::DrawStyle ghost_hot_style;
+    tars::render::DrawStyle ghost_hot_style, trail_hot_style;
     std::optional<double> phantom_gripper; // nullopt: the actual opening
 };
 
@@ -134,6 +141,10 @@ std::unique_ptr<StereoOverlay> StereoOverlay::create(const tars::kin::RobotModel
     impl->ghost_hot_style.g = 30;
     impl->ghost_hot_style.b = 30;
     impl->ghost_hot_style.alpha = 0.6; // a hit must stand out of the faint ghosts
+    impl->trail_hot_style = impl->trail_style;
+    impl->trail_hot_style.r = 255;
+    impl->trail_hot_style.g = 30;
+    impl->trail_hot_style.b = 30;
     if (opt.collisions)
         impl->collide = std::make_unique<tars::kin::CollisionChecker>(robot, opt.collision);
     auto ctx = tars::render::make_gl_context(opt.gl, left.width, left.height, err);
@@ -179,6 +190,11 @@ bool StereoOverlay::compose(const tars::kin::JointVector &q, double gripper, cv:
             hot_ids[i] = hot_ids[i] || m.last_collision.hit[i];
     }
     split_links(&m.phantom, hot_ids, &m.hot);
+    // A ring at every joint beyond its limits: the link it moves may be
+    // hidden in its neighbours (J5), the ring is not.
+    for (int i = 0; i < 6; i++)
+        if (out[static_cast<size_t>(i)])
+            append_geometry(&m.hot, tars::kin::joint_ring(m.robot, qp, i + 1));
     m.items.clear();
     if (m.opt.phantom) {
         m.actual = tars::kin::arm_geometry(m.robot, q, gripper);
@@ -194,6 +210,7 @@ bool StereoOverlay::compose(const tars::kin::JointVector &q, double gripper, cv:
     add(m.opt.plan_ghosts, m.ghost_style);
     add(m.opt.plan_ghosts_hot, m.ghost_hot_style);
     add(m.opt.plan_trail, m.trail_style);
+    add(m.opt.plan_trail_hot, m.trail_hot_style);
 
     cv::Mat *frames[2] = {&left_bgr, &right_bgr};
     static const char *eye[2] = {"left", "right"};
@@ -240,8 +257,9 @@ bool StereoOverlay::set_phantom(const std::optional<tars::kin::JointVector> &q,
 }
 
 void StereoOverlay::set_plan(tars::SceneGeometry ghosts, tars::SceneGeometry ghosts_hot,
-                             tars::SceneGeometry trail)
+                             tars::SceneGeometry trail, tars::SceneGeometry trail_hot)
 {
+    impl_->opt.plan_trail_hot = std::move(trail_hot);
     impl_->opt.plan_ghosts = std::move(ghosts);
     impl_->opt.plan_ghosts_hot = std::move(ghosts_hot);
     impl_->opt.plan_trail = std::move(trail);

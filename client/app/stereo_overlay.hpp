@@ -41,6 +41,9 @@ struct OverlayOptions {
     // Ghost links that collide (plan_ghost.hpp, highlight_ghost_collisions):
     // drawn as ghosts in the highlight colour.
     tars::SceneGeometry plan_ghosts_hot;
+    // The trail of failing plan segments (plan_ghost.hpp, mark_plan_problems):
+    // drawn like the trail, in the highlight colour.
+    tars::SceneGeometry plan_trail_hot;
     std::string gl = "osmesa"; // GL backend: osmesa, egl or auto (render::make_gl_context)
 };
 
@@ -57,6 +60,9 @@ tars::render::DrawStyle limit_highlight_style();
 // stay. *hot is cleared first.
 void split_violating_links(tars::SceneGeometry *g, const std::array<bool, 6> &out,
                            tars::SceneGeometry *hot);
+
+// Appends g's primitives to *to.
+void append_geometry(tars::SceneGeometry *to, const tars::SceneGeometry &g);
 
 // Moves every primitive whose mask id i has hot[i] (i = 1..7) from *g to
 // *hot (cleared first), keeping their order. Ids >= 8 stay.
@@ -93,7 +99,7 @@ class StereoOverlay
     bool set_phantom(const std::optional<tars::kin::JointVector> &q, std::optional<double> gripper,
                      std::string *err);
     void set_plan(tars::SceneGeometry ghosts, tars::SceneGeometry ghosts_hot,
-                  tars::SceneGeometry trail);
+                  tars::SceneGeometry trail, tars::SceneGeometry trail_hot = {});
     // T_camera_base of each eye (the calibration times a registration offset).
     void set_camera_poses(const Eigen::Isometry3d &left_T_camera_base,
                           const Eigen::Isometry3d &right_T_camera_base);

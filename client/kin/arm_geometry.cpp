@@ -107,4 +107,43 @@ SceneGeometry arm_geometry(const RobotModel &m, const JointVector &q, double gri
     return g;
 }
 
+SceneGeometry joint_ring(const RobotModel &m, const JointVector &q, int joint)
+{
+    SceneGeometry g;
+    if (joint < 1 || joint > kJoints)
+        return g;
+    const auto f = link_frames(m, q);
+    const auto j = static_cast<size_t>(joint);
+    Eigen::Vector3d at, axis;
+    if (m.kind() == ModelKind::kChain) {
+        const Eigen::Isometry3d &F = f[j];
+        at = F * m.chain_joint(joint - 1).point;
+        axis = F.linear() * m.chain_joint(joint - 1).axis;
+    } else { // standard DH: joint i turns about z_{i-1} at o_{i-1}
+        at = f[j - 1].translation();
+        axis = f[j - 1].linear().col(2);
+    }
+    if (!(axis.norm() > 1e-9))
+        return g;
+    axis.normalize();
+    // Wider than the widest housing at the joint (spheres sharing its centre).
+    double r_body = m.link_radius(joint - 1);
+    for (const Sphere &s : arm_geometry(m, q, 0).spheres)
+        if ((s.centre_base - at).norm() < 1e-3)
+            r_body = std::max(r_body, s.radius);
+    const double R = 1.7 * r_body, tube = 0.3 * r_body;
+    const Eigen::Vector3d u = axis.unitOrthogonal(), v = axis.cross(u);
+    constexpr int kSides = 24;
+    const auto id = static_cast<uint8_t>(joint);
+    Eigen::Vector3d prev = at + R * u;
+    for (int k = 1; k <= kSides; ++k) {
+        const double a = 2 * M_PI * k / kSides;
+        const Eigen::Vector3d p = at + R * (std::cos(a) * u + std::sin(a) * v);
+        g.cylinders.push_back({prev, p, tube, id});
+        g.spheres.push_back({p, tube, id}); // closes the polygon's corners
+        prev = p;
+    }
+    return g;
+}
+
 } // namespace tars::kin

@@ -20,4 +20,12 @@ namespace tars::kin
 // [0, 1] (0 closed, 1 open) and a NaN counts as closed.
 SceneGeometry arm_geometry(const RobotModel &m, const JointVector &q, double gripper_open);
 
+// A ring around joint `joint`'s axis (1..6), centred on the joint, in the
+// plane the joint turns in, with mask id `joint`: wider than every body
+// housed there, so it shows even where the link the joint moves is hidden
+// inside its neighbours (the PUMA's link 5 is only a sphere inside the
+// housings of links 4 and 6). The overlay draws it red at a joint beyond its
+// limits (docs/rendering.md, "Draw roles").
+SceneGeometry joint_ring(const RobotModel &m, const JointVector &q, int joint);
+
 } // namespace tars::kin

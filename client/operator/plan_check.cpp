@@ -118,4 +118,18 @@ PlanCheck check_plan(const PlanDoc &doc, const tars::kin::RobotModel &robot,
     return out;
 }
 
+std::vector<std::string> check_failure_lines(const PlanCheck &c)
+{
+    std::vector<std::string> out;
+    if (c.ok)
+        return out;
+    out.push_back("plan check FAILS: " + c.summary);
+    for (size_t k = 0; k < c.segments.size(); k++)
+        if (!c.segments[k].ok)
+            out.push_back("plan check: segment " + std::to_string(k) + " (waypoint " +
+                          std::to_string(k) + " -> " + std::to_string(k + 1) +
+                          ") drawn red: " + c.segments[k].problem);
+    return out;
+}
+
 } // namespace tars::op

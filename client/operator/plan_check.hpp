@@ -35,4 +35,9 @@ PlanCheck check_plan(const PlanDoc &doc, const tars::kin::RobotModel &robot,
                      const tars::kin::CollisionChecker &cc, const tars::SceneGeometry &scene,
                      const std::optional<tars::kin::JointVector> &q_measured);
 
+// What a failing check says, one line each: "plan check FAILS: <summary>",
+// then "plan check: segment k (waypoint k -> k+1) drawn red: <problem>" per
+// failing segment. Empty when the plan passes.
+std::vector<std::string> check_failure_lines(const PlanCheck &c);
+
 } // namespace tars::op
