@@ -269,6 +269,55 @@ START_TEST(script_parses_and_plays_in_time)
 }
 END_TEST
 
+// `wait send-gate` holds every later line until the gate opens, and the
+// lines after it keep their spacing; `wait plan-done` gives up at its
+// timeout and says so.
+START_TEST(script_waits_hold_the_lines_after_them)
+{
+    const std::string path = tmp_path("w.script");
+    {
+        std::ofstream f(path);
+        f << "1.0 wait send-gate 30\n1.0 action send\n1.0 action confirm\n1.5 action insert\n"
+             "2.0 wait plan-done 2\n2.5 quit\n";
+    }
+    std::vector<ScriptLine> lines;
+    std::string err;
+    ck_assert_msg(load_script(path, &lines, &err), "%s", err.c_str());
+    ScriptPlayer p(lines);
+    std::vector<Event> ev;
+    ScriptConditions closed, open;
+    open.send_gate_open = true;
+    p.poll(0.9, 1, &ev, closed);
+    p.poll(1.0, 1, &ev, closed); // the wait begins
+    p.poll(5.0, 2, &ev, closed); // the gate stays shut: nothing after the wait
+    ck_assert_uint_eq(ev.size(), 0);
+    ck_assert(p.take_wait_reports().empty());
+    p.poll(6.0, 3, &ev, open); // opens at 6 s: send and confirm now, insert 0.5 s later
+    ck_assert_uint_eq(ev.size(), 2);
+    ck_assert(ev[0].action == Action::kRequestSend && ev[1].action == Action::kConfirmSend);
+    auto reports = p.take_wait_reports();
+    ck_assert_uint_eq(reports.size(), 1);
+    ck_assert_msg(reports[0] == "waited 5.0 s for send-gate", "%s", reports[0].c_str());
+    ck_assert_double_eq_tol(p.held_s(), 5.0, 1e-9);
+    p.poll(6.4, 4, &ev, open);
+    ck_assert_uint_eq(ev.size(), 2);
+    p.poll(6.5, 5, &ev, open);
+    ck_assert_uint_eq(ev.size(), 3);
+    ck_assert(ev[2].action == Action::kInsert);
+    // plan-done never comes: the script goes on 2 s after the wait began.
+    p.poll(7.0, 6, &ev, open);
+    p.poll(8.9, 7, &ev, open);
+    ck_assert(!p.quit());
+    p.poll(9.0, 8, &ev, open);
+    reports = p.take_wait_reports();
+    ck_assert_uint_eq(reports.size(), 1);
+    ck_assert_msg(reports[0] == "gave up waiting for plan-done after 2.0 s", "%s",
+                  reports[0].c_str());
+    p.poll(9.5, 9, &ev, open);
+    ck_assert(p.quit());
+}
+END_TEST
+
 START_TEST(bad_script_lines_named)
 {
     const char *bad[][2] = {
@@ -278,6 +327,8 @@ START_TEST(bad_script_lines_named)
         {"1 master 0,0,0\n", ":1: master: '0,0,0' has 3 angles"},
         {"1 action dance\n", ":1: 'dance' is not an action"},
         {"1 jump\n", ":1: 'jump' is not an event"},
+        {"1 wait godot\n", ":1: wait: 'godot' is not a condition"},
+        {"1 wait send-gate -3\n", ":1: wait send-gate: '-3' is not a timeout"},
     };
     for (auto &b : bad) {
         const std::string path = tmp_path("bad.script");
@@ -310,6 +361,7 @@ void add_plan_tests(Suite *s)
     suite_add_tcase(s, plan);
     TCase *script = tcase_create("script");
     tcase_add_test(script, script_parses_and_plays_in_time);
+    tcase_add_test(script, script_waits_hold_the_lines_after_them);
     tcase_add_test(script, bad_script_lines_named);
     suite_add_tcase(s, script);
 }

@@ -8,6 +8,9 @@
 
 #include <opencv2/imgcodecs.hpp>
 
+#include <algorithm>
+#include <array>
+
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
@@ -150,6 +153,78 @@ START_TEST(window_send_executes_and_stop_stops)
 }
 END_TEST
 
+// The registration nudge (thesis: fine-aligning the graphics to the video)
+// and its save: hold X, Home x 10 moves the drawn arm 20 mm along the base
+// X axis (the overlay moves on the screen, the video does not), and
+// Ctrl+Shift+S writes both eyes' T_camera_base into the --calib directory,
+// read back here with yaml-cpp: calibration * Translation(0.02, 0, 0).
+START_TEST(window_registration_nudge_saved)
+{
+    ck_assert_msg(have_tools(), "Xvfb, xdotool, xdpyinfo or ImageMagick missing (make deps)");
+    const std::string calib = make_tmpdir();
+    ck_assert_int_eq(sh("cp " TARS_LAB_CALIB "/left.yaml " TARS_LAB_CALIB "/right.yaml " +
+                        std::string(TARS_LAB_CALIB) + "/left_pose.yaml " TARS_LAB_CALIB
+                        "/right_pose.yaml " + calib),
+                     0);
+    using M4 = std::array<double, 16>; // row-major, as the files hold it
+    auto pose = [](const std::string &path) {
+        YAML::Node y = YAML::LoadFile(path);
+        auto d = y["T_camera_base"]["data"].as<std::vector<double>>();
+        ck_assert_uint_eq(d.size(), 16);
+        M4 m;
+        std::copy(d.begin(), d.end(), m.begin());
+        return m;
+    };
+    const M4 before[2] = {pose(calib + "/left_pose.yaml"), pose(calib + "/right_pose.yaml")};
+    Rig r;
+    // Hold still: the phantom (a few degrees off the actual arm) and the
+    // video are the same between the screenshots but for the nudge.
+    r.up({}, {"--calib", calib, "--phantom", "0.3,0.2,-0.2,0,0.5,0"});
+    std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+    cv::Mat a = screenshot(r.x.name(), r.dir + "/a.png");
+    std::this_thread::sleep_for(std::chrono::milliseconds(700));
+    cv::Mat b = screenshot(r.x.name(), r.dir + "/b.png");
+    const int still = changed_pixels(a, b, kVideo, 90);
+    ck_assert(chord_keys(r.x.name(), "x", times("Home", 10)));
+    ck_assert_msg(r.client.wait_for("registration X +2.0 mm", 5000), "%s", r.client.log.c_str());
+    std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+    cv::Mat c = screenshot(r.x.name(), r.dir + "/c.png");
+    const int moved = changed_pixels(b, c, kVideo, 90);
+    ck_assert_msg(moved > 300 && moved > 3 * still,
+                  "the nudge changed %d video pixels; %d change with no key", moved, still);
+    ck_assert(press_keys(r.x.name(), {"ctrl+shift+s"}));
+    ck_assert_msg(r.client.wait_for("registration saved", 5000), "%s", r.client.log.c_str());
+    const char *eyes[2] = {"/left_pose.yaml", "/right_pose.yaml"};
+    for (int e = 0; e < 2; e++) {
+        const M4 after = pose(calib + eyes[e]);
+        // before * Translation(0.02, 0, 0): the rotation unchanged, the
+        // translation moved by 0.02 * the first column.
+        double err = 0, change = 0;
+        for (int r = 0; r < 4; r++)
+            for (int c = 0; c < 4; c++) {
+                const size_t k = static_cast<size_t>(4 * r + c);
+                const double want = before[e][k] + (c == 3 ? 0.020 * before[e][4 * r] : 0.0);
+                err = std::max(err, std::fabs(after[k] - want));
+                change = std::max(change, std::fabs(after[k] - before[e][k]));
+            }
+        ck_assert_msg(err < 1e-9, "%s: saved pose is %.3g off calibration * 20 mm along X",
+                      eyes[e], err);
+        ck_assert(change > 0.01);
+    }
+    // The saved directory is a calibration the client loads again.
+    r.down();
+    Client again;
+    ck_assert(again.start({bin("tars-client"), "--headless", "--calib", calib, "--lcm", kUrl,
+                           "--out", calib + "/out", "--duration", "1"},
+                          ""));
+    again.wait_for("no such line", 8000); // reads what it says until it exits
+    const int rc = test_proc_wait(&again.proc, 20000);
+    ck_assert_msg(rc != 2 && again.log.find("_pose.yaml") == std::string::npos,
+                  "the saved calibration does not load: exit %d: %s", rc, again.log.c_str());
+    std::system(("rm -rf '" + calib + "'").c_str());
+}
+END_TEST
+
 START_TEST(window_bad_input)
 {
     ck_assert_msg(have_tools(), "Xvfb, xdotool, xdpyinfo or ImageMagick missing (make deps)");
@@ -200,6 +275,7 @@ int main()
     tcase_set_timeout(t, 180);
     tcase_add_test(t, window_shows_video_f1_moves_phantom_insert_save);
     tcase_add_test(t, window_send_executes_and_stop_stops);
+    tcase_add_test(t, window_registration_nudge_saved);
     tcase_add_test(t, window_bad_input);
     suite_add_tcase(s, t);
     return tars_check_run(s);

@@ -165,6 +165,22 @@ bool press_keys(const std::string &display, const std::vector<std::string> &keys
     return sh(cmd + " >/dev/null 2>&1") == 0;
 }
 
+bool chord_keys(const std::string &display, const std::string &hold,
+                const std::vector<std::string> &keys)
+{
+    std::string id;
+    if (sh("DISPLAY=" + display + " xdotool search --sync --name 'TARS operator' | head -n1",
+           &id) != 0 || id.empty())
+        return false;
+    id.erase(id.find_last_not_of("\n") + 1);
+    std::string cmd = "DISPLAY=" + display + " xdotool windowfocus --sync " + id + " keydown " +
+                      hold + " sleep 0.1 key --delay 60";
+    for (const auto &k : keys)
+        cmd += " " + k;
+    cmd += " sleep 0.1 keyup " + hold;
+    return sh(cmd + " >/dev/null 2>&1") == 0;
+}
+
 bool resize_window(const std::string &display, int w, int h)
 {
     return sh("DISPLAY=" + display + " xdotool search --sync --name 'TARS operator' windowsize %@ " +

@@ -43,6 +43,10 @@ struct Client {
 // xdotool: finds the window by title, focuses it and types `keys`
 // (xdotool key names, e.g. "F1", "ctrl+s", "Insert").
 bool press_keys(const std::string &display, const std::vector<std::string> &keys);
+// Holds `hold` (an xdotool key name, e.g. "x") down while typing `keys`:
+// the X/Y/Z chords of docs/operator.md.
+bool chord_keys(const std::string &display, const std::string &hold,
+                const std::vector<std::string> &keys);
 bool resize_window(const std::string &display, int w, int h);
 // import -window root: the whole screen.
 cv::Mat screenshot(const std::string &display, const std::string &path);

@@ -163,11 +163,18 @@ bool OperatorSession::before_pair(LcmInput &in, FramePipeline &p)
     }
     if (script_ && script_t0_ != 0) {
         std::vector<Event> due;
-        script_->poll((now - script_t0_) / 1e6, now, &due);
+        tars::op::ScriptConditions cond;
+        cond.send_gate_open = state_.send_gate_open();
+        cond.plan_done = sent_ && !view_.plan_active;
+        script_->poll((now - script_t0_) / 1e6, now, &due, cond);
         for (const Event &e : due)
             state_.handle(e);
         for (const std::string &n : script_->take_notes())
             log("note at " + std::to_string(now) + " us: " + n);
+        for (const std::string &w : script_->take_wait_reports())
+            log("script: " + w +
+                (state_.send_gate_open() ? ""
+                                         : " (send disabled: " + state_.send_gate_reason() + ")"));
     }
     state_.handle(Event::tick(now));
     if (in.latest)
@@ -201,20 +208,51 @@ void OperatorSession::refresh_plan(FramePipeline &p, int64_t now)
     if (!changed && now - last_check_ < 250000)
         return;
     last_check_ = now;
-    check_ = tars::op::check_plan(state_.plan(), setup_.robot, cc_, setup_.overlay.scene,
-                                  state_.measured_q());
-    if (!changed)
+    // While our plan runs the arm leaves the plan's start by design: the
+    // start-state rule is the server's at acceptance, not during the run.
+    std::optional<tars::kin::JointVector> measured;
+    if (!view_.plan_active)
+        measured = state_.measured_q();
+    check_ = tars::op::check_plan(state_.plan(), setup_.robot, cc_, setup_.overlay.scene, measured);
+    std::vector<bool> fails;
+    for (const auto &sc : check_.segments)
+        fails.push_back(!sc.ok);
+    const bool start_wrong = check_.code == PLAN_ERR_START_STATE;
+    report_check();
+    if (!changed && fails == drawn_fails_ && start_wrong == drawn_start_wrong_)
         return;
     checked_revision_ = state_.plan_revision();
+    drawn_fails_ = fails;
+    drawn_start_wrong_ = start_wrong;
     PlanGhost ghost;
     std::string err;
     const plan_t *pc = state_.plan_c();
     if (pc && make_plan_ghost(pc, setup_.robot, {}, &ghost, &err)) {
         highlight_plan(nullptr, "", setup_, &ghost);
-        p.set_plan(std::move(ghost.ghosts), std::move(ghost.ghosts_hot), std::move(ghost.trail));
+        mark_plan_problems(setup_.robot, fails, start_wrong, &ghost);
+        p.set_plan(std::move(ghost.ghosts), std::move(ghost.ghosts_hot), std::move(ghost.trail),
+                   std::move(ghost.trail_hot));
     } else {
         p.set_plan({}, {}, {});
     }
+}
+
+void OperatorSession::report_check()
+{
+    // Said when the verdict changes: a failing plan with its reason and
+    // every failing segment, and once when it passes again.
+    if (check_.summary == reported_summary_ || state_.plan().points.size() < 2)
+        return;
+    const bool was_bad = !reported_summary_.empty() && !reported_ok_;
+    reported_summary_ = check_.summary;
+    reported_ok_ = check_.ok;
+    if (check_.ok) {
+        if (was_bad)
+            log("plan check passes again: " + check_.summary);
+        return;
+    }
+    for (const std::string &line : tars::op::check_failure_lines(check_))
+        log(line);
 }
 
 void OperatorSession::update_view(const LcmInput &in, int64_t now)

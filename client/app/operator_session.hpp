@@ -107,6 +107,7 @@ class OperatorSession : public LoopHook
     OperatorSession(const char *prog, const Options &o, const PipelineSetup &setup);
     void run_commands(FramePipeline &p, int64_t now);
     void refresh_plan(FramePipeline &p, int64_t now);
+    void report_check();
     void update_view(const LcmInput &in, int64_t now);
     void follow_status(int64_t now);
     void send_plan(int64_t now);
@@ -125,6 +126,10 @@ class OperatorSession : public LoopHook
     int64_t last_joints_rx_ = 0, last_master_rx_ = 0, last_check_ = 0;
     int64_t newest_capture_us_ = 0;
     int checked_revision_ = -1;
+    std::vector<bool> drawn_fails_; // the check's verdict the ghosts show
+    bool drawn_start_wrong_ = false;
+    std::string reported_summary_; // the verdict last printed
+    bool reported_ok_ = false;
     size_t messages_logged_ = 0;
     bool follow_actual_ = false; // headless without --script/--phantom: as before
     // our plan on the server

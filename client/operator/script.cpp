@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
@@ -202,12 +203,29 @@ bool load_script(const std::string &path, std::vector<ScriptLine> *out, std::str
             std::getline(in, rest);
             sl.note = arg + rest;
             lines.push_back(sl);
+        } else if (what == "wait") {
+            if (arg == "send-gate")
+                sl.wait = ScriptWait::kSendGate;
+            else if (arg == "plan-done")
+                sl.wait = ScriptWait::kPlanDone;
+            else {
+                *err = at + "wait: '" + arg + "' is not a condition (send-gate, plan-done)";
+                return false;
+            }
+            std::string v;
+            if (in >> v && (!number(v, &sl.wait_timeout_s) || sl.wait_timeout_s <= 0 ||
+                            sl.wait_timeout_s > 3600)) {
+                *err = at + "wait " + arg + ": '" + v + "' is not a timeout in seconds (0..3600)";
+                return false;
+            }
+            lines.push_back(sl);
         } else if (what == "quit") {
             sl.quit = true;
             lines.push_back(sl);
         } else {
             *err = at + "'" + what +
-                   "' is not an event (key, down, up, master, action, open, note, quit)";
+                   "' is not an event (key, down, up, master, action, open, note, wait, "
+                   "quit)";
             return false;
         }
     }
@@ -215,10 +233,33 @@ bool load_script(const std::string &path, std::vector<ScriptLine> *out, std::str
     return true;
 }
 
-void ScriptPlayer::poll(double t_s, int64_t now_us, std::vector<Event> *out)
+void ScriptPlayer::poll(double t_s, int64_t now_us, std::vector<Event> *out,
+                        const ScriptConditions &cond)
 {
-    while (next_ < lines_.size() && lines_[next_].t <= t_s && !quit_) {
-        ScriptLine &l = lines_[next_++];
+    while (next_ < lines_.size() && lines_[next_].t <= t_s - shift_s_ && !quit_) {
+        ScriptLine &l = lines_[next_];
+        if (l.wait != ScriptWait::kNone) {
+            if (wait_since_ < 0)
+                wait_since_ = t_s;
+            const bool met = l.wait == ScriptWait::kSendGate ? cond.send_gate_open : cond.plan_done;
+            const double waited = t_s - wait_since_;
+            if (!met && waited < l.wait_timeout_s) {
+                shift_s_ = t_s - l.t; // the script's clock stands at this line
+                break;
+            }
+            char b[128];
+            const char *what = l.wait == ScriptWait::kSendGate ? "send-gate" : "plan-done";
+            if (met)
+                std::snprintf(b, sizeof b, "waited %.1f s for %s", waited, what);
+            else
+                std::snprintf(b, sizeof b, "gave up waiting for %s after %.1f s", what, waited);
+            wait_reports_.push_back(b);
+            shift_s_ = t_s - l.t; // the lines after it start from now
+            wait_since_ = -1;
+            next_++;
+            continue;
+        }
+        next_++;
         if (l.quit) {
             quit_ = true;
         } else if (!l.note.empty()) {

@@ -16,6 +16,9 @@
 //   3.5   action insert        a panel action (names: script_action_names())
 //   4.0   open plans/pick.yaml load a plan (Ctrl+O with a path)
 //   8.0   note pick: closing    a line for the log (and make demo's labels)
+//   8.5   wait send-gate 30    hold the script until Send is enabled (at most
+//                              30 s); the lines after it keep their spacing
+//   8.6   wait plan-done 60    ... until our sent plan is final
 //   9.0   quit                 the session ends (headless: exit 0)
 #pragma once
 
@@ -28,8 +31,20 @@
 namespace tars::op
 {
 
+// What a `wait` line waits for.
+enum class ScriptWait : uint8_t { kNone, kSendGate, kPlanDone };
+
+// The session's state the waits read (the state machine's send gate; our
+// plan sent and final).
+struct ScriptConditions {
+    bool send_gate_open = false;
+    bool plan_done = false;
+};
+
 struct ScriptLine {
     double t = 0;
+    ScriptWait wait = ScriptWait::kNone;
+    double wait_timeout_s = 30;
     Event event; // key events come as down + up
     bool quit = false;
     bool master_set = false; // "master ...": start sending `master`
@@ -49,7 +64,10 @@ class ScriptPlayer
     explicit ScriptPlayer(std::vector<ScriptLine> lines) : lines_(std::move(lines)) {}
     // The events due by `t_s` (seconds since start) stamped with now_us, in
     // order; plus the current master-arm sample, as a device would send it.
-    void poll(double t_s, int64_t now_us, std::vector<Event> *out);
+    // A `wait` line holds every later line until `cond` meets it or its
+    // timeout runs out; the held time is added to the later lines' times.
+    void poll(double t_s, int64_t now_us, std::vector<Event> *out,
+              const ScriptConditions &cond = {});
     bool finished() const
     {
         return quit_ || (next_ >= lines_.size() && !master_);
@@ -69,13 +87,28 @@ class ScriptPlayer
         n.swap(notes_);
         return n;
     }
+    // What the waits did ("waited 1.3 s for send-gate", "gave up ..."),
+    // since the last call.
+    std::vector<std::string> take_wait_reports()
+    {
+        std::vector<std::string> n;
+        n.swap(wait_reports_);
+        return n;
+    }
+    // Seconds the waits have held the script so far.
+    double held_s() const
+    {
+        return shift_s_;
+    }
 
   private:
     std::vector<ScriptLine> lines_;
     size_t next_ = 0;
     bool quit_ = false;
     std::optional<MasterSample> master_;
-    std::vector<std::string> notes_;
+    std::vector<std::string> notes_, wait_reports_;
+    double shift_s_ = 0;     // time held by waits, taken off t_s
+    double wait_since_ = -1; // t_s when the current wait began
 };
 
 } // namespace tars::op

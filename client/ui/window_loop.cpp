@@ -28,6 +28,10 @@ void on_signal(int)
 }
 
 constexpr float kPanelWidth = 430;
+// With no new pair and no input, the screen is redrawn at most this often
+// (the HUD's ages and the messages' fading): LCM's joint states arrive at
+// >= 100 Hz, and a software redraw per message would cost a core.
+constexpr int64_t kIdleRedrawUs = 33000;
 
 // The video fitted into the area left of the panel column, aspect kept.
 SDL_Rect video_rect(int tex_w, int tex_h, float x0, float y0, float w, float h)
@@ -84,7 +88,9 @@ int run_window(const char *prog, const tars::client::Options &o, lcm::LCM &lcm,
         }
         const int64_t t_frame0 = tars_mono_us();
         SDL_Event ev;
+        bool input = false;
         while (SDL_PollEvent(&ev)) {
+            input = true;
             ImGui_ImplSDL2_ProcessEvent(&ev);
             if (ev.type == SDL_QUIT ||
                 (ev.type == SDL_WINDOWEVENT && ev.window.event == SDL_WINDOWEVENT_CLOSE))
@@ -102,6 +108,7 @@ int run_window(const char *prog, const tars::client::Options &o, lcm::LCM &lcm,
             break;
         }
         for (tars::op::Command c : session.take_window_commands()) {
+            input = true;
             if (c == tars::op::Command::kCycleView) {
                 view = next_view(view);
                 pipeline.set_layout(view_layout(view));
@@ -130,6 +137,10 @@ int run_window(const char *prog, const tars::client::Options &o, lcm::LCM &lcm,
                 std::fprintf(stderr, "%s: first pair shown (pair %lld)\n", prog,
                              static_cast<long long>(sink.pair_id()));
         }
+        // Nothing new to show: wait for LCM again (STOP and every other key
+        // are handled above, whether or not this frame is drawn).
+        if (!uploaded && !input && t_frame0 - last_frame < kIdleRedrawUs)
+            continue;
         // Draw: video, then the panels over it.
         int ww = 0, wh = 0;
         SDL_GetRendererOutputSize(win->renderer(), &ww, &wh);
@@ -192,7 +203,6 @@ int run_window(const char *prog, const tars::client::Options &o, lcm::LCM &lcm,
         }
         last_frame = t_end;
     }
-    (void)last_frame;
     std::fprintf(stderr,
                  "%s: window closed: %ld ui frames (p50 %.2f ms, p99 %.2f ms); received "
                  "%ld pairs, shown %ld; capture->presented p50 %.1f ms, p99 %.1f ms\n",

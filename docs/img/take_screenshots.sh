@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # Re-takes docs/img/window_*.png: tars-lab --key and tars-client's window on
 # an Xvfb of its own, driven by screenshots.script; ImageMagick's import
-# grabs the screen at the moments the script comments name.
+# grabs the screen whenever the client logs "note ...: shot NAME". Then two
+# more: the phantom with J5 beyond its limit (--phantom), and --fullscreen
+# --display 1 on a second X screen (an HMD's), next to the first.
 # Usage (as root, from the repository): docs/img/take_screenshots.sh [build]
 set -euo pipefail
 build=$(cd "${1:-build}" && pwd)
@@ -15,26 +17,55 @@ fi
 tmp=$(mktemp -d)
 url="udpm://239.255.76.69:7713?ttl=0&recv_buf_size=4194304"
 disp=:$((150 + $$ % 40))
-Xvfb "$disp" -screen 0 1280x800x24 -nolisten tcp & xv=$!
-trap 'kill $xv $lab $cl 2>/dev/null || true; rm -rf "$tmp"' EXIT
-lab=0 cl=0
-for _ in $(seq 50); do xdpyinfo -display "$disp" >/dev/null 2>&1 && break; sleep 0.1; done
+xv=0 lab=0 cl=0
+trap 'kill $cl $lab $xv 2>/dev/null || true; rm -rf "$tmp"' EXIT
+xstart() { # xstart SCREEN_ARGS...: a fresh Xvfb on $disp
+    [ "$xv" = 0 ] || { kill $xv; wait $xv 2>/dev/null || true; }
+    Xvfb "$disp" "$@" -nolisten tcp & xv=$!
+    for _ in $(seq 50); do xdpyinfo -display "$disp" >/dev/null 2>&1 && break; sleep 0.1; done
+}
+client() { # client LOG ARGS...: the window in the background, waits for video
+    local log=$1; shift
+    (cd "$src" && DISPLAY=$disp exec "$build/bin/tars-client" --lcm "$url" \
+        --calib "$src/firmware_shims/lab" "$@") > "$log" 2>&1 & cl=$!
+    for _ in $(seq 600); do grep -q "first pair shown" "$log" && return 0; sleep 0.1; done
+    echo "take_screenshots: no video in the window:"; cat "$log"; exit 1
+}
+shot() { # shot NAME [WIDTH]: the whole X screen, scaled to WIDTH (960) px
+    import -display "$disp" -window root "$tmp/$1.png"
+    convert "$tmp/$1.png" -resize "${2:-960}x" -colors 220 "$img/$1.png"
+    echo "take_screenshots: $1.png"
+}
+xstart -screen 0 1280x800x24
 "$build/bin/tars-keygen" --out "$tmp/key" >/dev/null
 "$build/bin/tars-lab" --lcm "$url" --video scene --key "$tmp/key" > "$tmp/lab.log" 2>&1 & lab=$!
-for _ in $(seq 200); do grep -q ready "$tmp/lab.log" && break; sleep 0.1; done
-DISPLAY=$disp "$build/bin/tars-client" --lcm "$url" --calib "$src/firmware_shims/lab" \
-    --key "$tmp/key" --plan "$tmp/plan.yaml" --script "$img/screenshots.script" \
-    > "$tmp/client.log" 2>&1 & cl=$!
-for _ in $(seq 300); do grep -q "first pair shown" "$tmp/client.log" && break; sleep 0.1; done
-t0=$(( $(date +%s%N) / 1000000 ))
-shot() { # shot MS NAME: at MS milliseconds after the first pair, 960 px wide
-    while [ $(( $(date +%s%N) / 1000000 - t0 )) -lt "$1" ]; do sleep 0.05; done
-    import -display "$disp" -window root "$tmp/$2.png"
-    convert "$tmp/$2.png" -resize 960x -colors 200 "$img/$2.png"
-}
-shot 8000 window_main
-shot 16000 window_preview
-shot 23000 window_confirm
-shot 32000 window_anaglyph
+for _ in $(seq 300); do grep -q ready "$tmp/lab.log" && break; sleep 0.1; done
+client "$tmp/client.log" --key "$tmp/key" --plan "$tmp/plan.yaml" \
+    --script "$img/screenshots.script"
+# Each "note shot NAME" line: grab the screen once the next frames are up.
+taken=0
+while kill -0 $cl 2>/dev/null; do
+    mapfile -t names < <(sed -n 's/.*note at [0-9]* us: shot \([a-z_]*\).*/\1/p' "$tmp/client.log")
+    while [ $taken -lt ${#names[@]} ]; do
+        sleep 0.3
+        shot "${names[$taken]}"
+        taken=$((taken + 1))
+    done
+    sleep 0.1
+done
 wait $cl || true
+grep -E "plan check|waited|gave up" "$tmp/client.log" || true
+# J5 beyond its +100 deg limit: the red ring at the wrist.
+client "$tmp/j5.log" --phantom 0.4,-0.2,-0.4,0.3,1.9,0
+sleep 2
+shot window_limit_j5
+kill $cl; wait $cl || true
+# --fullscreen --display 1: two X screens side by side (Xinerama), the
+# window fills the second (an HMD's 1024x768).
+xstart -screen 0 1280x800x24 -screen 1 1024x768x24 +xinerama
+client "$tmp/fs.log" --fullscreen --display 1
+sleep 2
+shot window_fullscreen_display1 1152
+kill $cl; wait $cl || true
+cl=0
 echo "take_screenshots: $(ls "$img"/window_*.png | wc -l) screenshots in $img"
