@@ -200,10 +200,11 @@ START_TEST(window_registration_nudge_saved)
         // before * Translation(0.02, 0, 0): the rotation unchanged, the
         // translation moved by 0.02 * the first column.
         double err = 0, change = 0;
-        for (int r = 0; r < 4; r++)
-            for (int c = 0; c < 4; c++) {
-                const size_t k = static_cast<size_t>(4 * r + c);
-                const double want = before[e][k] + (c == 3 ? 0.020 * before[e][4 * r] : 0.0);
+        for (int row = 0; row < 4; row++)
+            for (int col = 0; col < 4; col++) {
+                const size_t k = static_cast<size_t>(4 * row + col);
+                const double want =
+                    before[e][k] + (col == 3 ? 0.020 * before[e][static_cast<size_t>(4 * row)] : 0.0);
                 err = std::max(err, std::fabs(after[k] - want));
                 change = std::max(change, std::fabs(after[k] - before[e][k]));
             }
@@ -222,6 +223,48 @@ START_TEST(window_registration_nudge_saved)
     ck_assert_msg(rc != 2 && again.log.find("_pose.yaml") == std::string::npos,
                   "the saved calibration does not load: exit %d: %s", rc, again.log.c_str());
     std::system(("rm -rf '" + calib + "'").c_str());
+}
+END_TEST
+
+// issue 14: a plan that tars-plan validate rejects is said with the same
+// reason and drawn red over the video; a new plan (Ctrl+N) draws no red.
+START_TEST(window_rejected_plan_said_and_red)
+{
+    ck_assert_msg(have_tools(), "Xvfb, xdotool, xdpyinfo or ImageMagick missing (make deps)");
+    const std::string dir = make_tmpdir(), plan = dir + "/reject_limit.yaml";
+    ck_assert_int_eq(sh("cp " TARS_TEST_DATA "/plans/reject_limit.yaml " + plan), 0);
+    std::string verdict;
+    ck_assert_int_eq(sh(bin("tars-plan") + " validate " + plan, &verdict), 1);
+    const size_t at = verdict.find("): ");
+    ck_assert_msg(at != std::string::npos, "%s", verdict.c_str());
+    std::string reason = verdict.substr(at + 3);
+    reason.erase(reason.find_last_not_of("\n") + 1);
+    Rig r;
+    r.up({}, {"--plan", plan});
+    ck_assert_msg(r.client.wait_for("plan check FAILS: JOINT_LIMIT: " + reason, 5000),
+                  "tars-plan says '%s'; the client: %s", reason.c_str(), r.client.log.c_str());
+    ck_assert_msg(r.client.wait_for("segment 0 (waypoint 0 -> 1) drawn red", 2000), "%s",
+                  r.client.log.c_str());
+    auto red = [](const cv::Mat &m) {
+        int n = 0;
+        for (int y = 0; y < m.rows; y++)
+            for (int x = 0; x < m.cols; x++) {
+                const cv::Vec3b p = m.at<cv::Vec3b>(y, x);
+                n += p[2] > 120 && p[1] < p[2] / 3 && p[0] < p[2] / 3;
+            }
+        return n;
+    };
+    std::this_thread::sleep_for(std::chrono::milliseconds(1000));
+    const int red_bad = red(screenshot(r.x.name(), r.dir + "/bad.png")(kVideo));
+    ck_assert(press_keys(r.x.name(), {"ctrl+n"}));
+    ck_assert(r.client.wait_for("new plan", 5000));
+    std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+    const int red_new = red(screenshot(r.x.name(), r.dir + "/new.png")(kVideo));
+    ck_assert_msg(red_bad > 150 && red_bad > 4 * red_new + 50,
+                  "%d red video pixels with the rejected plan, %d with a new one", red_bad,
+                  red_new);
+    r.down();
+    std::system(("rm -rf '" + dir + "'").c_str());
 }
 END_TEST
 
@@ -276,6 +319,7 @@ int main()
     tcase_add_test(t, window_shows_video_f1_moves_phantom_insert_save);
     tcase_add_test(t, window_send_executes_and_stop_stops);
     tcase_add_test(t, window_registration_nudge_saved);
+    tcase_add_test(t, window_rejected_plan_said_and_red);
     tcase_add_test(t, window_bad_input);
     suite_add_tcase(s, t);
     return tars_check_run(s);

@@ -7,4 +7,4 @@ target_compile_definitions(test_window PRIVATE
   TARS_BIN_DIR="${CMAKE_BINARY_DIR}/bin"
   TARS_LAB_CALIB="${CMAKE_SOURCE_DIR}/firmware_shims/lab"
   TARS_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
-add_dependencies(test_window tars-lab tars-client tars-keygen)
+add_dependencies(test_window tars-lab tars-client tars-keygen tars-plan)

@@ -91,8 +91,8 @@ bool make_plan_ghost(const plan_t *p, const tars::kin::RobotModel &robot,
             continue;
         out->trail.cylinders.push_back({a, b, opt.trail_radius, kMaskTrail});
         // The segment the piece starts in: the last waypoint at or before it.
-        const double *end = p->t + p->num_points;
-        const auto k = std::upper_bound(p->t, end, out->trail_t[i - 1]) - p->t - 1;
+        const double *t_begin = p->t, *t_end = p->t + p->num_points;
+        const auto k = std::upper_bound(t_begin, t_end, out->trail_t[i - 1]) - t_begin - 1;
         out->trail_segment.push_back(
             static_cast<int>(std::clamp<long>(k, 0, std::max(0, p->num_points - 2))));
     }

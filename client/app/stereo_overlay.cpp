@@ -105,25 +105,9 @@ std::unique_ptr<StereoOverlay> StereoOverlay::create(const tars::kin::RobotModel
             }
         }
     }
-    auto impl = std::make_unique<Impl>(Impl{robot,
-                                            {left, right},
-                                            opt,
-                                            {},
-                                            {},
-                                            {},
-                                            {},
-                                            {},
-                                            {},
-                                            nullptr,
-                                            {},
-                                            {},
-                                            {},
-                                            {},
-                                            {},
-                                            nullptr,
-                                            {},
-                                            {},
-                                            {}});
+    auto impl = std::make_unique<Impl>(
+        Impl{robot, {left, right}, opt, {}, {}, {}, {}, {}, {}, nullptr, {}, {}, {}, {},
+             {},    nullptr,       {},  {}, {}, {}});
     auto styled = [&](tars::render::DrawStyle s) {
         s.segments = opt.segments;
         s.mode = opt.wireframe ? tars::render::DrawMode::Wire : tars::render::DrawMode::Solid;
