@@ -239,9 +239,10 @@ START_TEST(window_rejected_plan_said_and_red)
     ck_assert_msg(at != std::string::npos, "%s", verdict.c_str());
     std::string reason = verdict.substr(at + 3);
     reason.erase(reason.find_last_not_of("\n") + 1);
+    ck_assert_msg(reason.rfind("JOINT_LIMIT: ", 0) == 0, "%s", reason.c_str());
     Rig r;
     r.up({}, {"--plan", plan});
-    ck_assert_msg(r.client.wait_for("plan check FAILS: JOINT_LIMIT: " + reason, 5000),
+    ck_assert_msg(r.client.wait_for("plan check FAILS: " + reason, 5000),
                   "tars-plan says '%s'; the client: %s", reason.c_str(), r.client.log.c_str());
     ck_assert_msg(r.client.wait_for("segment 0 (waypoint 0 -> 1) drawn red", 2000), "%s",
                   r.client.log.c_str());

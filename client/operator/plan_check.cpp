@@ -12,7 +12,7 @@ namespace
 
 std::string verdict_text(const plan_verdict_t &v)
 {
-    return std::string(plan_code_name(v.code)) + ": " + v.reason;
+    return v.reason; // plan_validate's reason starts with the code's name
 }
 
 std::string link_list(const tars::kin::CollisionResult &r)

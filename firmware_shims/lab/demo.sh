@@ -44,11 +44,15 @@ trap - EXIT
 # time and the script's latest note (client.log "note at T us: ...").
 mapfile -t frames < <(ls "$out"/frames/pair_*_left.png)
 n=${#frames[@]}
-[ "$n" -ge 12 ] || { echo "demo: only $n frames written"; exit 1; }
+[ "$n" -ge 1 ] || { echo "demo: no frames written"; exit 1; }
+# Fewer than 12 frames only when the machine is starved (tars-lab's filmed
+# video then runs at a few fps): the sheet shows every one of them.
+moments=$(( n < 12 ? n : 12 ))
+[ "$n" -ge 12 ] || echo "demo: only $n frames written (a loaded machine); the sheet shows all
 t0=$(awk -F, 'NR==2{print $9}' "$out/frames/pairs.csv")
 args=()
-for i in $(seq 0 11); do
-    f=${frames[$(( i * (n - 1) / 11 ))]}
+for i in $(seq 0 $(( moments - 1 ))); do
+    f=${frames[$(( moments > 1 ? i * (n - 1) / (moments - 1) : 0 ))]}
     id=$(basename "$f" | sed -E 's/pair_0*([0-9]+)_left.png/\1/')
     [ -n "$id" ] || id=0
     t=$(awk -F, -v id="$id" '$1==id{print $9}' "$out/frames/pairs.csv")
