@@ -31,10 +31,15 @@ client() { # client LOG ARGS...: the window in the background, waits for video
     for _ in $(seq 600); do grep -q "first pair shown" "$log" && return 0; sleep 0.1; done
     echo "take_screenshots: no video in the window:"; cat "$log"; exit 1
 }
-shot() { # shot NAME [WIDTH]: the whole X screen, scaled to WIDTH (960) px
+shot() { # shot NAME: the whole X screen (scaled down at the end: on a loaded
+    # machine convert is slow, and the next moment must not be missed)
     import -display "$disp" -window root "$tmp/$1.png"
-    convert "$tmp/$1.png" -resize "${2:-960}x" -colors 220 "$img/$1.png"
     echo "take_screenshots: $1.png"
+}
+scale_all() { # every shot taken, 960 px wide, into docs/img
+    for f in "$tmp"/window_*.png; do
+        convert "$f" -resize 960x -colors 220 "$img/$(basename "$f")"
+    done
 }
 xstart -screen 0 1280x800x24
 "$build/bin/tars-keygen" --out "$tmp/key" >/dev/null
@@ -54,18 +59,20 @@ while kill -0 $cl 2>/dev/null; do
     sleep 0.1
 done
 wait $cl || true
+cp "$tmp/client.log" "${TMPDIR:-/tmp}/take_screenshots_client.log"
 grep -E "plan check|waited|gave up" "$tmp/client.log" || true
 # J5 beyond its +100 deg limit: the red ring at the wrist.
 client "$tmp/j5.log" --phantom 0.4,-0.2,-0.4,0.3,1.9,0
 sleep 2
 shot window_limit_j5
 kill $cl; wait $cl || true
-# --fullscreen --display 1: two X screens side by side (Xinerama), the
-# window fills the second (an HMD's 1024x768).
-xstart -screen 0 1280x800x24 -screen 1 1024x768x24 +xinerama
-client "$tmp/fs.log" --fullscreen --display 1
+# --fullscreen on a 1600x900 screen: the window fills it (its own size is
+# 1280x800).
+xstart -screen 0 1600x900x24
+client "$tmp/fs.log" --fullscreen --display 0
 sleep 2
-shot window_fullscreen_display1 1152
+shot window_fullscreen
 kill $cl; wait $cl || true
 cl=0
+scale_all
 echo "take_screenshots: $(ls "$img"/window_*.png | wc -l) screenshots in $img"
