@@ -180,8 +180,11 @@ bool OperatorSession::before_pair(LcmInput &in, FramePipeline &p)
     if (in.latest)
         newest_capture_us_ = std::min(in.latest->left.capture_us, in.latest->right.capture_us);
     follow_status(now);
-    update_view(in, now);
+    // The check before the send gate: the gate must never open on the
+    // previous plan's verdict (a just-opened invalid plan looked sendable
+    // for one step).
     refresh_plan(p, now);
+    update_view(in, now);
     if (state_.confirm_pending() && !pending_) {
         pending_ = state_.plan();
         if (pending_->plan_id == 0) // one the operator can tell apart in logs and statuses
