@@ -154,10 +154,10 @@ START_TEST(window_send_executes_and_stop_stops)
 END_TEST
 
 // The registration nudge (thesis: fine-aligning the graphics to the video)
-// and its save: hold X, Home x 10 moves the drawn arm 20 mm along the base
+// and its save: hold X, Home x 25 moves the drawn arm 50 mm along the base
 // X axis (the overlay moves on the screen, the video does not), and
 // Ctrl+Shift+S writes both eyes' T_camera_base into the --calib directory,
-// read back here with yaml-cpp: calibration * Translation(0.02, 0, 0).
+// read back here with yaml-cpp: calibration * Translation(0.05, 0, 0).
 START_TEST(window_registration_nudge_saved)
 {
     ck_assert_msg(have_tools(), "Xvfb, xdotool, xdpyinfo or ImageMagick missing (make deps)");
@@ -179,13 +179,14 @@ START_TEST(window_registration_nudge_saved)
     Rig r;
     // Hold still: the phantom (a few degrees off the actual arm) and the
     // video are the same between the screenshots but for the nudge.
-    r.up({}, {"--calib", calib, "--phantom", "0.3,0.2,-0.2,0,0.5,0"});
+    // The test pattern (a still picture): only the overlay moves.
+    r.up({"--video", "pattern"}, {"--calib", calib, "--phantom", "0.3,0.2,-0.2,0,0.5,0"});
     std::this_thread::sleep_for(std::chrono::milliseconds(1500));
     cv::Mat a = screenshot(r.x.name(), r.dir + "/a.png");
     std::this_thread::sleep_for(std::chrono::milliseconds(700));
     cv::Mat b = screenshot(r.x.name(), r.dir + "/b.png");
     const int still = changed_pixels(a, b, kVideo, 90);
-    ck_assert(chord_keys(r.x.name(), "x", times("Home", 10)));
+    ck_assert(chord_keys(r.x.name(), "x", times("Home", 25)));
     ck_assert_msg(r.client.wait_for("registration X +2.0 mm", 5000), "%s", r.client.log.c_str());
     std::this_thread::sleep_for(std::chrono::milliseconds(1500));
     cv::Mat c = screenshot(r.x.name(), r.dir + "/c.png");
@@ -197,18 +198,18 @@ START_TEST(window_registration_nudge_saved)
     const char *eyes[2] = {"/left_pose.yaml", "/right_pose.yaml"};
     for (int e = 0; e < 2; e++) {
         const M4 after = pose(calib + eyes[e]);
-        // before * Translation(0.02, 0, 0): the rotation unchanged, the
-        // translation moved by 0.02 * the first column.
+        // before * Translation(0.05, 0, 0): the rotation unchanged, the
+        // translation moved by 0.05 * the first column.
         double err = 0, change = 0;
         for (int row = 0; row < 4; row++)
             for (int col = 0; col < 4; col++) {
                 const size_t k = static_cast<size_t>(4 * row + col);
                 const double want =
-                    before[e][k] + (col == 3 ? 0.020 * before[e][static_cast<size_t>(4 * row)] : 0.0);
+                    before[e][k] + (col == 3 ? 0.050 * before[e][static_cast<size_t>(4 * row)] : 0.0);
                 err = std::max(err, std::fabs(after[k] - want));
                 change = std::max(change, std::fabs(after[k] - before[e][k]));
             }
-        ck_assert_msg(err < 1e-9, "%s: saved pose is %.3g off calibration * 20 mm along X",
+        ck_assert_msg(err < 1e-9, "%s: saved pose is %.3g off calibration * 50 mm along X",
                       eyes[e], err);
         ck_assert(change > 0.01);
     }
@@ -251,7 +252,7 @@ START_TEST(window_rejected_plan_said_and_red)
         for (int y = 0; y < m.rows; y++)
             for (int x = 0; x < m.cols; x++) {
                 const cv::Vec3b p = m.at<cv::Vec3b>(y, x);
-                n += p[2] > 120 && p[1] < p[2] / 3 && p[0] < p[2] / 3;
+                n += p[2] > 180 && p[1] < 90 && p[0] < 90; // not the dark-red stale banner
             }
         return n;
     };

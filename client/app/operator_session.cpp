@@ -264,9 +264,12 @@ void OperatorSession::update_view(const LcmInput &in, int64_t now)
     v.video_age_ms = newest_capture_us_ ? (now - newest_capture_us_) / 1000.0 : NAN;
     const bool was_stale = v.video_stale;
     v.video_stale = !newest_capture_us_ || now - newest_capture_us_ > kStaleVideoUs;
-    if (newest_capture_us_ && v.video_stale != was_stale)
+    // Said on every change, and for the first pair too: video that is
+    // stale from its first pair on must be said once.
+    if (newest_capture_us_ && (v.video_stale != was_stale || !video_said_))
         log(v.video_stale ? "video stale: no fresh TARS_STEREO for 0.5 s (Send disabled)"
-                          : "video fresh again");
+                          : "video fresh");
+    video_said_ = video_said_ || newest_capture_us_ != 0;
     v.joints_stale = !in.have_joints || now - in.joints_rx_us > kStaleJointsUs;
     v.robot_link = in.have_joints ? in.last_joints.link_state : -1;
     v.estop = in.have_joints && (in.last_joints.flags & tars::joint_state_t::FLAG_ESTOP);

@@ -125,6 +125,7 @@ class OperatorSession : public LoopHook
     int64_t script_t0_ = 0; // set at the first measured joint state
     int64_t last_joints_rx_ = 0, last_master_rx_ = 0, last_check_ = 0;
     int64_t newest_capture_us_ = 0;
+    bool video_said_ = false; // the video's state has been logged once
     int checked_revision_ = -1;
     std::vector<bool> drawn_fails_; // the check's verdict the ghosts show
     bool drawn_start_wrong_ = false;
