@@ -191,7 +191,8 @@ START_TEST(window_registration_nudge_saved)
     std::this_thread::sleep_for(std::chrono::milliseconds(1500));
     cv::Mat c = screenshot(r.x.name(), r.dir + "/c.png");
     const int moved = changed_pixels(b, c, kVideo, 90);
-    ck_assert_msg(moved > 300 && moved > 3 * still,
+    // The pattern's own moving parts change pixels too; the nudge adds more.
+    ck_assert_msg(moved > still + 5000,
                   "the nudge changed %d video pixels; %d change with no key", moved, still);
     ck_assert(press_keys(r.x.name(), {"ctrl+shift+s"}));
     ck_assert_msg(r.client.wait_for("registration saved", 5000), "%s", r.client.log.c_str());
