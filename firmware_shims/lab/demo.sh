@@ -48,7 +48,7 @@ n=${#frames[@]}
 # Fewer than 12 frames only when the machine is starved (tars-lab's filmed
 # video then runs at a few fps): the sheet shows every one of them.
 moments=$(( n < 12 ? n : 12 ))
-[ "$n" -ge 12 ] || echo "demo: only $n frames written (a loaded machine); the sheet shows all
+[ "$n" -ge 12 ] || echo "demo: only $n frames written (a loaded machine); the sheet shows all"
 t0=$(awk -F, 'NR==2{print $9}' "$out/frames/pairs.csv")
 args=()
 for i in $(seq 0 $(( moments - 1 ))); do
