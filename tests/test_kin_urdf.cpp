@@ -417,6 +417,10 @@ START_TEST(test_urdf_errors)
         {"missing_link.urdf", "child link [link4] of joint [joint4] not found"},
         {"no_limits.urdf", "Joint [joint5] is of type REVOLUTE but it does not specify limits"},
         {"zero_velocity.urdf", "zero_velocity.urdf:25: joint 'joint3': limit velocity must be > 0"},
+        // found by fuzz_urdf: urdfdom leaked the reference cycle these build
+        {"self_loop.urdf", "self_loop.urdf:44: joint 'joint5': parent and child are both link 'link5'"},
+        {"loop.urdf", "loop.urdf:63: joint 'jb': the joints close a loop through link 'a'"},
+        {"two_parents.urdf", "two_parents.urdf:60: joint 'again': link 'link3' already has a parent joint 'joint3'"},
         {"wrapper_no_tip.yaml", "wrapper_no_tip.yaml: "},
         {"wrapper_missing_urdf.yaml", "nowhere.urdf: cannot open"},
         {"does_not_exist.urdf", "does_not_exist.urdf: cannot open"},

@@ -13,6 +13,7 @@
 
 #include <cctype>
 #include <cmath>
+#include <map>
 #include <mutex>
 #include <sstream>
 #include <vector>
@@ -187,9 +188,62 @@ class UrdfReader
         }
     }
 
+    // urdfdom links each parent to its children with owning pointers before
+    // it looks for the root, so a joint whose child is its own parent, or
+    // joints that close a loop, leave a reference cycle it never frees (found
+    // by fuzz_urdf). A URDF is a tree: refuse a loop or a second parent here,
+    // naming the joint, before urdfdom builds anything.
+    void check_tree() const
+    {
+        TiXmlDocument doc;
+        doc.Parse(text_.c_str());
+        const TiXmlElement *robot = doc.Error() ? nullptr : doc.FirstChildElement("robot");
+        if (!robot)
+            return; // parse() reports the XML error with its line
+        std::map<std::string, std::pair<std::string, std::string>>
+            parent_of; // child -> (parent, joint)
+        for (const TiXmlElement *j = robot->FirstChildElement("joint"); j;
+             j = j->NextSiblingElement("joint")) {
+            const char *jn = j->Attribute("name");
+            const TiXmlElement *pe = j->FirstChildElement("parent");
+            const TiXmlElement *ce = j->FirstChildElement("child");
+            const char *pl = pe ? pe->Attribute("link") : nullptr;
+            const char *cl = ce ? ce->Attribute("link") : nullptr;
+            if (!jn || !pl || !cl)
+                continue; // urdfdom names what is missing
+            if (std::string(pl) == cl)
+                fail("joint", jn,
+                     "joint '" + std::string(jn) + "': parent and child are both link '" + cl +
+                         "'");
+            auto [it, fresh] =
+                parent_of.emplace(cl, std::make_pair(std::string(pl), std::string(jn)));
+            if (!fresh)
+                fail("joint", jn,
+                     "joint '" + std::string(jn) + "': link '" + cl +
+                         "' already has a parent joint '" + it->second.second + "'");
+        }
+        // Every link has at most one parent now: a walk up from each link
+        // either ends at a root or comes back, which is a loop.
+        for (const auto &start : parent_of) {
+            std::string link = start.first;
+            for (size_t steps = 0; steps <= parent_of.size(); ++steps) {
+                auto up = parent_of.find(link);
+                if (up == parent_of.end())
+                    break;
+                link = up->second.first;
+                if (link == start.first)
+                    fail("joint", start.second.second,
+                         "joint '" + start.second.second +
+                             "': the joints close a loop through link '" + link +
+                             "' (a URDF is a tree)");
+            }
+        }
+    }
+
     urdf::ModelInterfaceSharedPtr parse() const
     {
         check_shape();
+        check_tree();
         std::lock_guard<std::mutex> lock(g_console_mutex);
         Capture cap;
         console_bridge::useOutputHandler(&cap);
