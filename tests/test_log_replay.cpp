@@ -18,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "lab_test_support.hpp"
 #include "proc_util.h"
 
 #include <check.h>
@@ -35,66 +36,12 @@
 
 namespace {
 
-std::string url(int port)
-{
-    return "udpm://239.255.76.67:" + std::to_string(port) + "?ttl=0&recv_buf_size=8388608";
-}
-std::string bin(const char *name) { return std::string(TARS_BIN_DIR) + "/" + name; }
+using labtest::bin;
+using labtest::lcm_tool;
+using labtest::Proc;
+using labtest::url;
 
-// LCM's own tools: the pinned LCM 1.5.3's (make deps unpacks them beside
-// the library we link; Debian's liblcm-bin is 1.3.1 and not a dependency).
-std::string lcm_tool(const char *name)
-{
-    return std::string(TARS_LCM_BIN) + "/" + name;
-}
-
-std::string make_tmpdir()
-{
-    char tmpl[] = "/tmp/tars-logreplay-XXXXXX";
-    char *d = mkdtemp(tmpl);
-    ck_assert_ptr_nonnull(d);
-    return d;
-}
-
-struct Proc {
-    test_proc_t p{};
-    bool running = false;
-    Proc(std::vector<std::string> args, int capture = 0, const char *ready = nullptr)
-    {
-        std::vector<char *> a;
-        for (auto &s : args)
-            a.push_back(s.data());
-        a.push_back(nullptr);
-        ck_assert_int_eq(test_proc_start(&p, a.data(), nullptr, capture), 0);
-        running = true;
-        if (ready) {
-            char line[512];
-            ck_assert_msg(test_proc_wait_line(&p, ready, 20000, line, sizeof line) == 0,
-                          "%s did not say '%s'", args[0].c_str(), ready);
-        }
-    }
-    int wait(int ms)
-    {
-        int rc = test_proc_wait(&p, ms);
-        running = rc == -ETIMEDOUT;
-        return rc;
-    }
-    // Everything the child wrote (stdout + stderr when merged) until exit.
-    std::string drain()
-    {
-        std::string out(p.buf, p.len);
-        char buf[4096];
-        ssize_t n;
-        while (p.out_fd >= 0 && (n = read(p.out_fd, buf, sizeof buf)) > 0)
-            out.append(buf, static_cast<size_t>(n));
-        return out;
-    }
-    ~Proc()
-    {
-        if (running)
-            test_proc_stop(&p, 3000);
-    }
-};
+std::string make_tmpdir() { return labtest::make_tmpdir("logreplay"); }
 
 std::string slurp(const std::string &path)
 {

@@ -15,9 +15,12 @@
 #include <ctime>
 #include <map>
 #include <string>
+#include <utility>
 #include <vector>
 
+#include "lab_test_support.hpp"
 #include "proc_util.h"
+#include "tars_time.h"
 
 #include <check.h>
 #include "check_main.h"
@@ -28,40 +31,20 @@
 
 namespace {
 
-int64_t mono_us()
-{
-    timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return static_cast<int64_t>(ts.tv_sec) * 1000000 + ts.tv_nsec / 1000;
-}
+using labtest::url;
 
-std::string url(int port)
+// tars-netem relaying between two test ports; stopped at scope end.
+std::vector<std::string> netem_args(int port_a, int port_b, std::vector<std::string> extra)
 {
-    return "udpm://239.255.76.67:" + std::to_string(port) + "?ttl=0&recv_buf_size=4194304";
+    std::vector<std::string> args = {labtest::bin("tars-netem"), "--in", url(port_a), "--out",
+                                     url(port_b)};
+    args.insert(args.end(), extra.begin(), extra.end());
+    return args;
 }
-
-struct Netem {
-    test_proc_t p{};
-    bool started = false;
+struct Netem : labtest::Proc {
     Netem(int port_a, int port_b, std::vector<std::string> extra)
+        : Proc(netem_args(port_a, port_b, std::move(extra)), TEST_PROC_STDOUT, "ready")
     {
-        std::vector<std::string> args = {std::string(TARS_BIN_DIR) + "/tars-netem", "--in",
-                                         url(port_a), "--out", url(port_b)};
-        args.insert(args.end(), extra.begin(), extra.end());
-        std::vector<char *> argv;
-        for (auto &a : args)
-            argv.push_back(a.data());
-        argv.push_back(nullptr);
-        ck_assert_int_eq(test_proc_start(&p, argv.data(), nullptr, TEST_PROC_STDOUT), 0);
-        char line[256];
-        ck_assert_msg(test_proc_wait_line(&p, "ready", 10000, line, sizeof line) == 0,
-                      "tars-netem did not say ready");
-        started = true;
-    }
-    ~Netem()
-    {
-        if (started)
-            test_proc_stop(&p, 3000);
     }
 };
 
@@ -83,7 +66,7 @@ struct Probe {
     static void on_msg(const lcm_recv_buf_t *rb, const char *channel, void *user)
     {
         Probe *p = static_cast<Probe *>(user);
-        int64_t now = mono_us(), seq = -1;
+        int64_t now = tars_mono_us(), seq = -1;
         if (rb->data_size >= 16)
             std::memcpy(&seq, rb->data, 8);
         p->got[seq].push_back(now);
@@ -92,8 +75,8 @@ struct Probe {
     }
     void pump(int ms)
     {
-        int64_t end = mono_us() + ms * 1000LL;
-        while (mono_us() < end)
+        int64_t end = tars_mono_us() + ms * 1000LL;
+        while (tars_mono_us() < end)
             lcm_handle_timeout(lcm, 10);
     }
     long total() const
@@ -113,7 +96,7 @@ std::vector<int64_t> send_probes(lcm_t *from, const char *channel, int n, size_t
     std::vector<int64_t> sent;
     std::vector<unsigned char> buf(std::max<size_t>(bytes, 16), 0x5a);
     for (int i = 0; i < n; i++) {
-        int64_t seq = first_seq + i, t = mono_us();
+        int64_t seq = first_seq + i, t = tars_mono_us();
         std::memcpy(buf.data(), &seq, 8);
         std::memcpy(buf.data() + 8, &t, 8);
         ck_assert_int_eq(lcm_publish(from, channel, buf.data(), static_cast<unsigned>(buf.size())), 0);
@@ -122,7 +105,7 @@ std::vector<int64_t> send_probes(lcm_t *from, const char *channel, int n, size_t
         do {
             for (Probe *p : pumps)
                 lcm_handle_timeout(p->lcm, 0);
-        } while (mono_us() < next);
+        } while (tars_mono_us() < next);
     }
     return sent;
 }
@@ -201,8 +184,8 @@ START_TEST(test_delay_four_seconds)
     auto sent = send_probes(a.lcm, "PROBE_4S", 5, 64, 100000, {&a, &b});
     // Nothing yet: 0.5 s after sending, 4 s of delay are still ahead.
     ck_assert_int_eq(b.total(), 0);
-    int64_t deadline = mono_us() + 15000000;
-    while (b.total() < 5 && mono_us() < deadline)
+    int64_t deadline = tars_mono_us() + 15000000;
+    while (b.total() < 5 && tars_mono_us() < deadline)
         b.pump(100);
     ck_assert_int_eq(b.total(), 5);
     for (int64_t s = 0; s < 5; s++)
@@ -270,8 +253,8 @@ START_TEST(test_rate_cap)
     Netem n(7815, 7816, {"--rate-kbit", "400"});
     Probe a(7815), b(7816);
     auto sent = send_probes(a.lcm, "PROBE_BW", 20, 5000, 0, {&a, &b});
-    int64_t deadline = mono_us() + 20000000;
-    while (b.total() < 20 && mono_us() < deadline)
+    int64_t deadline = tars_mono_us() + 20000000;
+    while (b.total() < 20 && tars_mono_us() < deadline)
         b.pump(100);
     ck_assert_int_eq(b.total(), 20);
     // LCM adds its own header to each message: 5000 bytes is a lower bound.
@@ -310,8 +293,8 @@ START_TEST(test_direction)
     Probe a(7819), b(7820);
     send_probes(a.lcm, "PROBE_X", 1, 64, 0, {&a, &b}, 1);
     send_probes(b.lcm, "PROBE_Y", 1, 64, 0, {&a, &b}, 2);
-    int64_t deadline = mono_us() + 5000000;
-    while ((b.got[1].empty() || a.got[2].empty()) && mono_us() < deadline) {
+    int64_t deadline = tars_mono_us() + 5000000;
+    while ((b.got[1].empty() || a.got[2].empty()) && tars_mono_us() < deadline) {
         lcm_handle_timeout(a.lcm, 5);
         lcm_handle_timeout(b.lcm, 5);
     }
@@ -340,8 +323,8 @@ START_TEST(test_preset_lan_2005)
     Netem n(7823, 7824, {"--preset", "lan-2005"});
     Probe a(7823), b(7824);
     auto sent = send_probes(a.lcm, "PROBE_LAN", 3, 1843200, 0, {&a, &b});
-    int64_t deadline = mono_us() + 10000000;
-    while (b.total() < 3 && mono_us() < deadline)
+    int64_t deadline = tars_mono_us() + 10000000;
+    while (b.total() < 3 && tars_mono_us() < deadline)
         b.pump(50);
     ck_assert_int_eq(b.total(), 3);
     ck_assert(b.got[2][0] - sent[0] >= 3 * 147456 - 1000);
