@@ -122,6 +122,13 @@ static void on_status(const lcm_recv_buf_t *rb, const char *ch, const tars_plan_
         status.executing_early++;
 }
 
+/* Every TARS_COMMAND datagram (heartbeats, stops), whoever sent it. */
+static long commands_seen;
+static void on_command_raw(const lcm_recv_buf_t *rb, const char *ch, void *u)
+{
+    commands_seen++;
+}
+
 /* Raw: keeps the first TARS_PLAN datagram exactly as it was on the wire. */
 static void on_plan_raw(const lcm_recv_buf_t *rb, const char *ch, void *u)
 {
@@ -223,7 +230,7 @@ static void setup_port(int port)
     char err[256];
     ck_assert_int_eq(tars_key_generate(1, &k), 0);
     ck_assert_msg(tars_key_save(key_path, &k, false, err, sizeof err) == 0, "%s", err);
-    snprintf(url, sizeof url, "udpm://239.255.76.67:%d?ttl=0", port);
+    snprintf(url, sizeof url, "udpm://239.255.76.67:%d?ttl=0&recv_buf_size=4194304", port);
 
     snprintf(ctl_path, sizeof ctl_path, "/tmp/tars-exec-e2e-ctl-%d-%d", (int)getpid(), port);
     char *eargv[] = {TARS_PUMA_EMU, "--control", ctl_path, NULL};
@@ -238,6 +245,7 @@ static void setup_port(int port)
     tars_joint_state_t_subscribe(lcm, "TARS_JOINT_STATE", on_joints, NULL);
     tars_plan_status_t_subscribe(lcm, "TARS_PLAN_STATUS", on_status, NULL);
     lcm_subscribe(lcm, "TARS_PLAN", on_plan_raw, NULL);
+    lcm_subscribe(lcm, "TARS_COMMAND", on_command_raw, NULL);
 
     static char spec[160];
     snprintf(spec, sizeof spec, "serial:%s", pty);
@@ -296,11 +304,16 @@ START_TEST(plan_completes_at_the_final_waypoint)
     setup_port(7731);
     write_plan("a.yaml", 5, QN, QA, 1.5);
     char out[4096];
+    pump(100);
+    commands_seen = 0;
     int rc = plan_send("a.yaml", out, sizeof out);
     ck_assert_msg(rc == 0, "tars-plan send exit %d:\n%s", rc, out);
     ck_assert_ptr_nonnull(strstr(out, "ACCEPTED"));
     ck_assert_ptr_nonnull(strstr(out, "COMPLETED"));
     pump(200);
+    /* The same counter sees the heartbeats of an accepted plan (20 Hz for
+     * 1.5 s; UDP may drop a few). */
+    ck_assert_msg(commands_seen >= 10, "only %ld heartbeats seen", commands_seen);
     ck_assert_msg(dist(joints.q, QA) < 0.01, "arm %.4f rad from the final waypoint",
                   dist(joints.q, QA));
     /* Every status in publication order, ACCEPTED before EXECUTING. */
@@ -363,9 +376,15 @@ START_TEST(rejected_plan_exits_1_with_the_reason)
     write_plan("z.yaml", 6, zero, to, 1.0);
     char out[4096];
     long long sp0 = emu_setpoints();
+    pump(100);
+    commands_seen = 0;
     int rc = plan_send("z.yaml", out, sizeof out);
     ck_assert_msg(rc == 1, "exit %d:\n%s", rc, out);
     ck_assert_msg(strstr(out, "REJECTED") && strstr(out, "START_STATE"), "%s", out);
+    /* A refused plan is answered before the first heartbeat is due: the
+     * sender sends none (the server would log a heartbeat for no plan). */
+    pump(300);
+    ck_assert_msg(commands_seen == 0, "%ld TARS_COMMAND sent for a rejected plan", commands_seen);
     ck_assert(arm_still());
     ck_assert_int_eq(emu_setpoints(), sp0); /* the controller got nothing */
     ck_assert_double_le(dist(joints.q, QN), 1e-5);

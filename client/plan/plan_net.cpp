@@ -236,7 +236,10 @@ int cmd_send(int argc, char **argv)
     std::fflush(stdout);
 
     const int64_t timeout_us = int64_t(c.timeout_s * 1e6);
-    int64_t now = tars_mono_us(), last_status = now, next_hb = now, last_print = 0;
+    // The first heartbeat is due one period after the plan: a rejection
+    // (answered in milliseconds) ends the send before any heartbeat goes out,
+    // and an accepted plan has its first one well inside the server's 200 ms.
+    int64_t now = tars_mono_us(), last_status = now, next_hb = now + kHeartbeatUs, last_print = 0;
     int8_t printed_state = -1;
     bool accepted = false, any_status = false;
     const int64_t sent_us = now;
