@@ -58,11 +58,37 @@ START_TEST(no_route_names_the_fix_and_lcm_agrees)
     char err[512] = "";
     ck_assert_int_eq(tars_lcm_route_check(url, err, sizeof err), -ENETUNREACH);
     ck_assert_msg(strstr(err, "no route to the multicast group 239.255.76.67"), "%s", err);
-    ck_assert_msg(strstr(err, "sudo ip link set lo multicast on && sudo ip route add "
-                              "224.0.0.0/4 dev lo"), "%s", err);
+    /* lo is down here too: the fix brings it up first (a route over a down
+     * link cannot be added). */
+    const char *fix = "sudo ip link set lo up multicast on && sudo ip route add 224.0.0.0/4 dev lo";
+    ck_assert_msg(strstr(err, fix), "%s", err);
     /* The check is not crying wolf: LCM itself cannot open this URL. */
     lcm_t *l = lcm_create(url);
     ck_assert_ptr_null(l);
+    /* The exact commands the message gives (less sudo: we are root), then
+     * the check and LCM agree it works. */
+    char cmd[256];
+    snprintf(cmd, sizeof cmd, "%s", fix);
+    for (char *at; (at = strstr(cmd, "sudo "));)
+        memmove(at, at + 5, strlen(at + 5) + 1);
+    sh(cmd);
+    ck_assert_msg(tars_lcm_route_check(url, err, sizeof err) == 0, "%s", err);
+    l = lcm_create(url);
+    ck_assert_ptr_nonnull(l);
+    lcm_destroy(l);
+}
+END_TEST
+
+/* lo up with MULTICAST but no route (routes over lo are dropped whenever it
+ * goes down): only the route is missing, and only it is named. */
+START_TEST(lo_up_without_route_names_only_the_route)
+{
+    fresh_netns();
+    sh("ip link set lo up multicast on");
+    char err[512] = "";
+    ck_assert_int_eq(tars_lcm_route_check(url, err, sizeof err), -ENETUNREACH);
+    ck_assert_msg(strstr(err, "Fix, on one machine: sudo ip route add 224.0.0.0/4 dev lo;"), "%s",
+                  err);
 }
 END_TEST
 
@@ -161,6 +187,7 @@ int main(void)
     tcase_set_timeout(tc, 60);
     tcase_add_test(tc, route_present_is_fine);
     tcase_add_test(tc, no_route_names_the_fix_and_lcm_agrees);
+    tcase_add_test(tc, lo_up_without_route_names_only_the_route);
     tcase_add_test(tc, lo_without_multicast_flag_and_then_fixed);
     tcase_add_test(tc, tools_print_the_one_message);
     tcase_add_test(tc, permission_denied_names_the_group);

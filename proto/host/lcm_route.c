@@ -145,8 +145,14 @@ int tars_lcm_route_check(const char *url, char *err, size_t errlen)
     if (connect(fd, (struct sockaddr *)&to, sizeof to) < 0) {
         int e = errno;
         if (e == ENETUNREACH || e == EHOSTUNREACH) {
-            const char *lo_fix =
-                (lof & IFF_MULTICAST) ? "" : "sudo ip link set lo multicast on && ";
+            /* lo down (a fresh namespace, a broken boot): the kernel drops
+             * routes over a down link and refuses to add one ("Device for
+             * nexthop is not up"), so the link comes up first. */
+            const char *lo_fix = (lof & IFF_UP) && (lof & IFF_MULTICAST) ? ""
+                                 : (lof & IFF_UP) ? "sudo ip link set lo multicast on && "
+                                 : (lof & IFF_MULTICAST)
+                                     ? "sudo ip link set lo up && "
+                                     : "sudo ip link set lo up multicast on && ";
             snprintf(err, errlen,
                      "LCM URL '%s': no route to the multicast group %s, so LCM cannot join "
                      "it. Fix, on one machine: %ssudo ip route add 224.0.0.0/4 dev lo; "
