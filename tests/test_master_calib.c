@@ -14,6 +14,8 @@
 #include "master_packet.h"
 #include "wire.h"
 
+#include "not_regular.h"
+
 #ifndef TARS_MASTER_DATA
 #error "TARS_MASTER_DATA (tests/data/master) must be defined by the build"
 #endif
@@ -177,6 +179,23 @@ START_TEST(calib_load_bad)
 }
 END_TEST
 
+/* A FIFO, a directory or a device named as the calibration: refused at
+ * once, by name. */
+START_TEST(calib_refuses_what_is_not_a_file)
+{
+    not_regular_t n;
+    ck_assert_int_eq(not_regular_make(&n), 0);
+    for (int i = 0; i < 3; i++) {
+        master_calib_t c;
+        char err[512] = "";
+        ck_assert_int_lt(master_calib_load(n.path[i], &c, err, sizeof(err)), 0);
+        ck_assert_msg(strstr(err, n.path[i]) && strstr(err, n.what[i]), "%s: '%s' lacks '%s'",
+                      n.path[i], err, n.what[i]);
+    }
+    not_regular_remove(&n);
+}
+END_TEST
+
 /* ------------------------------------------------------------ state machine */
 
 static master_sm_t sm;
@@ -332,6 +351,7 @@ static Suite *suite(void)
     tcase_add_test(t, counts_wrap);
     tcase_add_test(t, calib_default_valid);
     tcase_add_test(t, calib_load_good);
+    tcase_add_test(t, calib_refuses_what_is_not_a_file);
     tcase_add_loop_test(t, calib_load_bad, 0, (int)(sizeof(bad_files) / sizeof(bad_files[0])));
     suite_add_tcase(s, t);
     t = tcase_create("state_machine");

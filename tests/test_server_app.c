@@ -15,6 +15,7 @@
 #include "encode.h"
 #include "lcm_buffers.h"
 #include "check_main.h"
+#include "not_regular.h"
 
 static char tmp_path[64];
 
@@ -93,6 +94,24 @@ START_TEST(config_errors_name_file_line_key)
                       "case %zu: '%s' lacks '%s' or '%s'", i, err, where, cases[i].needle);
         unlink(p);
     }
+}
+END_TEST
+
+/* A FIFO, a directory or a device named as the config: refused at once, by
+ * name (an fopen of a FIFO used to wait for a writer for ever). */
+START_TEST(config_refuses_what_is_not_a_file)
+{
+    not_regular_t n;
+    ck_assert_int_eq(not_regular_make(&n), 0);
+    for (int i = 0; i < 3; i++) {
+        server_config_t c;
+        char err[512] = "";
+        server_config_defaults(&c);
+        ck_assert_int_ne(server_config_load(&c, n.path[i], err, sizeof err), 0);
+        ck_assert_msg(strstr(err, n.path[i]) && strstr(err, n.what[i]), "%s: '%s' lacks '%s'",
+                      n.path[i], err, n.what[i]);
+    }
+    not_regular_remove(&n);
 }
 END_TEST
 
@@ -243,6 +262,7 @@ int main(void)
     tcase_add_test(tc, config_file_sets_every_key);
     tcase_add_test(tc, config_errors_name_file_line_key);
     tcase_add_test(tc, config_whole_checks);
+    tcase_add_test(tc, config_refuses_what_is_not_a_file);
     tcase_add_test(tc, buffer_advice);
     suite_add_tcase(s, tc);
     TCase *enc = tcase_create("encode");

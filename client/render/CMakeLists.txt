@@ -14,7 +14,7 @@ add_library(tars_render STATIC
 )
 target_include_directories(tars_render PUBLIC ${CMAKE_SOURCE_DIR}/client)
 target_link_libraries(tars_render
-  PUBLIC PkgConfig::EIGEN PkgConfig::YAMLCPP opencv_core opencv_imgproc
+  PUBLIC tars_base PkgConfig::EIGEN PkgConfig::YAMLCPP opencv_core opencv_imgproc
   PRIVATE PkgConfig::OSMESA opencv_calib3d)
 target_include_directories(tars_render SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 

@@ -21,11 +21,14 @@
 #include <yaml-cpp/eventhandler.h>
 #include <yaml-cpp/yaml.h>
 
+#include <unistd.h>
+
 #include <cerrno>
 #include <cstring>
-#include <fstream>
 #include <sstream>
 #include <string>
+
+#include "tars_file.h"
 
 namespace tars::yaml
 {
@@ -36,31 +39,39 @@ constexpr std::size_t kMaxFileBytes = 16u << 20;
 
 // Reads at most max_bytes of path into *text. 0; or the errno of a file
 // that cannot be opened, with *why its strerror() text; or -1 with *why
-// "larger than N bytes" or "read error".
+// "larger than N bytes", "read error" or, for a FIFO, tty or directory
+// named as the file, "a FIFO, not a regular file" (tars_file.h: such a
+// name must not hang the loader).
 inline int read_bounded(const std::string &path, std::size_t max_bytes, std::string *text,
                         std::string *why)
 {
-    errno = 0;
-    std::ifstream in(path, std::ios::binary);
-    if (!in) {
-        const int e = errno ? errno : ENOENT;
-        *why = std::strerror(e);
-        return e;
+    const char *open_why = "";
+    const int fd = tars_open_regular(path.c_str(), &open_why);
+    if (fd < 0) {
+        *why = open_why;
+        return fd == -EINVAL ? -1 : -fd;
     }
     std::string buf;
     char chunk[65536];
-    while (in) {
-        in.read(chunk, sizeof chunk);
-        buf.append(chunk, static_cast<std::size_t>(in.gcount()));
+    for (;;) {
+        const ssize_t n = ::read(fd, chunk, sizeof chunk);
+        if (n < 0 && errno == EINTR)
+            continue;
+        if (n < 0) {
+            *why = std::string("read error: ") + std::strerror(errno);
+            ::close(fd);
+            return -1;
+        }
+        if (n == 0)
+            break;
+        buf.append(chunk, static_cast<std::size_t>(n));
         if (buf.size() > max_bytes) {
             *why = "larger than " + std::to_string(max_bytes) + " bytes";
+            ::close(fd);
             return -1;
         }
     }
-    if (in.bad()) {
-        *why = "read error";
-        return -1;
-    }
+    ::close(fd);
     *text = std::move(buf);
     return 0;
 }

@@ -1,6 +1,7 @@
 /* tars-server configuration parsing: strict, every error names its source. */
 #include "config.h"
 
+#include "tars_file.h"
 #include "tars_parse.h"
 
 #include <ctype.h>
@@ -234,10 +235,11 @@ int server_config_set(server_config_t *cfg, const char *key, const char *value, 
 
 int server_config_load(server_config_t *cfg, const char *path, char *err, size_t errlen)
 {
-    FILE *f = fopen(path, "r");
+    const char *open_why = "";
+    FILE *f = tars_fopen_regular(path, &open_why);
     if (!f) {
         int e = errno;
-        snprintf(err, errlen, "config %s: %s", path, strerror(e));
+        snprintf(err, errlen, "config %s: %s", path, open_why);
         return -e;
     }
     char line[1024], why[512];

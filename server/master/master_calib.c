@@ -8,6 +8,7 @@
 
 #include "puma560.h"
 
+#include "tars_file.h"
 #include "tars_parse.h"
 
 #include <ctype.h>
@@ -179,10 +180,11 @@ typedef struct {
 
 int master_calib_load(const char *path, master_calib_t *c, char *err, size_t errlen)
 {
-    FILE *f = fopen(path, "r");
+    const char *open_why = "";
+    FILE *f = tars_fopen_regular(path, &open_why);
     if (!f) {
         int e = errno;
-        snprintf(err, errlen, "%s: open: %s", path, strerror(e));
+        snprintf(err, errlen, "%s: open: %s", path, open_why);
         return -e;
     }
     master_calib_default(c);
