@@ -36,10 +36,10 @@ if(TARS_FUZZ)
   set(yaml_files ${PROJECT_SOURCE_DIR}/client/render/yaml_matrix.cpp
                  ${PROJECT_SOURCE_DIR}/client/render/camera_model.cpp)
   tars_fuzz(fuzz_camera SOURCES ${CMAKE_CURRENT_LIST_DIR}/fuzz/fuzz_camera.cpp ${yaml_files}
-            LIBS PkgConfig::EIGEN PkgConfig::YAMLCPP)
+            LIBS tars_base PkgConfig::EIGEN PkgConfig::YAMLCPP)
   tars_fuzz(fuzz_scene SOURCES ${CMAKE_CURRENT_LIST_DIR}/fuzz/fuzz_scene.cpp ${yaml_files}
             ${PROJECT_SOURCE_DIR}/client/render/scene_file.cpp
-            LIBS PkgConfig::EIGEN PkgConfig::YAMLCPP)
+            LIBS tars_base PkgConfig::EIGEN PkgConfig::YAMLCPP)
   foreach(t fuzz_camera fuzz_scene)
     target_include_directories(${t} PRIVATE ${PROJECT_SOURCE_DIR}/client ${CMAKE_CURRENT_LIST_DIR}/fuzz)
   endforeach()
