@@ -1,8 +1,11 @@
 // End to end over real UDP multicast on loopback (tests/run_all.sh runs us in
 // a private network namespace): tars-lab (PUMA emulator on a pty, two
 // emulated V4L2 cameras, tars-server) -> LCM -> tars-client --headless.
-// The oracle shares none of the renderer's code: the calibration is read
-// here with yaml-cpp and the wrist centre projected with cv::projectPoints.
+// The oracle shares none of the client's code: the arm's pose is the
+// emulator's own ground-truth log (tars-lab --robot-log) at each frame's
+// capture time, its geometry the standard-DH PUMA 560 of DESIGN.md written
+// out below, the calibration read here with yaml-cpp and points projected
+// with cv::projectPoints.
 // Also: the one-line errors a user gets for bad devices, files and URLs.
 #include <yaml-cpp/yaml.h>
 
@@ -21,8 +24,9 @@
 #include <sys/stat.h>
 #include <vector>
 
-#include "kin/forward.hpp"
-#include "kin/robot_model.hpp"
+#include <Eigen/Geometry>
+
+#include <array>
 #include "proc_util.h"
 
 // Last: check.h defines macros (fail, ...) that clash with the C++ library.
@@ -36,11 +40,15 @@
 #error "TARS_LAB_CALIB must name firmware_shims/lab"
 #endif
 
-namespace {
+namespace
+{
 
 const char *kUrl = "udpm://239.255.76.67:7711?ttl=0&recv_buf_size=4194304";
 
-std::string bin(const char *name) { return std::string(TARS_BIN_DIR) + "/" + name; }
+std::string bin(const char *name)
+{
+    return std::string(TARS_BIN_DIR) + "/" + name;
+}
 
 std::string make_tmpdir()
 {
@@ -86,6 +94,77 @@ cv::Point2d project(const Camera &c, const Eigen::Vector3d &p_base)
     return img[0];
 }
 
+using Joints = std::array<double, 6>;
+
+// Frame `upto` (0 base .. 4 wrist centre .. 6 flange) of the standard-DH PUMA
+// 560 of DESIGN.md: A_i = Rz(q_i) Tz(d_i) Tx(a_i) Rx(alpha_i), no offsets.
+Eigen::Vector3d dh_origin(const Joints &q, int upto)
+{
+    static const double a[6] = {0, 0.4318, 0.0203, 0, 0, 0};
+    static const double d[6] = {0.67183, 0, 0.15005, 0.4318, 0, 0};
+    static const double alpha[6] = {M_PI / 2, 0, -M_PI / 2, M_PI / 2, -M_PI / 2, 0};
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    for (int i = 0; i < upto; i++)
+        T = T * Eigen::AngleAxisd(q[i], Eigen::Vector3d::UnitZ()) *
+            Eigen::Translation3d(a[i], 0, d[i]) *
+            Eigen::AngleAxisd(alpha[i], Eigen::Vector3d::UnitX());
+    return T.translation();
+}
+
+// tars-puma-emu's ground-truth log: 'st T FLAGS MOVING q1..q6' (CLOCK_MONOTONIC
+// us, urad) at 50 Hz, the servo's true joint angles.
+struct TruthLog {
+    std::vector<long long> t;
+    std::vector<Joints> q;
+    explicit TruthLog(const std::string &path)
+    {
+        std::ifstream f(path);
+        ck_assert_msg(f.good(), "cannot open the robot log %s", path.c_str());
+        std::string line;
+        while (std::getline(f, line)) {
+            if (line.compare(0, 3, "st ") != 0)
+                continue;
+            std::istringstream ss(line.substr(3));
+            long long ts;
+            std::string flags;
+            int moving;
+            long urad[6];
+            if (!(ss >> ts >> flags >> moving >> urad[0] >> urad[1] >> urad[2] >> urad[3] >>
+                  urad[4] >> urad[5]))
+                continue;
+            t.push_back(ts);
+            Joints j;
+            for (int i = 0; i < 6; i++)
+                j[i] = urad[i] * 1e-6;
+            q.push_back(j);
+        }
+        ck_assert_msg(t.size() > 10, "%s: only %zu state lines", path.c_str(), t.size());
+    }
+    // The true joints at time ts, linear between the two samples around it.
+    Joints at(long long ts) const
+    {
+        ck_assert_msg(ts >= t.front() && ts <= t.back(),
+                      "capture time %lld outside the robot log (%lld..%lld)", ts, t.front(),
+                      t.back());
+        size_t k = 1;
+        while (t[k] < ts)
+            k++;
+        const double w = t[k] == t[k - 1] ? 0 : double(ts - t[k - 1]) / double(t[k] - t[k - 1]);
+        Joints j;
+        for (int i = 0; i < 6; i++)
+            j[i] = q[k - 1][i] + w * (q[k][i] - q[k - 1][i]);
+        return j;
+    }
+};
+
+double max_gap(const Joints &a, const Joints &b)
+{
+    double g = 0;
+    for (int i = 0; i < 6; i++)
+        g = std::max(g, std::fabs(a[i] - b[i]));
+    return g;
+}
+
 // The rows of DIR/pairs.csv whose PNG files were written (last column png=1).
 std::vector<std::vector<std::string>> read_csv(const std::string &path)
 {
@@ -115,25 +194,29 @@ int pixel_change(const cv::Mat &a, const cv::Mat &b, int x, int y)
     return std::abs(p[0] - q[0]) + std::abs(p[1] - q[1]) + std::abs(p[2] - q[2]);
 }
 
-// Starts tars-lab (arm moving) on url, runs tars-client --headless with the
-// lab's calibration, out and extra arguments until it exits, stops the lab;
-// both must exit 0 (the lab on SIGTERM).
+// Starts tars-lab (arm moving, its ground truth logged to OUT/robot.log) on
+// url, runs tars-client --headless with the lab's calibration, out and extra
+// arguments until it exits, stops the lab; both must exit 0 (the lab on
+// SIGTERM).
 void run_lab_and_client(const char *url, const std::string &out,
                         std::vector<std::string> client_args)
 {
-    std::string lab_bin = bin("tars-lab");
     test_proc_t lab, client;
-    char *lab_argv[] = {lab_bin.data(), const_cast<char *>("--lcm"), const_cast<char *>(url),
-                        const_cast<char *>("--motion"), const_cast<char *>("demo"), nullptr};
-    ck_assert_int_eq(test_proc_start(&lab, lab_argv, nullptr, TEST_PROC_STDOUT), 0);
+    std::vector<std::string> lab_args = {
+        bin("tars-lab"), "--lcm", url, "--motion", "demo", "--robot-log", out + "/robot.log"};
+    std::vector<char *> lab_argv;
+    for (auto &a : lab_args)
+        lab_argv.push_back(a.data());
+    lab_argv.push_back(nullptr);
+    ck_assert_int_eq(test_proc_start(&lab, lab_argv.data(), nullptr, TEST_PROC_STDOUT), 0);
     char line[512];
     int rc = test_proc_wait_line(&lab, "ready", 15000, line, sizeof line);
     if (rc != 0) {
         test_proc_stop(&lab, 3000);
         ck_abort_msg("tars-lab did not become ready: %s", std::strerror(-rc));
     }
-    std::vector<std::string> args = {bin("tars-client"), "--headless", "--lcm", url,
-                                     "--calib", TARS_LAB_CALIB, "--out", out};
+    std::vector<std::string> args = {bin("tars-client"), "--headless",   "--lcm", url,
+                                     "--calib",          TARS_LAB_CALIB, "--out", out};
     args.insert(args.end(), client_args.begin(), client_args.end());
     std::vector<char *> argv;
     for (auto &a : args)
@@ -157,10 +240,11 @@ START_TEST(lab_to_client_wrist_centre_on_drawn_arm)
 
     auto rows = read_csv(out + "/pairs.csv");
     ck_assert_uint_eq(rows.size(), 4);
-    tars::kin::RobotModel robot = tars::kin::RobotModel::puma560();
+    const TruthLog truth(out + "/robot.log");
     Camera cams[2] = {load_camera("left"), load_camera("right")};
     const char *eyes[2] = {"left", "right"};
-    std::vector<tars::kin::JointVector> qs;
+    std::vector<Joints> qs;
+    double worst_gap = 0;
     for (const auto &r : rows) {
         ck_assert_uint_eq(r.size(), 18);
         ck_assert_msg(!r[10].empty(), "pair %s has no joint state", r[0].c_str());
@@ -173,11 +257,20 @@ START_TEST(lab_to_client_wrist_centre_on_drawn_arm)
         ck_assert(publish <= composited);
         // Paired within half a frame period at 30 fps.
         ck_assert_int_le(std::llabs(std::stoll(r[5])), 1000000 / 30 / 2);
-        tars::kin::JointVector q;
+        // What the client drew with (the server's state at left capture)
+        // agrees with what the emulated arm really did then, to 0.02 rad:
+        // a 30 ms slip of the state's timing at the demo's fastest joint
+        // (0.66 rad/s) or a unit or order mistake is more (measured: 1e-4
+        // rad at load 8).
+        Joints q_client, q_true = truth.at(cap_l);
         for (int i = 0; i < 6; i++)
-            q[i] = std::stod(r[10 + i]);
-        qs.push_back(q);
-        Eigen::Vector3d wrist = tars::kin::link_frames(robot, q)[4].translation();
+            q_client[i] = std::stod(r[10 + i]);
+        worst_gap = std::max(worst_gap, max_gap(q_client, q_true));
+        ck_assert_msg(max_gap(q_client, q_true) < 0.02,
+                      "pair %s: the client's joints are %.4f rad from the emulator's truth",
+                      r[0].c_str(), max_gap(q_client, q_true));
+        qs.push_back(q_true);
+        Eigen::Vector3d wrist = dh_origin(q_true, 4);
         for (int e = 0; e < 2; e++) {
             char name[96];
             std::snprintf(name, sizeof name, "/pair_%06lld_%s", std::stoll(r[0]), eyes[e]);
@@ -189,15 +282,16 @@ START_TEST(lab_to_client_wrist_centre_on_drawn_arm)
             cv::Point2d px = project(cams[e], wrist);
             int x = static_cast<int>(std::lround(px.x)), y = static_cast<int>(std::lround(px.y));
             ck_assert_msg(x >= 1 && y >= 1 && x < comp.cols - 1 && y < comp.rows - 1,
-                          "%s: wrist projects outside the image at (%.1f, %.1f)", name, px.x,
-                          px.y);
+                          "%s: wrist projects outside the image at (%.1f, %.1f)", name, px.x, px.y);
             // The wrist centre and its 8 neighbours are covered by the drawn arm.
             int covered = 0;
             for (int dy = -1; dy <= 1; dy++)
                 for (int dx = -1; dx <= 1; dx++)
                     covered += pixel_change(comp, raw, x + dx, y + dy) > 24;
-            ck_assert_msg(covered == 9, "%s: only %d of 9 pixels around the wrist (%d, %d) "
-                          "show the arm", name, covered, x, y);
+            ck_assert_msg(covered == 9,
+                          "%s: only %d of 9 pixels around the wrist (%d, %d) "
+                          "show the arm",
+                          name, covered, x, y);
             // ...and the arm is an overlay, not a repaint of the whole frame.
             cv::Mat diff;
             cv::absdiff(comp, raw, diff);
@@ -208,8 +302,10 @@ START_TEST(lab_to_client_wrist_centre_on_drawn_arm)
         }
     }
     // The emulated robot moves (--motion demo) and the overlay follows it.
-    ck_assert_msg((qs.back() - qs.front()).cwiseAbs().maxCoeff() > 1e-3,
-                  "joint state did not change across %zu pairs", qs.size());
+    ck_assert_msg(max_gap(qs.back(), qs.front()) > 1e-3, "the arm did not move across %zu pairs",
+                  qs.size());
+    std::printf("integration: client joints vs emulator truth at capture: max %.4f rad\n",
+                worst_gap);
     std::string cmd = "rm -rf '" + out + "'";
     ck_assert_int_eq(std::system(cmd.c_str()), 0);
 }
@@ -228,21 +324,19 @@ START_TEST(lab_to_client_side_by_side_with_scene)
     // (firmware_shims/lab) so the suite needs no extra build definition.
     std::string scene = std::string(TARS_LAB_CALIB) + "/../../tests/data/scenes/lab_objects.yaml";
     const Eigen::Vector3d sphere(0.55, -0.45, 0.35); // objects[0] of that file
-    run_lab_and_client(url, out, {"--count", "2", "--every", "8", "--layout", "side-by-side",
-                                  "--scene", scene, "--save-raw"});
+    run_lab_and_client(url, out,
+                       {"--count", "2", "--every", "8", "--layout", "side-by-side", "--scene",
+                        scene, "--save-raw"});
 
     auto rows = read_csv(out + "/pairs.csv");
     ck_assert_uint_eq(rows.size(), 2);
-    tars::kin::RobotModel robot = tars::kin::RobotModel::puma560();
+    const TruthLog truth(out + "/robot.log");
     Camera cams[2] = {load_camera("left"), load_camera("right")};
     const char *eyes[2] = {"left", "right"};
     for (const auto &r : rows) {
         ck_assert_uint_eq(r.size(), 18);
         ck_assert_msg(!r[10].empty(), "pair %s has no joint state", r[0].c_str());
-        tars::kin::JointVector q;
-        for (int i = 0; i < 6; i++)
-            q[i] = std::stod(r[10 + i]);
-        Eigen::Vector3d wrist = tars::kin::link_frames(robot, q)[4].translation();
+        Eigen::Vector3d wrist = dh_origin(truth.at(std::stoll(r[1])), 4);
         char name[96];
         std::snprintf(name, sizeof name, "/pair_%06lld", std::stoll(r[0]));
         cv::Mat sbs = cv::imread(out + name + "_side-by-side.png", cv::IMREAD_COLOR);
@@ -264,13 +358,16 @@ START_TEST(lab_to_client_side_by_side_with_scene)
             int x = static_cast<int>(std::lround(px.x)), y = static_cast<int>(std::lround(px.y));
             ck_assert_msg(x >= 1 && y >= 80 && x < half.cols - 1 && y < half.rows - 1,
                           "%s %s: wrist projects at (%.1f, %.1f), outside the image or under "
-                          "the HUD", name, eyes[e], px.x, px.y);
+                          "the HUD",
+                          name, eyes[e], px.x, px.y);
             int covered = 0;
             for (int dy = -1; dy <= 1; dy++)
                 for (int dx = -1; dx <= 1; dx++)
                     covered += pixel_change(half, raw, x + dx, y + dy) > 24;
-            ck_assert_msg(covered == 9, "%s %s half: only %d of 9 pixels around the wrist "
-                          "(%d, %d) show the arm", name, eyes[e], covered, x, y);
+            ck_assert_msg(covered == 9,
+                          "%s %s half: only %d of 9 pixels around the wrist "
+                          "(%d, %d) show the arm",
+                          name, eyes[e], covered, x, y);
             // The scene sphere (r = 7 cm, ~15 px) around its projected centre.
             cv::Point2d sp = project(cams[e], sphere);
             int sx = static_cast<int>(std::lround(sp.x)), sy = static_cast<int>(std::lround(sp.y));
@@ -280,8 +377,10 @@ START_TEST(lab_to_client_side_by_side_with_scene)
             for (int dy = -2; dy <= 2; dy++)
                 for (int dx = -2; dx <= 2; dx++)
                     covered += pixel_change(half, raw, sx + dx, sy + dy) > 24;
-            ck_assert_msg(covered == 25, "%s %s half: only %d of 25 pixels around the scene "
-                          "sphere (%d, %d) changed", name, eyes[e], covered, sx, sy);
+            ck_assert_msg(covered == 25,
+                          "%s %s half: only %d of 25 pixels around the scene "
+                          "sphere (%d, %d) changed",
+                          name, eyes[e], covered, sx, sy);
             // HUD (on by default): the box's padding at (8, 8) is the video
             // darkened to 35%; the raw image there is the plain video.
             cv::Vec3b h = half.at<cv::Vec3b>(8, 8), v = raw.at<cv::Vec3b>(8, 8);
@@ -292,8 +391,8 @@ START_TEST(lab_to_client_side_by_side_with_scene)
             cv::absdiff(half, raw, diff);
             cv::cvtColor(diff, diff, cv::COLOR_BGR2GRAY);
             double changed = cv::countNonZero(diff > 8) / double(diff.total());
-            ck_assert_msg(changed > 0.002 && changed < 0.5, "%s %s: %.1f%% of pixels changed",
-                          name, eyes[e], 100 * changed);
+            ck_assert_msg(changed > 0.002 && changed < 0.5, "%s %s: %.1f%% of pixels changed", name,
+                          eyes[e], 100 * changed);
         }
     }
     std::string cmd = "rm -rf '" + out + "'";
@@ -310,8 +409,8 @@ static void expect_error(std::vector<std::string> args, std::vector<std::string>
         argv.push_back(a.data());
     argv.push_back(nullptr);
     test_proc_t p;
-    ck_assert_int_eq(test_proc_start(&p, argv.data(), nullptr,
-                                     TEST_PROC_STDOUT | TEST_PROC_MERGE_STDERR), 0);
+    ck_assert_int_eq(
+        test_proc_start(&p, argv.data(), nullptr, TEST_PROC_STDOUT | TEST_PROC_MERGE_STDERR), 0);
     std::string all;
     char line[1024];
     while (test_proc_wait_line(&p, "", 10000, line, sizeof line) == 0)
@@ -335,16 +434,13 @@ START_TEST(lab_to_client_plan_rectified)
     const char *url = "udpm://239.255.76.67:7713?ttl=0&recv_buf_size=4194304";
     std::string out = make_tmpdir();
     std::string plan = std::string(TARS_LAB_CALIB) + "/../../tests/data/plans/good.yaml";
-    run_lab_and_client(url, out, {"--count", "1", "--plan", plan, "--rectify", "--no-hud",
-                                  "--save-raw"});
+    run_lab_and_client(url, out,
+                       {"--count", "1", "--plan", plan, "--rectify", "--no-hud", "--save-raw"});
     auto rows = read_csv(out + "/pairs.csv");
     ck_assert_uint_eq(rows.size(), 1);
-    tars::kin::RobotModel robot = tars::kin::RobotModel::puma560();
     // good.yaml's waypoints.
-    tars::kin::JointVector wp[3];
-    wp[0] << 0, 0, 0, 0, 0, 0;
-    wp[1] << 0.6, 0.2, -0.3, 0.0, 0.4, 0.0;
-    wp[2] << 1.2, 0.0, 0.0, 0.0, 0.0, 0.5;
+    const Joints wp[3] = {
+        {0, 0, 0, 0, 0, 0}, {0.6, 0.2, -0.3, 0.0, 0.4, 0.0}, {1.2, 0.0, 0.0, 0.0, 0.0, 0.5}};
     const char *eyes[2] = {"left", "right"};
     char name[96];
     std::snprintf(name, sizeof name, "/pair_%06lld", std::stoll(rows[0][0]));
@@ -375,7 +471,7 @@ START_TEST(lab_to_client_plan_rectified)
         int found = 0;
         for (const auto &q : wp) {
             std::vector<cv::Point3d> obj;
-            const Eigen::Vector3d f = tars::kin::flange_pose(robot, q).translation();
+            const Eigen::Vector3d f = dh_origin(q, 6);
             obj.emplace_back(f.x(), f.y(), f.z());
             std::vector<cv::Point2d> px;
             cv::projectPoints(obj, c.rvec, c.tvec, c.K, cv::noArray(), px);
@@ -394,8 +490,10 @@ START_TEST(lab_to_client_plan_rectified)
         }
         // One marker may be hidden (the moving actual arm, or the right eye's
         // waypoint 1 lies on the video's magenta stripe); two must show.
-        ck_assert_msg(found >= 2, "%s: %d of 3 trail waypoint markers at their pinhole "
-                      "projections", eyes[e], found);
+        ck_assert_msg(found >= 2,
+                      "%s: %d of 3 trail waypoint markers at their pinhole "
+                      "projections",
+                      eyes[e], found);
     }
     // A bad plan file is named with its line and field.
     expect_error({bin("tars-client"), "--headless", "--calib", TARS_LAB_CALIB, "--plan",
@@ -408,8 +506,8 @@ END_TEST
 
 START_TEST(server_missing_camera_named)
 {
-    expect_error({bin("tars-server"), "--left", "v4l2:/dev/video97", "--right",
-                  "v4l2:/dev/video98", "--lcm", kUrl},
+    expect_error({bin("tars-server"), "--left", "v4l2:/dev/video97", "--right", "v4l2:/dev/video98",
+                  "--lcm", kUrl},
                  {"/dev/video97"});
 }
 END_TEST
@@ -453,13 +551,14 @@ START_TEST(client_bad_calibration_named)
              "data: [600, 0, 320, 0, 600]}\n";
     }
     expect_error({bin("tars-client"), "--headless", "--left-camera", dir + "/left.yaml",
-                  "--left-pose", calib + "/left_pose.yaml", "--right-camera",
-                  calib + "/right.yaml", "--right-pose", calib + "/right_pose.yaml"},
+                  "--left-pose", calib + "/left_pose.yaml", "--right-camera", calib + "/right.yaml",
+                  "--right-pose", calib + "/right_pose.yaml"},
                  {dir + "/left.yaml", "camera_matrix"});
     expect_error({bin("tars-client"), "--headless", "--calib", dir + "/nowhere"},
                  {dir + "/nowhere/left.yaml"});
-    expect_error({bin("tars-client"), "--headless", "--calib", calib, "--lcm", "udpm://1.2.3.4:7667"},
-                 {"1.2.3.4"});
+    expect_error(
+        {bin("tars-client"), "--headless", "--calib", calib, "--lcm", "udpm://1.2.3.4:7667"},
+        {"1.2.3.4"});
     std::string cmd = "rm -rf '" + dir + "'";
     ck_assert_int_eq(std::system(cmd.c_str()), 0);
 }

@@ -26,7 +26,7 @@ static const char *prog = "tars-lab";
 
 typedef struct lab_options {
     const char *lcm, *motion, *format, *encoding, *jpeg_quality, *bindir, *libdir, *emu_config;
-    const char *video, *calib, *key;
+    const char *video, *calib, *key, *robot_log;
     int width, height, fps;
 } lab_options_t;
 
@@ -36,7 +36,7 @@ static void usage(FILE *out)
             "usage: %s [--lcm URL] [--motion demo|hold] [--width W] [--height H] [--fps F]\n"
             "       [--format YUYV|RGB24|GREY|MJPEG] [--encoding raw|jpeg] [--jpeg-quality Q]\n"
             "       [--cameras SPECS] [--video scene|pattern] [--calib DIR] [--key FILE]\n"
-            "       [--bindir DIR] [--libdir DIR]\n"
+            "       [--robot-log PATH] [--bindir DIR] [--libdir DIR]\n"
             "\n"
             "Starts the emulated robot site: tars-puma-emu on a pseudo-terminal, two emulated\n"
             "V4L2 cameras (/dev/video0 left, /dev/video1 right, via LD_PRELOAD of\n"
@@ -58,6 +58,10 @@ static void usage(FILE *out)
             "  --calib DIR      ground-truth left.yaml, left_pose.yaml, right.yaml and\n"
             "                   right_pose.yaml of the filmed cameras (default: the ones\n"
             "                   in the source tree, firmware_shims/lab)\n"
+            "  --robot-log PATH the emulated arm's ground-truth log (tars-puma-emu --log:\n"
+            "                   its true joint angles at 50 Hz on CLOCK_MONOTONIC, every\n"
+            "                   setpoint it applied), the oracle of tests and of a lab's\n"
+            "                   own checks\n"
             "  --bindir/--libdir where tars-server, tars-puma-emu and libtars_v4l2emu.so\n"
             "                   are (default: beside this program, ../lib)\n",
             prog);
@@ -176,7 +180,7 @@ int main(int argc, char **argv)
         {"encoding", required_argument, 0, 'e'}, {"jpeg-quality", required_argument, 0, 'q'},
         {"libdir", required_argument, 0, 'L'}, {"help", no_argument, 0, 'H'},
         {"video", required_argument, 0, 'V'},  {"calib", required_argument, 0, 'C'},
-        {"key", required_argument, 0, 'k'},
+        {"key", required_argument, 0, 'k'},    {"robot-log", required_argument, 0, 'R'},
         {0, 0, 0, 0}};
     int c;
     argv[0] = (char *)prog; /* getopt's messages name the tool, not its path */
@@ -211,6 +215,7 @@ int main(int argc, char **argv)
         case 'V': o.video = optarg; break;
         case 'C': o.calib = optarg; break;
         case 'k': o.key = optarg; break;
+        case 'R': o.robot_log = optarg; break;
         case 'h':
         case 'H': usage(stdout); return 0;
         default: usage(stderr); return 2;
@@ -295,8 +300,16 @@ int main(int argc, char **argv)
             }
         }
     }
-    char *puma_argv[] = {puma, "--motion", (char *)o.motion, film ? "--truth" : NULL, truth_name,
-                         NULL};
+    char *puma_argv[8] = {puma, "--motion", (char *)o.motion};
+    int pa = 3;
+    if (film) {
+        puma_argv[pa++] = "--truth";
+        puma_argv[pa++] = truth_name;
+    }
+    if (o.robot_log) {
+        puma_argv[pa++] = "--log";
+        puma_argv[pa++] = (char *)o.robot_log;
+    }
     puma_pid = spawn(puma_argv, environ, &puma_out);
     if (puma_pid < 0) {
         fprintf(stderr, "%s: start %s: %s\n", prog, puma, strerror(errno));
