@@ -16,8 +16,12 @@
 
 #include <lcm/lcm.h>
 
+#include "auth.h"
 #include "check_main.h"
 #include "exec_control.h"
+#include "tars_command_t.h"
+#include "tars_plan_status_t.h"
+#include "tars_plan_t.h"
 #include "robot/robot_link.h"
 #include "tars_time.h"
 #include "wire.h"
@@ -43,6 +47,60 @@ static int stop_frames_in(int master)
         }
     }
     return stops;
+}
+
+/* The types of the host's frames on the wire, in order (HELLO, STOP,
+ * ENABLE, SETPOINT...), up to max; the count read. */
+static int frame_types_in(int master, uint8_t *types, int max)
+{
+    static uint8_t dbuf[4096];
+    wire_decoder_t d;
+    wire_decoder_init(&d, dbuf, sizeof dbuf);
+    uint8_t buf[4096];
+    int n_types = 0;
+    for (;;) {
+        ssize_t n = read(master, buf, sizeof buf);
+        if (n <= 0)
+            break;
+        size_t off = 0, used;
+        while (off < (size_t)n) {
+            wire_msg_t m;
+            if (wire_decoder_feed(&d, buf + off, (size_t)n - off, &used, &m) == 1 && n_types < max)
+                types[n_types++] = m.type;
+            off += used;
+        }
+    }
+    return n_types;
+}
+
+/* The controller stops reading: writes to the tty until the kernel refuses
+ * even one byte, twice in a row after a pause (the kernel moves data from
+ * the tty's flip buffers into the line buffer in the background, which
+ * frees room again for a while). The bytes written. */
+static size_t fill_tty(int fd)
+{
+    int fl = fcntl(fd, F_GETFL);
+    ck_assert_int_eq(fcntl(fd, F_SETFL, fl | O_NONBLOCK), 0);
+    static uint8_t junk[1024];
+    memset(junk, 0x55, sizeof junk); /* no 0x00: no frame delimiter */
+    size_t filled = 0;
+    for (int full = 0, i = 0; full < 2 && i < 1000; i++) {
+        int wrote = 0;
+        for (size_t chunk = sizeof junk; chunk > 0; chunk /= 2) {
+            for (;;) {
+                ssize_t w = write(fd, junk, chunk);
+                if (w <= 0) {
+                    ck_assert_int_eq(errno, EAGAIN);
+                    break;
+                }
+                filled += (size_t)w;
+                wrote = 1;
+            }
+        }
+        full = wrote ? 0 : full + 1;
+        usleep(50000);
+    }
+    return filled;
 }
 
 static int pending_says(const control_pending_t *p, const char *what)
@@ -72,32 +130,7 @@ START_TEST(a_refused_stop_is_retried_until_it_is_on_the_wire)
     stop_frames_in(master); /* the link's HELLO */
 
     /* The controller stops reading: fill the tty until the kernel refuses. */
-    int fd = robot_link_fd(link);
-    int fl = fcntl(fd, F_GETFL);
-    ck_assert_int_eq(fcntl(fd, F_SETFL, fl | O_NONBLOCK), 0);
-    /* Until not even one byte fits, twice in a row after a pause: the
-     * kernel moves data from the tty's flip buffers into the line buffer
-     * in the background, which frees room again for a while. */
-    static uint8_t junk[1024];
-    memset(junk, 0x55, sizeof junk); /* no 0x00: no frame delimiter */
-    size_t filled = 0;
-    for (int full = 0, i = 0; full < 2 && i < 1000; i++) {
-        int wrote = 0;
-        for (size_t chunk = sizeof junk; chunk > 0; chunk /= 2) {
-            for (;;) {
-                ssize_t w = write(fd, junk, chunk);
-                if (w <= 0) {
-                    ck_assert_int_eq(errno, EAGAIN);
-                    break;
-                }
-                filled += (size_t)w;
-                wrote = 1;
-            }
-        }
-        full = wrote ? 0 : full + 1;
-        usleep(50000);
-    }
-    ck_assert_uint_gt(filled, 0);
+    ck_assert_uint_gt(fill_tty(robot_link_fd(link)), 0);
 
     /* The link comes up: the executor asks for STOP, the tty refuses it. */
     control_pending_t pend = {0};
@@ -144,12 +177,216 @@ START_TEST(a_refused_stop_is_retried_until_it_is_on_the_wire)
 }
 END_TEST
 
+/* ------------------------------------------------- motion behind a STOP */
+
+static int g_executing; /* TARS_PLAN_STATUS EXECUTING of plan 7 seen */
+static void on_status(const lcm_recv_buf_t *rb, const char *ch, const tars_plan_status_t *m,
+                      void *u)
+{
+    if (m->plan_id == 7 && m->state == TARS_PLAN_STATUS_T_EXECUTING)
+        g_executing = 1;
+}
+
+/* The controller's side of the pty: it still sends its STATE (q = 0,
+ * drives enabled) while it does not read what the host sends. */
+static void controller_sends_state(int master)
+{
+    static uint16_t seq;
+    wire_msg_t m;
+    memset(&m, 0, sizeof m);
+    m.type = WIRE_MSG_STATE;
+    m.seq = seq++;
+    m.u.state.controller_us = (uint32_t)tars_mono_us();
+    m.u.state.flags = WIRE_FLAG_ENABLED;
+    uint8_t frame[WIRE_MAX_FRAME + 1];
+    size_t n;
+    ck_assert_int_eq(wire_encode(&m, frame, sizeof frame, &n), 0);
+    ck_assert_int_eq(write(master, frame, n), (ssize_t)n);
+}
+
+/* One turn of tars-server's robot thread (server/app/main.c): the
+ * controller's STATE is read, the link ticks, and the control runs the
+ * executor on the state. 1 if it had to retry a refused STOP (its notes,
+ * read before the flush; they are rate-limited). */
+static int tick(control_t *c, robot_link_t *link, int master)
+{
+    controller_sends_state(master);
+    usleep(2000);
+    robot_state_t st[8];
+    int got = 0;
+    robot_link_on_readable(link, st, 8, &got);
+    const int64_t now = tars_mono_us();
+    const int link_state = robot_link_tick(link, now);
+    control_pending_t p;
+    memset(&p, 0, sizeof p);
+    control_lock(c);
+    control_robot_locked(c, st, got, link_state, now, &p);
+    control_unlock(c);
+    const int retried = pending_says(&p, "send STOP");
+    control_flush(c, &p);
+    return retried;
+}
+
+/* alice's signed command (HEARTBEAT, STOP) for plan 7; her counter goes up
+ * with every message she signs. */
+static int64_t g_counter;
+static void command(lcm_t *pub, const auth_key_t *k, int8_t what)
+{
+    tars_command_t cmd;
+    memset(&cmd, 0, sizeof cmd);
+    cmd.counter = ++g_counter;
+    cmd.sign_utime = tars_wall_us();
+    cmd.sender = "alice";
+    cmd.command = what;
+    cmd.plan_id = 7;
+    ck_assert_int_eq(auth_sign_command(k, "TARS_COMMAND", &cmd), 0);
+    ck_assert_int_eq(tars_command_t_publish(pub, "TARS_COMMAND", &cmd), 0);
+}
+
+/* A STOP still outstanding is not overtaken by motion (exec_control.c's
+ * apply_out: STOP, DISABLE, ENABLE, setpoint). The controller stops reading,
+ * so the operator's STOP is refused by the tty and kept; a signed plan then
+ * arrives and the executor runs it, producing a setpoint every tick. While
+ * the tty is full nothing at all can be written (the kernel refuses), so
+ * what this pins is the other half: the setpoints and the plan's ENABLE are
+ * held, not lost or reordered, and once the controller reads again the wire
+ * carries the STOP first, then the ENABLE, then the plan's motion. Three
+ * things keep that order (the STOP retried first in every apply_out, the
+ * ENABLE and setpoint guards on stop_pending, the link's owed STOP); a
+ * change that breaks all of them, or drops the retry, fails here. */
+START_TEST(a_plan_accepted_behind_a_refused_stop_moves_only_after_it)
+{
+    char dir[] = "/tmp/tars-exec-control-XXXXXX", keyfile[96], err[256];
+    ck_assert_ptr_nonnull(mkdtemp(dir));
+    snprintf(keyfile, sizeof keyfile, "%s/key", dir);
+    auth_key_t k;
+    ck_assert_int_eq(tars_key_generate(1, &k), 0);
+    ck_assert_msg(tars_key_save(keyfile, &k, false, err, sizeof err) == 0, "%s", err);
+
+    int master = posix_openpt(O_RDWR | O_NOCTTY | O_NONBLOCK);
+    ck_assert_int_ge(master, 0);
+    ck_assert_int_eq(grantpt(master), 0);
+    ck_assert_int_eq(unlockpt(master), 0);
+    char spec[128];
+    snprintf(spec, sizeof spec, "serial:%s", ptsname(master));
+    robot_link_t *link = robot_link_create(spec, err, sizeof err);
+    ck_assert_msg(link, "%s", err);
+    /* Real multicast (run_all.sh's namespace): the plan comes as it would. */
+    const char *url = "udpm://239.255.76.67:7797?ttl=0&recv_buf_size=4194304";
+    lcm_t *pub = lcm_create(url);
+    ck_assert_msg(pub, "LCM %s (multicast route? run via tests/run_all.sh)", url);
+    tars_plan_status_t_subscribe(pub, "TARS_PLAN_STATUS", on_status, NULL);
+    exec_config_t cfg;
+    exec_config_default(&cfg);
+    control_t *c = control_create(pub, url, link, &cfg, err, sizeof err);
+    ck_assert_msg(c, "%s", err);
+    ck_assert_msg(control_add_key(c, keyfile, err, sizeof err) == 0, "%s", err);
+    ck_assert_int_eq(control_start(c), 0);
+    stop_frames_in(master); /* the link's HELLO */
+
+    /* The link comes up with the tty empty: its reconnect STOP and the
+     * executor's link-up STOP both go out. */
+    for (int i = 0; i < 5; i++)
+        tick(c, link, master);
+    uint8_t types[4096];
+    int n = frame_types_in(master, types, 4096);
+    ck_assert_msg(n >= 1 && types[0] == WIRE_MSG_STOP, "%d frames at link-up", n);
+
+    /* The controller stops reading; alice's STOP is refused by the tty and
+     * kept by the control (the link itself owes none: only the control's
+     * guard stands between the plan below and the wire). */
+    ck_assert_uint_gt(fill_tty(robot_link_fd(link)), 0);
+    g_counter = 0;
+    command(pub, &k, TARS_COMMAND_T_STOP);
+    int retried = 0;
+    for (int i = 0; i < 100 && !retried; i++) {
+        lcm_handle_timeout(pub, 10);
+        retried = tick(c, link, master);
+    }
+    ck_assert_msg(retried, "alice's STOP was not refused by the full tty");
+
+    /* alice's plan: 2 s from q = 0, joint 1 to 0.1 rad. */
+    double t[2] = {0.0, 2.0}, q0[6] = {0}, q1[6] = {0.1, 0, 0, 0, 0, 0}, grip[2] = {1, 1};
+    double *rows[2] = {q0, q1};
+    tars_plan_t m;
+    memset(&m, 0, sizeof m);
+    m.counter = ++g_counter;
+    m.sign_utime = tars_wall_us();
+    m.sender = "alice";
+    m.plan_id = 7;
+    m.robot = "puma560";
+    m.num_joints = 6;
+    m.num_points = 2;
+    m.t = t;
+    m.q = rows;
+    m.gripper = grip;
+    ck_assert_int_eq(auth_sign_plan(&k, "TARS_PLAN", &m), 0);
+    g_executing = 0;
+    ck_assert_int_eq(tars_plan_t_publish(pub, "TARS_PLAN", &m), 0);
+    /* The robot thread goes on at 100 Hz: the plan is accepted and runs. */
+    int ticks = 0;
+    for (int64_t end = tars_mono_us() + 5000000; !g_executing && tars_mono_us() < end; ticks++) {
+        tick(c, link, master);
+        if (ticks % 5 == 0)
+            command(pub, &k, TARS_COMMAND_T_HEARTBEAT);
+        lcm_handle_timeout(pub, 10);
+    }
+    ck_assert_msg(g_executing, "plan 7 never reached EXECUTING");
+    for (int i = 0; i < 30; i++) { /* 300 ms of execution, every tick a setpoint */
+        tick(c, link, master);     /* (its retry notes are rate-limited: the wire is the judge) */
+        if (i % 5 == 0)
+            command(pub, &k, TARS_COMMAND_T_HEARTBEAT); /* 20 Hz: the plan lives */
+        usleep(10000);
+    }
+    n = frame_types_in(master, types, 4096); /* the junk, and nothing else */
+    ck_assert_msg(n == 0, "%d frames (first 0x%02x) went out while the STOP was outstanding", n,
+                  n ? types[0] : 0);
+
+    /* The controller reads again: STOP, then ENABLE, then motion. */
+    for (int i = 0; i < 20; i++) {
+        tick(c, link, master);
+        if (i % 5 == 0)
+            command(pub, &k, TARS_COMMAND_T_HEARTBEAT);
+        usleep(10000);
+    }
+    usleep(50000);
+    n = frame_types_in(master, types, 4096);
+    int first_enable = -1, first_setpoint = -1, setpoints = 0;
+    for (int i = 0; i < n; i++) {
+        if (types[i] == WIRE_MSG_ENABLE && first_enable < 0)
+            first_enable = i;
+        if (types[i] == WIRE_MSG_SETPOINT) {
+            setpoints++;
+            if (first_setpoint < 0)
+                first_setpoint = i;
+        }
+    }
+    ck_assert_msg(n > 0 && types[0] == WIRE_MSG_STOP, "the first frame is 0x%02x, not STOP",
+                  n ? types[0] : 0);
+    char seen[256] = "";
+    for (int i = 0, o = 0; i < n && i < 40 && o < 240; i++)
+        o += snprintf(seen + o, sizeof seen - (size_t)o, " %02x", types[i]);
+    ck_assert_msg(first_enable > 0, "no ENABLE after the STOP (frames:%s)", seen);
+    ck_assert_msg(setpoints > 0 && first_setpoint > first_enable,
+                  "%d setpoints, the first at %d, the ENABLE at %d", setpoints, first_setpoint,
+                  first_enable);
+
+    control_destroy(c);
+    lcm_destroy(pub);
+    robot_link_destroy(link);
+    close(master);
+    unlink(keyfile);
+    rmdir(dir);
+}
+END_TEST
+
 int main(void)
 {
     Suite *s = suite_create("exec_control");
     TCase *t = tcase_create("stop_retry");
     tcase_set_timeout(t, 30);
     tcase_add_test(t, a_refused_stop_is_retried_until_it_is_on_the_wire);
+    tcase_add_test(t, a_plan_accepted_behind_a_refused_stop_moves_only_after_it);
     suite_add_tcase(s, t);
     return tars_check_run(s);
 }
