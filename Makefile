@@ -29,7 +29,7 @@ FUZZ_DIR     ?= $(BUILD)/fuzz
 FUZZ_SECONDS ?= 60
 SOAK_S       ?= 120
 
-.PHONY: all deps deps-debian deps-lcm fuzz test test-asan soak soak-transport demo bench teleop-experiment asan clean compile_commands.json \
+.PHONY: all deps deps-debian deps-lcm fuzz test test-asan test-asan-safety soak soak-transport demo bench teleop-experiment asan clean compile_commands.json \
 	install deb test-deb test-systemd firmware spy-jar
 
 # make install PREFIX=/usr [DESTDIR=/tmp/stage]: binaries, docs, /etc/tars,
@@ -129,6 +129,23 @@ asan:
 
 test-asan: asan
 	tests/run_all.sh $(ASAN_DIR)
+
+# The safety-critical suites (plan validation, signing, the executor and
+# the teleop stream, the command socket, STOP retry, the serial link and its
+# codec) under ASan + UBSan, building only what they need: the part of
+# test-asan .ci/run can afford (docs/safety.md, "Sanitizers"). The suites
+# that run the PUMA emulator and the server as processes (test_robot_faults,
+# test_exec_e2e, test_teleop_e2e) pass under ASan but miss their deadlines
+# at load 10, 2-3x slower (the link's 50 ms state timeout, heartbeats): they
+# stay in the full test-asan.
+ASAN_SAFETY_SUITES := test_plan test_auth test_auth_log test_exec test_stream test_exec_control \
+	test_cmd_rx test_wire test_serial test_robot_link test_proto_golden
+test-asan-safety: deps
+	@[ -f $(ASAN_DIR)/build.ninja ] || cmake -S . -B $(ASAN_DIR) -G Ninja \
+		-DTARS_LCM_ROOT=$(abspath $(LCM_ROOT)) -DCMAKE_BUILD_TYPE=Debug -DTARS_ASAN=ON \
+		$(filter -DCMAKE_%_LAUNCHER=%,$(CMAKE_OPT))
+	ninja -C $(ASAN_DIR) $(NINJA_OPT) $(ASAN_SAFETY_SUITES)
+	TARS_SUITES="$(ASAN_SAFETY_SUITES)" tests/run_all.sh $(ASAN_DIR)
 
 # libFuzzer targets (Debian's clang) in their own tree, each run for
 # FUZZ_SECONDS; crash files are kept in $(FUZZ_DIR)/crashes/ (docs/safety.md).

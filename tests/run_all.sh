@@ -34,6 +34,9 @@ export CK_FORK=yes
 # for the life of the process (tests/lsan.supp). Harmless for normal builds.
 export ASAN_OPTIONS="${ASAN_OPTIONS:+$ASAN_OPTIONS:}verify_asan_link_order=0"
 export LSAN_OPTIONS="${LSAN_OPTIONS:+$LSAN_OPTIONS:}suppressions=$(cd "$(dirname "$0")" && pwd)/lsan.supp:print_suppressions=0"
+# UBSan only prints by default: a finding must fail its test (a misaligned
+# cmsghdr in cmd_rx.c printed and passed before).
+export UBSAN_OPTIONS="${UBSAN_OPTIONS:+$UBSAN_OPTIONS:}halt_on_error=1:print_stacktrace=1"
 export TARS_BUILD="$build"
 # Check prints "NN%: Checks: C, Failures: F, Errors: E" per suite; we add
 # them up. A suite that dies without that line counts as one failed check.

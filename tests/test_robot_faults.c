@@ -452,9 +452,17 @@ START_TEST(implausible_setpoint_jump_is_refused)
     ck_assert_int_eq(emu_stat("setpoints_applied"), 0);
     /* the same target approached at a joint's pace is fine */
     double got[6];
-    ramp(q, 0.8, 800, 5, NULL, NULL, got);
+    const int sent = ramp(q, 0.8, 800, 5, NULL, NULL, got);
     ck_assert_double_eq_tol(got[1], q[1], 1e-9);
-    ck_assert_int_gt(emu_stat("setpoints_applied"), 50);
+    /* Every one of them applied, none refused as a jump: how many the ramp
+     * sent in 800 ms is the machine's load (19 under ASan at load 10), not
+     * a property; that the emulator took all of them is. */
+    ck_assert_int_gt(sent, 0);
+    long long applied = 0;
+    for (int64_t end = tars_mono_us() + 3000000; tars_mono_us() < end; pump(20, NULL))
+        if ((applied = emu_stat("setpoints_applied")) >= sent)
+            break;
+    ck_assert_int_eq(applied, sent);
 }
 END_TEST
 

@@ -209,6 +209,18 @@ static void hold_master(const double q[6], int ms, bool deadman)
     }
 }
 
+/* Holds the master at q until the arm is within tol of it (or max_ms):
+ * the arm's distance then. How fast the stream catches up is the machine's
+ * load (ASan, a busy CI), not a property; that it does is. */
+static double hold_master_until_near(const double q[6], bool deadman, double tol, int max_ms)
+{
+    int64_t end = tars_mono_us() + (int64_t)max_ms * 1000;
+    do
+        hold_master(q, 50, deadman);
+    while (dist(joints.q, q) > tol && tars_mono_us() < end);
+    return dist(joints.q, q);
+}
+
 /* Pumps until a teleop status with this state (and code, if non-zero). */
 static bool wait_status(int8_t state, int16_t code, int ms)
 {
@@ -324,8 +336,8 @@ START_TEST(master_arm_drives_the_real_arm)
     move_master(QN, 0.3, 2000, true, q);
     ck_assert_msg(status.n > 0 && status.state == TARS_PLAN_STATUS_T_EXECUTING,
                   "no EXECUTING teleop status (state %d: %s)", status.state, status.reason);
-    hold_master(q, 500, true);
-    ck_assert_msg(dist(joints.q, q) < 0.005, "arm %.4f rad from the master", dist(joints.q, q));
+    const double d = hold_master_until_near(q, true, 0.005, 5000);
+    ck_assert_msg(d < 0.005, "arm %.4f rad from the master", d);
     /* Release: the session ends with a STOP, the arm stays. tars-teleop
      * sends the release three times (one lost datagram must not keep the
      * arm streaming), each with the session's id. */
@@ -362,8 +374,8 @@ START_TEST(stop_wins_and_nothing_restarts)
     double from[6], back[6]; /* the operator aligns the master with the arm first */
     memcpy(from, joints.q, sizeof from);
     move_master(from, 0.1, 800, true, back);
-    hold_master(back, 500, true);
-    ck_assert_msg(dist(joints.q, back) < 0.005, "no new session after release and press");
+    const double d_back = hold_master_until_near(back, true, 0.005, 5000);
+    ck_assert_msg(d_back < 0.005, "no new session after release and press (%.4f rad)", d_back);
 }
 END_TEST
 
@@ -404,9 +416,8 @@ START_TEST(replayed_and_jumping_targets_are_refused)
     captured.n = 0;
     double q[6];
     move_master(QN, 0.3, 1500, true, q);
-    hold_master(q, 400, true);
+    ck_assert_double_le(hold_master_until_near(q, true, 0.005, 5000), 0.005);
     ck_assert_int_ge(captured.n, 20);
-    ck_assert_double_le(dist(joints.q, q), 0.005);
     /* Replay the LATEST target (the stream's own ORDER check would refuse an
      * old one anyway): the authentication layer must catch every copy, so
      * TARS_STATUS's REPLAY count rises by exactly the number replayed. */
@@ -455,8 +466,8 @@ START_TEST(old_master_samples_are_not_streamed)
     hold_master(QN, 300, false);
     double q[6];
     move_master(QN, 0.1, 800, true, q);
-    hold_master(q, 500, true);
-    ck_assert_msg(dist(joints.q, q) < 0.005, "arm %.4f rad from the master", dist(joints.q, q));
+    const double d = hold_master_until_near(q, true, 0.005, 5000);
+    ck_assert_msg(d < 0.005, "arm %.4f rad from the master", d);
 }
 END_TEST
 

@@ -32,7 +32,12 @@ struct cmd_rx {
     _Atomic uint64_t datagrams, messages, malformed, kernel_drops;
     int rcvbuf;
     uint8_t buf[BATCH][DGRAM_MAX];
-    char ctl[BATCH][CMSG_SPACE(sizeof(uint32_t))];
+    /* Ancillary data must be aligned for struct cmsghdr (UBSan under
+     * make test-asan-safety: after buf it was not). */
+    union {
+        char bytes[CMSG_SPACE(sizeof(uint32_t))];
+        struct cmsghdr align;
+    } ctl[BATCH];
     struct mmsghdr msgs[BATCH];
     struct iovec iov[BATCH];
 };
@@ -197,8 +202,8 @@ int cmd_rx_drain(cmd_rx_t *r, int max, cmd_rx_fn fn, void *user)
             struct msghdr *h = &r->msgs[i].msg_hdr;
             h->msg_name = NULL;
             h->msg_namelen = 0;
-            h->msg_control = r->ctl[i];
-            h->msg_controllen = sizeof r->ctl[i];
+            h->msg_control = r->ctl[i].bytes;
+            h->msg_controllen = sizeof r->ctl[i].bytes;
             h->msg_flags = 0;
         }
         int got = recvmmsg(r->fd, r->msgs, (unsigned)want, MSG_DONTWAIT, NULL);
