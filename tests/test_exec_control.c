@@ -26,29 +26,6 @@
 #include "tars_time.h"
 #include "wire.h"
 
-static int stop_frames_in(int master)
-{
-    static uint8_t dbuf[4096];
-    wire_decoder_t d;
-    wire_decoder_init(&d, dbuf, sizeof dbuf);
-    uint8_t buf[4096];
-    int stops = 0;
-    for (;;) {
-        ssize_t n = read(master, buf, sizeof buf);
-        if (n <= 0)
-            break;
-        size_t off = 0, used;
-        while (off < (size_t)n) {
-            wire_msg_t m;
-            if (wire_decoder_feed(&d, buf + off, (size_t)n - off, &used, &m) == 1 &&
-                m.type == WIRE_MSG_STOP)
-                stops++;
-            off += used;
-        }
-    }
-    return stops;
-}
-
 /* The types of the host's frames on the wire, in order (HELLO, STOP,
  * ENABLE, SETPOINT...), up to max; the count read. */
 static int frame_types_in(int master, uint8_t *types, int max)
@@ -71,6 +48,16 @@ static int frame_types_in(int master, uint8_t *types, int max)
         }
     }
     return n_types;
+}
+
+static int stop_frames_in(int master)
+{
+    static uint8_t types[4096];
+    const int n = frame_types_in(master, types, 4096);
+    int stops = 0;
+    for (int i = 0; i < n; i++)
+        stops += types[i] == WIRE_MSG_STOP;
+    return stops;
 }
 
 /* The controller stops reading: writes to the tty until the kernel refuses
