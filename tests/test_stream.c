@@ -1109,6 +1109,49 @@ START_TEST(plans_are_refused_while_streaming)
 }
 END_TEST
 
+/* The lease as TARS_STATUS publishes it (stream_lease, the same fields as
+ * the executor's exec_lease): the session's holder while it is active
+ * (expires -1, age since the session took it), then the grace counting
+ * down, then free; a second session inside the grace keeps the age. */
+START_TEST(the_published_lease_names_the_session_holder)
+{
+    exec_lease_t l;
+    stream_lease(R.s, R.now, &l);
+    ck_assert_str_eq(l.holder, "");
+    ck_assert_int_eq(l.age_us, 0);
+    ck_assert_int_eq(l.expires_in_us, 0);
+    const int64_t t0 = R.now;
+    start_session(1);
+    stream_for(300, sine_j1);
+    stream_lease(R.s, R.now, &l);
+    ck_assert_str_eq(l.holder, "op1");
+    ck_assert_int_eq(l.expires_in_us, -1);
+    ck_assert_int_eq(l.age_us, R.now - t0);
+    tars_teleop_t rel = target_msg("op1", 1, ++R.seq, R.st.q, false);
+    send_msg(&rel);
+    ck_assert(!stream_active(R.s));
+    const int64_t ended = R.now;
+    for (int k = 0; k < 100; k++) /* 500 ms of ticks, the arm at rest */
+        tick_dt(TICK_US);
+    stream_lease(R.s, R.now, &l);
+    ck_assert_str_eq(l.holder, "op1");
+    ck_assert_int_eq(l.expires_in_us, R.cfg.lease_grace_us - (R.now - ended));
+    ck_assert_int_eq(l.age_us, R.now - t0);
+    /* op1 again inside the grace (released, pressed): the same lease. */
+    start_session(2);
+    stream_lease(R.s, R.now, &l);
+    ck_assert_int_eq(l.expires_in_us, -1);
+    ck_assert_int_eq(l.age_us, R.now - t0);
+    rel = target_msg("op1", 2, ++R.seq, R.st.q, false);
+    send_msg(&rel);
+    R.now += R.cfg.lease_grace_us;
+    stream_lease(R.s, R.now, &l);
+    ck_assert_str_eq(l.holder, "");
+    ck_assert_int_eq(l.age_us, 0);
+    ck_assert_int_eq(l.expires_in_us, 0);
+}
+END_TEST
+
 START_TEST(disable_from_the_holder_stops)
 {
     start_session(1);
@@ -1174,6 +1217,7 @@ static Suite *suite(void)
                         (int)(sizeof START_REFUSALS / sizeof START_REFUSALS[0]));
     tcase_add_test(t, smoothed_path_leaving_the_box_stops);
     tcase_add_test(t, plans_are_refused_while_streaming);
+    tcase_add_test(t, the_published_lease_names_the_session_holder);
     tcase_add_test(t, disable_from_the_holder_stops);
     tcase_add_test(t, names_and_config);
     suite_add_tcase(s, t);

@@ -6,6 +6,7 @@
  * TARS_PLAN_STATUS; it captures raw TARS_TELEOP datagrams to replay them.
  * No test asserts a duration (docs/conventions.md). */
 #include <check.h>
+#include <errno.h>
 #include <math.h>
 #include <poll.h>
 #include <signal.h>
@@ -61,11 +62,14 @@ static struct {
     size_t latest_len;
     int64_t session; /* the newest session with the dead-man held */
     int releases;    /* datagrams releasing that session (its id, dead-man up) */
+    char sender[64]; /* tars-teleop's sender name */
 } captured;
 
 static struct {
     int64_t replay; /* TARS_STATUS's REPLAY refusals */
     int64_t n;
+    char lease_holder[64]; /* the newest TARS_STATUS's lease */
+    int64_t lease_age_us, lease_expires_us;
 } server;
 
 static void on_server_status(const lcm_recv_buf_t *rb, const char *ch,
@@ -74,6 +78,9 @@ static void on_server_status(const lcm_recv_buf_t *rb, const char *ch,
     for (int i = 0; i < m->num_rejects; i++)
         if (!strcmp(m->reject_reason[i], "REPLAY"))
             server.replay = m->reject_count[i];
+    snprintf(server.lease_holder, sizeof server.lease_holder, "%s", m->lease_holder);
+    server.lease_age_us = m->lease_age_us;
+    server.lease_expires_us = m->lease_expires_us;
     server.n++;
 }
 
@@ -112,6 +119,7 @@ static void on_teleop_raw(const lcm_recv_buf_t *rb, const char *ch, void *u)
     tars_teleop_t m;
     if (tars_teleop_t_decode(rb->data, 0, (int)rb->data_size, &m) < 0)
         return;
+    snprintf(captured.sender, sizeof captured.sender, "%s", m.sender);
     if (m.deadman && m.session_id != captured.session) {
         captured.session = m.session_id;
         captured.releases = 0;
@@ -552,6 +560,89 @@ START_TEST(the_age_window_is_configurable)
 }
 END_TEST
 
+/* The control lease TARS_STATUS publishes names a teleoperation session's
+ * holder, as it does a plan's (docs/safety.md): tars-teleop's sender while
+ * the dead-man is held (expires -1), lapsing after the release, then free;
+ * and the installed view of it, tars-status, says so. */
+static int64_t wait_lease(const char *holder, bool active, int ms)
+{
+    int64_t end = tars_mono_us() + (int64_t)ms * 1000, n0 = server.n;
+    while (tars_mono_us() < end) {
+        pump(20);
+        if (server.n > n0 && !strcmp(server.lease_holder, holder) &&
+            (active ? server.lease_expires_us == -1 : server.lease_expires_us >= 0))
+            return server.n;
+    }
+    return -1;
+}
+
+/* tars-status --once [extra] while the session goes on (the master's
+ * samples must keep coming, or the stream holds and then stops): its
+ * output into out. */
+static void run_status_during_session(const double q[6], const char *extra, char *out, size_t size)
+{
+    char cmd[512], path[256];
+    snprintf(path, sizeof path, "%s/status.out", dir);
+    snprintf(cmd, sizeof cmd, "'%s/tars-status' --lcm '%s' --once %s > '%s' 2>&1", TARS_BIN_DIR,
+             url, extra ? extra : "", path);
+    char *sh_argv[] = {"/bin/sh", "-c", cmd, NULL};
+    test_proc_t st;
+    ck_assert_int_eq(test_proc_start(&st, sh_argv, NULL, 0), 0);
+    int rc = -ETIMEDOUT;
+    for (int i = 0; i < 300 && rc == -ETIMEDOUT; i++) {
+        hold_master(q, 50, true);
+        rc = test_proc_wait(&st, 0);
+    }
+    if (rc == -ETIMEDOUT)
+        test_proc_stop(&st, 1000);
+    FILE *f = fopen(path, "r");
+    ck_assert_ptr_nonnull(f);
+    size_t len = fread(out, 1, size - 1, f);
+    out[len] = '\0';
+    fclose(f);
+    ck_assert_msg(rc == 0, "tars-status exit %d: %s", rc, out);
+    ck_assert_int_eq(status.state, TARS_PLAN_STATUS_T_EXECUTING);
+}
+
+START_TEST(the_published_lease_names_the_teleop_holder)
+{
+    setup_port(7770);
+    hold_master(QN, 1500, false);
+    ck_assert_msg(server.n > 0, "no TARS_STATUS");
+    ck_assert_str_eq(server.lease_holder, "");
+    double q[6];
+    move_master(QN, 0.2, 1000, true, q);
+    ck_assert_int_eq(status.state, TARS_PLAN_STATUS_T_EXECUTING);
+    ck_assert(captured.sender[0]);
+    /* TARS_STATUS comes at 1-10 Hz: keep the session going while waiting. */
+    int64_t n0 = server.n, end = tars_mono_us() + 5000000;
+    while (tars_mono_us() < end && !(server.n > n0 && server.lease_expires_us == -1))
+        hold_master(q, 50, true);
+    ck_assert_msg(!strcmp(server.lease_holder, captured.sender) && server.lease_expires_us == -1,
+                  "TARS_STATUS lease '%s' (expires %lld) during the session of '%s'",
+                  server.lease_holder, (long long)server.lease_expires_us, captured.sender);
+    ck_assert_int_gt(server.lease_age_us, 0);
+    /* tars-status (the view a person uses), its JSON and its page. */
+    char out[8192], want[200];
+    run_status_during_session(q, "--json", out, sizeof out);
+    snprintf(want, sizeof want, "\"lease\":{\"holder\":\"%s\",", captured.sender);
+    ck_assert_msg(strstr(out, want), "tars-status --json: %s", out);
+    ck_assert_msg(strstr(out, "\"expires_in_s\":null}"), "tars-status --json: %s", out);
+    run_status_during_session(q, NULL, out, sizeof out);
+    snprintf(want, sizeof want, "lease    held by '%s' for ", captured.sender);
+    ck_assert_msg(strstr(out, want) && strstr(out, "; its teleoperation session is active"),
+                  "tars-status: %s", out);
+    /* The release ends the session: the lease lapses, then it is free. */
+    hold_master(q, 200, false);
+    ck_assert(wait_status(TARS_PLAN_STATUS_T_STOPPED, EXEC_ERR_DEADMAN, 2000));
+    int64_t lapsing = wait_lease(captured.sender, false, 3000);
+    if (lapsing < 0) /* no status fell inside the 2 s grace (a loaded host) */
+        printf("no TARS_STATUS inside the lease grace\n");
+    ck_assert_msg(wait_lease("", false, 5000) >= 0, "the lease was never free after the release");
+    ck_assert_int_eq(server.lease_age_us, 0);
+}
+END_TEST
+
 int main(void)
 {
     signal(SIGPIPE, SIG_IGN);
@@ -567,6 +658,7 @@ int main(void)
     tcase_add_test(t, old_master_samples_are_not_streamed);
     tcase_add_test(t, the_plan_side_stop_ends_the_session);
     tcase_add_loop_test(t, the_age_window_is_configurable, 0, 3);
+    tcase_add_test(t, the_published_lease_names_the_teleop_holder);
     suite_add_tcase(s, t);
     return tars_check_run(s);
 }

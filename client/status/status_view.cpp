@@ -82,14 +82,17 @@ const char *plan_state_name(int8_t s)
     return s >= 0 && s < 8 ? names[s] : "?";
 }
 
-std::string lease_text(const server_status_t &s)
+std::string lease_text(const server_status_t &s, const plan_status_t *latest)
 {
     if (s.lease_holder.empty())
-        return "free (the next accepted plan takes it)";
+        return "free (the next accepted plan or teleoperation session takes it)";
     char b[256];
+    const bool teleop = latest && latest->request_sender == s.lease_holder &&
+                        latest->reason.rfind("teleop:", 0) == 0;
     if (s.lease_expires_us < 0)
-        std::snprintf(b, sizeof b, "held by '%s' for %.1f s; its plan is active",
-                      s.lease_holder.c_str(), s.lease_age_us / 1e6);
+        std::snprintf(b, sizeof b, "held by '%s' for %.1f s; its %s is active",
+                      s.lease_holder.c_str(), s.lease_age_us / 1e6,
+                      teleop ? "teleoperation session" : "plan");
     else
         std::snprintf(b, sizeof b, "held by '%s' for %.1f s; lapses in %.1f s",
                       s.lease_holder.c_str(), s.lease_age_us / 1e6, s.lease_expires_us / 1e6);
@@ -229,7 +232,7 @@ std::string StatusView::text(int64_t now_us) const
         o += "executor no TARS_PLAN_STATUS seen (idle, or the server runs without --key)\n";
     }
     if (status_)
-        o += "lease    " + lease_text(*status_) + "\n";
+        o += "lease    " + lease_text(*status_, plan_ ? &*plan_ : nullptr) + "\n";
     int64_t total = 0;
     for (const auto &kv : rejected_)
         total += kv.second;

@@ -64,7 +64,10 @@ const char *camera_state_name(int8_t s);
 const char *link_name(int8_t link); // -1: "none"
 const char *plan_state_name(int8_t s);
 // TARS_STATUS's control lease in words: "free (...)", "held by 'op1@lab'
-// for 3.2 s; its plan is active" or "...; lapses in 1.4 s".
-std::string lease_text(const server_status_t &s);
+// for 3.2 s; its plan is active" or "...; lapses in 1.4 s". The lease is a
+// plan's or a teleoperation session's: `latest`, the newest TARS_PLAN_STATUS
+// (or null), tells which when it answers the holder ("teleop: ..." reasons
+// are the streaming executor's): "...; its teleoperation session is active".
+std::string lease_text(const server_status_t &s, const plan_status_t *latest = nullptr);
 
 } // namespace tars::status

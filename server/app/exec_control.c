@@ -377,7 +377,19 @@ static void on_teleop(const lcm_recv_buf_t *rbuf, const char *channel, void *use
 void control_lease(control_t *c, exec_lease_t *out)
 {
     pthread_mutex_lock(&c->mu);
-    exec_lease(c->x, tars_mono_us(), out);
+    const int64_t now = tars_mono_us();
+    /* One control lease, kept in two places: a plan's holder in the
+     * executor, a teleoperation session's in the stream. Each refuses the
+     * other's requests from anyone but its holder (the handlers above), so
+     * both are held only by one sender, one in its grace after the other:
+     * publish the active one, else the one that lapses last. */
+    exec_lease_t plan, tele;
+    exec_lease(c->x, now, &plan);
+    stream_lease(c->s, now, &tele);
+    const bool use_tele =
+        tele.holder[0] && (!plan.holder[0] || tele.expires_in_us < 0 ||
+                           (plan.expires_in_us >= 0 && tele.expires_in_us > plan.expires_in_us));
+    *out = use_tele ? tele : plan;
     pthread_mutex_unlock(&c->mu);
 }
 

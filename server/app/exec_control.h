@@ -76,7 +76,8 @@ void control_robot_locked(control_t *c, const robot_state_t *states, int n, int 
 /* Lock NOT held: publishes pending statuses, prints pending notes. */
 void control_flush(control_t *c, control_pending_t *pend);
 
-/* The executor's control lease now (any thread; takes the control lock). */
+/* The control lease now, a plan's or a teleoperation session's, for
+ * TARS_STATUS (any thread; takes the control lock). */
 void control_lease(control_t *c, exec_lease_t *out);
 
 /* The verifier's results per auth_code_t since start (any thread; c NULL:

@@ -26,6 +26,7 @@ struct stream {
     int64_t session_id; /* current or last session; 0 before the first */
     int64_t last_seq;
     char holder[64];
+    int64_t lease_since_us; /* when `holder` took the lease (a session started while free) */
     int64_t lease_until_us;
     int64_t last_heartbeat_us;
 
@@ -147,6 +148,17 @@ const char *stream_lease_holder(const stream_t *s, int64_t now_us)
     if (stream_active(s) || now_us < s->lease_until_us)
         return s->holder;
     return NULL;
+}
+
+void stream_lease(const stream_t *s, int64_t now_us, exec_lease_t *out)
+{
+    memset(out, 0, sizeof *out);
+    const char *h = stream_lease_holder(s, now_us);
+    if (!h)
+        return;
+    snprintf(out->holder, sizeof out->holder, "%s", h);
+    out->age_us = now_us - s->lease_since_us;
+    out->expires_in_us = stream_active(s) ? -1 : s->lease_until_us - now_us;
 }
 
 void stream_setpoint(const stream_t *s, double q[PLAN_JOINTS], double qd[PLAN_JOINTS])
@@ -391,6 +403,8 @@ static int start_session(stream_t *s, const tars_teleop_t *msg, int64_t now_us, 
     }
     s->session_id = msg->session_id;
     s->last_seq = msg->seq;
+    if (!stream_lease_holder(s, now_us)) /* free (or lapsed): taken now */
+        s->lease_since_us = now_us;
     snprintf(s->holder, sizeof s->holder, "%s", sender);
     s->last_heartbeat_us = now_us; /* the first target proves the holder is alive */
     memcpy(s->r, msg->q, sizeof s->r);

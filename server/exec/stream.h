@@ -106,6 +106,11 @@ void stream_tick(stream_t *s, int64_t now_us, const robot_state_t *latest, exec_
 exec_state_t stream_state(const stream_t *s);
 bool stream_active(const stream_t *s);
 const char *stream_lease_holder(const stream_t *s, int64_t now_us);
+/* The teleoperation lease at now_us, as exec_lease() gives the plan
+ * executor's (exec.h): holder "" when free; age since the holder's session
+ * took it; expires_in_us -1 while the session is active, else what is left
+ * of the grace; 0 when free. */
+void stream_lease(const stream_t *s, int64_t now_us, exec_lease_t *out);
 /* The last setpoint and its velocity (rad, rad/s). */
 void stream_setpoint(const stream_t *s, double q[PLAN_JOINTS], double qd[PLAN_JOINTS]);
 /* Targets refused since creation, per reason code (0 for codes never seen). */
