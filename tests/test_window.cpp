@@ -308,6 +308,88 @@ START_TEST(window_bad_input)
 }
 END_TEST
 
+// --fullscreen --display N (an HMD beside the desktop): on an X server
+// with two screens (SDL's displays 0 and 1), the window fills display 1
+// with the video alone, as large as its aspect allows and centred (the
+// only margin is the letterbox), with STOP in its corner; display 0 stays
+// bare. On a 4:3 screen (the video's own aspect) there is no margin at all.
+// A display that does not exist is a usage error naming the ones there are.
+START_TEST(window_fullscreen_on_the_chosen_display)
+{
+    ck_assert_msg(have_tools(), "Xvfb, xdotool, xdpyinfo or ImageMagick missing (make deps)");
+    Rig r;
+    r.x.screens = {"1280x800x24", "1600x900x24"};
+    r.up({"--video", "pattern"}, {"--fullscreen", "--display", "1"});
+    // 640x480 into 1600x900: x1.875, 1200x900, centred at x 200.
+    ck_assert_msg(r.client.wait_for("video 1200x900 at 200,0 in a 1600x900 fullscreen window", 10000),
+                  "%s", r.client.log.c_str());
+    std::this_thread::sleep_for(std::chrono::milliseconds(1000));
+    cv::Mat hmd = screenshot(r.x.name() + ".1", r.dir + "/hmd.png");
+    cv::Mat desk = screenshot(r.x.name() + ".0", r.dir + "/desk.png");
+    ck_assert(!hmd.empty() && !desk.empty());
+    ck_assert_int_eq(hmd.cols, 1600);
+    ck_assert_int_eq(hmd.rows, 900);
+    // The letterbox: both side bars are the window's clear colour, rows
+    // clear of the STOP button and the messages.
+    const cv::Vec3b clear(24, 20, 20); // BGR of SDL_SetRenderDrawColor(20, 20, 24)
+    auto off_clear = [&](const cv::Rect &rc) {
+        int n = 0;
+        for (int y = rc.y; y < rc.y + rc.height; y++)
+            for (int x = rc.x; x < rc.x + rc.width; x++) {
+                const cv::Vec3b p = hmd.at<cv::Vec3b>(y, x);
+                n += std::abs(p[0] - clear[0]) + std::abs(p[1] - clear[1]) +
+                         std::abs(p[2] - clear[2]) > 6;
+            }
+        return n;
+    };
+    ck_assert_int_eq(off_clear(cv::Rect(0, 100, 198, 700)), 0);
+    ck_assert_int_eq(off_clear(cv::Rect(1402, 100, 198, 700)), 0);
+    // The video fills the rest, edge to edge, top to bottom.
+    ck_assert_msg(off_clear(cv::Rect(202, 0, 1196, 900)) > 1196 * 900 * 9 / 10,
+                  "the video does not fill x 200..1400");
+    for (int y : {2, 450, 897})
+        for (int x : {203, 1396}) {
+            cv::Scalar m, d;
+            cv::meanStdDev(hmd(cv::Rect(x - 2, y - 2, 4, 4)), m, d);
+            ck_assert_msg(std::abs(m[0] - clear[0]) + std::abs(m[1] - clear[1]) +
+                                  std::abs(m[2] - clear[2]) > 6 ||
+                              d[0] + d[1] + d[2] > 3,
+                          "no video at the edge pixel %d,%d", x, y);
+        }
+    // The desktop's screen has no TARS window on it.
+    // The window is on X screen 1, none on screen 0 (the desktop's).
+    std::string on0, on1;
+    sh("DISPLAY=" + r.x.name() + " xdotool search --screen 0 --name 'TARS operator' 2>/dev/null",
+       &on0);
+    sh("DISPLAY=" + r.x.name() + " xdotool search --screen 1 --name 'TARS operator' 2>/dev/null",
+       &on1);
+    ck_assert_msg(on0.empty() && !on1.empty(), "TARS windows on screen 0: '%s', on 1: '%s'",
+                  on0.c_str(), on1.c_str());
+    r.down();
+
+    // The video's own aspect (4:3 on 1024x768): no margin anywhere.
+    Rig q;
+    q.x.screens = {"1024x768x24"};
+    q.up({"--video", "pattern"}, {"--fullscreen"});
+    ck_assert_msg(q.client.wait_for("video 1024x768 at 0,0 in a 1024x768 fullscreen window", 10000),
+                  "%s", q.client.log.c_str());
+    q.down();
+
+    // No display 2 with two screens: exit 2, naming the ones there are.
+    Xvfb two;
+    two.screens = {"1280x800x24", "1600x900x24"};
+    ck_assert(two.start());
+    Client c;
+    ck_assert(c.start(client_args({"--fullscreen", "--display", "2"}), two.name()));
+    c.wait_for("displays", 20000);
+    const int rc = test_proc_wait(&c.proc, 20000);
+    two.stop();
+    ck_assert_msg(rc == 2 && c.log.find("--display 2: there are 2 displays (0..1)") !=
+                                 std::string::npos,
+                  "exit %d: %s", rc, c.log.c_str());
+}
+END_TEST
+
 int main()
 {
     Suite *s = suite_create("window");
@@ -318,6 +400,7 @@ int main()
     tcase_add_test(t, window_registration_nudge_saved);
     tcase_add_test(t, window_rejected_plan_said_and_red);
     tcase_add_test(t, window_bad_input);
+    tcase_add_test(t, window_fullscreen_on_the_chosen_display);
     suite_add_tcase(s, t);
     return tars_check_run(s);
 }

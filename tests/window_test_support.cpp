@@ -47,11 +47,15 @@ bool Xvfb::start()
         if (stat(("/tmp/.X" + std::to_string(n) + "-lock").c_str(), &st) == 0)
             continue;
         std::string d = ":" + std::to_string(n);
-        char *argv[] = {const_cast<char *>("/usr/bin/Xvfb"), d.data(),
-                        const_cast<char *>("-screen"), const_cast<char *>("0"),
-                        const_cast<char *>("1280x800x24"), const_cast<char *>("-nolisten"),
-                        const_cast<char *>("tcp"), nullptr};
-        if (test_proc_start(&proc, argv, nullptr, 0) != 0)
+        std::vector<std::string> args = {"/usr/bin/Xvfb", d};
+        for (size_t k = 0; k < screens.size(); k++)
+            args.insert(args.end(), {"-screen", std::to_string(k), screens[k]});
+        args.insert(args.end(), {"-nolisten", "tcp"});
+        std::vector<char *> argv;
+        for (auto &a : args)
+            argv.push_back(a.data());
+        argv.push_back(nullptr);
+        if (test_proc_start(&proc, argv.data(), nullptr, 0) != 0)
             return false;
         for (int i = 0; i < 100; i++) {
             if (sh("xdpyinfo -display " + d + " >/dev/null 2>&1") == 0) {

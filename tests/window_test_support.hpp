@@ -19,7 +19,9 @@ int sh(const std::string &cmd, std::string *out = nullptr);
 struct Xvfb {
     int display = -1;
     test_proc_t proc{};
-    bool start(); // a free :N, 1280x800x24; waits until it answers
+    // One X screen per entry (-screen K WxHxD): two make two SDL displays.
+    std::vector<std::string> screens{"1280x800x24"};
+    bool start(); // a free :N with those screens; waits until it answers
     void stop();
     std::string name() const { return ":" + std::to_string(display); }
 };
@@ -48,7 +50,8 @@ bool press_keys(const std::string &display, const std::vector<std::string> &keys
 bool chord_keys(const std::string &display, const std::string &hold,
                 const std::vector<std::string> &keys);
 bool resize_window(const std::string &display, int w, int h);
-// import -window root: the whole screen.
+// import -window root: the whole screen (display ":N" is screen 0; ":N.1"
+// the second X screen).
 cv::Mat screenshot(const std::string &display, const std::string &path);
 // Pixels in rect where the two screenshots differ by more than `thresh`
 // (sum over channels).

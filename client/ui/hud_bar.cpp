@@ -100,17 +100,32 @@ float draw_hud_bar(tars::client::OperatorSession &s, const FrameInfo &f, int64_t
     return h;
 }
 
+void draw_fullscreen_overlay(tars::client::OperatorSession &s, float width, float height,
+                             int64_t now)
+{
+    ImGui::SetNextWindowPos(ImVec2(width - 138, 8));
+    ImGui::SetNextWindowBgAlpha(0.35f);
+    ImGui::Begin("STOP", nullptr,
+                 ImGuiWindowFlags_NoDecoration | ImGuiWindowFlags_NoMove |
+                     ImGuiWindowFlags_NoSavedSettings | ImGuiWindowFlags_AlwaysAutoResize);
+    if (stop_button("STOP (Esc)", 120, 48))
+        s.push(tars::op::Event::act(tars::op::Action::kStop, now));
+    ImGui::End();
+    draw_messages(s, 0, height - 50, width, now, 2, 0.45f);
+    draw_confirm_dialog(s, now);
+}
+
 void draw_messages(const tars::client::OperatorSession &s, float x0, float y0, float width,
-                   int64_t now)
+                   int64_t now, size_t lines, float alpha)
 {
     const auto &msgs = s.state().messages();
     ImGui::SetNextWindowPos(ImVec2(x0, y0));
-    ImGui::SetNextWindowSize(ImVec2(width, 88));
-    ImGui::SetNextWindowBgAlpha(0.75f);
+    ImGui::SetNextWindowSize(ImVec2(width, 8 + 20.0f * static_cast<float>(lines)));
+    ImGui::SetNextWindowBgAlpha(alpha);
     ImGui::Begin("Messages", nullptr,
                  ImGuiWindowFlags_NoDecoration | ImGuiWindowFlags_NoMove |
                      ImGuiWindowFlags_NoSavedSettings | ImGuiWindowFlags_NoFocusOnAppearing);
-    const size_t n = msgs.size(), from = n > 4 ? n - 4 : 0;
+    const size_t n = msgs.size(), from = n > lines ? n - lines : 0;
     for (size_t i = from; i < n; i++) {
         const auto &m = msgs[i];
         const ImVec4 c = m.level == tars::op::MessageLevel::kInfo      ? kGrey

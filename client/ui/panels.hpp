@@ -30,9 +30,19 @@ void draw_plan_panel(tars::client::OperatorSession &s, float x0, float y0, float
 // Send (with the reason it is disabled), the confirmation with the plan
 // hash, progress and pause/resume of the running plan.
 void draw_send_panel(tars::client::OperatorSession &s, int64_t now);
+// The confirmation of a Send (modal, with the plan hash and STOP), while the
+// state machine has one pending: inside the send panel, and alone over the
+// video when fullscreen (Return must never confirm a plan nobody saw).
+void draw_confirm_dialog(tars::client::OperatorSession &s, int64_t now);
+// Fullscreen (an HMD): only the video, and over it the STOP button in the
+// top-right corner, the newest two messages along the bottom and the
+// confirmation when one is pending. The burned-in HUD of each eye carries
+// the data age, link, e-stop and joints.
+void draw_fullscreen_overlay(tars::client::OperatorSession &s, float width, float height,
+                             int64_t now);
 // The newest messages along the bottom of the video area.
 void draw_messages(const tars::client::OperatorSession &s, float x0, float y0, float width,
-                   int64_t now);
+                   int64_t now, size_t lines = 4, float alpha = 0.75f);
 // The red STOP button (also inside the confirmation dialog, which blocks the rest).
 bool stop_button(const char *id, float width, float height);
 

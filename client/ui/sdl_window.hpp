@@ -37,6 +37,16 @@ class SdlWindow
         return ren_;
     }
     bool toggle_fullscreen(std::string *err);
+    // The display asked for (--display), and the X screen opened for it
+    // when the displays are separate X screens ("" otherwise).
+    int display() const
+    {
+        return display_;
+    }
+    const std::string &x_screen() const
+    {
+        return x_screen_;
+    }
     bool fullscreen() const
     {
         return fullscreen_;
@@ -53,8 +63,8 @@ class SdlWindow
     SDL_Window *win_ = nullptr;
     SDL_Renderer *ren_ = nullptr;
     bool fullscreen_ = false, imgui_ = false;
-    int display_ = 0;
-    std::string renderer_name_;
+    int display_ = 0, sdl_display_ = 0, windowed_w_ = 0, windowed_h_ = 0;
+    std::string renderer_name_, x_screen_;
 };
 
 } // namespace tars::ui

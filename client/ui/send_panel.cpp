@@ -29,6 +29,12 @@ void draw_send_panel(tars::client::OperatorSession &s, int64_t now)
         if (ImGui::Button(v.plan_state.rfind("PAUSED", 0) == 0 ? "Resume (P)" : "Pause (P)"))
             s.push(Event::act(Action::kPauseResume, now));
     }
+    draw_confirm_dialog(s, now);
+}
+
+void draw_confirm_dialog(tars::client::OperatorSession &s, int64_t now)
+{
+    const auto &st = s.state();
     // The confirmation: modal, so the STOP button comes inside it too (and
     // Escape is STOP whatever has the focus).
     if (st.confirm_pending() && !ImGui::IsPopupOpen("Send this plan?"))

@@ -75,6 +75,7 @@ int run_window(const char *prog, const tars::client::Options &o, lcm::LCM &lcm,
     double fps = 0;
     int rc = 0;
     bool quit = false;
+    SDL_Rect shown{0, 0, 0, 0};
     while (!quit && !g_quit && !session.done()) {
         // Up to ~8 ms for LCM: the UI runs at >= 60 Hz, video at camera rate.
         if (auto *stamps = pipeline.stamps())
@@ -152,12 +153,32 @@ int run_window(const char *prog, const tars::client::Options &o, lcm::LCM &lcm,
         fi.pair_id = sink.pair_id();
         fi.fullscreen = win->fullscreen();
         const int64_t now = tars_mono_us();
-        const float bar = draw_hud_bar(session, fi, now);
-        const float panel_w = std::min(kPanelWidth, ww * 0.45f);
-        const float vid_w = ww - panel_w, vid_h = wh - bar - 92;
-        draw_plan_panel(session, vid_w, bar, panel_w, wh - bar, now);
-        draw_messages(session, 0, wh - 90.0f, vid_w, now);
-        const SDL_Rect vr = video_rect(sink.width(), sink.height(), 0, bar, vid_w, vid_h);
+        SDL_Rect vr;
+        float bar = 0;
+        if (win->fullscreen()) {
+            // An HMD's (or a wall's) screen: the video alone, as large as
+            // its aspect allows, centred; the margins only letterbox it.
+            vr = video_rect(sink.width(), sink.height(), 0, 0, static_cast<float>(ww),
+                            static_cast<float>(wh));
+            draw_fullscreen_overlay(session, static_cast<float>(ww), static_cast<float>(wh), now);
+        } else {
+            bar = draw_hud_bar(session, fi, now);
+            const float panel_w = std::min(kPanelWidth, ww * 0.45f);
+            const float vid_w = ww - panel_w, vid_h = wh - bar - 92;
+            draw_plan_panel(session, vid_w, bar, panel_w, wh - bar, now);
+            draw_messages(session, 0, wh - 90.0f, vid_w, now);
+            vr = video_rect(sink.width(), sink.height(), 0, bar, vid_w, vid_h);
+        }
+        if (vr.w != shown.w || vr.h != shown.h || vr.x != shown.x || vr.y != shown.y) {
+            // Said once per change: where the video went (tests and the
+            // operator's log read it; the screenshots show it).
+            shown = vr;
+            if (vr.w > 0)
+                std::fprintf(stderr, "%s: video %dx%d at %d,%d in a %dx%d %s on display %d%s%s\n",
+                             prog, vr.w, vr.h, vr.x, vr.y, ww, wh,
+                             win->fullscreen() ? "fullscreen window" : "window", win->display(),
+                             win->x_screen().empty() ? "" : ", X screen ", win->x_screen().c_str());
+        }
         if (session.view().video_stale) {
             ImDrawList *dl = ImGui::GetForegroundDrawList();
             const char *msg = std::isfinite(session.view().video_age_ms)
