@@ -1,9 +1,15 @@
 #!/usr/bin/env bash
-# Re-takes docs/img/window_*.png: tars-lab --key and tars-client's window on
-# an Xvfb of its own, driven by screenshots.script; ImageMagick's import
-# grabs the screen whenever the client logs "note ...: shot NAME". Then two
-# more: the phantom with J5 beyond its limit (--phantom), and --fullscreen
-# --display 1 on a second X screen (an HMD's), next to the first.
+# Re-takes docs/img/window_*.png, every view docs/operator.md shows:
+# tars-lab --key and tars-client's window on an Xvfb of its own. One client
+# session per picture: its script (screenshots.script, the part after
+# "== NAME") sets the window up, then says "note ... shot NAME" and holds
+# still; this shell sees that line in the client's log, lets the next
+# frames come, grabs the X screen with ImageMagick's import and ends the
+# session. So a slow import on a loaded machine can delay a picture but
+# never catch the next state under the wrong name. The first session
+# builds the plan the others load (--plan); the last ones take the phantom
+# beyond J5's limit (--phantom) and --fullscreen --display 1 on a second X
+# screen (an HMD's, 1600x900; the video letterboxed, centred).
 # Usage (as root, from the repository): docs/img/take_screenshots.sh [build]
 set -euo pipefail
 build=$(cd "${1:-build}" && pwd)
@@ -16,13 +22,15 @@ if [ -z "${TARS_IN_NETNS:-}" ] && [ "$(id -u)" = 0 ] && unshare -n true 2>/dev/n
 fi
 tmp=$(mktemp -d)
 url="udpm://239.255.76.69:7713?ttl=0&recv_buf_size=4194304"
-disp=:$((150 + $$ % 40))
+base=$((150 + $$ % 40))
 xv=0 lab=0 cl=0
 trap 'kill $cl $lab $xv 2>/dev/null || true; rm -rf "$tmp"' EXIT
-xstart() { # xstart SCREEN_ARGS...: a fresh Xvfb on $disp
+xstart() { # xstart :N SCREEN_ARGS...: a fresh Xvfb of ours on :N (it becomes $disp)
     [ "$xv" = 0 ] || { kill $xv; wait $xv 2>/dev/null || true; }
+    disp=$1; shift
     Xvfb "$disp" "$@" -nolisten tcp & xv=$!
     for _ in $(seq 50); do xdpyinfo -display "$disp" >/dev/null 2>&1 && break; sleep 0.1; done
+    kill -0 $xv 2>/dev/null || { echo "take_screenshots: Xvfb $disp did not start"; exit 1; }
 }
 client() { # client LOG ARGS...: the window in the background, waits for video
     local log=$1; shift
@@ -31,48 +39,65 @@ client() { # client LOG ARGS...: the window in the background, waits for video
     for _ in $(seq 600); do grep -q "first pair shown" "$log" && return 0; sleep 0.1; done
     echo "take_screenshots: no video in the window:"; cat "$log"; exit 1
 }
-shot() { # shot NAME: the whole X screen (scaled down at the end: on a loaded
-    # machine convert is slow, and the next moment must not be missed)
-    import -display "$disp" -window root "$tmp/$1.png"
+stop_client() {
+    kill $cl 2>/dev/null || true
+    wait $cl 2>/dev/null || true
+    cl=0
+}
+shot() { # shot NAME [SCREEN]: the whole X screen (scaled down at the end)
+    import -display "$disp.${2:-0}" -window root "$tmp/$1.png"
     echo "take_screenshots: $1.png"
 }
-scale_all() { # every shot taken, 960 px wide, into docs/img
-    for f in "$tmp"/window_*.png; do
-        convert "$f" -resize 960x -colors 220 "$img/$(basename "$f")"
+session() { # [screen=N] session NAME ARGS...: the script's "== NAME" part, then the shot
+    local name=$1; shift
+    awk -v n="$name" '/^== /{on = ($2 == n); next} on' "$img/screenshots.script" \
+        > "$tmp/$name.script"
+    [ -s "$tmp/$name.script" ] || { echo "take_screenshots: no '== $name' in screenshots.script"; exit 1; }
+    client "$tmp/$name.log" --key "$tmp/key" --script "$tmp/$name.script" "$@"
+    for _ in $(seq 900); do
+        grep -q "note at [0-9]* us: shot $name\$" "$tmp/$name.log" && break
+        kill -0 $cl 2>/dev/null || { echo "take_screenshots: $name: the client ended:"; cat "$tmp/$name.log"; exit 1; }
+        sleep 0.1
     done
+    grep -q "note at [0-9]* us: shot $name\$" "$tmp/$name.log" ||
+        { echo "take_screenshots: $name: no shot note:"; cat "$tmp/$name.log"; exit 1; }
+    sleep 1.5 # the frames after the note: the state it names
+    shot "$name" "${screen:-0}"
+    # A state the machine's load undid before the shot (a moment of stale
+    # video closes the confirmation): said in the log; the caller retries.
+    if [ -n "${undone:-}" ] && grep -qE "$undone" "$tmp/$name.log"; then
+        echo "take_screenshots: $name: undone before the shot ($(grep -m1 -oE "$undone.*" "$tmp/$name.log")); again"
+        stop_client
+        return 1
+    fi
+    grep -E "plan check|waited|gave up|view |fullscreen" "$tmp/$name.log" | sed "s/^/  $name: /" || true
+    stop_client
 }
-xstart -screen 0 1280x800x24
+xstart :$base -screen 0 1280x800x24
 "$build/bin/tars-keygen" --out "$tmp/key" >/dev/null
 "$build/bin/tars-lab" --lcm "$url" --video scene --key "$tmp/key" > "$tmp/lab.log" 2>&1 & lab=$!
 for _ in $(seq 300); do grep -q ready "$tmp/lab.log" && break; sleep 0.1; done
-client "$tmp/client.log" --key "$tmp/key" --plan "$tmp/plan.yaml" \
-    --script "$img/screenshots.script"
-# Each "note shot NAME" line: grab the screen once the next frames are up.
-taken=0
-while kill -0 $cl 2>/dev/null; do
-    mapfile -t names < <(sed -n 's/.*note at [0-9]* us: shot \([a-z_]*\).*/\1/p' "$tmp/client.log")
-    while [ $taken -lt ${#names[@]} ]; do
-        sleep 0.3
-        shot "${names[$taken]}"
-        taken=$((taken + 1))
+plan="$tmp/plan.yaml"
+session window_main --plan "$plan"
+[ -s "$plan" ] || { echo "take_screenshots: window_main saved no plan"; exit 1; }
+for name in window_preview window_confirm window_right_eye window_side_by_side \
+            window_above_below window_interlaced window_anaglyph window_plan_rejected; do
+    for try in 1 2 3 4 5; do
+        cp "$plan" "$tmp/plan_copy.yaml"
+        undone="send cancelled|gave up" session $name --plan "$tmp/plan_copy.yaml" && break
+        [ $try -lt 5 ] || { echo "take_screenshots: $name: undone five times"; exit 1; }
     done
-    sleep 0.1
 done
-wait $cl || true
-cp "$tmp/client.log" "${TMPDIR:-/tmp}/take_screenshots_client.log"
-grep -E "plan check|waited|gave up" "$tmp/client.log" || true
 # J5 beyond its +100 deg limit: the red ring at the wrist.
-client "$tmp/j5.log" --phantom 0.4,-0.2,-0.4,0.3,1.9,0
-sleep 2
-shot window_limit_j5
-kill $cl; wait $cl || true
-# --fullscreen on a 1600x900 screen: the window fills it (its own size is
-# 1280x800).
-xstart -screen 0 1600x900x24
-client "$tmp/fs.log" --fullscreen --display 0
-sleep 2
-shot window_fullscreen
-kill $cl; wait $cl || true
-cl=0
-scale_all
-echo "take_screenshots: $(ls "$img"/window_*.png | wc -l) screenshots in $img"
+session window_limit_j5 --phantom 0.4,-0.2,-0.4,0.3,1.9,0
+# --fullscreen --display 1: the second X screen (1600x900) shows the video
+# alone, letterboxed to keep its aspect and centred; screen 0 stays empty.
+kill $lab; wait $lab 2>/dev/null || true
+xstart :$((base + 1)) -screen 0 1280x800x24 -screen 1 1600x900x24
+"$build/bin/tars-lab" --lcm "$url" --video scene --key "$tmp/key" > "$tmp/lab.log" 2>&1 & lab=$!
+for _ in $(seq 300); do grep -q ready "$tmp/lab.log" && break; sleep 0.1; done
+screen=1 session window_fullscreen --plan "$plan" --fullscreen --display 1
+for f in "$tmp"/window_*.png; do
+    convert "$f" -resize 960x -colors 220 "$img/$(basename "$f")"
+done
+echo "take_screenshots: $(ls "$tmp"/window_*.png | wc -l) screenshots in $img"
