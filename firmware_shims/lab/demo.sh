@@ -50,6 +50,7 @@ n=${#frames[@]}
 moments=$(( n < 12 ? n : 12 ))
 [ "$n" -ge 12 ] || echo "demo: only $n frames written (a loaded machine); the sheet shows all"
 t0=$(awk -F, 'NR==2{print $9}' "$out/frames/pairs.csv")
+final=$(grep -oE "plan [0-9]+ (COMPLETED|ABORTED|STOPPED)[^:]*" "$out/client.log" | tail -n 1 | sed -E 's/^plan [0-9]+ //')
 args=()
 for i in $(seq 0 $(( moments - 1 ))); do
     f=${frames[$(( moments > 1 ? i * (n - 1) / (moments - 1) : 0 ))]}
@@ -57,7 +58,15 @@ for i in $(seq 0 $(( moments - 1 ))); do
     [ -n "$id" ] || id=0
     t=$(awk -F, -v id="$id" '$1==id{print $9}' "$out/frames/pairs.csv")
     note=$(awk -v t="$t" '/note at [0-9]+ us:/{ for (i=1;i<=NF;i++) if ($i=="at") { if ($(i+1) <= t) { sub(/.*us: /, ""); last=$0 } } } END{print last}' "$out/client.log")
-    label=$(awk -v t="$t" -v t0="$t0" -v note="$note" 'BEGIN{printf "t=%.1fs  %s", (t-t0)/1e6, note}')
+    # The script's last note says the arm got there: true only when the
+    # plan completed (on a starved machine the server may abort it).
+    if [ "${note#done:}" != "$note" ] && [ -n "$final" ] && [ "${final#*COMPLETED}" = "$final" ]; then
+        note="not done: $final"
+    fi
+    # Two lines that fit the 400 px tile: the time, then the note (cut at
+    # 52 characters; a longer one ran off both edges of its tile).
+    [ ${#note} -le 52 ] || note="${note:0:51}…"
+    label=$(awk -v t="$t" -v t0="$t0" -v note="$note" 'BEGIN{printf "t = %.1f s\\n%s", (t-t0)/1e6, note}')
     args+=(-label "$label" "$f")
 done
 montage "${args[@]}" -tile 4x3 -geometry 400x300+4+4 -font DejaVu-Sans -pointsize 14 -background '#202020' \
