@@ -27,8 +27,10 @@ namespace {
 
 const char *kUrl = "udpm://239.255.76.68:7712?ttl=0&recv_buf_size=4194304";
 // The video's area on the 1280x800 screen: left of the 430 px panel column,
-// under the 64 px HUD bar and the stale banner's band, above the messages.
-const cv::Rect kVideo(0, 120, 840, 580);
+// under the 64 px HUD bar and the burned-in HUD, above the VIDEO STALE
+// banner's band (y 660..694 at the video's bottom edge: on a loaded machine
+// it comes and goes between two screenshots, 13,800 pixels with no key).
+const cv::Rect kVideo(0, 120, 840, 530);
 
 bool have_tools()
 {
