@@ -26,7 +26,7 @@ static const char *prog = "tars-lab";
 
 typedef struct lab_options {
     const char *lcm, *motion, *format, *encoding, *jpeg_quality, *bindir, *libdir, *emu_config;
-    const char *video, *calib, *key;
+    const char *video, *calib, *key, *objects;
     int width, height, fps;
 } lab_options_t;
 
@@ -36,7 +36,7 @@ static void usage(FILE *out)
             "usage: %s [--lcm URL] [--motion demo|hold] [--width W] [--height H] [--fps F]\n"
             "       [--format YUYV|RGB24|GREY|MJPEG] [--encoding raw|jpeg] [--jpeg-quality Q]\n"
             "       [--cameras SPECS] [--video scene|pattern] [--calib DIR] [--key FILE]\n"
-            "       [--bindir DIR] [--libdir DIR]\n"
+            "       [--objects FILE|none] [--bindir DIR] [--libdir DIR]\n"
             "\n"
             "Starts the emulated robot site: tars-puma-emu on a pseudo-terminal, two emulated\n"
             "V4L2 cameras (/dev/video0 left, /dev/video1 right, via LD_PRELOAD of\n"
@@ -58,6 +58,10 @@ static void usage(FILE *out)
             "  --calib DIR      ground-truth left.yaml, left_pose.yaml, right.yaml and\n"
             "                   right_pose.yaml of the filmed cameras (default: the ones\n"
             "                   in the source tree, firmware_shims/lab)\n"
+            "  --objects FILE   the real objects the scene cameras film besides the arm\n"
+            "                   (scene file, docs/lab_scene.md; default: DIR/lab_objects.yaml\n"
+            "                   of --calib when it exists: a table, a box on it and a post);\n"
+            "                   none: only the arm and the room\n"
             "  --bindir/--libdir where tars-server, tars-puma-emu and libtars_v4l2emu.so\n"
             "                   are (default: beside this program, ../lib)\n",
             prog);
@@ -176,7 +180,7 @@ int main(int argc, char **argv)
         {"encoding", required_argument, 0, 'e'}, {"jpeg-quality", required_argument, 0, 'q'},
         {"libdir", required_argument, 0, 'L'}, {"help", no_argument, 0, 'H'},
         {"video", required_argument, 0, 'V'},  {"calib", required_argument, 0, 'C'},
-        {"key", required_argument, 0, 'k'},
+        {"key", required_argument, 0, 'k'},    {"objects", required_argument, 0, 'O'},
         {0, 0, 0, 0}};
     int c;
     argv[0] = (char *)prog; /* getopt's messages name the tool, not its path */
@@ -211,6 +215,7 @@ int main(int argc, char **argv)
         case 'V': o.video = optarg; break;
         case 'C': o.calib = optarg; break;
         case 'k': o.key = optarg; break;
+        case 'O': o.objects = optarg; break;
         case 'h':
         case 'H': usage(stdout); return 0;
         default: usage(stderr); return 2;
@@ -310,11 +315,27 @@ int main(int argc, char **argv)
     }
 
     /* Environment of the server: ours plus the camera emulator. */
-    char cams[2 * PATH_MAX + 1024], scene[2][PATH_MAX / 2 + 200] = {"", ""};
+    char cams[3 * PATH_MAX + 1024], scene[2][PATH_MAX + 300] = {"", ""};
+    /* The filmed objects: --objects, else the calibration's lab_objects.yaml. */
+    char objects[PATH_MAX + 64] = "";
+    if (film && o.objects && strcmp(o.objects, "none") != 0) {
+        if (o.objects[0] != '/' || access(o.objects, R_OK) != 0) {
+            fprintf(stderr, "%s: --objects %s: %s\n", prog, o.objects,
+                    o.objects[0] != '/' ? "must be an absolute path" : strerror(errno));
+            goto out;
+        }
+        snprintf(objects, sizeof objects, "&scene=%s", o.objects);
+    } else if (film && !o.objects) {
+        char f[PATH_MAX];
+        int len = snprintf(f, sizeof f, "%s/lab_objects.yaml", o.calib);
+        if (len > 0 && len < (int)sizeof f && access(f, R_OK) == 0 && f[0] == '/')
+            snprintf(objects, sizeof objects, "&scene=%s", f);
+    }
     for (int i = 0; film && i < 2; i++) {
         const char *eye = i ? "right" : "left";
-        snprintf(scene[i], sizeof scene[i], "&source=scene&calib=%s/%s.yaml&pose=%s/%s_pose.yaml&truth=%s",
-                 o.calib, eye, o.calib, eye, truth_name);
+        snprintf(scene[i], sizeof scene[i],
+                 "&source=scene&calib=%s/%s.yaml&pose=%s/%s_pose.yaml&truth=%s%s", o.calib, eye,
+                 o.calib, eye, truth_name, objects);
     }
     if (o.emu_config)
         snprintf(cams, sizeof cams, "%s", o.emu_config);

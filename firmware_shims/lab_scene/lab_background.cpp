@@ -11,9 +11,11 @@
 // and so does every blend of two neighbours (edge pixels are averages): the
 // arm is grey, so "low chroma" is how a test (or a person) tells arm from
 // room even through noise. Hence green walls and not blue ones: blue and the
-// wood's orange are complementary, and their edge pixels average to grey. The arm and scene objects are drawn over
-// this per frame by lab_scene.cpp.
+// wood's orange are complementary, and their edge pixels average to grey. The arm and scene objects
+// are drawn over this per frame by lab_scene.cpp.
 #include "lab_background.hpp"
+
+#include "depth/raycast.hpp"
 
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
@@ -21,8 +23,10 @@
 #include <algorithm>
 #include <cmath>
 
-namespace tars::lab {
-namespace {
+namespace tars::lab
+{
+namespace
+{
 
 constexpr double kWallX = -1.6;
 constexpr double kWallY = 2.2;
@@ -75,11 +79,45 @@ Rgb wall_colour(double s, double z)
     return {72 * k, 128 * k, 104 * k};
 }
 
-// What the ray o + t d hits first.
-Rgb trace(const Eigen::Vector3d &o, const Eigen::Vector3d &d)
+// Paint of a static object, by its id modulo 4: red-orange, yellow, teal,
+// magenta. Strong chroma in every shade, and in the average of any two of
+// them or of one with the room (edge pixels): the arm is told from the room
+// by its lack of chroma (docs/lab_scene.md).
+Rgb paint(uint8_t id)
+{
+    static const Rgb kPaints[4] = {{200, 70, 40}, {205, 160, 40}, {30, 150, 150}, {170, 60, 150}};
+    return kPaints[id % 4];
+}
+
+// Value noise on a 3D lattice of `cell` m, in [0, 1): the objects' print,
+// the same in both eyes (it is on the surface, not in the image).
+double lattice(const Eigen::Vector3d &p, double cell, uint64_t salt)
+{
+    return hash01(static_cast<int64_t>(std::floor(p.x() / cell)) * 73856093 ^
+                      static_cast<int64_t>(std::floor(p.z() / cell)) * 19349663,
+                  static_cast<int64_t>(std::floor(p.y() / cell)), salt);
+}
+
+Rgb object_colour(const tars::depth::RayHit &h, const Eigen::Vector3d &p, const Eigen::Vector3d &d)
+{
+    Rgb c = paint(h.id);
+    // A coarse and a fine print (1.6 cm and 5 mm cells): texture at the
+    // scales the matcher sees at half and at full resolution.
+    double tex = 0.62 + 0.28 * lattice(p, 0.016, 11 + h.id) + 0.2 * lattice(p, 0.005, 29 + h.id);
+    // Lambert under the ceiling lamp plus ambient; the normal faces the ray.
+    Eigen::Vector3d n = h.normal.dot(d) > 0 ? -h.normal : h.normal;
+    const Eigen::Vector3d lamp = Eigen::Vector3d(0.3, -0.2, 1.0).normalized();
+    double k = tex * (0.55 + 0.45 * std::max(0.0, n.dot(lamp)));
+    return {c.r * k, c.g * k, c.b * k};
+}
+
+// What the ray o + t d hits first; *t_hit its parameter t (+inf: nothing).
+Rgb trace(const Eigen::Vector3d &o, const Eigen::Vector3d &d, const SceneGeometry &objects,
+          double *t_hit, bool *is_object)
 {
     double best = 1e30;
     Rgb c{48, 58, 88}; // ceiling / far away
+    *is_object = false;
     if (d.z() < 0) {
         double t = -o.z() / d.z();
         Eigen::Vector3d p = o + t * d;
@@ -99,15 +137,25 @@ Rgb trace(const Eigen::Vector3d &o, const Eigen::Vector3d &d)
     if (d.y() > 0) {
         double t = (kWallY - o.y()) / d.y();
         Eigen::Vector3d p = o + t * d;
-        if (t > 0 && t < best && p.z() >= 0 && p.z() <= kWallTop && p.x() >= kWallX)
+        if (t > 0 && t < best && p.z() >= 0 && p.z() <= kWallTop && p.x() >= kWallX) {
+            best = t;
             c = wall_colour(p.x(), p.z());
+        }
     }
+    const tars::depth::RayHit h = tars::depth::ray_scene(objects, o, d);
+    if (h.t < best) {
+        best = h.t;
+        c = object_colour(h, o + h.t * d, d);
+        *is_object = true;
+    }
+    *t_hit = best < 1e30 ? best : INFINITY;
     return c;
 }
 
 } // namespace
 
-bool make_background(const render::CameraModel &cam, Background *out, std::string *err)
+bool make_background(const render::CameraModel &cam, const SceneGeometry &objects, Background *out,
+                     std::string *err)
 {
     const int w = cam.width, h = cam.height;
     if (w <= 0 || h <= 0) {
@@ -117,13 +165,17 @@ bool make_background(const render::CameraModel &cam, Background *out, std::strin
     // Sub-pixel sample positions (2x2 per pixel), as normalized *distorted*
     // coordinates: K^-1 with skew, as the renderer does.
     const Eigen::Matrix3d Kinv = cam.K.inverse();
-    std::vector<cv::Point2d> pts(static_cast<size_t>(w) * h * 4);
+    // Five per pixel: four sub-pixel samples and (last) the centre, whose
+    // ray gives the pixel's depth.
+    std::vector<cv::Point2d> pts(static_cast<size_t>(w) * h * 5);
     size_t n = 0;
     for (int v = 0; v < h; v++)
         for (int u = 0; u < w; u++)
-            for (int s = 0; s < 4; s++) {
-                Eigen::Vector3d p = Kinv * Eigen::Vector3d(u + ((s & 1) ? 0.25 : -0.25),
-                                                          v + ((s & 2) ? 0.25 : -0.25), 1.0);
+            for (int s = 0; s < 5; s++) {
+                Eigen::Vector3d p = s == 4
+                                        ? Kinv * Eigen::Vector3d(u, v, 1.0)
+                                        : Kinv * Eigen::Vector3d(u + ((s & 1) ? 0.25 : -0.25),
+                                                                 v + ((s & 2) ? 0.25 : -0.25), 1.0);
                 pts[n++] = {p.x() / p.z(), p.y() / p.z()};
             }
     std::vector<cv::Point2d> und;
@@ -133,9 +185,9 @@ bool make_background(const render::CameraModel &cam, Background *out, std::strin
     try {
         // 1e-12 and enough iterations: the default 5 leave ~1 px in the
         // corners, and the floor seams would then not meet the overlay.
-        cv::undistortPoints(pts, und, cv::Matx33d::eye(), dist, cv::noArray(), cv::noArray(),
-                            cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 50,
-                                             1e-12));
+        cv::undistortPoints(
+            pts, und, cv::Matx33d::eye(), dist, cv::noArray(), cv::noArray(),
+            cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 50, 1e-12));
     } catch (const cv::Exception &e) {
         *err = cam.info_path + ": distortion_coefficients: cannot undistort: " + e.what();
         return false;
@@ -148,18 +200,30 @@ bool make_background(const render::CameraModel &cam, Background *out, std::strin
     out->height = h;
     out->rgb.assign(static_cast<size_t>(w) * h * 3, 0);
     out->gain.assign(static_cast<size_t>(w) * h, 256);
+    out->depth.assign(static_cast<size_t>(w) * h, INFINITY);
+    out->object.assign(static_cast<size_t>(w) * h, 0);
     const double cx = cam.K(0, 2), cy = cam.K(1, 2);
     const double r_corner = std::hypot(std::max(cx, w - cx), std::max(cy, h - cy));
     n = 0;
     for (int v = 0; v < h; v++)
         for (int u = 0; u < w; u++) {
             Rgb acc{0, 0, 0};
+            double t;
+            bool obj;
             for (int s = 0; s < 4; s++, n++) {
                 Eigen::Vector3d d = R * Eigen::Vector3d(und[n].x, und[n].y, 1.0);
-                Rgb c = trace(o, d.normalized());
+                Rgb c = trace(o, d.normalized(), objects, &t, &obj);
                 acc.r += c.r;
                 acc.g += c.g;
                 acc.b += c.b;
+            }
+            {
+                // The centre: camera z = t along the ray (x, y, 1).
+                Eigen::Vector3d d = R * Eigen::Vector3d(und[n].x, und[n].y, 1.0);
+                n++;
+                trace(o, d, objects, &t, &obj);
+                out->depth[static_cast<size_t>(v) * w + u] = static_cast<float>(t);
+                out->object[static_cast<size_t>(v) * w + u] = obj;
             }
             // Vignetting: a lens's cos^4-like falloff, mild (0.82 in the
             // corners), so it reads as optics and not as a dark room.

@@ -11,6 +11,7 @@
 #include "lab_background.hpp"
 #include "truth_ring.h"
 
+#include "depth/raycast.hpp"
 #include "kin/arm_geometry.hpp"
 #include "kin/robot_model.hpp"
 #include "render/camera_model.hpp"
@@ -29,7 +30,8 @@
 #include <string>
 #include <vector>
 
-namespace {
+namespace
+{
 
 // How long render() waits for the controller's next sample when the frame
 // is newer than the ring. Short: every microsecond here is delivery latency
@@ -87,11 +89,17 @@ struct tars_lab_scene {
     tars::render::Overlay ov;
     std::vector<tars::render::DrawItem> items;
     tars::SceneGeometry arm;
+    tars::depth::PixelRays rays; // pixel centres, full size: the arm's exact depth
+    tars::depth::ModelDepth arm_depth;
 
-    ~tars_lab_scene() { tars_truth_ring_destroy(truth); }
+    ~tars_lab_scene()
+    {
+        tars_truth_ring_destroy(truth);
+    }
 };
 
-namespace {
+namespace
+{
 
 void try_open_truth(tars_lab_scene *s, int64_t now)
 {
@@ -134,7 +142,8 @@ int truth_at(tars_lab_scene *s, int64_t t_us, tars_truth_sample *out)
             double k = static_cast<double>(t_us - newest.t_us) / (newest.t_us - prev.t_us);
             for (int j = 0; j < 6; j++)
                 out->q[j] = newest.q[j] + k * (newest.q[j] - prev.q[j]);
-            out->gripper = std::clamp(newest.gripper + k * (newest.gripper - prev.gripper), 0.0, 1.0);
+            out->gripper =
+                std::clamp(newest.gripper + k * (newest.gripper - prev.gripper), 0.0, 1.0);
             out->t_us = t_us;
             return 0;
         }
@@ -161,7 +170,12 @@ void make_noise(tars_lab_scene *s, size_t n, double sigma)
 
 // Over the background already in rgb: the overlay's premultiplied colour,
 // darkened by the lens's vignetting like everything else the lens sees.
-void composite_rgb(const tars::render::Overlay &ov, const tars::lab::Background &bg, uint8_t *rgb)
+// Where the room has an object at a pixel, the arm is drawn there only if
+// its exact depth (ray cast at the pixel centre) is nearer: a real object in
+// front of the arm hides it.
+void composite_rgb(const tars::render::Overlay &ov, const tars::lab::Background &bg,
+                   const tars::depth::PixelRays &rays, const tars::depth::ModelDepth &arm,
+                   uint8_t *rgb)
 {
     cv::Rect roi = ov.roi & cv::Rect(0, 0, bg.width, bg.height);
     for (int v = roi.y; v < roi.y + roi.height; v++) {
@@ -173,6 +187,12 @@ void composite_rgb(const tars::render::Overlay &ov, const tars::lab::Background 
             unsigned a = p[3];
             if (!a)
                 continue;
+            const size_t i = static_cast<size_t>(v) * bg.width + u;
+            if (bg.object[i]) {
+                const cv::Point2f &r = rays.xy[i];
+                if (!(arm.depth(r.x, r.y) < bg.depth[i]))
+                    continue;
+            }
             unsigned g = gain[u], keep = 255 - a;
             uint8_t *d = dst + u * 3;
             d[0] = static_cast<uint8_t>((p[2] * g >> 8) + (d[0] * keep + 127) / 255);
@@ -211,7 +231,8 @@ tars_lab_scene_create(const tars_lab_scene_cfg *cfg, char *err, size_t errlen)
     if (!cfg || !cfg->calib || !*cfg->calib || !cfg->pose || !*cfg->pose)
         return fail("scene source: calib= and pose= are required (camera_info and pose YAML)");
     if (!cfg->truth || !*cfg->truth)
-        return fail("scene source: truth= is required (the controller's truth ring, e.g. /tars-truth)");
+        return fail(
+            "scene source: truth= is required (the controller's truth ring, e.g. /tars-truth)");
     if (cfg->width < 16 || cfg->height < 16)
         return fail("scene source: frame size too small");
     try {
@@ -220,10 +241,13 @@ tars_lab_scene_create(const tars_lab_scene_cfg *cfg, char *err, size_t errlen)
         if (!tars::render::load_camera(cfg->calib, cfg->pose, &cam, &why))
             return fail(why);
         s->cam = scaled(cam, static_cast<int>(cfg->width), static_cast<int>(cfg->height));
-        if (cfg->scene && *cfg->scene && !tars::render::load_scene_file(cfg->scene, &s->objects, &why))
+        if (cfg->scene && *cfg->scene &&
+            !tars::render::load_scene_file(cfg->scene, &s->objects, &why))
             return fail(why);
         s->truth_name = cfg->truth;
-        if (!tars::lab::make_background(s->cam, &s->bg, &why))
+        if (!tars::lab::make_background(s->cam, s->objects, &s->bg, &why))
+            return fail(why);
+        if (!tars::depth::make_pixel_rays(s->cam, s->cam.width, s->cam.height, &s->rays, &why))
             return fail(why);
         auto ctx = tars::render::make_osmesa_context(s->cam.width, s->cam.height, &why);
         if (!ctx)
@@ -231,19 +255,14 @@ tars_lab_scene_create(const tars_lab_scene_cfg *cfg, char *err, size_t errlen)
         s->renderer = std::make_unique<tars::render::Renderer>(std::move(ctx));
         s->seed = cfg->seed;
         if (cfg->noise_sigma > 0)
-            make_noise(s.get(), static_cast<size_t>(cfg->width) * cfg->height * 3, cfg->noise_sigma);
+            make_noise(s.get(), static_cast<size_t>(cfg->width) * cfg->height * 3,
+                       cfg->noise_sigma);
 
         // Brushed steel: a neutral, slightly cool grey, opaque and finely
-        // tessellated; objects keep colours the room does not have.
+        // tessellated. The objects are static: painted into the background.
         tars::render::DrawStyle steel;
         steel.r = 178, steel.g = 181, steel.b = 186, steel.alpha = 1.0, steel.segments = 50;
         s->items.push_back({&s->arm, steel});
-        if (!s->objects.spheres.empty() || !s->objects.boxes.empty() ||
-            !s->objects.cylinders.empty()) {
-            tars::render::DrawStyle paint;
-            paint.r = 200, paint.g = 70, paint.b = 40, paint.alpha = 1.0, paint.segments = 50;
-            s->items.push_back({&s->objects, paint});
-        }
         try_open_truth(s.get(), tars_mono_us());
         return s.release();
     } catch (const std::exception &e) {
@@ -268,17 +287,65 @@ __attribute__((visibility("default"))) int tars_lab_scene_render(tars_lab_scene 
             s->arm = tars::kin::arm_geometry(s->robot, q, st.gripper);
         }
         std::string why;
-        if (s->items.size() > 1 || rc != 2) {
+        if (rc != 2) {
+            s->arm_depth.set(s->arm, s->cam.T_camera_base);
             if (!s->renderer->draw(s->cam, s->items, &s->ov, &why))
                 rc = -EIO;
             else
-                composite_rgb(s->ov, s->bg, rgb);
+                composite_rgb(s->ov, s->bg, s->rays, s->arm_depth, rgb);
         }
     } catch (const std::exception &) {
         rc = -ENOMEM; // a bad_alloc in geometry or rendering: film the room only
     }
     add_noise(s, sequence, rgb, n);
     return rc;
+}
+
+__attribute__((visibility("default"))) int tars_lab_scene_truth_at_pose(tars_lab_scene *s,
+                                                                        const double q[6],
+                                                                        double gripper, float *z,
+                                                                        uint8_t *id)
+{
+    const size_t n = s->bg.depth.size();
+    try {
+        tars::SceneGeometry arm;
+        if (q) {
+            tars::kin::JointVector qq;
+            for (int j = 0; j < 6; j++)
+                qq[j] = q[j];
+            arm = tars::kin::arm_geometry(s->robot, qq, gripper);
+        }
+        tars::depth::ModelDepth md;
+        md.set(arm, s->cam.T_camera_base);
+        // The objects' ids are not kept by the background: cast them too.
+        tars::depth::ModelDepth objects;
+        objects.set(s->objects, s->cam.T_camera_base);
+        for (size_t i = 0; i < n; i++) {
+            const cv::Point2f &r = s->rays.xy[i];
+            uint8_t arm_id = 0, obj_id = 0;
+            const float za = md.depth(r.x, r.y, &arm_id);
+            float zi = s->bg.depth[i];
+            if (s->bg.object[i])
+                objects.depth(r.x, r.y, &obj_id);
+            const bool arm_wins = za < zi;
+            if (z)
+                z[i] = arm_wins ? za : zi;
+            if (id)
+                id[i] = arm_wins ? arm_id : obj_id;
+        }
+    } catch (const std::exception &) {
+        return -ENOMEM;
+    }
+    return 0;
+}
+
+__attribute__((visibility("default"))) int tars_lab_scene_truth(tars_lab_scene *s, int64_t t_us,
+                                                                float *z, uint8_t *id)
+{
+    tars_truth_sample st{};
+    int rc = truth_at(s, t_us, &st);
+    int e = tars_lab_scene_truth_at_pose(s, rc == 2 ? nullptr : st.q, st.gripper, z, id);
+    return e < 0 ? e : rc;
 }
 
 __attribute__((visibility("default"))) void tars_lab_scene_destroy(tars_lab_scene *s)

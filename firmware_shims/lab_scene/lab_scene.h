@@ -24,13 +24,13 @@ extern "C" {
 #endif
 
 struct tars_lab_scene_cfg {
-    const char *calib;  /* ROS camera_info YAML (required) */
-    const char *pose;   /* T_camera_base YAML (required) */
-    const char *truth;  /* truth ring name, "/tars-truth" (required) */
-    const char *scene;  /* scene objects YAML, or NULL/"" for none */
+    const char *calib;      /* ROS camera_info YAML (required) */
+    const char *pose;       /* T_camera_base YAML (required) */
+    const char *truth;      /* truth ring name, "/tars-truth" (required) */
+    const char *scene;      /* scene objects YAML, or NULL/"" for none */
     uint32_t width, height; /* output size; the calibration is scaled to it */
-    double noise_sigma; /* sensor noise, grey levels (std dev); 0 = none */
-    uint64_t seed;      /* noise seed: same seed + sequence = same noise */
+    double noise_sigma;     /* sensor noise, grey levels (std dev); 0 = none */
+    uint64_t seed;          /* noise seed: same seed + sequence = same noise */
 };
 
 struct tars_lab_scene;
@@ -52,11 +52,22 @@ struct tars_lab_scene *tars_lab_scene_create(const struct tars_lab_scene_cfg *cf
  * the background). */
 int tars_lab_scene_render(struct tars_lab_scene *s, int64_t t_us, uint32_t sequence, uint8_t *rgb);
 
+/* The ground truth of a frame: per pixel (width * height, row-major, pixel
+ * centres, the calibrated lens) the camera-frame z in metres of the nearest
+ * surface, +inf where the ray leaves the room (z may be NULL), and what it
+ * is (id may be NULL): 0 the room, 1..7 the arm's links and gripper, the
+ * scene file's ids for objects. _truth uses the truth ring's state at t_us
+ * as render() does (same return codes); _truth_at_pose takes the joints
+ * (rad; q NULL: no arm) and returns 0 or -errno. */
+int tars_lab_scene_truth(struct tars_lab_scene *s, int64_t t_us, float *z, uint8_t *id);
+int tars_lab_scene_truth_at_pose(struct tars_lab_scene *s, const double q[6], double gripper,
+                                 float *z, uint8_t *id);
+
 void tars_lab_scene_destroy(struct tars_lab_scene *s);
 
 /* The three entry points by name, for dlopen users. */
 typedef struct tars_lab_scene *(*tars_lab_scene_create_fn)(const struct tars_lab_scene_cfg *,
-                                                          char *, size_t);
+                                                           char *, size_t);
 typedef int (*tars_lab_scene_render_fn)(struct tars_lab_scene *, int64_t, uint32_t, uint8_t *);
 typedef void (*tars_lab_scene_destroy_fn)(struct tars_lab_scene *);
 
