@@ -1,0 +1,134 @@
+// Depth from one stereo pair (stereo_depth.hpp).
+#include "depth/stereo_depth.hpp"
+
+#include <opencv2/imgproc.hpp>
+
+#include <chrono>
+#include <cmath>
+
+namespace tars::depth
+{
+
+bool parse_matcher(const std::string &s, Matcher *m)
+{
+    if (s == "sgbm")
+        *m = Matcher::kSGBM;
+    else if (s == "bm")
+        *m = Matcher::kBM;
+    else
+        return false;
+    return true;
+}
+
+StereoDepth::StereoDepth(const StereoRectification &rect, const DepthOptions &opt)
+    : rect_(rect), opt_(opt)
+{
+    const int nd = std::max(16, (opt.num_disparities + 15) / 16 * 16);
+    const int bs = opt.block_size | 1;
+    if (opt.matcher == Matcher::kBM) {
+        auto bm = cv::StereoBM::create(nd, std::max(5, bs + 4));
+        bm->setTextureThreshold(10);
+        bm->setUniquenessRatio(10);
+        bm->setSpeckleWindowSize(50);
+        bm->setSpeckleRange(2);
+        matcher_ = bm;
+    } else {
+        // P1/P2 as OpenCV's stereo_match sample; 3-way: the fastest mode,
+        // within noise of the full 8-path one on the lab.
+        matcher_ = cv::StereoSGBM::create(0, nd, bs, 8 * bs * bs, 32 * bs * bs, -1, 31, 10, 80, 2,
+                                          cv::StereoSGBM::MODE_SGBM_3WAY);
+    }
+}
+
+void left_right_check(cv::Mat1f *left, cv::Mat1f *right, double max_diff)
+{
+    const cv::Mat1f L = left->clone(), R = right->clone();
+    const int w = L.cols;
+    for (int y = 0; y < L.rows; y++) {
+        const float *l = L.ptr<float>(y), *r = R.ptr<float>(y);
+        float *lo = left->ptr<float>(y), *ro = right->ptr<float>(y);
+        for (int x = 0; x < w; x++) {
+            if (l[x] > 0) {
+                const int xr = static_cast<int>(std::lround(x - l[x]));
+                if (xr < 0 || xr >= w || !(r[xr] > 0) || std::fabs(r[xr] - l[x]) > max_diff)
+                    lo[x] = 0;
+            }
+            if (r[x] > 0) {
+                const int xl = static_cast<int>(std::lround(x + r[x]));
+                if (xl < 0 || xl >= w || !(l[xl] > 0) || std::fabs(l[xl] - r[x]) > max_diff)
+                    ro[x] = 0;
+            }
+        }
+    }
+}
+
+void depth_from_disparity(const StereoRectification &rect, int eye, const cv::Mat1f &disp,
+                          cv::Mat1f *z)
+{
+    const cv::Size ws = rect.work;
+    z->create(ws);
+    const cv::Matx33d Rt = rect.R[eye].t();
+    const double f = rect.f_work, cx = rect.cx_work[eye], cy = rect.cy_work;
+    for (int j = 0; j < ws.height; j++) {
+        const cv::Vec2f *m = rect.raw_to_rect[eye].ptr<cv::Vec2f>(j);
+        float *zo = z->ptr<float>(j);
+        for (int i = 0; i < ws.width; i++) {
+            zo[i] = 0;
+            const int x = static_cast<int>(std::lround(m[i][0]));
+            const int y = static_cast<int>(std::lround(m[i][1]));
+            if (x < 0 || y < 0 || x >= disp.cols || y >= disp.rows)
+                continue;
+            const float d = disp(y, x);
+            if (!(d > 0))
+                continue;
+            // The raw pixel's own rectified position (sub-pixel) on the
+            // matched surface at that disparity, back into the camera frame.
+            const double Z = f * rect.baseline / d;
+            const cv::Vec3d Xr((m[i][0] - cx) * Z / f, (m[i][1] - cy) * Z / f, Z);
+            zo[i] = static_cast<float>((Rt * Xr)[2]);
+        }
+    }
+}
+
+bool StereoDepth::compute(const cv::Mat &left, const cv::Mat &right, DepthFrame *out,
+                          std::string *err)
+{
+    const auto t0 = std::chrono::steady_clock::now();
+    const cv::Mat *img[2] = {&left, &right};
+    for (int e = 0; e < 2; e++) {
+        if (img[e]->size() != rect_.full) {
+            *err = std::string(e ? "right" : "left") + " image is " + std::to_string(img[e]->cols) +
+                   "x" + std::to_string(img[e]->rows) + " but the stereo calibration (" +
+                   rect_.cam[e].info_path + ") is " + std::to_string(rect_.full.width) + "x" +
+                   std::to_string(rect_.full.height);
+            return false;
+        }
+        if (img[e]->channels() == 3)
+            cv::cvtColor(*img[e], gray_, cv::COLOR_BGR2GRAY);
+        else
+            gray_ = *img[e];
+        cv::resize(gray_, small_, rect_.work, 0, 0, cv::INTER_AREA);
+        cv::remap(small_, out->rect_gray[e], rect_.map1[e], rect_.map2[e], cv::INTER_LINEAR,
+                  cv::BORDER_CONSTANT, 0);
+    }
+    // Left disparity as usual; the right one by matching the mirrored pair
+    // (mirrored right as the reference), mirrored back.
+    matcher_->compute(out->rect_gray[0], out->rect_gray[1], disp16_[0]);
+    cv::flip(out->rect_gray[1], flip_[0], 1);
+    cv::flip(out->rect_gray[0], flip_[1], 1);
+    matcher_->compute(flip_[0], flip_[1], disp16_[1]);
+    cv::flip(disp16_[1], disp16_[1], 1);
+    for (int e = 0; e < 2; e++) {
+        disp16_[e].convertTo(out->disp[e], CV_32F, 1.0 / 16);
+        // Invalid matches come out negative (minDisparity - 1).
+        cv::threshold(out->disp[e], out->disp[e], 0.0, 0.0, cv::THRESH_TOZERO);
+    }
+    left_right_check(&out->disp[0], &out->disp[1], opt_.lr_max_diff);
+    for (int e = 0; e < 2; e++)
+        depth_from_disparity(rect_, e, out->disp[e], &out->z[e]);
+    out->compute_ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    return true;
+}
+
+} // namespace tars::depth
