@@ -1,6 +1,8 @@
 #include "joint_list.h"
 #include "client_options.hpp"
 
+#include "depth/pointer.hpp"
+
 #include <getopt.h>
 
 #include <cerrno>
@@ -28,6 +30,7 @@ void usage(FILE *out)
         "       [--phantom q1,...,q6] [--plan PLAN.yaml] [--rectify] [--layout L]\n"
         "       [--hud | --no-hud] [--script FILE] [--key FILE] [--sender NAME]\n"
         "       [--fullscreen] [--display N] [--log FILE [--seek S]] [--no-stamps]\n"
+        "       [--occlusion on|off] [--point U,V]... [--depth-scale S] [--depth-matcher M]\n"
         "\n"
         "Receives stereo pairs on TARS_STEREO and draws the arm at the joint state sampled\n"
         "at each pair's capture time into both images. Without --headless: the operator's\n"
@@ -73,6 +76,13 @@ void usage(FILE *out)
         "                  if the log is damaged (reported with its byte offset)\n"
         "  --seek S        with --log: start S seconds into the log\n"
         "  --no-stamps     do not publish stage timestamps on TARS_LATENCY (tars-latency)\n"
+        "  --occlusion on|off  real objects hide the phantom: stereo depth on its own\n"
+        "                  thread, the phantom drawn faintly where the video is nearer\n"
+        "                  (default off; the window's Depth panel switches it)\n"
+        "  --point U,V     the 3D point under left pixel U,V from stereo, printed once\n"
+        "                  (m, base frame) and marked in both eyes; twice: a tape measure\n"
+        "  --depth-scale S disparity resolution / image resolution (default 0.5)\n"
+        "  --depth-matcher M  sgbm (default) or bm (docs/stereo.md)\n"
         "With --plan FILE the window loads FILE at start and Ctrl+S writes it.\n"
         "DIR/pairs.csv gets one line per rendered pair: its id, stage timestamps (us),\n"
         "the joint state drawn, and png=1 when its PNG files were written.\n"
@@ -140,6 +150,10 @@ int parse_client_args(int argc, char **argv, Options *o)
         LOG,
         SEEK,
         NO_STAMPS,
+        OCCLUSION,
+        POINT,
+        DEPTH_SCALE,
+        DEPTH_MATCHER,
         HELP
     };
     static const option opts[] = {{"headless", no_argument, nullptr, HEADLESS},
@@ -174,6 +188,10 @@ int parse_client_args(int argc, char **argv, Options *o)
                                   {"log", required_argument, nullptr, LOG},
                                   {"seek", required_argument, nullptr, SEEK},
                                   {"no-stamps", no_argument, nullptr, NO_STAMPS},
+                                  {"occlusion", required_argument, nullptr, OCCLUSION},
+                                  {"point", required_argument, nullptr, POINT},
+                                  {"depth-scale", required_argument, nullptr, DEPTH_SCALE},
+                                  {"depth-matcher", required_argument, nullptr, DEPTH_MATCHER},
                                   {"help", no_argument, nullptr, HELP},
                                   {nullptr, 0, nullptr, 0}};
     int c;
@@ -297,6 +315,43 @@ int parse_client_args(int argc, char **argv, Options *o)
             break;
         case HUD:
             o->hud = true;
+            break;
+        case OCCLUSION:
+            if (std::strcmp(optarg, "on") && std::strcmp(optarg, "off")) {
+                std::fprintf(stderr, "%s: --occlusion: '%s' is not on or off\n", prog, optarg);
+                return 2;
+            }
+            o->depth.occlusion = std::strcmp(optarg, "on") == 0;
+            break;
+        case POINT: {
+            cv::Point2d px;
+            if (!tars::depth::parse_pixel(optarg, &px)) {
+                std::fprintf(stderr, "%s: --point: '%s' is not U,V (two numbers)\n", prog, optarg);
+                return 2;
+            }
+            if (o->depth.points.size() >= 2) {
+                std::fprintf(stderr, "%s: --point: at most two (a tape measure)\n", prog);
+                return 2;
+            }
+            o->depth.points.push_back(px);
+            break;
+        }
+        case DEPTH_SCALE: {
+            char *end;
+            double sc = std::strtod(optarg, &end);
+            if (end == optarg || *end || !(sc > 0 && sc <= 1)) {
+                std::fprintf(stderr, "%s: --depth-scale: '%s' is not a number in (0, 1]\n", prog,
+                             optarg);
+                return 2;
+            }
+            o->depth.options.scale = sc;
+            break;
+        }
+        case DEPTH_MATCHER:
+            if (!tars::depth::parse_matcher(optarg, &o->depth.options.matcher)) {
+                std::fprintf(stderr, "%s: --depth-matcher: '%s' is not sgbm or bm\n", prog, optarg);
+                return 2;
+            }
             break;
         case NO_HUD:
             o->hud = false;

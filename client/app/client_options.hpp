@@ -4,6 +4,7 @@
 
 #include <string>
 
+#include "frame_pipeline.hpp"
 #include "render/layout.hpp"
 #include "stereo_overlay.hpp"
 
@@ -38,6 +39,7 @@ struct Options {
     std::string log_file;       // --log: pairs from an lcm-logger file instead of LCM (headless)
     double seek_s = 0;          // --seek: start this far into --log
     bool stamps = true;         // publish TARS_LATENCY stage stamps (live only; --no-stamps)
+    DepthSetup depth;           // --occlusion, --point, --depth-scale, --depth-matcher
 };
 
 // Parses argv into *o. 0 when the client should run; 2 (usage error, the

@@ -62,6 +62,7 @@ bool build_pipeline_setup(const char *prog, Options &o, PipelineSetup *setup, st
     }
     setup->overlay = o.overlay;
     setup->rectify = o.rectify;
+    setup->depth = o.depth;
     setup->layout = o.layout;
     setup->hud = o.hud;
     if (!tars::render::load_camera(o.left_camera, o.left_pose, &setup->cam[0], err) ||

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cstdio>
 
+#include "depth/pointer_tool.hpp"
 #include "frame_decode.hpp"
 #include "lcm_input.hpp"
 
@@ -53,7 +54,139 @@ std::unique_ptr<FramePipeline> FramePipeline::create(const PipelineSetup &setup,
         return nullptr;
     for (int e = 0; e < 2; e++)
         p->fitted_[e] = cv::Size(p->cam_[e].width, p->cam_[e].height);
+    if (p->depth_wanted() && !p->setup_depth(err))
+        return nullptr;
     return p;
+}
+
+bool FramePipeline::setup_depth(std::string *err)
+{
+    depth_.reset(); // joins the old thread before its rectification changes
+    last_depth_.reset();
+    tars::depth::StereoRectification r;
+    if (!tars::depth::rectify_from_poses(cam_[0], cam_[1], setup_.depth.options.scale, &r, err)) {
+        *err = "stereo depth: " + *err;
+        return false;
+    }
+    if (!occ_.init(cam_[0], cam_[1], r.work, tars::depth::OcclusionOptions{}, err)) {
+        *err = "stereo depth: " + *err;
+        return false;
+    }
+    stereo_ = std::move(r);
+    depth_ = std::make_unique<tars::depth::DepthWorker>(stereo_, setup_.depth.options);
+    point_said_.assign(setup_.depth.points.size(), false);
+    return true;
+}
+
+bool FramePipeline::set_occlusion(bool on, std::string *err)
+{
+    setup_.depth.occlusion = on;
+    if (on)
+        occ_.reset(); // a fresh start: no hidden state left from before
+    if (depth_wanted() && !depth_)
+        return setup_depth(err);
+    if (!depth_wanted())
+        depth_.reset();
+    return true;
+}
+
+bool FramePipeline::set_depth_always(bool on, std::string *err)
+{
+    setup_.depth.always = on;
+    return set_occlusion(setup_.depth.occlusion, err);
+}
+
+void FramePipeline::depth(PairWork &w)
+{
+    if (!depth_)
+        return;
+    double q[6];
+    const bool have_q = w.js.has_value();
+    for (int i = 0; have_q && i < 6; i++)
+        q[i] = w.js->q[i];
+    const long index = rendered_; // the index this pair will get
+    depth_->submit(w.img[0], w.img[1], w.msg->left.capture_us, index, have_q ? q : nullptr);
+    // Never more than one pair behind: wait (bounded) for at least the
+    // previous pair's depth. The first pair waits for its own.
+    last_depth_ = depth_->wait_for(index == 0 ? 0 : index - 1, 500);
+    if (last_depth_ && last_depth_->index < index)
+        depth_behind_++;
+}
+
+bool FramePipeline::point_click(int eye, cv::Point2d px, std::string *why)
+{
+    if (!depth_ || !last_depth_) {
+        *why = "no depth yet (the depth thread starts with the first pair)";
+        return false;
+    }
+    return pointer_.click(stereo_, *last_depth_, last_depth_->img[0], last_depth_->img[1], eye, px,
+                          why);
+}
+
+void FramePipeline::points(PairWork &w)
+{
+    const auto &clicked = pointer_.points();
+    for (size_t k = 0; k < clicked.size(); k++) {
+        const auto &p = clicked[k];
+        char label[64];
+        std::snprintf(label, sizeof label, "%c %.3f %.3f %.3f", k ? 'B' : 'A', p.p_base.x(),
+                      p.p_base.y(), p.p_base.z());
+        for (int e = 0; e < 2; e++)
+            tars::depth::draw_marker(w.img[e], p.px[e], label);
+    }
+    if (auto t = pointer_.tape())
+        for (int e = 0; e < 2; e++) {
+            cv::line(w.img[e], clicked[0].px[e], clicked[1].px[e], cv::Scalar(255, 255, 0), 1,
+                     cv::LINE_AA);
+            char label[32];
+            std::snprintf(label, sizeof label, "%.3f m", *t);
+            cv::putText(w.img[e], label, 0.5 * (clicked[0].px[e] + clicked[1].px[e]),
+                        cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(255, 255, 0), 1, cv::LINE_AA);
+        }
+    if (!depth_ || !last_depth_ || setup_.depth.points.empty())
+        return;
+    std::vector<tars::depth::PointResult> got;
+    for (size_t k = 0; k < setup_.depth.points.size(); k++) {
+        const cv::Point2d px = setup_.depth.points[k];
+        tars::depth::PointResult p;
+        std::string why;
+        const bool ok = tars::depth::point_at(stereo_, *last_depth_, last_depth_->img[0],
+                                              last_depth_->img[1], 0, px, &p, &why);
+        if (!ok) {
+            if (!point_said_[k])
+                std::fprintf(stderr, "tars-client: --point %.0f,%.0f: %s\n", px.x, px.y,
+                             why.c_str());
+            continue;
+        }
+        got.push_back(p);
+        if (!point_said_[k]) {
+            point_said_[k] = true;
+            std::printf("tars-client: point %.0f,%.0f: %.4f %.4f %.4f (m, base frame), range %.3f "
+                        "m, right image %.2f,%.2f\n",
+                        px.x, px.y, p.p_base.x(), p.p_base.y(), p.p_base.z(), p.p_camera.norm(),
+                        p.px[1].x, p.px[1].y);
+            std::fflush(stdout);
+        }
+        char label[64];
+        std::snprintf(label, sizeof label, "%.3f %.3f %.3f", p.p_base.x(), p.p_base.y(),
+                      p.p_base.z());
+        for (int e = 0; e < 2; e++)
+            tars::depth::draw_marker(w.img[e], p.px[e], label);
+    }
+    if (got.size() == 2) {
+        const double d = tars::depth::distance(got[0].p_base, got[1].p_base);
+        if (!tape_said_) {
+            tape_said_ = true;
+            std::printf("tars-client: tape: %.4f m\n", d);
+            std::fflush(stdout);
+        }
+        for (int e = 0; e < 2; e++) {
+            cv::line(w.img[e], got[0].px[e], got[1].px[e], cv::Scalar(255, 255, 0), 1, cv::LINE_AA);
+            char label[32];
+            std::snprintf(label, sizeof label, "%.3f m", d);
+            tars::depth::draw_marker(w.img[e], 0.5 * (got[0].px[e] + got[1].px[e]), label);
+        }
+    }
 }
 
 bool FramePipeline::fit_size(PairWork &w, std::string *err)
@@ -91,6 +224,12 @@ bool FramePipeline::fit_size(PairWork &w, std::string *err)
     }
     overlay_->set_camera_poses(cam_[0].T_camera_base * T_offset_,
                                cam_[1].T_camera_base * T_offset_);
+    if (depth_wanted() && !setup_depth(&why_overlay)) {
+        std::fprintf(stderr, "tars-client: %s: depth off\n", why_overlay.c_str());
+        setup_.depth.occlusion = false;
+        setup_.depth.points.clear();
+        setup_.depth.always = false;
+    }
     return true;
 }
 
@@ -130,6 +269,8 @@ bool FramePipeline::overlay(PairWork &w, std::string *err)
         for (int i = 0; i < 6; i++)
             q[i] = w.js->q[i];
         int64_t rendered_us = 0;
+        overlay_->set_occlusion(setup_.depth.occlusion && depth_ ? &occ_ : nullptr,
+                                last_depth_.get());
         bool composed = overlay_->compose(q, w.js->gripper, w.img[0], w.img[1], err, &rendered_us);
         if (stamps_)
             stamps_->rendered(rendered_us);
@@ -236,8 +377,10 @@ PairOutcome FramePipeline::process(std::unique_ptr<tars::stereo_frame_t> f,
         dropped_++;
         return PairOutcome::kDropped;
     }
+    depth(w);
     if (!overlay(w, err))
         return PairOutcome::kFatal;
+    points(w);
     // HUD and layout only for pairs the sink shows: the rest are logged.
     const bool pixels = sink.wants_pixels(w.index);
     if (pixels && (!hud(w, err) || !layout(w, err)))

@@ -15,6 +15,10 @@
 #include <optional>
 #include <string>
 
+#include "depth/depth_worker.hpp"
+#include "depth/occlusion.hpp"
+#include "depth/pointer.hpp"
+#include "depth/pointer_tool.hpp"
 #include "latency_stats.hpp"
 #include "rectify.hpp"
 #include "render/hud.hpp"
@@ -27,6 +31,15 @@
 namespace tars::client
 {
 
+// Stereo depth in the pipeline (docs/stereo.md): the disparity thread runs
+// when occlusion or a pointer needs it.
+struct DepthSetup {
+    bool occlusion = false; // real objects hide the phantom (switchable while running)
+    bool always = false;    // run the depth thread even with occlusion off (the window)
+    tars::depth::DepthOptions options;
+    std::vector<cv::Point2d> points; // --point: left pixels to point each pair (at most 2)
+};
+
 struct PipelineSetup {
     tars::kin::RobotModel robot = tars::kin::RobotModel::puma560();
     tars::render::CameraModel cam[2]; // as calibrated (raw lenses)
@@ -34,6 +47,7 @@ struct PipelineSetup {
     bool rectify = false;
     tars::render::Layout layout = tars::render::Layout::Separate;
     bool hud = true;
+    DepthSetup depth;
 };
 
 // One pair on its way through the stages.
@@ -79,7 +93,12 @@ class FramePipeline
     // The stages, in order. Each false sets *err naming the pair and eye.
     bool decode(PairWork &w, bool keep_raw, std::string *err);
     bool rectify(PairWork &w, std::string *err);
+    // Hands the pair to the depth thread and takes the newest depth, which
+    // is this pair's or the one before (never older, waiting if need be).
+    void depth(PairWork &w);
     bool overlay(PairWork &w, std::string *err); // no joint state: video only
+    // --point markers in both eyes (and the first results printed).
+    void points(PairWork &w);
     bool hud(PairWork &w, std::string *err);
     bool layout(PairWork &w, std::string *err);
 
@@ -109,6 +128,45 @@ class FramePipeline
     void set_hud(bool on)
     {
         setup_.hud = on;
+    }
+    // The occlusion switch (the window's checkbox, --occlusion on|off). The
+    // depth thread starts with the first need of it (false + *err when the
+    // calibration cannot give depth) and stops when nothing needs it.
+    bool set_occlusion(bool on, std::string *err);
+    // Depth kept running for the pointer (the window's Depth panel).
+    bool set_depth_always(bool on, std::string *err);
+    bool occlusion() const
+    {
+        return setup_.depth.occlusion;
+    }
+    // The newest depth pair (null before the first) and its rectification.
+    std::shared_ptr<const tars::depth::DepthFrame> last_depth() const
+    {
+        return last_depth_;
+    }
+    const tars::depth::StereoRectification &stereo() const
+    {
+        return stereo_;
+    }
+    // The window's pointer: a click on raw pixel px of eye 0/1 of the newest
+    // depth pair; its points are marked in both eyes from the next pair on.
+    bool point_click(int eye, cv::Point2d px, std::string *why);
+    tars::depth::PointerTool &pointer()
+    {
+        return pointer_;
+    }
+    long depth_computed() const
+    {
+        return depth_ ? depth_->computed() : 0;
+    }
+    long depth_skipped() const
+    {
+        return depth_ ? depth_->skipped() : 0;
+    }
+    // Pairs whose occlusion used the depth of the pair before (not their own).
+    long depth_one_behind() const
+    {
+        return depth_behind_;
     }
     // What the receive stage dropped (FrameReceiver): bad datagrams since the
     // newest good pair (the HUD then says STALE) and in all, for the HUD.
@@ -177,6 +235,13 @@ class FramePipeline
     // Images of another size than the calibration: the same aspect ratio
     // scales it (as image_proc does, said once), another one is a mismatch.
     bool fit_size(PairWork &w, std::string *err);
+    // (Re)builds the rectification, the occlusion state and the depth
+    // thread for cam_ (false + *err: a calibration stereo cannot use).
+    bool setup_depth(std::string *err);
+    bool depth_wanted() const
+    {
+        return setup_.depth.occlusion || setup_.depth.always || !setup_.depth.points.empty();
+    }
 
     PipelineSetup setup_;
     tars::render::CameraModel cam_[2]; // what the overlay draws with
@@ -194,6 +259,14 @@ class FramePipeline
     tars::latency::StageReporter *stamps_ = nullptr;
     bool defer_publish_ = false;
     int64_t received_us_ = 0, logged_us_ = 0;
+    tars::depth::StereoRectification stereo_;
+    tars::depth::Occlusion occ_;
+    std::unique_ptr<tars::depth::DepthWorker> depth_;
+    std::shared_ptr<const tars::depth::DepthFrame> last_depth_;
+    long depth_behind_ = 0;
+    std::vector<bool> point_said_;
+    bool tape_said_ = false;
+    tars::depth::PointerTool pointer_;
 };
 
 } // namespace tars::client

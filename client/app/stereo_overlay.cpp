@@ -80,6 +80,9 @@ struct StereoOverlay::Impl {
     tars::kin::CollisionResult last_collision;
     tars::render::DrawStyle ghost_hot_style;
     std::optional<double> phantom_gripper; // nullopt: the actual opening
+    tars::depth::Occlusion *occ = nullptr;
+    const tars::depth::DepthFrame *depth = nullptr;
+    tars::SceneGeometry phantom_all, arm_at_depth; // occlusion's inputs, reused
 };
 
 StereoOverlay::StereoOverlay(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -98,25 +101,9 @@ std::unique_ptr<StereoOverlay> StereoOverlay::create(const tars::kin::RobotModel
             }
         }
     }
-    auto impl = std::make_unique<Impl>(Impl{robot,
-                                            {left, right},
-                                            opt,
-                                            {},
-                                            {},
-                                            {},
-                                            {},
-                                            {},
-                                            {},
-                                            nullptr,
-                                            {},
-                                            {},
-                                            {},
-                                            {},
-                                            {},
-                                            nullptr,
-                                            {},
-                                            {},
-                                            {}});
+    auto impl = std::make_unique<Impl>(
+        Impl{robot, {left, right}, opt, {}, {}, {},      {},      {}, {}, nullptr, {}, {}, {}, {},
+             {},    nullptr,       {},  {}, {}, nullptr, nullptr, {}, {}});
     auto styled = [&](tars::render::DrawStyle s) {
         s.segments = opt.segments;
         s.mode = opt.wireframe ? tars::render::DrawMode::Wire : tars::render::DrawMode::Solid;
@@ -208,6 +195,30 @@ bool StereoOverlay::compose(const tars::kin::JointVector &q, double gripper, cv:
         if (!m.renderer->draw(c, m.items, &m.overlay[e], err))
             return false;
     }
+    if (m.occ) {
+        // The whole phantom (its highlighted links too) against real depth;
+        // the actual arm hides it by its model (the renderer's depth test).
+        m.phantom_all = m.phantom;
+        auto append = [](auto &to, const auto &from) {
+            to.insert(to.end(), from.begin(), from.end());
+        };
+        append(m.phantom_all.cylinders, m.hot.cylinders);
+        append(m.phantom_all.boxes, m.hot.boxes);
+        append(m.phantom_all.spheres, m.hot.spheres);
+        const tars::SceneGeometry *at_depth = nullptr;
+        if (m.depth && m.depth->has_joints) {
+            tars::kin::JointVector qd;
+            for (int i = 0; i < 6; i++)
+                qd[i] = m.depth->joints[i];
+            m.arm_at_depth = tars::kin::arm_geometry(m.robot, qd, gripper);
+            at_depth = &m.arm_at_depth;
+        }
+        for (int e = 0; e < 2; e++) {
+            m.occ->update(e, m.cam[e], m.phantom_all, m.opt.phantom ? &m.actual : nullptr,
+                          m.depth ? &m.depth->z[e] : nullptr, at_depth);
+            m.occ->apply(e, &m.overlay[e]);
+        }
+    }
     // Both eyes rendered before either is blended, so the render and the
     // composite stages can be timed apart (docs/latency.md).
     if (rendered_us)
@@ -245,6 +256,12 @@ void StereoOverlay::set_plan(tars::SceneGeometry ghosts, tars::SceneGeometry gho
     impl_->opt.plan_ghosts = std::move(ghosts);
     impl_->opt.plan_ghosts_hot = std::move(ghosts_hot);
     impl_->opt.plan_trail = std::move(trail);
+}
+
+void StereoOverlay::set_occlusion(tars::depth::Occlusion *occ, const tars::depth::DepthFrame *depth)
+{
+    impl_->occ = occ;
+    impl_->depth = depth;
 }
 
 void StereoOverlay::set_camera_poses(const Eigen::Isometry3d &left_T_camera_base,

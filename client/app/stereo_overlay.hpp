@@ -11,6 +11,8 @@
 #include <optional>
 #include <string>
 
+#include "depth/occlusion.hpp"
+#include "depth/stereo_depth.hpp"
 #include "kin/collision.hpp"
 #include "kin/robot_model.hpp"
 #include "render/camera_model.hpp"
@@ -94,6 +96,11 @@ class StereoOverlay
                      std::string *err);
     void set_plan(tars::SceneGeometry ghosts, tars::SceneGeometry ghosts_hot,
                   tars::SceneGeometry trail);
+    // Real objects hide the phantom (depth/occlusion.hpp): from the next
+    // compose() on, each eye's phantom pixels are faded where `depth` (the
+    // newest depth pair) is nearer. occ null: off. Both must outlive their
+    // use (until the next call).
+    void set_occlusion(tars::depth::Occlusion *occ, const tars::depth::DepthFrame *depth);
     // T_camera_base of each eye (the calibration times a registration offset).
     void set_camera_poses(const Eigen::Isometry3d &left_T_camera_base,
                           const Eigen::Isometry3d &right_T_camera_base);

@@ -42,6 +42,7 @@ enum class Action : uint8_t {
     kSetSpeed,      // value in % of the joint limits, 1..100
     kSetMasterScale,
     kSaveRegistration,
+    kMovePhantomTo, // q = the phantom's new joints (the 3D pointer's move-tool-there)
 };
 
 struct MasterSample {

@@ -590,6 +590,24 @@ void OperatorState::on_action(const Event &e)
     case Action::kSaveRegistration:
         out_.push_back(Command::kSaveRegistration);
         break;
+    case Action::kMovePhantomTo: {
+        // Refused outside the limits, like every other phantom move.
+        JogOutcome o;
+        o.q = phantom_ ? *phantom_ : e.q;
+        o.ok = true;
+        for (int i = 0; i < 6; i++)
+            if (!(e.q[i] >= robot_.limits(i).min && e.q[i] <= robot_.limits(i).max)) {
+                o.ok = false;
+                o.message =
+                    "move tool there: J" + std::to_string(i + 1) + " would be outside its limits";
+            }
+        if (o.ok) {
+            o.q = e.q;
+            o.message = "phantom's tool moved to the pointed spot";
+        }
+        apply(o);
+        break;
+    }
     }
 }
 

@@ -28,7 +28,8 @@ std::string link_list(const tars::kin::CollisionResult &r)
 
 PlanCheck check_plan(const PlanDoc &doc, const tars::kin::RobotModel &robot,
                      const tars::kin::CollisionChecker &cc, const tars::SceneGeometry &scene,
-                     const std::optional<tars::kin::JointVector> &q_measured)
+                     const std::optional<tars::kin::JointVector> &q_measured,
+                     const ObstacleTest &obstacles)
 {
     PlanCheck out;
     const int n = static_cast<int>(doc.points.size());
@@ -88,11 +89,19 @@ PlanCheck check_plan(const PlanDoc &doc, const tars::kin::RobotModel &robot,
                 qv[i] = q[i];
             const auto geo = tars::kin::arm_geometry(robot, qv, plan_sample_gripper(p.get(), t));
             const auto r = cc.check(geo, scene);
-            if (!link_list(r).empty()) {
+            const uint8_t seen = link_list(r).empty() && obstacles ? obstacles(geo) : 0;
+            if (!link_list(r).empty() || seen) {
                 SegmentCheck &sc = out.segments[static_cast<size_t>(k)];
                 char b[160];
-                std::snprintf(b, sizeof b, "collision: link(s) %s at t = %.2f s",
-                              link_list(r).c_str(), t);
+                if (seen)
+                    std::snprintf(b, sizeof b, "obstacle seen by stereo: %s at t = %.2f s",
+                                  seen == tars::kMaskGripper
+                                      ? "gripper"
+                                      : ("link " + std::to_string(seen)).c_str(),
+                                  t);
+                else
+                    std::snprintf(b, sizeof b, "collision: link(s) %s at t = %.2f s",
+                                  link_list(r).c_str(), t);
                 if (sc.ok) {
                     sc.ok = false;
                     sc.problem = b;

@@ -6,6 +6,7 @@
 // allowed only when all of it passes.
 #pragma once
 
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -29,10 +30,18 @@ struct PlanCheck {
     std::vector<SegmentCheck> segments; // [k]: waypoint k -> k+1
 };
 
+// Unknown obstacles, e.g. the stereo voxel map (depth/voxel_map.hpp): the
+// mask id of the arm's first primitive that hits one, else 0. Only the
+// client knows them; the server does not trust them.
+using ObstacleTest = std::function<uint8_t(const tars::SceneGeometry &arm)>;
+
 // q_measured: the arm's pose now (the server's start-state rule), or
 // nullopt to check offline. Collision samples: every 50 ms of plan time.
+// obstacles (optional): segments whose arm meets one are flagged like scene
+// collisions ("obstacle seen by stereo: link 5 at t = 1.20 s").
 PlanCheck check_plan(const PlanDoc &doc, const tars::kin::RobotModel &robot,
                      const tars::kin::CollisionChecker &cc, const tars::SceneGeometry &scene,
-                     const std::optional<tars::kin::JointVector> &q_measured);
+                     const std::optional<tars::kin::JointVector> &q_measured,
+                     const ObstacleTest &obstacles = {});
 
 } // namespace tars::op

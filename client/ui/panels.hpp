@@ -33,6 +33,15 @@ void draw_send_panel(tars::client::OperatorSession &s, int64_t now);
 // The newest messages along the bottom of the video area.
 void draw_messages(const tars::client::OperatorSession &s, float x0, float y0, float width,
                    int64_t now);
+// The Depth panel (docs/stereo.md): occlusion on/off, the 3D pointer
+// (with `pointing`, a click on a one-eye view points that pixel), the tape
+// measure and "move tool there". At (x, y) when first shown, collapsed.
+struct DepthUi {
+    bool pointing = false;
+    std::string message; // the last refusal
+};
+void draw_depth_panel(DepthUi &ui, tars::client::FramePipeline &p, tars::client::OperatorSession &s,
+                      float x, float y, int64_t now);
 // The red STOP button (also inside the confirmation dialog, which blocks the rest).
 bool stop_button(const char *id, float width, float height);
 

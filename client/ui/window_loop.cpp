@@ -71,6 +71,8 @@ int run_window(const char *prog, const tars::client::Options &o, lcm::LCM &lcm,
     double fps = 0;
     int rc = 0;
     bool quit = false;
+    DepthUi depth_ui;
+    SDL_Rect last_vr{0, 0, 0, 0};
     while (!quit && !g_quit && !session.done()) {
         // Up to ~8 ms for LCM: the UI runs at >= 60 Hz, video at camera rate.
         if (auto *stamps = pipeline.stamps())
@@ -89,6 +91,26 @@ int run_window(const char *prog, const tars::client::Options &o, lcm::LCM &lcm,
             if (ev.type == SDL_QUIT ||
                 (ev.type == SDL_WINDOWEVENT && ev.window.event == SDL_WINDOWEVENT_CLOSE))
                 quit = true;
+            // The 3D pointer: a click on a one-eye view's video points that pixel.
+            if (depth_ui.pointing && ev.type == SDL_MOUSEBUTTONDOWN &&
+                ev.button.button == SDL_BUTTON_LEFT && !ImGui::GetIO().WantCaptureMouse &&
+                last_vr.w > 0 && last_vr.h > 0 && ev.button.x >= last_vr.x &&
+                ev.button.y >= last_vr.y && ev.button.x < last_vr.x + last_vr.w &&
+                ev.button.y < last_vr.y + last_vr.h) {
+                if (view != View::kLeftEye && view != View::kRightEye) {
+                    depth_ui.message = "point in the left-eye or right-eye view (V)";
+                } else {
+                    const cv::Point2d px(
+                        (ev.button.x - last_vr.x + 0.5) * sink.width() / last_vr.w - 0.5,
+                        (ev.button.y - last_vr.y + 0.5) * sink.height() / last_vr.h - 0.5);
+                    std::string why;
+                    if (!pipeline.point_click(view == View::kRightEye ? 1 : 0, px, &why))
+                        depth_ui.message = why;
+                    else
+                        depth_ui.message.clear();
+                }
+                continue;
+            }
             tars::op::Event e;
             if (!event_from_sdl(ev, t_frame0, &e))
                 continue;
@@ -147,6 +169,8 @@ int run_window(const char *prog, const tars::client::Options &o, lcm::LCM &lcm,
         draw_plan_panel(session, vid_w, bar, panel_w, wh - bar, now);
         draw_messages(session, 0, wh - 90.0f, vid_w, now);
         const SDL_Rect vr = video_rect(sink.width(), sink.height(), 0, bar, vid_w, vid_h);
+        last_vr = vr;
+        draw_depth_panel(depth_ui, pipeline, session, 10.0f, wh - 90.0f - 200.0f, now);
         if (session.view().video_stale) {
             ImDrawList *dl = ImGui::GetForegroundDrawList();
             const char *msg = std::isfinite(session.view().video_age_ms)

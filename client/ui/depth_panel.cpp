@@ -1,0 +1,66 @@
+// The Depth panel (panels.hpp): the occlusion switch, the 3D pointer
+// (click the video), the tape measure between the last two points, and
+// moving the phantom's tool to the newest point.
+#include <cstdio>
+
+#include "imgui.h"
+#include "panels.hpp"
+
+namespace tars::ui
+{
+
+using tars::op::Action;
+using tars::op::Event;
+
+void draw_depth_panel(DepthUi &ui, tars::client::FramePipeline &p, tars::client::OperatorSession &s,
+                      float x, float y, int64_t now)
+{
+    ImGui::SetNextWindowPos(ImVec2(x, y), ImGuiCond_FirstUseEver);
+    ImGui::SetNextWindowSize(ImVec2(300, 0), ImGuiCond_FirstUseEver);
+    ImGui::SetNextWindowCollapsed(true, ImGuiCond_FirstUseEver);
+    if (!ImGui::Begin("Depth (stereo)")) {
+        ImGui::End();
+        return;
+    }
+    std::string err;
+    bool occ = p.occlusion();
+    if (ImGui::Checkbox("Real objects hide the phantom", &occ) && !p.set_occlusion(occ, &err))
+        ui.message = err;
+    bool pointing = ui.pointing;
+    if (ImGui::Checkbox("Point: click the video (one-eye view)", &pointing)) {
+        ui.pointing = pointing;
+        if (!p.set_depth_always(pointing, &err))
+            ui.message = err;
+    }
+    const auto &pts = p.pointer().points();
+    for (size_t k = 0; k < pts.size(); k++)
+        ImGui::Text("%c  %.3f %.3f %.3f m (base)", k ? 'B' : 'A', pts[k].p_base.x(),
+                    pts[k].p_base.y(), pts[k].p_base.z());
+    if (auto t = p.pointer().tape())
+        ImGui::Text("tape A-B: %.3f m", *t);
+    ImGui::BeginDisabled(pts.empty());
+    if (ImGui::Button("Move tool there")) {
+        const auto &now_q = s.state().phantom_q();
+        std::optional<tars::kin::JointVector> q;
+        if (!now_q)
+            err = "no phantom pose yet";
+        else
+            q = p.pointer().move_tool_there(p.robot(), *now_q, &err);
+        if (q) {
+            Event e = Event::act(Action::kMovePhantomTo, now);
+            e.q = *q;
+            s.push(e);
+        } else {
+            ui.message = err;
+        }
+    }
+    ImGui::SameLine();
+    if (ImGui::Button("Clear points"))
+        p.pointer().clear();
+    ImGui::EndDisabled();
+    if (!ui.message.empty())
+        ImGui::TextWrapped("%s", ui.message.c_str());
+    ImGui::End();
+}
+
+} // namespace tars::ui
