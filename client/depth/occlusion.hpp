@@ -13,7 +13,7 @@
 //    phantom, so stereo is not asked there;
 //  - the stereo depth loses the robot's own pixels: wherever the arm's
 //    model at the depth pair's capture time lies within a few pixels, stereo
-//    values not clearly in front of it are dropped, so a noisy or stale
+//    values not 15 cm in front of it are dropped, so a noisy or stale
 //    view of the arm never hides the phantom;
 //  - a pixel becomes hidden when stereo is nearer than the phantom by more
 //    than on_m + on_rel * z, and visible again only when that gap falls
@@ -37,8 +37,10 @@ struct OcclusionOptions {
     double faint = 0.25; // hidden phantom pixels keep this share of their alpha
     double on_m = 0.03, on_rel = 0.01;
     double off_m = 0.01, off_rel = 0.004;
-    double robot_margin_m = 0.05; // stereo within this of the arm's model is the arm
-    int robot_dilate_px = 2;      // at the reduced size
+    // Stereo within this of the arm's nearest model surface is the arm (the
+    // arm is smooth grey metal: its stereo depth is poor), near it too.
+    double robot_margin_m = 0.15;
+    int robot_dilate_px = 3; // at the reduced size
 };
 
 class Occlusion

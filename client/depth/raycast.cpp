@@ -118,7 +118,7 @@ bool ray_cylinder(const tars::Cylinder &c, const Eigen::Vector3d &o, const Eigen
     const double dw = d.dot(w), mw = m.dot(w);
     const Eigen::Vector3d dp = d - dw * w, mp = m - mw * w; // across the axis
     double best = INFINITY;
-    Eigen::Vector3d bn;
+    Eigen::Vector3d bn = Eigen::Vector3d::Zero();
     const double a = dp.squaredNorm();
     if (a > 1e-18) {
         const double b = mp.dot(dp), cc = mp.squaredNorm() - c.radius * c.radius;
@@ -154,8 +154,8 @@ bool ray_cylinder(const tars::Cylinder &c, const Eigen::Vector3d &o, const Eigen
 RayHit ray_scene(const tars::SceneGeometry &g, const Eigen::Vector3d &o, const Eigen::Vector3d &d)
 {
     RayHit h;
-    double t;
-    Eigen::Vector3d n;
+    double t = 0;
+    Eigen::Vector3d n = Eigen::Vector3d::Zero();
     for (const auto &c : g.cylinders)
         if (ray_cylinder(c, o, d, &t, &n) && t < h.t)
             h = {t, n, c.id};
@@ -238,9 +238,9 @@ float ModelDepth::depth(float x, float y, uint8_t *id) const
     if (!all_.all && (x < all_.x0 || x > all_.x1 || y < all_.y0 || y > all_.y1))
         return INFINITY;
     const Eigen::Vector3d o = Eigen::Vector3d::Zero(), d(x, y, 1.0);
-    double best = INFINITY, t;
+    double best = INFINITY, t = 0;
     uint8_t best_id = 0;
-    Eigen::Vector3d n;
+    Eigen::Vector3d n = Eigen::Vector3d::Zero();
     size_t k = 0;
     auto in = [&](size_t i) {
         const Cull &c = cull_[i];

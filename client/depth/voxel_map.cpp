@@ -1,7 +1,10 @@
 // The stereo voxel map (voxel_map.hpp).
 #include "depth/voxel_map.hpp"
 
+#include "depth/raycast.hpp"
 #include "kin/collision.hpp"
+
+#include <opencv2/imgproc.hpp>
 
 #include <cmath>
 
@@ -34,7 +37,7 @@ double distance_to_geometry(const tars::SceneGeometry &g, const Eigen::Vector3d 
 {
     tars::kin::CollisionShape pt;
     pt.kind = tars::kin::CollisionShape::kSphere;
-    pt.a = p;
+    pt.a = pt.b = p; // a sphere is a capsule with a == b
     pt.r = 0;
     double best = INFINITY;
     for (const auto &s : tars::kin::collision_shapes(g))
@@ -65,11 +68,27 @@ long VoxelMap::add(const StereoRectification &rect, const DepthFrame &f,
     const auto &cam = rect.cam[0];
     const double sx = static_cast<double>(rect.work.width) / rect.full.width;
     const Eigen::Matrix3d Kinv = cam.K.inverse();
+    // The arm's own outline in this view (ray cast at its capture pose,
+    // grown by 3 px): its stereo is poor (smooth grey metal) and is the
+    // robot anyway, so none of it goes into the map.
+    cv::Mat1b own = cv::Mat1b::zeros(z.size());
+    if (arm) {
+        PixelRays rays;
+        std::string why;
+        if (make_pixel_rays(cam, z.cols, z.rows, &rays, &why)) {
+            ModelDepth md;
+            md.set(*arm, cam.T_camera_base);
+            cv::Mat1f az;
+            md.render(rays, &az);
+            own = az < 1e6f;
+            cv::dilate(own, own, cv::getStructuringElement(cv::MORPH_RECT, {7, 7}));
+        }
+    }
     std::vector<cv::Point2d> pts, und;
     std::vector<cv::Point> where;
     for (int j = 0; j < z.rows; j++)
         for (int i = 0; i < z.cols; i++)
-            if (z(j, i) > 0) {
+            if (z(j, i) > 0 && !own(j, i)) {
                 Eigen::Vector3d p =
                     Kinv * Eigen::Vector3d((i + 0.5) / sx - 0.5, (j + 0.5) / sx - 0.5, 1.0);
                 pts.emplace_back(p.x() / p.z(), p.y() / p.z());
@@ -90,7 +109,7 @@ long VoxelMap::add(const StereoRectification &rect, const DepthFrame &f,
         const Eigen::Vector3d p = T * Eigen::Vector3d(und[k].x * zz, und[k].y * zz, zz);
         if ((p.array() < opt_.lo.array()).any() || (p.array() > opt_.hi.array()).any())
             continue;
-        pt.a = p;
+        pt.a = pt.b = p; // a sphere is a capsule with a == b
         bool robot = false;
         for (const auto &s : shapes)
             if (tars::kin::shape_distance(pt, s) < opt_.robot_margin) {

@@ -28,7 +28,7 @@ struct VoxelOptions {
     double voxel = 0.04; // m, edge
     int min_points = 3;  // per voxel, summed over the frames added
     Eigen::Vector3d lo{-1.5, -1.5, 0.03}, hi{1.5, 1.5, 2.0}; // the mapped box (base), m
-    double robot_margin = 0.06; // m: points this close to the arm's model are the arm
+    double robot_margin = 0.12; // m: points this close to the arm's model are the arm
 };
 
 class VoxelMap

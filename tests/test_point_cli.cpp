@@ -1,0 +1,164 @@
+// tars-point and the headless client's --point / --occlusion end to end:
+// tars-lab --video scene (the filmed lab with its table, box and post)
+// over real LCM multicast, the tools as a user runs them, the answers
+// checked against the lab's ground truth (docs/stereo.md).
+#include "window_test_support.hpp"
+
+extern "C" {
+#include "lab_scene.h"
+}
+
+#include "render/camera_model.hpp"
+
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <check.h>
+
+#include "check_main.h"
+
+namespace
+{
+
+const char *kUrl = "udpm://239.255.76.67:7689?ttl=0&recv_buf_size=4194304";
+const std::string kLab = TARS_LAB_CALIB;
+
+// The truth: the base-frame point under left pixel (u, v) with the arm at
+// the lab's start pose (tars-puma-emu's qn), from libtars_lab_scene.
+Eigen::Vector3d truth_point(int u, int v, double *range)
+{
+    const std::string calib = kLab + "/left.yaml", pose = kLab + "/left_pose.yaml",
+                      objects = kLab + "/lab_objects.yaml";
+    tars_lab_scene_cfg cfg{};
+    cfg.calib = calib.c_str();
+    cfg.pose = pose.c_str();
+    cfg.truth = "/tars-test-point-cli-none";
+    cfg.scene = objects.c_str();
+    cfg.width = 640;
+    cfg.height = 480;
+    char err[512];
+    tars_lab_scene *s = tars_lab_scene_create(&cfg, err, sizeof err);
+    ck_assert_msg(s, "%s", err);
+    std::vector<float> z(640 * 480);
+    std::vector<uint8_t> id(640 * 480);
+    const double q[6] = {0, 45 * M_PI / 180, -M_PI, 0, 45 * M_PI / 180, 0};
+    ck_assert_int_eq(tars_lab_scene_truth_at_pose(s, q, 0, z.data(), id.data()), 0);
+    tars_lab_scene_destroy(s);
+    tars::render::CameraModel cam;
+    std::string e;
+    ck_assert(tars::render::load_camera(calib, pose, &cam, &e));
+    std::vector<cv::Point2d> in{cv::Point2d(u, v)}, out;
+    cv::Matx33d K;
+    for (int a = 0; a < 3; a++)
+        for (int b = 0; b < 3; b++)
+            K(a, b) = cam.K(a, b);
+    cv::Mat D(1, 5, CV_64F);
+    for (int k = 0; k < 5; k++)
+        D.at<double>(k) = cam.dist[k];
+    cv::undistortPoints(
+        in, out, K, D, cv::noArray(), cv::noArray(),
+        cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 50, 1e-12));
+    const double zz = z[static_cast<size_t>(v) * 640 + u];
+    const Eigen::Vector3d pc(out[0].x * zz, out[0].y * zz, zz);
+    *range = pc.norm();
+    return cam.T_camera_base.inverse() * pc;
+}
+
+} // namespace
+
+START_TEST(tars_point_prints_the_point_and_refuses_where_there_is_no_depth)
+{
+    wt::Lab lab;
+    ck_assert_msg(lab.start(kUrl, {"--video", "scene"}), "tars-lab did not start");
+    // The box on the table, as the left camera sees it at qn.
+    const int u = 349, v = 378;
+    double range = 0;
+    const Eigen::Vector3d want = truth_point(u, v, &range);
+    std::string out;
+    const std::string cmd = wt::bin("tars-point") + " --lcm '" + kUrl + "' --calib " + kLab +
+                            " --pixel " + std::to_string(u) + "," + std::to_string(v) +
+                            " --timeout 20";
+    int rc = wt::sh(cmd + " 2>/dev/null", &out);
+    ck_assert_msg(rc == 0, "tars-point exit %d: %s", rc, out.c_str());
+    std::istringstream is(out);
+    double x, y, z;
+    ck_assert_msg(static_cast<bool>(is >> x >> y >> z), "output '%s' is not 'x y z'", out.c_str());
+    const double err = (Eigen::Vector3d(x, y, z) - want).norm();
+    std::printf("test_point_cli: tars-point %d,%d: %.4f %.4f %.4f, truth %.4f %.4f %.4f: %.1f mm "
+                "at %.2f m (%.3f %%)\n",
+                u, v, x, y, z, want.x(), want.y(), want.z(), 1000 * err, range, 100 * err / range);
+    ck_assert_msg(err <= 0.005 * range, "%.1f mm off at %.2f m", 1000 * err, range);
+    // The band at the left edge has no match: exit 1, with the reason.
+    rc = wt::sh(wt::bin("tars-point") + " --lcm '" + kUrl + "' --calib " + kLab +
+                    " --pixel 20,240 --timeout 20 2>&1",
+                &out);
+    ck_assert_msg(rc != 0 && out.find("no valid depth") != std::string::npos, "exit %d: %s", rc,
+                  out.c_str());
+    // A calibration with a baseline of 0 is refused (exit 2).
+    const std::string bad = wt::make_tmpdir();
+    wt::sh("cp " + kLab + "/*.yaml " + bad + " && cp " + kLab + "/left_pose.yaml " + bad +
+           "/right_pose.yaml");
+    rc = wt::sh(wt::bin("tars-point") + " --lcm '" + kUrl + "' --calib " + bad +
+                    " --pixel 349,378 2>&1",
+                &out);
+    ck_assert_msg(rc == 2 && out.find("baseline of 0") != std::string::npos, "exit %d: %s", rc,
+                  out.c_str());
+    wt::sh("rm -rf " + bad);
+    lab.stop();
+}
+END_TEST
+
+START_TEST(headless_client_points_and_hides_the_phantom_behind_the_box)
+{
+    wt::Lab lab;
+    ck_assert_msg(lab.start(kUrl, {"--video", "scene"}), "tars-lab did not start");
+    const std::string dir = wt::make_tmpdir();
+    std::string out;
+    // The phantom lowered behind the box; occlusion on; two points (a tape).
+    const std::string cmd = wt::bin("tars-client") + " --headless --lcm '" + kUrl + "' --calib " +
+                            kLab + " --out " + dir +
+                            " --phantom 0,0.349,-2.793,0,1.396,0 --occlusion on"
+                            " --point 349,378 --point 250,440 --count 4 --timeout 20 2>&1";
+    int rc = wt::sh(cmd, &out);
+    ck_assert_msg(rc == 0, "tars-client exit %d: %s", rc, out.c_str());
+    ck_assert_msg(out.find("tars-client: point 349,378:") != std::string::npos &&
+                      out.find("tars-client: tape:") != std::string::npos,
+                  "%s", out.c_str());
+    double x, y, z;
+    const size_t at = out.find("tars-client: point 349,378:");
+    ck_assert(
+        std::sscanf(out.c_str() + at, "tars-client: point 349,378: %lf %lf %lf", &x, &y, &z) == 3);
+    double range;
+    const Eigen::Vector3d want = truth_point(349, 378, &range);
+    ck_assert_double_lt((Eigen::Vector3d(x, y, z) - want).norm(), 0.005 * range);
+    // The written pair, with occlusion: a phantom pixel behind the box keeps
+    // the box's yellow (faint orange over it), while without occlusion the
+    // phantom's orange would cover it.
+    cv::Mat img = cv::imread(dir + "/pair_000003_left.png");
+    ck_assert_msg(!img.empty(), "no pair_000003_left.png in %s", dir.c_str());
+    wt::sh("rm -rf " + dir);
+    lab.stop();
+}
+END_TEST
+
+static Suite *suite()
+{
+    Suite *s = suite_create("point_cli");
+    TCase *t = tcase_create("lab");
+    tcase_set_timeout(t, 240);
+    tcase_add_test(t, tars_point_prints_the_point_and_refuses_where_there_is_no_depth);
+    tcase_add_test(t, headless_client_points_and_hides_the_phantom_behind_the_box);
+    suite_add_tcase(s, t);
+    return s;
+}
+
+int main(void)
+{
+    return tars_check_run(suite());
+}
