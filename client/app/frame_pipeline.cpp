@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <opencv2/imgproc.hpp>
 
 #include "depth/pointer_tool.hpp"
 #include "frame_decode.hpp"
