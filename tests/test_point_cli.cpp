@@ -77,7 +77,7 @@ START_TEST(tars_point_prints_the_point_and_refuses_where_there_is_no_depth)
     wt::Lab lab;
     ck_assert_msg(lab.start(kUrl, {"--video", "scene"}), "tars-lab did not start");
     // The box on the table, as the left camera sees it at qn.
-    const int u = 349, v = 378;
+    const int u = 346, v = 413; // the middle of its front face
     double range = 0;
     const Eigen::Vector3d want = truth_point(u, v, &range);
     std::string out;
@@ -105,7 +105,7 @@ START_TEST(tars_point_prints_the_point_and_refuses_where_there_is_no_depth)
     wt::sh("cp " + kLab + "/*.yaml " + bad + " && cp " + kLab + "/left_pose.yaml " + bad +
            "/right_pose.yaml");
     rc = wt::sh(wt::bin("tars-point") + " --lcm '" + kUrl + "' --calib " + bad +
-                    " --pixel 349,378 2>&1",
+                    " --pixel 346,413 2>&1",
                 &out);
     ck_assert_msg(rc == 2 && out.find("baseline of 0") != std::string::npos, "exit %d: %s", rc,
                   out.c_str());
@@ -124,18 +124,18 @@ START_TEST(headless_client_points_and_hides_the_phantom_behind_the_box)
     const std::string cmd = wt::bin("tars-client") + " --headless --lcm '" + kUrl + "' --calib " +
                             kLab + " --out " + dir +
                             " --phantom 0,0.349,-2.793,0,1.396,0 --occlusion on"
-                            " --point 349,378 --point 250,440 --count 4 --timeout 20 2>&1";
+                            " --point 346,413 --point 160,400 --count 4 --timeout 20 2>&1";
     int rc = wt::sh(cmd, &out);
     ck_assert_msg(rc == 0, "tars-client exit %d: %s", rc, out.c_str());
-    ck_assert_msg(out.find("tars-client: point 349,378:") != std::string::npos &&
+    ck_assert_msg(out.find("tars-client: point 346,413:") != std::string::npos &&
                       out.find("tars-client: tape:") != std::string::npos,
                   "%s", out.c_str());
     double x, y, z;
-    const size_t at = out.find("tars-client: point 349,378:");
+    const size_t at = out.find("tars-client: point 346,413:");
     ck_assert(
-        std::sscanf(out.c_str() + at, "tars-client: point 349,378: %lf %lf %lf", &x, &y, &z) == 3);
+        std::sscanf(out.c_str() + at, "tars-client: point 346,413: %lf %lf %lf", &x, &y, &z) == 3);
     double range;
-    const Eigen::Vector3d want = truth_point(349, 378, &range);
+    const Eigen::Vector3d want = truth_point(346, 413, &range);
     ck_assert_double_lt((Eigen::Vector3d(x, y, z) - want).norm(), 0.005 * range);
     // The written pair, with occlusion: a phantom pixel behind the box keeps
     // the box's yellow (faint orange over it), while without occlusion the
