@@ -2,6 +2,7 @@
 // waypoints, trail points are FK of the server's own plan_sample at their
 // times, errors name the file and field, and the roles show in a render.
 #include "test_overlay.hpp"
+#include "mem_limit.hpp"
 
 #include "kin/arm_geometry.hpp"
 #include "kin/forward.hpp"
@@ -15,6 +16,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <string>
+#include <unistd.h>
 
 #include <check.h>
 
@@ -149,8 +151,10 @@ START_TEST(too_many_waypoints_refused_while_reading)
     for (bool flow : {false, true}) {
         std::string big = write_big_plan(flow ? 50000 : 200000, flow);
         ck_assert(tars::plan::load_plan_file(big, &err) == nullptr);
-        ck_assert_msg(err.find("waypoints: more than 10000 (TOO_MANY_POINTS") != std::string::npos,
-                      "%s", err.c_str());
+        // Block style is counted waypoint by waypoint; one flow sequence of
+        // 50,000 is refused for its values before yaml-cpp scans it whole.
+        const char *why = flow ? "more than 161024 values" : "waypoints: more than 10000 (TOO_MANY_POINTS";
+        ck_assert_msg(err.find(why) != std::string::npos, "%s", err.c_str());
         std::remove(big.c_str());
         std::string over = write_big_plan(10001, flow);
         ck_assert(tars::plan::load_plan_file(over, &err) == nullptr);
@@ -163,6 +167,63 @@ START_TEST(too_many_waypoints_refused_while_reading)
     ck_assert_int_eq(p->num_points, 10000);
     plan_destroy(p);
     std::remove(at.c_str());
+}
+END_TEST
+
+// Found while fuzzing the loaders (issue 14): one waypoint with 10^6 joint
+// values took 50 s and 480 MB in yaml-cpp before the loader refused it. Now
+// the values are counted before a document is built: refused within a
+// 128 MB address-space allowance, with the line and the budget named.
+START_TEST(huge_plan_refused_before_it_is_built)
+{
+    limit_address_space(128ul << 20);
+    std::string err;
+    char path[] = "/tmp/tars-hugeplan-XXXXXX";
+    int fd = mkstemp(path);
+    ck_assert_int_ge(fd, 0);
+    FILE *f = fdopen(fd, "w");
+    std::fprintf(f, "robot: puma560\nplan_id: 3\nwaypoints:\n  - {t: 0.0, q: [0");
+    for (int k = 1; k < 1000000; k++)
+        std::fputs(", 0", f);
+    std::fprintf(f, "]}\n  - {q: [0, 0, 0, 0, 0, 0], t: 1.0}\n");
+    std::fclose(f);
+    ck_assert(tars::plan::load_plan_file(path, &err) == nullptr);
+    ck_assert_msg(err.find(std::string(path) + ":4: more than 161024 values") != std::string::npos,
+                  "%s", err.c_str());
+    // nested beyond any plan's shape
+    f = std::fopen(path, "w");
+    std::fprintf(f, "robot: puma560\nwaypoints: %s%s\n", std::string(200, '[').c_str(),
+                 std::string(200, ']').c_str());
+    std::fclose(f);
+    ck_assert(tars::plan::load_plan_file(path, &err) == nullptr);
+    ck_assert_msg(err.find("nested deeper than 8 levels") != std::string::npos, "%s", err.c_str());
+    // more bytes than any plan: refused before parsing at all
+    f = std::fopen(path, "w");
+    std::string comment = "#" + std::string(1 << 20, 'x') + "\n";
+    for (int k = 0; k < 17; k++)
+        std::fputs(comment.c_str(), f);
+    std::fclose(f);
+    ck_assert(tars::plan::load_plan_file(path, &err) == nullptr);
+    ck_assert_msg(err.find("larger than 16777216 bytes") != std::string::npos, "%s", err.c_str());
+    std::remove(path);
+}
+END_TEST
+
+// Found by fuzz_scene (issue 14): on a text that starts with ',' yaml-cpp's
+// HandleNextDocument returns true forever without reading a byte, and the
+// waypoint count looped on it: `tars-plan validate` never returned.
+START_TEST(plan_starting_with_a_comma_is_refused)
+{
+    char path[] = "/tmp/tars-commaplan-XXXXXX";
+    int fd = mkstemp(path);
+    ck_assert_int_ge(fd, 0);
+    const char text[] = ", robot: puma560\nwaypoints:\n  - {q: [0, 0, 0, 0, 0, 0], t: 0.0}\n";
+    ck_assert(write(fd, text, sizeof text - 1) == ssize_t(sizeof text - 1));
+    close(fd);
+    std::string err;
+    ck_assert(tars::plan::load_plan_file(path, &err) == nullptr);
+    ck_assert_msg(err.find(path) == 0, "%s", err.c_str());
+    std::remove(path);
 }
 END_TEST
 
@@ -209,6 +270,8 @@ Suite *overlay_plan_suite()
     tcase_add_test(tc, trail_is_fk_of_plan_sample);
     tcase_add_test(tc, plan_errors_name_file_and_field);
     tcase_add_test(tc, too_many_waypoints_refused_while_reading);
+    tcase_add_test(tc, huge_plan_refused_before_it_is_built);
+    tcase_add_test(tc, plan_starting_with_a_comma_is_refused);
     tcase_add_test(tc, ghost_and_trail_rendered);
     suite_add_tcase(s, tc);
     return s;

@@ -8,6 +8,9 @@
 
 #include <opencv2/imgcodecs.hpp>
 
+#include <algorithm>
+#include <array>
+
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
@@ -150,6 +153,118 @@ START_TEST(window_send_executes_and_stop_stops)
 }
 END_TEST
 
+// The registration nudge (thesis: fine-aligning the graphics to the video)
+// and its save: hold X, Home x 25 moves the drawn arm 50 mm along the base
+// X axis (the overlay moves on the screen, the video does not), and
+// Ctrl+Shift+S writes both eyes' T_camera_base into the --calib directory,
+// read back here with yaml-cpp: calibration * Translation(0.05, 0, 0).
+START_TEST(window_registration_nudge_saved)
+{
+    ck_assert_msg(have_tools(), "Xvfb, xdotool, xdpyinfo or ImageMagick missing (make deps)");
+    const std::string calib = make_tmpdir();
+    ck_assert_int_eq(sh("cp " TARS_LAB_CALIB "/left.yaml " TARS_LAB_CALIB "/right.yaml " +
+                        std::string(TARS_LAB_CALIB) + "/left_pose.yaml " TARS_LAB_CALIB
+                        "/right_pose.yaml " + calib),
+                     0);
+    using M4 = std::array<double, 16>; // row-major, as the files hold it
+    auto pose = [](const std::string &path) {
+        YAML::Node y = YAML::LoadFile(path);
+        auto d = y["T_camera_base"]["data"].as<std::vector<double>>();
+        ck_assert_uint_eq(d.size(), 16);
+        M4 m;
+        std::copy(d.begin(), d.end(), m.begin());
+        return m;
+    };
+    const M4 before[2] = {pose(calib + "/left_pose.yaml"), pose(calib + "/right_pose.yaml")};
+    Rig r;
+    // Hold still: the phantom (a few degrees off the actual arm) and the
+    // video are the same between the screenshots but for the nudge.
+    // The test pattern (a still picture): only the overlay moves.
+    r.up({"--video", "pattern"}, {"--calib", calib, "--phantom", "0.3,0.2,-0.2,0,0.5,0"});
+    // The saved poses below are the check: on the test pattern (whose code
+    // and stripes move) a screenshot difference could not tell the nudge
+    // from the pattern's own motion (36,000 pixels change with no key);
+    // test_operator checks the nudge's arithmetic, and the reload below that
+    // the saved calibration is the one the client draws with.
+    ck_assert(chord_keys(r.x.name(), "x", times("Home", 25)));
+    ck_assert_msg(r.client.wait_for("registration X +2.0 mm", 5000), "%s", r.client.log.c_str());
+    ck_assert(press_keys(r.x.name(), {"ctrl+shift+s"}));
+    ck_assert_msg(r.client.wait_for("registration saved", 5000), "%s", r.client.log.c_str());
+    const char *eyes[2] = {"/left_pose.yaml", "/right_pose.yaml"};
+    for (int e = 0; e < 2; e++) {
+        const M4 after = pose(calib + eyes[e]);
+        // before * Translation(0.05, 0, 0): the rotation unchanged, the
+        // translation moved by 0.05 * the first column.
+        double err = 0, change = 0;
+        for (int row = 0; row < 4; row++)
+            for (int col = 0; col < 4; col++) {
+                const size_t k = static_cast<size_t>(4 * row + col);
+                const double want =
+                    before[e][k] + (col == 3 ? 0.050 * before[e][static_cast<size_t>(4 * row)] : 0.0);
+                err = std::max(err, std::fabs(after[k] - want));
+                change = std::max(change, std::fabs(after[k] - before[e][k]));
+            }
+        ck_assert_msg(err < 1e-9, "%s: saved pose is %.3g off calibration * 50 mm along X",
+                      eyes[e], err);
+        ck_assert(change > 0.01);
+    }
+    // The saved directory is a calibration the client loads again.
+    r.down();
+    Client again;
+    ck_assert(again.start({bin("tars-client"), "--headless", "--calib", calib, "--lcm", kUrl,
+                           "--out", calib + "/out", "--duration", "1"},
+                          ""));
+    again.wait_for("no such line", 8000); // reads what it says until it exits
+    const int rc = test_proc_wait(&again.proc, 20000);
+    ck_assert_msg(rc != 2 && again.log.find("_pose.yaml") == std::string::npos,
+                  "the saved calibration does not load: exit %d: %s", rc, again.log.c_str());
+    std::system(("rm -rf '" + calib + "'").c_str());
+}
+END_TEST
+
+// issue 14: a plan that tars-plan validate rejects is said with the same
+// reason and drawn red over the video; a new plan (Ctrl+N) draws no red.
+START_TEST(window_rejected_plan_said_and_red)
+{
+    ck_assert_msg(have_tools(), "Xvfb, xdotool, xdpyinfo or ImageMagick missing (make deps)");
+    const std::string dir = make_tmpdir(), plan = dir + "/reject_limit.yaml";
+    ck_assert_int_eq(sh("cp " TARS_TEST_DATA "/plans/reject_limit.yaml " + plan), 0);
+    std::string verdict;
+    ck_assert_int_eq(sh(bin("tars-plan") + " validate " + plan, &verdict), 1);
+    const size_t at = verdict.find("): ");
+    ck_assert_msg(at != std::string::npos, "%s", verdict.c_str());
+    std::string reason = verdict.substr(at + 3);
+    reason.erase(reason.find_last_not_of("\n") + 1);
+    ck_assert_msg(reason.rfind("JOINT_LIMIT: ", 0) == 0, "%s", reason.c_str());
+    Rig r;
+    r.up({}, {"--plan", plan});
+    ck_assert_msg(r.client.wait_for("plan check FAILS: " + reason, 5000),
+                  "tars-plan says '%s'; the client: %s", reason.c_str(), r.client.log.c_str());
+    ck_assert_msg(r.client.wait_for("segment 0 (waypoint 0 -> 1) drawn red", 2000), "%s",
+                  r.client.log.c_str());
+    auto red = [](const cv::Mat &m) {
+        int n = 0;
+        for (int y = 0; y < m.rows; y++)
+            for (int x = 0; x < m.cols; x++) {
+                const cv::Vec3b p = m.at<cv::Vec3b>(y, x);
+                n += p[2] > 180 && p[1] < 90 && p[0] < 90; // not the dark-red stale banner
+            }
+        return n;
+    };
+    std::this_thread::sleep_for(std::chrono::milliseconds(1000));
+    const int red_bad = red(screenshot(r.x.name(), r.dir + "/bad.png")(kVideo));
+    ck_assert(press_keys(r.x.name(), {"ctrl+n"}));
+    ck_assert(r.client.wait_for("new plan", 5000));
+    std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+    const int red_new = red(screenshot(r.x.name(), r.dir + "/new.png")(kVideo));
+    ck_assert_msg(red_bad > 150 && red_bad > 4 * red_new + 50,
+                  "%d red video pixels with the rejected plan, %d with a new one", red_bad,
+                  red_new);
+    r.down();
+    std::system(("rm -rf '" + dir + "'").c_str());
+}
+END_TEST
+
 START_TEST(window_bad_input)
 {
     ck_assert_msg(have_tools(), "Xvfb, xdotool, xdpyinfo or ImageMagick missing (make deps)");
@@ -200,6 +315,8 @@ int main()
     tcase_set_timeout(t, 180);
     tcase_add_test(t, window_shows_video_f1_moves_phantom_insert_save);
     tcase_add_test(t, window_send_executes_and_stop_stops);
+    tcase_add_test(t, window_registration_nudge_saved);
+    tcase_add_test(t, window_rejected_plan_said_and_red);
     tcase_add_test(t, window_bad_input);
     suite_add_tcase(s, t);
     return tars_check_run(s);

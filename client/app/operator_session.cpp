@@ -89,10 +89,9 @@ std::unique_ptr<OperatorSession> OperatorSession::create(const char *prog, const
         }
         s->script_.emplace(std::move(lines));
     }
+    s->sender_ = o.sender.empty() ? tars::plan::default_sender("tars-client") : o.sender;
     if (!o.key_file.empty()) {
-        const std::string sender =
-            o.sender.empty() ? tars::plan::default_sender("tars-client") : o.sender;
-        if (!s->link_.open(o.key_file.c_str(), sender, lcm.getUnderlyingLCM(), err)) {
+        if (!s->link_.open(o.key_file.c_str(), s->sender_, lcm.getUnderlyingLCM(), err)) {
             *err = "--key " + *err;
             return nullptr;
         }
@@ -163,18 +162,28 @@ bool OperatorSession::before_pair(LcmInput &in, FramePipeline &p)
     }
     if (script_ && script_t0_ != 0) {
         std::vector<Event> due;
-        script_->poll((now - script_t0_) / 1e6, now, &due);
+        tars::op::ScriptConditions cond;
+        cond.send_gate_open = state_.send_gate_open();
+        cond.plan_done = sent_ && !view_.plan_active;
+        script_->poll((now - script_t0_) / 1e6, now, &due, cond);
         for (const Event &e : due)
             state_.handle(e);
         for (const std::string &n : script_->take_notes())
             log("note at " + std::to_string(now) + " us: " + n);
+        for (const std::string &w : script_->take_wait_reports())
+            log("script: " + w +
+                (state_.send_gate_open() ? ""
+                                         : " (send disabled: " + state_.send_gate_reason() + ")"));
     }
     state_.handle(Event::tick(now));
     if (in.latest)
         newest_capture_us_ = std::min(in.latest->left.capture_us, in.latest->right.capture_us);
     follow_status(now);
-    update_view(in, now);
+    // The check before the send gate: the gate must never open on the
+    // previous plan's verdict (a just-opened invalid plan looked sendable
+    // for one step).
     refresh_plan(p, now);
+    update_view(in, now);
     if (state_.confirm_pending() && !pending_) {
         pending_ = state_.plan();
         if (pending_->plan_id == 0) // one the operator can tell apart in logs and statuses
@@ -201,20 +210,51 @@ void OperatorSession::refresh_plan(FramePipeline &p, int64_t now)
     if (!changed && now - last_check_ < 250000)
         return;
     last_check_ = now;
-    check_ = tars::op::check_plan(state_.plan(), setup_.robot, cc_, setup_.overlay.scene,
-                                  state_.measured_q());
-    if (!changed)
+    // While our plan runs the arm leaves the plan's start by design: the
+    // start-state rule is the server's at acceptance, not during the run.
+    std::optional<tars::kin::JointVector> measured;
+    if (!view_.plan_active)
+        measured = state_.measured_q();
+    check_ = tars::op::check_plan(state_.plan(), setup_.robot, cc_, setup_.overlay.scene, measured);
+    std::vector<bool> fails;
+    for (const auto &sc : check_.segments)
+        fails.push_back(!sc.ok);
+    const bool start_wrong = check_.code == PLAN_ERR_START_STATE;
+    report_check();
+    if (!changed && fails == drawn_fails_ && start_wrong == drawn_start_wrong_)
         return;
     checked_revision_ = state_.plan_revision();
+    drawn_fails_ = fails;
+    drawn_start_wrong_ = start_wrong;
     PlanGhost ghost;
     std::string err;
     const plan_t *pc = state_.plan_c();
     if (pc && make_plan_ghost(pc, setup_.robot, {}, &ghost, &err)) {
         highlight_plan(nullptr, "", setup_, &ghost);
-        p.set_plan(std::move(ghost.ghosts), std::move(ghost.ghosts_hot), std::move(ghost.trail));
+        mark_plan_problems(setup_.robot, fails, start_wrong, &ghost);
+        p.set_plan(std::move(ghost.ghosts), std::move(ghost.ghosts_hot), std::move(ghost.trail),
+                   std::move(ghost.trail_hot));
     } else {
         p.set_plan({}, {}, {});
     }
+}
+
+void OperatorSession::report_check()
+{
+    // Said when the verdict changes: a failing plan with its reason and
+    // every failing segment, and once when it passes again.
+    if (check_.summary == reported_summary_ || state_.plan().points.size() < 2)
+        return;
+    const bool was_bad = !reported_summary_.empty() && !reported_ok_;
+    reported_summary_ = check_.summary;
+    reported_ok_ = check_.ok;
+    if (check_.ok) {
+        if (was_bad)
+            log("plan check passes again: " + check_.summary);
+        return;
+    }
+    for (const std::string &line : tars::op::check_failure_lines(check_))
+        log(line);
 }
 
 void OperatorSession::update_view(const LcmInput &in, int64_t now)
@@ -223,9 +263,12 @@ void OperatorSession::update_view(const LcmInput &in, int64_t now)
     v.video_age_ms = newest_capture_us_ ? (now - newest_capture_us_) / 1000.0 : NAN;
     const bool was_stale = v.video_stale;
     v.video_stale = !newest_capture_us_ || now - newest_capture_us_ > kStaleVideoUs;
-    if (newest_capture_us_ && v.video_stale != was_stale)
+    // Said on every change, and for the first pair too: video that is
+    // stale from its first pair on must be said once.
+    if (newest_capture_us_ && (v.video_stale != was_stale || !video_said_))
         log(v.video_stale ? "video stale: no fresh TARS_STEREO for 0.5 s (Send disabled)"
-                          : "video fresh again");
+                          : "video fresh");
+    video_said_ = video_said_ || newest_capture_us_ != 0;
     v.joints_stale = !in.have_joints || now - in.joints_rx_us > kStaleJointsUs;
     v.robot_link = in.have_joints ? in.last_joints.link_state : -1;
     v.estop = in.have_joints && (in.last_joints.flags & tars::joint_state_t::FLAG_ESTOP);
@@ -236,6 +279,17 @@ void OperatorSession::update_view(const LcmInput &in, int64_t now)
         v.cameras_streaming = 0;
         for (const auto &c : in.last_status.cameras)
             v.cameras_streaming += c.state == tars::camera_status_t::STATE_STREAMING;
+    }
+    // The lease as the server publishes it; unknown while TARS_STATUS is stale.
+    if (in.have_status && !v.status_stale) {
+        v.lease = lease_words(in.last_status, sender_, &v.lease_other);
+        if (in.last_status.lease_holder != lease_logged_) {
+            lease_logged_ = in.last_status.lease_holder;
+            log("lease " + v.lease); // what the HUD shows, once per holder
+        }
+    } else {
+        v.lease = in.have_status ? "unknown (TARS_STATUS stale)" : "unknown (no TARS_STATUS)";
+        v.lease_other = false;
     }
     v.master_seen = in.have_master && now - in.master_rx_us < 1000000;
     v.master_link_ok = v.master_seen && in.last_master.link_state == tars::master_arm_t::LINK_OK;
@@ -253,11 +307,28 @@ void OperatorSession::update_view(const LcmInput &in, int64_t now)
         why = "emergency stop active";
     else if (v.plan_active)
         why = "a plan is running";
+    else if (v.lease_other)
+        why = "the control lease is held by '" + in.last_status.lease_holder +
+              "' (the server would refuse our plan: LEASE_HELD)";
     else if (state_.plan().points.size() < 2)
         why = "the plan needs at least two waypoints (Insert)";
     else if (!check_.ok)
         why = "plan invalid: " + check_.summary;
     state_.set_send_gate(why.empty(), why);
+}
+
+std::string lease_words(const tars::server_status_t &s, const std::string &me, bool *other)
+{
+    *other = !s.lease_holder.empty() && s.lease_holder != me;
+    if (s.lease_holder.empty())
+        return "free";
+    char b[200];
+    int n = std::snprintf(b, sizeof b,
+                          *other ? "'%s' (another client), %.1f s" : "this client (%s), %.1f s",
+                          s.lease_holder.c_str(), s.lease_age_us / 1e6);
+    if (s.lease_expires_us >= 0 && n > 0 && static_cast<size_t>(n) < sizeof b)
+        std::snprintf(b + n, sizeof b - n, ", lapses in %.1f s", s.lease_expires_us / 1e6);
+    return b;
 }
 
 void OperatorSession::follow_status(int64_t now)
@@ -267,11 +338,8 @@ void OperatorSession::follow_status(int64_t now)
     for (const tars::plan::PlanStatus &st : link_.take_statuses()) {
         const bool ours = sent_ && std::memcmp(st.hash, sent_hash_, 32) == 0;
         const bool active = !tars::plan::plan_state_final(st.state);
-        if (!ours) {
-            view_.lease =
-                active ? "another client (plan " + std::to_string(st.plan_id) + ")" : "free";
+        if (!ours)
             continue;
-        }
         last_status_us_ = now;
         char b[320];
         if (st.code)
@@ -288,7 +356,6 @@ void OperatorSession::follow_status(int64_t now)
         view_.plan_state = b;
         view_.plan_progress = st.progress;
         view_.plan_active = active;
-        view_.lease = active ? "this client (" + link_.sender() + ")" : "free";
         state_.set_plan_running(active && st.state != TARS_PLAN_STATUS_T_RECEIVED,
                                 st.state == TARS_PLAN_STATUS_T_PAUSED);
     }

@@ -25,7 +25,11 @@ typedef struct {
     bool used;
     int32_t key_id;
     char sender[AUTH_SENDER_MAX + 1];
-    int64_t last_counter;
+    /* Per channel: plans and commands arrive on two receive paths that may
+     * reorder them (docs/safety.md "Floods"), and a MAC binds its channel,
+     * so a message can never be replayed onto another one. */
+    int64_t last_counter[AUTH_MAX_CHANNELS];
+    bool seen[AUTH_MAX_CHANNELS];
     int64_t max_utime; /* newest sign_utime accepted: decides when the entry may be evicted */
 } sender_state_t;
 
@@ -137,6 +141,8 @@ static const char *type_name(int64_t fp)
         return "plan_t";
     if (fp == auth_fingerprint_command())
         return "command_t";
+    if (fp == auth_fingerprint_teleop())
+        return "teleop_t";
     return "unknown type";
 }
 
@@ -262,9 +268,11 @@ static auth_code_t verify(auth_verifier_t *v, const char *channel, const void *d
         if (!free_slot && (!e->used || e->max_utime < now - w))
             free_slot = e;
     }
-    if (s && h.counter <= s->last_counter)
-        return result(why, AUTH_REPLAY, true, "counter %" PRId64 " <= last accepted %" PRId64,
-                      h.counter, s->last_counter);
+    int ci = (int)(ch - v->channels);
+    if (s && s->seen[ci] && h.counter <= s->last_counter[ci])
+        return result(why, AUTH_REPLAY, true,
+                      "counter %" PRId64 " <= last accepted %" PRId64 " on %s", h.counter,
+                      s->last_counter[ci], ch->name);
     if (!s) {
         if (!free_slot)
             return result(why, AUTH_TOO_MANY_SENDERS, true, "%d senders active within the window",
@@ -276,7 +284,8 @@ static auth_code_t verify(auth_verifier_t *v, const char *channel, const void *d
         memcpy(s->sender, h.sender, sizeof s->sender);
         s->max_utime = h.sign_utime;
     }
-    s->last_counter = h.counter;
+    s->last_counter[ci] = h.counter;
+    s->seen[ci] = true;
     if (h.sign_utime > s->max_utime)
         s->max_utime = h.sign_utime;
     return result(why, AUTH_OK, true, "accepted");
@@ -362,6 +371,27 @@ auth_code_t auth_open_command(auth_verifier_t *v, const char *channel, const voi
                        len - header_end);
         else if (tars_command_t_decode(buf, 0, (int)len, out) != (int)len) {
             tars_command_t_decode_cleanup(out);
+            memset(out, 0, sizeof *out);
+            c = result(why, AUTH_MALFORMED, true, "LCM decode failed");
+        }
+    }
+    v->counts[c]++;
+    return c;
+}
+
+auth_code_t auth_open_teleop(auth_verifier_t *v, const char *channel, const void *buf, size_t len,
+                             tars_teleop_t *out, auth_result_t *why)
+{
+    size_t header_end = 0;
+    memset(out, 0, sizeof *out);
+    auth_code_t c = verify(v, channel, buf, len, why, &header_end);
+    if (c == AUTH_OK) {
+        /* session_id, seq, sample_us (3 x int64), deadman (int8), q[6], gripper */
+        if (len - header_end != 81)
+            c = result(why, AUTH_MALFORMED, true, "payload is %zu bytes, expected 81",
+                       len - header_end);
+        else if (tars_teleop_t_decode(buf, 0, (int)len, out) != (int)len) {
+            tars_teleop_t_decode_cleanup(out);
             memset(out, 0, sizeof *out);
             c = result(why, AUTH_MALFORMED, true, "LCM decode failed");
         }

@@ -1,0 +1,572 @@
+/* End to end direct teleoperation with real processes: tars-puma-emu on a
+ * pty, tars-server --key, tars-teleop --key, over real UDP multicast (run
+ * from tests/run_all.sh: private network namespace). The test plays the
+ * operator site's master arm (it publishes TARS_MASTER_ARM, as tars-server
+ * does with a master-arm DAQ) and watches TARS_JOINT_STATE and
+ * TARS_PLAN_STATUS; it captures raw TARS_TELEOP datagrams to replay them.
+ * No test asserts a duration (docs/conventions.md). */
+#include <check.h>
+#include <math.h>
+#include <poll.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include <lcm/lcm.h>
+
+#include "auth.h"
+#include "check_main.h"
+#include "exec_codes.h"
+#include "proc_util.h"
+#include "tars_joint_state_t.h"
+#include "tars_master_arm_t.h"
+#include "tars_plan_status_t.h"
+#include "tars_server_status_t.h"
+#include "tars_teleop_t.h"
+#include "tars_time.h"
+
+#if !defined(TARS_BIN_DIR) || !defined(TARS_PUMA_EMU)
+#error "TARS_BIN_DIR and TARS_PUMA_EMU must be defined by the build"
+#endif
+
+#define DEG (M_PI / 180.0)
+static const double QN[6] = {0, 45 * DEG, -180 * DEG, 0, 45 * DEG, 0}; /* emulator start */
+
+static char dir[128], key_path[192], url[128], pty[128];
+static test_proc_t emu, srv, tele;
+static lcm_t *lcm;
+static auth_key_t key;        /* the lab's key: the test signs as "other" with it */
+static int64_t master_age_us; /* publish_master's samples are this old */
+
+static struct {
+    double q[6];
+    int64_t n;
+} joints;
+
+static struct {
+    int8_t state;
+    int16_t code;
+    char reason[320];
+    int64_t n;
+    int refusals[EXEC_ERR_MAX + 1];
+} status;
+
+static struct {
+    uint8_t bytes[64][512];
+    size_t len[64];
+    int n;
+    uint8_t latest[512]; /* the newest datagram, always */
+    size_t latest_len;
+    int64_t session; /* the newest session with the dead-man held */
+    int releases;    /* datagrams releasing that session (its id, dead-man up) */
+} captured;
+
+static struct {
+    int64_t replay; /* TARS_STATUS's REPLAY refusals */
+    int64_t n;
+} server;
+
+static void on_server_status(const lcm_recv_buf_t *rb, const char *ch,
+                             const tars_server_status_t *m, void *u)
+{
+    for (int i = 0; i < m->num_rejects; i++)
+        if (!strcmp(m->reject_reason[i], "REPLAY"))
+            server.replay = m->reject_count[i];
+    server.n++;
+}
+
+static void on_joints(const lcm_recv_buf_t *rb, const char *ch, const tars_joint_state_t *m,
+                      void *u)
+{
+    if (m->num_joints != 6)
+        return;
+    memcpy(joints.q, m->q, sizeof joints.q);
+    joints.n++;
+}
+
+static void on_status(const lcm_recv_buf_t *rb, const char *ch, const tars_plan_status_t *m,
+                      void *u)
+{
+    if (!m->reason || strncmp(m->reason, "teleop:", 7) != 0)
+        return; /* plans' statuses are test_exec_e2e's */
+    status.state = m->state;
+    status.code = m->reason_code;
+    snprintf(status.reason, sizeof status.reason, "%s", m->reason);
+    if (m->reason_code > 0 && m->reason_code <= EXEC_ERR_MAX)
+        status.refusals[m->reason_code]++;
+    status.n++;
+}
+
+static void on_teleop_raw(const lcm_recv_buf_t *rb, const char *ch, void *u)
+{
+    if (captured.n < 64 && rb->data_size <= sizeof captured.bytes[0]) {
+        memcpy(captured.bytes[captured.n], rb->data, rb->data_size);
+        captured.len[captured.n++] = rb->data_size;
+    }
+    if (rb->data_size <= sizeof captured.latest) {
+        memcpy(captured.latest, rb->data, rb->data_size);
+        captured.latest_len = rb->data_size;
+    }
+    tars_teleop_t m;
+    if (tars_teleop_t_decode(rb->data, 0, (int)rb->data_size, &m) < 0)
+        return;
+    if (m.deadman && m.session_id != captured.session) {
+        captured.session = m.session_id;
+        captured.releases = 0;
+    } else if (!m.deadman && m.session_id == captured.session) {
+        captured.releases++;
+    }
+    tars_teleop_t_decode_cleanup(&m);
+}
+
+static void pump(int ms);
+
+/* A command signed with the lab's key by another station ("other"). */
+static void send_command_as_other(int8_t what)
+{
+    tars_command_t c;
+    memset(&c, 0, sizeof c);
+    c.sender = "other";
+    c.command = what;
+    c.counter = tars_wall_us();
+    c.sign_utime = tars_wall_us();
+    ck_assert_int_eq(auth_sign_command(&key, "TARS_COMMAND", &c), 0);
+    ck_assert_int_eq(tars_command_t_publish(lcm, "TARS_COMMAND", &c), 0);
+}
+
+/* Pumps until TARS_STATUS's REPLAY count is at least n (or ms pass). */
+static int64_t wait_replay(int64_t n, int ms)
+{
+    int64_t end = tars_mono_us() + (int64_t)ms * 1000;
+    while (tars_mono_us() < end && server.replay < n)
+        pump(20);
+    return server.replay;
+}
+
+static void pump(int ms)
+{
+    int64_t end = tars_mono_us() + (int64_t)ms * 1000;
+    for (;;) {
+        int64_t left = end - tars_mono_us();
+        if (left <= 0)
+            return;
+        struct pollfd p = {.fd = lcm_get_fileno(lcm), .events = POLLIN};
+        if (poll(&p, 1, (int)(left / 1000) + 1) > 0)
+            lcm_handle(lcm);
+    }
+}
+
+static double dist(const double a[6], const double b[6])
+{
+    double d = 0;
+    for (int j = 0; j < 6; j++)
+        d = fmax(d, fabs(a[j] - b[j]));
+    return d;
+}
+
+/* ------------------------------------------------------------ the master arm */
+
+static int32_t master_seq;
+
+static void publish_master(const double q[6], bool deadman)
+{
+    int32_t counts[6] = {0};
+    tars_master_arm_t m = {.utime = tars_wall_us() - master_age_us,
+                           .sample_us = tars_mono_us(),
+                           .seq = ++master_seq,
+                           .link_state = TARS_MASTER_ARM_T_LINK_OK,
+                           .holding = 0,
+                           .buttons = deadman ? TARS_MASTER_ARM_T_BUTTON_ENABLE : 0,
+                           .num_joints = 6,
+                           .counts = counts,
+                           .q = (double *)q};
+    ck_assert_int_eq(tars_master_arm_t_publish(lcm, "TARS_MASTER_ARM", &m), 0);
+}
+
+/* The operator holds the dead-man and moves J1 by dq over ms, at 100 Hz
+ * (from the arm's pose q0); q_out is the master's last pose. */
+static void move_master(const double q0[6], double dq, int ms, bool deadman, double q_out[6])
+{
+    double q[6];
+    memcpy(q, q0, sizeof q);
+    int n = ms / 10;
+    for (int k = 1; k <= n; k++) {
+        q[0] = q0[0] + dq * (double)k / n;
+        publish_master(q, deadman);
+        pump(10);
+    }
+    if (q_out)
+        memcpy(q_out, q, sizeof q);
+}
+
+static void hold_master(const double q[6], int ms, bool deadman)
+{
+    for (int k = 0; k < ms / 10; k++) {
+        publish_master(q, deadman);
+        pump(10);
+    }
+}
+
+/* Pumps until a teleop status with this state (and code, if non-zero). */
+static bool wait_status(int8_t state, int16_t code, int ms)
+{
+    int64_t end = tars_mono_us() + (int64_t)ms * 1000;
+    while (tars_mono_us() < end) {
+        pump(10);
+        if (status.state == state && (!code || status.code == code))
+            return true;
+    }
+    return false;
+}
+
+/* Two readings 300 ms apart agree, with new samples in between. */
+static bool arm_still(void)
+{
+    double a[6];
+    pump(300);
+    memcpy(a, joints.q, sizeof a);
+    int64_t n = joints.n;
+    pump(300);
+    ck_assert_msg(joints.n > n, "no new TARS_JOINT_STATE in 300 ms");
+    return dist(a, joints.q) < 1e-4;
+}
+
+/* ------------------------------------------------------------ processes */
+
+static void start_teleop(void)
+{
+    char *targv[] = {TARS_BIN_DIR "/tars-teleop", "--key", key_path, "--lcm", url, NULL};
+    char line[256];
+    ck_assert_int_eq(test_proc_start(&tele, targv, NULL, TEST_PROC_STDOUT | TEST_PROC_MERGE_STDERR),
+                     0);
+    ck_assert_int_eq(test_proc_wait_line(&tele, "following", 5000, line, sizeof line), 0);
+}
+
+static char *const *server_env; /* NULL: inherit */
+
+static void setup_port(int port)
+{
+    memset(&status, 0, sizeof status);
+    memset(&joints, 0, sizeof joints);
+    memset(&captured, 0, sizeof captured);
+    memset(&server, 0, sizeof server);
+    master_age_us = 0;
+    snprintf(dir, sizeof dir, "/tmp/tars-teleop-e2e-XXXXXX");
+    ck_assert_ptr_nonnull(mkdtemp(dir));
+    snprintf(key_path, sizeof key_path, "%s/key", dir);
+    char err[256];
+    ck_assert_int_eq(tars_key_generate(1, &key), 0);
+    ck_assert_msg(tars_key_save(key_path, &key, false, err, sizeof err) == 0, "%s", err);
+    snprintf(url, sizeof url, "udpm://239.255.76.67:%d?ttl=0", port);
+
+    char *eargv[] = {TARS_PUMA_EMU, NULL};
+    char line[256];
+    ck_assert_int_eq(test_proc_start(&emu, eargv, NULL, TEST_PROC_STDOUT), 0);
+    ck_assert_int_eq(test_proc_wait_line(&emu, "pty ", 5000, line, sizeof line), 0);
+    ck_assert_int_eq(sscanf(line, "pty %127s", pty), 1);
+
+    lcm = lcm_create(url);
+    ck_assert_msg(lcm != NULL, "lcm_create %s (multicast route? run via tests/run_all.sh)", url);
+    tars_joint_state_t_subscribe(lcm, "TARS_JOINT_STATE", on_joints, NULL);
+    tars_plan_status_t_subscribe(lcm, "TARS_PLAN_STATUS", on_status, NULL);
+    lcm_subscribe(lcm, "TARS_TELEOP", on_teleop_raw, NULL);
+    tars_server_status_t_subscribe(lcm, "TARS_STATUS", on_server_status, NULL);
+
+    static char spec[160];
+    snprintf(spec, sizeof spec, "serial:%s", pty);
+    char *sargv[] = {
+        TARS_BIN_DIR "/tars-server", "--robot", spec, "--lcm", url, "--key", key_path, NULL};
+    ck_assert_int_eq(
+        test_proc_start(&srv, sargv, server_env, TEST_PROC_STDOUT | TEST_PROC_MERGE_STDERR), 0);
+    ck_assert_msg(test_proc_wait_line(&srv, "link ok", 5000, line, sizeof line) == 0,
+                  "tars-server did not reach the emulator");
+    pump(300);
+    ck_assert_msg(joints.n > 0, "no TARS_JOINT_STATE on %s", url);
+    ck_assert_double_le(dist(joints.q, QN), 1e-5);
+    start_teleop();
+}
+
+static void teardown(void)
+{
+    if (tele.pid > 0)
+        test_proc_stop(&tele, 2000);
+    if (srv.pid > 0)
+        test_proc_stop(&srv, 2000);
+    if (emu.pid > 0)
+        test_proc_stop(&emu, 2000);
+    if (lcm)
+        lcm_destroy(lcm);
+    lcm = NULL;
+    char cmd[256];
+    snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
+    if (dir[0] && system(cmd)) { /* best effort */
+    }
+}
+
+/* tars-plan stop, as another operator would (its own sender). */
+static void plan_stop(void)
+{
+    char *argv[] = {TARS_BIN_DIR "/tars-plan", "stop", "--key", key_path, "--lcm", url, NULL};
+    test_proc_t p;
+    ck_assert_int_eq(test_proc_start(&p, argv, NULL, TEST_PROC_STDOUT | TEST_PROC_MERGE_STDERR), 0);
+    test_proc_wait(&p, 10000);
+}
+
+/* ------------------------------------------------------------ tests */
+
+START_TEST(master_arm_drives_the_real_arm)
+{
+    setup_port(7761);
+    hold_master(QN, 200, false);
+    double q[6];
+    move_master(QN, 0.3, 2000, true, q);
+    ck_assert_msg(status.n > 0 && status.state == TARS_PLAN_STATUS_T_EXECUTING,
+                  "no EXECUTING teleop status (state %d: %s)", status.state, status.reason);
+    hold_master(q, 500, true);
+    ck_assert_msg(dist(joints.q, q) < 0.005, "arm %.4f rad from the master", dist(joints.q, q));
+    /* Release: the session ends with a STOP, the arm stays. tars-teleop
+     * sends the release three times (one lost datagram must not keep the
+     * arm streaming), each with the session's id. */
+    int64_t session = captured.session;
+    hold_master(q, 200, false);
+    ck_assert(wait_status(TARS_PLAN_STATUS_T_STOPPED, EXEC_ERR_DEADMAN, 2000));
+    pump(100);
+    ck_assert_int_eq(captured.session, session);
+    ck_assert_int_eq(captured.releases, 3);
+    ck_assert(arm_still());
+    ck_assert_msg(dist(joints.q, q) < 0.005, "arm moved after release");
+}
+END_TEST
+
+START_TEST(stop_wins_and_nothing_restarts)
+{
+    setup_port(7762);
+    hold_master(QN, 200, false);
+    double q[6];
+    move_master(QN, 0.2, 1000, true, q);
+    ck_assert_int_eq(status.state, TARS_PLAN_STATUS_T_EXECUTING);
+    plan_stop();
+    ck_assert(wait_status(TARS_PLAN_STATUS_T_STOPPED, EXEC_ERR_STOP_COMMAND, 2000));
+    double at_stop[6];
+    pump(200);
+    memcpy(at_stop, joints.q, sizeof at_stop);
+    /* The operator keeps the dead-man held and keeps moving: nothing moves. */
+    double q2[6];
+    move_master(q, 0.15, 1000, true, q2);
+    ck_assert(arm_still());
+    ck_assert_msg(dist(joints.q, at_stop) < 1e-3, "the arm moved after STOP");
+    /* Release, press again: a new session drives it. */
+    hold_master(q2, 300, false);
+    double from[6], back[6]; /* the operator aligns the master with the arm first */
+    memcpy(from, joints.q, sizeof from);
+    move_master(from, 0.1, 800, true, back);
+    hold_master(back, 500, true);
+    ck_assert_msg(dist(joints.q, back) < 0.005, "no new session after release and press");
+}
+END_TEST
+
+START_TEST(stale_stream_holds_then_stops)
+{
+    setup_port(7763);
+    hold_master(QN, 200, false);
+    double q[6];
+    move_master(QN, 0.25, 1000, true, q);
+    /* The master arm falls silent (tars-teleop keeps its heartbeats). */
+    ck_assert_msg(wait_status(TARS_PLAN_STATUS_T_PAUSED, EXEC_ERR_STREAM_STALE, 2000),
+                  "no PAUSED/STREAM_STALE: state %d code %d: %s", status.state, status.code,
+                  status.reason);
+    ck_assert(arm_still());
+    ck_assert(wait_status(TARS_PLAN_STATUS_T_ABORTED, EXEC_ERR_STREAM_STALE, 3000));
+    ck_assert(arm_still());
+}
+END_TEST
+
+START_TEST(killed_teleop_client_stops_the_arm)
+{
+    setup_port(7764);
+    hold_master(QN, 200, false);
+    move_master(QN, 0.15, 600, true, NULL);
+    ck_assert_int_eq(kill(tele.pid, SIGKILL), 0);
+    test_proc_wait(&tele, 3000);
+    tele.pid = 0;
+    /* Targets stop too (nobody forwards the master); the heartbeat goes first. */
+    ck_assert(wait_status(TARS_PLAN_STATUS_T_ABORTED, EXEC_ERR_HEARTBEAT_LOST, 2000));
+    ck_assert(arm_still());
+}
+END_TEST
+
+START_TEST(replayed_and_jumping_targets_are_refused)
+{
+    setup_port(7765);
+    hold_master(QN, 200, false);
+    captured.n = 0;
+    double q[6];
+    move_master(QN, 0.3, 1500, true, q);
+    hold_master(q, 400, true);
+    ck_assert_int_ge(captured.n, 20);
+    ck_assert_double_le(dist(joints.q, q), 0.005);
+    /* Replay the LATEST target (the stream's own ORDER check would refuse an
+     * old one anyway): the authentication layer must catch every copy, so
+     * TARS_STATUS's REPLAY count rises by exactly the number replayed. */
+    while (server.n == 0) /* TARS_STATUS comes once a second */
+        pump(20);
+    int64_t replay0 = server.replay;
+    uint8_t last[512];
+    size_t last_len = captured.latest_len;
+    memcpy(last, captured.latest, last_len);
+    ck_assert_uint_gt(last_len, 0);
+    const int copies = 5;
+    for (int i = 0; i < copies; i++)
+        ck_assert_int_eq(lcm_publish(lcm, "TARS_TELEOP", last, (unsigned)last_len), 0);
+    int64_t n0 = server.n;
+    ck_assert_int_eq(wait_replay(replay0 + copies, 3000), replay0 + copies);
+    while (server.n < n0 + 2) /* one more status: no further REPLAY trickles in */
+        pump(20);
+    ck_assert_int_eq(server.replay, replay0 + copies);
+    hold_master(q, 300, true);
+    ck_assert_msg(dist(joints.q, q) < 0.005, "a replayed target moved the arm");
+    /* A master that jumps 0.4 rad (a glitch): refused, the arm stays. */
+    double far[6];
+    memcpy(far, q, sizeof far);
+    far[0] += 0.4;
+    hold_master(far, 200, true);
+    ck_assert_msg(status.refusals[EXEC_ERR_STREAM_JUMP] > 0, "no STREAM_JUMP status (%d: %s)",
+                  status.code, status.reason);
+    ck_assert_msg(dist(joints.q, q) < 0.005, "the arm followed a jump");
+}
+END_TEST
+
+/* tars-teleop streams only master samples younger than --max-age-ms (250):
+ * a master arm seen through a 1 s buffer does not drive the real arm. */
+START_TEST(old_master_samples_are_not_streamed)
+{
+    setup_port(7766);
+    hold_master(QN, 200, false);
+    master_age_us = 1000000;
+    move_master(QN, 0.2, 800, true, NULL);
+    ck_assert_msg(status.n == 0, "a session from old samples (%d: %s)", status.state,
+                  status.reason);
+    ck_assert(arm_still());
+    ck_assert_double_le(dist(joints.q, QN), 1e-3);
+    /* Fresh samples again (released, pressed): it drives. */
+    master_age_us = 0;
+    hold_master(QN, 300, false);
+    double q[6];
+    move_master(QN, 0.1, 800, true, q);
+    hold_master(q, 500, true);
+    ck_assert_msg(dist(joints.q, q) < 0.005, "arm %.4f rad from the master", dist(joints.q, q));
+}
+END_TEST
+
+/* The glue of exec_control.c: a STOP the plan executor sends (here for
+ * another station's DISABLE) ends the teleop session at once, and ENABLE
+ * from anyone but the teleop lease holder is refused. */
+START_TEST(the_plan_side_stop_ends_the_session)
+{
+    setup_port(7767);
+    hold_master(QN, 200, false);
+    double q[6];
+    move_master(QN, 0.15, 800, true, q);
+    ck_assert_int_eq(status.state, TARS_PLAN_STATUS_T_EXECUTING);
+    send_command_as_other(TARS_COMMAND_T_DISABLE);
+    ck_assert(wait_status(TARS_PLAN_STATUS_T_STOPPED, EXEC_ERR_STOP_COMMAND, 2000));
+    ck_assert_msg(strstr(status.reason, "controller was sent a STOP"), "%s", status.reason);
+    /* Within the session's lease grace (2 s): not another station's ENABLE. */
+    send_command_as_other(TARS_COMMAND_T_ENABLE);
+    char line[512];
+    ck_assert_msg(
+        test_proc_wait_line(&srv, "ENABLE from 'other' refused", 3000, line, sizeof line) == 0,
+        "another station's ENABLE was not refused");
+    double at_stop[6];
+    pump(200);
+    memcpy(at_stop, joints.q, sizeof at_stop);
+    move_master(q, 0.1, 500, true, NULL); /* the operator keeps moving */
+    ck_assert(arm_still());
+    ck_assert_msg(dist(joints.q, at_stop) < 1e-3, "the arm moved after the STOP");
+}
+END_TEST
+
+/* The server's age window comes from TARS_TELEOP_MAX_AGE_MS: a bad value
+ * is a configuration error naming it; a wider one (the delay experiment's)
+ * takes a target signed 1 s ago, which the default 250 ms refuses. */
+static void send_old_target(int64_t session, int64_t age_us)
+{
+    tars_teleop_t m;
+    memset(&m, 0, sizeof m);
+    m.sender = "other";
+    m.counter = tars_wall_us();
+    m.sign_utime = tars_wall_us() - age_us;
+    m.session_id = session;
+    m.seq = 1;
+    m.deadman = 1;
+    memcpy(m.q, joints.q, sizeof m.q);
+    m.gripper = 1.0;
+    ck_assert_int_eq(auth_sign_teleop(&key, "TARS_TELEOP", &m), 0);
+    ck_assert_int_eq(tars_teleop_t_publish(lcm, "TARS_TELEOP", &m), 0);
+}
+
+START_TEST(the_age_window_is_configurable)
+{
+    static char *bad_env[] = {"TARS_TELEOP_MAX_AGE_MS=oops", NULL};
+    static char *wide_env[] = {"TARS_TELEOP_MAX_AGE_MS=3000", NULL};
+    int which = _i; /* 0 default, 1 bad, 2 wide */
+    if (which == 1) {
+        server_env = bad_env;
+        snprintf(dir, sizeof dir, "/tmp/tars-teleop-e2e-XXXXXX");
+        ck_assert_ptr_nonnull(mkdtemp(dir));
+        snprintf(key_path, sizeof key_path, "%s/key", dir);
+        char err[256], line[256];
+        ck_assert_int_eq(tars_key_generate(1, &key), 0);
+        ck_assert_msg(tars_key_save(key_path, &key, false, err, sizeof err) == 0, "%s", err);
+        char *eargv[] = {TARS_PUMA_EMU, NULL};
+        ck_assert_int_eq(test_proc_start(&emu, eargv, NULL, TEST_PROC_STDOUT), 0);
+        ck_assert_int_eq(test_proc_wait_line(&emu, "pty ", 5000, line, sizeof line), 0);
+        ck_assert_int_eq(sscanf(line, "pty %127s", pty), 1);
+        static char spec[160];
+        snprintf(spec, sizeof spec, "serial:%s", pty);
+        char *sargv[] = {TARS_BIN_DIR "/tars-server",       "--robot", spec,     "--lcm",
+                         "udpm://239.255.76.67:7769?ttl=0", "--key",   key_path, NULL};
+        ck_assert_int_eq(
+            test_proc_start(&srv, sargv, server_env, TEST_PROC_STDOUT | TEST_PROC_MERGE_STDERR), 0);
+        ck_assert_msg(test_proc_wait_line(&srv, "TARS_TELEOP_MAX_AGE_MS 'oops'", 5000, line,
+                                          sizeof line) == 0,
+                      "no message naming TARS_TELEOP_MAX_AGE_MS");
+        ck_assert_int_eq(test_proc_wait(&srv, 5000), 2);
+        srv.pid = 0;
+        server_env = NULL;
+        return;
+    }
+    server_env = which == 2 ? wide_env : NULL;
+    setup_port(7768);
+    server_env = NULL;
+    pump(1500); /* the verifier refuses what was signed before the server started */
+    send_old_target(tars_wall_us(), 1000000);
+    if (which == 0)
+        ck_assert_msg(wait_status(TARS_PLAN_STATUS_T_REJECTED, EXEC_ERR_STREAM_STALE, 3000),
+                      "state %d code %d: %s", status.state, status.code, status.reason);
+    else /* taken: a session starts, and ends without heartbeats from "other" */
+        ck_assert_msg(wait_status(TARS_PLAN_STATUS_T_ABORTED, EXEC_ERR_HEARTBEAT_LOST, 3000),
+                      "state %d code %d: %s", status.state, status.code, status.reason);
+}
+END_TEST
+
+int main(void)
+{
+    signal(SIGPIPE, SIG_IGN);
+    Suite *s = suite_create("teleop_e2e");
+    TCase *t = tcase_create("teleop");
+    tcase_add_checked_fixture(t, NULL, teardown);
+    tcase_set_timeout(t, 60);
+    tcase_add_test(t, master_arm_drives_the_real_arm);
+    tcase_add_test(t, stop_wins_and_nothing_restarts);
+    tcase_add_test(t, stale_stream_holds_then_stops);
+    tcase_add_test(t, killed_teleop_client_stops_the_arm);
+    tcase_add_test(t, replayed_and_jumping_targets_are_refused);
+    tcase_add_test(t, old_master_samples_are_not_streamed);
+    tcase_add_test(t, the_plan_side_stop_ends_the_session);
+    tcase_add_loop_test(t, the_age_window_is_configurable, 0, 3);
+    suite_add_tcase(s, t);
+    return tars_check_run(s);
+}
