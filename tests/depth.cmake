@@ -18,4 +18,4 @@ target_compile_definitions(test_point_cli PRIVATE
   TARS_BIN_DIR="${CMAKE_BINARY_DIR}/bin"
   TARS_LAB_CALIB="${CMAKE_SOURCE_DIR}/firmware_shims/lab"
   TARS_TEST_DATA="${CMAKE_CURRENT_LIST_DIR}/data")
-add_dependencies(test_point_cli tars-lab tars-client tars-point)
+add_dependencies(test_point_cli tars-lab tars-client tars-point tars-keygen)

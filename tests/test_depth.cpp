@@ -609,13 +609,13 @@ START_TEST(lab_depth_and_pointer_against_the_truth)
     ck_assert_msg(err.find("no valid depth") != std::string::npos, "%s", err.c_str());
     // Move the tool there: the table-top point, current orientation.
     std::string why;
-    tars::depth::PointerTool to_box;
-    ck_assert(to_box.click(r, f, L, R, 0, spots[0].px, &err));
-    auto q = to_box.move_tool_there(tars::kin::RobotModel::puma560(), kQn, &why);
+    tars::depth::PointerTool to_table;
+    ck_assert(to_table.click(r, f, L, R, 0, spots[2].px, &err));
+    auto q = to_table.move_tool_there(tars::kin::RobotModel::puma560(), kQn, &why);
     ck_assert_msg(q.has_value(), "%s", why.c_str());
     const Eigen::Isometry3d T = tars::kin::tool_pose(tars::kin::RobotModel::puma560(), *q),
                             T0 = tars::kin::tool_pose(tars::kin::RobotModel::puma560(), kQn);
-    ck_assert_double_lt((T.translation() - to_box.points().back().p_base).norm(), 1e-6);
+    ck_assert_double_lt((T.translation() - to_table.points().back().p_base).norm(), 1e-6);
     ck_assert_double_lt((T.linear() - T0.linear()).norm(), 1e-6);
 }
 END_TEST
@@ -766,8 +766,7 @@ START_TEST(real_objects_hide_the_phantom_iou_and_stability)
 END_TEST
 
 // The stereo voxel map in the plan check: a plan whose tool goes down into
-// the box on the table is flagged. (The same plan with no box should not
-// be; today it is, by stereo noise: printed, not asserted, docs/stereo.md.)
+// the box on the table is flagged; the same plan with no box is not.
 START_TEST(a_box_in_the_plans_path_is_flagged)
 {
     const tars::kin::RobotModel robot = tars::kin::RobotModel::puma560();
@@ -797,6 +796,17 @@ START_TEST(a_box_in_the_plans_path_is_flagged)
                                  q2 = deg(-10, 45, -180, 0, 45, 0);
     doc.points = {{q0, 0.0, 0.5}, {q1, 3.0, 0.5}, {q2, 6.0, 0.5}};
     tars::kin::CollisionChecker cc(robot);
+    {
+        // The scenario itself, against the true objects: the plan hits the
+        // box, and without the box it clears the table, the post and itself.
+        tars::SceneGeometry truth_no_box;
+        ck_assert(tars::render::load_scene_file(no_box, &truth_no_box, &err));
+        const auto with = tars::op::check_plan(doc, robot, cc, all, std::nullopt);
+        const auto without = tars::op::check_plan(doc, robot, cc, truth_no_box, std::nullopt);
+        ck_assert_msg(!with.ok, "the plan must pass through the true box");
+        ck_assert_msg(without.ok, "without the box the plan must be clear: %s",
+                      without.summary.c_str());
+    }
     uint8_t hit_with = 0, hit_without = 0;
     size_t vox[2] = {0, 0};
     for (int pass = 0; pass < 2; pass++) {
@@ -805,16 +815,29 @@ START_TEST(a_box_in_the_plans_path_is_flagged)
         LabEye left("left", arm.name(), objects), right("right", arm.name(), objects);
         tars::depth::StereoRectification r = lab_rect();
         tars::depth::StereoDepth sd(r, {});
-        tars::depth::VoxelMap vm;
-        const tars::SceneGeometry arm_geo = tars::kin::arm_geometry(robot, kQn, 0.5);
+        // As the client maps them (--obstacles): the newest three pairs, a
+        // voxel counted when seen in two of them.
+        tars::depth::VoxelOptions vo;
+        vo.min_frames = 2;
+        tars::depth::VoxelWindow win(3, vo);
+        const tars::SceneGeometry arm_geo = tars::kin::arm_geometry(robot, kQn, 1.0);
         for (uint32_t seq = 1; seq <= 3; seq++) {
             tars::depth::DepthFrame f;
             ck_assert(sd.compute(left.frame(seq), right.frame(seq), &f, &err));
-            const long added = vm.add(r, f, &arm_geo);
-            if (seq == 1)
-                std::printf("test_depth: voxel map: %ld points added from the first pair\n", added);
+            ck_assert(!win.map() || seq == 3);
+            win.add(r, f, &arm_geo);
         }
+        ck_assert(win.map());
+        const tars::depth::VoxelMap &vm = *win.map();
         vox[pass] = vm.occupied();
+        for (const auto &pt : doc.points) {
+            Eigen::Vector3d at;
+            const uint8_t id = vm.collides(tars::kin::arm_geometry(robot, pt.q, 0.5), 0.01, &at);
+            if (id)
+                std::printf("test_depth: waypoint at t = %.1f s meets voxel (%.2f, %.2f, %.2f) "
+                            "with id %d\n",
+                            pt.t, at.x(), at.y(), at.z(), id);
+        }
         // The arm where it stands is never its own obstacle.
         ck_assert_int_eq(vm.collides(arm_geo, 0.0), 0);
         auto obstacles = [&](const tars::SceneGeometry &g) { return vm.collides(g, 0.01); };
@@ -830,12 +853,7 @@ START_TEST(a_box_in_the_plans_path_is_flagged)
     unlink(no_box.c_str());
     ck_assert_msg(hit_with, "the box in the path was not flagged");
     ck_assert(vox[0] > vox[1]);
-    // NOT met: "the same plan without the box is not flagged". Stereo noise
-    // leaves occupied voxels near the arm's path even without the box (the
-    // plan is then flagged at another link and time, printed above); this is
-    // reported in docs/stereo.md and left open, not asserted.
-    std::printf("test_depth: without the box the plan is %sflagged%s\n", hit_without ? "" : "not ",
-                hit_without ? " (a false obstacle: the issue's target is not met)" : "");
+    ck_assert_msg(!hit_without, "without the box the plan is flagged: a false obstacle");
 }
 END_TEST
 

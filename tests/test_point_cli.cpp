@@ -1,4 +1,5 @@
-// tars-point and the headless client's --point / --occlusion end to end:
+// tars-point and the headless client's --point / --occlusion / --obstacles
+// end to end:
 // tars-lab --video scene (the filmed lab with its table, box and post)
 // over real LCM multicast, the tools as a user runs them, the answers
 // checked against the lab's ground truth (docs/stereo.md).
@@ -147,6 +148,102 @@ START_TEST(headless_client_points_and_hides_the_phantom_behind_the_box)
 }
 END_TEST
 
+namespace
+{
+
+// A headless operator session on the lab over LCM: --plan FILE loaded,
+// --obstacles on, and a script that waits for Send, sends, confirms and
+// waits for the plan to be done. Returns the client's whole output.
+std::string plan_session(const std::string &dir, const std::string &objects, int *rc)
+{
+    const std::string key = dir + "/key";
+    std::string out;
+    ck_assert_int_eq(wt::sh(wt::bin("tars-keygen") + " --out " + key + " 2>&1", &out), 0);
+    {
+        FILE *f = std::fopen((dir + "/send.script").c_str(), "w");
+        ck_assert(f);
+        std::fprintf(f, "0.2 wait send-gate 15\n"
+                        "0.2 action send\n"
+                        "0.3 action confirm\n"
+                        "0.5 wait plan-done 30\n"
+                        "0.5 quit\n");
+        std::fclose(f);
+    }
+    wt::Lab lab;
+    ck_assert_msg(lab.start(kUrl, {"--video", "scene", "--key", key, "--objects", objects}),
+                  "tars-lab did not start");
+    const std::string cmd = wt::bin("tars-client") + " --headless --lcm '" + kUrl + "' --calib " +
+                            kLab + " --out " + dir + " --every 100000 --key " + key + " --plan " +
+                            TARS_TEST_DATA + "/plans/through_the_box.yaml" + " --script " + dir +
+                            "/send.script --obstacles on --timeout 20 2>&1";
+    *rc = wt::sh(cmd, &out);
+    lab.stop();
+    return out;
+}
+
+} // namespace
+
+// Unknown obstacles in the live plan check, end to end: the same plan, whose
+// arm swings down through where the box stands on the table, is refused by
+// the client (the failing segment named, Send kept disabled, nothing sent)
+// while tars-lab films the box, and sent and executed when it films the lab
+// without it. The client's scene file knows of neither: only stereo does.
+START_TEST(stereo_obstacle_refuses_a_plan_through_the_box_and_not_without_it)
+{
+    const std::string dir = wt::make_tmpdir();
+    int rc = 0;
+    std::string out = plan_session(dir, kLab + "/lab_objects.yaml", &rc);
+    std::printf("test_point_cli: with the box:\n%s\n", out.c_str());
+    ck_assert_msg(out.find("stereo obstacles in the plan check:") != std::string::npos, "%s",
+                  out.c_str());
+    ck_assert_msg(out.find("plan check FAILS: obstacle seen by stereo") != std::string::npos,
+                  "not refused: %s", out.c_str());
+    const size_t seg = out.find("plan check: segment ");
+    ck_assert_msg(seg != std::string::npos &&
+                      out.find("drawn red: obstacle seen by stereo", seg) != std::string::npos,
+                  "no failing segment named: %s", out.c_str());
+    ck_assert_msg(out.find("send disabled: plan invalid: obstacle seen by stereo") !=
+                      std::string::npos,
+                  "%s", out.c_str());
+    ck_assert_msg(out.find("' sent as '") == std::string::npos &&
+                      out.find(" sent as '") == std::string::npos,
+                  "a plan was sent: %s", out.c_str());
+    // The lab without the box (the table and the post stay).
+    const std::string no_box = dir + "/no_box.yaml";
+    {
+        FILE *f = std::fopen(no_box.c_str(), "w");
+        ck_assert(f);
+        std::fprintf(f, "objects:\n"
+                        "  - {type: box, id: 30, size: [0.40, 0.60, 0.04], position: [0.85, "
+                        "-0.25, 0.33]}\n"
+                        "  - {type: cylinder, id: 34, radius: 0.02, p0: [0.67, -0.53, 0.0], p1: "
+                        "[0.67, -0.53, 0.31]}\n"
+                        "  - {type: cylinder, id: 38, radius: 0.02, p0: [1.03, -0.53, 0.0], p1: "
+                        "[1.03, -0.53, 0.31]}\n"
+                        "  - {type: cylinder, id: 42, radius: 0.02, p0: [0.67, 0.03, 0.0], p1: "
+                        "[0.67, 0.03, 0.31]}\n"
+                        "  - {type: cylinder, id: 46, radius: 0.02, p0: [1.03, 0.03, 0.0], p1: "
+                        "[1.03, 0.03, 0.31]}\n"
+                        "  - {type: cylinder, id: 35, radius: 0.035, p0: [1.15, -0.24, 0.0], p1: "
+                        "[1.15, -0.24, 1.3]}\n");
+        std::fclose(f);
+    }
+    out = plan_session(dir, no_box, &rc);
+    std::printf("test_point_cli: without the box:\n%s\n", out.c_str());
+    ck_assert_msg(out.find("stereo obstacles in the plan check:") != std::string::npos, "%s",
+                  out.c_str());
+    ck_assert_msg(out.find("obstacle seen by stereo") == std::string::npos, "false obstacle: %s",
+                  out.c_str());
+    ck_assert_msg(out.find(" sent as '") != std::string::npos, "not sent: %s", out.c_str());
+    ck_assert_msg(out.find("waited ") != std::string::npos &&
+                      out.find("for plan-done") != std::string::npos &&
+                      out.find("gave up waiting for plan-done") == std::string::npos,
+                  "the plan did not finish: %s", out.c_str());
+    ck_assert_msg(rc == 0, "tars-client exit %d", rc);
+    wt::sh("rm -rf " + dir);
+}
+END_TEST
+
 static Suite *suite()
 {
     Suite *s = suite_create("point_cli");
@@ -154,6 +251,7 @@ static Suite *suite()
     tcase_set_timeout(t, 240);
     tcase_add_test(t, tars_point_prints_the_point_and_refuses_where_there_is_no_depth);
     tcase_add_test(t, headless_client_points_and_hides_the_phantom_behind_the_box);
+    tcase_add_test(t, stereo_obstacle_refuses_a_plan_through_the_box_and_not_without_it);
     suite_add_tcase(s, t);
     return s;
 }

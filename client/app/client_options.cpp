@@ -31,6 +31,7 @@ void usage(FILE *out)
         "       [--hud | --no-hud] [--script FILE] [--key FILE] [--sender NAME]\n"
         "       [--fullscreen] [--display N] [--log FILE [--seek S]] [--no-stamps]\n"
         "       [--occlusion on|off] [--point U,V]... [--depth-scale S] [--depth-matcher M]\n"
+        "       [--obstacles on|off]\n"
         "\n"
         "Receives stereo pairs on TARS_STEREO and draws the arm at the joint state sampled\n"
         "at each pair's capture time into both images. Without --headless: the operator's\n"
@@ -83,6 +84,9 @@ void usage(FILE *out)
         "                  (m, base frame) and marked in both eyes; twice: a tape measure\n"
         "  --depth-scale S disparity resolution / image resolution (default 0.5)\n"
         "  --depth-matcher M  sgbm (default) or bm (docs/stereo.md)\n"
+        "  --obstacles on|off  unknown obstacles in the plan check: a voxel map of the\n"
+        "                  stereo depth (the arm removed); a plan segment whose arm passes\n"
+        "                  through it is flagged and Send stays disabled (default off)\n"
         "With --plan FILE the window loads FILE at start and Ctrl+S writes it.\n"
         "DIR/pairs.csv gets one line per rendered pair: its id, stage timestamps (us),\n"
         "the joint state drawn, and png=1 when its PNG files were written.\n"
@@ -151,6 +155,7 @@ int parse_client_args(int argc, char **argv, Options *o)
         SEEK,
         NO_STAMPS,
         OCCLUSION,
+        OBSTACLES,
         POINT,
         DEPTH_SCALE,
         DEPTH_MATCHER,
@@ -189,6 +194,7 @@ int parse_client_args(int argc, char **argv, Options *o)
                                   {"seek", required_argument, nullptr, SEEK},
                                   {"no-stamps", no_argument, nullptr, NO_STAMPS},
                                   {"occlusion", required_argument, nullptr, OCCLUSION},
+                                  {"obstacles", required_argument, nullptr, OBSTACLES},
                                   {"point", required_argument, nullptr, POINT},
                                   {"depth-scale", required_argument, nullptr, DEPTH_SCALE},
                                   {"depth-matcher", required_argument, nullptr, DEPTH_MATCHER},
@@ -322,6 +328,13 @@ int parse_client_args(int argc, char **argv, Options *o)
                 return 2;
             }
             o->depth.occlusion = std::strcmp(optarg, "on") == 0;
+            break;
+        case OBSTACLES:
+            if (std::strcmp(optarg, "on") && std::strcmp(optarg, "off")) {
+                std::fprintf(stderr, "%s: --obstacles: '%s' is not on or off\n", prog, optarg);
+                return 2;
+            }
+            o->depth.obstacles = std::strcmp(optarg, "on") == 0;
             break;
         case POINT: {
             cv::Point2d px;

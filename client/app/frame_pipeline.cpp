@@ -7,6 +7,7 @@
 
 #include "depth/pointer_tool.hpp"
 #include "frame_decode.hpp"
+#include "kin/arm_geometry.hpp"
 #include "lcm_input.hpp"
 
 namespace tars::client
@@ -64,6 +65,7 @@ bool FramePipeline::setup_depth(std::string *err)
 {
     depth_.reset(); // joins the old thread before its rectification changes
     last_depth_.reset();
+    obstacles_.clear(); // mapped with the old calibration
     tars::depth::StereoRectification r;
     if (!tars::depth::rectify_from_poses(cam_[0], cam_[1], setup_.depth.options.scale, &r, err)) {
         *err = "stereo depth: " + *err;
@@ -97,6 +99,31 @@ bool FramePipeline::set_depth_always(bool on, std::string *err)
     return set_occlusion(setup_.depth.occlusion, err);
 }
 
+bool FramePipeline::set_obstacles(bool on, std::string *err)
+{
+    setup_.depth.obstacles = on;
+    obstacles_.clear();
+    return set_occlusion(setup_.depth.occlusion, err);
+}
+
+void FramePipeline::map_obstacles()
+{
+    const auto &d = last_depth_;
+    if (!setup_.depth.obstacles || !d || d->index == obstacle_index_ || !d->has_joints)
+        return; // without the arm's pose its own pixels could not be removed
+    const int64_t now = tars_mono_us();
+    if (now - obstacle_mapped_us_ < kObstacleEveryUs)
+        return;
+    obstacle_mapped_us_ = now;
+    obstacle_index_ = d->index;
+    tars::kin::JointVector q;
+    for (int i = 0; i < 6; i++)
+        q[i] = d->joints[i];
+    // The gripper wide open: its largest outline is removed, whatever it is.
+    const tars::SceneGeometry arm = tars::kin::arm_geometry(setup_.robot, q, 1.0);
+    obstacles_.add(stereo_, *d, &arm);
+}
+
 void FramePipeline::depth(PairWork &w)
 {
     if (!depth_)
@@ -108,10 +135,17 @@ void FramePipeline::depth(PairWork &w)
     const long index = rendered_; // the index this pair will get
     depth_->submit(w.img[0], w.img[1], w.msg->left.capture_us, index, have_q ? q : nullptr);
     // Never more than one pair behind: wait (bounded) for at least the
-    // previous pair's depth. The first pair waits for its own.
-    last_depth_ = depth_->wait_for(index == 0 ? 0 : index - 1, 500);
-    if (last_depth_ && last_depth_->index < index)
-        depth_behind_++;
+    // previous pair's depth. The first pair waits for its own. The
+    // obstacle map and the window's pointer alone do not hold the video up
+    // (they take the newest depth there is).
+    if (setup_.depth.occlusion || !setup_.depth.points.empty()) {
+        last_depth_ = depth_->wait_for(index == 0 ? 0 : index - 1, 500);
+        if (last_depth_ && last_depth_->index < index)
+            depth_behind_++;
+    } else {
+        last_depth_ = depth_->latest();
+    }
+    map_obstacles();
 }
 
 bool FramePipeline::point_click(int eye, cv::Point2d px, std::string *why)

@@ -19,6 +19,7 @@
 #include "depth/occlusion.hpp"
 #include "depth/pointer.hpp"
 #include "depth/pointer_tool.hpp"
+#include "depth/voxel_map.hpp"
 #include "latency_stats.hpp"
 #include "rectify.hpp"
 #include "render/hud.hpp"
@@ -36,6 +37,7 @@ namespace tars::client
 struct DepthSetup {
     bool occlusion = false; // real objects hide the phantom (switchable while running)
     bool always = false;    // run the depth thread even with occlusion off (the window)
+    bool obstacles = false; // unknown obstacles (the stereo voxel map) in the plan check
     tars::depth::DepthOptions options;
     std::vector<cv::Point2d> points; // --point: left pixels to point each pair (at most 2)
 };
@@ -135,6 +137,35 @@ class FramePipeline
     bool set_occlusion(bool on, std::string *err);
     // Depth kept running for the pointer (the window's Depth panel).
     bool set_depth_always(bool on, std::string *err);
+    // Unknown obstacles in the plan check (--obstacles, the Depth panel):
+    // the depth thread runs, and at most every kObstacleEveryUs one new
+    // depth pair is mapped into voxels (the arm at its capture removed);
+    // obstacles() is the map of the newest kObstacleFrames of them, a voxel
+    // counted only when it was seen in at least kObstacleMinFrames.
+    static constexpr int kObstacleFrames = 3, kObstacleMinFrames = 2;
+    static constexpr int64_t kObstacleEveryUs = 200000;
+    static tars::depth::VoxelOptions obstacle_options()
+    {
+        tars::depth::VoxelOptions o;
+        o.min_frames = kObstacleMinFrames;
+        return o;
+    }
+    bool set_obstacles(bool on, std::string *err);
+    bool obstacles_on() const
+    {
+        return setup_.depth.obstacles;
+    }
+    // Null while off, and until kObstacleFrames pairs are mapped: a plan
+    // must not look clear before stereo has had a look.
+    std::shared_ptr<const tars::depth::VoxelMap> obstacles() const
+    {
+        return obstacles_.map();
+    }
+    int obstacle_pairs() const // pairs in the map now (0..kObstacleFrames)
+    {
+        return obstacles_.size();
+    }
+
     bool occlusion() const
     {
         return setup_.depth.occlusion;
@@ -240,8 +271,11 @@ class FramePipeline
     bool setup_depth(std::string *err);
     bool depth_wanted() const
     {
-        return setup_.depth.occlusion || setup_.depth.always || !setup_.depth.points.empty();
+        return setup_.depth.occlusion || setup_.depth.always || setup_.depth.obstacles ||
+               !setup_.depth.points.empty();
     }
+    // The newest depth pair into the obstacle map (rate-limited).
+    void map_obstacles();
 
     PipelineSetup setup_;
     tars::render::CameraModel cam_[2]; // what the overlay draws with
@@ -267,6 +301,9 @@ class FramePipeline
     std::vector<bool> point_said_;
     bool tape_said_ = false;
     tars::depth::PointerTool pointer_;
+    tars::depth::VoxelWindow obstacles_{kObstacleFrames, obstacle_options()};
+    long obstacle_index_ = -1; // the depth pair mapped last
+    int64_t obstacle_mapped_us_ = 0;
 };
 
 } // namespace tars::client

@@ -215,7 +215,26 @@ void OperatorSession::refresh_plan(FramePipeline &p, int64_t now)
     std::optional<tars::kin::JointVector> measured;
     if (!view_.plan_active)
         measured = state_.measured_q();
-    check_ = tars::op::check_plan(state_.plan(), setup_.robot, cc_, setup_.overlay.scene, measured);
+    // Unknown obstacles seen by stereo (--obstacles): the client's own
+    // warning, never the server's business. Until the map has its pairs
+    // the plan cannot look clear: Send waits for it (update_view).
+    tars::op::ObstacleTest seen;
+    std::shared_ptr<const tars::depth::VoxelMap> vm = p.obstacles();
+    obstacles_waiting_ = p.obstacles_on() && !vm;
+    if (vm) {
+        seen = [vm](const tars::SceneGeometry &arm) { return vm->collides(arm, kObstacleMargin); };
+        if (!obstacles_said_) {
+            obstacles_said_ = true;
+            char b[160];
+            std::snprintf(b, sizeof b,
+                          "stereo obstacles in the plan check: %zu voxels of %.0f cm from %d "
+                          "depth pairs",
+                          vm->occupied(), vm->options().voxel * 100, vm->frames());
+            log(b);
+        }
+    }
+    check_ = tars::op::check_plan(state_.plan(), setup_.robot, cc_, setup_.overlay.scene, measured,
+                                  seen);
     std::vector<bool> fails;
     for (const auto &sc : check_.segments)
         fails.push_back(!sc.ok);
@@ -312,6 +331,8 @@ void OperatorSession::update_view(const LcmInput &in, int64_t now)
               "' (the server would refuse our plan: LEASE_HELD)";
     else if (state_.plan().points.size() < 2)
         why = "the plan needs at least two waypoints (Insert)";
+    else if (obstacles_waiting_)
+        why = "stereo obstacle map not ready (--obstacles: the first depth pairs)";
     else if (!check_.ok)
         why = "plan invalid: " + check_.summary;
     state_.set_send_gate(why.empty(), why);

@@ -27,6 +27,9 @@
 namespace tars::client
 {
 
+// A plan's arm this near a stereo obstacle voxel is flagged (--obstacles).
+constexpr double kObstacleMargin = 0.01;
+
 // Older data than this is stale: the age turns red and Send is disabled.
 constexpr int64_t kStaleVideoUs = 500000;
 constexpr int64_t kStaleJointsUs = 250000;
@@ -136,6 +139,8 @@ class OperatorSession : public LoopHook
     int checked_revision_ = -1;
     std::vector<bool> drawn_fails_; // the check's verdict the ghosts show
     bool drawn_start_wrong_ = false;
+    bool obstacles_waiting_ = false; // --obstacles on, its map not ready: Send waits
+    bool obstacles_said_ = false;
     std::string reported_summary_; // the verdict last printed
     bool reported_ok_ = false;
     size_t messages_logged_ = 0;

@@ -54,12 +54,13 @@ int64_t VoxelMap::key(int x, int y, int z) const
 bool VoxelMap::occupied(int x, int y, int z) const
 {
     auto it = counts_.find(key(x, y, z));
-    return it != counts_.end() && it->second >= opt_.min_points;
+    return it != counts_.end() && occupied(it->second);
 }
 
 long VoxelMap::add(const StereoRectification &rect, const DepthFrame &f,
                    const tars::SceneGeometry *arm)
 {
+    const int frame = frames_++;
     std::vector<tars::kin::CollisionShape> shapes;
     if (arm)
         shapes = tars::kin::collision_shapes(*arm);
@@ -121,17 +122,50 @@ long VoxelMap::add(const StereoRectification &rect, const DepthFrame &f,
         const int x = static_cast<int>(std::floor(p.x() / opt_.voxel));
         const int y = static_cast<int>(std::floor(p.y() / opt_.voxel));
         const int zc = static_cast<int>(std::floor(p.z() / opt_.voxel));
-        counts_[key(x, y, zc)]++;
+        Cell &c = counts_[key(x, y, zc)];
+        c.points++;
+        if (c.last_frame != frame) {
+            c.last_frame = frame;
+            c.frames++;
+        }
         added++;
     }
     return added;
+}
+
+void VoxelMap::merge(const VoxelMap &other)
+{
+    for (const auto &kv : other.counts_) {
+        Cell &c = counts_[kv.first];
+        c.points += kv.second.points;
+        c.frames += kv.second.frames;
+        c.last_frame = -1;
+    }
+    frames_ += other.frames_;
+}
+
+void VoxelWindow::add(const StereoRectification &rect, const DepthFrame &f,
+                      const tars::SceneGeometry *arm)
+{
+    VoxelOptions one = opt_;
+    one.min_frames = 1;
+    window_.emplace_back(one);
+    window_.back().add(rect, f, arm);
+    while (window_.size() > static_cast<size_t>(frames_))
+        window_.pop_front();
+    if (window_.size() < static_cast<size_t>(frames_))
+        return;
+    auto all = std::make_shared<VoxelMap>(opt_);
+    for (const VoxelMap &m : window_)
+        all->merge(m);
+    map_ = std::move(all);
 }
 
 size_t VoxelMap::occupied() const
 {
     size_t n = 0;
     for (const auto &kv : counts_)
-        n += kv.second >= opt_.min_points;
+        n += occupied(kv.second);
     return n;
 }
 
@@ -143,7 +177,7 @@ std::vector<Eigen::Vector3d> VoxelMap::occupied_centres() const
         return static_cast<int>(v >= 0x100000 ? v - 0x200000 : v);
     };
     for (const auto &kv : counts_)
-        if (kv.second >= opt_.min_points)
+        if (occupied(kv.second))
             out.push_back(
                 (Eigen::Vector3d(unpack(kv.first), unpack(kv.first >> 21), unpack(kv.first >> 42)) +
                  Eigen::Vector3d::Constant(0.5)) *
@@ -151,7 +185,7 @@ std::vector<Eigen::Vector3d> VoxelMap::occupied_centres() const
     return out;
 }
 
-uint8_t VoxelMap::collides(const tars::SceneGeometry &g, double margin) const
+uint8_t VoxelMap::collides(const tars::SceneGeometry &g, double margin, Eigen::Vector3d *at) const
 {
     if (counts_.empty())
         return 0;
@@ -177,8 +211,11 @@ uint8_t VoxelMap::collides(const tars::SceneGeometry &g, double margin) const
                     cell.T = Eigen::Translation3d((Eigen::Vector3d(x, y, z).array() + 0.5) *
                                                   opt_.voxel) *
                              Eigen::Isometry3d::Identity();
-                    if (tars::kin::shape_distance(s, cell) < margin)
+                    if (tars::kin::shape_distance(s, cell) < margin) {
+                        if (at)
+                            *at = cell.T.translation();
                         return s.id;
+                    }
                 }
     }
     return 0;

@@ -1,4 +1,5 @@
-// The Depth panel (panels.hpp): the occlusion switch, the 3D pointer
+// The Depth panel (panels.hpp): the occlusion switch, the stereo obstacles
+// switch (the plan check's voxel map), the 3D pointer
 // (click the video), the tape measure between the last two points, and
 // moving the phantom's tool to the newest point.
 #include <cstdio>
@@ -26,6 +27,18 @@ void draw_depth_panel(DepthUi &ui, tars::client::FramePipeline &p, tars::client:
     bool occ = p.occlusion();
     if (ImGui::Checkbox("Real objects hide the phantom", &occ) && !p.set_occlusion(occ, &err))
         ui.message = err;
+    bool obstacles = p.obstacles_on();
+    if (ImGui::Checkbox("Stereo obstacles in the plan check", &obstacles) &&
+        !p.set_obstacles(obstacles, &err))
+        ui.message = err;
+    if (p.obstacles_on()) {
+        if (auto vm = p.obstacles())
+            ImGui::Text("  %zu voxels of %.0f cm (%d pairs)", vm->occupied(),
+                        vm->options().voxel * 100, vm->frames());
+        else
+            ImGui::Text("  mapping: %d of %d pairs (Send waits)", p.obstacle_pairs(),
+                        tars::client::FramePipeline::kObstacleFrames);
+    }
     bool pointing = ui.pointing;
     if (ImGui::Checkbox("Point: click the video (one-eye view)", &pointing)) {
         ui.pointing = pointing;
