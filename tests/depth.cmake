@@ -11,7 +11,7 @@ target_compile_definitions(test_depth PRIVATE TARS_LAB_DIR="${CMAKE_SOURCE_DIR}/
 # tars-point and tars-client --point / --occlusion against tars-lab over LCM.
 tars_check_test(test_point_cli SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_point_cli.cpp
                 ${CMAKE_CURRENT_LIST_DIR}/window_test_support.cpp
-                LIBS tars_test_proc tars_lab_scene tars_render PkgConfig::YAMLCPP
+                LIBS tars_test_proc tars_lab_scene tars_depth tars_render tars_kin PkgConfig::YAMLCPP
                      opencv_core opencv_imgproc opencv_imgcodecs opencv_calib3d)
 target_include_directories(test_point_cli PRIVATE ${CMAKE_SOURCE_DIR}/firmware_shims/lab_scene)
 target_compile_definitions(test_point_cli PRIVATE

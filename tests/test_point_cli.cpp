@@ -9,10 +9,13 @@ extern "C" {
 #include "lab_scene.h"
 }
 
+#include "depth/raycast.hpp"
+#include "kin/arm_geometry.hpp"
 #include "render/camera_model.hpp"
 
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include <cmath>
 #include <cstdio>
@@ -71,6 +74,30 @@ Eigen::Vector3d truth_point(int u, int v, double *range)
     return cam.T_camera_base.inverse() * pc;
 }
 
+// The left camera's true depth of the lab at qn (the arm included).
+cv::Mat1f truth_depth()
+{
+    const std::string calib = kLab + "/left.yaml", pose = kLab + "/left_pose.yaml",
+                      objects = kLab + "/lab_objects.yaml";
+    tars_lab_scene_cfg cfg{};
+    cfg.calib = calib.c_str();
+    cfg.pose = pose.c_str();
+    cfg.truth = "/tars-test-point-cli-none";
+    cfg.scene = objects.c_str();
+    cfg.width = 640;
+    cfg.height = 480;
+    char err[512];
+    tars_lab_scene *s = tars_lab_scene_create(&cfg, err, sizeof err);
+    ck_assert_msg(s, "%s", err);
+    cv::Mat1f z(480, 640);
+    cv::Mat1b id(480, 640);
+    const double q[6] = {0, 45 * M_PI / 180, -M_PI, 0, 45 * M_PI / 180, 0};
+    ck_assert_int_eq(
+        tars_lab_scene_truth_at_pose(s, q, 0, reinterpret_cast<float *>(z.data), id.data), 0);
+    tars_lab_scene_destroy(s);
+    return z;
+}
+
 } // namespace
 
 START_TEST(tars_point_prints_the_point_and_refuses_where_there_is_no_depth)
@@ -122,10 +149,11 @@ START_TEST(headless_client_points_and_hides_the_phantom_behind_the_box)
     const std::string dir = wt::make_tmpdir();
     std::string out;
     // The phantom lowered behind the box; occlusion on; two points (a tape).
-    const std::string cmd = wt::bin("tars-client") + " --headless --lcm '" + kUrl + "' --calib " +
-                            kLab + " --out " + dir +
-                            " --phantom 0,0.349,-2.793,0,1.396,0 --occlusion on"
-                            " --point 346,413 --point 160,400 --count 4 --timeout 20 2>&1";
+    const std::string cmd =
+        wt::bin("tars-client") + " --headless --lcm '" + kUrl + "' --calib " + kLab + " --out " +
+        dir +
+        " --phantom 0,0.349,-2.793,0,1.396,0 --occlusion on"
+        " --point 346,413 --point 160,400 --count 4 --save-raw --timeout 20 2>&1";
     int rc = wt::sh(cmd, &out);
     ck_assert_msg(rc == 0, "tars-client exit %d: %s", rc, out.c_str());
     ck_assert_msg(out.find("tars-client: point 346,413:") != std::string::npos &&
@@ -138,11 +166,50 @@ START_TEST(headless_client_points_and_hides_the_phantom_behind_the_box)
     double range;
     const Eigen::Vector3d want = truth_point(346, 413, &range);
     ck_assert_double_lt((Eigen::Vector3d(x, y, z) - want).norm(), 0.005 * range);
-    // The written pair, with occlusion: a phantom pixel behind the box keeps
-    // the box's yellow (faint orange over it), while without occlusion the
-    // phantom's orange would cover it.
-    cv::Mat img = cv::imread(dir + "/pair_000003_left.png");
-    ck_assert_msg(!img.empty(), "no pair_000003_left.png in %s", dir.c_str());
+    // The written pair against its raw video (--save-raw): where the truth
+    // puts the box in front of the phantom, the phantom is faint (the
+    // composite stays near the video); where it is in front, it is drawn.
+    std::string names;
+    wt::sh("ls " + dir + " | grep '_left.png$' | tail -1", &names);
+    while (!names.empty() && names.back() == '\n')
+        names.pop_back();
+    ck_assert_msg(!names.empty(), "no pair written in %s", dir.c_str());
+    const std::string stem = names.substr(0, names.size() - std::string("_left.png").size());
+    cv::Mat img = cv::imread(dir + "/" + names),
+            raw = cv::imread(dir + "/" + stem + "_left_raw.png");
+    ck_assert_msg(!img.empty() && !raw.empty(), "%s: no composite or raw image", stem.c_str());
+    tars::render::CameraModel cam;
+    std::string e;
+    ck_assert(tars::render::load_camera(kLab + "/left.yaml", kLab + "/left_pose.yaml", &cam, &e));
+    const auto robot = tars::kin::RobotModel::puma560();
+    tars::kin::JointVector qp, qn;
+    qp << 0, 0.349, -2.793, 0, 1.396, 0;
+    qn << 0, 45 * M_PI / 180, -M_PI, 0, 45 * M_PI / 180, 0;
+    tars::depth::PixelRays rays;
+    ck_assert(tars::depth::make_pixel_rays(cam, 640, 480, &rays, &e));
+    tars::depth::ModelDepth md;
+    cv::Mat1f zp, za;
+    md.set(tars::kin::arm_geometry(robot, qp, 0.5), cam.T_camera_base);
+    md.render(rays, &zp);
+    md.set(tars::kin::arm_geometry(robot, qn, 0.5), cam.T_camera_base);
+    md.render(rays, &za);
+    const cv::Mat1f zt = truth_depth();
+    // Away from the edges (3 px), where a soft edge blends the two.
+    cv::Mat1b front = (zp < za - 0.01f) & (zp < 1e6f);
+    cv::Mat1b hidden = front & (zt < zp - 0.05f), shown = front & (zt > zp + 0.05f);
+    cv::erode(hidden, hidden, cv::Mat(), cv::Point(-1, -1), 3);
+    cv::erode(shown, shown, cv::Mat(), cv::Point(-1, -1), 3);
+    ck_assert_msg(cv::countNonZero(hidden) > 200 && cv::countNonZero(shown) > 200,
+                  "the test phantom must be partly behind the box: %d hidden, %d shown px",
+                  cv::countNonZero(hidden), cv::countNonZero(shown));
+    cv::Mat d3, d;
+    cv::absdiff(img, raw, d3);
+    cv::transform(d3, d, cv::Matx13f(1, 1, 1));
+    const double in_hidden = cv::mean(d, hidden)[0], in_shown = cv::mean(d, shown)[0];
+    std::printf("test_point_cli: %s: composite - video %.1f where the box hides the phantom, "
+                "%.1f where the phantom is in front\n",
+                stem.c_str(), in_hidden, in_shown);
+    ck_assert_msg(in_hidden < in_shown / 2.5, "hidden %.1f, shown %.1f", in_hidden, in_shown);
     wt::sh("rm -rf " + dir);
     lab.stop();
 }
@@ -158,13 +225,13 @@ std::string plan_session(const std::string &dir, const std::string &objects, int
 {
     const std::string key = dir + "/key";
     std::string out;
-    ck_assert_int_eq(wt::sh(wt::bin("tars-keygen") + " --out " + key + " 2>&1", &out), 0);
+    ck_assert_int_eq(wt::sh(wt::bin("tars-keygen") + " --force --out " + key + " 2>&1", &out), 0);
     {
         FILE *f = std::fopen((dir + "/send.script").c_str(), "w");
         ck_assert(f);
         std::fprintf(f, "0.2 wait send-gate 15\n"
                         "0.2 action send\n"
-                        "0.3 action confirm\n"
+                        "0.2 action confirm\n"
                         "0.5 wait plan-done 30\n"
                         "0.5 quit\n");
         std::fclose(f);

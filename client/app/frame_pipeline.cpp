@@ -112,7 +112,7 @@ void FramePipeline::map_obstacles()
     if (!setup_.depth.obstacles || !d || d->index == obstacle_index_ || !d->has_joints)
         return; // without the arm's pose its own pixels could not be removed
     const int64_t now = tars_mono_us();
-    if (now - obstacle_mapped_us_ < kObstacleEveryUs)
+    if (now - obstacle_mapped_us_ < kObstacleEveryUs / 2)
         return;
     obstacle_mapped_us_ = now;
     obstacle_index_ = d->index;
@@ -133,7 +133,15 @@ void FramePipeline::depth(PairWork &w)
     for (int i = 0; have_q && i < 6; i++)
         q[i] = w.js->q[i];
     const long index = rendered_; // the index this pair will get
-    depth_->submit(w.img[0], w.img[1], w.msg->left.capture_us, index, have_q ? q : nullptr);
+    // The obstacle map alone needs a pair every kObstacleEveryUs, not every
+    // pair: the disparity thread then leaves the cores to the video.
+    const bool every_pair =
+        setup_.depth.occlusion || setup_.depth.always || !setup_.depth.points.empty();
+    const int64_t now = tars_mono_us();
+    if (every_pair || now - depth_submitted_us_ >= kObstacleEveryUs) {
+        depth_submitted_us_ = now;
+        depth_->submit(w.img[0], w.img[1], w.msg->left.capture_us, index, have_q ? q : nullptr);
+    }
     // Never more than one pair behind: wait (bounded) for at least the
     // previous pair's depth. The first pair waits for its own. The
     // obstacle map and the window's pointer alone do not hold the video up

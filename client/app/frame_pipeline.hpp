@@ -303,7 +303,7 @@ class FramePipeline
     tars::depth::PointerTool pointer_;
     tars::depth::VoxelWindow obstacles_{kObstacleFrames, obstacle_options()};
     long obstacle_index_ = -1; // the depth pair mapped last
-    int64_t obstacle_mapped_us_ = 0;
+    int64_t obstacle_mapped_us_ = 0, depth_submitted_us_ = 0;
 };
 
 } // namespace tars::client

@@ -232,7 +232,7 @@ bool StereoOverlay::compose(const tars::kin::JointVector &q, double gripper, cv:
         }
         for (int e = 0; e < 2; e++) {
             m.occ->update(e, m.cam[e], m.phantom_all, m.opt.phantom ? &m.actual : nullptr,
-                          m.depth ? &m.depth->z[e] : nullptr, at_depth);
+                          m.depth ? &m.depth->z[e] : nullptr, at_depth, frames[e]);
             m.occ->apply(e, &m.overlay[e]);
         }
     }

@@ -27,11 +27,98 @@ void Occlusion::reset()
 {
     for (auto &s : state_)
         s.setTo(0);
+    for (auto &s : side_)
+        s.release();
+}
+
+void Occlusion::refine_edges(int eye, const cv::Mat &video)
+{
+    cv::Mat1f &w = weight_[eye];
+    if (video.size() != w.size() || video.type() != CV_8UC3 || opt_.edge_px <= 0)
+        return;
+    constexpr float kClear = 0.4f; // squared colour distances: a clear decision
+    const cv::Mat1b prev = side_[eye].size() == w.size() ? side_[eye].clone() : cv::Mat1b();
+    // Only around the phantom (where its front surface is, grown by the band).
+    cv::Mat1b front_small = phantom_z_[eye] < INFINITY, front;
+    const cv::Rect box = cv::boundingRect(front_small);
+    if (box.empty())
+        return;
+    const double s = static_cast<double>(w.cols) / front_small.cols;
+    const int R = opt_.edge_px;
+    const cv::Rect roi =
+        cv::Rect(static_cast<int>(box.x * s) - 2 * R, static_cast<int>(box.y * s) - 2 * R,
+                 static_cast<int>(box.width * s) + 4 * R,
+                 static_cast<int>(box.height * s) + 4 * R) &
+        cv::Rect(0, 0, w.cols, w.rows);
+    cv::Mat1f wr = w(roi);
+    cv::Mat1b hidden = wr > 0.5f;
+    if (cv::countNonZero(hidden) == 0)
+        return;
+    cv::resize(front_small, front, w.size(), 0, 0, cv::INTER_NEAREST);
+    front = front(roi).clone();
+    cv::Mat1b visible = front & ~hidden;
+    // The sure parts of each side, and the band between them.
+    const cv::Mat k = cv::getStructuringElement(cv::MORPH_ELLIPSE, {2 * R + 1, 2 * R + 1});
+    cv::Mat1b sure_h, sure_v, near_h, near_v;
+    cv::erode(hidden, sure_h, k);
+    cv::erode(visible, sure_v, k);
+    cv::dilate(hidden, near_h, k);
+    cv::dilate(visible, near_v, k);
+    cv::Mat1b band = near_h & near_v & front;
+    // Mean colour of each sure side within 2R of every pixel.
+    // Smoothed a little: the sensor's noise must not flip a pixel's side
+    // from one frame to the next.
+    cv::Mat3f img;
+    video(roi).convertTo(img, CV_32F);
+    cv::blur(img, img, cv::Size(3, 3));
+    const cv::Size win(4 * R + 1, 4 * R + 1);
+    auto local_mean = [&](const cv::Mat1b &sure, cv::Mat3f *mean, cv::Mat1f *count) {
+        cv::Mat1f m;
+        sure.convertTo(m, CV_32F, 1.0 / 255);
+        cv::Mat3f masked;
+        cv::Mat planes[3] = {m, m, m}, m3;
+        cv::merge(planes, 3, m3);
+        cv::multiply(img, m3, masked);
+        cv::boxFilter(masked, *mean, -1, win, cv::Point(-1, -1), false);
+        cv::boxFilter(m, *count, -1, win, cv::Point(-1, -1), false);
+    };
+    cv::Mat3f mh, mv;
+    cv::Mat1f nh, nv;
+    local_mean(sure_h, &mh, &nh);
+    local_mean(sure_v, &mv, &nv);
+    for (int y = 0; y < roi.height; y++) {
+        const uint8_t *b = band.ptr<uint8_t>(y);
+        const cv::Vec3f *c = img.ptr<cv::Vec3f>(y), *ah = mh.ptr<cv::Vec3f>(y),
+                        *av = mv.ptr<cv::Vec3f>(y);
+        const float *ch = nh.ptr<float>(y), *cv_ = nv.ptr<float>(y);
+        float *o = wr.ptr<float>(y);
+        for (int x = 0; x < roi.width; x++) {
+            // Both sides must be there to compare with (a few pixels each).
+            if (!b[x] || ch[x] < 4 || cv_[x] < 4)
+                continue;
+            // A clear colour decision changes the side; a close one keeps
+            // the side this pixel had in the last frame (hysteresis, as
+            // for the stereo state: no flicker on a static scene).
+            const cv::Vec3f dh = c[x] - ah[x] / ch[x], dv = c[x] - av[x] / cv_[x];
+            const float eh = dh.dot(dh), ev = dv.dot(dv);
+            if (eh < kClear * ev)
+                o[x] = 1.0f;
+            else if (ev < kClear * eh)
+                o[x] = 0.0f;
+            else if (!prev.empty())
+                o[x] = prev(y + roi.y, x + roi.x) ? 1.0f : 0.0f;
+        }
+    }
+    side_[eye].create(w.size());
+    side_[eye].setTo(0);
+    cv::Mat1b(wr > 0.5f).copyTo(side_[eye](roi));
+    cv::GaussianBlur(wr, wr, cv::Size(3, 3), 0.8);
 }
 
 void Occlusion::update(int eye, const tars::render::CameraModel &cam,
                        const tars::SceneGeometry &phantom, const tars::SceneGeometry *actual,
-                       const cv::Mat1f *stereo_z, const tars::SceneGeometry *arm_at_depth)
+                       const cv::Mat1f *stereo_z, const tars::SceneGeometry *arm_at_depth,
+                       const cv::Mat *video)
 {
     const PixelRays &rays = rays_[eye];
     md_.set(phantom, cam.T_camera_base);
@@ -77,6 +164,8 @@ void Occlusion::update(int eye, const tars::render::CameraModel &cam,
     st.convertTo(weight_small_[eye], CV_32F);
     cv::GaussianBlur(weight_small_[eye], weight_small_[eye], cv::Size(3, 3), 0.8);
     cv::resize(weight_small_[eye], weight_[eye], full_[eye], 0, 0, cv::INTER_LINEAR);
+    if (video)
+        refine_edges(eye, *video);
 }
 
 void Occlusion::apply(int eye, tars::render::Overlay *ov) const

@@ -19,8 +19,11 @@
 //    than on_m + on_rel * z, and visible again only when that gap falls
 //    below off_m + off_rel * z (hysteresis over time: a static scene's
 //    sensor noise does not make it flicker), and no depth keeps the state;
-//  - the 0/1 state is blurred (soft edges) and scaled bilinearly to the
-//    full image, where it fades the overlay's arm pixels (ids 1..7).
+//  - the 0/1 state is scaled to the full image; near its edges each pixel
+//    goes with the side (hidden or visible) whose colour in the video it
+//    is nearer, so the edge sits on the object's edge, not on the
+//    matcher's blurred one; then it is blurred (soft edges) and fades the
+//    overlay's arm pixels (ids 1..7).
 #pragma once
 
 #include "depth/raycast.hpp"
@@ -41,6 +44,12 @@ struct OcclusionOptions {
     // arm is smooth grey metal: its stereo depth is poor), near it too.
     double robot_margin_m = 0.15;
     int robot_dilate_px = 3; // at the reduced size
+    // Edges at full resolution (video given to update()): within this many
+    // pixels of the hidden/visible boundary, a pixel goes with the side
+    // whose nearby colour it is nearer (the stereo edge is blurred by the
+    // matcher's window and the reduced size; the video's edge is sharp).
+    // 0: off.
+    int edge_px = 6;
 };
 
 class Occlusion
@@ -53,9 +62,11 @@ class Occlusion
     // depth (DepthFrame::z, null: none this time, the state is kept);
     // arm_at_depth: the arm at the depth pair's capture (null: use actual,
     // else the phantom, which then is the actual arm).
+    // video (optional): this eye's full-size BGR image being composited,
+    // for the edges (OcclusionOptions::edge_px).
     void update(int eye, const tars::render::CameraModel &cam, const tars::SceneGeometry &phantom,
                 const tars::SceneGeometry *actual, const cv::Mat1f *stereo_z,
-                const tars::SceneGeometry *arm_at_depth);
+                const tars::SceneGeometry *arm_at_depth, const cv::Mat *video = nullptr);
     // Fades the overlay's arm pixels by the hidden weight (in place).
     void apply(int eye, tars::render::Overlay *ov) const;
     // Full-size hidden weight of the last update (0 visible .. 1 hidden).
@@ -72,10 +83,12 @@ class Occlusion
     void reset(); // forget the hysteresis state (the phantom jumped)
 
   private:
+    void refine_edges(int eye, const cv::Mat &video);
     OcclusionOptions opt_;
     PixelRays rays_[2];
     cv::Size full_[2];
     cv::Mat1b state_[2];
+    cv::Mat1b side_[2]; // full size: the refined hidden side of the last frame
     cv::Mat1f phantom_z_[2], actual_z_[2], arm_z_[2], weight_small_[2], weight_[2];
     ModelDepth md_;
 };

@@ -6,12 +6,17 @@
 // many it skipped, and how far behind the newest submitted pair its result
 // ever was (the client waits for at least the previous pair's depth, so
 // "behind" is at most 1 by construction; skipped > 0 means it cannot keep
-// up). Prints one flat JSON object (make bench merges them).
+// up). Each matcher's median is also given as a share of the 30 fps budget
+// (33.3 ms a pair) and as a ratio to a baseline measured in the same
+// process (grey + reduce + remap of the pair: the pipeline's own prep);
+// one pair into the obstacle voxel map too. Prints one flat JSON object
+// (make bench merges them).
 #include "depth/depth_worker.hpp"
 #include "depth/occlusion.hpp"
 #include "depth/pointer.hpp"
 #include "depth/rectification.hpp"
 #include "depth/stereo_depth.hpp"
+#include "depth/voxel_map.hpp"
 #include "kin/arm_geometry.hpp"
 #include "render/camera_model.hpp"
 
@@ -113,8 +118,28 @@ int main()
         return 1;
     }
     std::printf("{");
+    // The baseline, in this process on this machine now: what the pipeline
+    // does to a pair before it matches (grey, reduce, remap both eyes), so
+    // the ratios below hold across machines and loads better than ms do.
+    {
+        std::vector<double> ms;
+        cv::Mat g, small, out;
+        for (int i = 0; i < 33; i++) {
+            const double t0 = now_ms();
+            for (const cv::Mat *img : {&L, &R}) {
+                cv::cvtColor(*img, g, cv::COLOR_BGR2GRAY);
+                cv::resize(g, small, rect.work, 0, 0, cv::INTER_AREA);
+                cv::remap(small, out, rect.map1[0], rect.map2[0], cv::INTER_LINEAR);
+            }
+            if (i >= 3)
+                ms.push_back(now_ms() - t0);
+        }
+        baseline_ms = pct(ms, 0.5);
+        std::printf("\"depth_baseline_prep_ms_p50\": %.4f, ", baseline_ms);
+    }
     const char *names[2] = {"sgbm", "bm"};
     tars::depth::DepthFrame frame;
+    double baseline_ms = 1;
     for (int m = 0; m < 2; m++) {
         tars::depth::DepthOptions o;
         o.matcher = m ? tars::depth::Matcher::kBM : tars::depth::Matcher::kSGBM;
@@ -129,8 +154,12 @@ int main()
             if (m == 0)
                 frame = f;
         }
-        std::printf("\"depth_pair_ms_%s_p50\": %.3f, \"depth_pair_ms_%s_p90\": %.3f, ", names[m],
-                    pct(ms, 0.5), names[m], pct(ms, 0.9));
+        // Against the 30 fps budget (33.3 ms a pair) and the baseline.
+        std::printf("\"depth_pair_ms_%s_p50\": %.3f, \"depth_pair_ms_%s_p90\": %.3f, "
+                    "\"depth_pair_%s_budget_share_30fps\": %.3f, \"depth_pair_%s_ratio_baseline\": "
+                    "%.2f, ",
+                    names[m], pct(ms, 0.5), names[m], pct(ms, 0.9), names[m],
+                    pct(ms, 0.5) / (1000.0 / 30), names[m], pct(ms, 0.5) / baseline_ms);
     }
     // Occlusion per eye: the phantom lowered behind the box.
     {
@@ -147,12 +176,27 @@ int main()
         std::vector<double> ms;
         for (int i = 0; i < 33; i++) {
             const double t0 = now_ms();
-            occ.update(0, cam[0], phantom, &actual, &frame.z[0], &actual);
+            occ.update(0, cam[0], phantom, &actual, &frame.z[0], &actual, &L);
             occ.apply(0, &ov);
             if (i >= 3)
                 ms.push_back(now_ms() - t0);
         }
         std::printf("\"occlusion_eye_ms_p50\": %.3f, ", pct(ms, 0.5));
+    }
+    // One pair into the obstacle voxel map (the client's --obstacles), the
+    // arm at qn removed.
+    {
+        const auto robot = tars::kin::RobotModel::puma560();
+        const auto arm = tars::kin::arm_geometry(robot, qn, 1.0);
+        std::vector<double> ms;
+        for (int i = 0; i < 13; i++) {
+            tars::depth::VoxelMap vm;
+            const double t0 = now_ms();
+            vm.add(rect, frame, &arm);
+            if (i >= 3)
+                ms.push_back(now_ms() - t0);
+        }
+        std::printf("\"obstacle_map_pair_ms_p50\": %.3f, ", pct(ms, 0.5));
     }
     // One pointer query (on the box).
     {
