@@ -117,6 +117,7 @@ int main()
         std::fprintf(stderr, "bench_depth: %s\n", e.c_str());
         return 1;
     }
+    double baseline_ms = 1;
     std::printf("{");
     // The baseline, in this process on this machine now: what the pipeline
     // does to a pair before it matches (grey, reduce, remap both eyes), so
@@ -139,7 +140,6 @@ int main()
     }
     const char *names[2] = {"sgbm", "bm"};
     tars::depth::DepthFrame frame;
-    double baseline_ms = 1;
     for (int m = 0; m < 2; m++) {
         tars::depth::DepthOptions o;
         o.matcher = m ? tars::depth::Matcher::kBM : tars::depth::Matcher::kSGBM;
