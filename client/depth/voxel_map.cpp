@@ -64,6 +64,12 @@ long VoxelMap::add(const StereoRectification &rect, const DepthFrame &f,
     std::vector<tars::kin::CollisionShape> shapes;
     if (arm)
         shapes = tars::kin::collision_shapes(*arm);
+    std::vector<Eigen::Vector3d> box_lo(shapes.size()), box_hi(shapes.size());
+    for (size_t k = 0; k < shapes.size(); k++) {
+        shape_aabb(shapes[k], &box_lo[k], &box_hi[k]);
+        box_lo[k].array() -= opt_.robot_margin;
+        box_hi[k].array() += opt_.robot_margin;
+    }
     // Rays of the raw work grid of the left eye: its depth is on that grid.
     const cv::Mat1f &z = f.z[0];
     const auto &cam = rect.cam[0];
@@ -112,11 +118,16 @@ long VoxelMap::add(const StereoRectification &rect, const DepthFrame &f,
             continue;
         pt.a = pt.b = p; // a sphere is a capsule with a == b
         bool robot = false;
-        for (const auto &s : shapes)
+        for (size_t k2 = 0; k2 < shapes.size(); k2++) {
+            const auto &s = shapes[k2];
+            // Most points are far from every shape: its box first.
+            if ((p.array() < box_lo[k2].array()).any() || (p.array() > box_hi[k2].array()).any())
+                continue;
             if (tars::kin::shape_distance(pt, s) < opt_.robot_margin) {
                 robot = true;
                 break;
             }
+        }
         if (robot)
             continue;
         const int x = static_cast<int>(std::floor(p.x() / opt_.voxel));
