@@ -16,7 +16,7 @@ tars_check_test(test_stream SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/test_stream.c LI
 # Direct teleoperation end to end: tars-puma-emu + tars-server + tars-teleop
 # over real multicast, the test playing the master arm.
 tars_check_test(test_teleop_e2e SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/test_teleop_e2e.c
-                LIBS tars_auth tars_plan tars_proto tars_test_proc m)
+                LIBS tars_auth tars_plan tars_proto tars_test_proc tars_lcm_attack m)
 target_compile_definitions(test_teleop_e2e PRIVATE
   TARS_BIN_DIR="${CMAKE_BINARY_DIR}/bin"
   TARS_PUMA_EMU="$<TARGET_FILE:tars-puma-emu>")

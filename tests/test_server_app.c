@@ -43,7 +43,8 @@ START_TEST(config_file_sets_every_key)
                               "format = rgb24\nencoding = jpeg\njpeg_quality = 70\n"
                               "pair_tolerance_us = 5000\nstatus_hz = 5\n"
                               "master = usb:1209:0001?serial=EMU0001\n"
-                              "master_calib = /etc/tars/master.cal\n");
+                              "master_calib = /etc/tars/master.cal\n"
+                              "teleop_max_age_ms = 5000\n");
     ck_assert_msg(server_config_load(&c, p, err, sizeof err) == 0, "%s", err);
     unlink(p);
     ck_assert_str_eq(c.left, "v4l2:/dev/video2");
@@ -61,6 +62,7 @@ START_TEST(config_file_sets_every_key)
     ck_assert_double_eq(c.status_hz, 5.0);
     ck_assert_str_eq(c.master, "usb:1209:0001?serial=EMU0001");
     ck_assert_str_eq(c.master_calib, "/etc/tars/master.cal");
+    ck_assert_int_eq(c.teleop_max_age_ms, 5000);
     ck_assert_int_eq(server_config_check(&c, err, sizeof err), 0);
 }
 END_TEST
@@ -69,7 +71,11 @@ END_TEST
  * before that line is kept as it was read. */
 START_TEST(config_errors_name_file_line_key)
 {
-    static const struct { const char *text; int line; const char *needle; } cases[] = {
+    static const struct {
+        const char *text;
+        int line;
+        const char *needle;
+    } cases[] = {
         {"fps = 30\nfsp = 30\n", 2, "unknown key 'fsp'"},
         {"width = wide\n", 1, "width"},
         {"left = usb:/dev/video0\n", 1, "left"},
@@ -81,6 +87,9 @@ START_TEST(config_errors_name_file_line_key)
         {"just some words\n", 1, "expected 'key = value'"},
         {"buffers = 1\n", 1, "buffers"},
         {"master = /dev/ttyACM0\n", 1, "usb:VID:PID[?serial=S] or serial:/path"},
+        {"teleop_max_age_ms = 0\n", 1, "teleop_max_age_ms: '0' is not an age in ms (1..5000)"},
+        {"teleop_max_age_ms = 5001\n", 1, "teleop_max_age_ms"},
+        {"teleop_max_age_ms = 250ms\n", 1, "teleop_max_age_ms"},
     };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
         server_config_t c;
@@ -93,6 +102,22 @@ START_TEST(config_errors_name_file_line_key)
                       "case %zu: '%s' lacks '%s' or '%s'", i, err, where, cases[i].needle);
         unlink(p);
     }
+}
+END_TEST
+
+/* The teleop age window's default is the stream's own (250 ms), and a flag
+ * sets it as the file does. */
+START_TEST(config_teleop_max_age)
+{
+    server_config_t c;
+    char err[256] = "";
+    server_config_defaults(&c);
+    ck_assert_int_eq(c.teleop_max_age_ms, 250);
+    ck_assert_int_eq(server_config_set(&c, "teleop_max_age_ms", "1", err, sizeof err), 0);
+    ck_assert_int_eq(c.teleop_max_age_ms, 1);
+    ck_assert_int_ne(server_config_set(&c, "teleop_max_age_ms", "-5", err, sizeof err), 0);
+    ck_assert_ptr_nonnull(strstr(err, "teleop_max_age_ms"));
+    ck_assert_int_eq(c.teleop_max_age_ms, 1);
 }
 END_TEST
 
@@ -122,8 +147,8 @@ START_TEST(buffer_advice)
 {
     char msg[400];
     size_t pair = 2 * 640 * 480 * 2; /* YUYV VGA stereo */
-    lcm_buffer_advice("udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304", pair, 8388608,
-                      msg, sizeof msg);
+    lcm_buffer_advice("udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304", pair, 8388608, msg,
+                      sizeof msg);
     ck_assert_str_eq(msg, "");
     lcm_buffer_advice("udpm://239.255.76.67:7667?ttl=0", pair, 212992, msg, sizeof msg);
     ck_assert_ptr_nonnull(strstr(msg, "net.core.rmem_max is 212992"));
@@ -227,8 +252,9 @@ START_TEST(jpeg_encoder_refuses_bad_input)
     /* stride * height larger than the data: never read past it */
     ck_assert_int_eq(encoder_encode(e, 0, buf, sizeof buf, 64, 48, 256, V4L2_PIX_FMT_YUYV, &o),
                      -EINVAL);
-    ck_assert_int_eq(encoder_encode(e, 0, buf, sizeof buf, 64, 48, 128,
-                                    v4l2_fourcc('H', '2', '6', '4'), &o), -ENOTSUP);
+    ck_assert_int_eq(
+        encoder_encode(e, 0, buf, sizeof buf, 64, 48, 128, v4l2_fourcc('H', '2', '6', '4'), &o),
+        -ENOTSUP);
     ck_assert_int_eq(encoder_encode(e, 2, buf, sizeof buf, 64, 48, 128, V4L2_PIX_FMT_YUYV, &o),
                      -EINVAL);
     encoder_destroy(e);
@@ -243,6 +269,7 @@ int main(void)
     tcase_add_test(tc, config_file_sets_every_key);
     tcase_add_test(tc, config_errors_name_file_line_key);
     tcase_add_test(tc, config_whole_checks);
+    tcase_add_test(tc, config_teleop_max_age);
     tcase_add_test(tc, buffer_advice);
     suite_add_tcase(s, tc);
     TCase *enc = tcase_create("encode");

@@ -514,6 +514,55 @@ START_TEST(deadman_release_stops)
 }
 END_TEST
 
+/* Datagrams the kernel dropped on the control socket: any of them may have
+ * been a STOP or the release, so an active session stops (ABORTED,
+ * COMMANDS_LOST, the reason given), in every active state, and the stream
+ * that goes on moves nothing until a release and a press. Idle: no-op. */
+START_TEST(lost_datagrams_stop_the_session)
+{
+    at_t at = (at_t)_i;
+    exec_out_t o;
+    if (at == AT_IDLE) {
+        stream_on_commands_lost(R.s, "the kernel dropped 3 datagrams", R.now, &o);
+        ck_assert(!o.stop && !o.status && !o.setpoint);
+        start_session(1);
+        return;
+    }
+    start_session(1);
+    if (at != AT_ACCEPTED)
+        stream_for(200, sine_j1);
+    if (at == AT_PAUSED)
+        for (int i = 0; i < 30; i++) {
+            if (i % 10 == 0)
+                heartbeat(R.sender);
+            tick_dt(TICK_US);
+        }
+    int stops = R.stops;
+    stream_on_commands_lost(R.s, "the kernel dropped 3 datagrams", R.now, &o);
+    apply(&o);
+    ck_assert(o.stop && !o.setpoint);
+    ck_assert_int_eq(R.stops, stops + 1);
+    ck_assert_int_eq(stream_state(R.s), EXEC_ABORTED);
+    ck_assert_int_eq(R.st_last.state, EXEC_ABORTED);
+    ck_assert_int_eq(R.st_last.reason_code, EXEC_ERR_COMMANDS_LOST);
+    ck_assert_ptr_nonnull(strstr(R.st_last.reason, "dropped 3 datagrams"));
+    int sp = R.setpoints;
+    double q[6];
+    memcpy(q, R.st.q, sizeof q);
+    for (int k = 0; k < 50; k++) {
+        if (k % 10 == 0)
+            heartbeat(R.sender);
+        q[0] += 0.001;
+        ck_assert_int_ne(send_q(q), 0);
+        tick_dt(TICK_US);
+    }
+    ck_assert_int_eq(R.setpoints, sp);
+    tars_teleop_t rel = target_msg(R.sender, 3, 1, R.st.q, false);
+    ck_assert_int_eq(send_msg(&rel), 0);
+    start_session(4);
+}
+END_TEST
+
 /* Finding 1: the in-session release is lost. tars-teleop's later releases
  * carry new session ids (and its repeats of the release may arrive out of
  * seq order): each must stop the session at once, not be refused as
@@ -1157,6 +1206,7 @@ static Suite *suite(void)
     tcase_add_test(t, stale_stream_holds_then_stops);
     tcase_add_test(t, stream_resumes_after_a_hold);
     tcase_add_loop_test(t, no_setpoint_after_stop_in_every_state, 0, 4);
+    tcase_add_loop_test(t, lost_datagrams_stop_the_session, 0, 4);
     tcase_add_test(t, deadman_release_stops);
     tcase_add_loop_test(t, a_lost_release_still_stops, 0, 2);
     tcase_add_test(t, a_new_session_while_active_stops_the_old_one);

@@ -12,6 +12,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <lcm/lcm.h>
@@ -19,6 +20,7 @@
 #include "auth.h"
 #include "check_main.h"
 #include "exec_codes.h"
+#include "lcm_attack.h"
 #include "proc_util.h"
 #include "tars_joint_state_t.h"
 #include "tars_master_arm_t.h"
@@ -244,7 +246,8 @@ static void start_teleop(void)
     ck_assert_int_eq(test_proc_wait_line(&tele, "following", 5000, line, sizeof line), 0);
 }
 
-static char *const *server_env; /* NULL: inherit */
+/* Extra tars-server arguments (NULL-terminated, at most 2), e.g. the age window. */
+static const char *server_extra[3];
 
 static void setup_port(int port)
 {
@@ -276,10 +279,18 @@ static void setup_port(int port)
 
     static char spec[160];
     snprintf(spec, sizeof spec, "serial:%s", pty);
-    char *sargv[] = {
-        TARS_BIN_DIR "/tars-server", "--robot", spec, "--lcm", url, "--key", key_path, NULL};
-    ck_assert_int_eq(
-        test_proc_start(&srv, sargv, server_env, TEST_PROC_STDOUT | TEST_PROC_MERGE_STDERR), 0);
+    char *sargv[] = {TARS_BIN_DIR "/tars-server",
+                     "--robot",
+                     spec,
+                     "--lcm",
+                     url,
+                     "--key",
+                     key_path,
+                     (char *)server_extra[0],
+                     (char *)server_extra[1],
+                     NULL};
+    ck_assert_int_eq(test_proc_start(&srv, sargv, NULL, TEST_PROC_STDOUT | TEST_PROC_MERGE_STDERR),
+                     0);
     ck_assert_msg(test_proc_wait_line(&srv, "link ok", 5000, line, sizeof line) == 0,
                   "tars-server did not reach the emulator");
     pump(300);
@@ -288,8 +299,78 @@ static void setup_port(int port)
     start_teleop();
 }
 
+/* ------------------------------------------------------------ floods */
+
+static pid_t flooder; /* a process of its own: garbage from another host */
+
+/* Garbage on every channel but the stream's real traffic, from a child
+ * process: TARS_PLAN, TARS_COMMAND and TARS_TELEOP junk with their types'
+ * fingerprints (each costs the server a verification) and 1000-byte
+ * "TARS_STEREO" datagrams, at `rate`/s for ms (0: back to back, as fast as
+ * sendmmsg goes). The test goes on driving the master meanwhile. */
+static void flood_start(double rate, int ms)
+{
+    flooder = fork();
+    ck_assert_int_ge(flooder, 0);
+    if (flooder > 0)
+        return;
+    char err[256];
+    lcm_attack_t *a = lcm_attack_create(url, err, sizeof err);
+    if (!a)
+        _exit(3);
+    static const char *const ch[4] = {"TARS_PLAN", "TARS_COMMAND", "TARS_TELEOP", "TARS_STEREO"};
+    int64_t fp[4] = {auth_fingerprint_plan(), auth_fingerprint_command(),
+                     auth_fingerprint_teleop(), 0x5441525353544552LL};
+    static uint8_t junk[4][1000], dg[64][1100];
+    for (int k = 0; k < 4; k++) {
+        for (size_t i = 0; i < sizeof junk[k]; i++)
+            junk[k][i] = (uint8_t)(i * 37u + 11u + (unsigned)k);
+        for (int i = 0; i < 8; i++)
+            junk[k][i] = (uint8_t)((uint64_t)fp[k] >> (56 - 8 * i));
+    }
+    const void *bytes[64];
+    size_t lens[64];
+    uint32_t seq = 1;
+    long sent = 0;
+    int64_t t0 = tars_mono_us();
+    while (tars_mono_us() - t0 < (int64_t)ms * 1000) {
+        long due = rate > 0 ? (long)(rate * (double)(tars_mono_us() - t0) / 1e6) : sent + 64;
+        while (sent < due) {
+            int n = due - sent < 64 ? (int)(due - sent) : 64;
+            for (int i = 0; i < n; i++) {
+                int k = (int)((sent + i) % 4);
+                lens[i] = lcm_attack_make_lc02(dg[i], seq++, ch[k], junk[k], k == 3 ? 1000 : 100);
+                bytes[i] = dg[i];
+            }
+            if (lcm_attack_send_batch(a, bytes, lens, n) < 0)
+                usleep(100); /* the socket's send buffer is full: a moment */
+            else
+                sent += n;
+        }
+        if (rate > 0)
+            usleep(1000);
+    }
+    lcm_attack_destroy(a);
+    _exit(0);
+}
+
+static void flood_wait(void)
+{
+    if (flooder > 0) {
+        int st;
+        waitpid(flooder, &st, 0);
+        ck_assert_msg(WIFEXITED(st) && WEXITSTATUS(st) == 0, "the flood's sender failed");
+    }
+    flooder = 0;
+}
+
 static void teardown(void)
 {
+    if (flooder > 0) {
+        kill(flooder, SIGKILL);
+        waitpid(flooder, NULL, 0);
+        flooder = 0;
+    }
     if (tele.pid > 0)
         test_proc_stop(&tele, 2000);
     if (srv.pid > 0)
@@ -488,9 +569,10 @@ START_TEST(the_plan_side_stop_ends_the_session)
 }
 END_TEST
 
-/* The server's age window comes from TARS_TELEOP_MAX_AGE_MS: a bad value
- * is a configuration error naming it; a wider one (the delay experiment's)
- * takes a target signed 1 s ago, which the default 250 ms refuses. */
+/* The server's age window is its config key teleop_max_age_ms (flag
+ * --teleop-max-age-ms): a bad value is a configuration error naming it; a
+ * wider one (the delay experiment's), by flag or in a config file, takes a
+ * target signed 1 s ago, which the default 250 ms refuses. */
 static void send_old_target(int64_t session, int64_t age_us)
 {
     tars_teleop_t m;
@@ -509,11 +591,10 @@ static void send_old_target(int64_t session, int64_t age_us)
 
 START_TEST(the_age_window_is_configurable)
 {
-    static char *bad_env[] = {"TARS_TELEOP_MAX_AGE_MS=oops", NULL};
-    static char *wide_env[] = {"TARS_TELEOP_MAX_AGE_MS=3000", NULL};
-    int which = _i; /* 0 default, 1 bad, 2 wide */
+    int which = _i; /* 0 default, 1 bad flag, 2 wide flag, 3 wide in a config file */
+    memset(server_extra, 0, sizeof server_extra);
+    static char conf[256];
     if (which == 1) {
-        server_env = bad_env;
         snprintf(dir, sizeof dir, "/tmp/tars-teleop-e2e-XXXXXX");
         ck_assert_ptr_nonnull(mkdtemp(dir));
         snprintf(key_path, sizeof key_path, "%s/key", dir);
@@ -526,21 +607,41 @@ START_TEST(the_age_window_is_configurable)
         ck_assert_int_eq(sscanf(line, "pty %127s", pty), 1);
         static char spec[160];
         snprintf(spec, sizeof spec, "serial:%s", pty);
-        char *sargv[] = {TARS_BIN_DIR "/tars-server",       "--robot", spec,     "--lcm",
-                         "udpm://239.255.76.67:7769?ttl=0", "--key",   key_path, NULL};
+        char *sargv[] = {TARS_BIN_DIR "/tars-server",
+                         "--robot",
+                         spec,
+                         "--lcm",
+                         "udpm://239.255.76.67:7769?ttl=0",
+                         "--key",
+                         key_path,
+                         "--teleop-max-age-ms",
+                         "oops",
+                         NULL};
         ck_assert_int_eq(
-            test_proc_start(&srv, sargv, server_env, TEST_PROC_STDOUT | TEST_PROC_MERGE_STDERR), 0);
-        ck_assert_msg(test_proc_wait_line(&srv, "TARS_TELEOP_MAX_AGE_MS 'oops'", 5000, line,
-                                          sizeof line) == 0,
-                      "no message naming TARS_TELEOP_MAX_AGE_MS");
+            test_proc_start(&srv, sargv, NULL, TEST_PROC_STDOUT | TEST_PROC_MERGE_STDERR), 0);
+        ck_assert_msg(test_proc_wait_line(&srv, "teleop_max_age_ms: 'oops' is not an age in ms",
+                                          5000, line, sizeof line) == 0,
+                      "no message naming teleop_max_age_ms");
         ck_assert_int_eq(test_proc_wait(&srv, 5000), 2);
         srv.pid = 0;
-        server_env = NULL;
         return;
     }
-    server_env = which == 2 ? wide_env : NULL;
+    if (which == 2) {
+        server_extra[0] = "--teleop-max-age-ms";
+        server_extra[1] = "3000";
+    } else if (which == 3) {
+        snprintf(conf, sizeof conf, "/tmp/tars-teleop-age-%d.conf", (int)getpid());
+        FILE *f = fopen(conf, "w");
+        ck_assert_ptr_nonnull(f);
+        fprintf(f, "# a site that teleoperates over a slow link\nteleop_max_age_ms = 3000\n");
+        fclose(f);
+        server_extra[0] = "--config";
+        server_extra[1] = conf;
+    }
     setup_port(7768);
-    server_env = NULL;
+    memset(server_extra, 0, sizeof server_extra);
+    if (which == 3)
+        unlink(conf);
     pump(1500); /* the verifier refuses what was signed before the server started */
     send_old_target(tars_wall_us(), 1000000);
     if (which == 0)
@@ -549,6 +650,66 @@ START_TEST(the_age_window_is_configurable)
     else /* taken: a session starts, and ends without heartbeats from "other" */
         ck_assert_msg(wait_status(TARS_PLAN_STATUS_T_ABORTED, EXEC_ERR_HEARTBEAT_LOST, 3000),
                       "state %d code %d: %s", status.state, status.code, status.reason);
+}
+END_TEST
+
+/* TARS_TELEOP is read off the control socket (cmd_rx.h), not behind
+ * frames, plans and garbage in LCM's queue: under 5,000 garbage datagrams/s
+ * on every channel, far below what the server reads, the session streams on
+ * (no hold, no stop, no refusal) and the arm follows the master. */
+START_TEST(the_stream_goes_on_under_a_flood)
+{
+    setup_port(7770);
+    hold_master(QN, 200, false);
+    double q[6];
+    move_master(QN, 0.1, 500, true, q);
+    ck_assert_int_eq(status.state, TARS_PLAN_STATUS_T_EXECUTING);
+    memset(status.refusals, 0, sizeof status.refusals);
+    int64_t n0 = status.n;
+    flood_start(5000, 3000);
+    double q2[6];
+    move_master(q, 0.25, 2500, true, q2);
+    hold_master(q2, 500, true);
+    flood_wait();
+    ck_assert_msg(status.n > n0, "no teleop status during the flood");
+    ck_assert_msg(status.state == TARS_PLAN_STATUS_T_EXECUTING,
+                  "the session did not stream on under the flood: state %d code %d: %s",
+                  status.state, status.code, status.reason);
+    for (int c = 1; c <= EXEC_ERR_MAX; c++)
+        ck_assert_msg(status.refusals[c] == 0, "%d statuses with code %d under the flood",
+                      status.refusals[c], c);
+    ck_assert_msg(dist(joints.q, q2) < 0.005, "arm %.4f rad from the master", dist(joints.q, q2));
+}
+END_TEST
+
+/* Beyond what the socket holds (--command-rcvbuf 4096 and a back-to-back
+ * burst), the kernel drops datagrams, one may have been a STOP or the
+ * release: the session stops, ABORTED (COMMANDS_LOST), saying so, and the
+ * arm stays put while the operator keeps moving. */
+START_TEST(a_flood_beyond_the_buffer_stops_the_session_and_says_why)
+{
+    server_extra[0] = "--command-rcvbuf";
+    server_extra[1] = "4096";
+    setup_port(7771);
+    memset(server_extra, 0, sizeof server_extra);
+    hold_master(QN, 200, false);
+    double q[6];
+    move_master(QN, 0.1, 500, true, q);
+    flood_start(0, 300);
+    double q2[6];
+    move_master(q, 0.1, 500, true, q2);
+    flood_wait();
+    ck_assert_msg(wait_status(TARS_PLAN_STATUS_T_ABORTED, EXEC_ERR_COMMANDS_LOST, 3000),
+                  "no ABORTED (COMMANDS_LOST): state %d code %d: %s", status.state, status.code,
+                  status.reason);
+    ck_assert_msg(strstr(status.reason, "dropped") && strstr(status.reason, "STOP may be"), "%s",
+                  status.reason);
+    double at_stop[6];
+    pump(200);
+    memcpy(at_stop, joints.q, sizeof at_stop);
+    move_master(q2, 0.1, 500, true, NULL); /* the operator keeps moving */
+    ck_assert(arm_still());
+    ck_assert_msg(dist(joints.q, at_stop) < 1e-3, "the arm moved after the loss");
 }
 END_TEST
 
@@ -566,7 +727,9 @@ int main(void)
     tcase_add_test(t, replayed_and_jumping_targets_are_refused);
     tcase_add_test(t, old_master_samples_are_not_streamed);
     tcase_add_test(t, the_plan_side_stop_ends_the_session);
-    tcase_add_loop_test(t, the_age_window_is_configurable, 0, 3);
+    tcase_add_loop_test(t, the_age_window_is_configurable, 0, 4);
+    tcase_add_test(t, the_stream_goes_on_under_a_flood);
+    tcase_add_test(t, a_flood_beyond_the_buffer_stops_the_session_and_says_why);
     suite_add_tcase(s, t);
     return tars_check_run(s);
 }

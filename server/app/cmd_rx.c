@@ -1,4 +1,4 @@
-/* TARS_COMMAND's own socket: cmd_rx.h. */
+/* The control channels' own socket (TARS_COMMAND, TARS_TELEOP): cmd_rx.h. */
 #include "cmd_rx.h"
 
 #include <arpa/inet.h>
@@ -16,9 +16,10 @@
 #define LC03 0x4c433033u
 #define NAME_MAX_LEN 63 /* LCM_MAX_CHANNEL_NAME_LENGTH */
 #define BATCH 64
-/* A signed command_t is 137 bytes at most (a 63-byte sender); anything
- * longer on the channel is not one, and only this much of any other
- * datagram is copied (MSG_TRUNC says the rest was there). */
+/* A signed command_t is 137 bytes at most, a signed teleop_t 209 (a
+ * 63-byte sender), each with a 20-byte LC02 header and name; anything
+ * longer on a channel is not one, and only this much of any other datagram
+ * is copied (MSG_TRUNC says the rest was there). */
 #define DGRAM_MAX 1024
 /* Asked for; the kernel caps SO_RCVBUF at net.core.rmem_max (SO_RCVBUFFORCE,
  * for CAP_NET_ADMIN, does not). 16 MB holds ~0.1 s of a 1e5/s flood. */
@@ -26,10 +27,13 @@
 
 struct cmd_rx {
     int fd;
-    char channel[NAME_MAX_LEN + 1];
+    char channel[CMD_RX_MAX_CHANNELS][NAME_MAX_LEN + 1];
+    const char *names[CMD_RX_MAX_CHANNELS]; /* = channel[i], for cmd_rx_parse */
+    int n_channels;
     uint32_t last_ovfl; /* the kernel's cumulative drop count, last seen */
     int have_ovfl;
     _Atomic uint64_t datagrams, messages, malformed, kernel_drops;
+    _Atomic uint64_t messages_on[CMD_RX_MAX_CHANNELS];
     int rcvbuf;
     uint8_t buf[BATCH][DGRAM_MAX];
     char ctl[BATCH][CMSG_SPACE(sizeof(uint32_t))];
@@ -66,9 +70,15 @@ static int parse_udpm(const char *url, struct in_addr *group, int *port)
     return 1;
 }
 
-cmd_rx_t *cmd_rx_open(const char *url, const char *channel, char *err, size_t errlen)
+cmd_rx_t *cmd_rx_open(const char *url, const char *const *channels, int n_channels, char *err,
+                      size_t errlen)
 {
     err[0] = '\0';
+    if (n_channels < 1 || n_channels > CMD_RX_MAX_CHANNELS) {
+        snprintf(err, errlen, "%d channels for one socket (1..%d)", n_channels,
+                 CMD_RX_MAX_CHANNELS);
+        return NULL;
+    }
     struct in_addr group;
     int port;
     int kind = parse_udpm(url, &group, &port);
@@ -78,16 +88,25 @@ cmd_rx_t *cmd_rx_open(const char *url, const char *channel, char *err, size_t er
         snprintf(err, errlen, "LCM URL '%s': no multicast group and port in it", url);
         return NULL;
     }
-    if (strlen(channel) > NAME_MAX_LEN) {
-        snprintf(err, errlen, "channel name '%s' too long", channel);
-        return NULL;
+    char label[CMD_RX_MAX_CHANNELS * (NAME_MAX_LEN + 2)] = "";
+    for (int i = 0; i < n_channels; i++) {
+        if (strlen(channels[i]) > NAME_MAX_LEN) {
+            snprintf(err, errlen, "channel name '%s' too long", channels[i]);
+            return NULL;
+        }
+        size_t at = strlen(label);
+        snprintf(label + at, sizeof label - at, "%s%s", i ? "+" : "", channels[i]);
     }
     cmd_rx_t *r = calloc(1, sizeof *r);
     if (!r) {
         snprintf(err, errlen, "out of memory");
         return NULL;
     }
-    snprintf(r->channel, sizeof r->channel, "%s", channel);
+    for (int i = 0; i < n_channels; i++) {
+        snprintf(r->channel[i], sizeof r->channel[i], "%s", channels[i]);
+        r->names[i] = r->channel[i];
+    }
+    r->n_channels = n_channels;
     const char *step = "socket";
     r->fd = socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0);
     if (r->fd < 0)
@@ -119,7 +138,7 @@ cmd_rx_t *cmd_rx_open(const char *url, const char *channel, char *err, size_t er
     }
     return r;
 fail:
-    snprintf(err, errlen, "%s socket on %s:%d: %s: %s", channel, inet_ntoa(group), port, step,
+    snprintf(err, errlen, "%s socket on %s:%d: %s: %s", label, inet_ntoa(group), port, step,
              strerror(errno));
     cmd_rx_close(r);
     return NULL;
@@ -156,39 +175,44 @@ static uint32_t be32(const uint8_t *p)
     return (uint32_t)p[0] << 24 | (uint32_t)p[1] << 16 | (uint32_t)p[2] << 8 | p[3];
 }
 
-/* Whether the NUL-terminated name at p (at most n bytes there) is channel. */
-static int name_is(const uint8_t *p, size_t n, const char *channel, size_t *name_len)
+/* Which of the channels the NUL-terminated name at p (at most n bytes
+ * there) is: its index + 1, 0 for none (or no NUL within a name's length). */
+static int name_index(const uint8_t *p, size_t n, const char *const *channels, int n_channels,
+                      size_t *name_len)
 {
     const uint8_t *nul = memchr(p, 0, n < NAME_MAX_LEN + 1 ? n : NAME_MAX_LEN + 1);
     if (!nul)
-        return -1;
+        return 0;
     *name_len = (size_t)(nul - p);
-    return strcmp((const char *)p, channel) == 0;
+    for (int i = 0; i < n_channels; i++)
+        if (strcmp((const char *)p, channels[i]) == 0)
+            return i + 1;
+    return 0;
 }
 
-int cmd_rx_parse(const uint8_t *d, size_t n, const char *channel, const uint8_t **payload,
-                 size_t *len)
+int cmd_rx_parse(const uint8_t *d, size_t n, const char *const *channels, int n_channels,
+                 const uint8_t **payload, size_t *len)
 {
     if (n < 8)
         return 0;
     uint32_t magic = be32(d);
     size_t name_len;
     if (magic == LC02) {
-        int is = name_is(d + 8, n - 8, channel, &name_len);
-        if (is <= 0)
+        int k = name_index(d + 8, n - 8, channels, n_channels, &name_len);
+        if (k == 0)
             return 0; /* another channel, or a name LCM itself would refuse */
         *payload = d + 8 + name_len + 1;
         *len = n - 8 - name_len - 1;
-        return 1;
+        return k;
     }
-    /* A command is never fragmented: fragment 0 of a message "on the
-     * channel" is garbage, counted. Later fragments carry no name. */
+    /* A command or target is never fragmented: fragment 0 of a message "on
+     * a channel" is garbage, counted. Later fragments carry no name. */
     if (magic == LC03 && n >= 20 && d[16] == 0 && d[17] == 0)
-        return name_is(d + 20, n - 20, channel, &name_len) == 1 ? -1 : 0;
+        return name_index(d + 20, n - 20, channels, n_channels, &name_len) ? -1 : 0;
     return 0;
 }
 
-int cmd_rx_drain(cmd_rx_t *r, int max, cmd_rx_fn fn, void *user)
+int cmd_rx_drain(cmd_rx_t *r, int max, cmd_rx_fn fn, cmd_rx_lost_fn lost, void *user)
 {
     int total = 0;
     while (total < max) {
@@ -216,26 +240,30 @@ int cmd_rx_drain(cmd_rx_t *r, int max, cmd_rx_fn fn, void *user)
                 if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SO_RXQ_OVFL) {
                     uint32_t v;
                     memcpy(&v, CMSG_DATA(c), sizeof v);
-                    /* The kernel's counter is cumulative (and wraps at 2^32). */
-                    if (r->have_ovfl && v != r->last_ovfl)
-                        atomic_fetch_add(&r->kernel_drops, (uint32_t)(v - r->last_ovfl));
-                    else if (!r->have_ovfl)
-                        atomic_fetch_add(&r->kernel_drops, v);
+                    /* The kernel's counter is cumulative (and wraps at 2^32);
+                     * what grew was dropped before this datagram arrived. */
+                    uint32_t n_lost = r->have_ovfl ? (uint32_t)(v - r->last_ovfl) : v;
                     r->last_ovfl = v;
                     r->have_ovfl = 1;
+                    if (n_lost) {
+                        atomic_fetch_add(&r->kernel_drops, n_lost);
+                        if (lost)
+                            lost(n_lost, user);
+                    }
                 }
             }
             size_t n = r->msgs[i].msg_len;
             const uint8_t *payload;
             size_t len;
-            int kind = cmd_rx_parse(r->buf[i], n, r->channel, &payload, &len);
-            if (kind == 1 && (h->msg_flags & MSG_TRUNC))
-                kind = -1; /* longer than any command */
+            int kind = cmd_rx_parse(r->buf[i], n, r->names, r->n_channels, &payload, &len);
+            if (kind >= 1 && (h->msg_flags & MSG_TRUNC))
+                kind = -1; /* longer than any command or target */
             if (kind < 0) {
                 bad++;
-            } else if (kind == 1) {
+            } else if (kind >= 1) {
                 msgs++;
-                fn(payload, len, user);
+                atomic_fetch_add(&r->messages_on[kind - 1], 1);
+                fn(kind - 1, payload, len, user);
             }
         }
         atomic_fetch_add(&r->datagrams, (uint64_t)got);
@@ -257,5 +285,7 @@ void cmd_rx_stats(const cmd_rx_t *r, cmd_rx_stats_t *out)
     out->messages = atomic_load(&r->messages);
     out->malformed = atomic_load(&r->malformed);
     out->kernel_drops = atomic_load(&r->kernel_drops);
+    for (int i = 0; i < CMD_RX_MAX_CHANNELS; i++)
+        out->messages_on[i] = atomic_load(&r->messages_on[i]);
     out->rcvbuf_bytes = r->rcvbuf;
 }

@@ -23,6 +23,7 @@ void server_config_defaults(server_config_t *cfg)
     cfg->buffers = 4;
     cfg->status_hz = 2.0;
     cfg->jpeg_quality = 85;
+    cfg->teleop_max_age_ms = 250;
 }
 
 /* ---- the one table of keys ---------------------------------------------
@@ -187,6 +188,9 @@ static const server_config_key_t keys[] = {
     {"reduced_speed", "reduced-speed", 0, set_bool, FIELD(reduced_speed), 0, 0, "0 or 1"},
     {"command_rcvbuf", "command-rcvbuf", 1, set_int, FIELD(command_rcvbuf), 0, 1 << 30,
      "a size in bytes (0..1073741824; 0 = 16 MiB)"},
+    /* Never above auth's own 5 s window on sign_utime. */
+    {"teleop_max_age_ms", "teleop-max-age-ms", 1, set_int, FIELD(teleop_max_age_ms), 1, 5000,
+     "an age in ms (1..5000)"},
     {"master", "master", 1, set_master, FIELD(master), 0, 0,
      "usb:VID:PID[?serial=S] or serial:/path"},
     {"master_calib", "master-calib", 1, set_text, FIELD(master_calib), 0, 0, "a file"},

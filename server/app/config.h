@@ -29,6 +29,9 @@ typedef struct server_config {
     double following_error_rad; /* 0 = the executor's default */
     int reduced_speed;          /* 1: plans must keep the flange <= 250 mm/s */
     int command_rcvbuf;         /* TARS_COMMAND socket's buffer, bytes; 0 = 16 MiB */
+    /* Direct teleoperation: a TARS_TELEOP target signed longer ago than this
+     * is refused (STREAM_STALE); docs/safety.md. 1..5000 ms, default 250. */
+    int teleop_max_age_ms;
 } server_config_t;
 
 void server_config_defaults(server_config_t *cfg);

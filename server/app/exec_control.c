@@ -23,8 +23,8 @@
 
 struct control {
     lcm_t *pub;
-    lcm_t *rx;               /* TARS_PLAN (and TARS_COMMAND when there is no cmd socket) */
-    cmd_rx_t *cmd;           /* TARS_COMMAND's own socket (udpm:// URLs): cmd_rx.h */
+    lcm_t *rx;     /* TARS_PLAN (and TARS_COMMAND, TARS_TELEOP when there is no cmd socket) */
+    cmd_rx_t *cmd; /* TARS_COMMAND and TARS_TELEOP's own socket (udpm:// URLs): cmd_rx.h */
     uint64_t cmd_drops_seen; /* receive thread: kernel drops already acted on */
     int64_t rate_window_us;  /* receive thread: the arrival rate's window */
     uint64_t rate_window_n;
@@ -33,7 +33,8 @@ struct control {
     auth_verifier_t *ver; /* receive thread only, once started */
     auth_log_t auth_log;  /* receive thread only */
     exec_t *x;
-    stream_t *s; /* direct teleoperation (stream.h): exclusive with plans */
+    stream_t *s;          /* direct teleoperation (stream.h): exclusive with plans */
+    stream_config_t scfg; /* what s was made with */
 
     pthread_mutex_t mu; /* executor, link, latest, the fields below */
     robot_state_t latest;
@@ -351,13 +352,11 @@ static bool plan_active(const exec_t *x)
     return s == EXEC_ACCEPTED || s == EXEC_EXECUTING || s == EXEC_PAUSED;
 }
 
-static void on_teleop(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+static void handle_teleop(control_t *c, const char *channel, const void *data, size_t len)
 {
-    control_t *c = user;
     tars_teleop_t msg;
     auth_result_t why;
-    auth_code_t code = auth_open_teleop(c->ver, channel, rbuf->data, rbuf->data_size, &msg, &why);
-    copy_counts(c);
+    auth_code_t code = auth_open_teleop(c->ver, channel, data, len, &msg, &why);
     if (code != AUTH_OK) {
         log_auth(c, &why);
         return;
@@ -374,6 +373,13 @@ static void on_teleop(const lcm_recv_buf_t *rbuf, const char *channel, void *use
     control_flush(c, &pend);
 }
 
+static void on_teleop(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+{
+    control_t *c = user;
+    handle_teleop(c, channel, rbuf->data, rbuf->data_size);
+    copy_counts(c);
+}
+
 void control_lease(control_t *c, exec_lease_t *out)
 {
     pthread_mutex_lock(&c->mu);
@@ -388,13 +394,30 @@ static void on_command(const lcm_recv_buf_t *rbuf, const char *channel, void *us
     copy_counts(c);
 }
 
-static void on_command_bytes(const uint8_t *payload, size_t len, void *user)
+/* The control socket's channels, in cmd_rx_open's order. */
+static const char *const rx_channels[] = {TARS_CHANNEL_COMMAND, TARS_CHANNEL_TELEOP};
+
+static void on_rx_bytes(int channel, const uint8_t *payload, size_t len, void *user)
 {
-    handle_command(user, TARS_CHANNEL_COMMAND, payload, len);
+    if (channel == 0)
+        handle_command(user, TARS_CHANNEL_COMMAND, payload, len);
+    else
+        handle_teleop(user, TARS_CHANNEL_TELEOP, payload, len);
 }
 
-/* After reading the cmd socket: datagrams the kernel dropped on it may have
- * held a STOP, so a running plan must not go on (fail safe, and say why). */
+static void check_commands_lost(control_t *c, int64_t now);
+
+/* A kernel drop, seen before the next datagram is handed over: act on it
+ * first, so nothing that arrived after a lost STOP moves the arm. */
+static void on_rx_lost(uint64_t n, void *user)
+{
+    (void)n;
+    check_commands_lost(user, tars_mono_us());
+}
+
+/* Datagrams the kernel dropped on the control socket may have held a STOP
+ * (or a teleoperation session's release), so neither a running plan nor a
+ * session may go on (fail safe, and say why). */
 static void check_commands_lost(control_t *c, int64_t now)
 {
     cmd_rx_stats_t st;
@@ -413,28 +436,25 @@ static void check_commands_lost(control_t *c, int64_t now)
     c->cmd_drops_seen = st.kernel_drops;
     char why[320];
     snprintf(why, sizeof why,
-             "the kernel dropped %llu datagrams on " TARS_CHANNEL_COMMAND
-             " (receive buffer %d bytes full; %llu datagrams/s arriving): a STOP may be "
-             "among them",
+             "the kernel dropped %llu datagrams on " TARS_CHANNEL_COMMAND "/" TARS_CHANNEL_TELEOP
+             "'s socket (receive buffer %d bytes full; %llu datagrams/s arriving): a STOP may "
+             "be among them",
              (unsigned long long)lost, st.rcvbuf_bytes,
              (unsigned long long)atomic_load(&c->cmd_rate));
     control_pending_t pend = {0};
     exec_out_t out;
     pthread_mutex_lock(&c->mu);
     exec_on_commands_lost(c->x, why, now, &out);
-    if (!out.stop && stream_active(c->s)) {
-        /* a teleoperation session is stopped alike (apply_out ends it) */
-        out.stop = true;
-        snprintf(out.note, sizeof out.note, "stream: session stopped (COMMANDS_LOST): %s", why);
-    }
     apply_locked(c, &out, &pend, now);
+    stream_on_commands_lost(c->s, why, now, &out);
+    apply_out(c, &out, &pend, now, true);
     pthread_mutex_unlock(&c->mu);
     control_flush(c, &pend);
 }
 
-/* Commands first: the command socket is emptied (up to a bound, so a plan
- * still gets read under a flood) before LCM hands over the queued TARS_PLAN and TARS_TELEOP
- * messages. */
+/* Commands and teleoperation targets first: the control socket is emptied
+ * (up to a bound, so a plan still gets read under a flood) before LCM hands
+ * over the queued TARS_PLAN messages. */
 static void *receive_main(void *arg)
 {
     control_t *c = arg;
@@ -453,9 +473,11 @@ static void *receive_main(void *arg)
             struct pollfd fds[2] = {{.fd = cmd_rx_fd(c->cmd), .events = POLLIN},
                                     {.fd = lcm_get_fileno(c->rx), .events = POLLIN}};
             int n = poll(fds, 2, 100);
-            int got = cmd_rx_drain(c->cmd, 4096, on_command_bytes, c);
+            int got = cmd_rx_drain(c->cmd, 4096, on_rx_bytes, on_rx_lost, c);
             if (got < 0 && tars_mono_us() - last_err > 1000000) {
-                fprintf(stderr, "tars-server: " TARS_CHANNEL_COMMAND " socket: %s\n",
+                fprintf(stderr,
+                        "tars-server: " TARS_CHANNEL_COMMAND "/" TARS_CHANNEL_TELEOP
+                        " socket: %s\n",
                         strerror(-got));
                 last_err = tars_mono_us();
             }
@@ -480,8 +502,8 @@ static void *receive_main(void *arg)
         if (lcm_rc < 0) {
             int64_t now = tars_mono_us();
             if (now - last_err > 1000000) {
-                fprintf(stderr, "tars-server: LCM receive (TARS_PLAN, TARS_COMMAND): "
-                                "lcm_handle failed\n");
+                fprintf(stderr, "tars-server: LCM receive (TARS_PLAN%s): lcm_handle failed\n",
+                        c->cmd ? "" : ", TARS_COMMAND, TARS_TELEOP");
                 last_err = now;
             }
             struct timespec ts = {0, 10 * 1000 * 1000};
@@ -518,8 +540,9 @@ control_t *control_create(lcm_t *pub, const char *lcm_url, robot_link_t *link,
                  lcm_url && lcm_url[0] ? lcm_url : "(default)");
         goto fail;
     }
-    /* TARS_COMMAND off its own socket when the URL has one (cmd_rx.h). */
-    c->cmd = cmd_rx_open(lcm_url, TARS_CHANNEL_COMMAND, err, errlen);
+    /* TARS_COMMAND and TARS_TELEOP off their own socket when the URL has
+     * one (cmd_rx.h): not behind frames, plans and garbage in LCM's queue. */
+    c->cmd = cmd_rx_open(lcm_url, rx_channels, 2, err, errlen);
     if (!c->cmd && err[0])
         goto fail;
     c->ver = auth_verifier_create(NULL);
@@ -541,23 +564,7 @@ control_t *control_create(lcm_t *pub, const char *lcm_url, robot_link_t *link,
     scfg.lease_grace_us = ecfg.lease_grace_us;
     scfg.following_error_rad = ecfg.following_error_rad;
     scfg.following_window_us = ecfg.following_window_us;
-    /* The teleop age window (docs/safety.md): 250 ms unless the site (or
-     * the delay experiment, which streams through seconds of delay on
-     * purpose) says otherwise; never above auth's own 5 s window. */
-    const char *age = getenv("TARS_TELEOP_MAX_AGE_MS");
-    if (age && age[0]) {
-        char *end = NULL;
-        double ms = strtod(age, &end);
-        if (end == age || *end || !(ms >= 1 && ms <= 5000)) {
-            snprintf(err, errlen, "TARS_TELEOP_MAX_AGE_MS '%s': want 1..5000 (ms)", age);
-            goto fail;
-        }
-        scfg.max_age_us = (int64_t)(ms * 1000);
-        fprintf(stderr,
-                "tars-server: teleop: targets up to %.0f ms old are taken "
-                "(TARS_TELEOP_MAX_AGE_MS)\n",
-                ms);
-    }
+    c->scfg = scfg;
     c->s = stream_create(&scfg);
     if (!c->ver || !c->x || !c->s) {
         snprintf(err, errlen,
@@ -600,11 +607,27 @@ int control_set_command_rcvbuf(control_t *c, int bytes)
     return c->cmd ? cmd_rx_set_rcvbuf(c->cmd, bytes) : 0;
 }
 
+int control_set_teleop_max_age_ms(control_t *c, int ms)
+{
+    if (ms < 1 || ms > 5000)
+        return -EINVAL;
+    /* Before start nothing has used the stream: make it again. */
+    stream_config_t scfg = c->scfg;
+    scfg.max_age_us = (int64_t)ms * 1000;
+    stream_t *s = stream_create(&scfg);
+    if (!s)
+        return -ENOMEM;
+    stream_destroy(c->s);
+    c->s = s;
+    c->scfg = scfg;
+    return 0;
+}
+
 int control_start(control_t *c)
 {
     if (!lcm_subscribe(c->rx, TARS_CHANNEL_PLAN, on_plan, c) ||
         (!c->cmd && !lcm_subscribe(c->rx, TARS_CHANNEL_COMMAND, on_command, c)) ||
-        !lcm_subscribe(c->rx, TARS_CHANNEL_TELEOP, on_teleop, c))
+        (!c->cmd && !lcm_subscribe(c->rx, TARS_CHANNEL_TELEOP, on_teleop, c)))
         return -ENOMEM;
     int rc = pthread_create(&c->thread, NULL, receive_main, c);
     if (rc)

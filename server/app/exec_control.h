@@ -4,14 +4,15 @@
  *
  * Threads and locking:
  *   receive thread  (control_start): its own LCM handle, RAW lcm_subscribe
- *                   on TARS_PLAN and TARS_TELEOP, and TARS_COMMAND off its
- *                   own socket (cmd_rx.h; through LCM too when the URL is
- *                   not udpm), read first; auth_open_* before anything else
- *                   (the verifier belongs to this thread), then the
- *                   executor under the control lock. A STOP goes to the
- *                   controller from this thread, at once. Datagrams the
- *                   kernel dropped on the command socket abort a running
- *                   plan or teleoperation session (COMMANDS_LOST): one of
+ *                   on TARS_PLAN, and TARS_COMMAND and TARS_TELEOP off
+ *                   their own socket (cmd_rx.h; through LCM too when the
+ *                   URL is not udpm), read first; auth_open_* before
+ *                   anything else (the verifier belongs to this thread),
+ *                   then the executors under the control lock. A STOP goes
+ *                   to the controller from this thread, at once. Datagrams
+ *                   the kernel dropped on that socket abort a running plan
+ *                   or teleoperation session (COMMANDS_LOST), before
+ *                   anything that arrived after them is acted on: one of
  *                   them may have been a STOP.
  *   robot thread    holds the control lock (control_lock) around every use
  *                   of the robot link and calls control_robot_locked() after
@@ -57,9 +58,12 @@ control_t *control_create(lcm_t *pub, const char *lcm_url, robot_link_t *link,
 /* Loads a key file (tars_key_load's checks: missing, wrong size, readable by
  * others...); err names the file. 0 or -errno. Before control_start. */
 int control_add_key(control_t *c, const char *path, char *err, size_t errlen);
-/* TARS_COMMAND's socket buffer (cmd_rx_set_rcvbuf; 0 = default); returns
+/* TARS_COMMAND/TARS_TELEOP's socket buffer (cmd_rx_set_rcvbuf; 0 = default); returns
  * the bytes granted, or 0 when commands come through LCM. Before start. */
 int control_set_command_rcvbuf(control_t *c, int bytes);
+/* Direct teleoperation's age window (stream.h max_age_us), 1..5000 ms;
+ * 250 unless set. 0 or -EINVAL (out of range) / -ENOMEM. Before start. */
+int control_set_teleop_max_age_ms(control_t *c, int ms);
 /* Subscribes and starts the receive thread. 0 or -errno. */
 int control_start(control_t *c);
 /* Stops the thread, sends a last STOP if a plan was active, frees. NULL ok. */
@@ -83,7 +87,7 @@ void control_lease(control_t *c, exec_lease_t *out);
  * all zero). */
 void control_counts(control_t *c, uint64_t out[AUTH_NUM_CODES]);
 
-/* TARS_COMMAND's own socket (cmd_rx.h), for TARS_STATUS (any thread). */
+/* TARS_COMMAND and TARS_TELEOP's own socket (cmd_rx.h), for TARS_STATUS (any thread). */
 typedef struct {
     int have_socket;       /* 0: commands come through LCM (not a udpm:// URL) */
     uint64_t datagrams;    /* read off it, any channel */

@@ -8,7 +8,7 @@
  *              time, publishes (blocks for ms on big frames; never stalls capture)
  *   robot      poll loop over the controller tty; history + TARS_JOINT_STATE;
  *              with --key also the executor's control tick (control.h)
- *   control    with --key: receives signed TARS_PLAN / TARS_COMMAND (control.h) */
+ *   control    with --key: receives signed TARS_PLAN / TARS_COMMAND / TARS_TELEOP (control.h) */
 #include <errno.h>
 #include <getopt.h>
 #include <poll.h>
@@ -54,7 +54,7 @@ static void usage(FILE *out)
             "       [--buffers N] [--pair-tolerance-us US] [--status-hz HZ]\n"
             "       [--encoding raw|jpeg] [--jpeg-quality Q]\n"
             "       [--key FILE]... [--following-error-rad R] [--reduced-speed]\n"
-            "       [--command-rcvbuf BYTES]\n"
+            "       [--command-rcvbuf BYTES] [--teleop-max-age-ms MS]\n"
             "       [--master usb:VID:PID|serial:/dev/ttyACM0] [--master-calib FILE]\n"
             "\n"
             "Captures a stereo camera pair and publishes it on TARS_STEREO, reads the robot\n"
@@ -67,10 +67,14 @@ static void usage(FILE *out)
             "execution on --robot: signed TARS_PLAN / TARS_COMMAND in, TARS_PLAN_STATUS out\n"
             "(docs/safety.md). --following-error-rad R aborts a plan when a joint is\n"
             "more than R from its recent setpoints (default 0.05); --reduced-speed also\n"
-            "limits the flange to 250 mm/s. TARS_COMMAND is read off its own socket;\n"
-            "--command-rcvbuf BYTES sizes its buffer (default 16 MiB): a datagram the\n"
-            "kernel drops there aborts a running plan (COMMANDS_LOST). Config keys: key,\n"
+            "limits the flange to 250 mm/s. TARS_COMMAND and TARS_TELEOP are read off\n"
+            "their own socket; --command-rcvbuf BYTES sizes its buffer (default 16 MiB):\n"
+            "a datagram the kernel drops there aborts a running plan or teleoperation\n"
+            "session (COMMANDS_LOST). Config keys: key,\n"
             "following_error_rad, reduced_speed (0/1), command_rcvbuf.\n"
+            "Direct teleoperation (signed TARS_TELEOP targets, docs/safety.md) refuses a\n"
+            "target signed more than MS ago (--teleop-max-age-ms, 1..5000, default 250;\n"
+            "config key teleop_max_age_ms).\n"
             "--master SPEC reads the operator's master arm (a USB DAQ board, or its serial\n"
             "variant) and publishes TARS_MASTER_ARM; --master-calib FILE gives its\n"
             "counts->angles calibration (docs/master_arm.md). Config keys: master,\n"
@@ -331,17 +335,28 @@ static int open_devices(server_t *s)
                 return -EACCES;
             }
         }
+        /* The config key was range-checked; this only fails out of memory. */
+        if (control_set_teleop_max_age_ms(s->control, s->cfg.teleop_max_age_ms) < 0) {
+            fprintf(stderr, "%s: teleop_max_age_ms %d: cannot set\n", prog,
+                    s->cfg.teleop_max_age_ms);
+            return -ENOMEM;
+        }
+        if (s->cfg.teleop_max_age_ms != 250)
+            fprintf(stderr, "%s: teleop: targets up to %d ms old are taken (teleop_max_age_ms)\n",
+                    prog, s->cfg.teleop_max_age_ms);
         int granted = control_set_command_rcvbuf(s->control, s->cfg.command_rcvbuf);
         if (granted > 0)
             fprintf(stderr,
-                    "%s: " TARS_CHANNEL_COMMAND " on its own socket, receive buffer %d bytes\n",
+                    "%s: " TARS_CHANNEL_COMMAND " and " TARS_CHANNEL_TELEOP
+                    " on their own socket, receive buffer %d bytes\n",
                     prog, granted);
         /* Every datagram on the group lands in it (video too), and one the
          * kernel drops aborts a running plan: say when it is small. */
         if (granted > 0 && granted < 4 * 1024 * 1024)
             fprintf(stderr,
-                    "%s: warning: " TARS_CHANNEL_COMMAND "'s receive buffer is only %d bytes; a "
-                    "stall of the control thread under video or a flood aborts plans "
+                    "%s: warning: " TARS_CHANNEL_COMMAND "/" TARS_CHANNEL_TELEOP
+                    "'s receive buffer is only %d bytes; a stall of the control thread under "
+                    "video or a flood aborts plans and teleoperation sessions "
                     "(COMMANDS_LOST): as root, sysctl -w net.core.rmem_max=8388608\n",
                     prog, granted);
     }

@@ -598,6 +598,13 @@ void stream_on_link(stream_t *s, int link_state, int64_t now_us, exec_out_t *out
              now_us);
 }
 
+void stream_on_commands_lost(stream_t *s, const char *why, int64_t now_us, exec_out_t *out)
+{
+    out_clear(out);
+    if (stream_active(s))
+        halt(s, out, EXEC_ABORTED, EXEC_ERR_COMMANDS_LOST, why ? why : "datagrams lost", now_us);
+}
+
 /* ------------------------------------------------------------ tick */
 
 /* One step of the per-joint second-order rate limiter: the velocity that

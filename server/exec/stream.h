@@ -17,6 +17,7 @@
  *   // after auth_open_command():  stream_on_command(s, &cmd, now, &out)
  *   // before exec_on_plan():      if (stream_refuse_plan(s, &plan, now, &out)) apply(out)
  *   // whenever anyone sends STOP: stream_note_stop(s)
+ *   // datagrams lost on the control socket: stream_on_commands_lost(s, why, now, &out)
  *   // robot thread, every state / 10 ms:
  *   stream_on_link(s, link_state, now, &out);  stream_tick(s, now, &latest, &out);
  *
@@ -96,6 +97,14 @@ bool stream_refuse_plan(stream_t *s, const tars_plan_t *msg, int64_t now_us, exe
 void stream_note_stop(stream_t *s);
 
 void stream_on_link(stream_t *s, int link_state, int64_t now_us, exec_out_t *out);
+
+/* The kernel dropped datagrams on the socket the session's targets and
+ * commands arrive on (tars-server's control socket, cmd_rx.h). One may
+ * have been a STOP or the dead-man's release, so an active session stops
+ * (ABORTED, COMMANDS_LOST, `why` in its status): stricter than the hold of
+ * a stale stream, which could resume on the next target. Idle: nothing
+ * (a session needs a release and a press to start anyway). */
+void stream_on_commands_lost(stream_t *s, const char *why, int64_t now_us, exec_out_t *out);
 
 /* Checks, then one smoothed setpoint (EXECUTING: toward the target; PAUSED:
  * decelerating to rest and holding) and the periodic status. */

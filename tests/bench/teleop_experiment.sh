@@ -55,9 +55,10 @@ one_attempt() { # mode delay_s seed
     # The server refuses teleop targets older than 250 ms by default (a safe
     # lab runs direct teleoperation only over a short link); the experiment
     # measures what a lab would see if it accepted the delay, so it opens the
-    # window to the largest value (5 s, above the 4 s the sweep reaches).
-    TARS_TELEOP_MAX_AGE_MS=5000 \
-        "$bin/tars-server" --robot "serial:$pty" --lcm "$A" --key "$work/key" > "$work/srv.log" 2>&1 &
+    # window to the largest value (5 s, above the 4 s the sweep reaches) with
+    # the server's config key teleop_max_age_ms.
+    "$bin/tars-server" --robot "serial:$pty" --lcm "$A" --key "$work/key" \
+        --teleop-max-age-ms 5000 > "$work/srv.log" 2>&1 &
     pids+=($!)
     "$bin/tars-netem" --in "$A" --out "$B" --delay-ms "$ms" > "$work/netem.log" 2>&1 &
     pids+=($!)
