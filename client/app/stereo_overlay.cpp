@@ -2,6 +2,7 @@
 
 #include "tars_time.h"
 
+#include "eye_worker.hpp"
 #include "kin/arm_geometry.hpp"
 
 #include <algorithm>
@@ -87,6 +88,9 @@ struct StereoOverlay::Impl {
     tars::kin::CollisionResult last_collision;
     tars::render::DrawStyle ghost_hot_style, trail_hot_style;
     std::optional<double> phantom_gripper; // nullopt: the actual opening
+    // The right eye's own thread and renderer (OverlayOptions::parallel_eyes);
+    // null: `renderer` draws both eyes on the calling thread.
+    std::unique_ptr<EyeWorker> right;
 };
 
 StereoOverlay::StereoOverlay(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -106,8 +110,8 @@ std::unique_ptr<StereoOverlay> StereoOverlay::create(const tars::kin::RobotModel
         }
     }
     auto impl = std::make_unique<Impl>(
-        Impl{robot, {left, right}, opt, {}, {}, {}, {}, {}, {}, nullptr, {}, {}, {}, {},
-             {},    nullptr,       {},  {}, {}, {}});
+        Impl{robot, {left, right}, opt, {}, {}, {}, {},     {}, {}, nullptr, {}, {}, {}, {},
+             {},    nullptr,       {},  {}, {}, {}, nullptr});
     auto styled = [&](tars::render::DrawStyle s) {
         s.segments = opt.segments;
         s.mode = opt.wireframe ? tars::render::DrawMode::Wire : tars::render::DrawMode::Solid;
@@ -136,8 +140,15 @@ std::unique_ptr<StereoOverlay> StereoOverlay::create(const tars::kin::RobotModel
         return nullptr;
     impl->renderer = std::make_unique<tars::render::Renderer>(std::move(ctx));
     // Build both distortion maps now, so the first frame is not slow and a
-    // bad calibration fails at start-up rather than mid-stream.
-    for (const auto &c : impl->cam) {
+    // bad calibration fails at start-up rather than mid-stream (the right
+    // eye's on its own thread, when it has one).
+    if (opt.parallel_eyes) {
+        impl->right = EyeWorker::start(opt.gl, right, err);
+        if (!impl->right)
+            return nullptr;
+    }
+    for (int e = 0; e < (impl->right ? 1 : 2); e++) {
+        const auto &c = impl->cam[e];
         if (!impl->renderer->distortion_map(c, err)) {
             *err = c.info_path + ": " + *err;
             return nullptr;
@@ -206,8 +217,22 @@ bool StereoOverlay::compose(const tars::kin::JointVector &q, double gripper, cv:
                    " is " + std::to_string(c.width) + "x" + std::to_string(c.height);
             return false;
         }
-        if (!m.renderer->draw(c, m.items, &m.overlay[e], err))
-            return false;
+    }
+    // Both eyes at once when the right has its own thread: the render is
+    // most of a pair's time, and the two are independent (same items, read
+    // only, until wait() returns).
+    if (m.right)
+        m.right->post(&m.cam[1], &m.items, &m.overlay[1]);
+    bool left_ok = m.renderer->draw(m.cam[0], m.items, &m.overlay[0], err);
+    std::string right_err;
+    bool right_ok = m.right ? m.right->wait(&right_err)
+                            : left_ok && m.renderer->draw(m.cam[1], m.items, &m.overlay[1], err);
+    if (!left_ok)
+        return false;
+    if (!right_ok) {
+        if (m.right)
+            *err = right_err;
+        return false;
     }
     // Both eyes rendered before either is blended, so the render and the
     // composite stages can be timed apart (docs/latency.md).

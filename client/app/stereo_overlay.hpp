@@ -45,6 +45,11 @@ struct OverlayOptions {
     // drawn like the trail, in the highlight colour.
     tars::SceneGeometry plan_trail_hot;
     std::string gl = "osmesa"; // GL backend: osmesa, egl or auto (render::make_gl_context)
+    // The right eye rendered on a thread of its own (eye_worker.hpp), at the
+    // same time as the left on the calling thread: the same pixels, about
+    // half the time of a pair on 2 cores (docs/performance.md). false: both
+    // on the calling thread, one after the other (one GL context less).
+    bool parallel_eyes = true;
 };
 
 // Per joint: true when q_i is outside [min_i, max_i] or not finite.
@@ -84,7 +89,8 @@ class StereoOverlay
     // frames in place, one Renderer::draw per eye. Phantom links whose joint
     // is outside its limits, or that collide (OverlayOptions::collisions),
     // are drawn in limit_highlight_style(). The frames
-    // must have their camera's calibrated size. rendered_us (optional): the
+    // must have their camera's calibrated size. The right eye is drawn on
+    // its own thread meanwhile (OverlayOptions::parallel_eyes). rendered_us (optional): the
     // CLOCK_MONOTONIC µs when both eyes were rendered, before compositing.
     bool compose(const tars::kin::JointVector &q, double gripper, cv::Mat &left_bgr,
                  cv::Mat &right_bgr, std::string *err, int64_t *rendered_us = nullptr);
