@@ -2,6 +2,8 @@
 
 #include <pthread.h>
 
+#include "tars_time.h"
+
 namespace tars::client
 {
 
@@ -40,25 +42,29 @@ EyeWorker::~EyeWorker()
 }
 
 void EyeWorker::post(const tars::render::CameraModel *cam,
-                     const std::vector<tars::render::DrawItem> *items, tars::render::Overlay *out)
+                     const std::vector<tars::render::DrawItem> *items, tars::render::Overlay *out,
+                     cv::Mat *frame)
 {
     {
         std::lock_guard<std::mutex> lk(mu_);
         cam_ = cam;
         items_ = items;
         out_ = out;
+        frame_ = frame;
         state_ = State::kPosted;
     }
     cv_.notify_all();
 }
 
-bool EyeWorker::wait(std::string *err)
+bool EyeWorker::wait(std::string *err, int64_t *rendered_us)
 {
     std::unique_lock<std::mutex> lk(mu_);
     cv_.wait(lk, [&] { return state_ == State::kDone; });
     state_ = State::kIdle;
     if (!ok_ && err)
         *err = err_;
+    if (rendered_us)
+        *rendered_us = rendered_us_;
     return ok_;
 }
 
@@ -92,7 +98,11 @@ void EyeWorker::run(std::string gl, tars::render::CameraModel cam)
         lk.unlock();
         std::string e;
         bool ok = r->draw(*cam_, *items_, out_, &e);
+        int64_t t = tars_mono_us();
+        if (ok && frame_)
+            ok = tars::render::composite(*frame_, *out_, &e);
         lk.lock();
+        rendered_us_ = t;
         ok_ = ok;
         err_ = ok ? std::string() : e;
         state_ = State::kDone;

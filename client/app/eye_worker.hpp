@@ -4,15 +4,16 @@
 // and Renderer from start to end: every GL call for this eye is made on it.
 //
 //   auto w = EyeWorker::start("osmesa", right_cam, &err);   // null + err
-//   w->post(&right_cam, &items, &overlay_right);            // returns at once
-//   ... draw the left eye ...
-//   if (!w->wait(&err)) ...                                 // the right is done
+//   w->post(&right_cam, &items, &overlay_right, &right_bgr); // returns at once
+//   ... draw and composite the left eye ...
+//   if (!w->wait(&err, &rendered_us)) ...                   // the right is done
 //
 // post() and wait() alternate, from one thread; what post() points at must
 // stay unchanged until wait() returns.
 #pragma once
 
 #include <condition_variable>
+#include <cstdint>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -36,10 +37,15 @@ class EyeWorker
     EyeWorker(const EyeWorker &) = delete;
     EyeWorker &operator=(const EyeWorker &) = delete;
 
+    // Draws items for cam into *out, then (frame not null) composites *out
+    // over *frame (render::composite).
     void post(const tars::render::CameraModel *cam,
-              const std::vector<tars::render::DrawItem> *items, tars::render::Overlay *out);
-    // The posted draw's result: false + *err as Renderer::draw says.
-    bool wait(std::string *err);
+              const std::vector<tars::render::DrawItem> *items, tars::render::Overlay *out,
+              cv::Mat *frame);
+    // The posted draw's result: false + *err as Renderer::draw or composite
+    // says; *rendered_us (may be null): CLOCK_MONOTONIC when the draw
+    // ended, before compositing.
+    bool wait(std::string *err, int64_t *rendered_us = nullptr);
 
   private:
     EyeWorker() = default;
@@ -52,6 +58,8 @@ class EyeWorker
     const tars::render::CameraModel *cam_ = nullptr;
     const std::vector<tars::render::DrawItem> *items_ = nullptr;
     tars::render::Overlay *out_ = nullptr;
+    cv::Mat *frame_ = nullptr;
+    int64_t rendered_us_ = 0;
     bool ok_ = false;
     std::string err_;
     std::thread thread_;

@@ -218,22 +218,31 @@ bool StereoOverlay::compose(const tars::kin::JointVector &q, double gripper, cv:
             return false;
         }
     }
-    // Both eyes at once when the right has its own thread: the render is
-    // most of a pair's time, and the two are independent (same items, read
-    // only, until wait() returns).
-    if (m.right)
-        m.right->post(&m.cam[1], &m.items, &m.overlay[1]);
-    bool left_ok = m.renderer->draw(m.cam[0], m.items, &m.overlay[0], err);
-    std::string right_err;
-    bool right_ok = m.right ? m.right->wait(&right_err)
-                            : left_ok && m.renderer->draw(m.cam[1], m.items, &m.overlay[1], err);
-    if (!left_ok)
-        return false;
-    if (!right_ok) {
-        if (m.right)
+    if (m.right) {
+        // Both eyes at once: the render is most of a pair's time, and the
+        // two are independent (the same items, read only until wait()
+        // returns). Each eye is blended on its thread as soon as it is
+        // rendered; rendered_us is when the later of the two was.
+        m.right->post(&m.cam[1], &m.items, &m.overlay[1], frames[1]);
+        bool left_ok = m.renderer->draw(m.cam[0], m.items, &m.overlay[0], err);
+        int64_t left_us = tars_mono_us();
+        left_ok = left_ok && tars::render::composite(*frames[0], m.overlay[0], err);
+        std::string right_err;
+        int64_t right_us = 0;
+        bool right_ok = m.right->wait(&right_err, &right_us);
+        if (!left_ok)
+            return false;
+        if (!right_ok) {
             *err = right_err;
-        return false;
+            return false;
+        }
+        if (rendered_us)
+            *rendered_us = std::max(left_us, right_us);
+        return true;
     }
+    for (int e = 0; e < 2; e++)
+        if (!m.renderer->draw(m.cam[e], m.items, &m.overlay[e], err))
+            return false;
     // Both eyes rendered before either is blended, so the render and the
     // composite stages can be timed apart (docs/latency.md).
     if (rendered_us)

@@ -88,10 +88,12 @@ class StereoOverlay
     // if any (with the same gripper opening) and the scene over both BGR
     // frames in place, one Renderer::draw per eye. Phantom links whose joint
     // is outside its limits, or that collide (OverlayOptions::collisions),
-    // are drawn in limit_highlight_style(). The frames
-    // must have their camera's calibrated size. The right eye is drawn on
-    // its own thread meanwhile (OverlayOptions::parallel_eyes). rendered_us (optional): the
-    // CLOCK_MONOTONIC µs when both eyes were rendered, before compositing.
+    // are drawn in limit_highlight_style(). The frames must have their
+    // camera's calibrated size. The right eye is drawn on its own thread
+    // meanwhile (OverlayOptions::parallel_eyes), and each eye is blended as
+    // soon as it is rendered. rendered_us (optional): the CLOCK_MONOTONIC µs
+    // when both eyes were rendered (serial: before either is blended;
+    // parallel: when the later eye was, before its own blend).
     bool compose(const tars::kin::JointVector &q, double gripper, cv::Mat &left_bgr,
                  cv::Mat &right_bgr, std::string *err, int64_t *rendered_us = nullptr);
     // The phantom's collision test of the last compose() (all false when
