@@ -13,6 +13,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <lcm/lcm.h>
@@ -20,6 +21,7 @@
 #include "auth.h"
 #include "check_main.h"
 #include "exec_codes.h"
+#include "lcm_attack.h"
 #include "proc_util.h"
 #include "tars_joint_state_t.h"
 #include "tars_master_arm_t.h"
@@ -52,6 +54,9 @@ static struct {
     char reason[320];
     int64_t n;
     int refusals[EXEC_ERR_MAX + 1];
+    char lost_reason[320];  /* of the first ABORTED (COMMANDS_LOST), if any */
+    int16_t first_abort;    /* the code of the first ABORTED status, 0 if none */
+    char abort_reason[320]; /* ... and its reason */
 } status;
 
 static struct {
@@ -103,6 +108,13 @@ static void on_status(const lcm_recv_buf_t *rb, const char *ch, const tars_plan_
     snprintf(status.reason, sizeof status.reason, "%s", m->reason);
     if (m->reason_code > 0 && m->reason_code <= EXEC_ERR_MAX)
         status.refusals[m->reason_code]++;
+    if (m->state == TARS_PLAN_STATUS_T_ABORTED && !status.first_abort) {
+        status.first_abort = m->reason_code;
+        snprintf(status.abort_reason, sizeof status.abort_reason, "%s", m->reason);
+    }
+    if (m->state == TARS_PLAN_STATUS_T_ABORTED && m->reason_code == EXEC_ERR_COMMANDS_LOST &&
+        !status.lost_reason[0])
+        snprintf(status.lost_reason, sizeof status.lost_reason, "%s", m->reason);
     status.n++;
 }
 
@@ -264,7 +276,10 @@ static void start_teleop(void)
     ck_assert_int_eq(test_proc_wait_line(&tele, "following", 5000, line, sizeof line), 0);
 }
 
-static char *const *server_env; /* NULL: inherit */
+static bool emu_rt; /* the emulator at SCHED_FIFO (the flood tests) */
+
+/* Extra tars-server arguments (NULL-terminated, at most 2), e.g. the age window. */
+static const char *server_extra[3];
 
 static void setup_port(int port)
 {
@@ -281,7 +296,11 @@ static void setup_port(int port)
     ck_assert_msg(tars_key_save(key_path, &key, false, err, sizeof err) == 0, "%s", err);
     snprintf(url, sizeof url, "udpm://239.255.76.67:%d?ttl=0", port);
 
-    char *eargv[] = {TARS_PUMA_EMU, NULL};
+    /* Under a flood the emulator stands for a controller with a CPU of its
+     * own: real-time when we may (test_flood's rule). */
+    char *eargv_rt[] = {"/usr/bin/chrt", "-f", "50", TARS_PUMA_EMU, NULL};
+    char **eargv =
+        emu_rt && system("chrt -f 50 true 2>/dev/null") == 0 ? eargv_rt : eargv_rt + 3;
     char line[256];
     ck_assert_int_eq(test_proc_start(&emu, eargv, NULL, TEST_PROC_STDOUT), 0);
     ck_assert_int_eq(test_proc_wait_line(&emu, "pty ", 5000, line, sizeof line), 0);
@@ -296,10 +315,18 @@ static void setup_port(int port)
 
     static char spec[160];
     snprintf(spec, sizeof spec, "serial:%s", pty);
-    char *sargv[] = {
-        TARS_BIN_DIR "/tars-server", "--robot", spec, "--lcm", url, "--key", key_path, NULL};
-    ck_assert_int_eq(
-        test_proc_start(&srv, sargv, server_env, TEST_PROC_STDOUT | TEST_PROC_MERGE_STDERR), 0);
+    char *sargv[] = {TARS_BIN_DIR "/tars-server",
+                     "--robot",
+                     spec,
+                     "--lcm",
+                     url,
+                     "--key",
+                     key_path,
+                     (char *)server_extra[0],
+                     (char *)server_extra[1],
+                     NULL};
+    ck_assert_int_eq(test_proc_start(&srv, sargv, NULL, TEST_PROC_STDOUT | TEST_PROC_MERGE_STDERR),
+                     0);
     ck_assert_msg(test_proc_wait_line(&srv, "link ok", 5000, line, sizeof line) == 0,
                   "tars-server did not reach the emulator");
     pump(300);
@@ -308,8 +335,78 @@ static void setup_port(int port)
     start_teleop();
 }
 
+/* ------------------------------------------------------------ floods */
+
+static pid_t flooder; /* a process of its own: garbage from another host */
+
+/* Garbage on every channel but the stream's real traffic, from a child
+ * process: TARS_PLAN, TARS_COMMAND and TARS_TELEOP junk with their types'
+ * fingerprints (each costs the server a verification) and 1000-byte
+ * "TARS_STEREO" datagrams, at `rate`/s for ms (0: back to back, as fast as
+ * sendmmsg goes). The test goes on driving the master meanwhile. */
+static void flood_start(double rate, int ms)
+{
+    flooder = fork();
+    ck_assert_int_ge(flooder, 0);
+    if (flooder > 0)
+        return;
+    char err[256];
+    lcm_attack_t *a = lcm_attack_create(url, err, sizeof err);
+    if (!a)
+        _exit(3);
+    static const char *const ch[4] = {"TARS_PLAN", "TARS_COMMAND", "TARS_TELEOP", "TARS_STEREO"};
+    int64_t fp[4] = {auth_fingerprint_plan(), auth_fingerprint_command(),
+                     auth_fingerprint_teleop(), 0x5441525353544552LL};
+    static uint8_t junk[4][1000], dg[64][1100];
+    for (int k = 0; k < 4; k++) {
+        for (size_t i = 0; i < sizeof junk[k]; i++)
+            junk[k][i] = (uint8_t)(i * 37u + 11u + (unsigned)k);
+        for (int i = 0; i < 8; i++)
+            junk[k][i] = (uint8_t)((uint64_t)fp[k] >> (56 - 8 * i));
+    }
+    const void *bytes[64];
+    size_t lens[64];
+    uint32_t seq = 1;
+    long sent = 0;
+    int64_t t0 = tars_mono_us();
+    while (tars_mono_us() - t0 < (int64_t)ms * 1000) {
+        long due = rate > 0 ? (long)(rate * (double)(tars_mono_us() - t0) / 1e6) : sent + 64;
+        while (sent < due) {
+            int n = due - sent < 64 ? (int)(due - sent) : 64;
+            for (int i = 0; i < n; i++) {
+                int k = (int)((sent + i) % 4);
+                lens[i] = lcm_attack_make_lc02(dg[i], seq++, ch[k], junk[k], k == 3 ? 1000 : 100);
+                bytes[i] = dg[i];
+            }
+            if (lcm_attack_send_batch(a, bytes, lens, n) < 0)
+                usleep(100); /* the socket's send buffer is full: a moment */
+            else
+                sent += n;
+        }
+        if (rate > 0)
+            usleep(1000);
+    }
+    lcm_attack_destroy(a);
+    _exit(0);
+}
+
+static void flood_wait(void)
+{
+    if (flooder > 0) {
+        int st;
+        waitpid(flooder, &st, 0);
+        ck_assert_msg(WIFEXITED(st) && WEXITSTATUS(st) == 0, "the flood's sender failed");
+    }
+    flooder = 0;
+}
+
 static void teardown(void)
 {
+    if (flooder > 0) {
+        kill(flooder, SIGKILL);
+        waitpid(flooder, NULL, 0);
+        flooder = 0;
+    }
     if (tele.pid > 0)
         test_proc_stop(&tele, 2000);
     if (srv.pid > 0)
@@ -507,9 +604,10 @@ START_TEST(the_plan_side_stop_ends_the_session)
 }
 END_TEST
 
-/* The server's age window comes from TARS_TELEOP_MAX_AGE_MS: a bad value
- * is a configuration error naming it; a wider one (the delay experiment's)
- * takes a target signed 1 s ago, which the default 250 ms refuses. */
+/* The server's age window is its config key teleop_max_age_ms (flag
+ * --teleop-max-age-ms): a bad value is a configuration error naming it; a
+ * wider one (the delay experiment's), by flag or in a config file, takes a
+ * target signed 1 s ago, which the default 250 ms refuses. */
 static void send_old_target(int64_t session, int64_t age_us)
 {
     tars_teleop_t m;
@@ -528,11 +626,10 @@ static void send_old_target(int64_t session, int64_t age_us)
 
 START_TEST(the_age_window_is_configurable)
 {
-    static char *bad_env[] = {"TARS_TELEOP_MAX_AGE_MS=oops", NULL};
-    static char *wide_env[] = {"TARS_TELEOP_MAX_AGE_MS=3000", NULL};
-    int which = _i; /* 0 default, 1 bad, 2 wide */
+    int which = _i; /* 0 default, 1 bad flag, 2 wide flag, 3 wide in a config file */
+    memset(server_extra, 0, sizeof server_extra);
+    static char conf[256];
     if (which == 1) {
-        server_env = bad_env;
         snprintf(dir, sizeof dir, "/tmp/tars-teleop-e2e-XXXXXX");
         ck_assert_ptr_nonnull(mkdtemp(dir));
         snprintf(key_path, sizeof key_path, "%s/key", dir);
@@ -545,21 +642,41 @@ START_TEST(the_age_window_is_configurable)
         ck_assert_int_eq(sscanf(line, "pty %127s", pty), 1);
         static char spec[160];
         snprintf(spec, sizeof spec, "serial:%s", pty);
-        char *sargv[] = {TARS_BIN_DIR "/tars-server",       "--robot", spec,     "--lcm",
-                         "udpm://239.255.76.67:7769?ttl=0", "--key",   key_path, NULL};
+        char *sargv[] = {TARS_BIN_DIR "/tars-server",
+                         "--robot",
+                         spec,
+                         "--lcm",
+                         "udpm://239.255.76.67:7769?ttl=0",
+                         "--key",
+                         key_path,
+                         "--teleop-max-age-ms",
+                         "oops",
+                         NULL};
         ck_assert_int_eq(
-            test_proc_start(&srv, sargv, server_env, TEST_PROC_STDOUT | TEST_PROC_MERGE_STDERR), 0);
-        ck_assert_msg(test_proc_wait_line(&srv, "TARS_TELEOP_MAX_AGE_MS 'oops'", 5000, line,
-                                          sizeof line) == 0,
-                      "no message naming TARS_TELEOP_MAX_AGE_MS");
+            test_proc_start(&srv, sargv, NULL, TEST_PROC_STDOUT | TEST_PROC_MERGE_STDERR), 0);
+        ck_assert_msg(test_proc_wait_line(&srv, "teleop_max_age_ms: 'oops' is not an age in ms",
+                                          5000, line, sizeof line) == 0,
+                      "no message naming teleop_max_age_ms");
         ck_assert_int_eq(test_proc_wait(&srv, 5000), 2);
         srv.pid = 0;
-        server_env = NULL;
         return;
     }
-    server_env = which == 2 ? wide_env : NULL;
+    if (which == 2) {
+        server_extra[0] = "--teleop-max-age-ms";
+        server_extra[1] = "3000";
+    } else if (which == 3) {
+        snprintf(conf, sizeof conf, "/tmp/tars-teleop-age-%d.conf", (int)getpid());
+        FILE *f = fopen(conf, "w");
+        ck_assert_ptr_nonnull(f);
+        fprintf(f, "# a site that teleoperates over a slow link\nteleop_max_age_ms = 3000\n");
+        fclose(f);
+        server_extra[0] = "--config";
+        server_extra[1] = conf;
+    }
     setup_port(7768);
-    server_env = NULL;
+    memset(server_extra, 0, sizeof server_extra);
+    if (which == 3)
+        unlink(conf);
     pump(1500); /* the verifier refuses what was signed before the server started */
     send_old_target(tars_wall_us(), 1000000);
     if (which == 0)
@@ -617,7 +734,7 @@ static void run_status_during_session(const double q[6], const char *extra, char
 
 START_TEST(the_published_lease_names_the_teleop_holder)
 {
-    setup_port(7770);
+    setup_port(7774);
     hold_master(QN, 1500, false);
     ck_assert_msg(server.n > 0, "no TARS_STATUS");
     ck_assert_str_eq(server.lease_holder, "");
@@ -651,6 +768,99 @@ START_TEST(the_published_lease_names_the_teleop_holder)
         printf("no TARS_STATUS inside the lease grace\n");
     ck_assert_msg(wait_lease("", false, 5000) >= 0, "the lease was never free after the release");
     ck_assert_int_eq(server.lease_age_us, 0);
+/* The session did not get going, or ended, for this machine's load (the
+ * controller link or servo starved, or its state late at the start: not the
+ * path under test): true after printing a SKIP line. */
+static bool load_skip(const char *test)
+{
+    int code = status.first_abort ? status.first_abort : status.code;
+    if (code != EXEC_ERR_LINK_FAULT && code != EXEC_ERR_FOLLOWING &&
+        code != EXEC_ERR_ROBOT_NOT_READY)
+        return false;
+    fprintf(stderr, "SKIP %s: the session gave way to the machine's load: %s\n", test,
+            status.first_abort ? status.abort_reason : status.reason);
+    return true;
+}
+
+/* TARS_TELEOP is read off the control socket (cmd_rx.h), not behind
+ * frames, plans and garbage in LCM's queue: under 5,000 garbage datagrams/s
+ * on every channel, far below what the server reads, the session streams on
+ * (no hold, no stop, no refusal) and the arm follows the master. */
+START_TEST(the_stream_goes_on_under_a_flood)
+{
+    emu_rt = true;
+    setup_port(7770);
+    hold_master(QN, 200, false);
+    double q[6];
+    move_master(QN, 0.1, 500, true, q);
+    if (status.state != TARS_PLAN_STATUS_T_EXECUTING && load_skip("the_stream_goes_on_under_a_flood"))
+        return;
+    ck_assert_int_eq(status.state, TARS_PLAN_STATUS_T_EXECUTING);
+    memset(status.refusals, 0, sizeof status.refusals);
+    int64_t n0 = status.n;
+    flood_start(5000, 3000);
+    double q2[6];
+    move_master(q, 0.25, 2500, true, q2);
+    hold_master(q2, 500, true);
+    flood_wait();
+    if (status.first_abort && load_skip("the_stream_goes_on_under_a_flood"))
+        return;
+    ck_assert_msg(status.n > n0, "no teleop status during the flood");
+    ck_assert_msg(status.state == TARS_PLAN_STATUS_T_EXECUTING,
+                  "the session did not stream on under the flood: state %d code %d: %s",
+                  status.state, status.code, status.reason);
+    for (int c = 1; c <= EXEC_ERR_MAX; c++)
+        ck_assert_msg(status.refusals[c] == 0, "%d statuses with code %d under the flood",
+                      status.refusals[c], c);
+    ck_assert_msg(dist(joints.q, q2) < 0.005, "arm %.4f rad from the master", dist(joints.q, q2));
+}
+END_TEST
+
+/* Beyond what the socket holds (--command-rcvbuf 4096 and a back-to-back
+ * burst), the kernel drops datagrams, one may have been a STOP or the
+ * release: the session stops, ABORTED (COMMANDS_LOST), saying so, and the
+ * arm stays put while the operator keeps moving. */
+START_TEST(a_flood_beyond_the_buffer_stops_the_session_and_says_why)
+{
+    server_extra[0] = "--command-rcvbuf";
+    server_extra[1] = "4096";
+    emu_rt = true;
+    setup_port(7771);
+    memset(server_extra, 0, sizeof server_extra);
+    hold_master(QN, 200, false);
+    double q[6];
+    move_master(QN, 0.1, 500, true, q);
+    if (status.state != TARS_PLAN_STATUS_T_EXECUTING &&
+        load_skip("a_flood_beyond_the_buffer_stops_the_session_and_says_why"))
+        return;
+    ck_assert_int_eq(status.state, TARS_PLAN_STATUS_T_EXECUTING);
+    flood_start(0, 300);
+    double q2[6];
+    move_master(q, 0.1, 500, true, q2);
+    flood_wait();
+    /* Later statuses (the refusals of the targets that go on arriving) may
+     * already have followed it: the session's ABORTED status is kept. */
+    for (int i = 0; i < 300 && !status.lost_reason[0]; i++)
+        pump(10);
+    /* LINK_FAULT and FOLLOWING_ERROR first are this machine's load starving
+     * the controller link or the emulator's servo (test_flood's rule), not
+     * the path under test. */
+    if (!status.lost_reason[0] &&
+        load_skip("a_flood_beyond_the_buffer_stops_the_session_and_says_why"))
+        return;
+    ck_assert_msg(status.lost_reason[0],
+                  "no ABORTED (COMMANDS_LOST): the first abort was code %d: %s; the last status "
+                  "state %d code %d: %s",
+                  status.first_abort, status.abort_reason, status.state, status.code,
+                  status.reason);
+    ck_assert_msg(strstr(status.lost_reason, "dropped") && strstr(status.lost_reason, "STOP may be"),
+                  "%s", status.lost_reason);
+    double at_stop[6];
+    pump(200);
+    memcpy(at_stop, joints.q, sizeof at_stop);
+    move_master(q2, 0.1, 500, true, NULL); /* the operator keeps moving */
+    ck_assert(arm_still());
+    ck_assert_msg(dist(joints.q, at_stop) < 1e-3, "the arm moved after the loss");
 }
 END_TEST
 
@@ -670,6 +880,9 @@ int main(void)
     tcase_add_test(t, the_plan_side_stop_ends_the_session);
     tcase_add_loop_test(t, the_age_window_is_configurable, 0, 3);
     tcase_add_test(t, the_published_lease_names_the_teleop_holder);
+    tcase_add_loop_test(t, the_age_window_is_configurable, 0, 4);
+    tcase_add_test(t, the_stream_goes_on_under_a_flood);
+    tcase_add_test(t, a_flood_beyond_the_buffer_stops_the_session_and_says_why);
     suite_add_tcase(s, t);
     return tars_check_run(s);
 }

@@ -2,6 +2,7 @@
 
 #include "tars_time.h"
 
+#include "eye_worker.hpp"
 #include "kin/arm_geometry.hpp"
 
 #include <algorithm>
@@ -90,6 +91,9 @@ struct StereoOverlay::Impl {
     tars::depth::Occlusion *occ = nullptr;
     const tars::depth::DepthFrame *depth = nullptr;
     tars::SceneGeometry phantom_all, arm_at_depth; // occlusion's inputs, reused
+    // The right eye's own thread and renderer (OverlayOptions::parallel_eyes);
+    // null: `renderer` draws both eyes on the calling thread.
+    std::unique_ptr<EyeWorker> right;
 };
 
 StereoOverlay::StereoOverlay(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -108,9 +112,9 @@ std::unique_ptr<StereoOverlay> StereoOverlay::create(const tars::kin::RobotModel
             }
         }
     }
-    auto impl = std::make_unique<Impl>(
-        Impl{robot, {left, right}, opt, {}, {}, {}, {},      {},      {}, nullptr, {}, {}, {}, {},
-             {},    nullptr,       {},  {}, {}, {}, nullptr, nullptr, {}, {}});
+    auto impl = std::make_unique<Impl>(Impl{
+        robot, {left, right}, opt, {}, {}, {}, {},      {},      {}, nullptr, {},     {}, {}, {},
+        {},    nullptr,       {},  {}, {}, {}, nullptr, nullptr, {}, {},      nullptr});
     auto styled = [&](tars::render::DrawStyle s) {
         s.segments = opt.segments;
         s.mode = opt.wireframe ? tars::render::DrawMode::Wire : tars::render::DrawMode::Solid;
@@ -139,8 +143,15 @@ std::unique_ptr<StereoOverlay> StereoOverlay::create(const tars::kin::RobotModel
         return nullptr;
     impl->renderer = std::make_unique<tars::render::Renderer>(std::move(ctx));
     // Build both distortion maps now, so the first frame is not slow and a
-    // bad calibration fails at start-up rather than mid-stream.
-    for (const auto &c : impl->cam) {
+    // bad calibration fails at start-up rather than mid-stream (the right
+    // eye's on its own thread, when it has one).
+    if (opt.parallel_eyes) {
+        impl->right = EyeWorker::start(opt.gl, right, err);
+        if (!impl->right)
+            return nullptr;
+    }
+    for (int e = 0; e < (impl->right ? 1 : 2); e++) {
+        const auto &c = impl->cam[e];
         if (!impl->renderer->distortion_map(c, err)) {
             *err = c.info_path + ": " + *err;
             return nullptr;
@@ -209,9 +220,33 @@ bool StereoOverlay::compose(const tars::kin::JointVector &q, double gripper, cv:
                    " is " + std::to_string(c.width) + "x" + std::to_string(c.height);
             return false;
         }
-        if (!m.renderer->draw(c, m.items, &m.overlay[e], err))
-            return false;
     }
+    if (m.right && !m.occ) {
+        // Both eyes at once: the render is most of a pair's time, and the
+        // two are independent (the same items, read only until wait()
+        // returns). Not with occlusion, which needs both eyes' overlays
+        // between the render and the blend. Each eye is blended on its thread as soon as it is
+        // rendered; rendered_us is when the later of the two was.
+        m.right->post(&m.cam[1], &m.items, &m.overlay[1], frames[1]);
+        bool left_ok = m.renderer->draw(m.cam[0], m.items, &m.overlay[0], err);
+        int64_t left_us = tars_mono_us();
+        left_ok = left_ok && tars::render::composite(*frames[0], m.overlay[0], err);
+        std::string right_err;
+        int64_t right_us = 0;
+        bool right_ok = m.right->wait(&right_err, &right_us);
+        if (!left_ok)
+            return false;
+        if (!right_ok) {
+            *err = right_err;
+            return false;
+        }
+        if (rendered_us)
+            *rendered_us = std::max(left_us, right_us);
+        return true;
+    }
+    for (int e = 0; e < 2; e++)
+        if (!m.renderer->draw(m.cam[e], m.items, &m.overlay[e], err))
+            return false;
     if (m.occ) {
         // The whole phantom (its highlighted links too) against real depth;
         // the actual arm hides it by its model (the renderer's depth test).
