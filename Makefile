@@ -13,7 +13,8 @@ DEB_PACKAGES := build-essential cmake ninja-build pkg-config iproute2 util-linux
 	liblcm-dev liblcm-bin libglib2.0-dev libopencv-dev libeigen3-dev \
 	libosmesa6-dev libusb-1.0-0-dev libv4l-dev check libturbojpeg0-dev \
 	libyaml-cpp-dev libsodium-dev umockdev libumockdev-dev liburdfdom-dev libtinyxml-dev \
-	libegl-dev libegl-mesa0 libgl1-mesa-dri
+	libegl-dev libegl-mesa0 libgl1-mesa-dri \
+	libopencv-contrib-dev opencv-doc
 
 .PHONY: all deps test test-asan soak demo bench asan clean compile_commands.json
 

@@ -100,7 +100,7 @@ std::vector<std::vector<std::string>> read_csv(const std::string &path)
         std::string cell;
         while (std::getline(ss, cell, ','))
             cols.push_back(cell);
-        ck_assert_msg(cols.size() == 18, "%s: %zu columns in '%s'", path.c_str(), cols.size(),
+        ck_assert_msg(cols.size() == 20, "%s: %zu columns in '%s'", path.c_str(), cols.size(),
                       line.c_str());
         if (cols.back() == "1")
             rows.push_back(cols);

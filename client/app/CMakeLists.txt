@@ -4,4 +4,4 @@ target_link_libraries(tars_client_app PUBLIC tars_render tars_kin tars_proto_cpp
                       opencv_core opencv_imgproc opencv_imgcodecs opencv_calib3d)
 
 add_executable(tars-client main.cpp)
-target_link_libraries(tars-client PRIVATE tars_client_app Threads::Threads)
+target_link_libraries(tars-client PRIVATE tars_client_app tars_calib_live Threads::Threads)

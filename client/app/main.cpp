@@ -26,6 +26,7 @@
 #include "frame_decode.hpp"
 #include "lcm_url.hpp"
 #include "pair_log.hpp"
+#include "registration_hook.hpp" // live registration error (client/calib)
 #include "plan_ghost.hpp"
 #include "rectify.hpp"
 #include "render/hud.hpp"
@@ -467,6 +468,16 @@ int main(int argc, char **argv)
         std::fprintf(stderr, "%s: %s\n", prog, err.c_str());
         return 1;
     }
+    // Live registration error: the flange marker against the joint state.
+    tars::calib::FlangeMarker reg_marker;
+    if (!tars::client::load_registration_marker(o.left_pose, &reg_marker, &err)) {
+        std::fprintf(stderr, "%s: %s\n", prog, err.c_str());
+        return 1;
+    }
+    const tars::calib::RegistrationMonitor reg_monitor(robot, cam[0], cam[1], reg_marker);
+    tars::calib::RegistrationError reg;
+    double reg_px[2];
+
     std::string warning;
     if (!tars::client::check_lcm_url(o.lcm_url, 2 * 640 * 480 * 3, &warning, &err)) {
         std::fprintf(stderr, "%s: --lcm %s\n", prog, err.c_str());
@@ -557,10 +568,12 @@ int main(int argc, char **argv)
                 continue;
             }
         }
+        reg = {};
         if (js) {
             tars::kin::JointVector q;
             for (int i = 0; i < 6; i++)
                 q[i] = js->q[i];
+            reg = reg_monitor.measure(img[0], img[1], q); // before the overlay is drawn
             if (!overlay->compose(q, js->gripper, img[0], img[1], &err)) {
                 std::fprintf(stderr, "%s: pair %lld: %s\n", prog,
                              static_cast<long long>(f->pair_id), err.c_str());
@@ -570,13 +583,14 @@ int main(int argc, char **argv)
         } else {
             no_joints++;
         }
+        tars::client::registration_columns(reg, reg_px);
         rendered++;
         // Same host only: capture_us is the server's CLOCK_MONOTONIC.
         int64_t composited_us = mono_us();
         latency_ms.push_back((composited_us - f->left.capture_us) / 1000.0);
         if ((rendered - 1) % o.every) {
             // Logged all the same: latency statistics want every pair.
-            if (!log.append(*f, js, composited_us, false, &err)) {
+            if (!log.append(*f, js, composited_us, false, &err, reg_px)) {
                 std::fprintf(stderr, "%s: %s\n", prog, err.c_str());
                 rc = 1;
                 break;
@@ -588,6 +602,7 @@ int main(int argc, char **argv)
             int64_t capture_us = std::min(f->left.capture_us, f->right.capture_us);
             tars::render::HudState hud = hud_state(robot, o.overlay, js, f->pair_id,
                                                    (composited_us - capture_us) / 1000.0);
+            tars::client::registration_to_hud(reg, &hud);
             bool drawn = true;
             for (int e = 0; e < 2 && drawn; e++)
                 drawn = tars::render::draw_hud(img[e], hud, nullptr, &err);
@@ -621,7 +636,7 @@ int main(int argc, char **argv)
             }
         }
         if (ok)
-            ok = log.append(*f, js, composited_us, true, &err);
+            ok = log.append(*f, js, composited_us, true, &err, reg_px);
         if (!ok) {
             std::fprintf(stderr, "%s: %s\n", prog, err.c_str());
             rc = 1;

@@ -26,6 +26,7 @@ typedef struct lab_options {
     const char *lcm, *motion, *format, *encoding, *jpeg_quality, *bindir, *libdir, *emu_config;
     const char *video, *calib, *key;
     int width, height, fps;
+    int no_marker;
 } lab_options_t;
 
 static void usage(FILE *out)
@@ -56,6 +57,8 @@ static void usage(FILE *out)
             "  --calib DIR      ground-truth left.yaml, left_pose.yaml, right.yaml and\n"
             "                   right_pose.yaml of the filmed cameras (default: the ones\n"
             "                   in the source tree, firmware_shims/lab)\n"
+            "  --no-marker      film the gripper without its registration marker plate\n"
+            "                   (a chessboard, tars-calib register; docs/calibration.md)\n"
             "  --bindir/--libdir where tars-server, tars-puma-emu and libtars_v4l2emu.so\n"
             "                   are (default: beside this program, ../lib)\n",
             prog);
@@ -174,7 +177,7 @@ int main(int argc, char **argv)
         {"encoding", required_argument, 0, 'e'}, {"jpeg-quality", required_argument, 0, 'q'},
         {"libdir", required_argument, 0, 'L'}, {"help", no_argument, 0, 'H'},
         {"video", required_argument, 0, 'V'},  {"calib", required_argument, 0, 'C'},
-        {"key", required_argument, 0, 'k'},
+        {"key", required_argument, 0, 'k'},    {"no-marker", no_argument, 0, 'M'},
         {0, 0, 0, 0}};
     int c;
     while ((c = getopt_long(argc, argv, "", opts, NULL)) != -1) {
@@ -193,6 +196,7 @@ int main(int argc, char **argv)
         case 'V': o.video = optarg; break;
         case 'C': o.calib = optarg; break;
         case 'k': o.key = optarg; break;
+        case 'M': o.no_marker = 1; break;
         case 'H': usage(stdout); return 0;
         default: usage(stderr); return 2;
         }
@@ -294,8 +298,9 @@ int main(int argc, char **argv)
     char cams[2 * PATH_MAX + 1024], scene[2][PATH_MAX / 2 + 200] = {"", ""};
     for (int i = 0; film && i < 2; i++) {
         const char *eye = i ? "right" : "left";
-        snprintf(scene[i], sizeof scene[i], "&source=scene&calib=%s/%s.yaml&pose=%s/%s_pose.yaml&truth=%s",
-                 o.calib, eye, o.calib, eye, truth_name);
+        snprintf(scene[i], sizeof scene[i],
+                 "&source=scene&calib=%s/%s.yaml&pose=%s/%s_pose.yaml&truth=%s&marker=%d", o.calib,
+                 eye, o.calib, eye, truth_name, !o.no_marker);
     }
     if (o.emu_config)
         snprintf(cams, sizeof cams, "%s", o.emu_config);
