@@ -8,6 +8,7 @@
 #include "render/camera_model.hpp"
 
 #include <opencv2/calib3d.hpp>
+#include <yaml-cpp/yaml.h>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 

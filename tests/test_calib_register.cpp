@@ -213,7 +213,7 @@ START_TEST(marker_corner_order_and_live_error)
 }
 END_TEST
 
-START_TEST(import_opencv_stereo_calib)
+START_TEST(imports_opencv)
 {
     std::string d = make_tmpdir();
     cv::Mat M1 = (cv::Mat_<double>(3, 3) << 532.8, 0, 342.5, 0, 532.9, 233.9, 0, 0, 1);
@@ -260,7 +260,7 @@ START_TEST(import_opencv_stereo_calib)
 }
 END_TEST
 
-START_TEST(import_kalibr_camchain)
+START_TEST(imports_kalibr)
 {
     std::string d = make_tmpdir(), text;
     int rc = calib_test::run({TARS_CALIB_BIN, "import", "kalibr", kData + "/calib/camchain.yaml", "--out", d + "/k"},
@@ -295,8 +295,8 @@ int main()
     tcase_add_test(t, marker_corner_order_and_live_error);
     suite_add_tcase(s, t);
     TCase *i = tcase_create("import");
-    tcase_add_test(i, import_opencv_stereo_calib);
-    tcase_add_test(i, import_kalibr_camchain);
+    tcase_add_test(i, imports_opencv);
+    tcase_add_test(i, imports_kalibr);
     suite_add_tcase(s, i);
     return tars_check_run(s);
 }

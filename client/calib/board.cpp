@@ -5,6 +5,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <map>
@@ -88,6 +89,9 @@ Detection detect_chessboard(const cv::Mat &gray, const Board &b)
     } else {
         return d;
     }
+    // One corner order for every image of a set, whichever detector found
+    // it and from which end it read the grid.
+    canonical_corner_order(gray, b, &pts);
     d.found = true;
     d.corners = pts;
     d.ids.resize(pts.size());
@@ -119,6 +123,62 @@ Detection detect_charuco(const cv::Mat &gray, const Board &b)
 }
 
 } // namespace
+
+namespace {
+
+// Mean grey level inside the square centred at board coordinates (gx, gy)
+// in units of squares, through the homography of the detected grid.
+double square_level(const cv::Mat &gray, const cv::Mat &H, double gx, double gy)
+{
+    std::vector<cv::Point2f> src, dst;
+    for (double dy = -0.25; dy <= 0.25; dy += 0.125)
+        for (double dx = -0.25; dx <= 0.25; dx += 0.125)
+            src.emplace_back(float(gx + dx), float(gy + dy));
+    cv::perspectiveTransform(src, dst, H);
+    double s = 0;
+    int n = 0;
+    for (const cv::Point2f &p : dst) {
+        int u = int(std::lround(p.x)), v = int(std::lround(p.y));
+        if (u < 0 || v < 0 || u >= gray.cols || v >= gray.rows)
+            continue;
+        s += gray.at<uint8_t>(v, u);
+        ++n;
+    }
+    return n ? s / n : -1;
+}
+
+} // namespace
+
+bool canonical_corner_order(const cv::Mat &gray, const Board &b, std::vector<cv::Point2f> *c)
+{
+    if (int(c->size()) != b.corner_count())
+        return false;
+    // Seen from its printed side, the board's x (along a row) turns
+    // clockwise onto its y (down the rows) in the image, as the camera's own
+    // x and y do. A mirrored read-out (rows reversed) is put right first.
+    cv::Point2f ex = (*c)[b.cols - 1] - (*c)[0], ey = (*c)[(b.rows - 1) * b.cols] - (*c)[0];
+    if (ex.x * ey.y - ex.y * ey.x < 0) {
+        std::vector<cv::Point2f> m(c->size());
+        for (int r = 0; r < b.rows; ++r)
+            for (int k = 0; k < b.cols; ++k)
+                m[r * b.cols + k] = (*c)[(b.rows - 1 - r) * b.cols + k];
+        *c = m;
+    }
+    std::vector<cv::Point2f> grid;
+    for (int i = 0; i < b.corner_count(); ++i)
+        grid.emplace_back(float(i % b.cols), float(i / b.cols));
+    cv::Mat H = cv::findHomography(grid, *c);
+    if (H.empty())
+        return false;
+    // The square outside corner 0 and the one outside the last corner.
+    double first = square_level(gray, H, -0.5, -0.5);
+    double last = square_level(gray, H, b.cols - 0.5, b.rows - 0.5);
+    if (first < 0 || last < 0 || std::abs(first - last) < 30)
+        return false;
+    if (first > last)
+        std::reverse(c->begin(), c->end());
+    return true;
+}
 
 Detection detect_board(const cv::Mat &gray, const Board &b)
 {

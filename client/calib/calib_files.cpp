@@ -1,5 +1,7 @@
 #include "calib/calib_files.hpp"
 
+#include <opencv2/calib3d.hpp>
+
 #include <cerrno>
 #include <cstdio>
 #include <cstdlib>

@@ -14,6 +14,7 @@
 #include "render/camera_model.hpp"
 
 #include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include <atomic>
 #include <cmath>

@@ -9,6 +9,7 @@
 #include <glob.h>
 
 #include <algorithm>
+#include <cstdarg>
 #include <cstdio>
 
 namespace tars::calib {
@@ -52,11 +53,14 @@ double median(std::vector<double> v)
     return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
-char fmt_buf[512];
-template <typename... A> std::string fmt(const char *f, A... a)
+__attribute__((format(printf, 1, 2))) std::string fmt(const char *f, ...)
 {
-    std::snprintf(fmt_buf, sizeof fmt_buf, f, a...);
-    return fmt_buf;
+    char buf[1024];
+    va_list ap;
+    va_start(ap, f);
+    std::vsnprintf(buf, sizeof buf, f, ap);
+    va_end(ap);
+    return buf;
 }
 
 // Loads both lists, checks sizes and readability; fills out->left/right.
