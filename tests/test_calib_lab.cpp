@@ -189,7 +189,7 @@ START_TEST(calibrate_and_register_from_scratch)
     start_lab(&lab, truth, key);
     std::string out = make_tmpdir() + "/reg", text;
     int rc = run({kBin + "/tars-calib", "register", "--lcm", kUrl, "--intrinsics", intr, "--key", key,
-                  "--out", out, "--poses", "10"},
+                  "--out", out},
                  &text, 400000);
     std::printf("%s", text.c_str());
     ck_assert_msg(rc == 0, "register: exit %d", rc);

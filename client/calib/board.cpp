@@ -170,9 +170,12 @@ bool canonical_corner_order(const cv::Mat &gray, const Board &b, std::vector<cv:
     cv::Mat H = cv::findHomography(grid, *c);
     if (H.empty())
         return false;
-    // The square outside corner 0 and the one outside the last corner.
-    double first = square_level(gray, H, -0.5, -0.5);
-    double last = square_level(gray, H, b.cols - 0.5, b.rows - 0.5);
+    // The first square inside the grid at corner 0 and the one at the last
+    // corner: inside, because the board's outer squares may be cut off or
+    // run into the frame's edge. They have the colours of the outer corner
+    // squares (same parity).
+    double first = square_level(gray, H, 0.5, 0.5);
+    double last = square_level(gray, H, b.cols - 1.5, b.rows - 1.5);
     if (first < 0 || last < 0 || std::abs(first - last) < 30)
         return false;
     if (first > last)

@@ -49,9 +49,9 @@ Detection detect_board(const cv::Mat &gray, const Board &b);
 // Chessboards: the detectors may read the grid from either end (and
 // mirrored). Puts the corners in one order: the board's x (along a row)
 // turning clockwise onto its y in the image (the printed side seen), and,
-// when cols + rows is odd (no half-turn symmetry), the square outside
-// corner 0 darker than the one outside the last corner (TargetFace draws
-// it black). False when the colours cannot tell (symmetric boards, or too
+// when cols + rows is odd (no half-turn symmetry), the square next to
+// corner 0 (inside the grid) darker than the one next to the last corner
+// (TargetFace draws the board's first square black). False when the colours cannot tell (symmetric boards, or too
 // little contrast); the order is then only made right-handed.
 bool canonical_corner_order(const cv::Mat &gray, const Board &b, std::vector<cv::Point2f> *corners);
 

@@ -37,8 +37,8 @@ void usage(FILE *f)
         "  (docs/calibration.md). The arm is moved by signed plans (tars-server --key):\n"
         "  first a survey at --centre (default 0.45,0,0.75 m) turning the marker to 8\n"
         "  directions, to find the cameras (skipped with --toward, a base-frame point near\n"
-        "  the cameras); then N stops (default 12) with the marker in view of both\n"
-        "  cameras, up to --spread (0.15,0.15,0.12 m) from the centre, tilted up to\n"
+        "  the cameras); then N stops (default 15) with the marker in view of both\n"
+        "  cameras, up to --spread (0.2,0.2,0.15 m) from the centre, tilted up to\n"
         "  --max-tilt (25) and rolled up to --max-roll (60) deg.\n"
         "  DIR holds left.yaml and right.yaml (camera_info). Writes OUT/left_pose.yaml,\n"
         "  right_pose.yaml (T_camera_base), flange_marker.yaml (T_flange_marker) and\n"
@@ -169,7 +169,7 @@ std::string report_json(const std::vector<RegObservation> &obs, const RegResult 
 int cmd_register(int argc, char **argv)
 {
     std::string url, intr, key, out, v;
-    int poses = 12;
+    int poses = 15;
     bool have_toward = false;
     Eigen::Vector3d toward;
     PlanOptions po;
@@ -357,7 +357,7 @@ int cmd_register(int argc, char **argv)
         return 1;
     }
     std::vector<RegObservation> obs;
-    if (int rc = run(mp, 2, "register", &obs))
+    if (int rc = run(mp, 3, "register", &obs))
         return rc;
     RegResult r;
     if (!solve_registration(obs, cams, marker, &r, &err)) {

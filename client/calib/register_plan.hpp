@@ -22,7 +22,7 @@ struct PlanOptions {
     // The flange positions are spread around `centre` (base frame, m) by up
     // to `spread` per axis.
     Eigen::Vector3d centre{0.45, 0.0, 0.75};
-    Eigen::Vector3d spread{0.15, 0.15, 0.12};
+    Eigen::Vector3d spread{0.2, 0.2, 0.15};
     double max_tilt_deg = 25;  // of the marker's normal away from the camera
     double max_roll_deg = 60;  // about the line of sight
     double dwell_s = 1.5;      // held at each pose for capture

@@ -176,6 +176,12 @@ int refine(const Problem &p, Eigen::Isometry3d X[2], Eigen::Isometry3d *Y)
     return it;
 }
 
+// For messages: no "-0.00".
+double tidy(double v)
+{
+    return std::abs(v) < 5e-3 ? 0.0 : v;
+}
+
 Eigen::Isometry3d snap(Eigen::Isometry3d T)
 {
     Eigen::JacobiSVD<Eigen::Matrix3d> svd(T.linear(), Eigen::ComputeFullU | Eigen::ComputeFullV);
@@ -204,7 +210,12 @@ RotationSpread rotation_spread(const std::vector<RegObservation> &obs)
     Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(M / n);
     for (int k = 0; k < 3; ++k)
         s.deg[k] = std::sqrt(std::max(0.0, es.eigenvalues()[k])) * 180 / M_PI;
-    s.weakest_axis = es.eigenvectors().col(0);
+    s.main_axis = es.eigenvectors().col(2);
+    // One sign for messages: the largest component positive.
+    Eigen::Index k;
+    s.main_axis.cwiseAbs().maxCoeff(&k);
+    if (s.main_axis[k] < 0)
+        s.main_axis = -s.main_axis;
     return s;
 }
 
@@ -235,10 +246,10 @@ bool solve_registration(const std::vector<RegObservation> &obs, const RegCamera 
         }
     }
     RotationSpread sp = rotation_spread(obs);
-    if (sp.weakest() < kMinRotationSpreadDeg) {
+    if (sp.second() < kMinRotationSpreadDeg) {
         char b[512];
-        const Eigen::Vector3d &a = sp.weakest_axis;
-        if (sp.second() < kMinRotationSpreadDeg)
+        const Eigen::Vector3d &a = sp.main_axis;
+        if (sp.largest() < kMinRotationSpreadDeg)
             std::snprintf(b, sizeof b,
                           "ill-conditioned: the flange hardly turns between the poses (rotation "
                           "spread %.1f, %.1f, %.1f deg, need >= %.0f about two axes): add poses "
@@ -246,10 +257,11 @@ bool solve_registration(const std::vector<RegObservation> &obs, const RegCamera 
                           sp.deg[0], sp.deg[1], sp.deg[2], kMinRotationSpreadDeg);
         else
             std::snprintf(b, sizeof b,
-                          "ill-conditioned: the poses turn about one axis only (spread %.1f deg "
-                          "about base [%.2f %.2f %.2f], need >= %.0f): add poses tilted by 15-30 "
-                          "deg about that axis",
-                          sp.deg[0], a.x(), a.y(), a.z(), kMinRotationSpreadDeg);
+                          "ill-conditioned: the poses turn about one axis only (%.1f deg about "
+                          "base [%.2f %.2f %.2f], %.1f deg about any other, need >= %.0f): add "
+                          "poses tilted by 15-30 deg about an axis perpendicular to it",
+                          sp.deg[2], tidy(a.x()), tidy(a.y()), tidy(a.z()), sp.deg[1],
+                          kMinRotationSpreadDeg);
         *err = b;
         return false;
     }

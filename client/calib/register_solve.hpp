@@ -51,14 +51,14 @@ struct RegResult {
 
 // How much the flange turned between the poses: the eigenvalues (deg,
 // ascending) of the spread of relative rotation vectors, and the axis (base
-// frame) that the poses turn least about. A hand-eye solve needs turns
-// about two non-parallel axes: `weakest` small means the poses turn about
-// one axis only (or not at all).
+// frame) that the poses turn most about. A hand-eye solve needs turns about
+// two non-parallel axes: second() small means the poses turn about one
+// axis only (main_axis), largest() small that they hardly turn at all.
 struct RotationSpread {
     Eigen::Vector3d deg = Eigen::Vector3d::Zero();
-    Eigen::Vector3d weakest_axis = Eigen::Vector3d::UnitX();
-    double weakest() const { return deg[0]; }
+    Eigen::Vector3d main_axis = Eigen::Vector3d::UnitZ();
     double second() const { return deg[1]; }
+    double largest() const { return deg[2]; }
 };
 RotationSpread rotation_spread(const std::vector<RegObservation> &obs);
 
