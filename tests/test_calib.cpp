@@ -276,6 +276,8 @@ SampleRms opencv_pipeline(bool sb)
     std::vector<std::vector<cv::Point2f>> img[2];
     cv::Size size;
     for (int k = 1; k <= 14; ++k) {
+        if (k == 10)
+            continue; // the set has no pair 10
         std::vector<cv::Point2f> c[2];
         bool ok = true;
         for (int s = 0; s < 2 && ok; ++s) {
