@@ -31,17 +31,40 @@ Rig default_rig()
     return r;
 }
 
-std::vector<Eigen::Isometry3d> board_poses(const tars::calib::Board &b, int n, unsigned seed)
+namespace {
+
+// Every corner of the plate inside both images, 30 px from the edges
+// (pinhole, which errs inwards for barrel distortion).
+bool in_both(const Rig &rig, const tars::calib::Board &b, const Eigen::Isometry3d &T_left_board)
+{
+    const double s = b.square;
+    for (double x : {-2 * s, (b.cols + 1) * s})
+        for (double y : {-2 * s, (b.rows + 1) * s})
+            for (int e = 0; e < 2; ++e) {
+                Eigen::Vector3d X = (e ? rig.T_right_left * T_left_board : T_left_board) * Eigen::Vector3d(x, y, 0);
+                if (X.z() <= 0.1)
+                    return false;
+                Eigen::Vector3d p = rig.cam[e].K * (X / X.z());
+                if (p.x() < 30 || p.y() < 30 || p.x() > rig.cam[e].w - 30 || p.y() > rig.cam[e].h - 30)
+                    return false;
+            }
+    return true;
+}
+
+} // namespace
+
+std::vector<Eigen::Isometry3d> board_poses(const tars::calib::Board &b, int n, unsigned seed,
+                                           const Rig &rig)
 {
     std::mt19937 rng(seed);
     std::uniform_real_distribution<double> u(-1, 1);
     std::vector<Eigen::Isometry3d> out;
     const Eigen::Vector3d centre(0.5 * (b.cols - 1) * b.square, 0.5 * (b.rows - 1) * b.square, 0);
-    for (int k = 0; k < n; ++k) {
-        double z = 0.5 + 0.3 * (0.5 + 0.5 * u(rng));
-        // Spread the board over the image: its centre anywhere within a
-        // third of the field of view (tan ~ 0.17 at these distances).
-        Eigen::Vector3d c(0.15 * u(rng) * z, 0.12 * u(rng) * z, z);
+    while (int(out.size()) < n) {
+        double z = 0.45 + 0.35 * (0.5 + 0.5 * u(rng));
+        // Spread over the whole image (the distortion needs the corners),
+        // kept only where both cameras see the whole plate.
+        Eigen::Vector3d c(0.35 * u(rng) * z, 0.3 * u(rng) * z, z);
         Eigen::Matrix3d R = (Eigen::AngleAxisd(0.6 * u(rng), Eigen::Vector3d::UnitX()) *
                              Eigen::AngleAxisd(0.6 * u(rng), Eigen::Vector3d::UnitY()) *
                              Eigen::AngleAxisd(0.3 * u(rng), Eigen::Vector3d::UnitZ()))
@@ -49,7 +72,8 @@ std::vector<Eigen::Isometry3d> board_poses(const tars::calib::Board &b, int n, u
         Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
         T.linear() = R;
         T.translation() = c - R * centre;
-        out.push_back(T);
+        if (in_both(rig, b, T))
+            out.push_back(T);
     }
     return out;
 }

@@ -29,8 +29,9 @@ struct Rig {
 Rig default_rig();
 
 // Board poses in the left camera: the board's centre 0.45..0.8 m away,
-// tilted up to ~35 deg, spread over the image.
-std::vector<Eigen::Isometry3d> board_poses(const tars::calib::Board &b, int n, unsigned seed);
+// tilted up to ~35 deg, spread over the image, whole in both eyes of rig.
+std::vector<Eigen::Isometry3d> board_poses(const tars::calib::Board &b, int n, unsigned seed,
+                                           const Rig &rig = default_rig());
 
 // Renders pair k of the poses into dir/left%02d.png, right%02d.png, with
 // Gaussian noise (sigma grey levels). Returns false if the board leaves an image.

@@ -145,10 +145,10 @@ END_TEST
 START_TEST(outlier_reported_and_dropped_only_when_asked)
 {
     std::string dir = good_set(10, 11);
-    // Pair 4's right image through a lens 4% longer: its views cannot fit
-    // the rig and stand out.
+    // Pair 4's right image through another lens (pincushion instead of
+    // barrel): no board pose can absorb that, so the view stands out.
     Rig bad = default_rig();
-    bad.cam[1].K(0, 0) *= 1.04, bad.cam[1].K(1, 1) *= 1.04;
+    bad.cam[1].dist[0] = 0.15;
     Board b = chessboard(9, 6, 0.025);
     auto poses = board_poses(b, 10, 11);
     std::string tmp = make_tmpdir();

@@ -89,7 +89,7 @@ std::string calibrate_lab_lenses(const std::string &truth)
     tars::calib::Board b;
     b.cols = 9, b.rows = 6, b.square = 0.03;
     std::string shots = make_tmpdir(), out = make_tmpdir() + "/intrinsics", text;
-    render_pairs(rig, b, board_poses(b, 14, 21), shots, 3.0, 21);
+    render_pairs(rig, b, board_poses(b, 14, 21, rig), shots, 3.0, 21);
     int rc = run({kBin + "/tars-calib", "stereo", "--left", shots + "/left*.png", "--right",
                   shots + "/right*.png", "--board", "9x6", "--square", "0.03", "--out", out},
                  &text);
