@@ -13,20 +13,24 @@ add_custom_command(
   COMMAND ${CMAKE_COMMAND} -E make_directory ${GEN}/c ${GEN}/cpp
   COMMAND lcm-gen -c --c-cpath ${GEN}/c --c-hpath ${GEN}/c
           -x --cpp-std c++11 --cpp-hpath ${GEN}/cpp ${TARS_LCM_FILES}
-  DEPENDS ${TARS_LCM_FILES}
-  COMMENT "lcm-gen: proto/*.lcm -> C and C++")
+  DEPENDS ${TARS_LCM_FILES} lcm-gen
+  COMMENT "lcm-gen ${lcm_VERSION}: proto/*.lcm -> C and C++")
 add_custom_target(tars_proto_gen DEPENDS ${GEN_HPP})
 
 # C types (server, shims, C tests)
-add_library(tars_proto STATIC ${GEN_C})
+add_library(tars_proto STATIC ${GEN_C} lcm_version_check.c)
 target_include_directories(tars_proto PUBLIC ${GEN}/c)
-target_link_libraries(tars_proto PUBLIC PkgConfig::LCM)
+target_link_libraries(tars_proto PUBLIC PkgConfig::LCM tars_base)
 
 # C++ types are header-only
 add_library(tars_proto_cpp INTERFACE)
 add_dependencies(tars_proto_cpp tars_proto_gen)
 target_include_directories(tars_proto_cpp INTERFACE ${GEN}/cpp)
-target_link_libraries(tars_proto_cpp INTERFACE PkgConfig::LCM)
+target_link_libraries(tars_proto_cpp INTERFACE PkgConfig::LCM tars_base)
 
-# The serial wire protocol between the server and robot controllers
-add_subdirectory(wire)
+# The shared protocol core: what the server and its clients must compute
+# identically (docs/architecture.md, "Floors").
+add_subdirectory(base)  # one clock, the robot's measured state
+add_subdirectory(wire)  # the serial wire protocol between server and controllers
+add_subdirectory(plan)  # plan model, interpolation, validation, hash, status names
+add_subdirectory(auth)  # keys, signing, verification, replay protection

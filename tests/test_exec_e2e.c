@@ -22,6 +22,7 @@
 #include <lcm/lcm.h>
 
 #include "auth.h"
+#include "tars_time.h"
 #include "proc_util.h"
 #include "robot_link.h"
 #include "tars_joint_state_t.h"
@@ -55,6 +56,10 @@ static struct {
     char reason[320];
     int64_t n;
     int accepted_seen;
+    int64_t last_seq;
+    int out_of_order;      /* a status numbered at or below one already seen */
+    int executing_early;   /* EXECUTING of a plan before its ACCEPTED */
+    int64_t accepted_plan;
 } status;
 
 static struct {
@@ -80,8 +85,15 @@ static void on_status(const lcm_recv_buf_t *rb, const char *ch, const tars_plan_
     status.plan_id = m->plan_id;
     snprintf(status.reason, sizeof status.reason, "%s", m->reason ? m->reason : "");
     status.n++;
-    if (m->state == TARS_PLAN_STATUS_T_ACCEPTED)
+    if (m->seq <= status.last_seq)
+        status.out_of_order++;
+    status.last_seq = m->seq;
+    if (m->state == TARS_PLAN_STATUS_T_ACCEPTED) {
         status.accepted_seen++;
+        status.accepted_plan = m->plan_id;
+    }
+    if (m->state == TARS_PLAN_STATUS_T_EXECUTING && status.accepted_plan != m->plan_id)
+        status.executing_early++;
 }
 
 /* Raw: keeps the first TARS_PLAN datagram exactly as it was on the wire. */
@@ -95,9 +107,9 @@ static void on_plan_raw(const lcm_recv_buf_t *rb, const char *ch, void *u)
 
 static void pump(int ms)
 {
-    int64_t end = robot_now_us() + (int64_t)ms * 1000;
+    int64_t end = tars_mono_us() + (int64_t)ms * 1000;
     for (;;) {
-        int64_t left = end - robot_now_us();
+        int64_t left = end - tars_mono_us();
         if (left <= 0)
             return;
         struct pollfd p = {.fd = lcm_get_fileno(lcm), .events = POLLIN};
@@ -109,9 +121,9 @@ static void pump(int ms)
 /* Pumps until a status with this state (and code, if non-zero) arrives. */
 static bool wait_status(int8_t state, int16_t code, int ms)
 {
-    int64_t end = robot_now_us() + (int64_t)ms * 1000;
+    int64_t end = tars_mono_us() + (int64_t)ms * 1000;
     int64_t seen = status.n;
-    while (robot_now_us() < end) {
+    while (tars_mono_us() < end) {
         pump(10);
         if (status.n != seen && status.state == state && (!code || status.code == code))
             return true;
@@ -228,13 +240,16 @@ static void teardown(void)
     }
 }
 
-/* The arm stops moving: two readings 300 ms apart agree. */
+/* The arm stops moving: two readings 300 ms apart agree, and new samples
+ * did arrive in between (a server that stopped publishing must not pass). */
 static bool arm_still(void)
 {
     double a[6];
     pump(300);
     memcpy(a, joints.q, sizeof a);
+    int64_t n = joints.n;
     pump(300);
+    ck_assert_msg(joints.n > n, "no new TARS_JOINT_STATE in 300 ms");
     return dist(a, joints.q) < 1e-4;
 }
 
@@ -252,6 +267,40 @@ START_TEST(plan_completes_at_the_final_waypoint)
     pump(200);
     ck_assert_msg(dist(joints.q, QA) < 0.01, "arm %.4f rad from the final waypoint",
                   dist(joints.q, QA));
+    /* Every status in publication order, ACCEPTED before EXECUTING. */
+    ck_assert_int_gt(status.n, 3);
+    ck_assert_int_eq(status.out_of_order, 0);
+    ck_assert_int_eq(status.executing_early, 0);
+}
+END_TEST
+
+/* Issue 14, as a new user met it: a second `tars-plan send --sender bob` of
+ * the same file is refused (LEASE_HELD); the first send must not take that
+ * rejection for its own, and its plan runs to the end. */
+START_TEST(another_senders_rejection_does_not_end_a_running_send)
+{
+    setup_port(7738);
+    write_plan("long.yaml", 9, QN, QA, 3.0);
+    test_proc_t p;
+    start_plan_send(&p, "long.yaml", NULL);
+    char line[512];
+    ck_assert_int_eq(test_proc_wait_line(&p, "EXECUTING", 5000, line, sizeof line), 0);
+    static char path[256];
+    snprintf(path, sizeof path, "%s/long.yaml", dir);
+    char *argv[] = {TARS_BIN_DIR "/tars-plan", "send", "--key", key_path, "--lcm", url,
+                    "--sender", "bob", path, NULL};
+    test_proc_t bob;
+    ck_assert_int_eq(test_proc_start(&bob, argv, NULL, TEST_PROC_STDOUT | TEST_PROC_MERGE_STDERR),
+                     0);
+    ck_assert_msg(test_proc_wait_line(&bob, "LEASE_HELD", 5000, line, sizeof line) == 0,
+                  "bob's plan was not refused with LEASE_HELD");
+    ck_assert_int_eq(test_proc_wait(&bob, 5000), 1);
+    /* The first send saw none of it: it goes on to COMPLETED, exit 0. */
+    int got = test_proc_wait_line(&p, "COMPLETED", 10000, line, sizeof line);
+    ck_assert_msg(got == 0, "the first send did not reach COMPLETED (%d)", got);
+    ck_assert_int_eq(test_proc_wait(&p, 5000), 0);
+    pump(200);
+    ck_assert_double_le(dist(joints.q, QA), 0.01);
 }
 END_TEST
 
@@ -308,10 +357,10 @@ START_TEST(heartbeat_loss_mid_motion_stops_the_arm)
     ck_assert_int_eq(test_proc_wait_line(&p, "EXECUTING", 5000, line, sizeof line), 0);
     pump(500);
     ck_assert_int_eq(kill(p.pid, SIGSTOP), 0);
-    int64_t t0 = robot_now_us();
+    int64_t t0 = tars_mono_us();
     ck_assert(wait_status(TARS_PLAN_STATUS_T_ABORTED, 104 /* HEARTBEAT_LOST */, 3000));
     fprintf(stderr, "heartbeat loss: ABORTED %.0f ms after SIGSTOP of tars-plan\n",
-            (robot_now_us() - t0) / 1000.0);
+            (tars_mono_us() - t0) / 1000.0);
     ck_assert(arm_still());
     ck_assert_double_gt(dist(joints.q, QA), 0.05); /* it did not finish */
     kill(p.pid, SIGCONT);
@@ -365,12 +414,12 @@ START_TEST(kill_9_of_the_server_leaves_the_emulator_watchdog_to_stop)
     int have = 0;
     /* Frames written before the kill may still sit in the pty: judge only
      * what the controller says after the first 200 ms. */
-    int64_t begin = robot_now_us() + 200000, end = begin + 500000;
-    while (robot_now_us() < end) {
+    int64_t begin = tars_mono_us() + 200000, end = begin + 500000;
+    while (tars_mono_us() < end) {
         struct pollfd pf = {.fd = robot_link_fd(l), .events = POLLIN};
         int got = 0;
         if (poll(&pf, 1, 20) > 0 && robot_link_on_readable(l, st, 64, &got) == 0 && got &&
-            robot_now_us() >= begin) {
+            tars_mono_us() >= begin) {
             if (!have++)
                 first = st[got - 1];
             last = st[got - 1];
@@ -439,6 +488,7 @@ int main(void)
     tcase_add_checked_fixture(t, NULL, teardown);
     tcase_set_timeout(t, 60);
     tcase_add_test(t, plan_completes_at_the_final_waypoint);
+    tcase_add_test(t, another_senders_rejection_does_not_end_a_running_send);
     tcase_add_test(t, rejected_plan_exits_1_with_the_reason);
     tcase_add_test(t, replayed_and_cross_channel_bytes_are_rejected);
     tcase_add_test(t, heartbeat_loss_mid_motion_stops_the_arm);

@@ -16,7 +16,7 @@ add_dependencies(test_robot_link tars-puma-emu)
 # cable, a stuck joint, e-stop, kill -9 of the host (emulator --control/--log).
 tars_check_test(test_robot_faults
   SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/test_robot_faults.c
-  LIBS tars_robot tars_test_proc m)
+  LIBS tars_robot tars_test_proc tars_test_puma_ctl m)
 target_compile_definitions(test_robot_faults PRIVATE
   TARS_PUMA_EMU="$<TARGET_FILE:tars-puma-emu>")
 add_dependencies(test_robot_faults tars-puma-emu)
@@ -24,7 +24,7 @@ add_dependencies(test_robot_faults tars-puma-emu)
 # libFuzzer target of the frame decoder: clang only, off by default.
 #   CC=clang CXX=clang++ cmake -S . -B /tmp/build-fuzz -G Ninja -DTARS_FUZZ=ON
 #   ninja -C /tmp/build-fuzz fuzz_wire
-#   /tmp/build-fuzz/tests/fuzz_wire -max_total_time=60 tests/fuzz/corpus_wire
+#   /tmp/build-fuzz/tests/fuzz_wire -max_total_time=60 tests/fuzz/corpus/fuzz_wire
 # The wire sources are compiled into the target itself so they carry the
 # fuzzer's coverage instrumentation (tars_wire does not).
 option(TARS_FUZZ "Build the libFuzzer target fuzz_wire (clang only)" OFF)

@@ -77,10 +77,10 @@ struct PlanRun {
     std::atomic<bool> done{false};
     int rc = -1;
     std::thread th;
-    void start(const tools::PlanSendOptions &o, plan_t *p)
+    void start(const plan::PlanSendOptions &o, plan_t *p)
     {
         th = std::thread([this, o, p] {
-            rc = tools::send_plan(o, p);
+            rc = plan::send_plan(o, p);
             done = true;
         });
     }
@@ -268,7 +268,7 @@ int cmd_register(int argc, char **argv)
         }
     const kin::RobotModel robot = kin::RobotModel::puma560();
     const FlangeMarker marker = default_flange_marker();
-    tools::PlanSendOptions so;
+    plan::PlanSendOptions so;
     so.key_file = key;
     so.url = url;
     so.sender = "tars-calib";

@@ -43,6 +43,12 @@ struct HudState {
     std::array<bool, 2> reg_measured{};
     std::array<double, 2> reg_px{};
     bool reg_untrusted = false;
+    // Frames skipped since the last one shown (undecodable, non-finite
+    // joints, a size the calibration does not fit): > 0 means what is shown
+    // is older than what arrived, and the HUD says STALE. bad_total counts all.
+    long skipped_bad = 0;
+    long bad_total = 0;
+    bool joints_stale = false; // the joint state drawn is older than the frame's (its own was bad)
 };
 
 struct HudLine {
