@@ -17,7 +17,7 @@ constexpr double kDeg = M_PI / 180;
 // A segment time the validator accepts with margin: a cubic Hermite with
 // zero end slopes peaks at 1.5 dq / T in speed and 6 dq / T^2 in
 // acceleration.
-double segment_time(const kin::JointVector &a, const kin::JointVector &b, const robot_limits_t &lim)
+double segment_time(const kin::JointVector &a, const kin::JointVector &b, const robot_model_t &lim)
 {
     double T = 1.0;
     for (int j = 0; j < 6; ++j) {
@@ -32,8 +32,8 @@ double segment_time(const kin::JointVector &a, const kin::JointVector &b, const 
 bool build_plan(const kin::JointVector &start, const std::vector<kin::JointVector> &stops,
                 const PlanOptions &o, PlannedPoses *out, std::string *err, int *bad_stop)
 {
-    robot_limits_t lim;
-    robot_limits_puma560(&lim);
+    robot_model_t lim;
+    robot_model_puma560(&lim);
     std::vector<kin::JointVector> pts;
     std::vector<double> t;
     std::vector<double> arrive;
