@@ -162,7 +162,7 @@ START_TEST(lab_to_client_wrist_centre_on_drawn_arm)
     const char *eyes[2] = {"left", "right"};
     std::vector<tars::kin::JointVector> qs;
     for (const auto &r : rows) {
-        ck_assert_uint_eq(r.size(), 18);
+        ck_assert_uint_eq(r.size(), 20); // with reg_left_px, reg_right_px
         ck_assert_msg(!r[10].empty(), "pair %s has no joint state", r[0].c_str());
         long long cap_l = std::stoll(r[1]), cap_r = std::stoll(r[2]);
         long long paired = std::stoll(r[6]), publish = std::stoll(r[7]),
@@ -237,7 +237,7 @@ START_TEST(lab_to_client_side_by_side_with_scene)
     Camera cams[2] = {load_camera("left"), load_camera("right")};
     const char *eyes[2] = {"left", "right"};
     for (const auto &r : rows) {
-        ck_assert_uint_eq(r.size(), 18);
+        ck_assert_uint_eq(r.size(), 20); // with reg_left_px, reg_right_px
         ck_assert_msg(!r[10].empty(), "pair %s has no joint state", r[0].c_str());
         tars::kin::JointVector q;
         for (int i = 0; i < 6; i++)
