@@ -5,12 +5,17 @@
 
 #include <memory>
 
-namespace tars::client {
+namespace tars::client
+{
 
-namespace {
+namespace
+{
 
 struct TjFree {
-    void operator()(void *h) const { tjDestroy(static_cast<tjhandle>(h)); }
+    void operator()(void *h) const
+    {
+        tjDestroy(static_cast<tjhandle>(h));
+    }
 };
 
 bool fail(std::string *err, const char *eye, const std::string &what)
@@ -25,15 +30,15 @@ bool fail(std::string *err, const char *eye, const std::string &what)
 bool decode_image(const tars::image_t &im, const char *eye, cv::Mat *bgr_out, std::string *err)
 {
     if (im.size != static_cast<int32_t>(im.data.size()))
-        return fail(err, eye, "size " + std::to_string(im.size) + " but " +
-                                  std::to_string(im.data.size()) + " bytes of data");
+        return fail(err, eye,
+                    "size " + std::to_string(im.size) + " but " + std::to_string(im.data.size()) +
+                        " bytes of data");
     if (im.size == 0)
         return fail(err, eye, "empty (size 0)");
-    if (im.width <= 0 || im.height <= 0 || im.width > kMaxImageSide ||
-        im.height > kMaxImageSide)
-        return fail(err, eye, "width/height " + std::to_string(im.width) + "x" +
-                                  std::to_string(im.height) + " is not an image size (1.." +
-                                  std::to_string(kMaxImageSide) + ")");
+    if (im.width <= 0 || im.height <= 0 || im.width > kMaxImageSide || im.height > kMaxImageSide)
+        return fail(err, eye,
+                    "width/height " + std::to_string(im.width) + "x" + std::to_string(im.height) +
+                        " is not an image size (1.." + std::to_string(kMaxImageSide) + ")");
     if (im.format == tars::image_t::FORMAT_JPEG) {
         // The header first: a 1 KB JPEG may claim 30000x30000. Nothing is
         // allocated for pixels until its size equals the declared one.
@@ -44,36 +49,45 @@ bool decode_image(const tars::image_t &im, const char *eye, cv::Mat *bgr_out, st
         int w = 0, h = 0, subsamp = 0, colorspace = 0;
         if (tjDecompressHeader3(tj.get(), jpeg, static_cast<unsigned long>(im.size), &w, &h,
                                 &subsamp, &colorspace) != 0)
-            return fail(err, eye, std::string("JPEG header does not decode: ") +
-                                      tjGetErrorStr2(tj.get()));
+            return fail(err, eye,
+                        std::string("JPEG header does not decode: ") + tjGetErrorStr2(tj.get()));
         if (w != im.width || h != im.height)
-            return fail(err, eye, "JPEG is " + std::to_string(w) + "x" + std::to_string(h) +
-                                      " but width/height say " + std::to_string(im.width) + "x" +
-                                      std::to_string(im.height));
+            return fail(err, eye,
+                        "JPEG is " + std::to_string(w) + "x" + std::to_string(h) +
+                            " but width/height say " + std::to_string(im.width) + "x" +
+                            std::to_string(im.height));
         cv::Mat bgr(h, w, CV_8UC3);
         if (tjDecompress2(tj.get(), jpeg, static_cast<unsigned long>(im.size), bgr.data, w,
                           static_cast<int>(bgr.step), h, TJPF_BGR, 0) != 0)
-            return fail(err, eye, std::string("JPEG data does not decode: ") +
-                                      tjGetErrorStr2(tj.get()));
+            return fail(err, eye,
+                        std::string("JPEG data does not decode: ") + tjGetErrorStr2(tj.get()));
         *bgr_out = bgr;
         return true;
     }
     int bpp;
     switch (im.format) {
-    case tars::image_t::FORMAT_RGB24: bpp = 3; break;
-    case tars::image_t::FORMAT_YUYV: bpp = 2; break;
-    case tars::image_t::FORMAT_GREY: bpp = 1; break;
-    default: return fail(err, eye, "unknown format " + std::to_string(im.format));
+    case tars::image_t::FORMAT_RGB24:
+        bpp = 3;
+        break;
+    case tars::image_t::FORMAT_YUYV:
+        bpp = 2;
+        break;
+    case tars::image_t::FORMAT_GREY:
+        bpp = 1;
+        break;
+    default:
+        return fail(err, eye, "unknown format " + std::to_string(im.format));
     }
     if (im.format == tars::image_t::FORMAT_YUYV && im.width % 2)
         return fail(err, eye, "YUYV width " + std::to_string(im.width) + " is odd");
     if (im.stride < im.width * bpp)
-        return fail(err, eye, "stride " + std::to_string(im.stride) + " is less than width*" +
-                                  std::to_string(bpp));
+        return fail(err, eye,
+                    "stride " + std::to_string(im.stride) + " is less than width*" +
+                        std::to_string(bpp));
     if (static_cast<int64_t>(im.stride) * im.height > im.size)
-        return fail(err, eye, "stride*height " +
-                                  std::to_string(static_cast<int64_t>(im.stride) * im.height) +
-                                  " exceeds size " + std::to_string(im.size));
+        return fail(err, eye,
+                    "stride*height " + std::to_string(static_cast<int64_t>(im.stride) * im.height) +
+                        " exceeds size " + std::to_string(im.size));
     auto *px = const_cast<uint8_t *>(im.data.data());
     switch (im.format) {
     case tars::image_t::FORMAT_RGB24:

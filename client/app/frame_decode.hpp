@@ -9,7 +9,8 @@
 #include "render/camera_model.hpp"
 #include "tars/image_t.hpp"
 
-namespace tars::client {
+namespace tars::client
+{
 
 // No side of a received image may exceed this (pixels): with the datagram
 // bounding the bytes, it bounds what one frame can make the client allocate.

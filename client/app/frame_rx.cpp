@@ -3,14 +3,16 @@
 #include <cmath>
 #include <exception>
 
-namespace tars::client {
+namespace tars::client
+{
 
-namespace {
+namespace
+{
 
 // LCM's encoding: big-endian, an 8-byte fingerprint, then the fields in
 // declaration order; nested structs carry no fingerprint of their own.
 constexpr size_t kHash = 8;
-constexpr size_t kStereoHead = 8 + 8 + 8 + 8 + 4 + 4; // utime .. dropped_pairs
+constexpr size_t kStereoHead = 8 + 8 + 8 + 8 + 4 + 4;        // utime .. dropped_pairs
 constexpr size_t kImageHead = 8 + 8 + 4 + 2 + 2 + 4 + 1 + 4; // capture_us .. size
 constexpr size_t kImageSizeAt = kImageHead - 4;
 constexpr size_t kJointsHead = 8 + 8 + 8 + 4 + 1 + 4 + 1; // utime .. num_joints
@@ -26,8 +28,8 @@ int64_t be64(const uint8_t *p)
 
 int32_t be32(const uint8_t *p)
 {
-    return static_cast<int32_t>(uint32_t(p[0]) << 24 | uint32_t(p[1]) << 16 |
-                                uint32_t(p[2]) << 8 | uint32_t(p[3]));
+    return static_cast<int32_t>(uint32_t(p[0]) << 24 | uint32_t(p[1]) << 16 | uint32_t(p[2]) << 8 |
+                                uint32_t(p[3]));
 }
 
 bool fail(std::string *why, const std::string &what)
@@ -37,8 +39,7 @@ bool fail(std::string *why, const std::string &what)
     return false;
 }
 
-bool check_hash(const uint8_t *data, size_t len, int64_t want, const char *type,
-                std::string *why)
+bool check_hash(const uint8_t *data, size_t len, int64_t want, const char *type, std::string *why)
 {
     if (len < kHash)
         return fail(why, std::string(type) + ": " + std::to_string(len) +
@@ -69,8 +70,8 @@ bool walk_joints(const uint8_t *data, size_t len, size_t *off, const char *type,
     int n = static_cast<int8_t>(data[*off + kJointsCountAt]);
     *off += kJointsHead;
     if (n < 0 || n > kMaxWireJoints)
-        return fail(why, std::string(type) + ": num_joints " + std::to_string(n) +
-                             " is not 0.." + std::to_string(kMaxWireJoints));
+        return fail(why, std::string(type) + ": num_joints " + std::to_string(n) + " is not 0.." +
+                             std::to_string(kMaxWireJoints));
     size_t rest = 16 * static_cast<size_t>(n) + 8; // q, qd, gripper
     if (len - *off < rest)
         return fail(why, std::string(type) + ": num_joints " + std::to_string(n) +
@@ -136,15 +137,15 @@ bool joints_finite(const tars::joint_state_t &js)
 
 bool decode_stereo(const uint8_t *data, size_t len, tars::stereo_frame_t *out, std::string *why)
 {
-    if (!check_stereo_wire(data, len, why) || !decode_checked(data, len, out, "stereo_frame_t", why))
+    if (!check_stereo_wire(data, len, why) ||
+        !decode_checked(data, len, out, "stereo_frame_t", why))
         return false;
     if (!joints_finite(out->joints))
         return fail(why, "stereo_frame_t: joints are not finite numbers");
     return true;
 }
 
-bool decode_joint_state(const uint8_t *data, size_t len, tars::joint_state_t *out,
-                        std::string *why)
+bool decode_joint_state(const uint8_t *data, size_t len, tars::joint_state_t *out, std::string *why)
 {
     if (!check_joint_state_wire(data, len, why) ||
         !decode_checked(data, len, out, "joint_state_t", why))

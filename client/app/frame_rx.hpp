@@ -21,7 +21,8 @@
 #include "tars/joint_state_t.hpp"
 #include "tars/stereo_frame_t.hpp"
 
-namespace tars::client {
+namespace tars::client
+{
 
 // Largest joint count a message may carry (the PUMA has 6; URDF arms up to 16).
 constexpr int kMaxWireJoints = 16;
@@ -58,7 +59,10 @@ struct FrameReceiver {
     void on_stereo(const lcm::ReceiveBuffer *rb, const std::string &channel);
     void on_joints(const lcm::ReceiveBuffer *rb, const std::string &channel);
     // All frames dropped as bad so far (for the HUD and the summary).
-    long bad_frames() const { return undecodable + bad_joints; }
+    long bad_frames() const
+    {
+        return undecodable + bad_joints;
+    }
 };
 
 } // namespace tars::client

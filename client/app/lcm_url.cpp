@@ -6,9 +6,11 @@
 #include <fstream>
 #include <sstream>
 
-namespace tars::client {
+namespace tars::client
+{
 
-namespace {
+namespace
+{
 
 long read_rmem_max()
 {
@@ -64,8 +66,8 @@ bool check_lcm_url(const std::string &url_in, long message_bytes, std::string *w
         port = rest.substr(colon + 1);
     }
     in_addr a{};
-    if (!addr.empty() && (inet_pton(AF_INET, addr.c_str(), &a) != 1 ||
-                          (ntohl(a.s_addr) >> 28) != 0xE)) {
+    if (!addr.empty() &&
+        (inet_pton(AF_INET, addr.c_str(), &a) != 1 || (ntohl(a.s_addr) >> 28) != 0xE)) {
         *err = "'" + url + "': '" + addr + "' is not an IPv4 multicast address (224.0.0.0/4)";
         return false;
     }

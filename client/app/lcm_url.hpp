@@ -5,7 +5,8 @@
 
 #include <string>
 
-namespace tars::client {
+namespace tars::client
+{
 
 // false + *err for a URL LCM cannot use (unknown scheme, bad address/port,
 // non-numeric option). *warning is set (possibly empty) on success.

@@ -38,12 +38,16 @@
 #include "tars/joint_state_t.hpp"
 #include "tars/stereo_frame_t.hpp"
 
-namespace {
+namespace
+{
 
 const char *prog = "tars-client";
 std::atomic<bool> g_stop{false};
 
-void on_signal(int) { g_stop = true; }
+void on_signal(int)
+{
+    g_stop = true;
+}
 
 struct Options {
     bool headless = false;
@@ -52,7 +56,7 @@ struct Options {
     std::string left_camera, right_camera, left_pose, right_pose;
     std::string robot_file;
     std::string out_dir = "tars-client-out";
-    long count = 0;     // 0 = until stopped
+    long count = 0; // 0 = until stopped
     long every = 1;
     bool save_raw = false;
     double timeout_s = 10.0;
@@ -67,11 +71,13 @@ struct Options {
 
 void usage(FILE *out)
 {
-    std::fprintf(out,
+    std::fprintf(
+        out,
         "usage: %s --headless [--lcm URL] (--calib DIR | --left-camera CAM.yaml\n"
         "       --left-pose POSE.yaml --right-camera CAM.yaml --right-pose POSE.yaml)\n"
         "       [--robot FILE] [--out DIR] [--count N] [--every K] [--timeout S] [--duration S]\n"
-        "       [--segments N] [--mode solid|wire] [--gl osmesa|egl|auto] [--save-raw] [--scene SCENE.yaml]\n"
+        "       [--segments N] [--mode solid|wire] [--gl osmesa|egl|auto] [--save-raw] [--scene "
+        "SCENE.yaml]\n"
         "       [--phantom q1,...,q6] [--plan PLAN.yaml] [--rectify] [--layout L]\n"
         "       [--hud | --no-hud]\n"
         "\n"
@@ -154,43 +160,90 @@ bool parse_joints(const char *s, tars::kin::JointVector *q, std::string *why)
 
 int parse_args(int argc, char **argv, Options *o)
 {
-    enum { HEADLESS = 1000, LCM, CALIB, LCAM, RCAM, LPOSE, RPOSE, ROBOT, OUT, COUNT, EVERY,
-           TIMEOUT, DURATION, GL, SEGMENTS, MODE, SAVE_RAW, SCENE, PHANTOM, LAYOUT, HUD, NO_HUD, PLAN, RECTIFY, HELP };
-    static const option opts[] = {
-        {"headless", no_argument, nullptr, HEADLESS}, {"lcm", required_argument, nullptr, LCM},
-        {"calib", required_argument, nullptr, CALIB},
-        {"left-camera", required_argument, nullptr, LCAM},
-        {"right-camera", required_argument, nullptr, RCAM},
-        {"left-pose", required_argument, nullptr, LPOSE},
-        {"right-pose", required_argument, nullptr, RPOSE},
-        {"robot", required_argument, nullptr, ROBOT}, {"out", required_argument, nullptr, OUT},
-        {"count", required_argument, nullptr, COUNT}, {"every", required_argument, nullptr, EVERY},
-        {"timeout", required_argument, nullptr, TIMEOUT},
-        {"duration", required_argument, nullptr, DURATION},
-        {"gl", required_argument, nullptr, GL},
-        {"segments", required_argument, nullptr, SEGMENTS},
-        {"mode", required_argument, nullptr, MODE}, {"save-raw", no_argument, nullptr, SAVE_RAW},
-        {"scene", required_argument, nullptr, SCENE},
-        {"phantom", required_argument, nullptr, PHANTOM},
-        {"plan", required_argument, nullptr, PLAN},
-        {"rectify", no_argument, nullptr, RECTIFY},
-        {"layout", required_argument, nullptr, LAYOUT}, {"hud", no_argument, nullptr, HUD},
-        {"no-hud", no_argument, nullptr, NO_HUD},
-        {"help", no_argument, nullptr, HELP},
-        {nullptr, 0, nullptr, 0}};
+    enum {
+        HEADLESS = 1000,
+        LCM,
+        CALIB,
+        LCAM,
+        RCAM,
+        LPOSE,
+        RPOSE,
+        ROBOT,
+        OUT,
+        COUNT,
+        EVERY,
+        TIMEOUT,
+        DURATION,
+        GL,
+        SEGMENTS,
+        MODE,
+        SAVE_RAW,
+        SCENE,
+        PHANTOM,
+        LAYOUT,
+        HUD,
+        NO_HUD,
+        PLAN,
+        RECTIFY,
+        HELP
+    };
+    static const option opts[] = {{"headless", no_argument, nullptr, HEADLESS},
+                                  {"lcm", required_argument, nullptr, LCM},
+                                  {"calib", required_argument, nullptr, CALIB},
+                                  {"left-camera", required_argument, nullptr, LCAM},
+                                  {"right-camera", required_argument, nullptr, RCAM},
+                                  {"left-pose", required_argument, nullptr, LPOSE},
+                                  {"right-pose", required_argument, nullptr, RPOSE},
+                                  {"robot", required_argument, nullptr, ROBOT},
+                                  {"out", required_argument, nullptr, OUT},
+                                  {"count", required_argument, nullptr, COUNT},
+                                  {"every", required_argument, nullptr, EVERY},
+                                  {"timeout", required_argument, nullptr, TIMEOUT},
+                                  {"duration", required_argument, nullptr, DURATION},
+                                  {"gl", required_argument, nullptr, GL},
+                                  {"segments", required_argument, nullptr, SEGMENTS},
+                                  {"mode", required_argument, nullptr, MODE},
+                                  {"save-raw", no_argument, nullptr, SAVE_RAW},
+                                  {"scene", required_argument, nullptr, SCENE},
+                                  {"phantom", required_argument, nullptr, PHANTOM},
+                                  {"plan", required_argument, nullptr, PLAN},
+                                  {"rectify", no_argument, nullptr, RECTIFY},
+                                  {"layout", required_argument, nullptr, LAYOUT},
+                                  {"hud", no_argument, nullptr, HUD},
+                                  {"no-hud", no_argument, nullptr, NO_HUD},
+                                  {"help", no_argument, nullptr, HELP},
+                                  {nullptr, 0, nullptr, 0}};
     int c;
     long v;
     while ((c = getopt_long(argc, argv, "", opts, nullptr)) != -1) {
         switch (c) {
-        case HEADLESS: o->headless = true; break;
-        case LCM: o->lcm_url = optarg; break;
-        case CALIB: o->calib_dir = optarg; break;
-        case LCAM: o->left_camera = optarg; break;
-        case RCAM: o->right_camera = optarg; break;
-        case LPOSE: o->left_pose = optarg; break;
-        case RPOSE: o->right_pose = optarg; break;
-        case ROBOT: o->robot_file = optarg; break;
-        case OUT: o->out_dir = optarg; break;
+        case HEADLESS:
+            o->headless = true;
+            break;
+        case LCM:
+            o->lcm_url = optarg;
+            break;
+        case CALIB:
+            o->calib_dir = optarg;
+            break;
+        case LCAM:
+            o->left_camera = optarg;
+            break;
+        case RCAM:
+            o->right_camera = optarg;
+            break;
+        case LPOSE:
+            o->left_pose = optarg;
+            break;
+        case RPOSE:
+            o->right_pose = optarg;
+            break;
+        case ROBOT:
+            o->robot_file = optarg;
+            break;
+        case OUT:
+            o->out_dir = optarg;
+            break;
         case COUNT:
             if (!parse_long(optarg, 1, 1000000000, &o->count)) {
                 std::fprintf(stderr, "%s: --count: '%s' is not a positive number\n", prog, optarg);
@@ -225,7 +278,8 @@ int parse_args(int argc, char **argv, Options *o)
             char *end;
             o->timeout_s = std::strtod(optarg, &end);
             if (end == optarg || *end || !(o->timeout_s > 0) || o->timeout_s > 1e6) {
-                std::fprintf(stderr, "%s: --timeout: '%s' is not a time in seconds\n", prog, optarg);
+                std::fprintf(stderr, "%s: --timeout: '%s' is not a time in seconds\n", prog,
+                             optarg);
                 return 2;
             }
             break;
@@ -245,10 +299,18 @@ int parse_args(int argc, char **argv, Options *o)
                 return 2;
             }
             break;
-        case SAVE_RAW: o->save_raw = true; break;
-        case SCENE: o->scene_file = optarg; break;
-        case PLAN: o->plan_file = optarg; break;
-        case RECTIFY: o->rectify = true; break;
+        case SAVE_RAW:
+            o->save_raw = true;
+            break;
+        case SCENE:
+            o->scene_file = optarg;
+            break;
+        case PLAN:
+            o->plan_file = optarg;
+            break;
+        case RECTIFY:
+            o->rectify = true;
+            break;
         case PHANTOM: {
             tars::kin::JointVector q;
             std::string why;
@@ -261,15 +323,25 @@ int parse_args(int argc, char **argv, Options *o)
         }
         case LAYOUT:
             if (!tars::render::parse_layout(optarg, &o->layout)) {
-                std::fprintf(stderr, "%s: --layout: '%s' is not separate, side-by-side, "
-                             "above-below, interlaced or anaglyph\n", prog, optarg);
+                std::fprintf(stderr,
+                             "%s: --layout: '%s' is not separate, side-by-side, "
+                             "above-below, interlaced or anaglyph\n",
+                             prog, optarg);
                 return 2;
             }
             break;
-        case HUD: o->hud = true; break;
-        case NO_HUD: o->hud = false; break;
-        case HELP: usage(stdout); std::exit(0);
-        default: usage(stderr); return 2;
+        case HUD:
+            o->hud = true;
+            break;
+        case NO_HUD:
+            o->hud = false;
+            break;
+        case HELP:
+            usage(stdout);
+            std::exit(0);
+        default:
+            usage(stderr);
+            return 2;
         }
     }
     if (optind < argc) {
@@ -277,8 +349,10 @@ int parse_args(int argc, char **argv, Options *o)
         return 2;
     }
     if (!o->headless) {
-        std::fprintf(stderr, "%s: the windowed client is not built yet; run with --headless "
-                             "(writes composited PNG pairs)\n", prog);
+        std::fprintf(stderr,
+                     "%s: the windowed client is not built yet; run with --headless "
+                     "(writes composited PNG pairs)\n",
+                     prog);
         return 2;
     }
     if (!o->calib_dir.empty()) {
@@ -291,7 +365,7 @@ int parse_args(int argc, char **argv, Options *o)
         in(&o->left_pose, "left_pose.yaml");
         in(&o->right_pose, "right_pose.yaml");
     }
-    const char *missing = o->left_camera.empty()  ? "--left-camera"
+    const char *missing = o->left_camera.empty()    ? "--left-camera"
                           : o->right_camera.empty() ? "--right-camera"
                           : o->left_pose.empty()    ? "--left-pose"
                           : o->right_pose.empty()   ? "--right-pose"
@@ -302,7 +376,6 @@ int parse_args(int argc, char **argv, Options *o)
     }
     return 0;
 }
-
 
 // PNG written to a temporary name and renamed: a reader never sees half a file.
 bool write_png(const std::string &path, const cv::Mat &bgr, std::string *err)
@@ -326,10 +399,14 @@ bool write_png(const std::string &path, const cv::Mat &bgr, std::string *err)
 tars::render::HudLink hud_link(int8_t link_state)
 {
     switch (link_state) {
-    case tars::joint_state_t::LINK_CONNECTING: return tars::render::HudLink::Connecting;
-    case tars::joint_state_t::LINK_OK: return tars::render::HudLink::Ok;
-    case tars::joint_state_t::LINK_FAULT: return tars::render::HudLink::Fault;
-    default: return tars::render::HudLink::Unknown;
+    case tars::joint_state_t::LINK_CONNECTING:
+        return tars::render::HudLink::Connecting;
+    case tars::joint_state_t::LINK_OK:
+        return tars::render::HudLink::Ok;
+    case tars::joint_state_t::LINK_FAULT:
+        return tars::render::HudLink::Fault;
+    default:
+        return tars::render::HudLink::Unknown;
     }
 }
 
@@ -384,7 +461,8 @@ int main(int argc, char **argv)
         auto out = tars::client::joints_out_of_limits(robot, *o.overlay.phantom);
         for (int i = 0; i < 6; i++) {
             if (out[static_cast<size_t>(i)])
-                std::fprintf(stderr, "%s: warning: --phantom q%d = %.4f rad (%.1f deg) is "
+                std::fprintf(stderr,
+                             "%s: warning: --phantom q%d = %.4f rad (%.1f deg) is "
                              "outside %s's limits [%.1f, %.1f] deg; drawing that link red\n",
                              prog, i + 1, (*o.overlay.phantom)[i],
                              (*o.overlay.phantom)[i] * 180 / M_PI, robot.name().c_str(),
@@ -410,10 +488,13 @@ int main(int argc, char **argv)
             std::string links;
             for (int i = 1; i < 8; ++i)
                 if (r.hit[static_cast<size_t>(i)])
-                    links += (links.empty() ? "" : ",") + (i == 7 ? std::string("gripper") : std::to_string(i));
+                    links += (links.empty() ? "" : ",") +
+                             (i == 7 ? std::string("gripper") : std::to_string(i));
             if (!links.empty())
-                std::fprintf(stderr, "%s: warning: --plan %s: waypoints[%zu] collides (links %s); "
-                             "drawing them red\n", prog, o.plan_file.c_str(), k, links.c_str());
+                std::fprintf(stderr,
+                             "%s: warning: --plan %s: waypoints[%zu] collides (links %s); "
+                             "drawing them red\n",
+                             prog, o.plan_file.c_str(), k, links.c_str());
         }
         o.overlay.plan_ghosts = std::move(ghost.ghosts);
         o.overlay.plan_ghosts_hot = std::move(ghost.ghosts_hot);
@@ -461,8 +542,7 @@ int main(int argc, char **argv)
         std::fprintf(stderr, "%s: warning: %s\n", prog, warning.c_str());
     lcm::LCM lcm(o.lcm_url);
     if (!lcm.good()) {
-        std::fprintf(stderr, "%s: --lcm '%s': cannot open this LCM URL\n", prog,
-                     o.lcm_url.c_str());
+        std::fprintf(stderr, "%s: --lcm '%s': cannot open this LCM URL\n", prog, o.lcm_url.c_str());
         return 2;
     }
     // Only now, with every input checked, touch the output folder.
@@ -491,8 +571,8 @@ int main(int argc, char **argv)
     std::fprintf(stderr, "%s: waiting for TARS_STEREO on %s\n", prog,
                  o.lcm_url.empty() ? "LCM's default URL" : o.lcm_url.c_str());
     int rc = 0;
-    const int64_t stop_at = o.duration_s > 0 ? tars_mono_us() + static_cast<int64_t>(o.duration_s * 1e6)
-                                             : INT64_MAX;
+    const int64_t stop_at =
+        o.duration_s > 0 ? tars_mono_us() + static_cast<int64_t>(o.duration_s * 1e6) : INT64_MAX;
     while (!g_stop && (o.count == 0 || written < o.count) && tars_mono_us() < stop_at) {
         // Drain everything queued, keeping the newest pair.
         int h = lcm.handleTimeout(100);
@@ -505,8 +585,10 @@ int main(int argc, char **argv)
         }
         if (!rx.latest) {
             if ((tars_mono_us() - last_rx) / 1e6 > o.timeout_s) {
-                std::fprintf(stderr, "%s: no TARS_STEREO pair for %.1f s on %s; is tars-server "
-                             "running there?\n", prog, o.timeout_s,
+                std::fprintf(stderr,
+                             "%s: no TARS_STEREO pair for %.1f s on %s; is tars-server "
+                             "running there?\n",
+                             prog, o.timeout_s,
                              o.lcm_url.empty() ? "LCM's default URL" : o.lcm_url.c_str());
                 rc = 1;
                 break;
@@ -538,7 +620,8 @@ int main(int argc, char **argv)
             bool fit = !o.rectify;
             for (int e = 0; e < 2; e++)
                 fit = tars::client::fit_calibration(cam[e], img[e].size(), &scaled[e], &why[e]) !=
-                          tars::client::CalibFit::Mismatch && fit;
+                          tars::client::CalibFit::Mismatch &&
+                      fit;
             std::unique_ptr<tars::client::StereoOverlay> re;
             if (fit)
                 re = tars::client::StereoOverlay::create(robot, scaled[0], scaled[1], o.overlay,
@@ -546,8 +629,8 @@ int main(int argc, char **argv)
             if (!re) {
                 if (bad_size++ < 5)
                     std::fprintf(stderr, "%s: pair %lld: skipped: left %s; right %s%s\n", prog,
-                                 static_cast<long long>(f->pair_id), why[0].c_str(),
-                                 why[1].c_str(), o.rectify ? " (no scaling with --rectify)" : "");
+                                 static_cast<long long>(f->pair_id), why[0].c_str(), why[1].c_str(),
+                                 o.rectify ? " (no scaling with --rectify)" : "");
                 continue;
             }
             std::fprintf(stderr, "%s: left %s; right %s\n", prog, why[0].c_str(), why[1].c_str());
@@ -564,7 +647,8 @@ int main(int argc, char **argv)
         }
         const tars::joint_state_t *js = f->joints.num_joints == 6 ? &f->joints
                                         : rx.have_joints && rx.last_joints.num_joints == 6
-                                            ? &rx.last_joints : nullptr;
+                                            ? &rx.last_joints
+                                            : nullptr;
         if (o.rectify) {
             bool ok = true;
             for (int e = 0; e < 2 && ok; e++) {
@@ -611,8 +695,8 @@ int main(int argc, char **argv)
         if (o.hud) {
             // The older image's capture time: the age of the oldest data shown.
             int64_t capture_us = std::min(f->left.capture_us, f->right.capture_us);
-            tars::render::HudState hud = hud_state(robot, o.overlay, js, f->pair_id,
-                                                   (composited_us - capture_us) / 1000.0);
+            tars::render::HudState hud =
+                hud_state(robot, o.overlay, js, f->pair_id, (composited_us - capture_us) / 1000.0);
             hud.skipped_bad = skipped_bad;
             hud.bad_total = rx.bad_frames() + bad_size + errors;
             hud.joints_stale = js == &rx.last_joints;
@@ -633,8 +717,7 @@ int main(int argc, char **argv)
             cv::Mat packed;
             ok = tars::render::combine_stereo(img[0], img[1], o.layout, &packed, &err);
             std::snprintf(name, sizeof name, "/pair_%06lld_%s.png",
-                          static_cast<long long>(f->pair_id),
-                          tars::render::layout_name(o.layout));
+                          static_cast<long long>(f->pair_id), tars::render::layout_name(o.layout));
             if (ok)
                 ok = write_png(o.out_dir + name, packed, &err);
         }
@@ -666,12 +749,12 @@ int main(int argc, char **argv)
     }
     std::sort(latency_ms.begin(), latency_ms.end());
     double med = latency_ms.empty() ? 0 : latency_ms[latency_ms.size() / 2];
-    std::fprintf(stderr, "%s: received %ld pairs, rendered %ld, wrote %ld to %s; skipped %ld "
+    std::fprintf(stderr,
+                 "%s: received %ld pairs, rendered %ld, wrote %ld to %s; skipped %ld "
                  "(newer pair arrived), %ld without joint state, %ld undecodable, %ld with "
                  "non-finite joints, %ld of a size the calibration does not fit; %ld bad "
                  "TARS_JOINT_STATE; capture->composited median %.1f ms\n",
-                 prog, rx.received, rendered, written, o.out_dir.c_str(), rx.superseded,
-                 no_joints, errors + rx.undecodable, rx.bad_joints, bad_size, rx.bad_joint_state,
-                 med);
+                 prog, rx.received, rendered, written, o.out_dir.c_str(), rx.superseded, no_joints,
+                 errors + rx.undecodable, rx.bad_joints, bad_size, rx.bad_joint_state, med);
     return rc;
 }

@@ -4,7 +4,8 @@
 #include <cmath>
 #include <cstring>
 
-namespace tars::client {
+namespace tars::client
+{
 
 PairLog::~PairLog()
 {
@@ -32,9 +33,9 @@ bool PairLog::append(const tars::stereo_frame_t &f, const tars::joint_state_t *j
     char reg[64] = ",";
     if (reg_px)
         for (int e = 0, n = 0; e < 2; e++)
-            n += std::isnan(reg_px[e]) ? std::snprintf(reg + n, sizeof reg - n, e ? "," : "")
-                                       : std::snprintf(reg + n, sizeof reg - n, e ? ",%.3f" : "%.3f",
-                                                       reg_px[e]);
+            n += std::isnan(reg_px[e])
+                     ? std::snprintf(reg + n, sizeof reg - n, e ? "," : "")
+                     : std::snprintf(reg + n, sizeof reg - n, e ? ",%.3f" : "%.3f", reg_px[e]);
     std::fprintf(f_, "%lld,%lld,%lld,%d,%d,%d,%lld,%lld,%lld,", static_cast<long long>(f.pair_id),
                  static_cast<long long>(f.left.capture_us),
                  static_cast<long long>(f.right.capture_us), f.left.sequence, f.right.sequence,

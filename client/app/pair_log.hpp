@@ -10,10 +10,12 @@
 #include "tars/joint_state_t.hpp"
 #include "tars/stereo_frame_t.hpp"
 
-namespace tars::client {
+namespace tars::client
+{
 
-class PairLog {
-public:
+class PairLog
+{
+  public:
     PairLog() = default;
     PairLog(const PairLog &) = delete;
     PairLog &operator=(const PairLog &) = delete;
@@ -24,11 +26,10 @@ public:
     // says whether this pair's PNG files were written. reg_px: the live
     // registration error per eye (mean px), NaN or null = not measured
     // (empty columns).
-    bool append(const tars::stereo_frame_t &f, const tars::joint_state_t *js,
-                int64_t composited_us, bool png, std::string *err,
-                const double *reg_px = nullptr);
+    bool append(const tars::stereo_frame_t &f, const tars::joint_state_t *js, int64_t composited_us,
+                bool png, std::string *err, const double *reg_px = nullptr);
 
-private:
+  private:
     std::FILE *f_ = nullptr;
     std::string path_;
 };

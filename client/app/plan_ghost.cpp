@@ -12,9 +12,11 @@
 #include <algorithm>
 #include <cmath>
 
-namespace tars::client {
+namespace tars::client
+{
 
-namespace {
+namespace
+{
 
 void append(tars::SceneGeometry *to, const tars::SceneGeometry &g)
 {
@@ -56,8 +58,8 @@ bool make_plan_ghost(const plan_t *p, const tars::kin::RobotModel &robot,
         out->waypoint_q.push_back(v);
         out->waypoint_gripper.push_back(p->gripper[k]);
         append(&out->ghosts, tars::kin::arm_geometry(robot, v, p->gripper[k]));
-        out->trail.spheres.push_back({tars::kin::flange_pose(robot, v).translation(),
-                                      2.0 * opt.trail_radius, kMaskTrail});
+        out->trail.spheres.push_back(
+            {tars::kin::flange_pose(robot, v).translation(), 2.0 * opt.trail_radius, kMaskTrail});
     }
     // Dense samples of the executed interpolation: at least every
     // max_step_s, always including every waypoint time (the path's corners).
@@ -101,7 +103,8 @@ int highlight_ghost_collisions(const tars::kin::CollisionChecker &cc,
     int n = 0;
     tars::SceneGeometry hot;
     for (size_t k = 0; k < g->waypoint_q.size(); ++k) {
-        tars::SceneGeometry a = tars::kin::arm_geometry(robot, g->waypoint_q[k], g->waypoint_gripper[k]);
+        tars::SceneGeometry a =
+            tars::kin::arm_geometry(robot, g->waypoint_q[k], g->waypoint_gripper[k]);
         const tars::kin::CollisionResult r = cc.check(a, scene);
         g->waypoint_collision.push_back(r);
         split_links(&a, r.hit, &hot);

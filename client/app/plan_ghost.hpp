@@ -12,27 +12,28 @@
 #include "plan.h" // C, proto/plan (the server's own code)
 #include "scene/primitives.hpp"
 
-namespace tars::client {
+namespace tars::client
+{
 
 // Mask id of the trail's primitives (scene objects use 8..255 too; the
 // client writes no mask, and the ghosts keep the link ids 1..7).
 constexpr uint8_t kMaskTrail = 255;
 
 struct PlanOverlayOptions {
-    double trail_radius = 0.006;   // m: thin, but ~3 px across at 2 m (f = 500 px)
-    double max_step_s = 0.02;      // trail sample spacing in plan time
-    int max_samples = 2000;        // cap on trail points for long plans
+    double trail_radius = 0.006; // m: thin, but ~3 px across at 2 m (f = 500 px)
+    double max_step_s = 0.02;    // trail sample spacing in plan time
+    int max_samples = 2000;      // cap on trail points for long plans
 };
 
 struct PlanGhost {
     std::vector<tars::kin::JointVector> waypoint_q; // one ghost per waypoint
     std::vector<double> waypoint_gripper;
-    std::vector<double> trail_t;                  // plan time of each trail point
-    std::vector<Eigen::Vector3d> trail_points;    // flange origin (base frame)
-    tars::SceneGeometry ghosts;                   // all ghost arms, link ids 1..7
-    tars::SceneGeometry ghosts_hot;               // their colliding links (see below)
+    std::vector<double> trail_t;                                // plan time of each trail point
+    std::vector<Eigen::Vector3d> trail_points;                  // flange origin (base frame)
+    tars::SceneGeometry ghosts;                                 // all ghost arms, link ids 1..7
+    tars::SceneGeometry ghosts_hot;                             // their colliding links (see below)
     std::vector<tars::kin::CollisionResult> waypoint_collision; // per waypoint, if tested
-    tars::SceneGeometry trail;                    // cylinders + a sphere per waypoint, kMaskTrail
+    tars::SceneGeometry trail; // cylinders + a sphere per waypoint, kMaskTrail
 };
 
 // Builds the ghosts and trail of a validated-shape plan (6 joints, >= 1

@@ -5,7 +5,8 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
-namespace tars::client {
+namespace tars::client
+{
 
 cv::Mat plumb_bob_rectify_map(const tars::render::CameraModel &cam)
 {

@@ -15,7 +15,8 @@
 
 #include "render/camera_model.hpp"
 
-namespace tars::client {
+namespace tars::client
+{
 
 struct Rectifier {
     tars::render::CameraModel raw;       // as calibrated

@@ -9,7 +9,8 @@
 #include <cmath>
 #include <string>
 
-namespace tars::client {
+namespace tars::client
+{
 
 // flange_marker.yaml beside the left pose file (tars-calib register writes
 // it there with the poses), else the lab's default mount.

@@ -6,7 +6,8 @@
 #include <cmath>
 #include <vector>
 
-namespace tars::client {
+namespace tars::client
+{
 
 std::array<bool, 6> joints_out_of_limits(const tars::kin::RobotModel &robot,
                                          const tars::kin::JointVector &q)
@@ -94,8 +95,24 @@ std::unique_ptr<StereoOverlay> StereoOverlay::create(const tars::kin::RobotModel
             }
         }
     }
-    auto impl = std::make_unique<Impl>(Impl{robot, {left, right}, opt, {}, {}, {}, {}, {}, {},
-                                            nullptr, {}, {}, {}, {}, {}, nullptr, {}, {}});
+    auto impl = std::make_unique<Impl>(Impl{robot,
+                                            {left, right},
+                                            opt,
+                                            {},
+                                            {},
+                                            {},
+                                            {},
+                                            {},
+                                            {},
+                                            nullptr,
+                                            {},
+                                            {},
+                                            {},
+                                            {},
+                                            {},
+                                            nullptr,
+                                            {},
+                                            {}});
     auto styled = [&](tars::render::DrawStyle s) {
         s.segments = opt.segments;
         s.mode = opt.wireframe ? tars::render::DrawMode::Wire : tars::render::DrawMode::Solid;

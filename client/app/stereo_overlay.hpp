@@ -16,10 +16,11 @@
 #include "render/renderer.hpp"
 #include "scene/primitives.hpp"
 
-namespace tars::client {
+namespace tars::client
+{
 
 struct OverlayOptions {
-    int segments = 50;      // cylinder segments (thesis: 8, 50, 100)
+    int segments = 50; // cylinder segments (thesis: 8, 50, 100)
     bool wireframe = false;
     // A fixed phantom (rad, drawn exactly as given, never clamped into the
     // limits): the actual arm is then drawn in DrawStyle::actual() and the
@@ -61,8 +62,9 @@ void split_violating_links(tars::SceneGeometry *g, const std::array<bool, 6> &ou
 void split_links(tars::SceneGeometry *g, const std::array<bool, 8> &hot_ids,
                  tars::SceneGeometry *hot);
 
-class StereoOverlay {
-public:
+class StereoOverlay
+{
+  public:
     // Null + *err when a camera cannot be set up (GL context, distortion map).
     static std::unique_ptr<StereoOverlay> create(const tars::kin::RobotModel &robot,
                                                  const tars::render::CameraModel &left,
@@ -82,7 +84,7 @@ public:
     // collisions are off).
     const tars::kin::CollisionResult &last_collision() const;
 
-private:
+  private:
     struct Impl;
     explicit StereoOverlay(std::unique_ptr<Impl> impl);
     std::unique_ptr<Impl> impl_;

@@ -10,7 +10,8 @@
 #include <cstdlib>
 #include <map>
 
-namespace tars::calib {
+namespace tars::calib
+{
 
 std::string Board::describe() const
 {
@@ -53,13 +54,14 @@ bool board_fits(const Board &b, int w, int h)
     return need_long <= std::max(w, h) && need_short <= std::min(w, h);
 }
 
-namespace {
+namespace
+{
 
 cv::Ptr<cv::aruco::CharucoBoard> make_charuco(const Board &b)
 {
     auto dict = cv::aruco::getPredefinedDictionary(b.dictionary);
-    return cv::aruco::CharucoBoard::create(b.cols + 1, b.rows + 1, float(b.square),
-                                           float(b.marker), dict);
+    return cv::aruco::CharucoBoard::create(b.cols + 1, b.rows + 1, float(b.square), float(b.marker),
+                                           dict);
 }
 
 Detection detect_chessboard(const cv::Mat &gray, const Board &b)
@@ -79,12 +81,12 @@ Detection detect_chessboard(const cv::Mat &gray, const Board &b)
         double min_d = 1e9;
         for (int r = 0; r < b.rows; ++r)
             for (int c = 0; c + 1 < b.cols; ++c)
-                min_d = std::min(min_d, double(cv::norm(pts[r * b.cols + c] -
-                                                        pts[r * b.cols + c + 1])));
+                min_d = std::min(min_d,
+                                 double(cv::norm(pts[r * b.cols + c] - pts[r * b.cols + c + 1])));
         int win = std::clamp(int(min_d / 2), 2, 11);
-        cv::cornerSubPix(gray, pts, cv::Size(win, win), cv::Size(-1, -1),
-                         cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 60,
-                                          1e-4));
+        cv::cornerSubPix(
+            gray, pts, cv::Size(win, win), cv::Size(-1, -1),
+            cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 60, 1e-4));
         d.method = "classic";
     } else {
         return d;
@@ -124,7 +126,8 @@ Detection detect_charuco(const cv::Mat &gray, const Board &b)
 
 } // namespace
 
-namespace {
+namespace
+{
 
 // Mean grey level inside the square centred at board coordinates (gx, gy)
 // in units of squares, through the homography of the detected grid.
@@ -186,7 +189,8 @@ bool canonical_corner_order(const cv::Mat &gray, const Board &b, std::vector<cv:
 Detection detect_board(const cv::Mat &gray, const Board &b)
 {
     try {
-        return b.kind == Board::Kind::charuco ? detect_charuco(gray, b) : detect_chessboard(gray, b);
+        return b.kind == Board::Kind::charuco ? detect_charuco(gray, b)
+                                              : detect_chessboard(gray, b);
     } catch (const cv::Exception &) {
         return Detection{}; // a detector that throws on an odd image found nothing
     }

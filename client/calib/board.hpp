@@ -12,7 +12,8 @@
 #include <string>
 #include <vector>
 
-namespace tars::calib {
+namespace tars::calib
+{
 
 struct Board {
     enum class Kind { chessboard, charuco };
@@ -23,7 +24,10 @@ struct Board {
     int dictionary = 0;     // ChArUco: cv::aruco::PREDEFINED_DICTIONARY_NAME
 
     std::string describe() const; // "chessboard 9x6, 25.0 mm" (for messages)
-    int corner_count() const { return cols * rows; }
+    int corner_count() const
+    {
+        return cols * rows;
+    }
     // Corner id i (row-major: i = r * cols + c) at (c * square, r * square, 0).
     cv::Point3f corner(int id) const;
 };
@@ -51,8 +55,8 @@ Detection detect_board(const cv::Mat &gray, const Board &b);
 // turning clockwise onto its y in the image (the printed side seen), and,
 // when cols + rows is odd (no half-turn symmetry), the square next to
 // corner 0 (inside the grid) darker than the one next to the last corner
-// (TargetFace draws the board's first square black). False when the colours cannot tell (symmetric boards, or too
-// little contrast); the order is then only made right-handed.
+// (TargetFace draws the board's first square black). False when the colours cannot tell (symmetric
+// boards, or too little contrast); the order is then only made right-handed.
 bool canonical_corner_order(const cv::Mat &gray, const Board &b, std::vector<cv::Point2f> *corners);
 
 // Whether a board of this size can be seen at all in a w x h image (each

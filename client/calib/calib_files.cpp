@@ -12,9 +12,11 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-namespace tars::calib {
+namespace tars::calib
+{
 
-namespace {
+namespace
+{
 
 std::string numbers(const cv::Mat &m)
 {
@@ -117,8 +119,8 @@ OutputDir::OutputDir(const std::string &out_dir) : out_(out_dir)
     if (::mkdtemp(buf.data()))
         tmp_ = buf.data();
     else
-        make_err_ = dir_of(out_dir) + ": cannot create a temporary directory: " +
-                    std::strerror(errno);
+        make_err_ =
+            dir_of(out_dir) + ": cannot create a temporary directory: " + std::strerror(errno);
 }
 
 OutputDir::~OutputDir()

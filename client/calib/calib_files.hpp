@@ -10,7 +10,8 @@
 #include <string>
 #include <vector>
 
-namespace tars::calib {
+namespace tars::calib
+{
 
 struct CameraInfo {
     std::string name;
@@ -28,7 +29,8 @@ Eigen::Isometry3d to_isometry(const cv::Mat &R, const cv::Mat &t);
 // Collects files in a fresh temporary directory beside `out_dir`; commit()
 // moves them into out_dir (created if missing) only after every file was
 // written. The destructor removes the temporary directory.
-class OutputDir {
+class OutputDir
+{
   public:
     explicit OutputDir(const std::string &out_dir);
     ~OutputDir();

@@ -7,9 +7,11 @@
 
 #include <cmath>
 
-namespace tars::calib {
+namespace tars::calib
+{
 
-namespace {
+namespace
+{
 
 // D of any OpenCV length (4, 5, 8, 12, 14) as plumb_bob k1 k2 p1 p2 k3,
 // refusing terms that plumb_bob cannot carry.

@@ -10,12 +10,13 @@
 
 #include <string>
 
-namespace tars::calib {
+namespace tars::calib
+{
 
 struct ImportedStereo {
-    CameraInfo cam[2];            // R and P filled (rectification of the pair)
+    CameraInfo cam[2];              // R and P filled (rectification of the pair)
     Eigen::Isometry3d T_right_left; // X_right = T_right_left X_left
-    std::string source;           // for the files' comments
+    std::string source;             // for the files' comments
 };
 
 // stereo_calib's files carry no image size: width/height come from the user.

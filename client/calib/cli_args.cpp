@@ -5,7 +5,8 @@
 #include <cstdio>
 #include <cstdlib>
 
-namespace tars::calib {
+namespace tars::calib
+{
 
 bool take_value(int argc, char **argv, int &i, std::string *out)
 {

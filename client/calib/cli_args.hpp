@@ -4,7 +4,8 @@
 
 #include <string>
 
-namespace tars::calib {
+namespace tars::calib
+{
 
 // argv[i] is an option needing a value: *out = argv[++i].
 bool take_value(int argc, char **argv, int &i, std::string *out);

@@ -2,7 +2,8 @@
 // returns the exit code (docs/calibration.md).
 #pragma once
 
-namespace tars::calib {
+namespace tars::calib
+{
 
 int cmd_stereo(int argc, char **argv);
 int cmd_import(int argc, char **argv);

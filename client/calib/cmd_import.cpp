@@ -8,19 +8,21 @@
 #include <string>
 #include <vector>
 
-namespace tars::calib {
+namespace tars::calib
+{
 
 int cmd_import(int argc, char **argv)
 {
     auto usage = [](FILE *f) {
-        std::fprintf(f,
-                     "usage: tars-calib import opencv INTRINSICS.yml EXTRINSICS.yml --size WxH --out DIR\n"
-                     "       tars-calib import kalibr CAMCHAIN.yaml --out DIR\n"
-                     "  Converts OpenCV stereo_calib output (YAML or XML; M1 D1 M2 D2, R T and, when\n"
-                     "  present, R1 R2 P1 P2) or a Kalibr camchain (cam0/cam1, pinhole + radtan,\n"
-                     "  cam1.T_cn_cnm1) into DIR/left.yaml, right.yaml (ROS camera_info) and\n"
-                     "  stereo.yaml (T_right_left). stereo_calib's files hold no image size: --size.\n"
-                     "  Exit: 0 done, 1 unreadable/unsupported file (named), 2 usage.\n");
+        std::fprintf(
+            f,
+            "usage: tars-calib import opencv INTRINSICS.yml EXTRINSICS.yml --size WxH --out DIR\n"
+            "       tars-calib import kalibr CAMCHAIN.yaml --out DIR\n"
+            "  Converts OpenCV stereo_calib output (YAML or XML; M1 D1 M2 D2, R T and, when\n"
+            "  present, R1 R2 P1 P2) or a Kalibr camchain (cam0/cam1, pinhole + radtan,\n"
+            "  cam1.T_cn_cnm1) into DIR/left.yaml, right.yaml (ROS camera_info) and\n"
+            "  stereo.yaml (T_right_left). stereo_calib's files hold no image size: --size.\n"
+            "  Exit: 0 done, 1 unreadable/unsupported file (named), 2 usage.\n");
     };
     if (argc < 1) {
         usage(stderr);
@@ -47,7 +49,8 @@ int cmd_import(int argc, char **argv)
             char x = 0, extra = 0;
             if (std::sscanf(v.c_str(), "%d%c%d%c", &w, &x, &h, &extra) != 3 || x != 'x' || w < 1 ||
                 h < 1 || w > 16384 || h > 16384) {
-                std::fprintf(stderr, "tars-calib: --size '%s': want WxH, e.g. 640x480\n", v.c_str());
+                std::fprintf(stderr, "tars-calib: --size '%s': want WxH, e.g. 640x480\n",
+                             v.c_str());
                 return 2;
             }
         } else if (!a.empty() && a[0] == '-') {

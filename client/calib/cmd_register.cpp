@@ -22,9 +22,11 @@
 #include <fstream>
 #include <thread>
 
-namespace tars::calib {
+namespace tars::calib
+{
 
-namespace {
+namespace
+{
 
 void usage(FILE *f)
 {
@@ -52,7 +54,8 @@ bool parse_vec3(const std::string &opt, const std::string &v, Eigen::Vector3d *o
 {
     double a, b, c;
     char extra;
-    if (std::sscanf(v.c_str(), "%lf,%lf,%lf%c", &a, &b, &c, &extra) != 3 || !std::isfinite(a + b + c)) {
+    if (std::sscanf(v.c_str(), "%lf,%lf,%lf%c", &a, &b, &c, &extra) != 3 ||
+        !std::isfinite(a + b + c)) {
         std::fprintf(stderr, "tars-calib: %s '%s': want X,Y,Z in metres\n", opt.c_str(), v.c_str());
         return false;
     }
@@ -249,8 +252,10 @@ int cmd_register(int argc, char **argv)
     RegCapture cap(&lcm);
     kin::JointVector q0;
     if (!cap.joint_state(5.0, &q0)) {
-        std::fprintf(stderr, "tars-calib: no TARS_JOINT_STATE on %s within 5 s (is tars-server "
-                             "running?)\n", url.c_str());
+        std::fprintf(stderr,
+                     "tars-calib: no TARS_JOINT_STATE on %s within 5 s (is tars-server "
+                     "running?)\n",
+                     url.c_str());
         return 1;
     }
     cv::Size size;
@@ -260,8 +265,9 @@ int cmd_register(int argc, char **argv)
     }
     for (int e = 0; e < 2; ++e)
         if (size.width != cams[e].width || size.height != cams[e].height) {
-            std::fprintf(stderr, "tars-calib: --intrinsics %s/%s.yaml is for %dx%d images, the "
-                                 "cameras send %dx%d\n",
+            std::fprintf(stderr,
+                         "tars-calib: --intrinsics %s/%s.yaml is for %dx%d images, the "
+                         "cameras send %dx%d\n",
                          intr.c_str(), e ? "right" : "left", cams[e].width, cams[e].height,
                          size.width, size.height);
             return 2;
@@ -342,7 +348,8 @@ int cmd_register(int argc, char **argv)
     } else {
         // Only a direction is known: cameras at `toward`, looking at the centre.
         for (int e = 0; e < 2; ++e) {
-            Eigen::Isometry3d T = facing_pose(marker, toward, po.centre, 0, Eigen::Vector3d::UnitX(), 0);
+            Eigen::Isometry3d T =
+                facing_pose(marker, toward, po.centre, 0, Eigen::Vector3d::UnitX(), 0);
             est[e] = (T * marker.T_flange_marker).inverse();
         }
     }
@@ -376,7 +383,8 @@ int cmd_register(int argc, char **argv)
                       "Camera centre in the base frame: [%.4f, %.4f, %.4f]; %zu poses,\n"
                       "reprojection RMS %.3f px, marker corners %.3f mm mean.",
                       side[e], c.x(), c.y(), c.z(), obs.size(), r.rms_px[e], r.mean_mm[e]);
-        if (!od.add(std::string(side[e]) + "_pose.yaml", transform_yaml("T_camera_base", r.T_camera_base[e], cm), &err)) {
+        if (!od.add(std::string(side[e]) + "_pose.yaml",
+                    transform_yaml("T_camera_base", r.T_camera_base[e], cm), &err)) {
             std::fprintf(stderr, "tars-calib: %s\n", err.c_str());
             return 1;
         }
@@ -384,7 +392,8 @@ int cmd_register(int argc, char **argv)
     if (!od.add("flange_marker.yaml",
                 transform_yaml("T_flange_marker", r.T_flange_marker,
                                "tars-calib register: the marker board frame in the flange frame\n"
-                               "(board: " + marker.board.describe() + ")"),
+                               "(board: " +
+                                   marker.board.describe() + ")"),
                 &err) ||
         !od.add("report.json", report_json(obs, r, sp), &err) || !od.commit(&err)) {
         std::fprintf(stderr, "tars-calib: %s\n", err.c_str());

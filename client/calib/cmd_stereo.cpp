@@ -10,32 +10,33 @@
 #include <cstdio>
 #include <string>
 
-namespace tars::calib {
+namespace tars::calib
+{
 
-namespace {
+namespace
+{
 
 void stereo_usage(FILE *f)
 {
     std::fprintf(
-        f,
-        "usage: tars-calib stereo --left GLOB --right GLOB --board CxR --square M --out DIR\n"
-        "                         [--charuco MARKER_M] [--dictionary N] [--min-views N]\n"
-        "                         [--drop-outliers] [--fix-intrinsics] [--k3]\n"
-        "  Calibrates a stereo pair from photographs of a board. Images are paired by\n"
-        "  sorted name; a pair is used when the board is found in both.\n"
-        "  --board CxR       inner corners (OpenCV's count), e.g. 9x6\n"
-        "  --square M        square edge in metres\n"
-        "  --charuco M       a ChArUco board with C+1 x R+1 squares, markers M metres\n"
-        "  --dictionary N    its cv::aruco predefined dictionary (default 0, DICT_4X4_50)\n"
-        "  --min-views N     usable pairs needed (default 6)\n"
-        "  --drop-outliers   drop views whose RMS is far above the median (default: only\n"
-        "                    report them by name)\n"
-        "  --fix-intrinsics  write stereoCalibrate with per-camera intrinsics held (both\n"
-        "                    modes are always computed and reported; default: refined)\n"
-        "  --k3              also estimate k3 (default k3 = 0)\n"
-        "  Writes DIR/left.yaml, right.yaml (ROS camera_info with R and P), stereo.yaml\n"
-        "  (T_right_left), report.json, report.png; all or nothing.\n"
-        "  Exit: 0 done, 1 bad images (named), 2 usage or board error.\n");
+        f, "usage: tars-calib stereo --left GLOB --right GLOB --board CxR --square M --out DIR\n"
+           "                         [--charuco MARKER_M] [--dictionary N] [--min-views N]\n"
+           "                         [--drop-outliers] [--fix-intrinsics] [--k3]\n"
+           "  Calibrates a stereo pair from photographs of a board. Images are paired by\n"
+           "  sorted name; a pair is used when the board is found in both.\n"
+           "  --board CxR       inner corners (OpenCV's count), e.g. 9x6\n"
+           "  --square M        square edge in metres\n"
+           "  --charuco M       a ChArUco board with C+1 x R+1 squares, markers M metres\n"
+           "  --dictionary N    its cv::aruco predefined dictionary (default 0, DICT_4X4_50)\n"
+           "  --min-views N     usable pairs needed (default 6)\n"
+           "  --drop-outliers   drop views whose RMS is far above the median (default: only\n"
+           "                    report them by name)\n"
+           "  --fix-intrinsics  write stereoCalibrate with per-camera intrinsics held (both\n"
+           "                    modes are always computed and reported; default: refined)\n"
+           "  --k3              also estimate k3 (default k3 = 0)\n"
+           "  Writes DIR/left.yaml, right.yaml (ROS camera_info with R and P), stereo.yaml\n"
+           "  (T_right_left), report.json, report.png; all or nothing.\n"
+           "  Exit: 0 done, 1 bad images (named), 2 usage or board error.\n");
 }
 
 } // namespace
@@ -107,8 +108,9 @@ int cmd_stereo(int argc, char **argv)
     }
     if (charuco_marker > 0) {
         if (charuco_marker >= o.board.square) {
-            std::fprintf(stderr, "tars-calib: --charuco %g: the marker must be smaller than the "
-                                 "square (%g m)\n",
+            std::fprintf(stderr,
+                         "tars-calib: --charuco %g: the marker must be smaller than the "
+                         "square (%g m)\n",
                          charuco_marker, o.board.square);
             return 2;
         }

@@ -7,7 +7,8 @@
 
 #include <algorithm>
 
-namespace tars::calib {
+namespace tars::calib
+{
 
 FlangeMarker default_flange_marker()
 {

@@ -17,12 +17,13 @@
 
 #include <vector>
 
-namespace tars::calib {
+namespace tars::calib
+{
 
 struct FlangeMarker {
     Board board;
-    double margin_squares = 0.5;     // white plate beyond the outer squares
-    double thickness = 0.006;        // m, plate thickness (for rendering)
+    double margin_squares = 0.5; // white plate beyond the outer squares
+    double thickness = 0.006;    // m, plate thickness (for rendering)
     Eigen::Isometry3d T_flange_marker = Eigen::Isometry3d::Identity();
 };
 

@@ -9,15 +9,18 @@
 #include <chrono>
 #include <cmath>
 
-namespace tars::calib {
+namespace tars::calib
+{
 
-namespace {
+namespace
+{
 
 constexpr double kAtStopRad = 2e-3; // arrived: every joint within this
 
 double now_s()
 {
-    return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+    return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch())
+        .count();
 }
 
 double dist(const kin::JointVector &a, const kin::JointVector &b)
@@ -91,8 +94,8 @@ bool RegCapture::frame_size(double timeout_s, cv::Size *size, std::string *err)
     return true;
 }
 
-std::vector<StopFrames> RegCapture::collect(const std::vector<kin::JointVector> &stops, int per_stop,
-                                            const std::atomic<bool> &done,
+std::vector<StopFrames> RegCapture::collect(const std::vector<kin::JointVector> &stops,
+                                            int per_stop, const std::atomic<bool> &done,
                                             const std::atomic<bool> &stop)
 {
     std::vector<StopFrames> out(stops.size());

@@ -12,14 +12,16 @@
 #include <string>
 #include <vector>
 
-namespace tars::calib {
+namespace tars::calib
+{
 
 struct StopFrames {
-    std::vector<cv::Mat> grey[2];      // frames held at this stop, per eye
-    std::vector<kin::JointVector> q;   // the joint state of each frame
+    std::vector<cv::Mat> grey[2];    // frames held at this stop, per eye
+    std::vector<kin::JointVector> q; // the joint state of each frame
 };
 
-class RegCapture {
+class RegCapture
+{
   public:
     explicit RegCapture(lcm::LCM *lcm);
     ~RegCapture();
@@ -32,7 +34,10 @@ class RegCapture {
     // whose joint state (and the one before) is within tol of the stop.
     std::vector<StopFrames> collect(const std::vector<kin::JointVector> &stops, int per_stop,
                                     const std::atomic<bool> &done, const std::atomic<bool> &stop);
-    std::string last_error() const { return err_; }
+    std::string last_error() const
+    {
+        return err_;
+    }
 
   private:
     struct Impl;

@@ -8,9 +8,11 @@
 #include <cstring>
 #include <random>
 
-namespace tars::calib {
+namespace tars::calib
+{
 
-namespace {
+namespace
+{
 
 constexpr double kDeg = M_PI / 180;
 
@@ -79,8 +81,8 @@ bool flange_ik(const kin::RobotModel &robot, const Eigen::Isometry3d &T_base_fla
                const kin::JointVector &ref, kin::JointVector *q)
 {
     // The model's tool transform sits beyond the flange; IK wants the tool.
-    Eigen::Isometry3d T_tool = T_base_flange * (kin::flange_pose(robot, ref).inverse() *
-                                                kin::tool_pose(robot, ref));
+    Eigen::Isometry3d T_tool =
+        T_base_flange * (kin::flange_pose(robot, ref).inverse() * kin::tool_pose(robot, ref));
     kin::IkResult r = kin::ik_analytic(robot, T_tool, ref);
     int k = kin::nearest_solution(r, ref);
     if (k < 0)
@@ -129,7 +131,8 @@ Eigen::Isometry3d facing_pose(const FlangeMarker &m, const Eigen::Vector3d &p,
     // Flange z = the marker's outward normal (FlangeMarker: board z is
     // -flange z): first pointing at `toward`, then tilted and rolled.
     Eigen::Vector3d d = (toward - p).normalized();
-    Eigen::Vector3d up = std::abs(d.z()) < 0.9 ? Eigen::Vector3d::UnitZ() : Eigen::Vector3d::UnitX();
+    Eigen::Vector3d up =
+        std::abs(d.z()) < 0.9 ? Eigen::Vector3d::UnitZ() : Eigen::Vector3d::UnitX();
     Eigen::Vector3d x = up.cross(d).normalized(), y = d.cross(x);
     Eigen::Matrix3d R;
     R << x, y, d;
@@ -153,7 +156,8 @@ bool plan_survey(const kin::RobotModel &robot, const kin::JointVector &start, co
         double az = k * 45 * kDeg;
         Eigen::Vector3d dir(std::cos(az) * std::cos(15 * kDeg), std::sin(az) * std::cos(15 * kDeg),
                             std::sin(15 * kDeg));
-        Eigen::Isometry3d T = facing_pose(m, o.centre, o.centre + dir, 0, Eigen::Vector3d::UnitX(), 0);
+        Eigen::Isometry3d T =
+            facing_pose(m, o.centre, o.centre + dir, 0, Eigen::Vector3d::UnitX(), 0);
         kin::JointVector q;
         if (flange_ik(robot, T, ref, &q)) {
             stops.push_back(q);

@@ -16,21 +16,25 @@
 #include <string>
 #include <vector>
 
-namespace tars::calib {
+namespace tars::calib
+{
 
 struct PlanOptions {
     // The flange positions are spread around `centre` (base frame, m) by up
     // to `spread` per axis.
     Eigen::Vector3d centre{0.45, 0.0, 0.75};
     Eigen::Vector3d spread{0.2, 0.2, 0.15};
-    double max_tilt_deg = 25;  // of the marker's normal away from the camera
-    double max_roll_deg = 60;  // about the line of sight
-    double dwell_s = 1.5;      // held at each pose for capture
+    double max_tilt_deg = 25; // of the marker's normal away from the camera
+    double max_roll_deg = 60; // about the line of sight
+    double dwell_s = 1.5;     // held at each pose for capture
     unsigned seed = 1;
 };
 
 struct PlanDeleter {
-    void operator()(plan_t *p) const { plan_destroy(p); }
+    void operator()(plan_t *p) const
+    {
+        plan_destroy(p);
+    }
 };
 using PlanPtr = std::unique_ptr<plan_t, PlanDeleter>;
 
@@ -49,8 +53,8 @@ Eigen::Isometry3d facing_pose(const FlangeMarker &m, const Eigen::Vector3d &p,
 
 // Survey: stops at `centre` with the marker turned to 8 azimuths (15 deg up),
 // to find where the cameras are before their poses are known.
-bool plan_survey(const kin::RobotModel &robot, const kin::JointVector &start,
-                 const FlangeMarker &m, const PlanOptions &o, PlannedPoses *out, std::string *err);
+bool plan_survey(const kin::RobotModel &robot, const kin::JointVector &start, const FlangeMarker &m,
+                 const PlanOptions &o, PlannedPoses *out, std::string *err);
 
 // n stops whose marker is predicted to be fully in view of both cameras
 // (estimated poses est[0], est[1]) and tilted/rolled for a well-conditioned

@@ -6,9 +6,11 @@
 #include <cmath>
 #include <cstdio>
 
-namespace tars::calib {
+namespace tars::calib
+{
 
-namespace {
+namespace
+{
 
 cv::Point2d project(const RegCamera &c, const Eigen::Vector3d &X)
 {
@@ -102,7 +104,8 @@ struct Problem {
 };
 
 // Residuals (px) for X[0], X[1] (camera_T_base) and Y (flange_T_marker).
-Eigen::VectorXd residuals(const Problem &p, const Eigen::Isometry3d X[2], const Eigen::Isometry3d &Y)
+Eigen::VectorXd residuals(const Problem &p, const Eigen::Isometry3d X[2],
+                          const Eigen::Isometry3d &Y)
 {
     Eigen::VectorXd r(p.n_res);
     int k = 0;

@@ -18,7 +18,8 @@
 #include <string>
 #include <vector>
 
-namespace tars::calib {
+namespace tars::calib
+{
 
 struct RegCamera {
     Eigen::Matrix3d K = Eigen::Matrix3d::Identity();
@@ -27,11 +28,11 @@ struct RegCamera {
 };
 
 struct RegObservation {
-    std::string label;                     // "pose 3" (for messages)
-    std::array<double, 6> q{};             // joint state at capture, rad
-    Eigen::Isometry3d T_base_flange;       // FK of q
+    std::string label;               // "pose 3" (for messages)
+    std::array<double, 6> q{};       // joint state at capture, rad
+    Eigen::Isometry3d T_base_flange; // FK of q
     bool seen[2] = {false, false};
-    std::vector<cv::Point2f> corners[2];   // ordered marker corners per eye
+    std::vector<cv::Point2f> corners[2]; // ordered marker corners per eye
 };
 
 struct RegPoseError {
@@ -57,8 +58,14 @@ struct RegResult {
 struct RotationSpread {
     Eigen::Vector3d deg = Eigen::Vector3d::Zero();
     Eigen::Vector3d main_axis = Eigen::Vector3d::UnitZ();
-    double second() const { return deg[1]; }
-    double largest() const { return deg[2]; }
+    double second() const
+    {
+        return deg[1];
+    }
+    double largest() const
+    {
+        return deg[2];
+    }
 };
 RotationSpread rotation_spread(const std::vector<RegObservation> &obs);
 
@@ -71,7 +78,8 @@ bool solve_registration(const std::vector<RegObservation> &obs, const RegCamera 
                         const FlangeMarker &marker, RegResult *out, std::string *err);
 
 // Corner pixels of the marker for one eye (tests, the live error).
-std::vector<cv::Point2f> project_marker(const RegCamera &cam, const Eigen::Isometry3d &T_camera_base,
+std::vector<cv::Point2f> project_marker(const RegCamera &cam,
+                                        const Eigen::Isometry3d &T_camera_base,
                                         const Eigen::Isometry3d &T_base_flange,
                                         const FlangeMarker &marker);
 

@@ -9,9 +9,11 @@
 #include <cmath>
 #include <fstream>
 
-namespace tars::calib {
+namespace tars::calib
+{
 
-namespace {
+namespace
+{
 
 // Search window around the predicted corners: as far as a badly registered
 // overlay may be off and still be measured (beyond it the marker is just
@@ -32,7 +34,8 @@ std::vector<cv::Point2f> RegistrationMonitor::predicted_corners(int e,
                                                                 const kin::JointVector &q) const
 {
     const render::CameraModel &c = cam_[e];
-    Eigen::Isometry3d T_cm = c.T_camera_base * kin::flange_pose(robot_, q) * marker_.T_flange_marker;
+    Eigen::Isometry3d T_cm =
+        c.T_camera_base * kin::flange_pose(robot_, q) * marker_.T_flange_marker;
     // Printed side towards the camera (board z away from it), in front.
     if (T_cm.translation().z() <= 0 || T_cm.linear().col(2).dot(T_cm.translation()) <= 0)
         return {};

@@ -21,7 +21,8 @@
 
 #include <string>
 
-namespace tars::calib {
+namespace tars::calib
+{
 
 struct EyeRegistration {
     bool predicted = false; // the marker should be fully in view (faces the camera)
@@ -37,7 +38,8 @@ struct RegistrationError {
 // Default threshold of the HUD warning (docs/calibration.md).
 constexpr double kRegistrationWarnPx = 3.0;
 
-class RegistrationMonitor {
+class RegistrationMonitor
+{
   public:
     RegistrationMonitor(const kin::RobotModel &robot, const render::CameraModel &left,
                         const render::CameraModel &right, const FlangeMarker &marker,

@@ -12,7 +12,8 @@
 #include <cstdarg>
 #include <cstdio>
 
-namespace tars::calib {
+namespace tars::calib
+{
 
 std::vector<std::string> glob_sorted(const std::string &pattern)
 {
@@ -26,7 +27,8 @@ std::vector<std::string> glob_sorted(const std::string &pattern)
     return out;
 }
 
-namespace {
+namespace
+{
 
 std::string base_name(const std::string &p)
 {
@@ -91,9 +93,8 @@ int load_images(const StereoOptions &o, StereoResult *out, std::vector<cv::Mat> 
             if (out->size.width == 0)
                 out->size = g.size();
             if (g.size() != out->size) {
-                *err = fmt("%s is %dx%d but %s is %dx%d: all images must have one size",
-                           f.c_str(), g.cols, g.rows, files[0][0].c_str(), out->size.width,
-                           out->size.height);
+                *err = fmt("%s is %dx%d but %s is %dx%d: all images must have one size", f.c_str(),
+                           g.cols, g.rows, files[0][0].c_str(), out->size.width, out->size.height);
                 return 1;
             }
             imgs[s].push_back(g);
@@ -103,8 +104,7 @@ int load_images(const StereoOptions &o, StereoResult *out, std::vector<cv::Mat> 
             (s ? out->right : out->left).push_back(v);
         }
     }
-    progress(fmt("%zu pairs of %dx%d images", files[0].size(), out->size.width,
-                 out->size.height));
+    progress(fmt("%zu pairs of %dx%d images", files[0].size(), out->size.width, out->size.height));
     return 0;
 }
 
@@ -148,8 +148,8 @@ int detect_all(const StereoOptions &o, StereoResult *out, std::vector<cv::Mat> i
             all.push_back(out->left[i].path);
             all.push_back(out->right[i].path);
         }
-        *err = "the " + o.board.describe() + " was found in none of the " +
-               std::to_string(2 * n) + " images: " + list_names(all, 2 * n);
+        *err = "the " + o.board.describe() + " was found in none of the " + std::to_string(2 * n) +
+               " images: " + list_names(all, 2 * n);
         return 1;
     }
     if (int(out->pairs.size()) < o.min_views) {
@@ -208,8 +208,8 @@ int solve(const StereoOptions &o, StereoResult *r, const std::vector<int> &pairs
     for (int s = 0; s < 2; ++s) {
         cv::Mat K, D, sdi, sde, pve;
         try {
-            r->cam[s].rms = cv::calibrateCamera(vs.obj, vs.img[s], r->size, K, D, rv[s], tv[s],
-                                                sdi, sde, pve, flags, tc);
+            r->cam[s].rms = cv::calibrateCamera(vs.obj, vs.img[s], r->size, K, D, rv[s], tv[s], sdi,
+                                                sde, pve, flags, tc);
         } catch (const cv::Exception &e) {
             *err = std::string(side[s]) + " camera: calibration failed: " + e.err;
             return 1;

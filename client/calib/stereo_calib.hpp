@@ -16,7 +16,8 @@
 #include <string>
 #include <vector>
 
-namespace tars::calib {
+namespace tars::calib
+{
 
 struct StereoOptions {
     std::string left_glob, right_glob;
@@ -56,12 +57,12 @@ struct StereoResult {
     std::vector<int> used;              // pairs used in the final solve
     std::vector<int> outliers;          // pairs flagged (reported by name)
     bool outliers_dropped = false;
-    std::vector<ViewError> view_error;  // per entry of `used`
+    std::vector<ViewError> view_error; // per entry of `used`
     // Residuals (observed - projected, px) of the final solve, per camera.
     std::vector<cv::Point2f> residual_left, residual_right;
     CameraResult cam[2];
-    cv::Mat R, T;                         // X_right = R X_left + T (m)
-    double rms_stereo = 0;                // of the written solution
+    cv::Mat R, T;                          // X_right = R X_left + T (m)
+    double rms_stereo = 0;                 // of the written solution
     double rms_fixed = 0, rms_refined = 0; // both stereoCalibrate modes
     bool fixed_written = false;
     double baseline_m = 0;

@@ -9,9 +9,11 @@
 #include <cmath>
 #include <cstdio>
 
-namespace tars::calib {
+namespace tars::calib
+{
 
-namespace {
+namespace
+{
 
 std::string num(double v)
 {
@@ -35,15 +37,14 @@ bool is_in(const std::vector<int> &v, int x)
 
 const cv::Scalar kInk(40, 40, 40), kLeft(200, 120, 30), kRight(40, 140, 230), kBad(40, 40, 220);
 
-void text(cv::Mat &m, const std::string &s, cv::Point p, double scale = 0.45,
-          cv::Scalar c = kInk)
+void text(cv::Mat &m, const std::string &s, cv::Point p, double scale = 0.45, cv::Scalar c = kInk)
 {
     cv::putText(m, s, p, cv::FONT_HERSHEY_SIMPLEX, scale, c, 1, cv::LINE_AA);
 }
 
 void draw_bars(cv::Mat &img, const StereoResult &r, cv::Rect box)
 {
-    text(img, "per-view RMS (px): left | right" , {box.x, box.y - 8}, 0.5);
+    text(img, "per-view RMS (px): left | right", {box.x, box.y - 8}, 0.5);
     double vmax = 0.1;
     for (const ViewError &e : r.view_error)
         vmax = std::max({vmax, e.left, e.right});
@@ -57,11 +58,13 @@ void draw_bars(cv::Mat &img, const StereoResult &r, cv::Rect box)
         for (int s = 0; s < 2; ++s) {
             double v = s ? e.right : e.left;
             int h = int(v / vmax * (box.height - 20));
-            cv::Rect b(int(x + bw * (0.1 + 0.4 * s)), box.y + box.height - h, std::max(1, int(bw * 0.38)), h);
+            cv::Rect b(int(x + bw * (0.1 + 0.4 * s)), box.y + box.height - h,
+                       std::max(1, int(bw * 0.38)), h);
             cv::rectangle(img, b, bad ? kBad : (s ? kRight : kLeft), cv::FILLED);
         }
         if (n <= 40)
-            text(img, r.left[r.used[i]].name.substr(0, 10), {int(x + 2), box.y + box.height + 14}, 0.3);
+            text(img, r.left[r.used[i]].name.substr(0, 10), {int(x + 2), box.y + box.height + 14},
+                 0.3);
     }
     text(img, "max " + num(vmax), {box.x + box.width - 80, box.y + 14}, 0.4);
 }
@@ -80,7 +83,8 @@ void draw_scatter(cv::Mat &img, const StereoResult &r, cv::Rect box)
     cv::line(img, {c.x, box.y}, {c.x, box.y + box.height}, cv::Scalar(180, 180, 180));
     for (int s = 0; s < 2; ++s)
         for (const cv::Point2f &p : s ? r.residual_right : r.residual_left)
-            cv::circle(img, {int(c.x + p.x * k), int(c.y + p.y * k)}, 1, s ? kRight : kLeft, cv::FILLED);
+            cv::circle(img, {int(c.x + p.x * k), int(c.y + p.y * k)}, 1, s ? kRight : kLeft,
+                       cv::FILLED);
     text(img, "+-" + num(m) + " px", {box.x + 4, box.y + 14}, 0.4);
 }
 
@@ -114,8 +118,8 @@ std::string stereo_report_json(const StereoResult &r)
     std::string j = "{\n";
     j += "  \"board\": {\"kind\": " +
          json_str(r.board.kind == Board::Kind::charuco ? "charuco" : "chessboard") +
-         ", \"cols\": " + std::to_string(r.board.cols) + ", \"rows\": " +
-         std::to_string(r.board.rows) + ", \"square_m\": " + num(r.board.square) +
+         ", \"cols\": " + std::to_string(r.board.cols) +
+         ", \"rows\": " + std::to_string(r.board.rows) + ", \"square_m\": " + num(r.board.square) +
          (r.board.kind == Board::Kind::charuco ? ", \"marker_m\": " + num(r.board.marker) : "") +
          "},\n";
     j += "  \"image_size\": [" + std::to_string(r.size.width) + ", " +
@@ -125,27 +129,30 @@ std::string stereo_report_json(const StereoResult &r)
     j += "  \"views_used\": " + std::to_string(r.used.size()) + ",\n";
     j += "  \"outliers\": [";
     for (size_t i = 0; i < r.outliers.size(); ++i)
-        j += (i ? ", " : "") + json_str(r.left[r.outliers[i]].name + "/" + r.right[r.outliers[i]].name);
-    j += "],\n  \"outliers_dropped\": " + std::string(r.outliers_dropped ? "true" : "false") + ",\n";
+        j += (i ? ", " : "") +
+             json_str(r.left[r.outliers[i]].name + "/" + r.right[r.outliers[i]].name);
+    j +=
+        "],\n  \"outliers_dropped\": " + std::string(r.outliers_dropped ? "true" : "false") + ",\n";
     const char *side[2] = {"left", "right"};
     for (int s = 0; s < 2; ++s) {
         const CameraResult &c = r.cam[s];
         j += "  \"" + std::string(side[s]) + "\": {\"rms_px\": " + num(c.rms) +
              ", \"K\": " + mat_json(c.K) + ", \"D\": " + mat_json(c.D) + "},\n";
     }
-    j += "  \"stereo\": {\"rms_px\": " + num(r.rms_stereo) + ", \"intrinsics\": " +
-         json_str(r.fixed_written ? "fixed" : "refined") + ", \"rms_fixed_px\": " +
-         num(r.rms_fixed) + ", \"rms_refined_px\": " + num(r.rms_refined) +
-         ", \"baseline_m\": " + num(r.baseline_m) + ", \"R\": " + mat_json(r.R) + ", \"T\": " +
-         mat_json(r.T) + "},\n";
+    j += "  \"stereo\": {\"rms_px\": " + num(r.rms_stereo) +
+         ", \"intrinsics\": " + json_str(r.fixed_written ? "fixed" : "refined") +
+         ", \"rms_fixed_px\": " + num(r.rms_fixed) + ", \"rms_refined_px\": " + num(r.rms_refined) +
+         ", \"baseline_m\": " + num(r.baseline_m) + ", \"R\": " + mat_json(r.R) +
+         ", \"T\": " + mat_json(r.T) + "},\n";
     j += "  \"views\": [\n";
     for (size_t i = 0; i < r.used.size(); ++i) {
         int p = r.used[i];
         const ViewError &e = r.view_error[i];
-        j += "    {\"left\": " + json_str(r.left[p].name) + ", \"right\": " +
-             json_str(r.right[p].name) + ", \"detector\": [" + json_str(r.left[p].det.method) +
-             ", " + json_str(r.right[p].det.method) + "], \"rms_left_px\": " + num(e.left) +
-             ", \"rms_right_px\": " + num(e.right) + ", \"rms_stereo_px\": " + num(e.stereo) +
+        j += "    {\"left\": " + json_str(r.left[p].name) +
+             ", \"right\": " + json_str(r.right[p].name) + ", \"detector\": [" +
+             json_str(r.left[p].det.method) + ", " + json_str(r.right[p].det.method) +
+             "], \"rms_left_px\": " + num(e.left) + ", \"rms_right_px\": " + num(e.right) +
+             ", \"rms_stereo_px\": " + num(e.stereo) +
              ", \"outlier\": " + (is_in(r.outliers, p) ? "true" : "false") + "}" +
              (i + 1 < r.used.size() ? "," : "") + "\n";
     }
@@ -171,10 +178,10 @@ cv::Mat stereo_report_image(const StereoResult &r)
                   r.cam[1].rms, r.rms_stereo, r.fixed_written ? "fixed" : "refined",
                   r.baseline_m * 1e3);
     text(img, head, {20, 28}, 0.55);
-    std::string out = r.outliers.empty() ? "no outlier views"
-                                         : std::to_string(r.outliers.size()) + " outlier view(s), " +
-                                               (r.outliers_dropped ? "dropped" : "kept") +
-                                               " (red)";
+    std::string out = r.outliers.empty()
+                          ? "no outlier views"
+                          : std::to_string(r.outliers.size()) + " outlier view(s), " +
+                                (r.outliers_dropped ? "dropped" : "kept") + " (red)";
     text(img, out, {20, 50}, 0.5, r.outliers.empty() ? kInk : kBad);
     draw_bars(img, r, cv::Rect(20, 90, 780, 300));
     draw_scatter(img, r, cv::Rect(880, 90, 300, 300));

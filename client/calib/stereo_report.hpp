@@ -8,7 +8,8 @@
 
 #include <string>
 
-namespace tars::calib {
+namespace tars::calib
+{
 
 // Writes all five into out_dir, all or nothing.
 bool write_stereo_outputs(const std::string &out_dir, const StereoResult &r, std::string *err);

@@ -7,9 +7,11 @@
 #include <algorithm>
 #include <cmath>
 
-namespace tars::calib {
+namespace tars::calib
+{
 
-namespace {
+namespace
+{
 constexpr double kTexPx = 40; // ChArUco texture pixels per square
 }
 
@@ -40,9 +42,9 @@ RayMap make_ray_map(const Eigen::Matrix3d &K, const std::array<double, 5> &dist,
     for (int k = 0; k < 5; ++k)
         D.at<double>(k) = dist[k];
     std::vector<cv::Point2d> und;
-    cv::undistortPoints(px, und, cv::Mat::eye(3, 3, CV_64F), D, cv::noArray(), cv::noArray(),
-                        cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 100,
-                                         1e-12));
+    cv::undistortPoints(
+        px, und, cv::Mat::eye(3, 3, CV_64F), D, cv::noArray(), cv::noArray(),
+        cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 100, 1e-12));
     m.xy.resize(n);
     for (size_t k = 0; k < n; ++k)
         m.xy[k] = cv::Point2f(float(und[k].x), float(und[k].y));

@@ -12,7 +12,8 @@
 #include <array>
 #include <vector>
 
-namespace tars::calib {
+namespace tars::calib
+{
 
 // Normalized image coordinates (z = 1 rays) of ss x ss sub-pixel samples of
 // every pixel of a camera (K with skew, plumb_bob k1 k2 p1 p2 k3), found by
@@ -20,22 +21,32 @@ namespace tars::calib {
 struct RayMap {
     int width = 0, height = 0, ss = 1;
     std::vector<cv::Point2f> xy; // (v * width + u) * ss * ss + sample
-    bool valid() const { return width > 0; }
+    bool valid() const
+    {
+        return width > 0;
+    }
 };
 RayMap make_ray_map(const Eigen::Matrix3d &K, const std::array<double, 5> &dist, int width,
                     int height, int ss);
 
 // The printed face of a target: reflectance 0 (black) .. 1 (white) at board
 // coordinates (m, the Board frame), and whether (x, y) is on the plate.
-class TargetFace {
+class TargetFace
+{
   public:
     // The plate extends `margin` squares beyond the outer squares.
     TargetFace(const Board &b, double margin_squares = 1.0);
     bool on_plate(double x, double y) const;
     double reflectance(double x, double y) const;
-    const Board &board() const { return board_; }
+    const Board &board() const
+    {
+        return board_;
+    }
     // Plate corners in the board frame (for bounding boxes): x0, y0, x1, y1.
-    cv::Rect2d plate() const { return plate_; }
+    cv::Rect2d plate() const
+    {
+        return plate_;
+    }
 
   private:
     Board board_;
@@ -51,8 +62,9 @@ class TargetFace {
 struct TargetSample {
     float coverage = 0, reflectance = 0;
 };
-bool sample_target(const RayMap &rays, const TargetFace &face, const Eigen::Isometry3d &T_camera_board,
-                   const cv::Rect &roi, std::vector<TargetSample> *out);
+bool sample_target(const RayMap &rays, const TargetFace &face,
+                   const Eigen::Isometry3d &T_camera_board, const cv::Rect &roi,
+                   std::vector<TargetSample> *out);
 
 // A complete 8-bit grey image: the target over a flat grey (bg) background,
 // black at `black`, white at `white` levels.

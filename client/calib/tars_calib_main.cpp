@@ -5,21 +5,23 @@
 #include <cstdio>
 #include <string>
 
-namespace {
+namespace
+{
 
 void usage(FILE *f)
 {
-    std::fprintf(f,
-                 "usage: tars-calib stereo --left GLOB --right GLOB --board CxR --square M --out DIR\n"
-                 "  stereo calibration from board photographs -> left.yaml, right.yaml,\n"
-                 "  stereo.yaml, report.json, report.png\n"
-                 "usage: tars-calib register --lcm URL --intrinsics DIR --key FILE --out DIR [--poses N]\n"
-                 "  the robot base in each camera from a marker on the gripper -> left_pose.yaml,\n"
-                 "  right_pose.yaml, flange_marker.yaml\n"
-                 "usage: tars-calib import opencv|kalibr FILES... --out DIR\n"
-                 "  OpenCV stereo_calib intrinsics.yml + extrinsics.yml, or a Kalibr camchain.yaml\n"
-                 "  -> left.yaml, right.yaml, stereo.yaml\n"
-                 "  COMMAND --help  details of one command. Exit: 0 done, 1 failure, 2 usage.\n");
+    std::fprintf(
+        f,
+        "usage: tars-calib stereo --left GLOB --right GLOB --board CxR --square M --out DIR\n"
+        "  stereo calibration from board photographs -> left.yaml, right.yaml,\n"
+        "  stereo.yaml, report.json, report.png\n"
+        "usage: tars-calib register --lcm URL --intrinsics DIR --key FILE --out DIR [--poses N]\n"
+        "  the robot base in each camera from a marker on the gripper -> left_pose.yaml,\n"
+        "  right_pose.yaml, flange_marker.yaml\n"
+        "usage: tars-calib import opencv|kalibr FILES... --out DIR\n"
+        "  OpenCV stereo_calib intrinsics.yml + extrinsics.yml, or a Kalibr camchain.yaml\n"
+        "  -> left.yaml, right.yaml, stereo.yaml\n"
+        "  COMMAND --help  details of one command. Exit: 0 done, 1 failure, 2 usage.\n");
 }
 
 } // namespace

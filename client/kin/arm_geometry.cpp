@@ -8,8 +8,10 @@
 #include <algorithm>
 #include <cmath>
 
-namespace tars::kin {
-namespace {
+namespace tars::kin
+{
+namespace
+{
 // Segments shorter than this are not drawn: a zero-length cylinder has no
 // defined axis and the renderer would divide by its length.
 constexpr double kMinSegment = 1e-6;
@@ -19,16 +21,20 @@ constexpr double kMinSegment = 1e-6;
 // offsets are arbitrary vectors; this keeps the bodies of parallel-axis arms
 // (UR-type shoulder offsets) square to their joints instead of diagonal.
 void add_segment(SceneGeometry &g, const Eigen::Vector3d &from, const Eigen::Vector3d &to,
-                 const Eigen::Vector3d &axis, double r, uint8_t id) {
+                 const Eigen::Vector3d &axis, double r, uint8_t id)
+{
     const Eigen::Vector3d knee = from + axis * axis.dot(to - from);
-    if ((knee - from).norm() > kMinSegment) g.cylinders.push_back({from, knee, r, id});
-    if ((to - knee).norm() > kMinSegment) g.cylinders.push_back({knee, to, r, id});
+    if ((knee - from).norm() > kMinSegment)
+        g.cylinders.push_back({from, knee, r, id});
+    if ((to - knee).norm() > kMinSegment)
+        g.cylinders.push_back({knee, to, r, id});
 }
 
 // Generic chain: joint i sits at frame i's (point_i); the body that joint i
 // turns (id i) runs to joint i+1, the last one to the flange. The column from
 // frame 0 to joint 1 is drawn with link 1, as the DH model draws d1.
-void chain_bodies(SceneGeometry &g, const RobotModel &m, const std::array<Eigen::Isometry3d, 7> &f) {
+void chain_bodies(SceneGeometry &g, const RobotModel &m, const std::array<Eigen::Isometry3d, 7> &f)
+{
     std::array<Eigen::Vector3d, kJoints + 1> at; // joint locations, then the flange
     std::array<Eigen::Vector3d, kJoints> axis;
     for (int i = 0; i < kJoints; ++i) {
@@ -44,20 +50,23 @@ void chain_bodies(SceneGeometry &g, const RobotModel &m, const std::array<Eigen:
     }
     g.spheres.push_back({f[0].translation(), m.link_radius(0), 1});
     for (int i = 0; i < kJoints; ++i)
-        g.spheres.push_back({at[static_cast<size_t>(i)], m.link_radius(i), static_cast<uint8_t>(i + 1)});
+        g.spheres.push_back(
+            {at[static_cast<size_t>(i)], m.link_radius(i), static_cast<uint8_t>(i + 1)});
     g.spheres.push_back({at[kJoints], m.link_radius(kJoints - 1), kJoints});
 }
 
 } // namespace
 
-SceneGeometry arm_geometry(const RobotModel &m, const JointVector &q, double gripper_open) {
+SceneGeometry arm_geometry(const RobotModel &m, const JointVector &q, double gripper_open)
+{
     SceneGeometry g;
     const auto f = link_frames(m, q);
     g.cylinders.reserve(14);
     g.spheres.reserve(8);
     g.boxes.reserve(3);
 
-    if (m.kind() == ModelKind::kChain) chain_bodies(g, m, f);
+    if (m.kind() == ModelKind::kChain)
+        chain_bodies(g, m, f);
     for (int i = 1; i <= kJoints && m.kind() == ModelKind::kDh; ++i) {
         const auto id = static_cast<uint8_t>(i);
         const double r = m.link_radius(i - 1);
@@ -68,11 +77,14 @@ SceneGeometry arm_geometry(const RobotModel &m, const JointVector &q, double gri
         const Eigen::Vector3d o_prev = prev.translation();
         const Eigen::Vector3d knee = o_prev + prev.linear().col(2) * row.d;
         const Eigen::Vector3d o_cur = cur.translation();
-        if ((knee - o_prev).norm() > kMinSegment) g.cylinders.push_back({o_prev, knee, r, id});
-        if ((o_cur - knee).norm() > kMinSegment) g.cylinders.push_back({knee, o_cur, r, id});
+        if ((knee - o_prev).norm() > kMinSegment)
+            g.cylinders.push_back({o_prev, knee, r, id});
+        if ((o_cur - knee).norm() > kMinSegment)
+            g.cylinders.push_back({knee, o_cur, r, id});
     }
     // Frame 0's origin belongs to the column that joint 1 turns.
-    if (m.kind() == ModelKind::kDh) g.spheres.push_back({f[0].translation(), m.link_radius(0), 1});
+    if (m.kind() == ModelKind::kDh)
+        g.spheres.push_back({f[0].translation(), m.link_radius(0), 1});
     for (int i = 1; i <= kJoints && m.kind() == ModelKind::kDh; ++i)
         g.spheres.push_back({f[static_cast<size_t>(i)].translation(), m.link_radius(i - 1),
                              static_cast<uint8_t>(i)});

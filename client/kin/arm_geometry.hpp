@@ -5,7 +5,8 @@
 #include "kin/robot_model.hpp"
 #include "scene/primitives.hpp"
 
-namespace tars::kin {
+namespace tars::kin
+{
 
 // Body shapes in the base frame: per link i (id i = 1..6) a cylinder along
 // each non-zero DH segment (d_i along z_{i-1}, then a_i along x_i) and a

@@ -9,9 +9,11 @@
 #include <cmath>
 #include <cstdint>
 
-namespace tars::kin {
+namespace tars::kin
+{
 
-namespace {
+namespace
+{
 
 bool finite(const CollisionShape &s)
 {
@@ -20,7 +22,10 @@ bool finite(const CollisionShape &s)
 }
 
 // Mask id -> link number for adjacency (the gripper is link 7, on link 6).
-int link_of(uint8_t id) { return id; }
+int link_of(uint8_t id)
+{
+    return id;
+}
 
 // min over t in [0, 1] of f(a + t (b - a)) for a convex f: golden section.
 // 80 steps shrink the bracket by 0.618^80 ~ 2e-17, below double precision
@@ -147,8 +152,7 @@ double point_box_signed_distance(const Eigen::Vector3d &p, const Eigen::Isometry
                                  const Eigen::Vector3d &half)
 {
     // Box frame: T is rigid, so its inverse is R^T (p - t).
-    const Eigen::Vector3d l =
-        T_base_box.linear().transpose() * (p - T_base_box.translation());
+    const Eigen::Vector3d l = T_base_box.linear().transpose() * (p - T_base_box.translation());
     const Eigen::Vector3d q = l.cwiseAbs() - half;
     const double outside = q.cwiseMax(0.0).norm();
     const double inside = std::min(q.maxCoeff(), 0.0);

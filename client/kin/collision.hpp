@@ -24,16 +24,17 @@
 #include <array>
 #include <vector>
 
-namespace tars::kin {
+namespace tars::kin
+{
 
 struct CollisionShape {
     enum Kind { kSphere, kCapsule, kBox } kind = kSphere;
-    Eigen::Vector3d a = Eigen::Vector3d::Zero(); // sphere centre / capsule end
-    Eigen::Vector3d b = Eigen::Vector3d::Zero(); // capsule end
-    double r = 0;                                // sphere / capsule radius
+    Eigen::Vector3d a = Eigen::Vector3d::Zero();         // sphere centre / capsule end
+    Eigen::Vector3d b = Eigen::Vector3d::Zero();         // capsule end
+    double r = 0;                                        // sphere / capsule radius
     Eigen::Isometry3d T = Eigen::Isometry3d::Identity(); // box: box -> base
     Eigen::Vector3d half = Eigen::Vector3d::Zero();      // box half extents
-    uint8_t id = 0;                                       // mask id
+    uint8_t id = 0;                                      // mask id
 };
 
 // The primitives of g, in its order: cylinders, then boxes, then spheres.
@@ -55,18 +56,19 @@ double point_box_signed_distance(const Eigen::Vector3d &p, const Eigen::Isometry
 double shape_distance(const CollisionShape &x, const CollisionShape &y);
 
 struct CollisionOptions {
-    double margin = 0.005;       // m: closer than this counts as a collision
-    bool self_collision = true;  // also test non-adjacent links of the arm
+    double margin = 0.005;      // m: closer than this counts as a collision
+    bool self_collision = true; // also test non-adjacent links of the arm
 };
 
 struct CollisionResult {
-    std::array<bool, 8> hit{};             // by mask id: [1..6] links, [7] gripper
-    double min_scene_distance = INFINITY;  // arm to scene, closest pair
-    double min_self_distance = INFINITY;   // non-adjacent links, closest checked pair
+    std::array<bool, 8> hit{};            // by mask id: [1..6] links, [7] gripper
+    double min_scene_distance = INFINITY; // arm to scene, closest pair
+    double min_self_distance = INFINITY;  // non-adjacent links, closest checked pair
 };
 
-class CollisionChecker {
-public:
+class CollisionChecker
+{
+  public:
     // Link pairs always within the margin in every one of a fixed set of
     // poses (zero and 24 deterministic pseudo-random poses inside the
     // limits) are structural contacts, not collisions (the PUMA's wrist
@@ -77,15 +79,18 @@ public:
     // arm: arm_geometry() of this robot (link ids 1..7); scene: objects.
     CollisionResult check(const SceneGeometry &arm, const SceneGeometry &scene) const;
 
-    const CollisionOptions &options() const { return opt_; }
+    const CollisionOptions &options() const
+    {
+        return opt_;
+    }
     // Number of arm primitive pairs skipped as structural contacts.
     size_t ignored_pairs() const;
 
-private:
+  private:
     bool self_pair_tested(size_t i, size_t j, uint8_t id_i, uint8_t id_j) const;
     CollisionOptions opt_;
-    size_t n_ = 0;              // arm primitives the matrix was built for
-    std::vector<char> ignore_;  // n_ x n_
+    size_t n_ = 0;             // arm primitives the matrix was built for
+    std::vector<char> ignore_; // n_ x n_
 };
 
 } // namespace tars::kin

@@ -6,15 +6,17 @@
 
 #include <cmath>
 
-namespace tars::kin {
-namespace {
+namespace tars::kin
+{
+namespace
+{
 
 // Compose T <- T * DH(q) in place, using the structure of the DH matrix:
 //   [ct  -st*ca   st*sa  a*ct]
 //   [st   ct*ca  -ct*sa  a*st]
 //   [0    sa      ca     d   ]
-inline void compose_dh(Eigen::Matrix3d &R, Eigen::Vector3d &p, const RobotModel &m, int j,
-                       double q) {
+inline void compose_dh(Eigen::Matrix3d &R, Eigen::Vector3d &p, const RobotModel &m, int j, double q)
+{
     const DhRow &row = m.dh(j);
     const double th = q + row.offset;
     const double ct = std::cos(th), st = std::sin(th);
@@ -33,7 +35,8 @@ inline void compose_dh(Eigen::Matrix3d &R, Eigen::Vector3d &p, const RobotModel 
 // rotation by Rodrigues' formula applied to the columns:
 //   M Rot = c M + s M [k]x + (1 - c) (M k) k^T,  M = R * R_origin.
 inline void compose_chain(Eigen::Matrix3d &R, Eigen::Vector3d &p, const RobotModel &m, int j,
-                          double q) {
+                          double q)
+{
     const ChainJoint &cj = m.chain_joint(j);
     p += R * cj.origin.translation();
     const Eigen::Matrix3d M = R * cj.origin.linear();
@@ -43,28 +46,33 @@ inline void compose_chain(Eigen::Matrix3d &R, Eigen::Vector3d &p, const RobotMod
     K << 0, -k.z(), k.y(), k.z(), 0, -k.x(), -k.y(), k.x(), 0;
     R = c * M + s * (M * K) + (1 - c) * (M * k) * k.transpose();
     // Rotation about the line through `point`: x -> point + Rot (x - point).
-    if (!cj.point.isZero(0.0)) p += M * cj.point - R * cj.point;
+    if (!cj.point.isZero(0.0))
+        p += M * cj.point - R * cj.point;
 }
 
-inline void compose(Eigen::Matrix3d &R, Eigen::Vector3d &p, const RobotModel &m, int j, double q) {
+inline void compose(Eigen::Matrix3d &R, Eigen::Vector3d &p, const RobotModel &m, int j, double q)
+{
     if (m.kind() == ModelKind::kChain)
         compose_chain(R, p, m, j, q);
     else
         compose_dh(R, p, m, j, q);
 }
 
-inline void chain(const RobotModel &m, const JointVector &q, Eigen::Matrix3d &R,
-                  Eigen::Vector3d &p) {
+inline void chain(const RobotModel &m, const JointVector &q, Eigen::Matrix3d &R, Eigen::Vector3d &p)
+{
     if (m.kind() == ModelKind::kChain) {
-        for (int j = 0; j < kJoints; ++j) compose_chain(R, p, m, j, q[j]);
+        for (int j = 0; j < kJoints; ++j)
+            compose_chain(R, p, m, j, q[j]);
     } else {
-        for (int j = 0; j < kJoints; ++j) compose_dh(R, p, m, j, q[j]);
+        for (int j = 0; j < kJoints; ++j)
+            compose_dh(R, p, m, j, q[j]);
     }
 }
 
 } // namespace
 
-Eigen::Isometry3d dh_transform(const RobotModel &m, int joint, double q) {
+Eigen::Isometry3d dh_transform(const RobotModel &m, int joint, double q)
+{
     Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
     Eigen::Vector3d p = Eigen::Vector3d::Zero();
     compose(R, p, m, joint, q);
@@ -74,7 +82,8 @@ Eigen::Isometry3d dh_transform(const RobotModel &m, int joint, double q) {
     return T;
 }
 
-std::array<Eigen::Isometry3d, 7> link_frames(const RobotModel &m, const JointVector &q) {
+std::array<Eigen::Isometry3d, 7> link_frames(const RobotModel &m, const JointVector &q)
+{
     std::array<Eigen::Isometry3d, 7> f;
     f[0] = m.T_base_0();
     Eigen::Matrix3d R = f[0].linear();
@@ -89,7 +98,8 @@ std::array<Eigen::Isometry3d, 7> link_frames(const RobotModel &m, const JointVec
     return f;
 }
 
-Eigen::Isometry3d flange_pose_in_frame0(const RobotModel &m, const JointVector &q) {
+Eigen::Isometry3d flange_pose_in_frame0(const RobotModel &m, const JointVector &q)
+{
     Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
     Eigen::Vector3d p = Eigen::Vector3d::Zero();
     chain(m, q, R, p);
@@ -99,7 +109,8 @@ Eigen::Isometry3d flange_pose_in_frame0(const RobotModel &m, const JointVector &
     return T;
 }
 
-Eigen::Isometry3d flange_pose(const RobotModel &m, const JointVector &q) {
+Eigen::Isometry3d flange_pose(const RobotModel &m, const JointVector &q)
+{
     Eigen::Matrix3d R = m.T_base_0().linear();
     Eigen::Vector3d p = m.T_base_0().translation();
     chain(m, q, R, p);
@@ -109,11 +120,13 @@ Eigen::Isometry3d flange_pose(const RobotModel &m, const JointVector &q) {
     return T;
 }
 
-Eigen::Isometry3d tool_pose(const RobotModel &m, const JointVector &q) {
+Eigen::Isometry3d tool_pose(const RobotModel &m, const JointVector &q)
+{
     return flange_pose(m, q) * m.T_flange_tool();
 }
 
-Eigen::Isometry3d flange_pose_reference(const RobotModel &m, const JointVector &q) {
+Eigen::Isometry3d flange_pose_reference(const RobotModel &m, const JointVector &q)
+{
     Eigen::Isometry3d T = m.T_base_0();
     if (m.kind() == ModelKind::kChain) {
         for (int j = 0; j < kJoints; ++j)

@@ -13,7 +13,8 @@
 
 #include <array>
 
-namespace tars::kin {
+namespace tars::kin
+{
 
 // T_{i-1,i}(q_i) for joint i = 0..5 (row index, zero-based); for a generic
 // chain origin_i * Rot(axis_i, q_i).

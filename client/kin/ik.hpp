@@ -14,7 +14,8 @@
 #include <optional>
 #include <string>
 
-namespace tars::kin {
+namespace tars::kin
+{
 
 // Branch bits. Definitions (docs/kinematics.md):
 //   arm left   positive q2 would move the wrist centre down (Lee's LEFT arm)
@@ -65,9 +66,9 @@ int nearest_solution(const IkResult &r, const JointVector &q);
 
 struct NumericIkOptions {
     int max_iterations = 200;
-    double tolerance = 1e-10;  // on |position error| (m) + |rotation error| (rad)
-    double max_step = 0.25;    // rad per iteration and joint: keeps DLS on one branch
-    bool apply_limits = true;  // project every iterate into the joint limits
+    double tolerance = 1e-10; // on |position error| (m) + |rotation error| (rad)
+    double max_step = 0.25;   // rad per iteration and joint: keeps DLS on one branch
+    bool apply_limits = true; // project every iterate into the joint limits
 };
 
 struct NumericIkResult {

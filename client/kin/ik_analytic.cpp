@@ -15,8 +15,10 @@
 
 #include <cmath>
 
-namespace tars::kin {
-namespace {
+namespace tars::kin
+{
+namespace
+{
 
 constexpr double kPi = 3.14159265358979323846;
 // Tolerances, all in the units of the quantity compared:
@@ -30,9 +32,9 @@ constexpr double kPi = 3.14159265358979323846;
 constexpr double kReachSlack = 1e-9;
 constexpr double kAxisEps = 1e-9;
 
-
 // R <- R * Rz(t) Rx(alpha), rotation part of the DH product.
-inline void rot_dh(Eigen::Matrix3d &R, double t, double ca, double sa) {
+inline void rot_dh(Eigen::Matrix3d &R, double t, double ca, double sa)
+{
     const double ct = std::cos(t), st = std::sin(t);
     const Eigen::Vector3d cx = R.col(0) * ct + R.col(1) * st;
     const Eigen::Vector3d cy = R.col(1) * ct - R.col(0) * st;
@@ -42,32 +44,41 @@ inline void rot_dh(Eigen::Matrix3d &R, double t, double ca, double sa) {
     R.col(2) = cz * ca - cy * sa;
 }
 
-inline double wrap_near(double a, double ref) {
+inline double wrap_near(double a, double ref)
+{
     return a + 2 * kPi * std::round((ref - a) / (2 * kPi));
 }
 
 } // namespace
 
-std::string branch_name(uint8_t b) {
+std::string branch_name(uint8_t b)
+{
     std::string s = (b & kBranchArmLeft) ? "left" : "right";
     s += (b & kBranchElbowDown) ? "/down" : "/up";
     s += (b & kBranchWristFlip) ? "/flip" : "/noflip";
     return s;
 }
 
-const char *ik_status_name(IkStatus s) {
+const char *ik_status_name(IkStatus s)
+{
     switch (s) {
-    case IkStatus::kOk: return "ok";
-    case IkStatus::kUnreachable: return "unreachable";
-    case IkStatus::kOutsideLimits: return "outside joint limits";
-    case IkStatus::kNoClosedForm: return "no closed form for this arm";
-    case IkStatus::kInvalidInput: return "invalid (non-finite) input";
+    case IkStatus::kOk:
+        return "ok";
+    case IkStatus::kUnreachable:
+        return "unreachable";
+    case IkStatus::kOutsideLimits:
+        return "outside joint limits";
+    case IkStatus::kNoClosedForm:
+        return "no closed form for this arm";
+    case IkStatus::kInvalidInput:
+        return "invalid (non-finite) input";
     }
     return "?";
 }
 
 IkResult ik_analytic(const RobotModel &m, const Eigen::Isometry3d &T_base_tool,
-                     const JointVector &q_ref, const IkOptions &opt) {
+                     const JointVector &q_ref, const IkOptions &opt)
+{
     IkResult res;
     if (m.ik_structure() != IkStructure::kPumaType) {
         res.status = IkStatus::kNoClosedForm;
@@ -83,14 +94,18 @@ IkResult ik_analytic(const RobotModel &m, const Eigen::Isometry3d &T_base_tool,
 
     // Flange pose in frame 0.
     Eigen::Isometry3d T06 = T_base_tool;
-    if (!m.T_base_0().matrix().isIdentity(0.0)) T06 = m.T_base_0().inverse(Eigen::Isometry) * T06;
-    if (!m.T_flange_tool().matrix().isIdentity(0.0)) T06 = T06 * m.T_flange_tool().inverse(Eigen::Isometry);
+    if (!m.T_base_0().matrix().isIdentity(0.0))
+        T06 = m.T_base_0().inverse(Eigen::Isometry) * T06;
+    if (!m.T_flange_tool().matrix().isIdentity(0.0))
+        T06 = T06 * m.T_flange_tool().inverse(Eigen::Isometry);
     const Eigen::Matrix3d R06 = T06.linear();
-    const Eigen::Vector3d w = T06.translation() - R06 * Eigen::Vector3d(r6.a, r6.d * sa6, r6.d * ca6);
+    const Eigen::Vector3d w =
+        T06.translation() - R06 * Eigen::Vector3d(r6.a, r6.d * sa6, r6.d * ca6);
 
     // theta-space reference (theta = q + offset).
     JointVector th_ref;
-    for (int i = 0; i < kJoints; ++i) th_ref[i] = q_ref[i] + m.dh(i).offset;
+    for (int i = 0; i < kJoints; ++i)
+        th_ref[i] = q_ref[i] + m.dh(i).offset;
 
     const double D = r2.d + r3.d;
     const double a2 = r2.a;
@@ -126,8 +141,9 @@ IkResult ik_analytic(const RobotModel &m, const Eigen::Isometry3d &T_base_tool,
         const double rho_sq = x1 * x1 + y1 * y1;
         double cpsi = (rho_sq - a2 * a2 - L * L) / (2 * a2 * L);
         if (std::fabs(cpsi) > 1) {
-            if (std::fabs(cpsi) > 1 + kReachSlack) continue; // too far or too close
-            cpsi = cpsi > 0 ? 1 : -1;                        // elbow stretched / folded
+            if (std::fabs(cpsi) > 1 + kReachSlack)
+                continue;             // too far or too close
+            cpsi = cpsi > 0 ? 1 : -1; // elbow stretched / folded
         }
         any_reachable = true;
         const double psi_abs = std::acos(cpsi);
@@ -169,8 +185,8 @@ IkResult ik_analytic(const RobotModel &m, const Eigen::Isometry3d &T_base_tool,
             for (int flip = 0; flip < 2; ++flip) {
                 // The flipped wrist reaches the same orientation:
                 // Rz(t4 + pi) Rx4 Rz(-t5) Rx5 Rz(t6 + pi) = Rz(t4) Rx4 Rz(t5) Rx5 Rz(t6).
-                const double th[6] = {t1, t2, t3, flip ? t4 + kPi : t4, flip ? -t5 : t5,
-                                      flip ? t6 + kPi : t6};
+                const double th[6] = {
+                    t1, t2, t3, flip ? t4 + kPi : t4, flip ? -t5 : t5, flip ? t6 + kPi : t6};
                 IkSolution sol;
                 sol.branch = static_cast<uint8_t>((arm ? kBranchArmLeft : 0) |
                                                   (elbow ? kBranchElbowDown : 0) |
@@ -180,22 +196,28 @@ IkResult ik_analytic(const RobotModel &m, const Eigen::Isometry3d &T_base_tool,
                     const double qi = th[i] - m.dh(i).offset;
                     if (opt.apply_limits) {
                         auto v = m.wrap_into_limits(i, qi, q_ref[i]);
-                        if (!v) ok = false;
-                        else sol.q[i] = *v;
+                        if (!v)
+                            ok = false;
+                        else
+                            sol.q[i] = *v;
                     } else {
                         sol.q[i] = wrap_near(qi, q_ref[i]);
                     }
                 }
-                if (ok) res.solutions[static_cast<size_t>(res.count++)] = sol;
+                if (ok)
+                    res.solutions[static_cast<size_t>(res.count++)] = sol;
             }
         }
     }
-    if (res.count > 0) res.status = IkStatus::kOk;
-    else res.status = any_reachable ? IkStatus::kOutsideLimits : IkStatus::kUnreachable;
+    if (res.count > 0)
+        res.status = IkStatus::kOk;
+    else
+        res.status = any_reachable ? IkStatus::kOutsideLimits : IkStatus::kUnreachable;
     return res;
 }
 
-int nearest_solution(const IkResult &r, const JointVector &q) {
+int nearest_solution(const IkResult &r, const JointVector &q)
+{
     int best = -1;
     double best_d = 0;
     for (int i = 0; i < r.count; ++i) {

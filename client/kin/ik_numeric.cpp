@@ -13,13 +13,16 @@
 #include <algorithm>
 #include <cmath>
 
-namespace tars::kin {
-namespace {
+namespace tars::kin
+{
+namespace
+{
 
 using Twist = Eigen::Matrix<double, 6, 1>;
 
 // [position error; rotation error as an axis-angle vector], base frame.
-Twist pose_error(const Eigen::Isometry3d &target, const Eigen::Isometry3d &cur) {
+Twist pose_error(const Eigen::Isometry3d &target, const Eigen::Isometry3d &cur)
+{
     Twist e;
     e.head<3>() = target.translation() - cur.translation();
     const Eigen::AngleAxisd aa(target.linear() * cur.linear().transpose());
@@ -27,19 +30,28 @@ Twist pose_error(const Eigen::Isometry3d &target, const Eigen::Isometry3d &cur) 
     return e;
 }
 
-double error_norm(const Twist &e) { return e.head<3>().norm() + e.tail<3>().norm(); }
+double error_norm(const Twist &e)
+{
+    return e.head<3>().norm() + e.tail<3>().norm();
+}
 // The damped step is a descent direction for the squared 2-norm, so steps are
 // accepted on that, while convergence is judged on error_norm().
-double merit(const Twist &e) { return e.squaredNorm(); }
+double merit(const Twist &e)
+{
+    return e.squaredNorm();
+}
 
-void project_limits(const RobotModel &m, JointVector &q) {
-    for (int i = 0; i < kJoints; ++i) q[i] = std::clamp(q[i], m.limits(i).min, m.limits(i).max);
+void project_limits(const RobotModel &m, JointVector &q)
+{
+    for (int i = 0; i < kJoints; ++i)
+        q[i] = std::clamp(q[i], m.limits(i).min, m.limits(i).max);
 }
 
 } // namespace
 
 NumericIkResult ik_numeric(const RobotModel &m, const Eigen::Isometry3d &T_base_tool,
-                           const JointVector &q_seed, const NumericIkOptions &opt) {
+                           const JointVector &q_seed, const NumericIkOptions &opt)
+{
     NumericIkResult r;
     r.q = q_seed;
     if (!T_base_tool.matrix().allFinite() || !q_seed.allFinite()) {
@@ -47,12 +59,14 @@ NumericIkResult ik_numeric(const RobotModel &m, const Eigen::Isometry3d &T_base_
         r.position_error = r.rotation_error = INFINITY;
         return r;
     }
-    if (opt.apply_limits) project_limits(m, r.q);
+    if (opt.apply_limits)
+        project_limits(m, r.q);
     Twist e = pose_error(T_base_tool, tool_pose(m, r.q));
     double err = error_norm(e);
     double f = merit(e);
     double lambda = 1e-3;
-    for (r.iterations = 0; r.iterations < opt.max_iterations && err > opt.tolerance; ++r.iterations) {
+    for (r.iterations = 0; r.iterations < opt.max_iterations && err > opt.tolerance;
+         ++r.iterations) {
         Jacobian J = jacobian_base(m, r.q);
         JointVector dq = JointVector::Zero();
         // Active set: a joint sitting on a limit whose step points outward is
@@ -62,7 +76,8 @@ NumericIkResult ik_numeric(const RobotModel &m, const Eigen::Isometry3d &T_base_
             Jacobian A = J * J.transpose();
             A.diagonal().array() += lambda * lambda;
             dq = J.transpose() * A.ldlt().solve(e);
-            if (!opt.apply_limits) break;
+            if (!opt.apply_limits)
+                break;
             bool frozen = false;
             for (int i = 0; i < kJoints; ++i) {
                 const bool at_min = r.q[i] <= m.limits(i).min && dq[i] < 0;
@@ -72,13 +87,17 @@ NumericIkResult ik_numeric(const RobotModel &m, const Eigen::Isometry3d &T_base_
                     frozen = true;
                 }
             }
-            if (!frozen) break;
+            if (!frozen)
+                break;
         }
         const double big = dq.cwiseAbs().maxCoeff();
-        if (!std::isfinite(big)) break;
-        if (big > opt.max_step) dq *= opt.max_step / big;
+        if (!std::isfinite(big))
+            break;
+        if (big > opt.max_step)
+            dq *= opt.max_step / big;
         JointVector q_new = r.q + dq;
-        if (opt.apply_limits) project_limits(m, q_new);
+        if (opt.apply_limits)
+            project_limits(m, q_new);
         const Twist e_new = pose_error(T_base_tool, tool_pose(m, q_new));
         const double f_new = merit(e_new);
         if (f_new < f) {
@@ -89,7 +108,8 @@ NumericIkResult ik_numeric(const RobotModel &m, const Eigen::Isometry3d &T_base_
             lambda = std::max(lambda * 0.3, 1e-9);
         } else {
             lambda *= 10;
-            if (lambda > 1e8) break; // no descent direction left: a local minimum
+            if (lambda > 1e8)
+                break; // no descent direction left: a local minimum
         }
     }
     r.position_error = e.head<3>().norm();
@@ -99,9 +119,11 @@ NumericIkResult ik_numeric(const RobotModel &m, const Eigen::Isometry3d &T_base_
 }
 
 std::optional<JointVector> solve_ik(const RobotModel &m, const Eigen::Isometry3d &T_base_tool,
-                                    const JointVector &q_current, IkStatus *status) {
+                                    const JointVector &q_current, IkStatus *status)
+{
     auto set = [&](IkStatus s) {
-        if (status) *status = s;
+        if (status)
+            *status = s;
     };
     if (!T_base_tool.matrix().allFinite() || !q_current.allFinite()) {
         set(IkStatus::kInvalidInput);
@@ -111,14 +133,16 @@ std::optional<JointVector> solve_ik(const RobotModel &m, const Eigen::Isometry3d
         const IkResult r = ik_analytic(m, T_base_tool, q_current);
         set(r.status);
         const int i = nearest_solution(r, q_current);
-        if (i < 0) return std::nullopt;
+        if (i < 0)
+            return std::nullopt;
         return r.solutions[static_cast<size_t>(i)].q;
     }
     const NumericIkResult r = ik_numeric(m, T_base_tool, q_current);
     // The numeric solver cannot tell "unreachable" from "stuck in a local
     // minimum"; both are reported as unreachable from this seed.
     set(r.converged ? IkStatus::kOk : IkStatus::kUnreachable);
-    if (!r.converged) return std::nullopt;
+    if (!r.converged)
+        return std::nullopt;
     return r.q;
 }
 

@@ -9,9 +9,11 @@
 #include <Eigen/SVD>
 #include <cmath>
 
-namespace tars::kin {
+namespace tars::kin
+{
 
-Jacobian jacobian_base(const RobotModel &m, const JointVector &q) {
+Jacobian jacobian_base(const RobotModel &m, const JointVector &q)
+{
     const auto f = link_frames(m, q);
     const Eigen::Vector3d p = (f[6] * m.T_flange_tool()).translation();
     Jacobian J;
@@ -20,14 +22,16 @@ Jacobian jacobian_base(const RobotModel &m, const JointVector &q) {
         const Eigen::Isometry3d &F = f[static_cast<size_t>(generic ? i + 1 : i)];
         const Eigen::Vector3d z = generic ? Eigen::Vector3d(F.linear() * m.chain_joint(i).axis)
                                           : Eigen::Vector3d(F.linear().col(2));
-        const Eigen::Vector3d o = generic ? Eigen::Vector3d(F * m.chain_joint(i).point) : F.translation();
+        const Eigen::Vector3d o =
+            generic ? Eigen::Vector3d(F * m.chain_joint(i).point) : F.translation();
         J.block<3, 1>(0, i) = z.cross(p - o);
         J.block<3, 1>(3, i) = z;
     }
     return J;
 }
 
-Jacobian jacobian_tool(const RobotModel &m, const JointVector &q) {
+Jacobian jacobian_tool(const RobotModel &m, const JointVector &q)
+{
     const Eigen::Matrix3d Rt = tool_pose(m, q).linear().transpose();
     Jacobian J = jacobian_base(m, q);
     J.topRows<3>() = Rt * J.topRows<3>();
@@ -35,20 +39,26 @@ Jacobian jacobian_tool(const RobotModel &m, const JointVector &q) {
     return J;
 }
 
-double manipulability(const Jacobian &J) { return std::fabs(J.determinant()); }
+double manipulability(const Jacobian &J)
+{
+    return std::fabs(J.determinant());
+}
 
-SingularityMeasures singularity_measures(const RobotModel &m, const JointVector &q) {
+SingularityMeasures singularity_measures(const RobotModel &m, const JointVector &q)
+{
     SingularityMeasures s;
     const Jacobian J = jacobian_base(m, q);
     double reach = 0;
     if (m.kind() == ModelKind::kChain) {
         // Sum of the link lengths beyond the shoulder: the same scale as
         // |a2| + |(a3, d4)| for a DH arm, up to the wrist offsets.
-        for (int i = 1; i < kJoints; ++i) reach += m.chain_joint(i).origin.translation().norm();
+        for (int i = 1; i < kJoints; ++i)
+            reach += m.chain_joint(i).origin.translation().norm();
     } else {
         reach = std::fabs(m.dh(1).a) + std::hypot(m.dh(2).a, m.dh(3).d);
     }
-    if (!(reach > 1e-6)) reach = 1.0; // degenerate tables: fall back to metres
+    if (!(reach > 1e-6))
+        reach = 1.0; // degenerate tables: fall back to metres
     Jacobian Jn = J;
     Jn.topRows<3>() /= reach;
     Eigen::JacobiSVD<Jacobian> svd(Jn);

@@ -4,7 +4,8 @@
 
 #include "kin/robot_model.hpp"
 
-namespace tars::kin {
+namespace tars::kin
+{
 
 using Jacobian = Eigen::Matrix<double, 6, 6>;
 

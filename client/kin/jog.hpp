@@ -8,7 +8,8 @@
 #include "kin/ik.hpp"
 #include "kin/robot_model.hpp"
 
-namespace tars::kin {
+namespace tars::kin
+{
 
 enum class JogFrame {
     kBase,  // dX along base axes; dM rotates the tool about base axes, through the tool point
@@ -52,8 +53,14 @@ MoveResult move_pose_absolute(const RobotModel &m, const JointVector &q_current,
                               const Eigen::Isometry3d &T_base_tool);
 
 // Gripper opening in [0, 1] (0 closed): open/close commands and increments.
-inline double gripper_open() { return 1.0; }
-inline double gripper_close() { return 0.0; }
+inline double gripper_open()
+{
+    return 1.0;
+}
+inline double gripper_close()
+{
+    return 0.0;
+}
 double gripper_increment(double opening, double delta);
 
 } // namespace tars::kin

@@ -6,8 +6,10 @@
 #include <cmath>
 #include <cstdio>
 
-namespace tars::kin {
-namespace {
+namespace tars::kin
+{
+namespace
+{
 
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kDeg = kPi / 180.0;
@@ -15,18 +17,27 @@ constexpr double kDeg = kPi / 180.0;
 // treated as exact when choosing the closed-form inverse.
 constexpr double kStructureTol = 1e-9;
 
-bool is_right_angle(double alpha) { return std::fabs(std::fabs(alpha) - kPi / 2) < kStructureTol; }
-bool is_zero(double v) { return std::fabs(v) < kStructureTol; }
+bool is_right_angle(double alpha)
+{
+    return std::fabs(std::fabs(alpha) - kPi / 2) < kStructureTol;
+}
+bool is_zero(double v)
+{
+    return std::fabs(v) < kStructureTol;
+}
 
-bool finite_iso(const Eigen::Isometry3d &T) {
-    if (!T.matrix().allFinite()) return false;
+bool finite_iso(const Eigen::Isometry3d &T)
+{
+    if (!T.matrix().allFinite())
+        return false;
     // An isometry must carry an orthonormal rotation with det +1; files hand
     // us rpy so this guards only programmatic descriptions.
     Eigen::Matrix3d R = T.linear();
     return (R.transpose() * R - Eigen::Matrix3d::Identity()).norm() < 1e-6 && R.determinant() > 0;
 }
 
-std::string joint_field(int i, const char *field) {
+std::string joint_field(int i, const char *field)
+{
     char buf[64];
     std::snprintf(buf, sizeof buf, "joints[%d].%s", i, field);
     return buf;
@@ -34,14 +45,15 @@ std::string joint_field(int i, const char *field) {
 
 } // namespace
 
-RobotModel::RobotModel(const RobotDescription &desc) : desc_(desc) {
+RobotModel::RobotModel(const RobotDescription &desc) : desc_(desc)
+{
     const auto &t = desc_.dh;
     // A generic chain has no closed form here: a PUMA-type URDF arrives as a
     // DH table (the loader converts it), so only DH tables are classified.
-    bool puma = desc_.kind == ModelKind::kDh && is_right_angle(t[0].alpha) && is_zero(t[1].alpha) && is_right_angle(t[2].alpha) &&
-                is_right_angle(t[3].alpha) && is_right_angle(t[4].alpha) && is_zero(t[3].a) &&
-                is_zero(t[4].a) && is_zero(t[4].d) && !is_zero(t[1].a) &&
-                !is_zero(std::hypot(t[2].a, t[3].d));
+    bool puma = desc_.kind == ModelKind::kDh && is_right_angle(t[0].alpha) && is_zero(t[1].alpha) &&
+                is_right_angle(t[2].alpha) && is_right_angle(t[3].alpha) &&
+                is_right_angle(t[4].alpha) && is_zero(t[3].a) && is_zero(t[4].a) &&
+                is_zero(t[4].d) && !is_zero(t[1].a) && !is_zero(std::hypot(t[2].a, t[3].d));
     structure_ = puma ? IkStructure::kPumaType : IkStructure::kNumericOnly;
     for (size_t i = 0; i < 6; ++i) {
         double al = t[i].alpha;
@@ -57,7 +69,8 @@ RobotModel::RobotModel(const RobotDescription &desc) : desc_(desc) {
     }
 }
 
-RobotModel RobotModel::puma560() {
+RobotModel RobotModel::puma560()
+{
     RobotDescription d;
     d.name = "puma560";
     // DESIGN.md's table, typed once in proto/base/puma560.h.
@@ -70,26 +83,34 @@ RobotModel RobotModel::puma560() {
     return RobotModel(d);
 }
 
-std::optional<RobotModel> RobotModel::create(const RobotDescription &desc, std::string *err) {
+std::optional<RobotModel> RobotModel::create(const RobotDescription &desc, std::string *err)
+{
     auto fail = [&](const std::string &msg) -> std::optional<RobotModel> {
-        if (err) *err = msg;
+        if (err)
+            *err = msg;
         return std::nullopt;
     };
     for (int i = 0; i < kJoints; ++i) {
         const ChainJoint &c = desc.chain[static_cast<size_t>(i)];
         if (desc.kind == ModelKind::kChain) {
-            if (!finite_iso(c.origin)) return fail(joint_field(i, "origin") + ": not a finite rigid transform");
+            if (!finite_iso(c.origin))
+                return fail(joint_field(i, "origin") + ": not a finite rigid transform");
             // FK rotates by q about the axis as given: a non-unit axis would
             // scale the rotation angle (Rodrigues), so it is refused, not fixed.
             if (!c.axis.allFinite() || std::fabs(c.axis.norm() - 1.0) > 1e-12)
                 return fail(joint_field(i, "axis") + ": need a finite unit vector");
-            if (!c.point.allFinite()) return fail(joint_field(i, "point") + ": not finite");
+            if (!c.point.allFinite())
+                return fail(joint_field(i, "point") + ": not finite");
         }
         const DhRow &r = desc.dh[static_cast<size_t>(i)];
-        if (!std::isfinite(r.a)) return fail(joint_field(i, "a") + ": not finite");
-        if (!std::isfinite(r.alpha)) return fail(joint_field(i, "alpha") + ": not finite");
-        if (!std::isfinite(r.d)) return fail(joint_field(i, "d") + ": not finite");
-        if (!std::isfinite(r.offset)) return fail(joint_field(i, "offset") + ": not finite");
+        if (!std::isfinite(r.a))
+            return fail(joint_field(i, "a") + ": not finite");
+        if (!std::isfinite(r.alpha))
+            return fail(joint_field(i, "alpha") + ": not finite");
+        if (!std::isfinite(r.d))
+            return fail(joint_field(i, "d") + ": not finite");
+        if (!std::isfinite(r.offset))
+            return fail(joint_field(i, "offset") + ": not finite");
         const JointLimits &l = desc.limits[static_cast<size_t>(i)];
         if (!std::isfinite(l.min) || !std::isfinite(l.max) || !(l.min < l.max))
             return fail(joint_field(i, "min/max") + ": need finite min < max");
@@ -101,8 +122,10 @@ std::optional<RobotModel> RobotModel::create(const RobotDescription &desc, std::
         if (!(rad > 0) || !std::isfinite(rad))
             return fail(joint_field(i, "radius") + ": must be finite and > 0");
     }
-    if (!finite_iso(desc.T_base_0)) return fail("base: not a finite rigid transform");
-    if (!finite_iso(desc.T_flange_tool)) return fail("tool: not a finite rigid transform");
+    if (!finite_iso(desc.T_base_0))
+        return fail("base: not a finite rigid transform");
+    if (!finite_iso(desc.T_flange_tool))
+        return fail("tool: not a finite rigid transform");
     const GripperGeometry &g = desc.gripper;
     if (!g.palm_size.allFinite() || (g.palm_size.array() <= 0).any())
         return fail("gripper.palm: sizes must be finite and > 0");
@@ -114,30 +137,39 @@ std::optional<RobotModel> RobotModel::create(const RobotDescription &desc, std::
     return RobotModel(desc);
 }
 
-int RobotModel::first_violated_joint(const JointVector &q) const {
+int RobotModel::first_violated_joint(const JointVector &q) const
+{
     for (int i = 0; i < kJoints; ++i) {
         const JointLimits &l = limits(i);
         // Written so that NaN counts as a violation.
-        if (!(q[i] >= l.min && q[i] <= l.max)) return i;
+        if (!(q[i] >= l.min && q[i] <= l.max))
+            return i;
     }
     return -1;
 }
 
-bool RobotModel::within_limits(const JointVector &q) const { return first_violated_joint(q) < 0; }
+bool RobotModel::within_limits(const JointVector &q) const
+{
+    return first_violated_joint(q) < 0;
+}
 
-std::optional<double> RobotModel::wrap_into_limits(int i, double angle, double reference) const {
-    if (!std::isfinite(angle)) return std::nullopt;
+std::optional<double> RobotModel::wrap_into_limits(int i, double angle, double reference) const
+{
+    if (!std::isfinite(angle))
+        return std::nullopt;
     const JointLimits &l = limits(i);
     const double two_pi = 2 * kPi;
     // A tiny slack keeps solutions that sit exactly on a limit (e.g. the
     // analytic inverse of a pose produced at q = limit) from being lost to
     // rounding; the result is clamped back onto the limit.
     const double slack = 1e-9;
-    if (!std::isfinite(reference)) reference = 0.5 * (l.min + l.max);
+    if (!std::isfinite(reference))
+        reference = 0.5 * (l.min + l.max);
     // Candidates angle + 2*pi*k in [min, max]; pick the one nearest reference.
     double k_lo = std::ceil((l.min - slack - angle) / two_pi);
     double k_hi = std::floor((l.max + slack - angle) / two_pi);
-    if (k_lo > k_hi) return std::nullopt;
+    if (k_lo > k_hi)
+        return std::nullopt;
     double k_ref = std::round((reference - angle) / two_pi);
     double k = std::min(std::max(k_ref, k_lo), k_hi);
     double v = angle + two_pi * k;

@@ -13,7 +13,8 @@
 #include <optional>
 #include <string>
 
-namespace tars::kin {
+namespace tars::kin
+{
 
 using JointVector = Eigen::Matrix<double, 6, 1>;
 
@@ -73,7 +74,7 @@ struct RobotDescription {
     // empty for DH tables, whose joints are named joints[i].
     std::array<std::string, kJoints> joint_names{};
     std::array<JointLimits, kJoints> limits{};
-    Eigen::Isometry3d T_base_0 = Eigen::Isometry3d::Identity();    // base transform
+    Eigen::Isometry3d T_base_0 = Eigen::Isometry3d::Identity();      // base transform
     Eigen::Isometry3d T_flange_tool = Eigen::Isometry3d::Identity(); // tool transform
     bool has_base_transform = false; // set explicitly by the description
     bool has_tool_transform = false;
@@ -83,12 +84,13 @@ struct RobotDescription {
 
 // Which closed-form inverse applies (see ik_analytic.hpp).
 enum class IkStructure {
-    kNumericOnly,  // no closed form: use ik_numeric()
-    kPumaType,     // alpha1,alpha3,alpha4,alpha5 = +-90deg, alpha2 = 0, spherical wrist
+    kNumericOnly, // no closed form: use ik_numeric()
+    kPumaType,    // alpha1,alpha3,alpha4,alpha5 = +-90deg, alpha2 = 0, spherical wrist
 };
 
-class RobotModel {
-public:
+class RobotModel
+{
+  public:
     // The standard-DH PUMA 560 of DESIGN.md (Corke's Robotics Toolbox values).
     static RobotModel puma560();
 
@@ -96,21 +98,60 @@ public:
     // naming the field at fault in *err.
     static std::optional<RobotModel> create(const RobotDescription &desc, std::string *err);
 
-    const RobotDescription &description() const { return desc_; }
-    const std::string &name() const { return desc_.name; }
-    ModelKind kind() const { return desc_.kind; }
-    const DhRow &dh(int i) const { return desc_.dh[static_cast<size_t>(i)]; }
-    const ChainJoint &chain_joint(int i) const { return desc_.chain[static_cast<size_t>(i)]; }
-    const JointLimits &limits(int i) const { return desc_.limits[static_cast<size_t>(i)]; }
-    const Eigen::Isometry3d &T_base_0() const { return desc_.T_base_0; }
-    const Eigen::Isometry3d &T_flange_tool() const { return desc_.T_flange_tool; }
-    double link_radius(int i) const { return desc_.link_radius[static_cast<size_t>(i)]; }
-    const GripperGeometry &gripper() const { return desc_.gripper; }
-    IkStructure ik_structure() const { return structure_; }
+    const RobotDescription &description() const
+    {
+        return desc_;
+    }
+    const std::string &name() const
+    {
+        return desc_.name;
+    }
+    ModelKind kind() const
+    {
+        return desc_.kind;
+    }
+    const DhRow &dh(int i) const
+    {
+        return desc_.dh[static_cast<size_t>(i)];
+    }
+    const ChainJoint &chain_joint(int i) const
+    {
+        return desc_.chain[static_cast<size_t>(i)];
+    }
+    const JointLimits &limits(int i) const
+    {
+        return desc_.limits[static_cast<size_t>(i)];
+    }
+    const Eigen::Isometry3d &T_base_0() const
+    {
+        return desc_.T_base_0;
+    }
+    const Eigen::Isometry3d &T_flange_tool() const
+    {
+        return desc_.T_flange_tool;
+    }
+    double link_radius(int i) const
+    {
+        return desc_.link_radius[static_cast<size_t>(i)];
+    }
+    const GripperGeometry &gripper() const
+    {
+        return desc_.gripper;
+    }
+    IkStructure ik_structure() const
+    {
+        return structure_;
+    }
     // cos/sin of alpha_i, snapped to exact 0/+-1 for right angles so that the
     // forward model has exactly the structure the closed-form inverse assumes.
-    double cos_alpha(int i) const { return cos_alpha_[static_cast<size_t>(i)]; }
-    double sin_alpha(int i) const { return sin_alpha_[static_cast<size_t>(i)]; }
+    double cos_alpha(int i) const
+    {
+        return cos_alpha_[static_cast<size_t>(i)];
+    }
+    double sin_alpha(int i) const
+    {
+        return sin_alpha_[static_cast<size_t>(i)];
+    }
 
     // True when every q_i lies in [min_i, max_i] (and q is finite).
     bool within_limits(const JointVector &q) const;
@@ -120,7 +161,7 @@ public:
     // `reference`; nullopt when no representative fits.
     std::optional<double> wrap_into_limits(int i, double angle, double reference) const;
 
-private:
+  private:
     explicit RobotModel(const RobotDescription &desc);
     RobotDescription desc_;
     IkStructure structure_ = IkStructure::kNumericOnly;

@@ -15,45 +15,51 @@
 
 using namespace tars::kin;
 
-namespace {
+namespace
+{
 
 constexpr double kPi = 3.14159265358979323846;
 
-void usage(FILE *out) {
-    std::fprintf(out,
-                 "usage: tars-kin fk [--robot FILE] q1 q2 q3 q4 q5 q6\n"
-                 "       tars-kin fk [--robot FILE] --batch   < lines of 6 joint angles\n"
-                 "       tars-kin ik [--robot FILE] x y z r11 r12 r13 r21 r22 r23 r31 r32 r33\n"
-                 "       tars-kin ik [--robot FILE] --batch   < lines of 12 pose numbers\n"
-                 "\n"
-                 "Angles in radians, lengths in metres. A pose is the tool pose in the robot's\n"
-                 "base frame (= DH frame 0 unless the robot file sets base/tool transforms):\n"
-                 "position x y z, then the rotation matrix row-major.\n"
-                 "  fk --batch prints per input line: x y z r11 ... r33\n"
-                 "  ik --batch prints per input line: n, then n solutions of 6 angles: every\n"
-                 "             closed-form branch that reaches the pose within the joint limits,\n"
-                 "             angles wrapped into the limit range (n = 0: none).\n"
-                 "A malformed input line is an error naming its line number (exit 1); the lines\n"
-                 "before it have been answered in full. Without --robot: the PUMA 560 of DESIGN.md.\n"
-                 "Robot files: YAML DH tables, URDF (*.urdf, 6 revolute joints in the chain from\n"
-                 "the root to the only leaf) or a YAML file naming a URDF (urdf:, base_link:,\n"
-                 "tip_link:, acceleration limits, ...); see docs/kinematics.md. ik needs a\n"
-                 "PUMA-type arm (a URDF whose axes form one is recognised).\n");
+void usage(FILE *out)
+{
+    std::fprintf(
+        out, "usage: tars-kin fk [--robot FILE] q1 q2 q3 q4 q5 q6\n"
+             "       tars-kin fk [--robot FILE] --batch   < lines of 6 joint angles\n"
+             "       tars-kin ik [--robot FILE] x y z r11 r12 r13 r21 r22 r23 r31 r32 r33\n"
+             "       tars-kin ik [--robot FILE] --batch   < lines of 12 pose numbers\n"
+             "\n"
+             "Angles in radians, lengths in metres. A pose is the tool pose in the robot's\n"
+             "base frame (= DH frame 0 unless the robot file sets base/tool transforms):\n"
+             "position x y z, then the rotation matrix row-major.\n"
+             "  fk --batch prints per input line: x y z r11 ... r33\n"
+             "  ik --batch prints per input line: n, then n solutions of 6 angles: every\n"
+             "             closed-form branch that reaches the pose within the joint limits,\n"
+             "             angles wrapped into the limit range (n = 0: none).\n"
+             "A malformed input line is an error naming its line number (exit 1); the lines\n"
+             "before it have been answered in full. Without --robot: the PUMA 560 of DESIGN.md.\n"
+             "Robot files: YAML DH tables, URDF (*.urdf, 6 revolute joints in the chain from\n"
+             "the root to the only leaf) or a YAML file naming a URDF (urdf:, base_link:,\n"
+             "tip_link:, acceleration limits, ...); see docs/kinematics.md. ik needs a\n"
+             "PUMA-type arm (a URDF whose axes form one is recognised).\n");
 }
 
 // Parses exactly n whitespace-separated finite numbers; false + reason otherwise.
-bool parse_numbers(const std::string &line, size_t n, std::vector<double> *out, std::string *why) {
+bool parse_numbers(const std::string &line, size_t n, std::vector<double> *out, std::string *why)
+{
     out->clear();
     const char *p = line.c_str();
     for (;;) {
-        while (*p == ' ' || *p == '\t' || *p == '\r') ++p;
-        if (!*p) break;
+        while (*p == ' ' || *p == '\t' || *p == '\r')
+            ++p;
+        if (!*p)
+            break;
         char *end = nullptr;
         errno = 0;
         double v = std::strtod(p, &end);
         if (end == p || (*end && *end != ' ' && *end != '\t' && *end != '\r')) {
             const char *tok_end = p;
-            while (*tok_end && *tok_end != ' ' && *tok_end != '\t' && *tok_end != '\r') ++tok_end;
+            while (*tok_end && *tok_end != ' ' && *tok_end != '\t' && *tok_end != '\r')
+                ++tok_end;
             *why = "not a number: '" + std::string(p, static_cast<size_t>(tok_end - p)) + "'";
             return false;
         }
@@ -71,7 +77,8 @@ bool parse_numbers(const std::string &line, size_t n, std::vector<double> *out, 
     return true;
 }
 
-std::string format_pose(const Eigen::Isometry3d &T) {
+std::string format_pose(const Eigen::Isometry3d &T)
+{
     char buf[512];
     const Eigen::Vector3d p = T.translation();
     const Eigen::Matrix3d R = T.linear();
@@ -84,7 +91,8 @@ std::string format_pose(const Eigen::Isometry3d &T) {
 
 // Builds a pose from 12 numbers; the rotation must be orthonormal to 1e-6
 // (inputs printed with fewer digits are accepted) and is re-orthonormalised.
-bool pose_from(const std::vector<double> &v, Eigen::Isometry3d *T, std::string *why) {
+bool pose_from(const std::vector<double> &v, Eigen::Isometry3d *T, std::string *why)
+{
     Eigen::Matrix3d R;
     R << v[3], v[4], v[5], v[6], v[7], v[8], v[9], v[10], v[11];
     if ((R.transpose() * R - Eigen::Matrix3d::Identity()).norm() > 1e-6 || R.determinant() < 0) {
@@ -97,7 +105,8 @@ bool pose_from(const std::vector<double> &v, Eigen::Isometry3d *T, std::string *
     return true;
 }
 
-std::string format_ik(const IkResult &r) {
+std::string format_ik(const IkResult &r)
+{
     std::string s = std::to_string(r.count);
     char buf[64];
     for (int i = 0; i < r.count; ++i)
@@ -108,7 +117,8 @@ std::string format_ik(const IkResult &r) {
     return s;
 }
 
-int run_batch(const RobotModel &m, bool fk) {
+int run_batch(const RobotModel &m, bool fk)
+{
     std::string line;
     std::vector<double> v;
     std::string why;
@@ -124,7 +134,8 @@ int run_batch(const RobotModel &m, bool fk) {
         std::string out;
         if (fk) {
             JointVector q;
-            for (int i = 0; i < 6; ++i) q[i] = v[static_cast<size_t>(i)];
+            for (int i = 0; i < 6; ++i)
+                q[i] = v[static_cast<size_t>(i)];
             out = format_pose(tool_pose(m, q));
         } else {
             Eigen::Isometry3d T;
@@ -145,7 +156,8 @@ int run_batch(const RobotModel &m, bool fk) {
     return std::fflush(stdout) == 0 ? 0 : 1;
 }
 
-void print_pose_readable(const Eigen::Isometry3d &T) {
+void print_pose_readable(const Eigen::Isometry3d &T)
+{
     const Eigen::Vector3d p = T.translation();
     const Eigen::Matrix3d R = T.linear();
     // ZYX (yaw-pitch-roll) angles for humans; the matrix is the truth.
@@ -160,7 +172,8 @@ void print_pose_readable(const Eigen::Isometry3d &T) {
 
 } // namespace
 
-int main(int argc, char **argv) {
+int main(int argc, char **argv)
+{
     if (argc < 2) {
         usage(stderr);
         return 2;
@@ -219,7 +232,8 @@ int main(int argc, char **argv) {
         return run_batch(*model, cmd == "fk");
     }
     std::string line, why;
-    for (const auto &a : args) line += a + " ";
+    for (const auto &a : args)
+        line += a + " ";
     std::vector<double> v;
     if (!parse_numbers(line, cmd == "fk" ? 6 : 12, &v, &why)) {
         std::fprintf(stderr, "tars-kin: arguments: %s\n", why.c_str());
@@ -227,11 +241,13 @@ int main(int argc, char **argv) {
     }
     if (cmd == "fk") {
         JointVector q;
-        for (int i = 0; i < 6; ++i) q[i] = v[static_cast<size_t>(i)];
+        for (int i = 0; i < 6; ++i)
+            q[i] = v[static_cast<size_t>(i)];
         int bad = model->first_violated_joint(q);
         std::printf("robot %s, tool pose T_base_tool:\n", model->name().c_str());
         print_pose_readable(tool_pose(*model, q));
-        if (bad >= 0) std::printf("warning: q%d outside its joint limits\n", bad + 1);
+        if (bad >= 0)
+            std::printf("warning: q%d outside its joint limits\n", bad + 1);
         return 0;
     }
     Eigen::Isometry3d T;
@@ -245,7 +261,8 @@ int main(int argc, char **argv) {
     for (int i = 0; i < r.count; ++i) {
         const IkSolution &s = r.solutions[static_cast<size_t>(i)];
         std::printf("  %-18s", branch_name(s.branch).c_str());
-        for (int j = 0; j < 6; ++j) std::printf(" % .6f", s.q[j]);
+        for (int j = 0; j < 6; ++j)
+            std::printf(" % .6f", s.q[j]);
         std::printf("\n");
     }
     return 0;

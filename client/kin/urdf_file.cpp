@@ -24,8 +24,8 @@ namespace
 
 constexpr double kPi = 3.14159265358979323846;
 constexpr size_t kMaxUrdfBytes = 8u << 20; // 8 MiB: PUMA's is 4 KB, big arms ~1 MB
-constexpr int kMaxUrdfDepth = 64;         // a URDF nests 4-5 elements deep
-constexpr double kDefaultRadius = 0.05; // m, when a link has no collision cylinder
+constexpr int kMaxUrdfDepth = 64;          // a URDF nests 4-5 elements deep
+constexpr double kDefaultRadius = 0.05;    // m, when a link has no collision cylinder
 // Continuous joints have no limits in URDF; the model needs finite ones.
 // One turn each way keeps wrap_into_limits() meaningful and the arm drawable.
 constexpr double kContinuousRange = 2 * kPi;

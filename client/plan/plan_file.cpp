@@ -180,8 +180,14 @@ class WaypointCounter : public YAML::EventHandler
     };
     void OnDocumentStart(const YAML::Mark &) override {}
     void OnDocumentEnd() override {}
-    void OnNull(const YAML::Mark &m, YAML::anchor_t) override { value(m); }
-    void OnAlias(const YAML::Mark &m, YAML::anchor_t) override { value(m); }
+    void OnNull(const YAML::Mark &m, YAML::anchor_t) override
+    {
+        value(m);
+    }
+    void OnAlias(const YAML::Mark &m, YAML::anchor_t) override
+    {
+        value(m);
+    }
     void OnScalar(const YAML::Mark &m, const std::string &, YAML::anchor_t,
                   const std::string &v) override
     {
@@ -198,13 +204,19 @@ class WaypointCounter : public YAML::EventHandler
     {
         open(m, true);
     }
-    void OnSequenceEnd() override { close(); }
+    void OnSequenceEnd() override
+    {
+        close();
+    }
     void OnMapStart(const YAML::Mark &m, const std::string &, YAML::anchor_t,
                     YAML::EmitterStyle::value) override
     {
         open(m, false);
     }
-    void OnMapEnd() override { close(); }
+    void OnMapEnd() override
+    {
+        close();
+    }
 
   private:
     void value(const YAML::Mark &m)

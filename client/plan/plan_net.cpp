@@ -211,15 +211,16 @@ void on_status(const lcm_recv_buf_t *, const char *, const tars_plan_status_t *m
     auto *b = static_cast<StatusBox *>(user);
     if (b->hash && std::memcmp(m->plan_hash, b->hash, 32) != 0)
         return;
-    if (b->sender && (std::strcmp(m->request_sender, b->sender) != 0 ||
-                      m->request_counter != b->counter))
+    if (b->sender &&
+        (std::strcmp(m->request_sender, b->sender) != 0 || m->request_counter != b->counter))
         return;
     if (m->seq <= b->last_seq) {
         // Published before one we already acted on: never let it undo that.
         if (b->out_of_order++ == 0)
-            std::fprintf(stderr, "tars-plan: ignoring a status out of order (seq %lld after "
-                                 "%lld)\n", static_cast<long long>(m->seq),
-                         static_cast<long long>(b->last_seq));
+            std::fprintf(stderr,
+                         "tars-plan: ignoring a status out of order (seq %lld after "
+                         "%lld)\n",
+                         static_cast<long long>(m->seq), static_cast<long long>(b->last_seq));
         return;
     }
     b->last_seq = m->seq;
@@ -358,7 +359,6 @@ int send_plan(const Common &c, plan_t *plan, bool reduced, const char *what)
         }
     }
 }
-
 
 } // namespace
 

@@ -8,9 +8,11 @@
 #include <cstdio>
 #include <vector>
 
-namespace tars::render {
+namespace tars::render
+{
 
-namespace {
+namespace
+{
 
 void set_err(std::string *err, const std::string &msg)
 {
@@ -86,7 +88,8 @@ bool load_camera_info(const std::string &path, CameraModel *out, std::string *er
         return false;
     }
     // camera_name is informative only; ROS writes it, some tools do not.
-    if (root["camera_name"].IsDefined() && !yaml_string(root, "camera_name", &cam.camera_name, &e)) {
+    if (root["camera_name"].IsDefined() &&
+        !yaml_string(root, "camera_name", &cam.camera_name, &e)) {
         set_err(err, pre + e);
         return false;
     }
@@ -142,8 +145,7 @@ bool load_camera_info(const std::string &path, CameraModel *out, std::string *er
     return true;
 }
 
-bool load_camera_pose(const std::string &path, Eigen::Isometry3d *T_camera_base,
-                      std::string *err)
+bool load_camera_pose(const std::string &path, Eigen::Isometry3d *T_camera_base, std::string *err)
 {
     YAML::Node root;
     if (!yaml_load_file(path, &root, err))
@@ -161,8 +163,8 @@ bool load_camera_pose(const std::string &path, Eigen::Isometry3d *T_camera_base,
     return true;
 }
 
-bool load_camera(const std::string &info_yaml, const std::string &pose_yaml,
-                 CameraModel *out, std::string *err)
+bool load_camera(const std::string &info_yaml, const std::string &pose_yaml, CameraModel *out,
+                 std::string *err)
 {
     CameraModel cam;
     if (!load_camera_info(info_yaml, &cam, err))

@@ -13,7 +13,8 @@
 #include <array>
 #include <string>
 
-namespace tars::render {
+namespace tars::render
+{
 
 struct CameraModel {
     std::string camera_name;
@@ -47,8 +48,8 @@ bool load_camera_pose(const std::string &pose_yaml, Eigen::Isometry3d *T_camera_
                       std::string *err);
 
 // Both of the above. *out is untouched on failure.
-bool load_camera(const std::string &info_yaml, const std::string &pose_yaml,
-                 CameraModel *out, std::string *err);
+bool load_camera(const std::string &info_yaml, const std::string &pose_yaml, CameraModel *out,
+                 std::string *err);
 
 // Checks a 4x4 row-major rigid transform (shared with the scene file loader).
 // On failure *err is "reason" without file/field (caller adds them).

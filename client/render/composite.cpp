@@ -2,12 +2,17 @@
 //   out = overlay + frame * (1 - alpha)
 #include "render/renderer.hpp"
 
-namespace tars::render {
+namespace tars::render
+{
 
-namespace {
+namespace
+{
 
 // Exact round(v / 255) for v in [0, 255*255]: ((v + 128) * 257) >> 16.
-inline uint8_t div255(uint32_t v) { return static_cast<uint8_t>(((v + 128) * 257) >> 16); }
+inline uint8_t div255(uint32_t v)
+{
+    return static_cast<uint8_t>(((v + 128) * 257) >> 16);
+}
 
 std::string size_str(const cv::Mat &m)
 {
@@ -32,8 +37,8 @@ bool composite(cv::Mat &frame, const Overlay &ov, std::string *err)
     }
     if (frame.size() != ov.bgra.size()) {
         if (err)
-            *err = "composite: frame is " + size_str(frame) + " but overlay is " +
-                   size_str(ov.bgra);
+            *err =
+                "composite: frame is " + size_str(frame) + " but overlay is " + size_str(ov.bgra);
         return false;
     }
     // Outside the renderer's ROI the overlay is all zero: skip it.

@@ -9,10 +9,10 @@
 #include <limits>
 #include <vector>
 
-namespace tars::render {
+namespace tars::render
+{
 
-void distort_normalized(const std::array<double, 5> &d, double x, double y, double *xd,
-                        double *yd)
+void distort_normalized(const std::array<double, 5> &d, double x, double y, double *xd, double *yd)
 {
     const double k1 = d[0], k2 = d[1], p1 = d[2], p2 = d[3], k3 = d[4];
     double r2 = x * x + y * y;
@@ -21,7 +21,8 @@ void distort_normalized(const std::array<double, 5> &d, double x, double y, doub
     *yd = y * radial + p1 * (r2 + 2.0 * y * y) + 2.0 * p2 * x * y;
 }
 
-namespace {
+namespace
+{
 
 // Pinhole boxes read by each output tile. mapx/mapy: CV_32F pinhole
 // coordinates per output pixel, negative = invalid (reads nothing).
@@ -76,7 +77,8 @@ inline uint32_t blend(uint32_t c00, uint32_t c01, uint32_t c10, uint32_t c11, ui
 
 } // namespace
 
-namespace {
+namespace
+{
 
 // The per-pixel part of warp_record() for the output box `box`.
 void warp_box(const DistortionMap &m, const uint8_t *rec, size_t row, const cv::Rect &src,
@@ -230,10 +232,9 @@ bool build_distortion_map(const CameraModel &cam, DistortionMap *out, std::strin
         dcoef.at<double>(i) = cam.dist[i];
     // Default undistortPoints stops after 5 iterations, which leaves ~1 px
     // of error in the corners for k1 ~ -0.3; iterate to convergence.
-    cv::undistortPoints(dist_pts, ideal, cv::Matx33d::eye(), dcoef, cv::noArray(),
-                        cv::noArray(),
-                        cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 200,
-                                         1e-12));
+    cv::undistortPoints(
+        dist_pts, ideal, cv::Matx33d::eye(), dcoef, cv::noArray(), cv::noArray(),
+        cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 200, 1e-12));
 
     // Pinhole pixel coordinates (without margin yet); flag points whose
     // round trip does not come back (the fixed-point iteration can diverge

@@ -16,10 +16,11 @@
 #include <string>
 #include <vector>
 
-namespace tars::render {
+namespace tars::render
+{
 
 struct DistortionMap {
-    int out_width = 0, out_height = 0;       // the camera image
+    int out_width = 0, out_height = 0; // the camera image
     int pinhole_width = 0, pinhole_height = 0;
     // K of the pinhole render: the camera's K with cx, cy shifted by the margin.
     Eigen::Matrix3d K_pinhole = Eigen::Matrix3d::Identity();
@@ -49,19 +50,17 @@ bool build_distortion_map(const CameraModel &cam, DistortionMap *out, std::strin
 // (bilinear, through luts[item * 256 + intensity]) into *bgra and the label
 // (nearest) into *mask. Both must be ZERO in `roi` on entry: only pixels
 // that see a covered record pixel are written (the renderer keeps its
-// overlays zero outside their ROI, so this costs nothing there). `rec` holds the pinhole box `src`, stride_px pixels
-// per row; pixels outside `src` read as transparent, so `src` must hold
-// every tap of `roi` (DistortionMap::tile_src). Same result as decoding the
-// whole box and calling cv::remap (INTER_LINEAR / INTER_NEAREST, constant 0
-// border) with linear1/linear2 and nearest, to the bit (a test checks it),
-// but one pass, one thread, no intermediate image, and the uncovered pixels
-// (most of them) cost a four-byte test. Needs a map with identity == false.
+// overlays zero outside their ROI, so this costs nothing there). `rec` holds the pinhole box `src`,
+// stride_px pixels per row; pixels outside `src` read as transparent, so `src` must hold every tap
+// of `roi` (DistortionMap::tile_src). Same result as decoding the whole box and calling cv::remap
+// (INTER_LINEAR / INTER_NEAREST, constant 0 border) with linear1/linear2 and nearest, to the bit (a
+// test checks it), but one pass, one thread, no intermediate image, and the uncovered pixels (most
+// of them) cost a four-byte test. Needs a map with identity == false.
 void warp_record(const DistortionMap &m, const uint8_t *rec, int stride_px, const cv::Rect &src,
                  const uint32_t *luts, const cv::Rect &roi, cv::Mat *bgra, cv::Mat *mask);
 
 // Applies plumb_bob distortion to normalized coordinates (x, y) -> (xd, yd).
 // Exposed for the map's round-trip check (and tests).
-void distort_normalized(const std::array<double, 5> &d, double x, double y, double *xd,
-                        double *yd);
+void distort_normalized(const std::array<double, 5> &d, double x, double y, double *xd, double *yd);
 
 } // namespace tars::render

@@ -5,19 +5,20 @@
 #include <cstdlib>
 #include <mutex>
 
-namespace tars::render {
+namespace tars::render
+{
 
-bool load_gl_functions(void *(*get)(const char *name), const std::string &backend,
-                       GlFunctions *out, std::string *err)
+bool load_gl_functions(void *(*get)(const char *name), const std::string &backend, GlFunctions *out,
+                       std::string *err)
 {
     GlFunctions f;
     // Each entry: look the name up, fail naming it if the driver lacks it.
-#define TARS_GL_LOAD(name)                                                                     \
-    f.name = reinterpret_cast<decltype(f.name)>(get("gl" #name));                              \
-    if (!f.name) {                                                                             \
-        if (err)                                                                               \
-            *err = backend + ": GL function gl" #name " not found";                           \
-        return false;                                                                          \
+#define TARS_GL_LOAD(name)                                                                         \
+    f.name = reinterpret_cast<decltype(f.name)>(get("gl" #name));                                  \
+    if (!f.name) {                                                                                 \
+        if (err)                                                                                   \
+            *err = backend + ": GL function gl" #name " not found";                                \
+        return false;                                                                              \
     }
     TARS_GL_FUNCTIONS(TARS_GL_LOAD)
 #undef TARS_GL_LOAD
@@ -25,7 +26,8 @@ bool load_gl_functions(void *(*get)(const char *name), const std::string &backen
     return true;
 }
 
-namespace {
+namespace
+{
 thread_local const GlContext *t_current = nullptr;
 } // namespace
 
@@ -43,7 +45,10 @@ void default_llvmpipe_threads()
     std::call_once(once, [] { setenv("LP_NUM_THREADS", "0", /*overwrite=*/0); });
 }
 
-bool GlContext::current_on_this_thread() const { return t_current == this; }
+bool GlContext::current_on_this_thread() const
+{
+    return t_current == this;
+}
 
 void GlContext::set_current_on_this_thread(bool current)
 {
@@ -53,7 +58,10 @@ void GlContext::set_current_on_this_thread(bool current)
         t_current = nullptr;
 }
 
-void GlContext::forget_current_on_this_thread() { t_current = nullptr; }
+void GlContext::forget_current_on_this_thread()
+{
+    t_current = nullptr;
+}
 
 std::unique_ptr<GlContext> make_gl_context(const std::string &backend, int width, int height,
                                            std::string *err)

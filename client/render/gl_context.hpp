@@ -20,16 +20,18 @@
 #include <memory>
 #include <string>
 
-namespace tars::render {
+namespace tars::render
+{
 
 // The GL 1.x functions the renderer and the backends use, by name without
 // the gl prefix.
-#define TARS_GL_FUNCTIONS(X)                                                                   \
-    X(Clear) X(ClearColor) X(ColorMaterial) X(ColorPointer) X(CullFace) X(DepthFunc)          \
-    X(Disable) X(DisableClientState) X(DrawElements) X(Enable) X(EnableClientState)           \
-    X(FrontFace) X(GetError) X(GetString) X(LightModelfv) X(Lightfv) X(LineWidth)             \
-    X(LoadIdentity) X(LoadMatrixd) X(Materialfv) X(MatrixMode) X(NormalPointer)                \
-    X(PixelStorei) X(ReadPixels) X(Scissor) X(ShadeModel) X(VertexPointer) X(Viewport)
+#define TARS_GL_FUNCTIONS(X)                                                                       \
+    X(Clear)                                                                                       \
+    X(ClearColor) X(ColorMaterial) X(ColorPointer) X(CullFace) X(DepthFunc) X(Disable)             \
+        X(DisableClientState) X(DrawElements) X(Enable) X(EnableClientState) X(FrontFace)          \
+            X(GetError) X(GetString) X(LightModelfv) X(Lightfv) X(LineWidth) X(LoadIdentity)       \
+                X(LoadMatrixd) X(Materialfv) X(MatrixMode) X(NormalPointer) X(PixelStorei)         \
+                    X(ReadPixels) X(Scissor) X(ShadeModel) X(VertexPointer) X(Viewport)
 
 struct GlFunctions {
 #define TARS_GL_MEMBER(name) decltype(&::gl##name) name = nullptr;
@@ -44,11 +46,12 @@ void default_llvmpipe_threads();
 
 // Fills *out through `get` (a backend's GetProcAddress). False + *err naming
 // the first missing function.
-bool load_gl_functions(void *(*get)(const char *name), const std::string &backend,
-                       GlFunctions *out, std::string *err);
+bool load_gl_functions(void *(*get)(const char *name), const std::string &backend, GlFunctions *out,
+                       std::string *err);
 
-class GlContext {
-public:
+class GlContext
+{
+  public:
     virtual ~GlContext() = default;
     // Binds the context to the calling thread. Must be called before any GL
     // call (a context is used by one thread at a time).
@@ -66,9 +69,12 @@ public:
     // A short description for messages/benchmarks (e.g. "osmesa llvmpipe").
     virtual std::string describe() const = 0;
     // This context's GL entry points (valid while it is current).
-    const GlFunctions &gl() const { return gl_; }
+    const GlFunctions &gl() const
+    {
+        return gl_;
+    }
 
-protected:
+  protected:
     // Which of our contexts the calling thread made current last. Backends
     // skip their (costly) MakeCurrent when it is this one. Tracked here, not
     // asked of the libraries: OSMesa and Mesa's EGL driver share one GL

@@ -23,9 +23,11 @@
 #include <mutex>
 #include <vector>
 
-namespace tars::render {
+namespace tars::render
+{
 
-namespace {
+namespace
+{
 
 constexpr int kMaxSide = 16384; // llvmpipe's limit per side
 
@@ -36,7 +38,10 @@ std::string egl_error_str(EGLint e)
     return buf;
 }
 
-void *egl_proc(const char *name) { return reinterpret_cast<void *>(eglGetProcAddress(name)); }
+void *egl_proc(const char *name)
+{
+    return reinterpret_cast<void *>(eglGetProcAddress(name));
+}
 
 bool has_ext(const char *list, const char *ext)
 {
@@ -74,9 +79,9 @@ EGLDisplay surfaceless_display(std::string *err)
     }
     auto get_display = reinterpret_cast<PFNEGLGETPLATFORMDISPLAYEXTPROC>(
         eglGetProcAddress("eglGetPlatformDisplayEXT"));
-    EGLDisplay d = get_display ? get_display(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY,
-                                             nullptr)
-                               : EGL_NO_DISPLAY;
+    EGLDisplay d = get_display
+                       ? get_display(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, nullptr)
+                       : EGL_NO_DISPLAY;
     EGLint major = 0, minor = 0;
     if (d == EGL_NO_DISPLAY || !eglInitialize(d, &major, &minor)) {
         init_err = "egl: cannot initialize the surfaceless display (EGL error " +
@@ -111,11 +116,11 @@ struct FboFunctions {
 
     bool load(std::string *err)
     {
-#define TARS_FBO_LOAD(name)                                                                    \
-    name = reinterpret_cast<decltype(name)>(eglGetProcAddress("gl" #name));                   \
-    if (!name) {                                                                               \
-        *err = "egl: GL function gl" #name " not found (no framebuffer objects)";             \
-        return false;                                                                          \
+#define TARS_FBO_LOAD(name)                                                                        \
+    name = reinterpret_cast<decltype(name)>(eglGetProcAddress("gl" #name));                        \
+    if (!name) {                                                                                   \
+        *err = "egl: GL function gl" #name " not found (no framebuffer objects)";                  \
+        return false;                                                                              \
     }
         TARS_FBO_LOAD(GenFramebuffers)
         TARS_FBO_LOAD(DeleteFramebuffers)
@@ -131,8 +136,9 @@ struct FboFunctions {
     }
 };
 
-class EglContext final : public GlContext {
-public:
+class EglContext final : public GlContext
+{
+  public:
     EglContext(EGLDisplay dpy, EGLContext ctx) : dpy_(dpy), ctx_(ctx) {}
     ~EglContext() override
     {
@@ -203,8 +209,14 @@ public:
         return true;
     }
 
-    int width() const override { return w_; }
-    int height() const override { return h_; }
+    int width() const override
+    {
+        return w_;
+    }
+    int height() const override
+    {
+        return h_;
+    }
 
     const uint8_t *read_pixels(int x, int y, int w, int h, int *stride_px,
                                std::string *err) override
@@ -231,7 +243,7 @@ public:
         return std::string("egl ") + (r ? reinterpret_cast<const char *>(r) : "?");
     }
 
-private:
+  private:
     bool make_current_only(std::string *err)
     {
         if (current_on_this_thread())
@@ -290,7 +302,8 @@ std::unique_ptr<GlContext> make_egl_context(int width, int height, std::string *
 
 #else // !TARS_HAVE_EGL
 
-namespace tars::render {
+namespace tars::render
+{
 
 std::unique_ptr<GlContext> make_egl_context(int, int, std::string *err)
 {

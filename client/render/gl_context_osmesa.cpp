@@ -5,9 +5,11 @@
 
 #include <vector>
 
-namespace tars::render {
+namespace tars::render
+{
 
-namespace {
+namespace
+{
 
 // Mesa's software drivers are limited to 16384 pixels per side.
 constexpr int kMaxSide = 16384;
@@ -17,10 +19,10 @@ void *osmesa_proc(const char *name)
     return reinterpret_cast<void *>(OSMesaGetProcAddress(name));
 }
 
-class OsmesaContext final : public GlContext {
-public:
-    OsmesaContext(OSMesaContext ctx, int w, int h, const GlFunctions &gl)
-        : ctx_(ctx), w_(w), h_(h)
+class OsmesaContext final : public GlContext
+{
+  public:
+    OsmesaContext(OSMesaContext ctx, int w, int h, const GlFunctions &gl) : ctx_(ctx), w_(w), h_(h)
     {
         gl_ = gl;
         buf_.assign(static_cast<size_t>(w) * h * 4, 0);
@@ -71,8 +73,14 @@ public:
         return make_current(err);
     }
 
-    int width() const override { return w_; }
-    int height() const override { return h_; }
+    int width() const override
+    {
+        return w_;
+    }
+    int height() const override
+    {
+        return h_;
+    }
 
     const uint8_t *read_pixels(int x, int y, int w, int h, int *stride_px,
                                std::string *err) override
@@ -103,7 +111,7 @@ public:
         return std::string("osmesa ") + (r ? reinterpret_cast<const char *>(r) : "?");
     }
 
-private:
+  private:
     OSMesaContext ctx_;
     int w_, h_;
     std::vector<uint8_t> buf_;  // the drawable OSMesa renders into
@@ -121,9 +129,17 @@ std::unique_ptr<GlContext> make_osmesa_context(int width, int height, std::strin
     }
     default_llvmpipe_threads();
     // Compatibility profile: the renderer uses fixed-function GL.
-    const int attribs[] = {OSMESA_FORMAT,       OSMESA_RGBA, OSMESA_DEPTH_BITS, 24,
-                           OSMESA_STENCIL_BITS, 0,           OSMESA_ACCUM_BITS, 0,
-                           OSMESA_PROFILE,      OSMESA_COMPAT_PROFILE, 0};
+    const int attribs[] = {OSMESA_FORMAT,
+                           OSMESA_RGBA,
+                           OSMESA_DEPTH_BITS,
+                           24,
+                           OSMESA_STENCIL_BITS,
+                           0,
+                           OSMESA_ACCUM_BITS,
+                           0,
+                           OSMESA_PROFILE,
+                           OSMESA_COMPAT_PROFILE,
+                           0};
     OSMesaContext ctx = OSMesaCreateContextAttribs(attribs, nullptr);
     if (!ctx) {
         if (err)

@@ -8,15 +8,17 @@
 #include <cmath>
 #include <cstdio>
 
-namespace tars::render {
-namespace {
+namespace tars::render
+{
+namespace
+{
 
 constexpr int kFont = cv::FONT_HERSHEY_SIMPLEX;
 constexpr double kScale = 0.42;
 constexpr int kThickness = 1;
-constexpr int kMargin = 6;  // box from the image corner
-constexpr int kPad = 5;     // text from the box edge
-constexpr int kLeading = 4; // between lines
+constexpr int kMargin = 6;    // box from the image corner
+constexpr int kPad = 5;       // text from the box edge
+constexpr int kLeading = 4;   // between lines
 constexpr double kDim = 0.35; // what is left of the video under the box
 
 const cv::Scalar kWhite(235, 235, 235);
@@ -26,10 +28,14 @@ const cv::Scalar kAmber(0, 190, 255);
 const char *link_text(HudLink l)
 {
     switch (l) {
-    case HudLink::Connecting: return "CONNECTING";
-    case HudLink::Ok: return "OK";
-    case HudLink::Fault: return "FAULT";
-    case HudLink::Unknown: break;
+    case HudLink::Connecting:
+        return "CONNECTING";
+    case HudLink::Ok:
+        return "OK";
+    case HudLink::Fault:
+        return "FAULT";
+    case HudLink::Unknown:
+        break;
     }
     return "?";
 }
@@ -84,8 +90,9 @@ std::vector<HudLine> hud_lines(const HudState &s)
     if (s.phantom_fixed)
         lines.push_back(joints_line("phantom", s.phantom_q, s.phantom_out));
     if (s.skipped_bad > 0 || s.joints_stale || s.bad_total > 0) {
-        std::snprintf(buf, sizeof buf, "%s%sbad frames skipped: %ld", s.skipped_bad > 0 ? "STALE  " : "",
-                      s.joints_stale ? "joints STALE  " : "", s.bad_total);
+        std::snprintf(buf, sizeof buf, "%s%sbad frames skipped: %ld",
+                      s.skipped_bad > 0 ? "STALE  " : "", s.joints_stale ? "joints STALE  " : "",
+                      s.bad_total);
         lines.push_back({buf, s.skipped_bad > 0 || s.joints_stale ? kAmber : kWhite});
     }
     if (s.reg_measured[0] || s.reg_measured[1]) {
@@ -138,8 +145,7 @@ bool draw_hud(cv::Mat &frame_bgr, const HudState &s, cv::Rect *box_out, std::str
         int base = 0;
         cv::Size t = text_size(l.text, &base);
         y += t.height;
-        cv::putText(roi, l.text, cv::Point(kPad, y), kFont, kScale, l.bgr, kThickness,
-                    cv::LINE_AA);
+        cv::putText(roi, l.text, cv::Point(kPad, y), kFont, kScale, l.bgr, kThickness, cv::LINE_AA);
         y += base + kLeading;
     }
     return true;

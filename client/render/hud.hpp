@@ -19,14 +19,15 @@
 #include <string>
 #include <vector>
 
-namespace tars::render {
+namespace tars::render
+{
 
 enum class HudLink { Unknown, Connecting, Ok, Fault };
 
 struct HudState {
     int64_t pair_id = 0;
-    double age_ms = 0;        // capture -> composition, ms; non-finite = unknown
-    bool have_joints = false; // false: no joint state, the q lines say so
+    double age_ms = 0;                // capture -> composition, ms; non-finite = unknown
+    bool have_joints = false;         // false: no joint state, the q lines say so
     std::array<double, 6> actual_q{}; // rad, the joint state at capture time
     std::array<bool, 6> actual_out{}; // joint i outside its limits
     // true: a fixed phantom (--phantom) is drawn besides the actual arm and

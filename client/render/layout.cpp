@@ -6,13 +6,14 @@
 
 #include <cstring>
 
-namespace tars::render {
-namespace {
+namespace tars::render
+{
+namespace
+{
 
 std::string describe(const cv::Mat &m)
 {
-    return std::to_string(m.cols) + "x" + std::to_string(m.rows) + " " +
-           cv::typeToString(m.type());
+    return std::to_string(m.cols) + "x" + std::to_string(m.rows) + " " + cv::typeToString(m.type());
 }
 
 // Both eyes must be non-empty CV_8UC3 of one size. `what` names the layout.
@@ -44,11 +45,16 @@ bool check_pair(const cv::Mat &left, const cv::Mat &right, const char *what, std
 const char *layout_name(Layout layout)
 {
     switch (layout) {
-    case Layout::Separate: return "separate";
-    case Layout::SideBySide: return "side-by-side";
-    case Layout::AboveBelow: return "above-below";
-    case Layout::Interlaced: return "interlaced";
-    case Layout::Anaglyph: return "anaglyph";
+    case Layout::Separate:
+        return "separate";
+    case Layout::SideBySide:
+        return "side-by-side";
+    case Layout::AboveBelow:
+        return "above-below";
+    case Layout::Interlaced:
+        return "interlaced";
+    case Layout::Anaglyph:
+        return "anaglyph";
     }
     return "unknown";
 }
@@ -68,9 +74,12 @@ bool parse_layout(const std::string &name, Layout *out)
 cv::Size layout_size(Layout layout, cv::Size eye)
 {
     switch (layout) {
-    case Layout::SideBySide: return {2 * eye.width, eye.height};
-    case Layout::AboveBelow: return {eye.width, 2 * eye.height};
-    default: return eye;
+    case Layout::SideBySide:
+        return {2 * eye.width, eye.height};
+    case Layout::AboveBelow:
+        return {eye.width, 2 * eye.height};
+    default:
+        return eye;
     }
 }
 
@@ -114,8 +123,7 @@ bool interlace_rows(const cv::Mat &left, const cv::Mat &right, cv::Mat *out, std
 // Colour anaglyph for red(left)/cyan(right) glasses: B and G of the right
 // eye, R of the left eye (OpenCV BGR order, so channels 0,1 from right and 2
 // from left). Keeps the colours of the video as far as red-cyan can.
-bool anaglyph_red_cyan(const cv::Mat &left, const cv::Mat &right, cv::Mat *out,
-                       std::string *err)
+bool anaglyph_red_cyan(const cv::Mat &left, const cv::Mat &right, cv::Mat *out, std::string *err)
 {
     if (!check_pair(left, right, "anaglyph", err))
         return false;
@@ -133,11 +141,16 @@ bool combine_stereo(const cv::Mat &left, const cv::Mat &right, Layout layout, cv
                     std::string *err)
 {
     switch (layout) {
-    case Layout::SideBySide: return side_by_side(left, right, out, err);
-    case Layout::AboveBelow: return above_below(left, right, out, err);
-    case Layout::Interlaced: return interlace_rows(left, right, out, err);
-    case Layout::Anaglyph: return anaglyph_red_cyan(left, right, out, err);
-    case Layout::Separate: break;
+    case Layout::SideBySide:
+        return side_by_side(left, right, out, err);
+    case Layout::AboveBelow:
+        return above_below(left, right, out, err);
+    case Layout::Interlaced:
+        return interlace_rows(left, right, out, err);
+    case Layout::Anaglyph:
+        return anaglyph_red_cyan(left, right, out, err);
+    case Layout::Separate:
+        break;
     }
     *err = std::string("layout ") + layout_name(layout) +
            " has no combined image; write the two eyes as they are";

@@ -17,7 +17,8 @@
 
 #include <string>
 
-namespace tars::render {
+namespace tars::render
+{
 
 enum class Layout {
     Separate,   // two files, L and R unchanged (no combined image)
@@ -37,8 +38,7 @@ cv::Size layout_size(Layout layout, cv::Size eye);
 bool side_by_side(const cv::Mat &left, const cv::Mat &right, cv::Mat *out, std::string *err);
 bool above_below(const cv::Mat &left, const cv::Mat &right, cv::Mat *out, std::string *err);
 bool interlace_rows(const cv::Mat &left, const cv::Mat &right, cv::Mat *out, std::string *err);
-bool anaglyph_red_cyan(const cv::Mat &left, const cv::Mat &right, cv::Mat *out,
-                       std::string *err);
+bool anaglyph_red_cyan(const cv::Mat &left, const cv::Mat &right, cv::Mat *out, std::string *err);
 
 // Dispatches to one of the above. Separate has no single combined image:
 // it returns false with a reason (the caller writes the two eyes itself).

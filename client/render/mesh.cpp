@@ -3,9 +3,11 @@
 #include <algorithm>
 #include <cmath>
 
-namespace tars::render {
+namespace tars::render
+{
 
-namespace {
+namespace
+{
 
 void vtx(Mesh *m, double x, double y, double z, double nx, double ny, double nz)
 {
@@ -19,10 +21,19 @@ void pt(Mesh *m, double x, double y, double z)
 }
 
 // Starts a part at the current vertex count; end_part() closes it.
-void begin_part(Mesh *m, Prim p) { m->parts.push_back({p, m->vertex_count(), 0}); }
-void end_part(Mesh *m) { m->parts.back().count = m->vertex_count() - m->parts.back().first; }
+void begin_part(Mesh *m, Prim p)
+{
+    m->parts.push_back({p, m->vertex_count(), 0});
+}
+void end_part(Mesh *m)
+{
+    m->parts.back().count = m->vertex_count() - m->parts.back().first;
+}
 
-int clamp_segments(int s) { return std::clamp(s, kMinSegments, kMaxSegments); }
+int clamp_segments(int s)
+{
+    return std::clamp(s, kMinSegments, kMaxSegments);
+}
 
 constexpr double kTwoPi = 6.283185307179586476925286766559;
 constexpr double kPi = 3.1415926535897932384626433832795;
@@ -96,9 +107,9 @@ Mesh unit_box_solid()
         double n[3], u[3], v[3];
     };
     const Face faces[6] = {
-        {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}},  {{-1, 0, 0}, {0, 0, 1}, {0, 1, 0}},
-        {{0, 1, 0}, {0, 0, 1}, {1, 0, 0}},  {{0, -1, 0}, {1, 0, 0}, {0, 0, 1}},
-        {{0, 0, 1}, {1, 0, 0}, {0, 1, 0}},  {{0, 0, -1}, {0, 1, 0}, {1, 0, 0}},
+        {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}}, {{-1, 0, 0}, {0, 0, 1}, {0, 1, 0}},
+        {{0, 1, 0}, {0, 0, 1}, {1, 0, 0}}, {{0, -1, 0}, {1, 0, 0}, {0, 0, 1}},
+        {{0, 0, 1}, {1, 0, 0}, {0, 1, 0}}, {{0, 0, -1}, {0, 1, 0}, {1, 0, 0}},
     };
     begin_part(&m, Prim::Triangles);
     for (const Face &f : faces) {

@@ -19,7 +19,8 @@
 
 #include <vector>
 
-namespace tars::render {
+namespace tars::render
+{
 
 enum class Prim { Triangles, TriangleStrip, TriangleFan, Lines, LineLoop, LineStrip };
 
@@ -30,10 +31,13 @@ struct MeshPart {
 };
 
 struct Mesh {
-    std::vector<float> xyz;     // 3 per vertex
-    std::vector<float> normal;  // 3 per vertex (empty for wire meshes)
+    std::vector<float> xyz;    // 3 per vertex
+    std::vector<float> normal; // 3 per vertex (empty for wire meshes)
     std::vector<MeshPart> parts;
-    int vertex_count() const { return static_cast<int>(xyz.size() / 3); }
+    int vertex_count() const
+    {
+        return static_cast<int>(xyz.size() / 3);
+    }
 };
 
 // The same mesh as one list of triangles (solid) or line segments (wire),
@@ -41,10 +45,13 @@ struct Mesh {
 // with one glDrawElements instead of one draw per strip/fan/loop.
 struct IndexedMesh {
     std::vector<float> xyz;
-    std::vector<float> normal;    // empty for wire meshes
-    std::vector<unsigned> index;  // 3 per triangle, or 2 per line segment
+    std::vector<float> normal;   // empty for wire meshes
+    std::vector<unsigned> index; // 3 per triangle, or 2 per line segment
     bool lines = false;
-    int vertex_count() const { return static_cast<int>(xyz.size() / 3); }
+    int vertex_count() const
+    {
+        return static_cast<int>(xyz.size() / 3);
+    }
 };
 
 // Strips and fans -> triangles (keeping GL's winding), loops and strips ->

@@ -21,11 +21,13 @@
 #include <chrono>
 #include <cstring>
 
-namespace tars::render {
+namespace tars::render
+{
 
-namespace {
+namespace
+{
 
-constexpr size_t kMaxItems = 255;   // the item index is one byte (B)
+constexpr size_t kMaxItems = 255; // the item index is one byte (B)
 constexpr size_t kMaxCachedMaps = 8;
 
 void set_err(std::string *err, const std::string &msg)
@@ -41,7 +43,10 @@ double now_ms()
         .count();
 }
 
-bool finite3(const Eigen::Vector3d &v) { return v.allFinite(); }
+bool finite3(const Eigen::Vector3d &v)
+{
+    return v.allFinite();
+}
 
 // A primitive's model matrix (unit mesh -> base frame; column-major, as
 // glLoadMatrixd wants) and bounding sphere.
@@ -60,7 +65,8 @@ bool sphere_box(const Eigen::Matrix3d &K, const Eigen::Vector3d &c, double R, do
 {
     double u0 = INFINITY, v0 = INFINITY, u1 = -INFINITY, v1 = -INFINITY;
     for (int k = 0; k < 8; ++k) {
-        Eigen::Vector3d p = c + R * Eigen::Vector3d((k & 1) ? 1 : -1, (k & 2) ? 1 : -1, (k & 4) ? 1 : -1);
+        Eigen::Vector3d p =
+            c + R * Eigen::Vector3d((k & 1) ? 1 : -1, (k & 2) ? 1 : -1, (k & 4) ? 1 : -1);
         if (p.z() <= znear)
             return false;
         double u = (K(0, 0) * p.x() + K(0, 1) * p.y()) / p.z() + K(0, 2);
@@ -81,7 +87,8 @@ bool place_cylinder(const Cylinder &c, Placed *p)
     if (!(len > 1e-9) || !(c.radius > 0.0))
         return false; // degenerate: nothing to draw
     Eigen::Vector3d z = d / len;
-    Eigen::Vector3d any = std::fabs(z.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY();
+    Eigen::Vector3d any =
+        std::fabs(z.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY();
     Eigen::Vector3d x = any.cross(z).normalized();
     Eigen::Vector3d y = z.cross(x);
     p->M_base.setIdentity();
@@ -179,8 +186,7 @@ Eigen::Matrix4d projection(const Eigen::Matrix3d &K, int W, int H, double n, dou
 constexpr double kSphereTolPx = 0.25;
 
 template <typename Job>
-int sphere_slices(const Eigen::Matrix3d &K, const Eigen::Matrix4d &T_cb, const Job &j,
-                  int segments)
+int sphere_slices(const Eigen::Matrix3d &K, const Eigen::Matrix4d &T_cb, const Job &j, int segments)
 {
     const int cap = std::min(segments, kMaxSphereSlices);
     // Depth of the centre: the third row of T_camera_base applied to it.
@@ -313,9 +319,15 @@ const IndexedMesh &Renderer::mesh(const MeshKey &key)
         return it->second;
     Mesh m;
     switch (key.kind) {
-    case 0: m = key.wire ? unit_cylinder_wire(key.segments) : unit_cylinder_solid(key.segments); break;
-    case 1: m = key.wire ? unit_box_wire() : unit_box_solid(); break;
-    default: m = key.wire ? unit_sphere_wire(key.segments) : unit_sphere_solid(key.segments); break;
+    case 0:
+        m = key.wire ? unit_cylinder_wire(key.segments) : unit_cylinder_solid(key.segments);
+        break;
+    case 1:
+        m = key.wire ? unit_box_wire() : unit_box_solid();
+        break;
+    default:
+        m = key.wire ? unit_sphere_wire(key.segments) : unit_sphere_solid(key.segments);
+        break;
     }
     return meshes_.emplace(key, to_indexed(m)).first->second;
 }
@@ -375,8 +387,8 @@ void Renderer::append_job(const Job &j, const Eigen::Matrix4d &T_cb, size_t item
     // glColorMaterial for solids, the colour itself for wires), G = 255 for
     // wires (full intensity; solids get G from the lighting). Not cached:
     // the same primitive may change id or item between draws.
-    const uint8_t rgba[4] = {j.id, static_cast<uint8_t>(wire ? 255 : 0),
-                             static_cast<uint8_t>(item), 255};
+    const uint8_t rgba[4] = {j.id, static_cast<uint8_t>(wire ? 255 : 0), static_cast<uint8_t>(item),
+                             255};
     const unsigned base = static_cast<unsigned>(batch_xyz_.size() / 3);
     batch_xyz_.insert(batch_xyz_.end(), slot.xyz.begin(), slot.xyz.end());
     if (!wire)
@@ -429,7 +441,7 @@ bool Renderer::render_pinhole(const CameraModel &cam, const DistortionMap &map,
         gl.Enable(GL_COLOR_MATERIAL);
         gl.EnableClientState(GL_VERTEX_ARRAY);
         gl.EnableClientState(GL_COLOR_ARRAY);
-        gl.Disable(GL_DITHER);   // the record channels must be exact
+        gl.Disable(GL_DITHER); // the record channels must be exact
         gl.Disable(GL_BLEND);
         gl.ShadeModel(GL_SMOOTH);
         gl.Enable(GL_SCISSOR_TEST);
@@ -672,8 +684,8 @@ bool Renderer::draw(const CameraModel &cam, const std::vector<DrawItem> &items, 
     return true;
 }
 
-bool Renderer::draw(const CameraModel &cam, const SceneGeometry &geometry,
-                    const DrawStyle &style, Overlay *out, std::string *err)
+bool Renderer::draw(const CameraModel &cam, const SceneGeometry &geometry, const DrawStyle &style,
+                    Overlay *out, std::string *err)
 {
     return draw(cam, std::vector<DrawItem>{{&geometry, style}}, out, err);
 }

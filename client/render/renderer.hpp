@@ -35,7 +35,8 @@
 #include <string>
 #include <vector>
 
-namespace tars::render {
+namespace tars::render
+{
 
 enum class DrawMode { Solid, Wire };
 
@@ -76,12 +77,12 @@ struct Overlay {
 // Where the last draw() spent its time (wall clock, ms) and how much it
 // touched; for benchmarks and diagnostics. Zero when nothing was drawn.
 struct FrameStats {
-    cv::Rect roi;          // output pixels written (Overlay::roi)
-    cv::Rect src;          // pinhole pixels cleared, drawn and read back
-    double clear_ms = 0;   // zeroing the previous overlay's ROI
-    double gl_ms = 0;      // placing primitives + issuing GL commands
-    double read_ms = 0;    // waiting for the rasterizer + glReadPixels
-    double warp_ms = 0;    // record decode + distortion warp (one pass)
+    cv::Rect roi;        // output pixels written (Overlay::roi)
+    cv::Rect src;        // pinhole pixels cleared, drawn and read back
+    double clear_ms = 0; // zeroing the previous overlay's ROI
+    double gl_ms = 0;    // placing primitives + issuing GL commands
+    double read_ms = 0;  // waiting for the rasterizer + glReadPixels
+    double warp_ms = 0;  // record decode + distortion warp (one pass)
     // Per-primitive vertex reuse (thesis Table 5.4): vertices transformed
     // into the camera frame this draw, and those copied from the cache
     // because the primitive's unit-mesh -> camera transform (and mesh) was
@@ -90,8 +91,9 @@ struct FrameStats {
     long vertices_reused = 0;
 };
 
-class Renderer {
-public:
+class Renderer
+{
+  public:
     explicit Renderer(std::unique_ptr<GlContext> ctx);
     ~Renderer();
     Renderer(const Renderer &) = delete;
@@ -107,10 +109,16 @@ public:
 
     // The map used for `cam` (built on first use); null + *err on failure.
     const DistortionMap *distortion_map(const CameraModel &cam, std::string *err);
-    GlContext &context() { return *ctx_; }
-    const FrameStats &last_stats() const { return stats_; }
+    GlContext &context()
+    {
+        return *ctx_;
+    }
+    const FrameStats &last_stats() const
+    {
+        return stats_;
+    }
 
-private:
+  private:
     struct MeshKey {
         int kind; // 0 cylinder, 1 box, 2 sphere
         int segments;
@@ -146,11 +154,11 @@ private:
     VertexCache &vertex_cache(const Eigen::Matrix4d &T_cb);
     // Appends job j's mesh, transformed into the camera frame, to the batch,
     // reusing `slot`'s vertices when they are still valid.
-    void append_job(const Job &j, const Eigen::Matrix4d &T_cb, size_t item, bool wire,
-                    int segments, VertexCacheEntry &slot);
+    void append_job(const Job &j, const Eigen::Matrix4d &T_cb, size_t item, bool wire, int segments,
+                    VertexCacheEntry &slot);
     bool render_pinhole(const CameraModel &cam, const DistortionMap &map,
-                        const std::vector<DrawItem> &items, const cv::Rect &region,
-                        double znear, double zfar, std::string *err);
+                        const std::vector<DrawItem> &items, const cv::Rect &region, double znear,
+                        double zfar, std::string *err);
 
     FrameStats stats_;
     std::vector<Job> jobs_; // reused every frame
@@ -163,7 +171,7 @@ private:
     std::vector<uint8_t> batch_rgba_;
     std::vector<unsigned> batch_index_;
     std::vector<std::pair<CameraModel, DistortionMap>> maps_;
-    std::vector<uint32_t> luts_;  // per item: premultiplied BGRA per intensity
+    std::vector<uint32_t> luts_;      // per item: premultiplied BGRA per intensity
     std::vector<VertexCache> vcache_; // at most kMaxCachedMaps camera poses
 };
 

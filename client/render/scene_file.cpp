@@ -6,9 +6,11 @@
 #include <set>
 #include <vector>
 
-namespace tars::render {
+namespace tars::render
+{
 
-namespace {
+namespace
+{
 
 bool vec3(const YAML::Node &n, const std::string &key, Eigen::Vector3d *out, std::string *err)
 {

@@ -17,7 +17,8 @@
 
 #include <string>
 
-namespace tars::render {
+namespace tars::render
+{
 
 // False + "PATH: objects[i].FIELD: reason" on any problem; *out untouched.
 bool load_scene_file(const std::string &path, SceneGeometry *out, std::string *err);

@@ -17,7 +17,8 @@
 #include <unistd.h>
 #include <vector>
 
-namespace {
+namespace
+{
 
 const char *kProg = "tars-render";
 
@@ -108,15 +109,24 @@ int main(int argc, char **argv)
         if (i + 1 >= argc)
             die("option " + a + " needs a value (see --help)");
         std::string v = argv[++i];
-        if (a == "--camera") cam_path = v;
-        else if (a == "--pose") pose_path = v;
-        else if (a == "--joints") joints = v;
-        else if (a == "--scene") scene_path = v;
-        else if (a == "--background") bg_path = v;
-        else if (a == "--out") out_path = v;
-        else if (a == "--mask") mask_path = v;
-        else if (a == "--mode") mode = v;
-        else if (a == "--gl") gl_backend = v;
+        if (a == "--camera")
+            cam_path = v;
+        else if (a == "--pose")
+            pose_path = v;
+        else if (a == "--joints")
+            joints = v;
+        else if (a == "--scene")
+            scene_path = v;
+        else if (a == "--background")
+            bg_path = v;
+        else if (a == "--out")
+            out_path = v;
+        else if (a == "--mask")
+            mask_path = v;
+        else if (a == "--mode")
+            mode = v;
+        else if (a == "--gl")
+            gl_backend = v;
         else if (a == "--segments") {
             double s;
             if (!parse_double(v, &s) || s != std::floor(s) || s < 3 || s > 1024)

@@ -6,9 +6,11 @@
 #include <fstream>
 #include <sstream>
 
-namespace tars::render {
+namespace tars::render
+{
 
-namespace {
+namespace
+{
 
 void set_err(std::string *err, const std::string &msg)
 {
@@ -67,8 +69,8 @@ bool yaml_load_file(const std::string &path, YAML::Node *out, std::string *err)
     try {
         *out = YAML::Load(ss.str());
     } catch (const YAML::Exception &e) {
-        set_err(err, path + ": YAML parse error at line " + std::to_string(e.mark.line + 1) +
-                         ": " + e.msg);
+        set_err(err, path + ": YAML parse error at line " + std::to_string(e.mark.line + 1) + ": " +
+                         e.msg);
         return false;
     }
     if (!out->IsMap()) {
@@ -78,8 +80,8 @@ bool yaml_load_file(const std::string &path, YAML::Node *out, std::string *err)
     return true;
 }
 
-bool yaml_matrix(const YAML::Node &node, const std::string &key, int want_rows,
-                 int want_cols, std::vector<double> *data, std::string *err)
+bool yaml_matrix(const YAML::Node &node, const std::string &key, int want_rows, int want_cols,
+                 std::vector<double> *data, std::string *err)
 {
     YAML::Node m;
     if (!child(node, key, &m, err))
@@ -132,8 +134,7 @@ bool yaml_vector(const YAML::Node &node, const std::string &key, int want,
     return true;
 }
 
-bool yaml_double(const YAML::Node &node, const std::string &key, double *out,
-                 std::string *err)
+bool yaml_double(const YAML::Node &node, const std::string &key, double *out, std::string *err)
 {
     YAML::Node s;
     if (!child(node, key, &s, err))
@@ -161,8 +162,7 @@ bool yaml_int(const YAML::Node &node, const std::string &key, int *out, std::str
     return false;
 }
 
-bool yaml_string(const YAML::Node &node, const std::string &key, std::string *out,
-                 std::string *err)
+bool yaml_string(const YAML::Node &node, const std::string &key, std::string *out, std::string *err)
 {
     YAML::Node s;
     if (!child(node, key, &s, err))

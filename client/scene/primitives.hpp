@@ -6,7 +6,8 @@
 #include <cstdint>
 #include <vector>
 
-namespace tars {
+namespace tars
+{
 
 // Mask labels (tars-render --mask): 0 background, 1..6 links, 7 gripper,
 // scene objects use their own id (>= 8).

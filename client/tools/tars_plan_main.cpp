@@ -17,22 +17,23 @@ namespace
 void usage(FILE *f)
 {
     std::fprintf(
-        f, "usage: tars-plan validate PLAN.yaml [--reduced-speed] [--start q1,q2,q3,q4,q5,q6]\n"
-           "  Checks a plan file with the same validation code and default rules as\n"
-           "  tars-server: joint limits, joint velocity/acceleration of the interpolation\n"
-           "  the server executes, flange workspace box, and with --reduced-speed a\n"
-           "  flange speed <= 250 mm/s. --start (rad) also checks that the first waypoint\n"
-           "  is within 0.01 rad of that joint state. Format: docs/safety.md.\n"
-           "  Prints 'ok: N waypoints, duration T s, peak tool speed V mm/s' or the reason.\n"
-           "  Exit: 0 valid, 1 rejected, 2 usage or file error.\n"
-           "usage: tars-plan send --key KEYFILE [--lcm URL] [--sender NAME] [--timeout S] PLAN.yaml\n"
-           "  Validates, signs and sends the plan to tars-server, heartbeats while it runs,\n"
-           "  prints its status; exit 0 COMPLETED, 1 REJECTED/ABORTED/STOPPED, 3 no status.\n"
-           "usage: tars-plan stop --key KEYFILE [--lcm URL]\n"
-           "  Sends a signed STOP (several times) and prints the resulting status.\n"
-           "usage: tars-plan here [--lcm URL]\n"
-           "  Prints the robot's current joints as a first waypoint line for a plan file.\n"
-           "  COMMAND --help  details of one command\n");
+        f,
+        "usage: tars-plan validate PLAN.yaml [--reduced-speed] [--start q1,q2,q3,q4,q5,q6]\n"
+        "  Checks a plan file with the same validation code and default rules as\n"
+        "  tars-server: joint limits, joint velocity/acceleration of the interpolation\n"
+        "  the server executes, flange workspace box, and with --reduced-speed a\n"
+        "  flange speed <= 250 mm/s. --start (rad) also checks that the first waypoint\n"
+        "  is within 0.01 rad of that joint state. Format: docs/safety.md.\n"
+        "  Prints 'ok: N waypoints, duration T s, peak tool speed V mm/s' or the reason.\n"
+        "  Exit: 0 valid, 1 rejected, 2 usage or file error.\n"
+        "usage: tars-plan send --key KEYFILE [--lcm URL] [--sender NAME] [--timeout S] PLAN.yaml\n"
+        "  Validates, signs and sends the plan to tars-server, heartbeats while it runs,\n"
+        "  prints its status; exit 0 COMPLETED, 1 REJECTED/ABORTED/STOPPED, 3 no status.\n"
+        "usage: tars-plan stop --key KEYFILE [--lcm URL]\n"
+        "  Sends a signed STOP (several times) and prints the resulting status.\n"
+        "usage: tars-plan here [--lcm URL]\n"
+        "  Prints the robot's current joints as a first waypoint line for a plan file.\n"
+        "  COMMAND --help  details of one command\n");
 }
 
 bool parse_start(const char *s, double q[PLAN_JOINTS])

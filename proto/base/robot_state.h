@@ -21,10 +21,10 @@ typedef struct {
     double qd[ROBOT_JOINTS]; /* rad/s */
     double gripper;          /* 0 closed .. 1 open */
     uint32_t flags;
-    int64_t controller_us;   /* controller clock, unwrapped from its 32-bit counter */
-    uint32_t seq;            /* controller frame seq, unwrapped from 16 bits */
-    uint16_t setpoint_seq;   /* last of our SETPOINTs the controller applied */
-    int64_t host_us;         /* CLOCK_MONOTONIC µs when the frame was read */
+    int64_t controller_us; /* controller clock, unwrapped from its 32-bit counter */
+    uint32_t seq;          /* controller frame seq, unwrapped from 16 bits */
+    uint16_t setpoint_seq; /* last of our SETPOINTs the controller applied */
+    int64_t host_us;       /* CLOCK_MONOTONIC µs when the frame was read */
 } robot_state_t;
 
 #endif

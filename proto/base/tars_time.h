@@ -19,7 +19,13 @@ static inline int64_t tars_clock_us(clockid_t clock)
     return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
 }
 
-static inline int64_t tars_mono_us(void) { return tars_clock_us(CLOCK_MONOTONIC); }
-static inline int64_t tars_wall_us(void) { return tars_clock_us(CLOCK_REALTIME); }
+static inline int64_t tars_mono_us(void)
+{
+    return tars_clock_us(CLOCK_MONOTONIC);
+}
+static inline int64_t tars_wall_us(void)
+{
+    return tars_clock_us(CLOCK_REALTIME);
+}
 
 #endif

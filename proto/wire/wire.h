@@ -19,9 +19,9 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#define WIRE_VERSION 1     /* schema version byte; a change in meaning bumps it */
+#define WIRE_VERSION 1 /* schema version byte; a change in meaning bumps it */
 #define WIRE_NUM_JOINTS 6
-#define WIRE_HEADER_LEN 4  /* version, type, seq */
+#define WIRE_HEADER_LEN 4 /* version, type, seq */
 #define WIRE_CRC_LEN 2
 #define WIRE_MAX_PAYLOAD 64
 #define WIRE_MAX_BODY (WIRE_HEADER_LEN + WIRE_MAX_PAYLOAD + WIRE_CRC_LEN)
@@ -71,8 +71,8 @@ typedef enum {
  * controller time u32 microseconds (wraps every 71.6 min; hosts unwrap). */
 typedef struct {
     uint32_t controller_us;
-    uint16_t setpoint_seq;            /* seq of the last SETPOINT applied */
-    uint8_t flags;                    /* WIRE_FLAG_* */
+    uint16_t setpoint_seq; /* seq of the last SETPOINT applied */
+    uint8_t flags;         /* WIRE_FLAG_* */
     int32_t q_urad[WIRE_NUM_JOINTS];
     int16_t qd_mrad_s[WIRE_NUM_JOINTS];
     uint8_t gripper;
@@ -90,10 +90,10 @@ typedef struct {
 } wire_ack_t;
 
 typedef struct {
-    uint16_t firmware;        /* controller firmware version, major << 8 | minor */
+    uint16_t firmware; /* controller firmware version, major << 8 | minor */
     uint8_t num_joints;
-    uint16_t state_rate_hz;   /* nominal STATE rate */
-    char model[9];            /* 8 bytes on the wire, NUL-padded; NUL-terminated here */
+    uint16_t state_rate_hz; /* nominal STATE rate */
+    char model[9];          /* 8 bytes on the wire, NUL-padded; NUL-terminated here */
 } wire_version_t;
 
 /* One decoded message. `seq` is the sender's per-direction frame counter
@@ -144,7 +144,7 @@ double wire_gripper_from_u8(uint8_t g);
 typedef struct {
     uint32_t frames_ok;
     uint32_t crc_errors;
-    uint32_t length_errors;  /* too short, too long, or wrong for the type */
+    uint32_t length_errors; /* too short, too long, or wrong for the type */
     uint32_t version_errors;
     uint32_t type_errors;    /* unknown message type */
     uint32_t framing_errors; /* COBS block cut short by a delimiter */
@@ -159,11 +159,11 @@ typedef struct {
 typedef struct {
     uint8_t *buf;
     size_t cap;
-    size_t len;      /* bytes of body decoded so far */
-    size_t raw;      /* stuffed bytes seen in the current frame */
-    uint8_t left;    /* data bytes left in the current COBS block */
-    bool zero_due;   /* a 0x00 is owed before the next block (previous code < 0xFF) */
-    bool overflow;   /* frame longer than cap: drop it at its delimiter */
+    size_t len;    /* bytes of body decoded so far */
+    size_t raw;    /* stuffed bytes seen in the current frame */
+    uint8_t left;  /* data bytes left in the current COBS block */
+    bool zero_due; /* a 0x00 is owed before the next block (previous code < 0xFF) */
+    bool overflow; /* frame longer than cap: drop it at its delimiter */
     wire_stats_t stats;
 } wire_decoder_t;
 

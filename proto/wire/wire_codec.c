@@ -105,16 +105,26 @@ int wire_payload_len(uint8_t type)
 const char *wire_msg_name(uint8_t type)
 {
     switch (type) {
-    case WIRE_MSG_HELLO: return "HELLO";
-    case WIRE_MSG_VERSION: return "VERSION";
-    case WIRE_MSG_STATE: return "STATE";
-    case WIRE_MSG_SETPOINT: return "SETPOINT";
-    case WIRE_MSG_ENABLE: return "ENABLE";
-    case WIRE_MSG_DISABLE: return "DISABLE";
-    case WIRE_MSG_STOP: return "STOP";
-    case WIRE_MSG_ACK: return "ACK";
-    case WIRE_MSG_NAK: return "NAK";
-    default: return "?";
+    case WIRE_MSG_HELLO:
+        return "HELLO";
+    case WIRE_MSG_VERSION:
+        return "VERSION";
+    case WIRE_MSG_STATE:
+        return "STATE";
+    case WIRE_MSG_SETPOINT:
+        return "SETPOINT";
+    case WIRE_MSG_ENABLE:
+        return "ENABLE";
+    case WIRE_MSG_DISABLE:
+        return "DISABLE";
+    case WIRE_MSG_STOP:
+        return "STOP";
+    case WIRE_MSG_ACK:
+        return "ACK";
+    case WIRE_MSG_NAK:
+        return "NAK";
+    default:
+        return "?";
     }
 }
 

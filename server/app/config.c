@@ -35,13 +35,13 @@ typedef int (*config_setter_t)(server_config_t *cfg, const server_config_key_t *
                                const char *value, char *err, size_t errlen);
 
 struct server_config_key {
-    const char *key;   /* config key */
-    const char *flag;  /* long option, without "--" */
-    int has_arg;       /* 0: a switch (the flag means value "1") */
+    const char *key;  /* config key */
+    const char *flag; /* long option, without "--" */
+    int has_arg;      /* 0: a switch (the flag means value "1") */
     config_setter_t set;
-    size_t offset;     /* of the field in server_config_t */
-    double lo, hi;     /* numeric range */
-    const char *what;  /* what the key accepts, for error messages */
+    size_t offset;    /* of the field in server_config_t */
+    double lo, hi;    /* numeric range */
+    const char *what; /* what the key accepts, for error messages */
 };
 
 #define FIELD(f) offsetof(server_config_t, f)
@@ -94,8 +94,8 @@ static int set_master(server_config_t *cfg, const server_config_key_t *k, const 
     return copy_spec(field(cfg, k), k->key, value, err, errlen);
 }
 
-static int set_int(server_config_t *cfg, const server_config_key_t *k, const char *value,
-                   char *err, size_t errlen)
+static int set_int(server_config_t *cfg, const server_config_key_t *k, const char *value, char *err,
+                   size_t errlen)
 {
     if (tars_parse_int(value, (long)k->lo, (long)k->hi, (int *)field(cfg, k)))
         return bad(k, value, err, errlen);
@@ -148,8 +148,8 @@ static int set_encoding(server_config_t *cfg, const server_config_key_t *k, cons
 }
 
 /* key: one more key file (repeatable). */
-static int add_key(server_config_t *cfg, const server_config_key_t *k, const char *value,
-                   char *err, size_t errlen)
+static int add_key(server_config_t *cfg, const server_config_key_t *k, const char *value, char *err,
+                   size_t errlen)
 {
     if (!value[0]) {
         snprintf(err, errlen, "key: empty path (want a key file from tars-keygen)");
@@ -182,8 +182,8 @@ static const server_config_key_t keys[] = {
     {"status_hz", "status-hz", 1, set_double, FIELD(status_hz), 0.1, 100,
      "a rate in Hz (0.1..100)"},
     {"key", "key", 1, add_key, 0, 0, 0, "a key file"},
-    {"following_error_rad", "following-error-rad", 1, set_double, FIELD(following_error_rad),
-     0.001, 0.5, "0.001..0.5 rad"},
+    {"following_error_rad", "following-error-rad", 1, set_double, FIELD(following_error_rad), 0.001,
+     0.5, "0.001..0.5 rad"},
     {"reduced_speed", "reduced-speed", 0, set_bool, FIELD(reduced_speed), 0, 0, "0 or 1"},
     {"master", "master", 1, set_master, FIELD(master), 0, 0,
      "usb:VID:PID[?serial=S] or serial:/path"},

@@ -10,24 +10,24 @@
 #define SERVER_KEYS_MAX 16 /* = AUTH_MAX_KEYS */
 
 typedef struct server_config {
-    char left[SERVER_SPEC_MAX];   /* v4l2:/dev/video0, "" = no cameras */
+    char left[SERVER_SPEC_MAX]; /* v4l2:/dev/video0, "" = no cameras */
     char right[SERVER_SPEC_MAX];
-    char robot[SERVER_SPEC_MAX];  /* serial:/dev/ttyUSB0?baud=115200, "" = none */
-    char master[SERVER_SPEC_MAX]; /* usb:1209:0001 or serial:/dev/ttyACM0, "" = none */
+    char robot[SERVER_SPEC_MAX];        /* serial:/dev/ttyUSB0?baud=115200, "" = none */
+    char master[SERVER_SPEC_MAX];       /* usb:1209:0001 or serial:/dev/ttyACM0, "" = none */
     char master_calib[SERVER_SPEC_MAX]; /* master-arm calibration file, "" = defaults */
-    char lcm[SERVER_SPEC_MAX];    /* LCM URL, "" = LCM's default */
+    char lcm[SERVER_SPEC_MAX];          /* LCM URL, "" = LCM's default */
     int width, height, fps, buffers;
-    uint32_t fourcc;              /* preferred pixel format, 0 = first of YUYV, RGB24, GREY */
+    uint32_t fourcc; /* preferred pixel format, 0 = first of YUYV, RGB24, GREY */
     double status_hz;
-    int jpeg;                     /* 1: publish JPEG (TurboJPEG) instead of raw */
-    int jpeg_quality;             /* 1..100 */
-    int pair_tolerance_us;        /* 0 = half a frame period */
+    int jpeg;              /* 1: publish JPEG (TurboJPEG) instead of raw */
+    int jpeg_quality;      /* 1..100 */
+    int pair_tolerance_us; /* 0 = half a frame period */
     /* Plan execution (docs/safety.md "Execution"): enabled by one or more
      * shared key files; each `key` line / --key flag adds one. */
     char keys[SERVER_KEYS_MAX][SERVER_SPEC_MAX];
     int num_keys;
-    double following_error_rad;   /* 0 = the executor's default */
-    int reduced_speed;            /* 1: plans must keep the flange <= 250 mm/s */
+    double following_error_rad; /* 0 = the executor's default */
+    int reduced_speed;          /* 1: plans must keep the flange <= 250 mm/s */
 } server_config_t;
 
 void server_config_defaults(server_config_t *cfg);
@@ -44,7 +44,7 @@ int server_config_set(server_config_t *cfg, const char *key, const char *value, 
  * a key is --FLAG; a key without an argument is a switch meaning "1". */
 typedef struct server_config_key server_config_key_t;
 size_t server_config_num_keys(void);
-const server_config_key_t *server_config_key_at(size_t i); /* NULL past the end */
+const server_config_key_t *server_config_key_at(size_t i);        /* NULL past the end */
 const char *server_config_key_name(const server_config_key_t *k); /* "pair_tolerance_us" */
 const char *server_config_key_flag(const server_config_key_t *k); /* "pair-tolerance-us" */
 int server_config_key_has_arg(const server_config_key_t *k);

@@ -13,10 +13,10 @@ struct encoder {
     encoding_t enc;
     int quality;
     tjhandle tj;
-    unsigned char *out[2];   /* tjAlloc'd for the worst case of the image size */
+    unsigned char *out[2]; /* tjAlloc'd for the worst case of the image size */
     unsigned long out_cap[2];
     unsigned long out_size[2];
-    uint8_t *planes;         /* Y, U, V planes for YUYV input */
+    uint8_t *planes; /* Y, U, V planes for YUYV input */
     size_t planes_size;
 };
 

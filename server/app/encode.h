@@ -18,7 +18,7 @@ void encoder_destroy(encoder_t *e);
 typedef struct encoded_image {
     const uint8_t *data; /* valid until the next encode on this encoder (or the source's life) */
     size_t size;
-    int jpeg;            /* 1: data is a JPEG image; 0: raw as captured */
+    int jpeg; /* 1: data is a JPEG image; 0: raw as captured */
 } encoded_image_t;
 
 /* Encodes one image (fourcc V4L2_PIX_FMT_*: YUYV, RGB24, GREY, MJPEG/JPEG).

@@ -34,7 +34,7 @@ struct control {
     int64_t logged_plan;
     char run_sender[AUTH_SENDER_MAX + 1]; /* the request of the accepted/running plan */
     int64_t run_counter;
-    int64_t status_seq;                   /* last sequence number handed out (under mu) */
+    int64_t status_seq; /* last sequence number handed out (under mu) */
 
     /* Statuses leave in sequence order: the robot thread's tick must not
      * publish EXECUTING before the receive thread's ACCEPTED. */
@@ -123,7 +123,8 @@ static void apply_locked(control_t *c, const exec_out_t *o, control_pending_t *p
             snprintf(c->run_sender, sizeof c->run_sender, "%s", p->request->sender);
             c->run_counter = p->request->counter;
         }
-        snprintf(p->sender[i], sizeof p->sender[i], "%s", p->request ? p->request->sender : c->run_sender);
+        snprintf(p->sender[i], sizeof p->sender[i], "%s",
+                 p->request ? p->request->sender : c->run_sender);
         p->counter[i] = p->request ? p->request->counter : c->run_counter;
     }
     if (o->note[0]) {

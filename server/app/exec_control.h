@@ -34,10 +34,10 @@ typedef struct control control_t;
 typedef struct {
     int n_status;
     exec_status_t status[4];
-    int64_t seq[4];                       /* the status sequence number of each */
-    char sender[4][AUTH_SENDER_MAX + 1];  /* the request each answers (plan_status_t) */
+    int64_t seq[4];                      /* the status sequence number of each */
+    char sender[4][AUTH_SENDER_MAX + 1]; /* the request each answers (plan_status_t) */
     int64_t counter[4];
-    const tars_plan_t *request;           /* set while a TARS_PLAN is handled */
+    const tars_plan_t *request; /* set while a TARS_PLAN is handled */
     int n_notes;
     char notes[4][384];
 } control_pending_t;

@@ -79,16 +79,16 @@ typedef struct server {
     stereo_capture_t *stereo;
     robot_link_t *robot;
     robot_history_t *history;
-    control_t *control;         /* NULL without --key: no plan execution */
-    encoder_t *encoder;         /* publisher thread only */
-    int robot_stop_fd;          /* eventfd-like pipe: wakes the robot thread to exit */
+    control_t *control; /* NULL without --key: no plan execution */
+    encoder_t *encoder; /* publisher thread only */
+    int robot_stop_fd;  /* eventfd-like pipe: wakes the robot thread to exit */
     atomic_int stop;
-    atomic_int robot_link;      /* robot thread's last link state, -1 = no robot */
-    atomic_llong robot_reopens; /* robot tty reopened after it went away */
-    atomic_int robot_gone;      /* 0, or the tty is gone: errno of its last failure */
-    atomic_bool robot_reopening; /* ... and is being reopened */
+    atomic_int robot_link;               /* robot thread's last link state, -1 = no robot */
+    atomic_llong robot_reopens;          /* robot tty reopened after it went away */
+    atomic_int robot_gone;               /* 0, or the tty is gone: errno of its last failure */
+    atomic_bool robot_reopening;         /* ... and is being reopened */
     _Atomic(const char *) robot_gone_op; /* that failure's step (a static string) */
-    master_pub_t *master;       /* master-arm thread, NULL = none */
+    master_pub_t *master;                /* master-arm thread, NULL = none */
     atomic_llong published;
     pthread_t publisher_thread, robot_thread;
     int publisher_started, robot_started;
@@ -168,8 +168,9 @@ static void *robot_main(void *arg)
         if (ev & ROBOT_LINK_EV_GONE)
             /* The link closed the tty and reopens it with backoff (robot_link.h). */
             fprintf(stderr, "%s: robot %s: read: %s; %s\n", prog, s->cfg.robot, strerror(-rc),
-                    lst.reopening ? "reopening" : "not reopened (a /dev/pts number goes to the "
-                                                  "next pty; use a stable name)");
+                    lst.reopening ? "reopening"
+                                  : "not reopened (a /dev/pts number goes to the "
+                                    "next pty; use a stable name)");
         if (ev & ROBOT_LINK_EV_REOPENED)
             fprintf(stderr, "%s: robot %s: reopened (reconnect %llu)\n", prog, s->cfg.robot,
                     (unsigned long long)lst.reopens);
@@ -261,8 +262,10 @@ static int open_devices(server_t *s)
     }
     s->lcm = lcm_create(url);
     if (!s->lcm) {
-        fprintf(stderr, "%s: LCM URL '%s': cannot create (check the scheme, address, port "
-                        "and options)\n", prog, url ? url : "(default)");
+        fprintf(stderr,
+                "%s: LCM URL '%s': cannot create (check the scheme, address, port "
+                "and options)\n",
+                prog, url ? url : "(default)");
         return -EINVAL;
     }
     if (s->cfg.robot[0]) {
@@ -326,15 +329,15 @@ static int open_devices(server_t *s)
         char advice[400] = "";
         /* Compressed pairs are a fraction of the buffer size the driver
          * reports (an upper bound), so only raw pairs get this advice. */
-        int compressed = s->cfg.jpeg || fl.fourcc == V4L2_PIX_FMT_MJPEG ||
-                         fl.fourcc == V4L2_PIX_FMT_JPEG;
+        int compressed =
+            s->cfg.jpeg || fl.fourcc == V4L2_PIX_FMT_MJPEG || fl.fourcc == V4L2_PIX_FMT_JPEG;
         if (!compressed)
             lcm_buffer_advice(s->cfg.lcm, fl.frame_bytes + fr.frame_bytes, -1, advice,
                               sizeof advice);
         if (advice[0])
             fprintf(stderr, "%s: warning: %s\n", prog, advice);
-        s->encoder = encoder_create(s->cfg.jpeg ? ENCODING_JPEG : ENCODING_RAW,
-                                    s->cfg.jpeg_quality, err, sizeof err);
+        s->encoder = encoder_create(s->cfg.jpeg ? ENCODING_JPEG : ENCODING_RAW, s->cfg.jpeg_quality,
+                                    err, sizeof err);
         if (!s->encoder) {
             fprintf(stderr, "%s: %s\n", prog, err);
             return -EINVAL;
@@ -374,7 +377,8 @@ static void shutdown_server(server_t *s)
     atomic_store(&s->stop, 1);
     if (s->robot_stop_fd >= 0) {
         uint64_t one = 1;
-        if (write(s->robot_stop_fd, &one, sizeof one) < 0) { /* thread also polls the flag */ }
+        if (write(s->robot_stop_fd, &one, sizeof one) < 0) { /* thread also polls the flag */
+        }
     }
     if (s->stereo)
         stereo_capture_stop(s->stereo);
@@ -423,7 +427,8 @@ static int run(server_t *s, int sig_fd)
         }
         if (fds[1].revents) {
             uint64_t ticks;
-            if (read(tfd, &ticks, sizeof ticks) < 0) { /* spurious wake-up */ }
+            if (read(tfd, &ticks, sizeof ticks) < 0) { /* spurious wake-up */
+            }
             robot_status_view_t rv = {.link = atomic_load(&s->robot_link),
                                       .reconnects = atomic_load(&s->robot_reopens),
                                       .gone_errno = atomic_load(&s->robot_gone),
@@ -433,8 +438,7 @@ static int run(server_t *s, int sig_fd)
             uint64_t auth[AUTH_NUM_CODES];
             control_counts(s->control, auth);
             publish_status(s->lcm, &st, tars_mono_us() - s->start_us, s->cam, s->stereo,
-                           s->robot ? &rv : NULL,
-                           s->master ? master_pub_link(s->master) : -1,
+                           s->robot ? &rv : NULL, s->master ? master_pub_link(s->master) : -1,
                            atomic_load(&s->published), s->control ? auth : NULL);
         }
     }
@@ -472,8 +476,8 @@ int main(int argc, char **argv)
     if (rc == 0 && (rc = start_threads(&s)) < 0)
         fprintf(stderr, "%s: threads: %s\n", prog, strerror(-rc));
     if (rc == 0) {
-        fprintf(stderr, "%s: running: cameras %s %s, robot %s, LCM %s, plan execution %s\n",
-                prog, s.cfg.left[0] ? s.cfg.left : "-", s.cfg.right[0] ? s.cfg.right : "-",
+        fprintf(stderr, "%s: running: cameras %s %s, robot %s, LCM %s, plan execution %s\n", prog,
+                s.cfg.left[0] ? s.cfg.left : "-", s.cfg.right[0] ? s.cfg.right : "-",
                 s.cfg.robot[0] ? s.cfg.robot : "-", s.cfg.lcm[0] ? s.cfg.lcm : "(default)",
                 s.control ? "on" : "off (no --key)");
         if (s.master)

@@ -85,8 +85,7 @@ master_pub_t *master_pub_start(lcm_t *lcm, const char *spec, const char *calib_p
     char why[256];
     mp->dev = mp->stop_fd >= 0 ? master_create(spec, &cal, why, sizeof why) : NULL;
     if (!mp->dev) {
-        snprintf(err, errlen, "master arm %s: %s", spec,
-                 mp->stop_fd < 0 ? strerror(errno) : why);
+        snprintf(err, errlen, "master arm %s: %s", spec, mp->stop_fd < 0 ? strerror(errno) : why);
         master_pub_destroy(mp);
         return NULL;
     }
@@ -111,7 +110,8 @@ void master_pub_destroy(master_pub_t *mp)
         return;
     if (mp->started) {
         uint64_t one = 1;
-        if (write(mp->stop_fd, &one, sizeof one) < 0) { /* the thread also times out */ }
+        if (write(mp->stop_fd, &one, sizeof one) < 0) { /* the thread also times out */
+        }
         pthread_join(mp->thread, NULL);
     }
     master_destroy(mp->dev);

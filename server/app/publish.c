@@ -17,20 +17,25 @@
 static int8_t lcm_format(uint32_t fourcc)
 {
     switch (fourcc) {
-    case V4L2_PIX_FMT_RGB24: return TARS_IMAGE_T_FORMAT_RGB24;
-    case V4L2_PIX_FMT_YUYV: return TARS_IMAGE_T_FORMAT_YUYV;
-    case V4L2_PIX_FMT_GREY: return TARS_IMAGE_T_FORMAT_GREY;
+    case V4L2_PIX_FMT_RGB24:
+        return TARS_IMAGE_T_FORMAT_RGB24;
+    case V4L2_PIX_FMT_YUYV:
+        return TARS_IMAGE_T_FORMAT_YUYV;
+    case V4L2_PIX_FMT_GREY:
+        return TARS_IMAGE_T_FORMAT_GREY;
     case V4L2_PIX_FMT_MJPEG:
-    case V4L2_PIX_FMT_JPEG: return TARS_IMAGE_T_FORMAT_JPEG;
-    default: return 0;
+    case V4L2_PIX_FMT_JPEG:
+        return TARS_IMAGE_T_FORMAT_JPEG;
+    default:
+        return 0;
     }
 }
 
 static int fill_image(tars_image_t *im, const stereo_image_t *src, encoder_t *enc, int slot)
 {
     encoded_image_t out;
-    int rc = encoder_encode(enc, slot, src->data, src->size, src->width, src->height,
-                            src->stride, src->fourcc, &out);
+    int rc = encoder_encode(enc, slot, src->data, src->size, src->width, src->height, src->stride,
+                            src->fourcc, &out);
     if (rc < 0)
         return rc;
     im->capture_us = src->capture_us;
@@ -147,8 +152,8 @@ int publish_status(lcm_t *lcm, status_state_t *st, int64_t uptime_us, camera_t *
     s.robot_link = robot_link >= 0 ? (int8_t)robot_link : TARS_JOINT_STATE_T_LINK_CONNECTING;
     s.robot_reconnects = robot ? (int32_t)robot->reconnects : 0;
     if (robot && robot->gone_errno && s.num_faults < 4) {
-        snprintf(fault_text[s.num_faults], sizeof fault_text[0],
-                 "robot %s: tty gone, %s (%s: %s)", robot->spec ? robot->spec : "?",
+        snprintf(fault_text[s.num_faults], sizeof fault_text[0], "robot %s: tty gone, %s (%s: %s)",
+                 robot->spec ? robot->spec : "?",
                  robot->reopening ? "reopening" : "not reopened (a pty number)",
                  robot->gone_op ? robot->gone_op : "?", strerror(robot->gone_errno));
         faults[s.num_faults] = fault_text[s.num_faults];

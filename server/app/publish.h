@@ -35,12 +35,12 @@ void status_state_init(status_state_t *st);
 
 /* The robot thread's last view of its link, for TARS_STATUS. */
 typedef struct {
-    int link;              /* joint_state_t.LINK_*, -1 = no robot */
-    int64_t reconnects;    /* tty reopened after it went away */
-    int gone_errno;        /* 0, or the tty is gone: errno of the last failure */
-    bool reopening;        /* gone and being reopened with backoff */
-    const char *gone_op;   /* its step ("read", "open", ...), static string */
-    const char *spec;      /* serial:PATH..., for the fault text */
+    int link;            /* joint_state_t.LINK_*, -1 = no robot */
+    int64_t reconnects;  /* tty reopened after it went away */
+    int gone_errno;      /* 0, or the tty is gone: errno of the last failure */
+    bool reopening;      /* gone and being reopened with backoff */
+    const char *gone_op; /* its step ("read", "open", ...), static string */
+    const char *spec;    /* serial:PATH..., for the fault text */
 } robot_status_view_t;
 
 /* TARS_STATUS from the current counters. cams/stereo/robot may be NULL (no

@@ -84,11 +84,16 @@ const char *camera_fourcc_str(uint32_t f, char buf[5])
 const char *camera_state_name(camera_state_t s)
 {
     switch (s) {
-    case CAMERA_CLOSED: return "closed";
-    case CAMERA_STREAMING: return "streaming";
-    case CAMERA_STALLED: return "stalled";
-    case CAMERA_GONE: return "gone";
-    case CAMERA_READY: return "ready";
+    case CAMERA_CLOSED:
+        return "closed";
+    case CAMERA_STREAMING:
+        return "streaming";
+    case CAMERA_STALLED:
+        return "stalled";
+    case CAMERA_GONE:
+        return "gone";
+    case CAMERA_READY:
+        return "ready";
     }
     return "?";
 }
@@ -112,22 +117,27 @@ void camera_config_default(camera_config_t *cfg)
 static int fourcc_bpp(uint32_t f)
 {
     switch (f) {
-    case V4L2_PIX_FMT_GREY: return 1;
+    case V4L2_PIX_FMT_GREY:
+        return 1;
     case V4L2_PIX_FMT_YUYV:
-    case V4L2_PIX_FMT_UYVY: return 2;
+    case V4L2_PIX_FMT_UYVY:
+        return 2;
     case V4L2_PIX_FMT_RGB24:
-    case V4L2_PIX_FMT_BGR24: return 3;
+    case V4L2_PIX_FMT_BGR24:
+        return 3;
     case V4L2_PIX_FMT_MJPEG:
-    case V4L2_PIX_FMT_JPEG: return 0;
-    default: return -1;
+    case V4L2_PIX_FMT_JPEG:
+        return 0;
+    default:
+        return -1;
     }
 }
 
 /* "left camera v4l2:/dev/video0: OP: reason" into err. */
-static void cam_err(const camera_t *cam, char *err, size_t errlen, const char *op,
-                    const char *fmt, ...) __attribute__((format(printf, 5, 6)));
-static void cam_err(const camera_t *cam, char *err, size_t errlen, const char *op,
-                    const char *fmt, ...)
+static void cam_err(const camera_t *cam, char *err, size_t errlen, const char *op, const char *fmt,
+                    ...) __attribute__((format(printf, 5, 6)));
+static void cam_err(const camera_t *cam, char *err, size_t errlen, const char *op, const char *fmt,
+                    ...)
 {
     if (!err || errlen == 0)
         return;
@@ -141,7 +151,8 @@ static void cam_err(const camera_t *cam, char *err, size_t errlen, const char *o
 }
 
 /* Appends printf output to buf (bounded, always terminated). */
-static void appendf(char *buf, size_t len, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
+static void appendf(char *buf, size_t len, const char *fmt, ...)
+    __attribute__((format(printf, 3, 4)));
 static void appendf(char *buf, size_t len, const char *fmt, ...)
 {
     size_t used = strlen(buf);
@@ -237,8 +248,9 @@ static int query_caps(camera_t *cam, char *err, size_t errlen)
         return -ENODEV;
     }
     if (!(caps & V4L2_CAP_STREAMING)) {
-        cam_err(cam, err, errlen, "QUERYCAP", "%.32s (%.32s) supports only read() I/O, not streaming",
-                (const char *)cap.card, (const char *)cap.driver);
+        cam_err(cam, err, errlen, "QUERYCAP",
+                "%.32s (%.32s) supports only read() I/O, not streaming", (const char *)cap.card,
+                (const char *)cap.driver);
         return -ENOTSUP;
     }
     return 0;
@@ -261,7 +273,8 @@ static int negotiate_format(camera_t *cam, char *err, size_t errlen)
             return r;
         }
         offered[n_offered++] = d.pixelformat;
-        appendf(list, sizeof list, "%s%s", n_offered > 1 ? ", " : "", camera_fourcc_str(d.pixelformat, fc));
+        appendf(list, sizeof list, "%s%s", n_offered > 1 ? ", " : "",
+                camera_fourcc_str(d.pixelformat, fc));
     }
     if (n_offered == 0) {
         cam_err(cam, err, errlen, "ENUM_FMT", "the device lists no capture formats");
@@ -271,7 +284,8 @@ static int negotiate_format(camera_t *cam, char *err, size_t errlen)
     uint32_t want = 0;
     char asked[128] = "";
     for (int p = 0; p < CAMERA_MAX_FOURCC && cam->cfg.fourcc[p]; p++) {
-        appendf(asked, sizeof asked, "%s%s", p ? ", " : "", camera_fourcc_str(cam->cfg.fourcc[p], fc));
+        appendf(asked, sizeof asked, "%s%s", p ? ", " : "",
+                camera_fourcc_str(cam->cfg.fourcc[p], fc));
         for (uint32_t i = 0; i < n_offered && !want; i++)
             if (offered[i] == cam->cfg.fourcc[p])
                 want = offered[i];
@@ -279,7 +293,8 @@ static int negotiate_format(camera_t *cam, char *err, size_t errlen)
             break;
     }
     if (!want) {
-        cam_err(cam, err, errlen, "S_FMT", "none of %s offered; the device offers only %s", asked, list);
+        cam_err(cam, err, errlen, "S_FMT", "none of %s offered; the device offers only %s", asked,
+                list);
         return -EINVAL;
     }
 
@@ -309,8 +324,8 @@ static int negotiate_format(camera_t *cam, char *err, size_t errlen)
         return r;
     }
     if (r) {
-        cam_err(cam, err, errlen, "S_FMT", "%s %ux%u: %s", camera_fourcc_str(want, fc), ask_w, ask_h,
-                strerror(-r));
+        cam_err(cam, err, errlen, "S_FMT", "%s %ux%u: %s", camera_fourcc_str(want, fc), ask_w,
+                ask_h, strerror(-r));
         return r;
     }
 
@@ -318,8 +333,8 @@ static int negotiate_format(camera_t *cam, char *err, size_t errlen)
      * own format; taking it would mislabel every byte downstream. */
     if (f.fmt.pix.pixelformat != want) {
         char got[5];
-        cam_err(cam, err, errlen, "S_FMT", "asked %s, the driver set %s", camera_fourcc_str(want, fc),
-                camera_fourcc_str(f.fmt.pix.pixelformat, got));
+        cam_err(cam, err, errlen, "S_FMT", "asked %s, the driver set %s",
+                camera_fourcc_str(want, fc), camera_fourcc_str(f.fmt.pix.pixelformat, got));
         return -EINVAL;
     }
     /* ... or clamped the size to the nearest it supports. Calibration is per
@@ -392,7 +407,8 @@ static int negotiate_rate(camera_t *cam, char *err, size_t errlen)
     cam->fps = 0;
     /* A zero numerator or denominator means "unknown", not infinity. */
     if (r == 0 && p.parm.capture.timeperframe.numerator && p.parm.capture.timeperframe.denominator)
-        cam->fps = (double)p.parm.capture.timeperframe.denominator / p.parm.capture.timeperframe.numerator;
+        cam->fps =
+            (double)p.parm.capture.timeperframe.denominator / p.parm.capture.timeperframe.numerator;
     return 0;
 }
 
@@ -418,8 +434,9 @@ static int map_buffers(camera_t *cam, char *err, size_t errlen)
      * One buffer cannot stream: the driver would have nowhere to write while
      * we hold the frame. */
     if (rb.count < 2) {
-        cam_err(cam, err, errlen, "REQBUFS", "the driver gave %u buffer(s) of %u asked, need at least 2",
-                rb.count, cam->cfg.buffers);
+        cam_err(cam, err, errlen, "REQBUFS",
+                "the driver gave %u buffer(s) of %u asked, need at least 2", rb.count,
+                cam->cfg.buffers);
         struct v4l2_requestbuffers none = {
             .count = 0, .type = V4L2_BUF_TYPE_VIDEO_CAPTURE, .memory = V4L2_MEMORY_MMAP};
         (void)xioctl(cam->fd, VIDIOC_REQBUFS, &none);
@@ -433,7 +450,8 @@ static int map_buffers(camera_t *cam, char *err, size_t errlen)
     cam->n_bufs = rb.count;
     cam->frame_bytes = 0;
     for (uint32_t i = 0; i < cam->n_bufs; i++) {
-        struct v4l2_buffer b = {.index = i, .type = V4L2_BUF_TYPE_VIDEO_CAPTURE, .memory = V4L2_MEMORY_MMAP};
+        struct v4l2_buffer b = {
+            .index = i, .type = V4L2_BUF_TYPE_VIDEO_CAPTURE, .memory = V4L2_MEMORY_MMAP};
         r = xioctl(cam->fd, VIDIOC_QUERYBUF, &b);
         if (r) {
             cam_err(cam, err, errlen, "QUERYBUF", "buffer %u: %s", i, strerror(-r));
@@ -459,7 +477,8 @@ static int map_buffers(camera_t *cam, char *err, size_t errlen)
             cam->frame_bytes = b.length;
     }
     for (uint32_t i = 0; i < cam->n_bufs; i++) {
-        struct v4l2_buffer b = {.index = i, .type = V4L2_BUF_TYPE_VIDEO_CAPTURE, .memory = V4L2_MEMORY_MMAP};
+        struct v4l2_buffer b = {
+            .index = i, .type = V4L2_BUF_TYPE_VIDEO_CAPTURE, .memory = V4L2_MEMORY_MMAP};
         r = xioctl(cam->fd, VIDIOC_QBUF, &b);
         if (r) {
             cam_err(cam, err, errlen, "QBUF", "buffer %u: %s", i, strerror(-r));
@@ -506,7 +525,8 @@ camera_t *camera_create(const char *name, const char *spec, const camera_config_
     camera_t *cam = calloc(1, sizeof *cam);
     if (!cam) {
         if (err)
-            snprintf(err, errlen, "%s camera %s: %s", name ? name : "?", spec ? spec : "?", strerror(ENOMEM));
+            snprintf(err, errlen, "%s camera %s: %s", name ? name : "?", spec ? spec : "?",
+                     strerror(ENOMEM));
         return NULL;
     }
     cam->fd = -1;
@@ -518,7 +538,8 @@ camera_t *camera_create(const char *name, const char *spec, const camera_config_
     else
         camera_config_default(&cam->cfg);
 
-    if (strncmp(cam->spec, SPEC_PREFIX, strlen(SPEC_PREFIX)) != 0 || !cam->spec[strlen(SPEC_PREFIX)]) {
+    if (strncmp(cam->spec, SPEC_PREFIX, strlen(SPEC_PREFIX)) != 0 ||
+        !cam->spec[strlen(SPEC_PREFIX)]) {
         cam_err(cam, err, errlen, "spec", "expected v4l2:/dev/videoN");
         goto fail;
     }
@@ -596,7 +617,8 @@ int camera_stop(camera_t *cam)
     for (uint32_t i = 0; i < cam->n_bufs; i++) {
         if (cam->bufs[i].owner != BUF_DRIVER)
             continue;
-        struct v4l2_buffer b = {.index = i, .type = V4L2_BUF_TYPE_VIDEO_CAPTURE, .memory = V4L2_MEMORY_MMAP};
+        struct v4l2_buffer b = {
+            .index = i, .type = V4L2_BUF_TYPE_VIDEO_CAPTURE, .memory = V4L2_MEMORY_MMAP};
         r = xioctl(cam->fd, VIDIOC_QBUF, &b);
         if (r) {
             cam->bufs[i].owner = BUF_USER; /* lost to us; close_device still unmaps it */
@@ -636,7 +658,8 @@ static void track_fps(camera_t *cam, int64_t capture_us)
 
 static int qbuf_index(camera_t *cam, uint32_t i)
 {
-    struct v4l2_buffer b = {.index = i, .type = V4L2_BUF_TYPE_VIDEO_CAPTURE, .memory = V4L2_MEMORY_MMAP};
+    struct v4l2_buffer b = {
+        .index = i, .type = V4L2_BUF_TYPE_VIDEO_CAPTURE, .memory = V4L2_MEMORY_MMAP};
     int r = xioctl(cam->fd, VIDIOC_QBUF, &b);
     if (r == 0)
         cam->bufs[i].owner = BUF_DRIVER;
@@ -738,10 +761,22 @@ camera_state_t camera_watchdog(camera_t *cam, int64_t now_us, int64_t timeout_us
     return cam->state;
 }
 
-int camera_fd(const camera_t *cam) { return cam->fd; }
-camera_state_t camera_state(const camera_t *cam) { return cam->state; }
-const char *camera_name(const camera_t *cam) { return cam->name; }
-const char *camera_spec(const camera_t *cam) { return cam->spec; }
+int camera_fd(const camera_t *cam)
+{
+    return cam->fd;
+}
+camera_state_t camera_state(const camera_t *cam)
+{
+    return cam->state;
+}
+const char *camera_name(const camera_t *cam)
+{
+    return cam->name;
+}
+const char *camera_spec(const camera_t *cam)
+{
+    return cam->spec;
+}
 
 void camera_get_stats(const camera_t *cam, camera_stats_t *out)
 {

@@ -61,18 +61,19 @@ static void print_camera(const camera_t *cam)
     camera_stats_t s;
     camera_get_stats(cam, &s);
     char fc[5];
-    printf("%s camera %s: %s %ux%u stride %u, %u buffers of %zu bytes, driver %.2f fps\n", camera_name(cam),
-           camera_spec(cam), camera_fourcc_str(f.fourcc, fc), f.width, f.height, f.stride, f.buffers,
-           f.frame_bytes, f.fps);
-    printf("  state %s, frames %lld, error frames %lld, sequence gaps %lld, clock fallbacks %lld, %.2f fps measured\n",
+    printf("%s camera %s: %s %ux%u stride %u, %u buffers of %zu bytes, driver %.2f fps\n",
+           camera_name(cam), camera_spec(cam), camera_fourcc_str(f.fourcc, fc), f.width, f.height,
+           f.stride, f.buffers, f.frame_bytes, f.fps);
+    printf("  state %s, frames %lld, error frames %lld, sequence gaps %lld, clock fallbacks %lld, "
+           "%.2f fps measured\n",
            camera_state_name(s.state), (long long)s.frames, (long long)s.error_frames,
            (long long)s.sequence_gaps, (long long)s.clock_fallbacks, s.fps);
 }
 
 static void print_timing(const char *what, const stereo_timing_t *t)
 {
-    printf("  %-18s last %6lld us  mean %8.1f us  max %6lld us  (%lld samples)\n", what, (long long)t->last_us,
-           t->mean_us, (long long)t->max_us, (long long)t->count);
+    printf("  %-18s last %6lld us  mean %8.1f us  max %6lld us  (%lld samples)\n", what,
+           (long long)t->last_us, t->mean_us, (long long)t->max_us, (long long)t->count);
 }
 
 int main(int argc, char **argv)
@@ -84,37 +85,61 @@ int main(int argc, char **argv)
     stereo_config_default(&scfg);
     double seconds = 5;
     long publish_ms = 0;
-    static const struct option opts[] = {
-        {"left", required_argument, NULL, 'l'},      {"right", required_argument, NULL, 'r'},
-        {"size", required_argument, NULL, 's'},      {"fps", required_argument, NULL, 'f'},
-        {"format", required_argument, NULL, 'F'},    {"buffers", required_argument, NULL, 'b'},
-        {"tolerance-us", required_argument, NULL, 't'}, {"seconds", required_argument, NULL, 'S'},
-        {"publish-ms", required_argument, NULL, 'p'}, {"help", no_argument, NULL, 'h'},
-        {NULL, 0, NULL, 0}};
+    static const struct option opts[] = {{"left", required_argument, NULL, 'l'},
+                                         {"right", required_argument, NULL, 'r'},
+                                         {"size", required_argument, NULL, 's'},
+                                         {"fps", required_argument, NULL, 'f'},
+                                         {"format", required_argument, NULL, 'F'},
+                                         {"buffers", required_argument, NULL, 'b'},
+                                         {"tolerance-us", required_argument, NULL, 't'},
+                                         {"seconds", required_argument, NULL, 'S'},
+                                         {"publish-ms", required_argument, NULL, 'p'},
+                                         {"help", no_argument, NULL, 'h'},
+                                         {NULL, 0, NULL, 0}};
     int c;
     while ((c = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
         switch (c) {
-        case 'l': left_spec = optarg; break;
-        case 'r': right_spec = optarg; break;
+        case 'l':
+            left_spec = optarg;
+            break;
+        case 'r':
+            right_spec = optarg;
+            break;
         case 's':
             if (sscanf(optarg, "%ux%u", &cfg.width, &cfg.height) != 2) {
                 fprintf(stderr, "tars-capture-probe: --size %s: expected WxH\n", optarg);
                 return 2;
             }
             break;
-        case 'f': cfg.fps = (uint32_t)strtoul(optarg, NULL, 10); break;
+        case 'f':
+            cfg.fps = (uint32_t)strtoul(optarg, NULL, 10);
+            break;
         case 'F':
             if (parse_formats(optarg, cfg.fourcc) != 0) {
-                fprintf(stderr, "tars-capture-probe: --format %s: expected fourccs like YUYV,MJPG\n", optarg);
+                fprintf(stderr,
+                        "tars-capture-probe: --format %s: expected fourccs like YUYV,MJPG\n",
+                        optarg);
                 return 2;
             }
             break;
-        case 'b': cfg.buffers = (uint32_t)strtoul(optarg, NULL, 10); break;
-        case 't': scfg.tolerance_us = strtoll(optarg, NULL, 10); break;
-        case 'S': seconds = strtod(optarg, NULL); break;
-        case 'p': publish_ms = strtol(optarg, NULL, 10); break;
-        case 'h': usage(stdout, argv[0]); return 0;
-        default: usage(stderr, argv[0]); return 2;
+        case 'b':
+            cfg.buffers = (uint32_t)strtoul(optarg, NULL, 10);
+            break;
+        case 't':
+            scfg.tolerance_us = strtoll(optarg, NULL, 10);
+            break;
+        case 'S':
+            seconds = strtod(optarg, NULL);
+            break;
+        case 'p':
+            publish_ms = strtol(optarg, NULL, 10);
+            break;
+        case 'h':
+            usage(stdout, argv[0]);
+            return 0;
+        default:
+            usage(stderr, argv[0]);
+            return 2;
         }
     }
 
@@ -163,10 +188,12 @@ int main(int argc, char **argv)
     stereo_capture_stats(sc, &st);
     print_camera(left);
     print_camera(right);
-    printf("pairs %lld (taken %lld, dropped %lld), unpaired left %lld right %lld, tolerance %lld us\n",
-           (long long)st.pairs, (long long)st.taken, (long long)st.dropped, (long long)st.unpaired[0],
-           (long long)st.unpaired[1], (long long)st.tolerance_us);
-    printf("skew last %lld us, max |skew| %lld us\n", (long long)st.skew_us_last, (long long)st.skew_us_max);
+    printf(
+        "pairs %lld (taken %lld, dropped %lld), unpaired left %lld right %lld, tolerance %lld us\n",
+        (long long)st.pairs, (long long)st.taken, (long long)st.dropped, (long long)st.unpaired[0],
+        (long long)st.unpaired[1], (long long)st.tolerance_us);
+    printf("skew last %lld us, max |skew| %lld us\n", (long long)st.skew_us_last,
+           (long long)st.skew_us_max);
     print_timing("copy (per image)", &st.copy);
     print_timing("dequeue->ready", &st.dequeue_to_ready);
     print_timing("capture->ready", &st.capture_to_ready);

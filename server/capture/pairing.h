@@ -36,9 +36,9 @@ extern "C" {
 enum { PAIR_LEFT = 0, PAIR_RIGHT = 1 };
 
 typedef enum pair_verdict {
-    PAIR_KEEP,     /* new frame becomes the pending one: keep its image, wait for a partner */
-    PAIR_MATCH,    /* new frame pairs with the pending one of the other eye: emit the pair */
-    PAIR_DISCARD,  /* new frame is too old to pair with anything still to come */
+    PAIR_KEEP,    /* new frame becomes the pending one: keep its image, wait for a partner */
+    PAIR_MATCH,   /* new frame pairs with the pending one of the other eye: emit the pair */
+    PAIR_DISCARD, /* new frame is too old to pair with anything still to come */
 } pair_verdict_t;
 
 /* Frames kept per eye while waiting for a partner: 8 periods of lateness at
@@ -47,12 +47,12 @@ typedef enum pair_verdict {
 
 typedef struct pairer {
     int64_t tolerance_us;
-    int n[2];                             /* pending frames per eye */
-    int64_t pending_us[2][PAIR_WINDOW];   /* their capture timestamps, oldest first */
-    int pending_slot[2][PAIR_WINDOW];     /* the caller's buffer holding each */
+    int n[2];                           /* pending frames per eye */
+    int64_t pending_us[2][PAIR_WINDOW]; /* their capture timestamps, oldest first */
+    int pending_slot[2][PAIR_WINDOW];   /* the caller's buffer holding each */
     bool have_last[2];
-    int64_t last_us[2];                   /* newest timestamp offered per eye */
-    int slot;                             /* of the last verdict (see above) */
+    int64_t last_us[2]; /* newest timestamp offered per eye */
+    int slot;           /* of the last verdict (see above) */
     /* counters */
     int64_t pairs;
     int64_t unpaired[2]; /* frames per eye discarded without a partner */

@@ -31,30 +31,32 @@
 #define REOPEN_FIRST_US 100000
 #define REOPEN_MAX_US 2000000
 #define WATCHDOG_MIN_US 1000000
-#define RETRY_PAUSE_US 10000           /* after a transient DQBUF error (EIO) */
-#define SUSPENDED_FOREVER INT64_MAX    /* after a permanent one other than ENODEV */ /* default: 1 s or 3 frame periods, the larger */
+#define RETRY_PAUSE_US 10000 /* after a transient DQBUF error (EIO) */
+#define SUSPENDED_FOREVER                                                                          \
+    INT64_MAX /* after a permanent one other than ENODEV */ /* default: 1 s or 3 frame periods,    \
+                                                               the larger */
 
 /* What the capture thread knows about one camera beyond camera_t. */
 struct eye_ctl {
-    int64_t resume_us;  /* 0: in the poll set; else when to retry (or SUSPENDED_FOREVER) */
-    int64_t backoff_us; /* delay before the next reopen attempt */
-    bool gone;          /* unplugged: resume_us is the next reopen attempt */
-    bool stalled;       /* the watchdog fault below is set */
-    int fault_err;      /* -errno of the camera's current fault, 0 = none */
-    char fault[200];    /* its one-line text, naming the camera */
-    int64_t reopens;    /* successful reopen + restart after an unplug */
+    int64_t resume_us;   /* 0: in the poll set; else when to retry (or SUSPENDED_FOREVER) */
+    int64_t backoff_us;  /* delay before the next reopen attempt */
+    bool gone;           /* unplugged: resume_us is the next reopen attempt */
+    bool stalled;        /* the watchdog fault below is set */
+    int fault_err;       /* -errno of the camera's current fault, 0 = none */
+    char fault[200];     /* its one-line text, naming the camera */
+    int64_t reopens;     /* successful reopen + restart after an unplug */
     int64_t frames_seen; /* frames offered to the pairer */
 };
 
 struct slot {
     stereo_pair_t pair;
-    uint8_t *buf[2];  /* image storage per eye, cap[eye] bytes */
+    uint8_t *buf[2]; /* image storage per eye, cap[eye] bytes */
 };
 
 /* A frame waiting in the pairer's window for its partner (pairing.h). */
 struct waiting {
     stereo_image_t img;
-    uint8_t *buf;     /* cap[eye] bytes; swapped into the pair slot on a match */
+    uint8_t *buf; /* cap[eye] bytes; swapped into the pair slot on a match */
 };
 
 struct stereo_capture {
@@ -67,29 +69,29 @@ struct stereo_capture {
     /* Capture-thread private: no lock. */
     struct eye_ctl eye[2];
     int64_t watchdog_us;
-    int thread_err;          /* last error not about one camera (poll) */
+    int thread_err; /* last error not about one camera (poll) */
     char thread_msg[200];
     pairer_t pairer;
     struct waiting win[2][PAIR_WINDOW]; /* frames pending in the pairer, per eye */
-    int64_t last_pair_us;  /* when the last pair formed (or the stream started) */
+    int64_t last_pair_us;               /* when the last pair formed (or the stream started) */
     int64_t frames_at_last_pair[2];
     bool pair_fault;
-    int fill;          /* slot being written */
+    int fill; /* slot being written */
     int64_t next_pair_id;
     stereo_stats_t local; /* the thread's counters, published to `shared` */
 
     /* Shared between the capture thread and the publisher/stat readers:
      * everything below is guarded by mu. */
     pthread_mutex_t mu;
-    pthread_cond_t cond;   /* signalled when `ready` is set or the thread ends */
-    int ready;             /* slot index of the newest untaken pair, -1 none */
-    int held;              /* slot index the publisher holds, -1 none */
+    pthread_cond_t cond; /* signalled when `ready` is set or the thread ends */
+    int ready;           /* slot index of the newest untaken pair, -1 none */
+    int held;            /* slot index the publisher holds, -1 none */
     bool running;
     int64_t dropped;
     int64_t taken;
     stereo_stats_t shared;
 
-    int stop_fd;           /* eventfd: a write stops the thread */
+    int stop_fd; /* eventfd: a write stops the thread */
     pthread_t thread;
     bool thread_started;
     bool stopped;
@@ -138,7 +140,8 @@ static void compose_error(stereo_capture_t *sc)
         if (!sc->eye[e].fault_err)
             continue;
         size_t n = strlen(st->error_msg);
-        snprintf(st->error_msg + n, sizeof st->error_msg - n, "%s%s", n ? "; " : "", sc->eye[e].fault);
+        snprintf(st->error_msg + n, sizeof st->error_msg - n, "%s%s", n ? "; " : "",
+                 sc->eye[e].fault);
         if (!st->error)
             st->error = sc->eye[e].fault_err;
     }
@@ -270,8 +273,8 @@ static void process_frame(stereo_capture_t *sc, int eye, const camera_frame_t *f
     }
     int r = camera_requeue(sc->cam[eye], f);
     if (r)
-        set_fault(sc, eye, r, "%s camera %s: QBUF: %s", camera_name(sc->cam[eye]), camera_spec(sc->cam[eye]),
-                  strerror(-r));
+        set_fault(sc, eye, r, "%s camera %s: QBUF: %s", camera_name(sc->cam[eye]),
+                  camera_spec(sc->cam[eye]), strerror(-r));
     if (v != PAIR_MATCH)
         return;
 
@@ -284,8 +287,10 @@ static void process_frame(stereo_capture_t *sc, int eye, const camera_frame_t *f
     sc->frames_at_last_pair[0] = sc->eye[0].frames_seen;
     sc->frames_at_last_pair[1] = sc->eye[1].frames_seen;
     sc->pair_fault = false;
-    int64_t last_dq = p->left.dequeue_us > p->right.dequeue_us ? p->left.dequeue_us : p->right.dequeue_us;
-    int64_t first_cap = p->left.capture_us < p->right.capture_us ? p->left.capture_us : p->right.capture_us;
+    int64_t last_dq =
+        p->left.dequeue_us > p->right.dequeue_us ? p->left.dequeue_us : p->right.dequeue_us;
+    int64_t first_cap =
+        p->left.capture_us < p->right.capture_us ? p->left.capture_us : p->right.capture_us;
     timing_add(&sc->local.dequeue_to_ready, p->paired_us - last_dq);
     timing_add(&sc->local.capture_to_ready, p->paired_us - first_cap);
     sc->local.skew_us_last = skew;
@@ -320,7 +325,8 @@ static void camera_failed(stereo_capture_t *sc, int e, int r, struct pollfd *pfd
         pairer_flush(&sc->pairer); /* its pending frame will never pair */
         return;
     }
-    set_fault(sc, e, r, "%s camera %s: DQBUF: %s", camera_name(cam), camera_spec(cam), strerror(-r));
+    set_fault(sc, e, r, "%s camera %s: DQBUF: %s", camera_name(cam), camera_spec(cam),
+              strerror(-r));
     c->resume_us = permanent_error(r) ? SUSPENDED_FOREVER : now + RETRY_PAUSE_US;
     if (permanent_error(r))
         pairer_flush(&sc->pairer);
@@ -337,8 +343,8 @@ static void try_reopen(stereo_capture_t *sc, int e, struct pollfd *pfd, int64_t 
     if (r == 0) {
         r = camera_start(cam);
         if (r)
-            snprintf(err, sizeof err, "%s camera %s: STREAMON: %s", camera_name(cam), camera_spec(cam),
-                     strerror(-r));
+            snprintf(err, sizeof err, "%s camera %s: STREAMON: %s", camera_name(cam),
+                     camera_spec(cam), strerror(-r));
     }
     if (r == 0) {
         c->gone = false;
@@ -408,7 +414,8 @@ static void *capture_thread(void *arg)
             if (errno == EINTR)
                 continue;
             sc->thread_err = -errno;
-            snprintf(sc->thread_msg, sizeof sc->thread_msg, "capture thread: poll: %s", strerror(errno));
+            snprintf(sc->thread_msg, sizeof sc->thread_msg, "capture thread: poll: %s",
+                     strerror(errno));
             break;
         }
         if (pfd[2].revents)
@@ -475,8 +482,9 @@ stereo_capture_t *stereo_capture_create(camera_t *left, camera_t *right, const s
     camera_t *cams[2] = {left, right};
     for (int e = 0; e < 2; e++) {
         if (camera_state(cams[e]) != CAMERA_READY) {
-            snprintf(err, errlen, "stereo capture: %s camera %s: is %s, expected ready", camera_name(cams[e]),
-                     camera_spec(cams[e]), camera_state_name(camera_state(cams[e])));
+            snprintf(err, errlen, "stereo capture: %s camera %s: is %s, expected ready",
+                     camera_name(cams[e]), camera_spec(cams[e]),
+                     camera_state_name(camera_state(cams[e])));
             return NULL;
         }
     }
@@ -504,7 +512,8 @@ stereo_capture_t *stereo_capture_create(camera_t *left, camera_t *right, const s
         for (int i = 0; i < NSLOTS; i++) {
             sc->slots[i].buf[e] = malloc(sc->cap[e]);
             if (!sc->slots[i].buf[e]) {
-                snprintf(err, errlen, "stereo capture: pair buffers (%zu bytes): %s", sc->cap[e], strerror(ENOMEM));
+                snprintf(err, errlen, "stereo capture: pair buffers (%zu bytes): %s", sc->cap[e],
+                         strerror(ENOMEM));
                 goto fail_slots;
             }
         }
@@ -517,14 +526,17 @@ stereo_capture_t *stereo_capture_create(camera_t *left, camera_t *right, const s
             }
         }
     }
-    sc->tolerance_us = sc->cfg.tolerance_us > 0 ? sc->cfg.tolerance_us
-                                                : pairer_default_tolerance_us(fmt[0].fps, fmt[1].fps);
+    sc->tolerance_us = sc->cfg.tolerance_us > 0
+                           ? sc->cfg.tolerance_us
+                           : pairer_default_tolerance_us(fmt[0].fps, fmt[1].fps);
     pairer_init(&sc->pairer, sc->tolerance_us);
     /* The watchdog must not call a slow camera stalled between two frames. */
-    double slow_fps = fmt[0].fps > 0 && (fmt[1].fps <= 0 || fmt[0].fps < fmt[1].fps) ? fmt[0].fps : fmt[1].fps;
+    double slow_fps =
+        fmt[0].fps > 0 && (fmt[1].fps <= 0 || fmt[0].fps < fmt[1].fps) ? fmt[0].fps : fmt[1].fps;
     int64_t three_periods = slow_fps > 0 ? (int64_t)(3e6 / slow_fps) : 0;
-    sc->watchdog_us = sc->cfg.watchdog_ms > 0 ? (int64_t)sc->cfg.watchdog_ms * 1000
-                      : three_periods > WATCHDOG_MIN_US ? three_periods : WATCHDOG_MIN_US;
+    sc->watchdog_us = sc->cfg.watchdog_ms > 0           ? (int64_t)sc->cfg.watchdog_ms * 1000
+                      : three_periods > WATCHDOG_MIN_US ? three_periods
+                                                        : WATCHDOG_MIN_US;
     sc->local.tolerance_us = sc->tolerance_us;
 
     pthread_condattr_t ca;
@@ -543,8 +555,8 @@ stereo_capture_t *stereo_capture_create(camera_t *left, camera_t *right, const s
     for (int e = 0; e < 2; e++) {
         int r = camera_start(cams[e]);
         if (r) {
-            snprintf(err, errlen, "%s camera %s: STREAMON: %s", camera_name(cams[e]), camera_spec(cams[e]),
-                     strerror(-r));
+            snprintf(err, errlen, "%s camera %s: STREAMON: %s", camera_name(cams[e]),
+                     camera_spec(cams[e]), strerror(-r));
             if (e == 1)
                 camera_stop(cams[0]);
             goto fail_fd;

@@ -54,21 +54,21 @@ void stereo_config_default(stereo_config_t *cfg);
 
 typedef struct stereo_image {
     const uint8_t *data;
-    size_t size;          /* bytes at data */
+    size_t size; /* bytes at data */
     uint32_t width, height;
-    uint32_t stride;      /* bytes per row; 0 for compressed formats */
-    uint32_t fourcc;      /* V4L2_PIX_FMT_* */
-    int64_t capture_us;   /* CLOCK_MONOTONIC µs: V4L2 buffer timestamp */
-    int64_t dequeue_us;   /* CLOCK_MONOTONIC µs: DQBUF returned */
-    uint32_t sequence;    /* V4L2 sequence number */
+    uint32_t stride;    /* bytes per row; 0 for compressed formats */
+    uint32_t fourcc;    /* V4L2_PIX_FMT_* */
+    int64_t capture_us; /* CLOCK_MONOTONIC µs: V4L2 buffer timestamp */
+    int64_t dequeue_us; /* CLOCK_MONOTONIC µs: DQBUF returned */
+    uint32_t sequence;  /* V4L2 sequence number */
 } stereo_image_t;
 
 typedef struct stereo_pair {
     stereo_image_t left, right;
-    int64_t paired_us;    /* CLOCK_MONOTONIC µs: pair complete (both images copied) */
-    int64_t skew_us;      /* right.capture_us - left.capture_us */
-    int64_t pair_id;      /* 1, 2, ... per pair formed (gaps = dropped pairs) */
-    int64_t dropped;      /* pairs formed but replaced before being taken, so far */
+    int64_t paired_us; /* CLOCK_MONOTONIC µs: pair complete (both images copied) */
+    int64_t skew_us;   /* right.capture_us - left.capture_us */
+    int64_t pair_id;   /* 1, 2, ... per pair formed (gaps = dropped pairs) */
+    int64_t dropped;   /* pairs formed but replaced before being taken, so far */
 } stereo_pair_t;
 
 /* Running min/mean/max of one stage, µs. */
@@ -80,25 +80,25 @@ typedef struct stereo_timing {
 
 typedef struct stereo_stats {
     camera_stats_t left, right;
-    int64_t pairs;          /* pairs formed */
-    int64_t unpaired[2];    /* frames discarded without a partner: [0] left, [1] right */
-    int64_t dropped;        /* pairs replaced before the publisher took them */
-    int64_t taken;          /* pairs handed to the publisher */
+    int64_t pairs;       /* pairs formed */
+    int64_t unpaired[2]; /* frames discarded without a partner: [0] left, [1] right */
+    int64_t dropped;     /* pairs replaced before the publisher took them */
+    int64_t taken;       /* pairs handed to the publisher */
     int64_t skew_us_last;
-    int64_t skew_us_max;    /* largest |skew| seen */
-    int64_t tolerance_us;   /* the pairing tolerance in force */
-    stereo_timing_t copy;           /* copying one image into the pair slot */
+    int64_t skew_us_max;              /* largest |skew| seen */
+    int64_t tolerance_us;             /* the pairing tolerance in force */
+    stereo_timing_t copy;             /* copying one image into the pair slot */
     stereo_timing_t dequeue_to_ready; /* later DQBUF of the pair → pair ready */
     stereo_timing_t capture_to_ready; /* earlier capture timestamp → pair ready */
-    int64_t reopens[2];     /* cameras reopened and streaming again after an unplug */
-    int64_t watchdog_us;    /* the dequeue watchdog in force */
-    bool running;           /* capture thread alive */
-    int error;              /* -errno of the current fault, 0 = none (see error_msg) */
-    char error_msg[256];    /* the current faults, one line naming each camera:
-                               "right camera v4l2:/dev/video1: unplugged (ENODEV); reopening",
-                               "left camera ...: stalled: no frame for 1000 ms",
-                               "... DQBUF: ..."; both cameras' joined by "; ". Cleared when
-                               the fault is over; otherwise the thread's own last error */
+    int64_t reopens[2];               /* cameras reopened and streaming again after an unplug */
+    int64_t watchdog_us;              /* the dequeue watchdog in force */
+    bool running;                     /* capture thread alive */
+    int error;                        /* -errno of the current fault, 0 = none (see error_msg) */
+    char error_msg[256];              /* the current faults, one line naming each camera:
+                                         "right camera v4l2:/dev/video1: unplugged (ENODEV); reopening",
+                                         "left camera ...: stalled: no frame for 1000 ms",
+                                         "... DQBUF: ..."; both cameras' joined by "; ". Cleared when
+                                         the fault is over; otherwise the thread's own last error */
 } stereo_stats_t;
 
 /* Starts both cameras (which must be READY, i.e. just created) and the

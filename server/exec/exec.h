@@ -42,7 +42,6 @@
 extern "C" {
 #endif
 
-
 typedef struct {
     int8_t state; /* tars_plan_status_t constant */
     int64_t plan_id;
@@ -70,7 +69,7 @@ typedef struct {
 
 typedef struct {
     plan_rules_t rules;           /* validation rules (plan_rules_default) */
-    robot_model_t model;         /* the server's robot (robot_model_puma560) */
+    robot_model_t model;          /* the server's robot (robot_model_puma560) */
     int64_t heartbeat_timeout_us; /* 200 ms: no HEARTBEAT for longer -> protective stop */
     int64_t state_timeout_us;     /* 50 ms: measured state older than this -> link fault */
     int64_t lease_grace_us;       /* 2 s: lease kept after a plan ends */

@@ -32,8 +32,8 @@ struct master {
     pthread_t thread;
     bool started;
     atomic_bool stop;
-    int efd;      /* readable while the queue is not empty */
-    int wake_fd;  /* eventfd: wakes the thread's backoff sleep on destroy */
+    int efd;     /* readable while the queue is not empty */
+    int wake_fd; /* eventfd: wakes the thread's backoff sleep on destroy */
 
     pthread_mutex_t mu; /* guards everything below */
     master_sample_t q[QUEUE_LEN];
@@ -47,8 +47,9 @@ struct master {
 
 const char *master_fault_name(master_fault_t f)
 {
-    static const char *const names[MASTER_FAULT_COUNT_] = {
-        "none", "timeout", "unplug", "io", "crc", "protocol", "range", "jump", "seq_gap", "encoder"};
+    static const char *const names[MASTER_FAULT_COUNT_] = {"none",    "timeout",  "unplug", "io",
+                                                           "crc",     "protocol", "range",  "jump",
+                                                           "seq_gap", "encoder"};
     return (unsigned)f < MASTER_FAULT_COUNT_ ? names[f] : "?";
 }
 
@@ -85,12 +86,17 @@ static bool sleep_or_stop(master_t *m, int ms)
 static master_fault_t fault_of(int rc)
 {
     switch (rc) {
-    case -ETIMEDOUT: return MASTER_FAULT_TIMEOUT;
-    case -ENODEV: return MASTER_FAULT_UNPLUG;
-    case -EBADMSG: return MASTER_FAULT_CRC;
+    case -ETIMEDOUT:
+        return MASTER_FAULT_TIMEOUT;
+    case -ENODEV:
+        return MASTER_FAULT_UNPLUG;
+    case -EBADMSG:
+        return MASTER_FAULT_CRC;
     case -EPROTO:
-    case -EMSGSIZE: return MASTER_FAULT_PROTOCOL;
-    default: return MASTER_FAULT_IO;
+    case -EMSGSIZE:
+        return MASTER_FAULT_PROTOCOL;
+    default:
+        return MASTER_FAULT_IO;
     }
 }
 
@@ -117,9 +123,11 @@ static void *reader(void *arg)
                 /* Keep the consumer's stream of held samples going at the
                  * cycle rate while the device is away, and retry the open
                  * with exponential backoff. */
-                master_sm_on_fault(&m->sm, fault_of(rc == -ENOENT ? -ENODEV : rc), tars_mono_us(), &s);
+                master_sm_on_fault(&m->sm, fault_of(rc == -ENOENT ? -ENODEV : rc), tars_mono_us(),
+                                   &s);
                 push(m, &s);
-                for (int slept = 0; slept < backoff && !atomic_load(&m->stop); slept += timeout_ms) {
+                for (int slept = 0; slept < backoff && !atomic_load(&m->stop);
+                     slept += timeout_ms) {
                     if (sleep_or_stop(m, timeout_ms))
                         break;
                     master_sm_on_fault(&m->sm, s.fault, tars_mono_us(), &s);

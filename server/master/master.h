@@ -48,16 +48,16 @@ typedef enum {
 } master_fault_t;
 
 typedef struct {
-    int64_t sample_us;   /* CLOCK_MONOTONIC µs when the sample (or fault) was read */
-    int64_t device_us;   /* board clock, unwrapped from 32 bits; held on faults */
-    uint32_t seq;        /* board seq, unwrapped from 16 bits */
-    int link_state;      /* MASTER_LINK_* */
+    int64_t sample_us; /* CLOCK_MONOTONIC µs when the sample (or fault) was read */
+    int64_t device_us; /* board clock, unwrapped from 32 bits; held on faults */
+    uint32_t seq;      /* board seq, unwrapped from 16 bits */
+    int link_state;    /* MASTER_LINK_* */
     /* true: do not follow. q/counts are the last live values (or the first
      * good ones of the session before it went live). Set on every fault, when
      * the enable is released, and after a fault until the enable is released
      * and pressed again; never cleared by the device alone. */
     bool holding;
-    uint32_t buttons;    /* MASTER_BTN_* as last received (0 on CRC errors / outages) */
+    uint32_t buttons; /* MASTER_BTN_* as last received (0 on CRC errors / outages) */
     int num_joints;
     int32_t counts[MASTER_JOINTS];
     double q[MASTER_JOINTS]; /* rad */
@@ -66,12 +66,12 @@ typedef struct {
 } master_sample_t;
 
 typedef struct {
-    uint64_t samples;        /* samples queued, good and held */
-    uint64_t packets;        /* packets received intact */
+    uint64_t samples; /* samples queued, good and held */
+    uint64_t packets; /* packets received intact */
     uint64_t faults[MASTER_FAULT_COUNT_];
-    uint64_t reconnects;     /* successful (re)opens after the first */
-    uint64_t dropped;        /* samples lost because the reader lagged > queue size */
-    bool have_identity;      /* USB only: GET_IDENTITY answered */
+    uint64_t reconnects; /* successful (re)opens after the first */
+    uint64_t dropped;    /* samples lost because the reader lagged > queue size */
+    bool have_identity;  /* USB only: GET_IDENTITY answered */
     master_identity_t identity;
 } master_stats_t;
 

@@ -129,9 +129,11 @@ static const char *apply(master_calib_t *c, const char *key, const char *val, bo
     if (strcmp(key, "max_step_deg") == 0)
         return parse_double(val, &d) ? (c->max_step_rad = d * DEG, NULL) : "not a number";
     if (strcmp(key, "max_seq_gap") == 0)
-        return parse_int(val, -1000000, 1000000, &l) ? (c->max_seq_gap = (int)l, NULL) : "not an integer";
+        return parse_int(val, -1000000, 1000000, &l) ? (c->max_seq_gap = (int)l, NULL)
+                                                     : "not an integer";
     if (strcmp(key, "timeout_ms") == 0)
-        return parse_int(val, -1000000, 1000000, &l) ? (c->timeout_ms = (int)l, NULL) : "not an integer";
+        return parse_int(val, -1000000, 1000000, &l) ? (c->timeout_ms = (int)l, NULL)
+                                                     : "not an integer";
     int idx, n = 0;
     char field[32];
     if (sscanf(key, "joint%d.%31s%n", &idx, field, &n) != 2 || key[n] != '\0') {
@@ -147,7 +149,8 @@ static const char *apply(master_calib_t *c, const char *key, const char *val, bo
         return parse_int(val, INT32_MIN, INT32_MAX, &l) ? (j->counts_per_rev = (int32_t)l, NULL)
                                                         : "not a 32-bit integer";
     if (strcmp(field, "zero") == 0)
-        return parse_int(val, INT32_MIN, INT32_MAX, &l) ? (j->zero = (int32_t)l, NULL) : "not a 32-bit integer";
+        return parse_int(val, INT32_MIN, INT32_MAX, &l) ? (j->zero = (int32_t)l, NULL)
+                                                        : "not a 32-bit integer";
     if (strcmp(field, "direction") == 0)
         return parse_int(val, -1000, 1000, &l) ? (j->direction = (int)l, NULL) : "not an integer";
     if (strcmp(field, "min_deg") == 0)
@@ -189,7 +192,8 @@ int master_calib_load(const char *path, master_calib_t *c, char *err, size_t err
     while (fgets(line, sizeof(line), f)) {
         lineno++;
         if (!strchr(line, '\n') && !feof(f)) {
-            snprintf(err, errlen, "%s:%d: line longer than %zu bytes", path, lineno, sizeof(line) - 2);
+            snprintf(err, errlen, "%s:%d: line longer than %zu bytes", path, lineno,
+                     sizeof(line) - 2);
             rc = -EINVAL;
             goto out;
         }
@@ -236,7 +240,8 @@ int master_calib_load(const char *path, master_calib_t *c, char *err, size_t err
         /* Point at the line that set the offending field, if the file did. */
         int at = 0;
         for (int i = 0; i < nseen; i++)
-            if (strncmp(why, seen[i].key, strlen(seen[i].key)) == 0 && why[strlen(seen[i].key)] == ':')
+            if (strncmp(why, seen[i].key, strlen(seen[i].key)) == 0 &&
+                why[strlen(seen[i].key)] == ':')
                 at = seen[i].line;
         if (at)
             snprintf(err, errlen, "%s:%d: %s", path, at, why);

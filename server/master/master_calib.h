@@ -19,9 +19,9 @@
 #define MASTER_CALIB_JOINTS 6
 
 typedef struct {
-    int32_t counts_per_rev; /* encoder counts per joint revolution, > 0 */
-    int32_t zero;           /* counts at q = 0 */
-    int direction;          /* +1, or -1 when the encoder counts against the joint */
+    int32_t counts_per_rev;  /* encoder counts per joint revolution, > 0 */
+    int32_t zero;            /* counts at q = 0 */
+    int direction;           /* +1, or -1 when the encoder counts against the joint */
     double min_rad, max_rad; /* valid range; a sample outside it is a fault */
     /* Single-turn absolute encoder: counts repeat every revolution, so the
      * angle is taken within one turn centred on the range (max - min must

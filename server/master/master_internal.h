@@ -30,13 +30,13 @@ master_transport_t *master_serial_create(const char *spec, char *err, size_t err
 typedef struct {
     master_calib_t cal;
     int link;
-    bool armed;         /* live output allowed: enable pressed after the last release */
-    bool enable_prev;   /* enable bit of the previous intact packet */
-    bool have_prev;     /* a previous intact packet exists in this session */
+    bool armed;       /* live output allowed: enable pressed after the last release */
+    bool enable_prev; /* enable bit of the previous intact packet */
+    bool have_prev;   /* a previous intact packet exists in this session */
     uint16_t prev_seq;
-    uint32_t seq;       /* unwrapped */
+    uint32_t seq; /* unwrapped */
     uint32_t prev_dev_us;
-    int64_t device_us;  /* unwrapped */
+    int64_t device_us; /* unwrapped */
     double prev_q[MASTER_JOINTS];
     bool have_held;
     master_sample_t held; /* what a holding sample shows */
@@ -47,7 +47,8 @@ void master_sm_init(master_sm_t *sm, const master_calib_t *cal);
 /* A new connection: forget the board's seq and clock, CONNECTING, disarmed. */
 void master_sm_new_session(master_sm_t *sm);
 /* An intact packet (CRC and framing good). Fills *out. */
-void master_sm_on_packet(master_sm_t *sm, const master_packet_t *p, int64_t now_us, master_sample_t *out);
+void master_sm_on_packet(master_sm_t *sm, const master_packet_t *p, int64_t now_us,
+                         master_sample_t *out);
 /* A transport-level fault (timeout, unplug, CRC, ...). Fills *out (held). */
 void master_sm_on_fault(master_sm_t *sm, master_fault_t f, int64_t now_us, master_sample_t *out);
 

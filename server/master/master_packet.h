@@ -33,7 +33,7 @@
 
 /* Buttons: the same bits as tars_master_arm_t BUTTON_* so the server copies
  * them through. */
-#define MASTER_BTN_ENABLE 0x0001u  /* dead-man switch held */
+#define MASTER_BTN_ENABLE 0x0001u /* dead-man switch held */
 #define MASTER_BTN_GRIPPER 0x0002u
 
 /* Board-reported conditions. */
@@ -60,11 +60,11 @@ typedef struct {
 } master_packet_t;
 
 typedef struct {
-    uint8_t version;      /* packet version the board sends */
+    uint8_t version; /* packet version the board sends */
     uint8_t num_joints;
-    uint16_t firmware;    /* major << 8 | minor */
-    uint16_t rate_hz;     /* nominal sample rate */
-    char model[9];        /* 8 bytes on the wire, NUL-padded; NUL-terminated here */
+    uint16_t firmware; /* major << 8 | minor */
+    uint16_t rate_hz;  /* nominal sample rate */
+    char model[9];     /* 8 bytes on the wire, NUL-padded; NUL-terminated here */
 } master_identity_t;
 
 /* Encode into out[MASTER_PKT_LEN]. */

@@ -54,7 +54,8 @@ void master_sm_on_fault(master_sm_t *sm, master_fault_t f, int64_t now_us, maste
     out->buttons = 0; /* unknown: nothing intact arrived */
 }
 
-void master_sm_on_packet(master_sm_t *sm, const master_packet_t *p, int64_t now_us, master_sample_t *out)
+void master_sm_on_packet(master_sm_t *sm, const master_packet_t *p, int64_t now_us,
+                         master_sample_t *out)
 {
     const master_calib_t *c = &sm->cal;
     double q[MASTER_JOINTS];

@@ -25,20 +25,34 @@ typedef struct {
 static int map_libusb(int r)
 {
     switch (r) {
-    case LIBUSB_SUCCESS: return 0;
-    case LIBUSB_ERROR_IO: return -EIO;
-    case LIBUSB_ERROR_INVALID_PARAM: return -EINVAL;
-    case LIBUSB_ERROR_ACCESS: return -EACCES;
-    case LIBUSB_ERROR_NO_DEVICE: return -ENODEV;
-    case LIBUSB_ERROR_NOT_FOUND: return -ENOENT;
-    case LIBUSB_ERROR_BUSY: return -EBUSY;
-    case LIBUSB_ERROR_TIMEOUT: return -ETIMEDOUT;
-    case LIBUSB_ERROR_OVERFLOW: return -EOVERFLOW;
-    case LIBUSB_ERROR_PIPE: return -EPIPE;
-    case LIBUSB_ERROR_INTERRUPTED: return -EINTR;
-    case LIBUSB_ERROR_NO_MEM: return -ENOMEM;
-    case LIBUSB_ERROR_NOT_SUPPORTED: return -ENOTSUP;
-    default: return -EIO;
+    case LIBUSB_SUCCESS:
+        return 0;
+    case LIBUSB_ERROR_IO:
+        return -EIO;
+    case LIBUSB_ERROR_INVALID_PARAM:
+        return -EINVAL;
+    case LIBUSB_ERROR_ACCESS:
+        return -EACCES;
+    case LIBUSB_ERROR_NO_DEVICE:
+        return -ENODEV;
+    case LIBUSB_ERROR_NOT_FOUND:
+        return -ENOENT;
+    case LIBUSB_ERROR_BUSY:
+        return -EBUSY;
+    case LIBUSB_ERROR_TIMEOUT:
+        return -ETIMEDOUT;
+    case LIBUSB_ERROR_OVERFLOW:
+        return -EOVERFLOW;
+    case LIBUSB_ERROR_PIPE:
+        return -EPIPE;
+    case LIBUSB_ERROR_INTERRUPTED:
+        return -EINTR;
+    case LIBUSB_ERROR_NO_MEM:
+        return -ENOMEM;
+    case LIBUSB_ERROR_NOT_SUPPORTED:
+        return -ENOTSUP;
+    default:
+        return -EIO;
     }
 }
 
@@ -50,14 +64,15 @@ typedef struct {
     uint16_t value, index;
 } usb_setup_t;
 
-static int usb_io(usb_t *u, const usb_setup_t *setup, uint8_t *buf, int len, int *got, unsigned timeout_ms)
+static int usb_io(usb_t *u, const usb_setup_t *setup, uint8_t *buf, int len, int *got,
+                  unsigned timeout_ms)
 {
     int r;
     *got = 0;
     do {
         if (setup) {
-            r = libusb_control_transfer(u->h, setup->type, setup->request, setup->value, setup->index, buf,
-                                        (uint16_t)len, timeout_ms);
+            r = libusb_control_transfer(u->h, setup->type, setup->request, setup->value,
+                                        setup->index, buf, (uint16_t)len, timeout_ms);
             if (r >= 0) {
                 *got = r;
                 r = 0;
@@ -69,7 +84,8 @@ static int usb_io(usb_t *u, const usb_setup_t *setup, uint8_t *buf, int len, int
     return map_libusb(r);
 }
 
-static bool serial_matches(usb_t *u, libusb_device_handle *h, const struct libusb_device_descriptor *d)
+static bool serial_matches(usb_t *u, libusb_device_handle *h,
+                           const struct libusb_device_descriptor *d)
 {
     if (!u->serial[0])
         return true;
@@ -104,7 +120,8 @@ static int usb_open(master_transport_t *t, char *err, size_t errlen)
     snprintf(err, errlen, "%s: no such device", u->spec);
     for (ssize_t i = 0; i < n && !u->h; i++) {
         struct libusb_device_descriptor d;
-        if (libusb_get_device_descriptor(list[i], &d) != 0 || d.idVendor != u->vid || d.idProduct != u->pid)
+        if (libusb_get_device_descriptor(list[i], &d) != 0 || d.idVendor != u->vid ||
+            d.idProduct != u->pid)
             continue;
         libusb_device_handle *h;
         int r = map_libusb(libusb_open(list[i], &h));
@@ -125,7 +142,8 @@ static int usb_open(master_transport_t *t, char *err, size_t errlen)
 
     rc = map_libusb(libusb_claim_interface(u->h, MASTER_USB_INTERFACE));
     if (rc) {
-        snprintf(err, errlen, "%s: claim interface %d: %s", u->spec, MASTER_USB_INTERFACE, strerror(-rc));
+        snprintf(err, errlen, "%s: claim interface %d: %s", u->spec, MASTER_USB_INTERFACE,
+                 strerror(-rc));
         libusb_close(u->h);
         u->h = NULL;
         return rc;
@@ -137,7 +155,8 @@ static int usb_open(master_transport_t *t, char *err, size_t errlen)
     rc = usb_io(u, &s, id, sizeof(id), &got, 200);
     if (rc == 0 && master_identity_decode(id, (size_t)got, &t->identity) != 0)
         rc = -EPROTO;
-    if (rc == 0 && (t->identity.version != MASTER_PKT_VERSION || t->identity.num_joints != MASTER_JOINTS))
+    if (rc == 0 &&
+        (t->identity.version != MASTER_PKT_VERSION || t->identity.num_joints != MASTER_JOINTS))
         rc = -EPROTO;
     if (rc) {
         snprintf(err, errlen, "%s: GET_IDENTITY: %s", u->spec,

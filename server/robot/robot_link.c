@@ -17,7 +17,7 @@
  * false FAULT aborts a plan. The controller's own watchdog (100 ms) still
  * holds the arm first when the host really goes quiet. */
 #define TIMEOUT_FLOOR_US 50000
-#define PERIOD_UNKNOWN_US 100000  /* until two STATEs taught us the real period */
+#define PERIOD_UNKNOWN_US 100000 /* until two STATEs taught us the real period */
 #define CONNECT_TIMEOUT_US 1000000
 #define READ_CHUNK 1024
 /* Reopen after the tty went away (an unplugged USB-serial adapter): first
@@ -29,7 +29,7 @@
 struct robot_link {
     char name[256]; /* the spec, for error text */
     serial_spec_t sp;
-    int fd;         /* -1 while the device is gone */
+    int fd; /* -1 while the device is gone */
     int64_t reopen_at_us, backoff_us;
     wire_decoder_t dec;
     uint8_t dec_buf[WIRE_MAX_BODY];
@@ -44,14 +44,13 @@ struct robot_link {
     bool have_state;
     uint32_t last_ctrl_raw;
     uint16_t last_seq_raw;
-    int64_t ctrl_us;   /* unwrapped controller clock */
-    uint32_t seq;      /* unwrapped frame seq */
+    int64_t ctrl_us; /* unwrapped controller clock */
+    uint32_t seq;    /* unwrapped frame seq */
     bool have_seq;
     int64_t period_us; /* EWMA of controller_us spacing, 0 = unknown */
 
     robot_link_stats_t st;
 };
-
 
 static int send_msg(robot_link_t *l, uint8_t type, wire_msg_t *m);
 static int send_due_stop(robot_link_t *l);
@@ -161,8 +160,8 @@ static void track_seq(robot_link_t *l, uint16_t raw)
     l->last_seq_raw = raw;
 }
 
-static void on_msg(robot_link_t *l, const wire_msg_t *m, int64_t now, robot_state_t *out,
-                   int max, int *n)
+static void on_msg(robot_link_t *l, const wire_msg_t *m, int64_t now, robot_state_t *out, int max,
+                   int *n)
 {
     track_seq(l, m->seq);
     switch (m->type) {
@@ -440,8 +439,8 @@ int robot_link_tick(robot_link_t *l, int64_t now_us)
     if (l->fd < 0)
         l->state = ROBOT_LINK_FAULT;
     else if (l->have_state)
-        l->state = now_us - l->last_state_us > robot_link_timeout_us(l) ? ROBOT_LINK_FAULT
-                                                                         : ROBOT_LINK_OK;
+        l->state =
+            now_us - l->last_state_us > robot_link_timeout_us(l) ? ROBOT_LINK_FAULT : ROBOT_LINK_OK;
     else if (now_us - l->created_us > CONNECT_TIMEOUT_US)
         l->state = ROBOT_LINK_FAULT;
     if (l->state == ROBOT_LINK_FAULT && was != ROBOT_LINK_FAULT) {

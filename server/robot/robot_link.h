@@ -26,18 +26,18 @@
 #include "robot_state.h"
 
 typedef struct {
-    uint64_t frames_ok;     /* every valid frame, any type */
-    uint64_t states;        /* valid STATE frames */
+    uint64_t frames_ok; /* every valid frame, any type */
+    uint64_t states;    /* valid STATE frames */
     uint64_t crc_errors;
-    uint64_t resyncs;       /* frames discarded for any reason */
+    uint64_t resyncs; /* frames discarded for any reason */
     uint64_t bytes_dropped;
-    uint64_t seq_gaps;      /* controller frames lost (gaps in its seq) */
+    uint64_t seq_gaps;          /* controller frames lost (gaps in its seq) */
     uint64_t states_overflowed; /* states dropped because `max` was too small */
     uint64_t acks, naks;
-    uint16_t last_nak_seq;  /* our seq the last NAK refers to */
+    uint16_t last_nak_seq;   /* our seq the last NAK refers to */
     uint8_t last_nak_status; /* its WIRE_STATUS_* */
-    uint16_t firmware;      /* from VERSION, 0 until one arrived */
-    uint16_t state_rate_hz; /* from VERSION, 0 until one arrived */
+    uint16_t firmware;       /* from VERSION, 0 until one arrived */
+    uint16_t state_rate_hz;  /* from VERSION, 0 until one arrived */
     /* the decoder's reject reasons (resyncs is their sum with crc_errors) */
     uint64_t length_errors, version_errors, type_errors, framing_errors;
     uint64_t setpoints_sent;
@@ -46,14 +46,14 @@ typedef struct {
     uint64_t faults;            /* transitions into FAULT */
     uint64_t reconnect_stops;   /* STOPs sent because the link came back */
     /* The device itself (docs/serial_protocol.md, "Reopening the tty"). */
-    bool device_gone;           /* the tty hung up and is closed */
-    bool reopening;             /* ... and is being reopened with backoff (not for a
-                                 * /dev/pts/N path: that number goes to the next pty) */
-    uint64_t unplugs;           /* times the tty hung up (read error) */
-    uint64_t reopens;           /* successful reopens after that */
-    uint64_t reopen_failures;   /* reopen attempts that failed (device still away) */
-    int last_error;             /* errno of the last failure (read or reopen), 0 none */
-    const char *last_error_op;  /* its step: "read", "open", "tcsetattr", ... (static) */
+    bool device_gone;          /* the tty hung up and is closed */
+    bool reopening;            /* ... and is being reopened with backoff (not for a
+                                * /dev/pts/N path: that number goes to the next pty) */
+    uint64_t unplugs;          /* times the tty hung up (read error) */
+    uint64_t reopens;          /* successful reopens after that */
+    uint64_t reopen_failures;  /* reopen attempts that failed (device still away) */
+    int last_error;            /* errno of the last failure (read or reopen), 0 none */
+    const char *last_error_op; /* its step: "read", "open", "tcsetattr", ... (static) */
 } robot_link_stats_t;
 
 /* Events latched by the link until robot_link_take_events() reads them. */

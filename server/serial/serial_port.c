@@ -20,12 +20,11 @@
 static const struct {
     long rate;
     speed_t c;
-} rates[] = {{9600, B9600},       {19200, B19200},     {38400, B38400},
-             {57600, B57600},     {115200, B115200},   {230400, B230400},
-             {460800, B460800},   {500000, B500000},   {576000, B576000},
-             {921600, B921600},   {1000000, B1000000}, {1152000, B1152000},
-             {1500000, B1500000}, {2000000, B2000000}, {2500000, B2500000},
-             {3000000, B3000000}, {3500000, B3500000}, {4000000, B4000000}};
+} rates[] = {{9600, B9600},       {19200, B19200},     {38400, B38400},     {57600, B57600},
+             {115200, B115200},   {230400, B230400},   {460800, B460800},   {500000, B500000},
+             {576000, B576000},   {921600, B921600},   {1000000, B1000000}, {1152000, B1152000},
+             {1500000, B1500000}, {2000000, B2000000}, {2500000, B2500000}, {3000000, B3000000},
+             {3500000, B3500000}, {4000000, B4000000}};
 #define NRATES (sizeof(rates) / sizeof(rates[0]))
 
 const long *serial_baud_rates(size_t *n)
@@ -57,8 +56,7 @@ static int parse_baud(const serial_spec_t *sp, const char *val, size_t vlen, lon
 {
     char num[24], *end;
     if (vlen == 0) {
-        snprintf(err, errlen, "%s: baud=: missing value (want baud=N, e.g. baud=115200)",
-                 sp->spec);
+        snprintf(err, errlen, "%s: baud=: missing value (want baud=N, e.g. baud=115200)", sp->spec);
         return -EINVAL;
     }
     if (vlen >= sizeof(num)) {
