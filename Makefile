@@ -14,6 +14,8 @@ DEB_PACKAGES := build-essential cmake ninja-build pkg-config iproute2 util-linux
 	libosmesa6-dev libusb-1.0-0-dev libv4l-dev check libturbojpeg0-dev \
 	libyaml-cpp-dev libsodium-dev umockdev libumockdev-dev liburdfdom-dev libtinyxml-dev \
 	libegl-dev libegl-mesa0 libgl1-mesa-dri clang libclang-rt-14-dev \
+	clang-format libsdl2-dev libimgui-dev xvfb xauth xdotool x11-utils imagemagick fonts-dejavu-core \
+	gcc-arm-none-eabi libnewlib-arm-none-eabi udev \
 	libopencv-contrib-dev opencv-doc
 
 # LCM 1.5.3 from the registry's wheel, not Debian's 1.3.1 (whose fragment
@@ -27,7 +29,13 @@ LCM_ROOT    := build/third_party/lcm-$(LCM_VERSION)
 FUZZ_DIR     ?= $(BUILD)/fuzz
 FUZZ_SECONDS ?= 60
 
-.PHONY: all deps deps-debian deps-lcm fuzz test test-asan soak demo bench asan clean compile_commands.json
+.PHONY: all deps deps-debian deps-lcm fuzz test test-asan soak demo bench asan clean compile_commands.json \
+	install deb test-deb firmware spy-jar
+
+# make install PREFIX=/usr [DESTDIR=/tmp/stage]: binaries, docs, /etc/tars,
+# udev rules, sysctl.d, systemd units (docs/bring-up.md). FHS: /etc for
+# PREFIX=/usr, /etc/opt/... for /opt, PREFIX/etc otherwise.
+PREFIX ?= /usr/local
 
 all: deps $(BUILD)/build.ninja
 	ninja -C $(BUILD) $(NINJA_OPT)
@@ -74,8 +82,32 @@ deps-lcm: deps-debian
 	mv $(LCM_ROOT).tmp $(LCM_ROOT); rm -rf $$dl; \
 	echo "deps: LCM $(LCM_VERSION) unpacked into $(LCM_ROOT)"
 
-test: all
+test: all firmware
 	tests/run_all.sh $(BUILD)
+
+install: all
+	cmake -S . -B $(BUILD) -DCMAKE_INSTALL_PREFIX=$(PREFIX) >/dev/null
+	DESTDIR=$(DESTDIR) cmake --install $(BUILD)
+
+# One Debian package for a lab PC (CPack): build/deb/tars_*.deb.
+deb: all
+	cmake -S . -B $(BUILD) -DCMAKE_INSTALL_PREFIX=/usr >/dev/null
+	cd $(BUILD) && cpack --config CPackConfig.cmake
+	@ls -l $(BUILD)/deb/*.deb
+
+# Installs the package for real (dpkg -i), smoke-runs the installed tools,
+# removes it again. Root only; not part of make test (it changes the machine).
+test-deb: deb
+	tests/deb/test_deb.sh $(BUILD)
+
+# The controller's reference firmware for Cortex-M, with its size (docs/controller.md).
+firmware:
+	firmware_shims/controller/cortex_m/build.sh $(BUILD)/firmware
+
+# lcm-spy that decodes TARS types (docs/lcm_tools.md): build/java/tars_types.jar,
+# checked by starting lcm-spy on a virtual display.
+spy-jar:
+	proto/spy_jar.sh $(BUILD) --check
 
 # The transport test for 10 minutes instead of 30 s (DESIGN.md: 0 lost in 10 min).
 soak: all

@@ -34,3 +34,5 @@ add_subdirectory(base)  # one clock, the robot's measured state
 add_subdirectory(wire)  # the serial wire protocol between server and controllers
 add_subdirectory(plan)  # plan model, interpolation, validation, hash, status names
 add_subdirectory(auth)  # keys, signing, verification, replay protection
+add_subdirectory(cli)   # command-line helpers every tool shares (joint lists)
+add_subdirectory(host)  # host-setup diagnostics (multicast route, device groups)

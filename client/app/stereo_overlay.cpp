@@ -1,5 +1,7 @@
 #include "stereo_overlay.hpp"
 
+#include "tars_time.h"
+
 #include "kin/arm_geometry.hpp"
 
 #include <algorithm>
@@ -71,12 +73,13 @@ struct StereoOverlay::Impl {
     tars::render::DrawStyle actual_style, phantom_style, hot_style, scene_style, ghost_style,
         trail_style;
     std::unique_ptr<tars::render::Renderer> renderer; // one for both eyes
-    tars::render::Overlay overlay;                    // reused every frame
+    tars::render::Overlay overlay[2];                 // per eye, reused every frame
     tars::SceneGeometry actual, phantom, hot;         // reused every frame
     std::vector<tars::render::DrawItem> items;
     std::unique_ptr<tars::kin::CollisionChecker> collide; // null: collisions off
     tars::kin::CollisionResult last_collision;
     tars::render::DrawStyle ghost_hot_style;
+    std::optional<double> phantom_gripper; // nullopt: the actual opening
 };
 
 StereoOverlay::StereoOverlay(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -111,6 +114,7 @@ std::unique_ptr<StereoOverlay> StereoOverlay::create(const tars::kin::RobotModel
                                             {},
                                             {},
                                             nullptr,
+                                            {},
                                             {},
                                             {}});
     auto styled = [&](tars::render::DrawStyle s) {
@@ -148,7 +152,7 @@ std::unique_ptr<StereoOverlay> StereoOverlay::create(const tars::kin::RobotModel
 }
 
 bool StereoOverlay::compose(const tars::kin::JointVector &q, double gripper, cv::Mat &left_bgr,
-                            cv::Mat &right_bgr, std::string *err)
+                            cv::Mat &right_bgr, std::string *err, int64_t *rendered_us)
 {
     for (int i = 0; i < 6; i++) {
         if (!std::isfinite(q[i])) {
@@ -161,7 +165,7 @@ bool StereoOverlay::compose(const tars::kin::JointVector &q, double gripper, cv:
     // way it is drawn where its joints say, in or out of the limits; links
     // out of them change colour instead.
     const tars::kin::JointVector &qp = m.opt.phantom ? *m.opt.phantom : q;
-    m.phantom = tars::kin::arm_geometry(m.robot, qp, gripper);
+    m.phantom = tars::kin::arm_geometry(m.robot, qp, m.phantom_gripper.value_or(gripper));
     // Highlighted: links out of their limits, and links that collide.
     std::array<bool, 8> hot_ids{};
     const auto out = joints_out_of_limits(m.robot, qp);
@@ -201,16 +205,53 @@ bool StereoOverlay::compose(const tars::kin::JointVector &q, double gripper, cv:
                    " is " + std::to_string(c.width) + "x" + std::to_string(c.height);
             return false;
         }
-        if (!m.renderer->draw(c, m.items, &m.overlay, err) ||
-            !tars::render::composite(*frames[e], m.overlay, err))
+        if (!m.renderer->draw(c, m.items, &m.overlay[e], err))
             return false;
     }
+    // Both eyes rendered before either is blended, so the render and the
+    // composite stages can be timed apart (docs/latency.md).
+    if (rendered_us)
+        *rendered_us = tars_mono_us();
+    for (int e = 0; e < 2; e++)
+        if (!tars::render::composite(*frames[e], m.overlay[e], err))
+            return false;
     return true;
 }
 
 const tars::kin::CollisionResult &StereoOverlay::last_collision() const
 {
     return impl_->last_collision;
+}
+
+bool StereoOverlay::set_phantom(const std::optional<tars::kin::JointVector> &q,
+                                std::optional<double> gripper, std::string *err)
+{
+    if (q && !q->allFinite()) {
+        *err = "phantom joint angles are not finite numbers";
+        return false;
+    }
+    if (gripper && !std::isfinite(*gripper)) {
+        *err = "phantom gripper opening is not a finite number";
+        return false;
+    }
+    impl_->opt.phantom = q;
+    impl_->phantom_gripper = gripper;
+    return true;
+}
+
+void StereoOverlay::set_plan(tars::SceneGeometry ghosts, tars::SceneGeometry ghosts_hot,
+                             tars::SceneGeometry trail)
+{
+    impl_->opt.plan_ghosts = std::move(ghosts);
+    impl_->opt.plan_ghosts_hot = std::move(ghosts_hot);
+    impl_->opt.plan_trail = std::move(trail);
+}
+
+void StereoOverlay::set_camera_poses(const Eigen::Isometry3d &left_T_camera_base,
+                                     const Eigen::Isometry3d &right_T_camera_base)
+{
+    impl_->cam[0].T_camera_base = left_T_camera_base;
+    impl_->cam[1].T_camera_base = right_T_camera_base;
 }
 
 } // namespace tars::client

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
 #include <memory>
 #include <opencv2/core.hpp>
 #include <optional>
@@ -77,12 +78,25 @@ class StereoOverlay
     // frames in place, one Renderer::draw per eye. Phantom links whose joint
     // is outside its limits, or that collide (OverlayOptions::collisions),
     // are drawn in limit_highlight_style(). The frames
-    // must have their camera's calibrated size.
+    // must have their camera's calibrated size. rendered_us (optional): the
+    // CLOCK_MONOTONIC µs when both eyes were rendered, before compositing.
     bool compose(const tars::kin::JointVector &q, double gripper, cv::Mat &left_bgr,
-                 cv::Mat &right_bgr, std::string *err);
+                 cv::Mat &right_bgr, std::string *err, int64_t *rendered_us = nullptr);
     // The phantom's collision test of the last compose() (all false when
     // collisions are off).
     const tars::kin::CollisionResult &last_collision() const;
+
+    // What the operator changes while the client runs (the window's phantom,
+    // plan and registration nudges); each takes effect at the next compose().
+    // A phantom of nullopt follows the actual arm; its gripper nullopt takes
+    // the actual opening. Non-finite joints are refused (false + *err).
+    bool set_phantom(const std::optional<tars::kin::JointVector> &q, std::optional<double> gripper,
+                     std::string *err);
+    void set_plan(tars::SceneGeometry ghosts, tars::SceneGeometry ghosts_hot,
+                  tars::SceneGeometry trail);
+    // T_camera_base of each eye (the calibration times a registration offset).
+    void set_camera_poses(const Eigen::Isometry3d &left_T_camera_base,
+                          const Eigen::Isometry3d &right_T_camera_base);
 
   private:
     struct Impl;

@@ -28,12 +28,15 @@
 #include <linux/videodev2.h>
 
 #include "config.h"
+#include "host_check.h"
 #include "tars_time.h"
 #include "exec_control.h"
+#include "clock_pong.h"
 #include "lcm_buffers.h"
 #include "master_pub.h"
 #include "tars_joint_state_t.h"
 #include "publish.h"
+#include "sd_notify.h"
 #include "capture/camera.h"
 #include "capture/stereo_capture.h"
 #include "robot/robot_link.h"
@@ -89,6 +92,8 @@ typedef struct server {
     atomic_bool robot_reopening;         /* ... and is being reopened */
     _Atomic(const char *) robot_gone_op; /* that failure's step (a static string) */
     master_pub_t *master;                /* master-arm thread, NULL = none */
+    lcm_t *clock_lcm;                    /* its own handle: receiving never touches s->lcm */
+    clock_pong_t *clock;                 /* answers TARS_CLOCK_PING (main thread) */
     atomic_llong published;
     pthread_t publisher_thread, robot_thread;
     int publisher_started, robot_started;
@@ -211,8 +216,9 @@ static int parse_args(server_t *s, int argc, char **argv)
     char err[512];
     int c;
     server_config_defaults(&s->cfg);
-    while ((c = getopt_long(argc, argv, "", opts, NULL)) != -1) {
-        if (c == OPT_HELP) {
+    argv[0] = (char *)prog; /* getopt's messages name the tool, not its path */
+    while ((c = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
+        if (c == OPT_HELP || c == 'h') {
             usage(stdout);
             exit(0);
         }
@@ -260,12 +266,27 @@ static int open_devices(server_t *s)
             return -EACCES;
         }
     }
+    int route = tars_lcm_route_check(url, err, sizeof err);
+    if (route < 0) {
+        fprintf(stderr, "%s: %s\n", prog, err);
+        return route;
+    }
     s->lcm = lcm_create(url);
     if (!s->lcm) {
         fprintf(stderr,
                 "%s: LCM URL '%s': cannot create (check the scheme, address, port "
                 "and options)\n",
                 prog, url ? url : "(default)");
+        return -EINVAL;
+    }
+    /* The clock answers get their own LCM handle: its receive socket and
+     * thread then never share anything with the handle every publisher
+     * uses (a barrage of bad datagrams must not slow TARS_STEREO or the
+     * plan statuses). */
+    s->clock_lcm = lcm_create(url);
+    s->clock = s->clock_lcm ? clock_pong_create(s->clock_lcm, NULL) : NULL;
+    if (!s->clock) {
+        fprintf(stderr, "%s: LCM: cannot subscribe to %s\n", prog, TARS_CHANNEL_CLOCK_PING);
         return -EINVAL;
     }
     if (s->cfg.robot[0]) {
@@ -394,6 +415,9 @@ static void shutdown_server(server_t *s)
     master_pub_destroy(s->master);
     robot_history_destroy(s->history);
     encoder_destroy(s->encoder);
+    clock_pong_destroy(s->clock);
+    if (s->clock_lcm)
+        lcm_destroy(s->clock_lcm);
     if (s->robot_stop_fd >= 0)
         close(s->robot_stop_fd);
     if (s->lcm)
@@ -410,11 +434,25 @@ static int run(server_t *s, int sig_fd)
     struct itimerspec its = {.it_interval = {period_ns / 1000000000, period_ns % 1000000000},
                              .it_value = {period_ns / 1000000000, period_ns % 1000000000}};
     timerfd_settime(tfd, 0, &its, NULL);
-    struct pollfd fds[2] = {{.fd = sig_fd, .events = POLLIN}, {.fd = tfd, .events = POLLIN}};
+    /* systemd's watchdog (WatchdogSec): WATCHDOG=1 at half its period from
+     * this loop, so a main thread that hangs is restarted. */
+    int64_t wd_us = sd_watchdog_usec() / 2;
+    int wfd = wd_us > 0 ? timerfd_create(CLOCK_MONOTONIC, TFD_CLOEXEC) : -1;
+    if (wfd >= 0) {
+        struct itimerspec w = {.it_interval = {wd_us / 1000000, (wd_us % 1000000) * 1000},
+                               .it_value = {wd_us / 1000000, (wd_us % 1000000) * 1000}};
+        timerfd_settime(wfd, 0, &w, NULL);
+    }
+    /* Clock pings are answered here at once (microseconds each). */
+    struct pollfd fds[4] = {{.fd = sig_fd, .events = POLLIN},
+                            {.fd = tfd, .events = POLLIN},
+                            {.fd = wfd, .events = POLLIN},
+                            {.fd = lcm_get_fileno(s->clock_lcm), .events = POLLIN}};
+    sd_notify_send("READY=1");
     status_state_t st;
     status_state_init(&st);
     for (;;) {
-        if (poll(fds, 2, -1) < 0) {
+        if (poll(fds, 4, -1) < 0) {
             if (errno == EINTR)
                 continue;
             break;
@@ -425,6 +463,14 @@ static int run(server_t *s, int sig_fd)
                 fprintf(stderr, "%s: %s, shutting down\n", prog, strsignal((int)si.ssi_signo));
             break;
         }
+        if (fds[2].revents) {
+            uint64_t ticks;
+            if (read(wfd, &ticks, sizeof ticks) < 0) { /* spurious wake-up */
+            }
+            sd_notify_send("WATCHDOG=1");
+        }
+        if ((fds[3].revents & POLLIN) && lcm_handle(s->clock_lcm) < 0)
+            fprintf(stderr, "%s: LCM: receiving clock pings failed\n", prog);
         if (fds[1].revents) {
             uint64_t ticks;
             if (read(tfd, &ticks, sizeof ticks) < 0) { /* spurious wake-up */
@@ -442,7 +488,10 @@ static int run(server_t *s, int sig_fd)
                            atomic_load(&s->published), s->control ? auth : NULL);
         }
     }
+    sd_notify_send("STOPPING=1");
     close(tfd);
+    if (wfd >= 0)
+        close(wfd);
     return 0;
 }
 
@@ -486,5 +535,7 @@ int main(int argc, char **argv)
     }
     shutdown_server(&s);
     close(sig_fd);
-    return rc == 0 ? 0 : 1;
+    /* -EINVAL: the configuration (a URL, an option); -EACCES: a key file
+     * (docs/server.md): both are the user's to fix, exit 2. */
+    return rc == 0 ? 0 : rc == -EINVAL || rc == -EACCES ? 2 : 1;
 }
