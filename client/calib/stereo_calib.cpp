@@ -216,21 +216,12 @@ int solve(const StereoOptions &o, StereoResult *r, const std::vector<int> &pairs
         }
         r->cam[s].K = K;
         r->cam[s].D = D.reshape(1, 1).colRange(0, 5).clone();
+        r->cam[s].std_dev = sdi.reshape(1, 1).colRange(0, 8).clone();
         for (size_t v = 0; v < pairs.size(); ++v)
             per_view[s].push_back(pve.at<double>(int(v)));
         progress(fmt("%s camera: RMS %.4f px over %zu views, fx %.2f fy %.2f cx %.2f cy %.2f",
                      side[s], r->cam[s].rms, pairs.size(), K.at<double>(0, 0), K.at<double>(1, 1),
                      K.at<double>(0, 2), K.at<double>(1, 2)));
-    }
-    if (!final_solve) {
-        // Outliers: per-view RMS (worse eye) far above the median.
-        std::vector<double> worst;
-        for (size_t v = 0; v < pairs.size(); ++v)
-            worst.push_back(std::max(per_view[0][v], per_view[1][v]));
-        double med = median(worst);
-        for (size_t v = 0; v < pairs.size(); ++v)
-            if (worst[v] > o.outlier_factor * med && worst[v] > o.outlier_min_px)
-                r->outliers.push_back(pairs[v]);
     }
     cv::Mat K1 = r->cam[0].K.clone(), D1 = r->cam[0].D.clone();
     cv::Mat K2 = r->cam[1].K.clone(), D2 = r->cam[1].D.clone();
@@ -249,6 +240,21 @@ int solve(const StereoOptions &o, StereoResult *r, const std::vector<int> &pairs
     }
     progress(fmt("stereo: RMS %.4f px with fixed intrinsics, %.4f px refined", r->rms_fixed,
                  r->rms_refined));
+    if (!final_solve) {
+        // Outliers: a view's RMS far above the median, per view the worse
+        // of each eye's own fit and the stereo fit with the intrinsics held
+        // (one pose for both eyes: an image that does not belong with its
+        // partner, e.g. through another lens, shows there even where a
+        // per-camera pose could absorb most of it).
+        std::vector<double> worst;
+        for (size_t v = 0; v < pairs.size(); ++v)
+            worst.push_back(std::max({per_view[0][v], per_view[1][v], pve_f.at<double>(int(v), 0),
+                                      pve_f.at<double>(int(v), 1)}));
+        double med = median(worst);
+        for (size_t v = 0; v < pairs.size(); ++v)
+            if (worst[v] > o.outlier_factor * med && worst[v] > o.outlier_min_px)
+                r->outliers.push_back(pairs[v]);
+    }
     if (!final_solve)
         return 0;
     r->fixed_written = o.fix_intrinsics;

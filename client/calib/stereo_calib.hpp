@@ -44,8 +44,12 @@ struct ViewError {
 };
 
 struct CameraResult {
-    cv::Mat K, D;      // 3x3, 1x5 (k1 k2 p1 p2 k3), CV_64F
-    double rms = 0;    // px, over the views used
+    cv::Mat K, D;   // 3x3, 1x5 (k1 k2 p1 p2 k3), CV_64F
+    double rms = 0; // px, over the views used
+    // One standard deviation of fx fy cx cy k1 k2 p1 p2 from the camera's
+    // own calibration (calibrateCamera's covariance): how well the view set
+    // determines them. report.json's "std_dev".
+    cv::Mat std_dev;   // 1x8, CV_64F
     cv::Mat R_rect, P; // 3x3, 3x4 from stereoRectify
 };
 

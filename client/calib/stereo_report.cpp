@@ -137,7 +137,9 @@ std::string stereo_report_json(const StereoResult &r)
     for (int s = 0; s < 2; ++s) {
         const CameraResult &c = r.cam[s];
         j += "  \"" + std::string(side[s]) + "\": {\"rms_px\": " + num(c.rms) +
-             ", \"K\": " + mat_json(c.K) + ", \"D\": " + mat_json(c.D) + "},\n";
+             ", \"K\": " + mat_json(c.K) + ", \"D\": " + mat_json(c.D) +
+             ", \"std_dev\": " + (c.std_dev.empty() ? std::string("null") : mat_json(c.std_dev)) +
+             "},\n";
     }
     j += "  \"stereo\": {\"rms_px\": " + num(r.rms_stereo) +
          ", \"intrinsics\": " + json_str(r.fixed_written ? "fixed" : "refined") +
