@@ -192,6 +192,7 @@ START_TEST(calibrate_and_register_from_scratch)
                   "--out", out},
                  &text, 400000);
     std::printf("%s", text.c_str());
+    std::fflush(stdout); // a failed check ends the forked test without flushing
     ck_assert_msg(rc == 0, "register: exit %d", rc);
     const char *eye[2] = {"left", "right"};
     for (int e = 0; e < 2; ++e) {
