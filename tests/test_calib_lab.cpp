@@ -34,6 +34,10 @@ namespace {
 
 const char *kUrl = "udpm://239.255.76.67:7719?ttl=0&recv_buf_size=4194304";
 const std::string kBin = TARS_BIN_DIR;
+// The filmed lab takes several seconds to send its first frames when other
+// builds and tests share the machine; register's wait for them is bounded
+// by --timeout alone (its default is 30 s; this is a loaded CI machine's).
+const char *kFirstFrameTimeout = "120";
 const std::string kLab = TARS_LAB_CALIB;
 
 // A camera at centre c looking at `at` (world z up), OpenCV axes.
@@ -189,7 +193,7 @@ START_TEST(calibrate_and_register_from_scratch)
     start_lab(&lab, truth, key);
     std::string out = make_tmpdir() + "/reg", text;
     int rc = run({kBin + "/tars-calib", "register", "--lcm", kUrl, "--intrinsics", intr, "--key", key,
-                  "--out", out},
+                  "--out", out, "--timeout", kFirstFrameTimeout},
                  &text, 400000);
     std::printf("%s", text.c_str());
     std::fflush(stdout); // a failed check ends the forked test without flushing
@@ -235,7 +239,7 @@ START_TEST(register_refuses_poses_without_rotation)
     std::string out = make_tmpdir() + "/reg", text;
     int rc = run({kBin + "/tars-calib", "register", "--lcm", kUrl, "--intrinsics", truth, "--key", key,
                   "--out", out, "--poses", "5", "--toward", "1.7,-1.1,1.3", "--max-tilt", "0",
-                  "--max-roll", "0", "--spread", "0.1,0.1,0.05"},
+                  "--max-roll", "0", "--spread", "0.1,0.1,0.05", "--timeout", kFirstFrameTimeout},
                  &text, 300000);
     std::printf("%s", text.c_str());
     ck_assert_msg(rc == 1, "exit %d", rc);
@@ -250,6 +254,11 @@ START_TEST(register_refuses_poses_without_rotation)
                          &text),
                      2);
     ck_assert_msg(text.find("/nonexistent/left.yaml") != std::string::npos, "%s", text.c_str());
+    ck_assert_int_eq(run({kBin + "/tars-calib", "register", "--lcm", kUrl, "--intrinsics", truth,
+                          "--key", key, "--out", out, "--timeout", "0"},
+                         &text),
+                     2);
+    ck_assert_msg(text.find("--timeout") != std::string::npos, "%s", text.c_str());
 }
 END_TEST
 

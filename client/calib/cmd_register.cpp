@@ -34,7 +34,7 @@ void usage(FILE *f)
         f,
         "usage: tars-calib register --lcm URL --intrinsics DIR --key FILE --out DIR [--poses N]\n"
         "                           [--toward X,Y,Z] [--centre X,Y,Z] [--spread DX,DY,DZ]\n"
-        "                           [--max-tilt DEG] [--max-roll DEG] [--seed S]\n"
+        "                           [--max-tilt DEG] [--max-roll DEG] [--seed S] [--timeout S]\n"
         "  Finds the robot base in each camera from the chessboard marker on the gripper\n"
         "  (docs/calibration.md). The arm is moved by signed plans (tars-server --key):\n"
         "  first a survey at --centre (default 0.45,0,0.75 m) turning the marker to 8\n"
@@ -42,6 +42,8 @@ void usage(FILE *f)
         "  the cameras); then N stops (default 15) with the marker in view of both\n"
         "  cameras, up to --spread (0.2,0.2,0.15 m) from the centre, tilted up to\n"
         "  --max-tilt (25) and rolled up to --max-roll (60) deg.\n"
+        "  --timeout S (default 30, 1..3600) bounds only the wait for the first\n"
+        "  TARS_JOINT_STATE and the first TARS_STEREO frame (a lab still starting up).\n"
         "  DIR holds left.yaml and right.yaml (camera_info). Writes OUT/left_pose.yaml,\n"
         "  right_pose.yaml (T_camera_base), flange_marker.yaml (T_flange_marker) and\n"
         "  report.json with px and mm residuals; nothing when the solve fails.\n"
@@ -173,6 +175,7 @@ int cmd_register(int argc, char **argv)
 {
     std::string url, intr, key, out, v;
     int poses = 15;
+    double timeout_s = 30.0;
     bool have_toward = false;
     Eigen::Vector3d toward;
     PlanOptions po;
@@ -184,7 +187,7 @@ int cmd_register(int argc, char **argv)
         }
         if (a != "--lcm" && a != "--intrinsics" && a != "--key" && a != "--out" && a != "--poses" &&
             a != "--toward" && a != "--centre" && a != "--spread" && a != "--max-tilt" &&
-            a != "--max-roll" && a != "--seed") {
+            a != "--max-roll" && a != "--seed" && a != "--timeout") {
             std::fprintf(stderr, "tars-calib: register: unknown argument '%s' (see --help)\n",
                          a.c_str());
             return 2;
@@ -213,6 +216,8 @@ int cmd_register(int argc, char **argv)
             ok = parse_double(a, v, 0, 45, &po.max_tilt_deg);
         else if (a == "--max-roll")
             ok = parse_double(a, v, 0, 90, &po.max_roll_deg);
+        else if (a == "--timeout")
+            ok = parse_double(a, v, 1, 3600, &timeout_s);
         else if ((ok = parse_int(a, v, 0, 1 << 30, &seed)))
             po.seed = unsigned(seed);
         if (!ok)
@@ -251,15 +256,15 @@ int cmd_register(int argc, char **argv)
     }
     RegCapture cap(&lcm);
     kin::JointVector q0;
-    if (!cap.joint_state(5.0, &q0)) {
+    if (!cap.joint_state(timeout_s, &q0)) {
         std::fprintf(stderr,
-                     "tars-calib: no TARS_JOINT_STATE on %s within 5 s (is tars-server "
-                     "running?)\n",
-                     url.c_str());
+                     "tars-calib: no TARS_JOINT_STATE on %s within %g s (--timeout; is "
+                     "tars-server running?)\n",
+                     url.c_str(), timeout_s);
         return 1;
     }
     cv::Size size;
-    if (!cap.frame_size(5.0, &size, &err)) {
+    if (!cap.frame_size(timeout_s, &size, &err)) {
         std::fprintf(stderr, "tars-calib: %s on %s\n", err.c_str(), url.c_str());
         return 1;
     }

@@ -8,6 +8,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 
 namespace tars::calib
 {
@@ -82,7 +83,9 @@ bool RegCapture::frame_size(double timeout_s, cv::Size *size, std::string *err)
     while (!impl_->have_frame && now_s() < end)
         lcm_->handleTimeout(50);
     if (!impl_->have_frame) {
-        *err = "no TARS_STEREO frame within " + std::to_string(int(timeout_s)) + " s";
+        char b[64];
+        std::snprintf(b, sizeof b, "no TARS_STEREO frame within %g s (--timeout)", timeout_s);
+        *err = b;
         return false;
     }
     const auto &f = impl_->frame;
