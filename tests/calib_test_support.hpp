@@ -33,6 +33,14 @@ Rig default_rig();
 std::vector<Eigen::Isometry3d> board_poses(const tars::calib::Board &b, int n, unsigned seed,
                                            const Rig &rig = default_rig());
 
+// The set a lab is told to capture (docs/calibration.md): the board at each
+// of 3x3 image positions at 3 distances, tilted ~35 deg about x, about y and
+// about both, facing the camera; each whole in both eyes of rig (moved
+// toward the image centre until it is; dropped if it never is). Up to 27
+// poses, deterministic.
+std::vector<Eigen::Isometry3d> capture_poses(const tars::calib::Board &b,
+                                             const Rig &rig = default_rig());
+
 // Renders pair k of the poses into dir/left%02d.png, right%02d.png, with
 // Gaussian noise (sigma grey levels). Returns false if the board leaves an image.
 void render_pairs(const Rig &rig, const tars::calib::Board &b,

@@ -120,13 +120,21 @@ std::string good_set(int n = 12, unsigned seed = 7)
 
 START_TEST(synthetic_stereo_recovers_truth)
 {
-    std::string dir = good_set();
+    // The set a lab is told to capture (capture_poses): the 12 random views
+    // of good_set() left cx at sd ~1 px and T_right_left 0.1 deg off.
+    std::string dir = make_tmpdir();
+    Rig rig = default_rig();
+    Board b = chessboard(9, 6, 0.025);
+    auto poses = capture_poses(b, rig);
+    const int n = int(poses.size());
+    ck_assert_msg(n >= 18, "capture_poses: only %d views fit both eyes", n);
+    render_pairs(rig, b, poses, dir, 2.0, 7);
+    const std::string all = std::to_string(n);
     std::string out = make_tmpdir() + "/calib";
     int rc;
     std::string text = stereo(dir, out, {}, &rc);
     ck_assert_msg(rc == 0, "exit %d: %s", rc, text.c_str());
-    ck_assert_msg(text.find("[12/12]") != std::string::npos, "no progress lines: %s", text.c_str());
-    Rig rig = default_rig();
+    ck_assert_msg(text.find("[" + all + "/" + all + "]") != std::string::npos, "no progress lines: %s", text.c_str());
     check_cam(out + "/left.yaml", out + "/report.json", "left", rig.cam[0], 0.006, 4.5, 0.01);
     check_cam(out + "/right.yaml", out + "/report.json", "right", rig.cam[1], 0.006, 4.5, 0.01);
     Eigen::Isometry3d T = load_T(out + "/stereo.yaml", "T_right_left");
@@ -135,7 +143,7 @@ START_TEST(synthetic_stereo_recovers_truth)
     std::printf("  T_right_left: %.3f mm, %.4f deg from the truth\n", dt, dr);
     ck_assert_msg(dt < 1.0 && dr < 0.05, "T_right_left off by %.3f mm, %.4f deg", dt, dr);
     std::string rep = slurp(out + "/report.json");
-    ck_assert_msg(rep.find("\"views_used\": 12") != std::string::npos, "%s", rep.c_str());
+    ck_assert_msg(rep.find("\"views_used\": " + all) != std::string::npos, "%s", rep.c_str());
     ck_assert_msg(rep.find("\"rms_left_px\"") != std::string::npos, "no per-view errors");
     cv::Mat png = cv::imread(out + "/report.png");
     ck_assert_msg(png.cols == 1280 && png.rows == 900, "report.png missing or wrong size");
@@ -151,7 +159,9 @@ START_TEST(synthetic_charuco)
     b.kind = Board::Kind::charuco;
     b.cols = 6, b.rows = 4, b.square = 0.035, b.marker = 0.026, b.dictionary = 0;
     Rig rig = default_rig();
-    render_pairs(rig, b, board_poses(b, 10, 3), dir, 1.5, 3);
+    auto poses = capture_poses(b, rig); // 10 random views left fx at sd 4.3 px
+    ck_assert_msg(poses.size() >= 18, "capture_poses: only %zu views fit both eyes", poses.size());
+    render_pairs(rig, b, poses, dir, 1.5, 3);
     std::string out = make_tmpdir() + "/c";
     int rc;
     std::string text = stereo(dir, out, {"--charuco", "0.026"}, &rc, "6x4", "0.035");
