@@ -15,7 +15,7 @@ DEB_PACKAGES := build-essential cmake ninja-build pkg-config iproute2 util-linux
 	libyaml-cpp-dev libsodium-dev umockdev libumockdev-dev liburdfdom-dev libtinyxml-dev \
 	libegl-dev libegl-mesa0 libgl1-mesa-dri clang libclang-rt-14-dev \
 	clang-format libsdl2-dev libimgui-dev xvfb xauth xdotool x11-utils imagemagick fonts-dejavu-core \
-	gcc-arm-none-eabi libnewlib-arm-none-eabi udev \
+	gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm udev \
 	libopencv-contrib-dev opencv-doc
 
 # LCM 1.5.3 from the registry's wheel, not Debian's 1.3.1 (whose fragment
@@ -28,9 +28,10 @@ LCM_ROOT    := build/third_party/lcm-$(LCM_VERSION)
 
 FUZZ_DIR     ?= $(BUILD)/fuzz
 FUZZ_SECONDS ?= 60
+SOAK_S       ?= 120
 
-.PHONY: all deps deps-debian deps-lcm fuzz test test-asan soak demo bench teleop-experiment asan clean compile_commands.json \
-	install deb test-deb firmware spy-jar
+.PHONY: all deps deps-debian deps-lcm fuzz test test-asan soak soak-transport demo bench teleop-experiment asan clean compile_commands.json \
+	install deb test-deb test-systemd firmware spy-jar
 
 # make install PREFIX=/usr [DESTDIR=/tmp/stage]: binaries, docs, /etc/tars,
 # udev rules, sysctl.d, systemd units (docs/bring-up.md). FHS: /etc for
@@ -100,6 +101,11 @@ deb: all
 test-deb: deb
 	tests/deb/test_deb.sh $(BUILD)
 
+# The installed units under a real systemd (PID 1 of private namespaces, on
+# an overlay of /: the machine is not changed). Root only; not in make test.
+test-systemd: deb
+	tests/deb/test_systemd.sh $(BUILD)
+
 # The controller's reference firmware for Cortex-M, with its size (docs/controller.md).
 firmware:
 	firmware_shims/controller/cortex_m/build.sh $(BUILD)/firmware
@@ -109,8 +115,14 @@ firmware:
 spy-jar:
 	proto/spy_jar.sh $(BUILD) --check
 
-# The transport test for 10 minutes instead of 30 s (DESIGN.md: 0 lost in 10 min).
+# The robot site under camera faults, serial noise and unplugs, with plans in
+# a loop, for SOAK_S seconds (hours if you like); reports pairs lost, plans
+# without a final status, and RSS/fd/thread growth (docs/safety.md, "Soak").
 soak: all
+	tests/soak/run_soak.sh $(BUILD) $(SOAK_S)
+
+# The transport test for 10 minutes instead of 30 s (DESIGN.md: 0 lost in 10 min).
+soak-transport: all
 	TARS_TRANSPORT_SECONDS=600 TARS_SUITES=test_transport tests/run_all.sh $(BUILD)
 
 asan:

@@ -24,6 +24,7 @@
 #include "auth.h"
 #include "tars_time.h"
 #include "proc_util.h"
+#include "puma_ctl.h"
 #include "robot_link.h"
 #include "tars_joint_state_t.h"
 #include "tars_plan_status_t.h"
@@ -37,9 +38,34 @@
 static const double QN[6] = {0, 45 * DEG, -180 * DEG, 0, 45 * DEG, 0}; /* emulator start */
 static const double QA[6] = {0.5, 55 * DEG, -170 * DEG, 0.2, 35 * DEG, 0.4};
 
-static char dir[128], key_path[192], url[128], pty[128];
+static char dir[128], key_path[192], url[128], pty[128], ctl_path[108];
 static test_proc_t emu, srv;
 static lcm_t *lcm;
+static int ctl_fd = -1; /* the emulator's --control socket: its own counters */
+
+static bool arm_still_ms(int ms);
+
+/* Every setpoint that reached the controller, applied or refused (the
+ * emulator's count, not the server's word). */
+static long long emu_setpoints(void)
+{
+    return puma_ctl_stat(ctl_fd, "setpoints_applied") + puma_ctl_stat(ctl_fd, "refused_other") +
+           puma_ctl_stat(ctl_fd, "refused_jump") + puma_ctl_stat(ctl_fd, "refused_limit");
+}
+
+/* After a STOP or an abort: once the emulator has taken one STOP more than
+ * `stops_before` (frames before it in the pty are then all read), not one
+ * setpoint more reaches it while the arm is seen standing still. */
+static void no_setpoint_after_the_stop(long long stops_before)
+{
+    int64_t end = tars_mono_us() + 3000000;
+    while (puma_ctl_stat(ctl_fd, "stops") <= stops_before && tars_mono_us() < end)
+        usleep(10000);
+    ck_assert_int_gt(puma_ctl_stat(ctl_fd, "stops"), stops_before);
+    long long n = emu_setpoints();
+    ck_assert(arm_still_ms(600));
+    ck_assert_int_eq(emu_setpoints(), n);
+}
 
 /* ------------------------------------------------------------ observers */
 
@@ -57,8 +83,8 @@ static struct {
     int64_t n;
     int accepted_seen;
     int64_t last_seq;
-    int out_of_order;      /* a status numbered at or below one already seen */
-    int executing_early;   /* EXECUTING of a plan before its ACCEPTED */
+    int out_of_order;    /* a status numbered at or below one already seen */
+    int executing_early; /* EXECUTING of a plan before its ACCEPTED */
     int64_t accepted_plan;
 } status;
 
@@ -199,11 +225,13 @@ static void setup_port(int port)
     ck_assert_msg(tars_key_save(key_path, &k, false, err, sizeof err) == 0, "%s", err);
     snprintf(url, sizeof url, "udpm://239.255.76.67:%d?ttl=0", port);
 
-    char *eargv[] = {TARS_PUMA_EMU, NULL};
+    snprintf(ctl_path, sizeof ctl_path, "/tmp/tars-exec-e2e-ctl-%d-%d", (int)getpid(), port);
+    char *eargv[] = {TARS_PUMA_EMU, "--control", ctl_path, NULL};
     char line[256];
     ck_assert_int_eq(test_proc_start(&emu, eargv, NULL, TEST_PROC_STDOUT), 0);
     ck_assert_int_eq(test_proc_wait_line(&emu, "pty ", 5000, line, sizeof line), 0);
     ck_assert_int_eq(sscanf(line, "pty %127s", pty), 1);
+    ctl_fd = puma_ctl_connect(ctl_path);
 
     lcm = lcm_create(url);
     ck_assert_msg(lcm != NULL, "lcm_create %s (multicast route? run via tests/run_all.sh)", url);
@@ -227,6 +255,9 @@ static void setup_port(int port)
 
 static void teardown(void)
 {
+    if (ctl_fd >= 0)
+        close(ctl_fd);
+    ctl_fd = -1;
     if (srv.pid > 0)
         test_proc_stop(&srv, 2000);
     if (emu.pid > 0)
@@ -244,12 +275,17 @@ static void teardown(void)
  * did arrive in between (a server that stopped publishing must not pass). */
 static bool arm_still(void)
 {
+    return arm_still_ms(600);
+}
+
+static bool arm_still_ms(int ms)
+{
     double a[6];
-    pump(300);
+    pump(ms / 2);
     memcpy(a, joints.q, sizeof a);
     int64_t n = joints.n;
-    pump(300);
-    ck_assert_msg(joints.n > n, "no new TARS_JOINT_STATE in 300 ms");
+    pump(ms / 2);
+    ck_assert_msg(joints.n > n, "no new TARS_JOINT_STATE in %d ms", ms / 2);
     return dist(a, joints.q) < 1e-4;
 }
 
@@ -287,8 +323,16 @@ START_TEST(another_senders_rejection_does_not_end_a_running_send)
     ck_assert_int_eq(test_proc_wait_line(&p, "EXECUTING", 5000, line, sizeof line), 0);
     static char path[256];
     snprintf(path, sizeof path, "%s/long.yaml", dir);
-    char *argv[] = {TARS_BIN_DIR "/tars-plan", "send", "--key", key_path, "--lcm", url,
-                    "--sender", "bob", path, NULL};
+    char *argv[] = {TARS_BIN_DIR "/tars-plan",
+                    "send",
+                    "--key",
+                    key_path,
+                    "--lcm",
+                    url,
+                    "--sender",
+                    "bob",
+                    path,
+                    NULL};
     test_proc_t bob;
     ck_assert_int_eq(test_proc_start(&bob, argv, NULL, TEST_PROC_STDOUT | TEST_PROC_MERGE_STDERR),
                      0);
@@ -297,7 +341,15 @@ START_TEST(another_senders_rejection_does_not_end_a_running_send)
     ck_assert_int_eq(test_proc_wait(&bob, 5000), 1);
     /* The first send saw none of it: it goes on to COMPLETED, exit 0. */
     int got = test_proc_wait_line(&p, "COMPLETED", 10000, line, sizeof line);
-    ck_assert_msg(got == 0, "the first send did not reach COMPLETED (%d)", got);
+    if (got != 0) {
+        char said[2048] = "";
+        size_t off = 0;
+        while (off < sizeof said && test_proc_wait_line(&srv, "exec: plan", 500, line,
+                                                        sizeof line) == 0)
+            off += (size_t)snprintf(said + off, sizeof said - off, "%s\n", line);
+        ck_abort_msg("the first send did not reach COMPLETED (%d); the server said:\n%s", got,
+                     said);
+    }
     ck_assert_int_eq(test_proc_wait(&p, 5000), 0);
     pump(200);
     ck_assert_double_le(dist(joints.q, QA), 0.01);
@@ -310,10 +362,12 @@ START_TEST(rejected_plan_exits_1_with_the_reason)
     double zero[6] = {0, 0, 0, 0, 0, 0}, to[6] = {0.2, 0, 0, 0, 0, 0};
     write_plan("z.yaml", 6, zero, to, 1.0);
     char out[4096];
+    long long sp0 = emu_setpoints();
     int rc = plan_send("z.yaml", out, sizeof out);
     ck_assert_msg(rc == 1, "exit %d:\n%s", rc, out);
     ck_assert_msg(strstr(out, "REJECTED") && strstr(out, "START_STATE"), "%s", out);
     ck_assert(arm_still());
+    ck_assert_int_eq(emu_setpoints(), sp0); /* the controller got nothing */
     ck_assert_double_le(dist(joints.q, QN), 1e-5);
 }
 END_TEST
@@ -333,6 +387,8 @@ START_TEST(replayed_and_cross_channel_bytes_are_rejected)
     /* The arm is back where "there" starts: only replay protection can
      * refuse its bytes now. */
     int accepted = status.accepted_seen;
+    ck_assert(arm_still());
+    long long sp0 = emu_setpoints();
     ck_assert_int_eq(lcm_publish(lcm, "TARS_PLAN", captured.bytes, (unsigned)captured.len), 0);
     char line[512];
     ck_assert_msg(test_proc_wait_line(&srv, "REPLAY", 3000, line, sizeof line) == 0,
@@ -344,6 +400,7 @@ START_TEST(replayed_and_cross_channel_bytes_are_rejected)
     ck_assert(arm_still());
     ck_assert_double_le(dist(joints.q, QN), 0.01);
     ck_assert_int_eq(status.accepted_seen, accepted);
+    ck_assert_int_eq(emu_setpoints(), sp0); /* neither replay moved anything */
 }
 END_TEST
 
@@ -356,12 +413,13 @@ START_TEST(heartbeat_loss_mid_motion_stops_the_arm)
     char line[512];
     ck_assert_int_eq(test_proc_wait_line(&p, "EXECUTING", 5000, line, sizeof line), 0);
     pump(500);
+    long long stops = puma_ctl_stat(ctl_fd, "stops");
     ck_assert_int_eq(kill(p.pid, SIGSTOP), 0);
     int64_t t0 = tars_mono_us();
     ck_assert(wait_status(TARS_PLAN_STATUS_T_ABORTED, 104 /* HEARTBEAT_LOST */, 3000));
     fprintf(stderr, "heartbeat loss: ABORTED %.0f ms after SIGSTOP of tars-plan\n",
             (tars_mono_us() - t0) / 1000.0);
-    ck_assert(arm_still());
+    no_setpoint_after_the_stop(stops);
     ck_assert_double_gt(dist(joints.q, QA), 0.05); /* it did not finish */
     kill(p.pid, SIGCONT);
     ck_assert_int_eq(test_proc_wait(&p, 5000), 1);
@@ -434,6 +492,51 @@ START_TEST(kill_9_of_the_server_leaves_the_emulator_watchdog_to_stop)
 }
 END_TEST
 
+/* A clean shutdown mid-plan (SIGTERM, as systemd stops the service) sends
+ * STOP itself: the server says so, exits 0, and the controller it let go of
+ * is holding, short of the plan's end. */
+START_TEST(sigterm_mid_plan_sends_stop)
+{
+    setup_port(7739);
+    write_plan("long.yaml", 6, QN, QA, 4.0);
+    test_proc_t p;
+    start_plan_send(&p, "long.yaml", "1");
+    char line[512];
+    ck_assert_int_eq(test_proc_wait_line(&p, "EXECUTING", 5000, line, sizeof line), 0);
+    pump(800);
+    ck_assert_double_gt(dist(joints.q, QN), 0.01); /* it was moving */
+    ck_assert_int_eq(kill(srv.pid, SIGTERM), 0);
+    ck_assert_msg(test_proc_wait_line(&srv, "shutting down during a plan: STOP sent", 5000, line,
+                                      sizeof line) == 0,
+                  "no STOP on shutdown in the server log");
+    ck_assert_int_eq(test_proc_wait(&srv, 5000), 0);
+    srv.pid = 0;
+    char spec[160], err[256];
+    snprintf(spec, sizeof spec, "serial:%s", pty);
+    robot_link_t *l = robot_link_create(spec, err, sizeof err);
+    ck_assert_msg(l != NULL, "%s", err);
+    robot_state_t st[64], first = {0}, last = {0};
+    int have = 0;
+    int64_t begin = tars_mono_us() + 200000, end = begin + 500000;
+    while (tars_mono_us() < end) {
+        struct pollfd pf = {.fd = robot_link_fd(l), .events = POLLIN};
+        int got = 0;
+        if (poll(&pf, 1, 20) > 0 && robot_link_on_readable(l, st, 64, &got) == 0 && got &&
+            tars_mono_us() >= begin) {
+            if (!have++)
+                first = st[got - 1];
+            last = st[got - 1];
+        }
+    }
+    robot_link_destroy(l);
+    ck_assert_int_gt(have, 0);
+    ck_assert_msg(last.flags & WIRE_FLAG_HOLD, "emulator not holding (flags 0x%x)", last.flags);
+    ck_assert_double_le(dist(first.q, last.q), 1e-4);
+    ck_assert_double_gt(dist(last.q, QA), 0.05);
+    ck_assert_int_ne(test_proc_wait(&p, 5000), 0); /* the send did not complete */
+}
+END_TEST
+
 START_TEST(stop_from_another_client_wins)
 {
     setup_port(7737);
@@ -442,6 +545,7 @@ START_TEST(stop_from_another_client_wins)
     start_plan_send(&p, "long.yaml", NULL);
     char line[512];
     ck_assert_int_eq(test_proc_wait_line(&p, "EXECUTING", 5000, line, sizeof line), 0);
+    long long stops = puma_ctl_stat(ctl_fd, "stops");
     test_proc_t s;
     char *argv[] = {TARS_BIN_DIR "/tars-plan", "stop", "--key", key_path, "--lcm", url, NULL};
     ck_assert_int_eq(test_proc_start(&s, argv, NULL, TEST_PROC_STDOUT | TEST_PROC_MERGE_STDERR), 0);
@@ -449,7 +553,7 @@ START_TEST(stop_from_another_client_wins)
     ck_assert_int_eq(test_proc_wait(&s, 5000), 0);
     ck_assert_int_eq(test_proc_wait_line(&p, "STOP_COMMAND", 5000, line, sizeof line), 0);
     ck_assert_int_eq(test_proc_wait(&p, 5000), 1);
-    ck_assert(arm_still());
+    no_setpoint_after_the_stop(stops);
     ck_assert_double_gt(dist(joints.q, QA), 0.05);
 }
 END_TEST
@@ -494,6 +598,7 @@ int main(void)
     tcase_add_test(t, heartbeat_loss_mid_motion_stops_the_arm);
     tcase_add_test(t, link_cut_mid_motion_aborts_and_stays_stopped);
     tcase_add_test(t, kill_9_of_the_server_leaves_the_emulator_watchdog_to_stop);
+    tcase_add_test(t, sigterm_mid_plan_sends_stop);
     tcase_add_test(t, stop_from_another_client_wins);
     tcase_add_test(t, server_refuses_a_key_readable_by_others);
     suite_add_tcase(s, t);

@@ -313,7 +313,10 @@ START_TEST(server_status_t_vector)
                               .num_rejects = 2,
                               .reject_reason = reasons,
                               .reject_count = counts,
-                              .rx_kernel_drops = 7},
+                              .rx_kernel_drops = 7,
+                              .lease_holder = "op1@lab",
+                              .lease_age_us = 3200000,
+                              .lease_expires_us = -1},
                          out;
     GOLDEN(tars_server_status_t, "server_status_t", &s, &out);
     ck_assert_int_eq(out.utime, s.utime);
@@ -337,6 +340,9 @@ START_TEST(server_status_t_vector)
     ck_assert_str_eq(out.reject_reason[1], "BAD_MAC");
     ck_assert_int_eq(out.reject_count[0], 1200);
     ck_assert_int_eq(out.rx_kernel_drops, 7);
+    ck_assert_str_eq(out.lease_holder, "op1@lab");
+    ck_assert_int_eq(out.lease_age_us, 3200000);
+    ck_assert_int_eq(out.lease_expires_us, -1);
     tars_server_status_t_decode_cleanup(&out);
 }
 END_TEST

@@ -12,7 +12,7 @@ namespace
 
 std::string verdict_text(const plan_verdict_t &v)
 {
-    return std::string(plan_code_name(v.code)) + ": " + v.reason;
+    return v.reason; // plan_validate's reason starts with the code's name
 }
 
 std::string link_list(const tars::kin::CollisionResult &r)
@@ -115,6 +115,20 @@ PlanCheck check_plan(const PlanDoc &doc, const tars::kin::RobotModel &robot,
     } else {
         out.summary = first_problem.empty() ? "a segment fails (see the list)" : first_problem;
     }
+    return out;
+}
+
+std::vector<std::string> check_failure_lines(const PlanCheck &c)
+{
+    std::vector<std::string> out;
+    if (c.ok)
+        return out;
+    out.push_back("plan check FAILS: " + c.summary);
+    for (size_t k = 0; k < c.segments.size(); k++)
+        if (!c.segments[k].ok)
+            out.push_back("plan check: segment " + std::to_string(k) + " (waypoint " +
+                          std::to_string(k) + " -> " + std::to_string(k + 1) +
+                          ") drawn red: " + c.segments[k].problem);
     return out;
 }
 

@@ -108,6 +108,12 @@ int exec_on_command(exec_t *x, const tars_command_t *cmd, int64_t now_us, exec_o
  * every transition into OK asks for a STOP first (never resume). */
 void exec_on_link(exec_t *x, int link_state, int64_t now_us, exec_out_t *out);
 
+/* The server could not read every command datagram (the kernel dropped
+ * some on the command socket: a flood beyond what it can read). One of
+ * them may have been a STOP, so an active plan is aborted (COMMANDS_LOST,
+ * `why` in the reason) and STOP sent; otherwise nothing happens. */
+void exec_on_commands_lost(exec_t *x, const char *why, int64_t now_us, exec_out_t *out);
+
 /* One control tick: checks (e-stop, fault, stale state, heartbeat,
  * following error), then the setpoint at the plan clock, the settle phase,
  * and the periodic status. latest may be NULL (no state yet). */
@@ -121,6 +127,16 @@ void exec_note_stop(exec_t *x);
 exec_state_t exec_state(const exec_t *x);
 /* Lease holder's name, or NULL when no lease is held at now_us. */
 const char *exec_lease_holder(const exec_t *x, int64_t now_us);
+/* The lease at now_us, for TARS_STATUS: holder "" when free; age since the
+ * holder took it (a plan of theirs accepted while the lease was free or
+ * another's had lapsed); expires_in_us -1 while their plan is active (the
+ * grace starts when it ends), else what is left of the grace; 0 when free. */
+typedef struct {
+    char holder[64];
+    int64_t age_us;
+    int64_t expires_in_us;
+} exec_lease_t;
+void exec_lease(const exec_t *x, int64_t now_us, exec_lease_t *out);
 /* The plan clock (s into the plan) and time scale (0..1). */
 double exec_plan_time(const exec_t *x);
 double exec_time_scale(const exec_t *x);
