@@ -102,6 +102,30 @@ Detection detect_chessboard(const cv::Mat &gray, const Board &b)
     return d;
 }
 
+// interpolateCornersCharuco refines each corner with cornerSubPix at the
+// aruco module's default accuracy (0.1 px, 30 iterations), starting from
+// the marker homographies: on test_calib's renders that leaves the corners
+// 0.70 px RMS from the truth with a 0.49 px mean offset, against 0.09 px for
+// a chessboard (docs/calibration.md, "ChArUco corners"). Refined again here
+// to 1e-3 px, with OpenCV's own window rule (the distance to the nearest
+// marker corner less 2 px, 2..10 px, so the marker's edges stay out of the
+// window): 0.12 px RMS, no offset.
+void refine_charuco_corners(const cv::Mat &gray, const std::vector<std::vector<cv::Point2f>> &mk,
+                            std::vector<cv::Point2f> *pts)
+{
+    const cv::TermCriteria tc(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 100, 1e-3);
+    for (cv::Point2f &p : *pts) {
+        double near = 1e9;
+        for (const auto &m : mk)
+            for (const cv::Point2f &c : m)
+                near = std::min(near, double(cv::norm(c - p)));
+        int win = std::clamp(int(near - 2), 2, 10);
+        std::vector<cv::Point2f> one{p};
+        cv::cornerSubPix(gray, one, cv::Size(win, win), cv::Size(-1, -1), tc);
+        p = one[0];
+    }
+}
+
 Detection detect_charuco(const cv::Mat &gray, const Board &b)
 {
     Detection d;
@@ -117,6 +141,7 @@ Detection detect_charuco(const cv::Mat &gray, const Board &b)
     int n = cv::aruco::interpolateCornersCharuco(mk, mk_ids, gray, board, pts, ids);
     if (n < 6)
         return d;
+    refine_charuco_corners(gray, mk, &pts);
     d.found = true;
     d.corners = pts;
     d.ids = ids;

@@ -81,7 +81,10 @@ double TargetFace::reflectance(double x, double y) const
         return 1.0; // white margin
     if (board_.kind == Board::Kind::charuco) {
         // ChArUco's drawn board: its top-left square is black as well.
-        double tx = gx * tex_px_ - 0.5, ty = gy * tex_px_ - 0.5;
+        // Texel k covers [k, k+1) texture pixels: nearest-neighbour lookup
+        // is floor(gx * tex_px_), without the -0.5 of a centre-sampled
+        // filter (that shifted every edge by half a texel, 0.4 mm).
+        double tx = gx * tex_px_, ty = gy * tex_px_;
         int x0 = std::clamp(int(std::floor(tx)), 0, texture_.cols - 1);
         int y0 = std::clamp(int(std::floor(ty)), 0, texture_.rows - 1);
         return texture_.at<uint8_t>(y0, x0) / 255.0;
