@@ -156,6 +156,58 @@ START_TEST(solve_refuses_ill_conditioned)
 }
 END_TEST
 
+// The survey and the registration plan stay at speed_fraction of every
+// joint's speed and acceleration limits (the server's following-error
+// watchdog aborted faster survey plans on a loaded machine), pass the
+// server's validator, and hold still at each stop.
+START_TEST(plans_are_gentle)
+{
+    const tars::kin::RobotModel robot = tars::kin::RobotModel::puma560();
+    tars::render::CameraModel c[2] = {lab_cam(0), lab_cam(1)};
+    RegCamera cams[2] = {reg_cam(c[0]), reg_cam(c[1])};
+    Eigen::Isometry3d est[2] = {c[0].T_camera_base, c[1].T_camera_base};
+    tars::kin::JointVector start;
+    start << 0, 0.6, -2.4, 0, 0.4, 0;
+    robot_model_t lim;
+    robot_model_puma560(&lim);
+    plan_rules_t rules;
+    plan_rules_default(&rules);
+    for (double f : {0.25, 0.1}) {
+        PlanOptions po;
+        po.speed_fraction = f;
+        PlannedPoses pp[2];
+        std::string err;
+        ck_assert_msg(plan_survey(robot, start, default_flange_marker(), po, &pp[0], &err), "%s",
+                      err.c_str());
+        ck_assert_msg(plan_registration(robot, start, default_flange_marker(), cams, est, 15, po,
+                                        &pp[1], &err),
+                      "%s", err.c_str());
+        for (int k = 0; k < 2; ++k) {
+            plan_verdict_t v;
+            ck_assert_int_eq(plan_validate(&rules, &lim, pp[k].plan.get(), nullptr, &v), PLAN_OK);
+            std::printf("  speed_fraction %.2f %s: %zu stops, %.1f s, peak speed %.3f, acc %.3f of "
+                        "the limits\n",
+                        f, k ? "registration" : "survey", pp[k].q.size(),
+                        plan_duration(pp[k].plan.get()), v.peak_vel_ratio, v.peak_acc_ratio);
+            ck_assert_msg(v.peak_vel_ratio <= f + 1e-9 && v.peak_acc_ratio <= f + 1e-9,
+                          "peak speed %.3f, acc %.3f of the limits (want <= %.2f)",
+                          v.peak_vel_ratio, v.peak_acc_ratio, f);
+            // Each stop is held: its two waypoints are the same q.
+            for (size_t i = 0; i < pp[k].q.size(); ++i) {
+                double qa[6], qb[6];
+                plan_sample(pp[k].plan.get(), pp[k].dwell_start[i] + 0.01, qa, nullptr);
+                plan_sample(pp[k].plan.get(), pp[k].dwell_start[i] + po.dwell_s - 0.01, qb,
+                            nullptr);
+                for (int j = 0; j < 6; ++j)
+                    ck_assert_msg(std::abs(qa[j] - pp[k].q[i][j]) < 1e-9 &&
+                                      std::abs(qb[j] - pp[k].q[i][j]) < 1e-9,
+                                  "stop %zu not held", i);
+            }
+        }
+    }
+}
+END_TEST
+
 namespace {
 
 // The lab's left camera filming the marker plate at q: grey image.
@@ -292,6 +344,7 @@ int main()
     tcase_set_timeout(t, 120);
     tcase_add_test(t, solve_recovers_synthetic_truth);
     tcase_add_test(t, solve_refuses_ill_conditioned);
+    tcase_add_test(t, plans_are_gentle);
     tcase_add_test(t, marker_corner_order_and_live_error);
     suite_add_tcase(s, t);
     TCase *i = tcase_create("import");

@@ -16,16 +16,22 @@ namespace
 
 constexpr double kDeg = M_PI / 180;
 
-// A segment time the validator accepts with margin: a cubic Hermite with
-// zero end slopes peaks at 1.5 dq / T in speed and 6 dq / T^2 in
-// acceleration.
-double segment_time(const kin::JointVector &a, const kin::JointVector &b, const robot_model_t &lim)
+// A segment time at which no joint exceeds `fraction` of its speed and
+// acceleration limits: a cubic Hermite with zero end slopes (every segment
+// here runs stop to stop) peaks at 1.5 dq / T in speed and 6 dq / T^2 in
+// acceleration. Gentle by design: the server's following-error watchdog
+// trips when a joint trails the range of its last 100 ms of setpoints by
+// 0.05 rad, so the slack for a late state or a starved thread is
+// 100 ms + 0.05 rad / speed; at vel_max / 1.6 (J4: 1.9 rad/s) that was
+// 126 ms, and the survey's wrist turns were aborted on a loaded machine.
+double segment_time(const kin::JointVector &a, const kin::JointVector &b, const robot_model_t &lim,
+                    double fraction)
 {
     double T = 1.0;
     for (int j = 0; j < 6; ++j) {
         double dq = std::abs(b[j] - a[j]);
-        T = std::max(T, 1.6 * 1.5 * dq / lim.vel_max[j]);
-        T = std::max(T, 1.3 * std::sqrt(6 * dq / lim.acc_max[j]));
+        T = std::max(T, 1.5 * dq / (fraction * lim.vel_max[j]));
+        T = std::max(T, std::sqrt(6 * dq / (fraction * lim.acc_max[j])));
     }
     return std::ceil(T * 10) / 10;
 }
@@ -42,13 +48,13 @@ bool build_plan(const kin::JointVector &start, const std::vector<kin::JointVecto
     pts.push_back(start);
     t.push_back(0);
     for (const kin::JointVector &q : stops) {
-        t.push_back(t.back() + segment_time(pts.back(), q, lim));
+        t.push_back(t.back() + segment_time(pts.back(), q, lim, o.speed_fraction));
         pts.push_back(q);
         arrive.push_back(t.back());
         t.push_back(t.back() + o.dwell_s);
         pts.push_back(q);
     }
-    t.push_back(t.back() + segment_time(pts.back(), start, lim));
+    t.push_back(t.back() + segment_time(pts.back(), start, lim, o.speed_fraction));
     pts.push_back(start);
     PlanPtr p(plan_create(6, int(pts.size())));
     if (!p) {

@@ -27,6 +27,9 @@ struct PlanOptions {
     double max_tilt_deg = 25; // of the marker's normal away from the camera
     double max_roll_deg = 60; // about the line of sight
     double dwell_s = 1.5;     // held at each pose for capture
+    // Every joint's peak speed and acceleration, as a fraction of its limit
+    // (register_plan.cpp's segment_time says why the survey is this slow).
+    double speed_fraction = 0.25;
     unsigned seed = 1;
 };
 
