@@ -17,7 +17,7 @@ target_link_libraries(tars_calib PUBLIC tars_calib_target tars_render tars_kin t
   opencv_imgcodecs)
 
 add_executable(tars-calib tars_calib_main.cpp cli_args.cpp cmd_stereo.cpp cmd_import.cpp
-  cmd_register.cpp register_capture.cpp)
+  cmd_register.cpp register_capture.cpp stereo_live.cpp)
 target_link_libraries(tars-calib PRIVATE tars_calib tars_plan_net tars_client_app Threads::Threads)
 
 # The live registration error (tars-client's HUD and pairs.csv).

@@ -192,7 +192,8 @@ cv::Mat stereo_report_image(const StereoResult &r)
     return img;
 }
 
-bool write_stereo_outputs(const std::string &out_dir, const StereoResult &r, std::string *err)
+bool write_stereo_outputs(const std::string &out_dir, const StereoResult &r, std::string *err,
+                          const std::vector<std::pair<std::string, std::string>> &extra)
 {
     OutputDir out(out_dir);
     if (!out.ok(err))
@@ -224,6 +225,9 @@ bool write_stereo_outputs(const std::string &out_dir, const StereoResult &r, std
     if (!cv::imencode(".png", stereo_report_image(r), png) ||
         !out.add("report.png", std::string(png.begin(), png.end()), err))
         return false;
+    for (const auto &f : extra)
+        if (!out.add(f.first, f.second, err))
+            return false;
     return out.commit(err);
 }
 

@@ -7,12 +7,17 @@
 #include <opencv2/core.hpp>
 
 #include <string>
+#include <utility>
+#include <vector>
 
 namespace tars::calib
 {
 
 // Writes all five into out_dir, all or nothing.
-bool write_stereo_outputs(const std::string &out_dir, const StereoResult &r, std::string *err);
+// extra: further files (name, contents) written with them, e.g. the pairs
+// a live run kept.
+bool write_stereo_outputs(const std::string &out_dir, const StereoResult &r, std::string *err,
+                          const std::vector<std::pair<std::string, std::string>> &extra = {});
 
 std::string stereo_report_json(const StereoResult &r);
 
