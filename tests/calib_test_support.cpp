@@ -78,7 +78,8 @@ std::vector<Eigen::Isometry3d> board_poses(const tars::calib::Board &b, int n, u
     return out;
 }
 
-std::vector<Eigen::Isometry3d> capture_poses(const tars::calib::Board &b, const Rig &rig)
+std::vector<Eigen::Isometry3d> capture_poses(const tars::calib::Board &b, const Rig &rig,
+                                             int tilts_per_position)
 {
     const Eigen::Vector3d centre(0.5 * (b.cols - 1) * b.square, 0.5 * (b.rows - 1) * b.square, 0);
     const double t = 0.6, d = 0.42; // rad: about one axis, about both
@@ -87,22 +88,25 @@ std::vector<Eigen::Isometry3d> capture_poses(const tars::calib::Board &b, const 
     int k = 0;
     for (double z : {0.55, 0.7, 0.85})
         for (int gy = -1; gy <= 1; ++gy)
-            for (int gx = -1; gx <= 1; ++gx, ++k) {
-                const double *a = tilt[k % 6];
-                Eigen::Matrix3d R = (Eigen::AngleAxisd(a[0], Eigen::Vector3d::UnitX()) *
-                                     Eigen::AngleAxisd(a[1], Eigen::Vector3d::UnitY()) *
-                                     Eigen::AngleAxisd(0.15 * ((k % 3) - 1), Eigen::Vector3d::UnitZ()))
-                                        .toRotationMatrix();
-                for (double f = 1.0; f > 0.05; f *= 0.9) {
-                    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-                    T.linear() = R;
-                    T.translation() = Eigen::Vector3d(0.4 * gx * f * z, 0.32 * gy * f * z, z) - R * centre;
-                    if (in_both(rig, b, T)) {
-                        out.push_back(T);
-                        break;
+            for (int gx = -1; gx <= 1; ++gx, ++k)
+                for (int m = 0; m < tilts_per_position; ++m) {
+                    // A second tilt at a position is the one three steps on
+                    // (the opposite sense about the other axis).
+                    const double *a = tilt[(k + 3 * m) % 6];
+                    Eigen::Matrix3d R = (Eigen::AngleAxisd(a[0], Eigen::Vector3d::UnitX()) *
+                                         Eigen::AngleAxisd(a[1], Eigen::Vector3d::UnitY()) *
+                                         Eigen::AngleAxisd(0.15 * ((k % 3) - 1), Eigen::Vector3d::UnitZ()))
+                                            .toRotationMatrix();
+                    for (double f = 1.0; f > 0.05; f *= 0.9) {
+                        Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+                        T.linear() = R;
+                        T.translation() = Eigen::Vector3d(0.4 * gx * f * z, 0.32 * gy * f * z, z) - R * centre;
+                        if (in_both(rig, b, T)) {
+                            out.push_back(T);
+                            break;
+                        }
                     }
                 }
-            }
     return out;
 }
 

@@ -37,9 +37,10 @@ std::vector<Eigen::Isometry3d> board_poses(const tars::calib::Board &b, int n, u
 // of 3x3 image positions at 3 distances, tilted ~35 deg about x, about y and
 // about both, facing the camera; each whole in both eyes of rig (moved
 // toward the image centre until it is; dropped if it never is). Up to 27
-// poses, deterministic.
+// poses per tilt at each position (tilts_per_position 1 or 2: a board with
+// few corners needs more views), deterministic.
 std::vector<Eigen::Isometry3d> capture_poses(const tars::calib::Board &b,
-                                             const Rig &rig = default_rig());
+                                             const Rig &rig = default_rig(), int tilts_per_position = 1);
 
 // Renders pair k of the poses into dir/left%02d.png, right%02d.png, with
 // Gaussian noise (sigma grey levels). Returns false if the board leaves an image.

@@ -154,22 +154,32 @@ END_TEST
 
 START_TEST(synthetic_charuco)
 {
+    // ChArUco corners are found to ~0.12 px (cornerSubPix in a window kept
+    // clear of the markers) against the SB chessboard detector's ~0.06 px,
+    // and a 6x4 board has 24 of them over a small area: with the capture set
+    // it left fx at sd 2.5 px and cx at 4.5 px (docs/calibration.md,
+    // "ChArUco corners"). A 9x7-square board (48 corners) with two tilts at
+    // each position (30 views) determines the lens as well as the chessboard
+    // set does, at the same limits.
     std::string dir = make_tmpdir();
     Board b;
     b.kind = Board::Kind::charuco;
-    b.cols = 6, b.rows = 4, b.square = 0.035, b.marker = 0.026, b.dictionary = 0;
+    b.cols = 8, b.rows = 6, b.square = 0.035, b.marker = 0.026, b.dictionary = 0;
     Rig rig = default_rig();
-    auto poses = capture_poses(b, rig); // 10 random views left fx at sd 4.3 px
-    ck_assert_msg(poses.size() >= 18, "capture_poses: only %zu views fit both eyes", poses.size());
+    auto poses = capture_poses(b, rig, 2);
+    ck_assert_msg(poses.size() >= 24, "capture_poses: only %zu views fit both eyes", poses.size());
     render_pairs(rig, b, poses, dir, 1.5, 3);
     std::string out = make_tmpdir() + "/c";
     int rc;
-    std::string text = stereo(dir, out, {"--charuco", "0.026"}, &rc, "6x4", "0.035");
+    std::string text = stereo(dir, out, {"--charuco", "0.026"}, &rc, "8x6", "0.035");
     ck_assert_msg(rc == 0, "exit %d: %s", rc, text.c_str());
     ck_assert_msg(text.find("charuco") != std::string::npos, "%s", text.c_str());
     check_cam(out + "/left.yaml", out + "/report.json", "left", rig.cam[0], 0.009, 6.0, 0.02);
+    check_cam(out + "/right.yaml", out + "/report.json", "right", rig.cam[1], 0.009, 6.0, 0.02);
     Eigen::Isometry3d T = load_T(out + "/stereo.yaml", "T_right_left");
     double dt = (T.translation() - rig.T_right_left.translation()).norm() * 1e3;
+    std::printf("  ChArUco T_right_left: %.3f mm, %.4f deg from the truth\n", dt,
+                rot_deg(T, rig.T_right_left));
     ck_assert_msg(dt < 1.5, "T_right_left off by %.3f mm", dt);
 }
 END_TEST

@@ -109,7 +109,11 @@ struct Lab {
 
 void start_lab(Lab *lab, const std::string &calib, const std::string &key)
 {
-    std::vector<std::string> a = {kBin + "/tars-lab", "--lcm", kUrl, "--video", "scene",
+    // 10 fps: the filmed scene costs ~10 ms per frame per camera inside
+    // tars-server, and at 30 fps on a loaded 2-core machine that starved the
+    // robot thread into LINK_FAULT aborts; the stops are held 1.5 s, and
+    // register keeps 3 frames of each.
+    std::vector<std::string> a = {kBin + "/tars-lab", "--lcm", kUrl, "--video", "scene", "--fps", "10",
                                   "--calib", calib, "--key", key};
     std::vector<char *> argv;
     for (auto &s : a)
