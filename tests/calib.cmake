@@ -9,7 +9,7 @@ add_dependencies(test_calib tars-calib)
 
 tars_check_test(test_calib_register
   SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_calib_register.cpp ${CMAKE_CURRENT_LIST_DIR}/calib_test_support.cpp
-  LIBS tars_calib tars_calib_live tars_test_proc opencv_imgcodecs)
+  LIBS tars_calib tars_calib_live tars_client_app tars_test_proc opencv_imgcodecs)
 target_compile_definitions(test_calib_register PRIVATE
   TARS_CALIB_BIN="$<TARGET_FILE:tars-calib>"
   TARS_LAB_CALIB="${CMAKE_SOURCE_DIR}/firmware_shims/lab"

@@ -11,7 +11,9 @@
 #include "calib/registration_error.hpp"
 #include "calib/target_render.hpp"
 #include "kin/forward.hpp"
+#include "registration_hook.hpp"
 #include "render/camera_model.hpp"
+#include "render/hud.hpp"
 
 #include <opencv2/core/persistence.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -254,6 +256,30 @@ START_TEST(marker_corner_order_and_live_error)
         RegistrationError eb = bad.measure(bgr, bgr, q);
         ck_assert(eb.eye[0].seen);
         ck_assert_msg(eb.eye[0].mean_px > 4.0 && eb.untrusted, "%.2f px", eb.eye[0].mean_px);
+        // What the operator sees: the HUD line (white, no warning, with the
+        // true calibration; red with OVERLAY NOT TRUSTED with the bad one),
+        // and pairs.csv's reg_left_px, reg_right_px.
+        for (int k = 0; k < 2; ++k) {
+            const RegistrationError &r = k ? eb : e;
+            tars::render::HudState hs;
+            tars::client::registration_to_hud(r, &hs);
+            const tars::render::HudLine *line = nullptr;
+            auto lines = tars::render::hud_lines(hs);
+            for (const auto &l : lines)
+                if (l.text.rfind("registration", 0) == 0)
+                    line = &l;
+            ck_assert_msg(line, "no registration line in the HUD");
+            char want[32];
+            std::snprintf(want, sizeof want, "L %.2f px", r.eye[0].mean_px);
+            ck_assert_msg(line->text.find(want) != std::string::npos, "%s", line->text.c_str());
+            bool warned = line->text.find("OVERLAY NOT TRUSTED") != std::string::npos;
+            bool red = line->bgr[2] > 200 && line->bgr[1] < 100;
+            ck_assert_msg(warned == r.untrusted && red == r.untrusted, "%s: '%s'", k ? "bad" : "true",
+                          line->text.c_str());
+            double px[2];
+            tars::client::registration_columns(r, px);
+            ck_assert(std::abs(px[0] - r.eye[0].mean_px) < 1e-12);
+        }
     }
     ck_assert_int_eq(measured, 6);
     // The marker turned away from the camera: not predicted, not measured.
@@ -262,6 +288,14 @@ START_TEST(marker_corner_order_and_live_error)
     RegistrationError away = mon.measure(cv::Mat(480, 640, CV_8UC3, cv::Scalar(90, 90, 90)),
                                          cv::Mat(480, 640, CV_8UC3, cv::Scalar(90, 90, 90)), q);
     ck_assert(!away.eye[0].predicted && !away.eye[0].seen && !away.untrusted);
+    // Nothing measured: no HUD line, empty pairs.csv columns.
+    tars::render::HudState hs;
+    tars::client::registration_to_hud(away, &hs);
+    for (const auto &l : tars::render::hud_lines(hs))
+        ck_assert_msg(l.text.rfind("registration", 0) != 0, "%s", l.text.c_str());
+    double px[2];
+    tars::client::registration_columns(away, px);
+    ck_assert(std::isnan(px[0]) && std::isnan(px[1]));
 }
 END_TEST
 
