@@ -134,9 +134,8 @@ START_TEST(live_keeps_steady_new_views_until_the_target)
              "--out", out});
     c.read(1500);
     int64_t id = 0;
-    // The first view, held until kept and 6 s longer: kept once (the same
-    // view again does not improve the coverage, and the status line, printed
-    // every 5 s into a pipe, says so).
+    // The first view, held until kept and then until the status line says
+    // the same view gives no new coverage: kept once.
     int kept = 0;
     for (int i = 0; i < 300 && kept == 0; ++i) {
         publish(lcm, s, 0, &id);
@@ -144,7 +143,9 @@ START_TEST(live_keeps_steady_new_views_until_the_target)
     }
     ck_assert_msg(kept == 1, "the held first view was not kept in 30 s:\n%s", c.text.c_str());
     size_t kept_at = c.text.size();
-    for (int i = 0; i < 60; ++i) {
+    // Held until that status shows (printed into a pipe at most every 5 s,
+    // and each pair takes a detection: up to 20 s on a loaded machine).
+    for (int i = 0; i < 200 && c.text.find("no new coverage", kept_at) == std::string::npos; ++i) {
         publish(lcm, s, 0, &id);
         kept += c.read(100);
     }
