@@ -768,6 +768,9 @@ START_TEST(the_published_lease_names_the_teleop_holder)
         printf("no TARS_STATUS inside the lease grace\n");
     ck_assert_msg(wait_lease("", false, 5000) >= 0, "the lease was never free after the release");
     ck_assert_int_eq(server.lease_age_us, 0);
+}
+END_TEST
+
 /* The session did not get going, or ended, for this machine's load (the
  * controller link or servo starved, or its state late at the start: not the
  * path under test): true after printing a SKIP line. */
