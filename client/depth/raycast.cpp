@@ -1,7 +1,9 @@
 // Ray casting of the scene primitives (raycast.hpp).
 #include "depth/raycast.hpp"
 
-#include <opencv2/calib3d.hpp>
+#include "render/distortion_map.hpp"
+
+#include <opencv2/core.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -27,18 +29,8 @@ bool make_pixel_rays(const tars::render::CameraModel &cam, int width, int height
             pts[static_cast<size_t>(j) * width + i] = {p.x() / p.z(), p.y() / p.z()};
         }
     std::vector<cv::Point2d> und;
-    cv::Mat dist(1, 5, CV_64F);
-    for (int k = 0; k < 5; k++)
-        dist.at<double>(k) = cam.dist[k];
-    try {
-        // As lab_background: the default 5 iterations leave ~1 px in the corners.
-        cv::undistortPoints(
-            pts, und, cv::Matx33d::eye(), dist, cv::noArray(), cv::noArray(),
-            cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 50, 1e-12));
-    } catch (const cv::Exception &e) {
-        *err = cam.info_path + ": distortion_coefficients: cannot undistort: " + e.what();
+    if (!tars::render::undistort_normalized(cam, pts, 50, &und, err))
         return false;
-    }
     out->width = width;
     out->height = height;
     out->sx = sx;

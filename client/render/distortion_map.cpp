@@ -189,6 +189,24 @@ void warp_record(const DistortionMap &m, const uint8_t *rec, int stride_px, cons
     }
 }
 
+bool undistort_normalized(const CameraModel &cam, const std::vector<cv::Point2d> &distorted,
+                          int max_iterations, std::vector<cv::Point2d> *ideal, std::string *err)
+{
+    cv::Mat dcoef(1, 5, CV_64F);
+    for (int i = 0; i < 5; ++i)
+        dcoef.at<double>(i) = cam.dist[i];
+    try {
+        cv::undistortPoints(distorted, *ideal, cv::Matx33d::eye(), dcoef, cv::noArray(),
+                            cv::noArray(),
+                            cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS,
+                                             max_iterations, 1e-12));
+    } catch (const cv::Exception &e) {
+        *err = cam.info_path + ": distortion_coefficients: cannot undistort: " + e.what();
+        return false;
+    }
+    return true;
+}
+
 bool build_distortion_map(const CameraModel &cam, DistortionMap *out, std::string *err)
 {
     DistortionMap m;
@@ -227,14 +245,8 @@ bool build_distortion_map(const CameraModel &cam, DistortionMap *out, std::strin
             dist_pts[static_cast<size_t>(v) * W + u] = {xd, yd};
         }
     }
-    cv::Mat dcoef(1, 5, CV_64F);
-    for (int i = 0; i < 5; ++i)
-        dcoef.at<double>(i) = cam.dist[i];
-    // Default undistortPoints stops after 5 iterations, which leaves ~1 px
-    // of error in the corners for k1 ~ -0.3; iterate to convergence.
-    cv::undistortPoints(
-        dist_pts, ideal, cv::Matx33d::eye(), dcoef, cv::noArray(), cv::noArray(),
-        cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 200, 1e-12));
+    if (!undistort_normalized(cam, dist_pts, 200, &ideal, err))
+        return false;
 
     // Pinhole pixel coordinates (without margin yet); flag points whose
     // round trip does not come back (the fixed-point iteration can diverge

@@ -43,6 +43,15 @@ constexpr double kMaxPinholeScale = 3.0;
 
 bool build_distortion_map(const CameraModel &cam, DistortionMap *out, std::string *err);
 
+// Distorted normalized image coordinates (K^-1 already applied by the caller,
+// skew included: cv::undistortPoints ignores K[0][1]) -> ideal ones through
+// cam's distortion, by cv::undistortPoints iterated up to max_iterations to
+// 1e-12 (its default 5 leave ~1 px in the corners for k1 ~ -0.3). false with
+// *err naming cam's calibration file when OpenCV refuses the coefficients.
+// The one undistortion of the overlay, the stereo rays and the filmed lab.
+bool undistort_normalized(const CameraModel &cam, const std::vector<cv::Point2d> &distorted,
+                          int max_iterations, std::vector<cv::Point2d> *ideal, std::string *err);
+
 // The per-frame warp, fused with the decode of the renderer's packed GL
 // record (renderer.cpp: R = id, G = intensity, B = item, A = covered):
 // for each output pixel of `roi` (inside the camera image) it reads the

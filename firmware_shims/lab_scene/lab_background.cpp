@@ -16,8 +16,8 @@
 #include "lab_background.hpp"
 
 #include "depth/raycast.hpp"
+#include "render/distortion_map.hpp"
 
-#include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
 
 #include <algorithm>
@@ -178,20 +178,11 @@ bool make_background(const render::CameraModel &cam, const SceneGeometry &object
                                                                  v + ((s & 2) ? 0.25 : -0.25), 1.0);
                 pts[n++] = {p.x() / p.z(), p.y() / p.z()};
             }
+    // Converged (1e-12): with OpenCV's default 5 iterations the floor seams
+    // would not meet the overlay in the corners.
     std::vector<cv::Point2d> und;
-    cv::Mat dist(1, 5, CV_64F);
-    for (int i = 0; i < 5; i++)
-        dist.at<double>(i) = cam.dist[i];
-    try {
-        // 1e-12 and enough iterations: the default 5 leave ~1 px in the
-        // corners, and the floor seams would then not meet the overlay.
-        cv::undistortPoints(
-            pts, und, cv::Matx33d::eye(), dist, cv::noArray(), cv::noArray(),
-            cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 50, 1e-12));
-    } catch (const cv::Exception &e) {
-        *err = cam.info_path + ": distortion_coefficients: cannot undistort: " + e.what();
+    if (!tars::render::undistort_normalized(cam, pts, 50, &und, err))
         return false;
-    }
     const Eigen::Isometry3d T_base_camera = cam.T_camera_base.inverse();
     const Eigen::Vector3d o = T_base_camera.translation();
     const Eigen::Matrix3d R = T_base_camera.linear();
