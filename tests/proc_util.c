@@ -5,6 +5,7 @@
 #include <poll.h>
 #include <signal.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 #include <sys/prctl.h>
 #include <sys/wait.h>
@@ -120,4 +121,21 @@ int test_proc_stop(test_proc_t *p, int grace_ms)
         rc = test_proc_wait(p, 5000);
     }
     return rc;
+}
+
+int test_puma_emu_start(test_proc_t *p, const char *path, int realtime, char *pty, size_t len)
+{
+    char *rt[] = {"/usr/bin/chrt", "-f", "50", (char *)path, NULL};
+    char **argv = realtime && system("chrt -f 50 true 2>/dev/null") == 0 ? rt : rt + 3;
+    int rc = test_proc_start(p, argv, NULL, TEST_PROC_STDOUT);
+    if (rc < 0)
+        return rc;
+    char line[256], name[128];
+    rc = test_proc_wait_line(p, "pty ", 5000, line, sizeof line);
+    if (rc < 0)
+        return rc;
+    if (sscanf(line, "pty %127s", name) != 1)
+        return -EPROTO;
+    snprintf(pty, len, "%s", name);
+    return 0;
 }

@@ -37,6 +37,13 @@ int test_proc_wait(test_proc_t *p, int timeout_ms);
 /* SIGTERM, then SIGKILL after grace_ms. Returns as test_proc_wait. */
 int test_proc_stop(test_proc_t *p, int grace_ms);
 
+/* Starts tars-puma-emu at `path` and reads its "pty /dev/pts/N" line into
+ * pty. With `realtime` it runs SCHED_FIFO 50 through chrt when this process
+ * may (the emulator stands for a controller with a CPU of its own, so a
+ * state it is late with on a loaded machine is not blamed on the server
+ * under test). 0, or -errno (-EPROTO: no pty line). */
+int test_puma_emu_start(test_proc_t *p, const char *path, int realtime, char *pty, size_t len);
+
 #ifdef __cplusplus
 }
 #endif

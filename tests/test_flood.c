@@ -54,11 +54,7 @@ static void start(int port, const char *rcvbuf)
     snprintf(url, sizeof url, "udpm://239.255.76.67:%d?ttl=0&recv_buf_size=8388608", port);
     /* The emulator stands for a controller with a CPU of its own: real-time
      * when we may, so a loaded machine starves it less (bench_flood too). */
-    char *eargv_rt[] = {"/usr/bin/chrt", "-f", "50", TARS_BIN_DIR "/tars-puma-emu", NULL};
-    char **eargv = system("chrt -f 50 true 2>/dev/null") == 0 ? eargv_rt : eargv_rt + 3;
-    ck_assert_int_eq(test_proc_start(&emu, eargv, NULL, TEST_PROC_STDOUT), 0);
-    ck_assert_int_eq(test_proc_wait_line(&emu, "pty ", 5000, line, sizeof line), 0);
-    ck_assert_int_eq(sscanf(line, "pty %127s", pty), 1);
+    ck_assert_int_eq(test_puma_emu_start(&emu, TARS_BIN_DIR "/tars-puma-emu", 1, pty, sizeof pty), 0);
     static char spec[160];
     snprintf(spec, sizeof spec, "serial:%s", pty);
     char *sargv[] = {TARS_BIN_DIR "/tars-server",

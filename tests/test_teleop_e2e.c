@@ -298,13 +298,8 @@ static void setup_port(int port)
 
     /* Under a flood the emulator stands for a controller with a CPU of its
      * own: real-time when we may (test_flood's rule). */
-    char *eargv_rt[] = {"/usr/bin/chrt", "-f", "50", TARS_PUMA_EMU, NULL};
-    char **eargv =
-        emu_rt && system("chrt -f 50 true 2>/dev/null") == 0 ? eargv_rt : eargv_rt + 3;
+    ck_assert_int_eq(test_puma_emu_start(&emu, TARS_PUMA_EMU, emu_rt, pty, sizeof pty), 0);
     char line[256];
-    ck_assert_int_eq(test_proc_start(&emu, eargv, NULL, TEST_PROC_STDOUT), 0);
-    ck_assert_int_eq(test_proc_wait_line(&emu, "pty ", 5000, line, sizeof line), 0);
-    ck_assert_int_eq(sscanf(line, "pty %127s", pty), 1);
 
     lcm = lcm_create(url);
     ck_assert_msg(lcm != NULL, "lcm_create %s (multicast route? run via tests/run_all.sh)", url);
@@ -636,10 +631,7 @@ START_TEST(the_age_window_is_configurable)
         char err[256], line[256];
         ck_assert_int_eq(tars_key_generate(1, &key), 0);
         ck_assert_msg(tars_key_save(key_path, &key, false, err, sizeof err) == 0, "%s", err);
-        char *eargv[] = {TARS_PUMA_EMU, NULL};
-        ck_assert_int_eq(test_proc_start(&emu, eargv, NULL, TEST_PROC_STDOUT), 0);
-        ck_assert_int_eq(test_proc_wait_line(&emu, "pty ", 5000, line, sizeof line), 0);
-        ck_assert_int_eq(sscanf(line, "pty %127s", pty), 1);
+        ck_assert_int_eq(test_puma_emu_start(&emu, TARS_PUMA_EMU, 0, pty, sizeof pty), 0);
         static char spec[160];
         snprintf(spec, sizeof spec, "serial:%s", pty);
         char *sargv[] = {TARS_BIN_DIR "/tars-server",

@@ -245,13 +245,8 @@ int main(void)
     /* The emulator stands for the controller, which has a CPU of its own:
      * on this one shared machine it runs SCHED_FIFO (when we may), so a
      * state it is late with is not blamed on the server under test. */
-    char *eargv_rt[] = {"/usr/bin/chrt", "-f", "50", TARS_BIN_DIR "/tars-puma-emu", NULL};
-    char *eargv_plain[] = {TARS_BIN_DIR "/tars-puma-emu", NULL};
-    char **eargv = system("chrt -f 50 true 2>/dev/null") == 0 ? eargv_rt : eargv_plain;
     char line[512], pty[128], spec[160];
-    if (test_proc_start(&emu, eargv, NULL, TEST_PROC_STDOUT) < 0 ||
-        test_proc_wait_line(&emu, "pty ", 5000, line, sizeof line) < 0 ||
-        sscanf(line, "pty %127s", pty) != 1)
+    if (test_puma_emu_start(&emu, TARS_BIN_DIR "/tars-puma-emu", 1, pty, sizeof pty) < 0)
         die("tars-puma-emu did not start");
     snprintf(spec, sizeof spec, "serial:%s", pty);
     char *sargv[] = {
