@@ -27,6 +27,7 @@
 #include <Eigen/Geometry>
 
 #include <array>
+#include "lab_test_support.hpp"
 #include "proc_util.h"
 
 // Last: check.h defines macros (fail, ...) that clash with the C++ library.
@@ -45,17 +46,11 @@ namespace
 
 const char *kUrl = "udpm://239.255.76.67:7711?ttl=0&recv_buf_size=4194304";
 
-std::string bin(const char *name)
-{
-    return std::string(TARS_BIN_DIR) + "/" + name;
-}
+using labtest::bin;
 
 std::string make_tmpdir()
 {
-    char tmpl[] = "/tmp/tars-it-XXXXXX";
-    char *d = mkdtemp(tmpl);
-    ck_assert_ptr_nonnull(d);
-    return d;
+    return labtest::make_tmpdir("it");
 }
 
 struct Camera {
