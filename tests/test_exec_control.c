@@ -237,10 +237,13 @@ static void command(lcm_t *pub, const auth_key_t *k, int8_t what)
  * the tty is full nothing at all can be written (the kernel refuses), so
  * what this pins is the other half: the setpoints and the plan's ENABLE are
  * held, not lost or reordered, and once the controller reads again the wire
- * carries the STOP first, then the ENABLE, then the plan's motion. Three
- * things keep that order (the STOP retried first in every apply_out, the
- * ENABLE and setpoint guards on stop_pending, the link's owed STOP); a
- * change that breaks all of them, or drops the retry, fails here. */
+ * carries the STOP first, then the ENABLE, then the plan's motion. Two
+ * things keep that order: apply_out retries the STOP before anything else,
+ * and the first apply_out of each robot tick (the link's) carries no motion;
+ * the ENABLE and setpoint guards on stop_pending add a third. The link's own
+ * owed STOP (robot_link.c stop_due) is not involved: it is only set on a
+ * reconnect, and the link-up STOP here went out. A change that drops the
+ * retry, or lets motion go before it on the first call, fails here. */
 START_TEST(a_plan_accepted_behind_a_refused_stop_moves_only_after_it)
 {
     char dir[] = "/tmp/tars-exec-control-XXXXXX", keyfile[96], err[256];
