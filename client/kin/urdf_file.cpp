@@ -193,10 +193,8 @@ class UrdfReader
     // joints that close a loop, leave a reference cycle it never frees (found
     // by fuzz_urdf). A URDF is a tree: refuse a loop or a second parent here,
     // naming the joint, before urdfdom builds anything.
-    void check_tree() const
+    void check_tree(const TiXmlDocument &doc) const
     {
-        TiXmlDocument doc;
-        doc.Parse(text_.c_str());
         const TiXmlElement *robot = doc.Error() ? nullptr : doc.FirstChildElement("robot");
         if (!robot)
             return; // parse() reports the XML error with its line
@@ -243,7 +241,11 @@ class UrdfReader
     urdf::ModelInterfaceSharedPtr parse() const
     {
         check_shape();
-        check_tree();
+        // One TinyXML parse (urdfdom's own XML parser) for the tree check
+        // and, if urdfdom refuses the file, for the row it does not keep.
+        TiXmlDocument doc;
+        doc.Parse(text_.c_str());
+        check_tree(doc);
         std::lock_guard<std::mutex> lock(g_console_mutex);
         Capture cap;
         console_bridge::useOutputHandler(&cap);
@@ -257,10 +259,7 @@ class UrdfReader
         }
         console_bridge::restorePreviousOutputHandler();
         if (!model) {
-            // urdfdom drops TinyXML's row; parse again for it (TinyXML is
-            // urdfdom's own XML parser, the one its header pulls in).
-            TiXmlDocument doc;
-            doc.Parse(text_.c_str());
+            // urdfdom drops TinyXML's row: the parse above has it.
             if (doc.Error())
                 throw ParseError{one_line(source_ + ":" + std::to_string(doc.ErrorRow()) +
                                           ": XML: " + doc.ErrorDesc())};
