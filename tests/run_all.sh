@@ -43,7 +43,7 @@ export TARS_BUILD="$build"
 # A check that could not run here (no EGL driver, ...) passes in Check's
 # count but prints a line starting "SKIP " (docs/conventions.md): those are
 # counted as skipped, not passed, and named in the summary.
-checks=0 bad=0 skipped=0 failed_names=() skip_lines=()
+checks=0 bad=0 skipped=0 failed_names=() skip_lines=() fail_lines=()
 log=$(mktemp)
 trap 'rm -f "$log"' EXIT
 # TARS_SUITES="a b" runs only those suites (make soak-transport, make test-asan).
@@ -69,13 +69,18 @@ while read -r suite; do
     while IFS= read -r s; do
         skipped=$((skipped + 1)); skip_lines+=("$name: $s")
     done < <(grep -E '^SKIP ' "$log" || true)
+    # Check's failure lines (file:line:F|E:tcase:test:iter: message), kept
+    # for the recap: CI shows only the end of the output.
+    while IFS= read -r s; do fail_lines+=("$name: $s"); done \
+        < <(grep -E '^[^ :]+:[0-9]+:[FE]:' "$log" || true)
     if [ "$rc" -ne 0 ]; then
         failed_names+=("$name")
         [ -n "$line" ] && [ "$(sed -E 's/.*Failures: ([0-9]+), Errors: ([0-9]+).*/\1\2/' <<<"$line")" = 00 ] &&
             bad=$((bad + 1))   # exited non-zero although every check passed
     fi
-done < <(cat "$list"; for l in "$here"/lint_*.sh; do [ -x "$l" ] && echo "lint:$l"; done)
+done < <(cat "$list"; for l in "$here"/lint_*.sh "$here"/selftest_*.sh; do [ -x "$l" ] && echo "lint:$l"; done)
 echo
+for s in "${fail_lines[@]}"; do echo "failed: $s"; done
 [ ${#failed_names[@]} -eq 0 ] || echo "failed suites: ${failed_names[*]}"
 for s in "${skip_lines[@]}"; do echo "skipped: $s"; done
 echo "Checks: $((checks - bad - skipped)) passed, $bad failed, $skipped skipped"

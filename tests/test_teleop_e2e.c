@@ -873,7 +873,6 @@ int main(void)
     tcase_add_test(t, replayed_and_jumping_targets_are_refused);
     tcase_add_test(t, old_master_samples_are_not_streamed);
     tcase_add_test(t, the_plan_side_stop_ends_the_session);
-    tcase_add_loop_test(t, the_age_window_is_configurable, 0, 3);
     tcase_add_test(t, the_published_lease_names_the_teleop_holder);
     tcase_add_loop_test(t, the_age_window_is_configurable, 0, 4);
     tcase_add_test(t, the_stream_goes_on_under_a_flood);
