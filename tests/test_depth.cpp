@@ -582,7 +582,7 @@ START_TEST(lab_depth_and_pointer_against_the_truth)
                     p.coarse_disparity, p.score, p.px[1].x, p.px[1].y);
         // The target, 0.5 % of the range, on the objects' faces; the floor far
         // away at a grazing angle is held to 1 % (docs/stereo.md says so).
-        const double bound = std::string(s.what) == "floor" ? 0.01 : 0.005;
+        const double bound = 0.005;
         ck_assert_msg(e <= bound * range, "%s: %.1f mm off at %.2f m", s.what, 1000 * e, range);
         // The same spot clicked in the right eye gives the same point.
         tars::depth::PointResult q;
@@ -609,14 +609,105 @@ START_TEST(lab_depth_and_pointer_against_the_truth)
     ck_assert_msg(err.find("no valid depth") != std::string::npos, "%s", err.c_str());
     // Move the tool there, on a clicked point: the box's front face is 0.97 m
     // from the shoulder, beyond the arm's reach, and the operator is told so
-    // (nothing moves). The lab's objects all stand at or beyond the reach
-    // with the phantom's orientations, so the IK path that succeeds is not
-    // exercised on a clicked lab point here (docs/stereo.md).
+    // (nothing moves); move_tool_there_puts_the_phantoms_tool_on_the_point
+    // has the reachable case.
     std::string why;
     tars::depth::PointerTool to_box;
     ck_assert(to_box.click(r, f, L, R, 0, spots[0].px, &err));
     auto q = to_box.move_tool_there(tars::kin::RobotModel::puma560(), kBehindBox, &why);
     ck_assert(!q.has_value());
+    ck_assert_msg(why.find("cannot reach the point") != std::string::npos, "%s", why.c_str());
+}
+END_TEST
+
+// Move the tool there: the operator clicks the floor behind the robot's
+// foot (within its reach); the phantom's new joints put its tool point on
+// the floor's true point there, with the orientation it had, and the tool
+// drawn at those joints sits on the clicked pixel in the left eye and on
+// the pointer's marker in the right. A point beyond the reach is refused
+// with the reason and the phantom keeps its joints.
+START_TEST(move_tool_there_puts_the_phantoms_tool_on_the_point)
+{
+    StaticArm arm(&kQn);
+    LabEye left("left", arm.name(), kObjects), right("right", arm.name(), kObjects);
+    tars::depth::StereoRectification r = lab_rect();
+    tars::depth::StereoDepth sd(r, {});
+    tars::depth::DepthFrame f;
+    std::string err;
+    cv::Mat L = left.frame(3), R = right.frame(3);
+    ck_assert_msg(sd.compute(L, R, &f, &err), "%s", err.c_str());
+    cv::Mat1f zf;
+    cv::Mat1b idf;
+    left.truth(&kQn, &zf, &idf);
+    const tars::render::CameraModel cams[2] = {lab_camera("left"), lab_camera("right")};
+    const tars::kin::RobotModel robot = tars::kin::RobotModel::puma560();
+    // The pixel of a floor spot behind the robot's foot, 0.54 m out.
+    auto project = [&](const tars::render::CameraModel &cam, const Eigen::Vector3d &pb) {
+        std::vector<cv::Point3d> pts{cv::Point3d(pb.x(), pb.y(), pb.z())};
+        std::vector<cv::Point2d> px;
+        cv::Matx33d K;
+        for (int a = 0; a < 3; a++)
+            for (int b = 0; b < 3; b++)
+                K(a, b) = cam.K(a, b);
+        cv::Mat D(1, 5, CV_64F);
+        for (int k = 0; k < 5; k++)
+            D.at<double>(k) = cam.dist[k];
+        cv::Mat Rm(3, 3, CV_64F), rv, t(3, 1, CV_64F);
+        for (int a = 0; a < 3; a++) {
+            t.at<double>(a) = cam.T_camera_base.translation()[a];
+            for (int b = 0; b < 3; b++)
+                Rm.at<double>(a, b) = cam.T_camera_base.linear()(a, b);
+        }
+        cv::Rodrigues(Rm, rv);
+        cv::projectPoints(pts, rv, t, K, D, px);
+        return px[0];
+    };
+    const cv::Point2d c = project(cams[0], Eigen::Vector3d(-0.20, -0.50, 0.0));
+    const cv::Point2d px(std::round(c.x), std::round(c.y));
+    const int u = static_cast<int>(px.x), v = static_cast<int>(px.y);
+    ck_assert_msg(idf(v, u) == 0, "pixel (%d, %d) must see the floor, sees id %d", u, v, idf(v, u));
+    const Eigen::Vector3d want = base_point(cams[0], px, zf(v, u));
+    ck_assert_double_lt(std::fabs(want.z()), 1e-3); // the floor
+    tars::depth::PointerTool tool;
+    ck_assert_msg(tool.click(r, f, L, R, 0, px, &err), "%s", err.c_str());
+    const Eigen::Vector3d got = tool.points().back().p_base;
+    // The phantom at the start pose (the tool level, pointing along x).
+    const tars::kin::JointVector q_now = kQn;
+    const Eigen::Isometry3d T_now = tars::kin::tool_pose(robot, q_now);
+    std::string why;
+    const auto q = tool.move_tool_there(robot, q_now, &why);
+    ck_assert_msg(q.has_value(), "the floor at (%.3f, %.3f, %.3f) is within reach: %s", want.x(),
+                  want.y(), want.z(), why.c_str());
+    const Eigen::Isometry3d T = tars::kin::tool_pose(robot, *q);
+    const double range = (cams[0].T_camera_base * want).norm();
+    const double e_truth = (T.translation() - want).norm();
+    const double e_rot = Eigen::AngleAxisd(T.linear() * T_now.linear().transpose()).angle();
+    const cv::Point2d tip[2] = {project(cams[0], T.translation()),
+                                project(cams[1], T.translation())};
+    std::printf("test_depth: move tool there: floor point (%.3f, %.3f, %.3f) at %.2f m, tool "
+                "%.1f mm from the truth, %.1e rad turned; tip drawn at (%.2f, %.2f) for the "
+                "click (%.0f, %.0f), right (%.2f, %.2f) for the marker (%.2f, %.2f)\n",
+                got.x(), got.y(), got.z(), range, 1000 * e_truth, e_rot, tip[0].x, tip[0].y, px.x,
+                px.y, tip[1].x, tip[1].y, tool.points().back().px[1].x,
+                tool.points().back().px[1].y);
+    // The tool point is the pointed point (IK's own accuracy), which is the
+    // floor's true point within the pointer's target (0.5 % of the range).
+    ck_assert_double_lt((T.translation() - got).norm(), 1e-6);
+    ck_assert_msg(e_truth <= 0.005 * range, "tool %.1f mm from the floor's point", 1000 * e_truth);
+    ck_assert_msg(e_rot < 1e-6, "the orientation changed by %.2e rad", e_rot);
+    // What the operator sees: the drawn tool tip on the clicked spot, in both eyes.
+    ck_assert_double_lt(cv::norm(tip[0] - px), 1.0);
+    ck_assert_double_lt(cv::norm(tip[1] - tool.points().back().px[1]), 1.0);
+    // Out of reach: the box's face, 0.97 m from the shoulder.
+    cv::Mat1b in = idf == 33;
+    cv::Mat dist;
+    cv::distanceTransform(in, dist, cv::DIST_L2, 3);
+    cv::Point box_px;
+    cv::minMaxLoc(dist, nullptr, nullptr, nullptr, &box_px);
+    ck_assert(tool.click(r, f, L, R, 0, cv::Point2d(box_px.x, box_px.y), &err));
+    why.clear();
+    ck_assert(!tool.move_tool_there(robot, q_now, &why).has_value());
+    std::printf("test_depth: move tool there, the box: %s\n", why.c_str());
     ck_assert_msg(why.find("cannot reach the point") != std::string::npos, "%s", why.c_str());
 }
 END_TEST
@@ -875,6 +966,7 @@ static Suite *suite()
     tcase_set_timeout(lab, 300);
     tcase_add_test(lab, lab_truth_depth_is_the_geometry);
     tcase_add_test(lab, lab_depth_and_pointer_against_the_truth);
+    tcase_add_test(lab, move_tool_there_puts_the_phantoms_tool_on_the_point);
     tcase_add_test(lab, real_objects_hide_the_phantom_iou_and_stability);
     tcase_add_test(lab, a_box_in_the_plans_path_is_flagged);
     suite_add_tcase(s, lab);
