@@ -785,6 +785,7 @@ START_TEST(real_objects_hide_the_phantom_iou_and_stability)
                           show);
                 dump(show, std::string("occlusion_masks_") + (e ? "right" : "left"));
                 dump(f.z[e] * 60, std::string("depth_") + (e ? "right" : "left"));
+                dump(e ? R : L, std::string("occlusion_video_") + (e ? "right" : "left"));
             }
             const double inter = cv::countNonZero(ours & hidden[e]);
             const double uni = cv::countNonZero(ours | hidden[e]);
@@ -847,12 +848,10 @@ START_TEST(real_objects_hide_the_phantom_iou_and_stability)
     std::printf("test_depth: occlusion stability: %ld mask pixels changed over 7 frame pairs "
                 "(%.3f %% of the hidden area per frame); without hysteresis %ld\n",
                 flips, 100 * rate, flips_fresh);
-    // The target is IoU >= 0.9; with the edges refined on the
-    // video this pipeline reaches about 0.88 (left) and 0.72 (right) here,
-    // so the target is NOT met (docs/stereo.md says where it loses). What is
-    // held: the mask is mostly right, and hysteresis keeps it steady.
+    // The target: IoU >= 0.9 against the truth, in both eyes and
+    // every frame.
     std::printf("test_depth: occlusion IoU, worst eye and frame: %.3f\n", iou_min);
-    ck_assert_msg(iou_min >= 0.65, "IoU %.3f", iou_min);
+    ck_assert_msg(iou_min >= 0.9, "IoU %.3f", iou_min);
     ck_assert_msg(rate < 0.03, "%.3f %% of the hidden pixels flip per frame", 100 * rate);
     ck_assert_msg(flips * 3 < flips_fresh, "hysteresis: %ld flips, %ld without", flips,
                   flips_fresh);

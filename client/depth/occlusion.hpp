@@ -49,7 +49,7 @@ struct OcclusionOptions {
     // whose nearby colour it is nearer (the stereo edge is blurred by the
     // matcher's window and the reduced size; the video's edge is sharp).
     // 0: off.
-    int edge_px = 6;
+    int edge_px = 8;
 };
 
 class Occlusion

@@ -62,6 +62,24 @@ void left_right_check(cv::Mat1f *left, cv::Mat1f *right, double max_diff)
     }
 }
 
+void drop_untextured(const cv::Mat1b &gray, int win, double min_sd, cv::Mat1f *disp)
+{
+    if (!(min_sd > 0) || win < 1)
+        return;
+    cv::Mat1f g, m, m2;
+    gray.convertTo(g, CV_32F);
+    cv::boxFilter(g, m, CV_32F, cv::Size(win, win));
+    cv::boxFilter(g.mul(g), m2, CV_32F, cv::Size(win, win));
+    const float t = static_cast<float>(min_sd * min_sd);
+    for (int y = 0; y < g.rows; y++) {
+        const float *a = m.ptr<float>(y), *b = m2.ptr<float>(y);
+        float *d = disp->ptr<float>(y);
+        for (int x = 0; x < g.cols; x++)
+            if (b[x] - a[x] * a[x] < t)
+                d[x] = 0;
+    }
+}
+
 void depth_from_disparity(const StereoRectification &rect, int eye, const cv::Mat1f &disp,
                           cv::Mat1f *z)
 {
@@ -122,6 +140,7 @@ bool StereoDepth::compute(const cv::Mat &left, const cv::Mat &right, DepthFrame 
         disp16_[e].convertTo(out->disp[e], CV_32F, 1.0 / 16);
         // Invalid matches come out negative (minDisparity - 1).
         cv::threshold(out->disp[e], out->disp[e], 0.0, 0.0, cv::THRESH_TOZERO);
+        drop_untextured(out->rect_gray[e], opt_.texture_win, opt_.texture_min, &out->disp[e]);
     }
     left_right_check(&out->disp[0], &out->disp[1], opt_.lr_max_diff);
     for (int e = 0; e < 2; e++)

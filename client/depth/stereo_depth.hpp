@@ -28,6 +28,13 @@ struct DepthOptions {
     int num_disparities = 64; // at the reduced size, multiple of 16
     int block_size = 5;       // odd
     double lr_max_diff = 1.0; // px (reduced size): left-right consistency
+    // No depth where the rectified image is flat: the grey levels' standard
+    // deviation in a texture_win x texture_win window (reduced size) under
+    // this. There the matcher only copies its neighbours' disparity (a plain
+    // wall beside the post takes the post's), which would hide the phantom
+    // where nothing real is in front of it. 0: off.
+    double texture_min = 2.0;
+    int texture_win = 5;
 };
 
 // "sgbm" / "bm" -> Matcher; false for anything else.
@@ -76,6 +83,10 @@ class StereoDepth
 // (used by compute(); exposed for tests with synthetic disparities).
 void depth_from_disparity(const StereoRectification &rect, int eye, const cv::Mat1f &disp,
                           cv::Mat1f *z);
+
+// Sets disp to 0 where the grey image's local standard deviation (win x
+// win) is under min_sd.
+void drop_untextured(const cv::Mat1b &gray, int win, double min_sd, cv::Mat1f *disp);
 
 // Keeps disp[0](x) only where disp[1](x - disp[0](x)) agrees within
 // max_diff, and the same the other way; the rest becomes 0.
