@@ -7,11 +7,14 @@
 //       draw a marker at p.px[0] and p.px[1]: both must sit on the same spot
 //   double m = distance(a.p_base, b.p_base);
 //
-// Refinement: a 21x21 window around the pixel, both eyes rectified at full
-// size by sampling the raw images (bilinear) through the rectification;
-// zero-mean normalized cross-correlation over whole pixels around the
-// depth map's disparity, then Gauss-Newton on the sub-pixel shift of the
-// normalized windows (Lucas-Kanade along the row) to ~0.05 px.
+// Refinement: a 25x25 window around the pixel (Gaussian weights, sigma 6
+// px), both eyes rectified at full size by sampling the raw images
+// (lightly smoothed, bilinear) through the rectification; the disparity
+// over the window is a plane d + a i + b j (a slanted surface, the floor
+// at a grazing angle, changes it by more than a pixel across the window),
+// seeded from the depth map; weighted zero-mean normalized
+// cross-correlation over whole pixels of d, then Gauss-Newton on (d, a, b)
+// (docs/stereo.md).
 #pragma once
 
 #include "depth/rectification.hpp"
