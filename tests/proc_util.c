@@ -1,7 +1,9 @@
 #include "proc_util.h"
 
+#include <dirent.h>
 #include <errno.h>
 #include <fcntl.h>
+#include <limits.h>
 #include <poll.h>
 #include <signal.h>
 #include <stdio.h>
@@ -138,4 +140,52 @@ int test_puma_emu_start(test_proc_t *p, const char *path, int realtime, char *pt
         return -EPROTO;
     snprintf(pty, len, "%s", name);
     return 0;
+}
+
+long test_proc_udp_drops(pid_t pid, int port)
+{
+    /* The socket inodes among the process's descriptors. */
+    char path[64];
+    snprintf(path, sizeof path, "/proc/%d/fd", (int)pid);
+    DIR *d = opendir(path);
+    if (!d)
+        return -errno;
+    unsigned long inodes[64];
+    int n = 0;
+    struct dirent *e;
+    while ((e = readdir(d)) && n < 64) {
+        char link[PATH_MAX], target[64];
+        snprintf(link, sizeof link, "%s/%s", path, e->d_name);
+        ssize_t len = readlink(link, target, sizeof target - 1);
+        if (len <= 0)
+            continue;
+        target[len] = '\0';
+        if (sscanf(target, "socket:[%lu]", &inodes[n]) == 1)
+            n++;
+    }
+    closedir(d);
+    FILE *f = fopen("/proc/net/udp", "r");
+    if (!f)
+        return -errno;
+    /* sl local rem st tx:rx tr:when retr uid timeout inode ref pointer drops */
+    char line[512];
+    long drops = 0;
+    if (!fgets(line, sizeof line, f)) { /* the header */
+        fclose(f);
+        return -EIO;
+    }
+    while (fgets(line, sizeof line, f)) {
+        unsigned lport;
+        unsigned long inode;
+        long dr;
+        if (sscanf(line, " %*d: %*x:%x %*x:%*x %*x %*x:%*x %*x:%*x %*x %*u %*d %lu %*d %*x %ld",
+                   &lport, &inode, &dr) != 3 ||
+            (int)lport != port)
+            continue;
+        for (int i = 0; i < n; i++)
+            if (inodes[i] == inode)
+                drops += dr;
+    }
+    fclose(f);
+    return drops;
 }

@@ -44,6 +44,12 @@ int test_proc_stop(test_proc_t *p, int grace_ms);
  * under test). 0, or -errno (-EPROTO: no pty line). */
 int test_puma_emu_start(test_proc_t *p, const char *path, int realtime, char *pty, size_t len);
 
+/* What the kernel dropped, so far, on the UDP sockets process `pid` has
+ * bound to `port` (the drops column of /proc/net/udp, this network
+ * namespace): an independent count of what a socket buffer overflowed by.
+ * >= 0, or -errno. */
+long test_proc_udp_drops(pid_t pid, int port);
+
 #ifdef __cplusplus
 }
 #endif

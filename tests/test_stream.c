@@ -557,6 +557,11 @@ START_TEST(lost_datagrams_stop_the_session)
         tick_dt(TICK_US);
     }
     ck_assert_int_eq(R.setpoints, sp);
+    /* Its ABORTED status may have been lost in the same flood: the refusals
+     * of the session's later targets say how it ended. */
+    ck_assert_int_eq(R.st_last.reason_code, EXEC_ERR_STREAM_ORDER);
+    ck_assert_msg(strstr(R.st_last.reason, "was ABORTED (COMMANDS_LOST); start a new session"),
+                  "%s", R.st_last.reason);
     tars_teleop_t rel = target_msg(R.sender, 3, 1, R.st.q, false);
     ck_assert_int_eq(send_msg(&rel), 0);
     start_session(4);

@@ -350,8 +350,8 @@ static void flood_start(double rate, int ms)
     if (!a)
         _exit(3);
     static const char *const ch[4] = {"TARS_PLAN", "TARS_COMMAND", "TARS_TELEOP", "TARS_STEREO"};
-    int64_t fp[4] = {auth_fingerprint_plan(), auth_fingerprint_command(),
-                     auth_fingerprint_teleop(), 0x5441525353544552LL};
+    int64_t fp[4] = {auth_fingerprint_plan(), auth_fingerprint_command(), auth_fingerprint_teleop(),
+                     0x5441525353544552LL};
     static uint8_t junk[4][1000], dg[64][1100];
     for (int k = 0; k < 4; k++) {
         for (size_t i = 0; i < sizeof junk[k]; i++)
@@ -788,7 +788,8 @@ START_TEST(the_stream_goes_on_under_a_flood)
     hold_master(QN, 200, false);
     double q[6];
     move_master(QN, 0.1, 500, true, q);
-    if (status.state != TARS_PLAN_STATUS_T_EXECUTING && load_skip("the_stream_goes_on_under_a_flood"))
+    if (status.state != TARS_PLAN_STATUS_T_EXECUTING &&
+        load_skip("the_stream_goes_on_under_a_flood"))
         return;
     ck_assert_int_eq(status.state, TARS_PLAN_STATUS_T_EXECUTING);
     memset(status.refusals, 0, sizeof status.refusals);
@@ -829,27 +830,55 @@ START_TEST(a_flood_beyond_the_buffer_stops_the_session_and_says_why)
         load_skip("a_flood_beyond_the_buffer_stops_the_session_and_says_why"))
         return;
     ck_assert_int_eq(status.state, TARS_PLAN_STATUS_T_EXECUTING);
-    flood_start(0, 300);
+    /* Whether the burst outran the server's reader depends on who got the
+     * CPU: the kernel's own drop count on the server's sockets says whether
+     * it did, and another burst follows until it has (the test is of what
+     * the server does with a loss, not of winning the race). */
+    long drops = 0;
     double q2[6];
-    move_master(q, 0.1, 500, true, q2);
-    flood_wait();
-    /* Later statuses (the refusals of the targets that go on arriving) may
-     * already have followed it: the session's ABORTED status is kept. */
-    for (int i = 0; i < 300 && !status.lost_reason[0]; i++)
-        pump(10);
+    memcpy(q2, q, sizeof q2);
+    for (int burst = 0; burst < 8 && drops == 0 && !status.lost_reason[0]; burst++) {
+        flood_start(0, 300);
+        double from[6];
+        memcpy(from, q2, sizeof from);
+        move_master(from, 0.05, 500, true, q2);
+        flood_wait();
+        drops = test_proc_udp_drops(srv.pid, 7771);
+        ck_assert_int_ge(drops, 0);
+        printf("burst %d: the kernel dropped %ld datagrams on the server's sockets\n", burst + 1,
+               drops);
+    }
+    ck_assert_msg(drops > 0 || status.lost_reason[0],
+                  "8 back-to-back bursts and the kernel dropped nothing on the server's sockets");
+    /* What the operator sees: the session's ABORTED (COMMANDS_LOST) status
+     * (kept, though later refusals follow it), or, when the flood took that
+     * status too (this test's own socket overflows as well), the refusals of
+     * the targets the master goes on sending, which say how it ended. */
+    for (int i = 0; i < 300 && !status.lost_reason[0] && !strstr(status.reason, "(COMMANDS_LOST)");
+         i++)
+        hold_master(q2, 10, true);
     /* LINK_FAULT and FOLLOWING_ERROR first are this machine's load starving
      * the controller link or the emulator's servo (test_flood's rule), not
      * the path under test. */
-    if (!status.lost_reason[0] &&
+    if (!status.lost_reason[0] && !strstr(status.reason, "(COMMANDS_LOST)") &&
         load_skip("a_flood_beyond_the_buffer_stops_the_session_and_says_why"))
         return;
-    ck_assert_msg(status.lost_reason[0],
+    ck_assert_msg(status.lost_reason[0] ||
+                      strstr(status.reason, "was ABORTED (COMMANDS_LOST); start a new session"),
                   "no ABORTED (COMMANDS_LOST): the first abort was code %d: %s; the last status "
                   "state %d code %d: %s",
                   status.first_abort, status.abort_reason, status.state, status.code,
                   status.reason);
-    ck_assert_msg(strstr(status.lost_reason, "dropped") && strstr(status.lost_reason, "STOP may be"),
-                  "%s", status.lost_reason);
+    /* The server's log, which no flood thins, says why. */
+    char line[512];
+    ck_assert_msg(test_proc_wait_line(&srv, "ABORTED (COMMANDS_LOST)", 3000, line, sizeof line) ==
+                      0,
+                  "tars-server logged no ABORTED (COMMANDS_LOST)");
+    ck_assert_msg(strstr(line, "dropped") && strstr(line, "STOP may be"), "%s", line);
+    if (status.lost_reason[0])
+        ck_assert_msg(strstr(status.lost_reason, "dropped") &&
+                          strstr(status.lost_reason, "STOP may be"),
+                      "%s", status.lost_reason);
     double at_stop[6];
     pump(200);
     memcpy(at_stop, joints.q, sizeof at_stop);

@@ -22,6 +22,7 @@ struct stream {
     stream_config_t cfg;
     double vmax[PLAN_JOINTS], amax[PLAN_JOINTS];
     exec_state_t state;
+    int end_code; /* why the last session ended (an EXEC_ERR_*), for later refusals */
 
     int64_t session_id; /* current or last session; 0 before the first */
     int64_t last_seq;
@@ -208,6 +209,7 @@ static void halt(stream_t *s, exec_out_t *out, exec_state_t to, int code, const 
     s->released_by[0] = '\0';
     s->external_stop = false;
     s->state = to;
+    s->end_code = code;
     memset(s->v, 0, sizeof s->v);
     if (was_active)
         s->lease_until_us = now_us + s->cfg.lease_grace_us;
@@ -463,8 +465,11 @@ int stream_on_target(stream_t *s, const tars_teleop_t *msg, int64_t now_us, int6
         if (!msg->deadman && msg->session_id == s->session_id && s->session_id != 0)
             return 0;
         if (msg->session_id == s->session_id && s->session_id != 0) {
-            snprintf(why, sizeof why, "session %lld was %s; start a new session",
-                     (long long)s->session_id, exec_state_name(s->state));
+            /* Saying why: the one status that ended it may have been lost
+             * (a flood that dropped a STOP drops statuses too). */
+            snprintf(why, sizeof why, "session %lld was %s (%s); start a new session",
+                     (long long)s->session_id, exec_state_name(s->state),
+                     exec_code_name(s->end_code));
             return refuse(s, out, msg, EXEC_ERR_STREAM_ORDER, why, now_us);
         }
         return start_session(s, msg, now_us, wall_us, latest, sender, out);
