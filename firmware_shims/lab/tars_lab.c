@@ -11,6 +11,7 @@
 #include <libgen.h>
 #include <limits.h>
 #include <poll.h>
+#include <sched.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -79,8 +80,10 @@ static int64_t mono_ms(void)
 }
 
 /* fork + exec with the lab's signals restored, dying with the lab (so a
- * `kill -9` of tars-lab leaves nothing behind), stdout optionally a pipe. */
-static pid_t spawn(char *const argv[], char *const envp[], int *stdout_pipe)
+ * `kill -9` of tars-lab leaves nothing behind), stdout optionally a pipe;
+ * with `fifo_prio` > 0, SCHED_FIFO at that priority when this process may
+ * (before exec, so every thread of the program has it). */
+static pid_t spawn(char *const argv[], char *const envp[], int *stdout_pipe, int fifo_prio)
 {
     int p[2] = {-1, -1};
     if (stdout_pipe && pipe2(p, O_CLOEXEC) < 0)
@@ -98,6 +101,10 @@ static pid_t spawn(char *const argv[], char *const envp[], int *stdout_pipe)
             _exit(127);
         if (stdout_pipe)
             dup2(p[1], STDOUT_FILENO);
+        if (fifo_prio > 0) {
+            struct sched_param sp = {.sched_priority = fifo_prio};
+            (void)sched_setscheduler(0, SCHED_FIFO, &sp); /* checked by the parent */
+        }
         execve(argv[0], argv, envp);
         fprintf(stderr, "%s: exec %s: %s\n", prog, argv[0], strerror(errno));
         _exit(127);
@@ -316,7 +323,10 @@ int main(int argc, char **argv)
         puma_argv[pa++] = "--log";
         puma_argv[pa++] = (char *)o.robot_log;
     }
-    puma_pid = spawn(puma_argv, environ, &puma_out);
+    /* The emulator stands for a controller with a CPU of its own: on a
+     * loaded PC its state replies must not wait behind the filmed video's
+     * rendering (a state 144 ms late made the demo's plan ROBOT_NOT_READY). */
+    puma_pid = spawn(puma_argv, environ, &puma_out, 50);
     if (puma_pid < 0) {
         fprintf(stderr, "%s: start %s: %s\n", prog, puma, strerror(errno));
         goto out;
@@ -327,6 +337,12 @@ int main(int argc, char **argv)
                 strerror(-e));
         goto out;
     }
+    /* Its pty line came after the exec: the policy is settled. */
+    if (sched_getscheduler(puma_pid) != SCHED_FIFO)
+        fprintf(stderr,
+                "%s: controller emulator at normal priority (SCHED_FIFO not allowed: run as "
+                "root, or with CAP_SYS_NICE); on a loaded machine its state may be late\n",
+                prog);
 
     /* Environment of the server: ours plus the camera emulator. */
     char cams[3 * PATH_MAX + 1024], scene[2][PATH_MAX + 300] = {"", ""};
@@ -416,7 +432,7 @@ int main(int argc, char **argv)
         server_argv[a++] = (char *)o.key;
     }
     server_argv[a] = NULL;
-    server_pid = spawn(server_argv, env, NULL);
+    server_pid = spawn(server_argv, env, NULL, 0);
     if (server_pid < 0) {
         fprintf(stderr, "%s: start %s: %s\n", prog, server, strerror(errno));
         goto out;
