@@ -6,6 +6,7 @@
 #include <fstream>
 
 #include "kin/forward.hpp"
+#include "not_regular.h"
 #include "operator/plan_check.hpp"
 #include "operator/script.hpp"
 #include "plan_file.hpp"
@@ -14,9 +15,13 @@
 
 using namespace opt;
 
-namespace {
+namespace
+{
 
-tars::kin::RobotModel puma() { return tars::kin::RobotModel::puma560(); }
+tars::kin::RobotModel puma()
+{
+    return tars::kin::RobotModel::puma560();
+}
 
 } // namespace
 
@@ -46,8 +51,7 @@ START_TEST(new_plan_starts_at_measured_pose_insert_delete)
     st.handle(Event::act(Action::kDelete, 1000, 1));
     ck_assert_uint_eq(st.plan().points.size(), 3);
     ck_assert_double_eq_tol(st.plan().points[2].t - st.plan().points[1].t, d3, 1e-12);
-    ck_assert_double_eq(st.plan().points[1].t,
-                        segment_time(puma(), q0, st.plan().points[1].q, 20));
+    ck_assert_double_eq(st.plan().points[1].t, segment_time(puma(), q0, st.plan().points[1].q, 20));
     press(st, Key::kDelete); // the selected (last) one
     ck_assert_uint_eq(st.plan().points.size(), 2);
     // Durations and gripper edited in the list.
@@ -122,8 +126,8 @@ START_TEST(unparsable_plan_keeps_current_plan)
     ck_assert_int_eq(st.plan_revision(), rev);
     ck_assert(st.last_message()->level == MessageLevel::kError);
     ck_assert_msg(last_text(st).find("bad_q_count.yaml:") != std::string::npos &&
-                  last_text(st).find("current plan kept") != std::string::npos, "%s",
-                  last_text(st).c_str());
+                      last_text(st).find("current plan kept") != std::string::npos,
+                  "%s", last_text(st).c_str());
     open.path = std::string(TARS_TEST_DATA) + "/plans/good.yaml";
     st.handle(open);
     ck_assert_int_gt(st.plan_revision(), rev);
@@ -194,8 +198,8 @@ START_TEST(check_plan_names_failing_segment)
     ck_assert(r.segments[0].ok);
     ck_assert(!r.segments[1].ok);
     ck_assert_msg(r.segments[1].problem.find("VELOCITY") != std::string::npos ||
-                  r.segments[1].problem.find("ACCELERATION") != std::string::npos, "%s",
-                  r.segments[1].problem.c_str());
+                      r.segments[1].problem.find("ACCELERATION") != std::string::npos,
+                  "%s", r.segments[1].problem.c_str());
     // The start-state rule: the arm is not where the plan begins.
     d.points.pop_back();
     JointVector elsewhere = a;
@@ -345,6 +349,16 @@ START_TEST(bad_script_lines_named)
     std::string err;
     ck_assert(!load_script("/nonexistent/s.script", &lines, &err));
     ck_assert(err.find("/nonexistent/s.script") != std::string::npos);
+    /* A FIFO (no writer), a directory, a device named as the script:
+     * refused at once, naming it (a hang fails by Check's timeout). */
+    not_regular_t nr;
+    ck_assert_int_eq(not_regular_make(&nr), 0);
+    for (int i = 0; i < 3; i++) {
+        ck_assert(!load_script(nr.path[i], &lines, &err));
+        ck_assert_msg(err.find(std::string(nr.path[i]) + ": " + nr.what[i]) != std::string::npos,
+                      "%s", err.c_str());
+    }
+    not_regular_remove(&nr);
 }
 END_TEST
 

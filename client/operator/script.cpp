@@ -1,18 +1,22 @@
 #include "script.hpp"
 
+#include "yaml/yaml_budget.hpp"
+
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <fstream>
 #include <sstream>
 
 namespace tars::op
 {
 namespace
 {
+
+// The longest script in the tree is 50 lines; this is far beyond any.
+constexpr std::size_t kMaxScriptBytes = 1u << 20;
 
 struct NamedAction {
     const char *name;
@@ -66,11 +70,14 @@ std::string script_action_names()
 
 bool load_script(const std::string &path, std::vector<ScriptLine> *out, std::string *err)
 {
-    std::ifstream f(path);
-    if (!f) {
-        *err = path + ": " + std::strerror(errno);
+    // Through tars_file.h like every loader: a FIFO or a tty named as the
+    // script is refused at once instead of hanging the window before it opens.
+    std::string text, why;
+    if (yaml::read_bounded(path, kMaxScriptBytes, &text, &why) != 0) {
+        *err = path + ": " + why;
         return false;
     }
+    std::istringstream f(text);
     std::vector<ScriptLine> lines;
     std::string line;
     int no = 0;
