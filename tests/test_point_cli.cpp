@@ -218,6 +218,18 @@ END_TEST
 namespace
 {
 
+// The end of a client's output for a failure message (the test prints the
+// whole of it first): Check refuses a message over 4 KB ("Message string
+// too long"), which then hid the reason behind an error.
+std::string last_lines(const std::string &out, int n = 12)
+{
+    size_t at = out.size();
+    for (int i = 0; i <= n && at != std::string::npos && at > 0; i++)
+        at = out.rfind('\n', at - 1);
+    return "(the whole output is printed above; its end:)\n" +
+           (at == std::string::npos ? out : out.substr(at + 1)).substr(0, 2500);
+}
+
 // A headless operator session on the lab over LCM: --plan FILE loaded,
 // --obstacles on, and a script that waits for Send, sends, confirms and
 // waits for the plan to be done. Returns the client's whole output.
@@ -262,19 +274,19 @@ START_TEST(stereo_obstacle_refuses_a_plan_through_the_box_and_not_without_it)
     std::string out = plan_session(dir, kLab + "/lab_objects.yaml", &rc);
     std::printf("test_point_cli: with the box:\n%s\n", out.c_str());
     ck_assert_msg(out.find("stereo obstacles in the plan check:") != std::string::npos, "%s",
-                  out.c_str());
+                  last_lines(out).c_str());
     ck_assert_msg(out.find("plan check FAILS: obstacle seen by stereo") != std::string::npos,
-                  "not refused: %s", out.c_str());
+                  "not refused: %s", last_lines(out).c_str());
     const size_t seg = out.find("plan check: segment ");
     ck_assert_msg(seg != std::string::npos &&
                       out.find("drawn red: obstacle seen by stereo", seg) != std::string::npos,
-                  "no failing segment named: %s", out.c_str());
+                  "no failing segment named: %s", last_lines(out).c_str());
     ck_assert_msg(out.find("send disabled: plan invalid: obstacle seen by stereo") !=
                       std::string::npos,
-                  "%s", out.c_str());
+                  "%s", last_lines(out).c_str());
     ck_assert_msg(out.find("' sent as '") == std::string::npos &&
                       out.find(" sent as '") == std::string::npos,
-                  "a plan was sent: %s", out.c_str());
+                  "a plan was sent: %s", last_lines(out).c_str());
     // The lab without the box (the table and the post stay).
     const std::string no_box = dir + "/no_box.yaml";
     {
@@ -298,14 +310,15 @@ START_TEST(stereo_obstacle_refuses_a_plan_through_the_box_and_not_without_it)
     out = plan_session(dir, no_box, &rc);
     std::printf("test_point_cli: without the box:\n%s\n", out.c_str());
     ck_assert_msg(out.find("stereo obstacles in the plan check:") != std::string::npos, "%s",
-                  out.c_str());
+                  last_lines(out).c_str());
     ck_assert_msg(out.find("obstacle seen by stereo") == std::string::npos, "false obstacle: %s",
-                  out.c_str());
-    ck_assert_msg(out.find(" sent as '") != std::string::npos, "not sent: %s", out.c_str());
+                  last_lines(out).c_str());
+    ck_assert_msg(out.find(" sent as '") != std::string::npos, "not sent: %s",
+                  last_lines(out).c_str());
     ck_assert_msg(out.find("waited ") != std::string::npos &&
                       out.find("for plan-done") != std::string::npos &&
                       out.find("gave up waiting for plan-done") == std::string::npos,
-                  "the plan did not finish: %s", out.c_str());
+                  "the plan did not finish: %s", last_lines(out).c_str());
     ck_assert_msg(rc == 0, "tars-client exit %d", rc);
     wt::sh("rm -rf " + dir);
 }
