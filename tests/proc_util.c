@@ -1,9 +1,7 @@
 #include "proc_util.h"
 
-#include <dirent.h>
 #include <errno.h>
 #include <fcntl.h>
-#include <limits.h>
 #include <poll.h>
 #include <signal.h>
 #include <stdio.h>
@@ -142,50 +140,33 @@ int test_puma_emu_start(test_proc_t *p, const char *path, int realtime, char *pt
     return 0;
 }
 
-long test_proc_udp_drops(pid_t pid, int port)
+long test_proc_udp_drops(pid_t pid, int port, long max_rcvbuf)
 {
-    /* The socket inodes among the process's descriptors. */
-    char path[64];
-    snprintf(path, sizeof path, "/proc/%d/fd", (int)pid);
-    DIR *d = opendir(path);
-    if (!d)
-        return -errno;
-    unsigned long inodes[64];
-    int n = 0;
-    struct dirent *e;
-    while ((e = readdir(d)) && n < 64) {
-        char link[PATH_MAX], target[64];
-        snprintf(link, sizeof link, "%s/%s", path, e->d_name);
-        ssize_t len = readlink(link, target, sizeof target - 1);
-        if (len <= 0)
-            continue;
-        target[len] = '\0';
-        if (sscanf(target, "socket:[%lu]", &inodes[n]) == 1)
-            n++;
-    }
-    closedir(d);
-    FILE *f = fopen("/proc/net/udp", "r");
+    /* ss(8) (iproute2, beside ip(8)) pairs each socket with its owner and
+     * its skmem: "users:((\"name\",pid=P,fd=F))" then "skmem:(r0,rbN,...,dM)". */
+    FILE *f = popen("ss -u -a -m -n -p 2>/dev/null", "r");
     if (!f)
         return -errno;
-    /* sl local rem st tx:rx tr:when retr uid timeout inode ref pointer drops */
-    char line[512];
+    char line[1024], want_port[16], want_pid[32];
+    snprintf(want_port, sizeof want_port, ":%d ", port);
+    snprintf(want_pid, sizeof want_pid, "pid=%d,", (int)pid);
     long drops = 0;
-    if (!fgets(line, sizeof line, f)) { /* the header */
-        fclose(f);
-        return -EIO;
-    }
+    int mine = 0, sockets = 0;
     while (fgets(line, sizeof line, f)) {
-        unsigned lport;
-        unsigned long inode;
-        long dr;
-        if (sscanf(line, " %*d: %*x:%x %*x:%*x %*x %*x:%*x %*x:%*x %*x %*u %*d %lu %*d %*x %ld",
-                   &lport, &inode, &dr) != 3 ||
-            (int)lport != port)
+        const char *sk = strstr(line, "skmem:(");
+        if (!sk) {
+            mine = strstr(line, want_port) && strstr(line, want_pid);
             continue;
-        for (int i = 0; i < n; i++)
-            if (inodes[i] == inode)
-                drops += dr;
+        }
+        const char *rb = strstr(sk, ",rb"), *d = strstr(sk, ",d");
+        if (mine && rb && d && atol(rb + 3) <= max_rcvbuf) {
+            drops += atol(d + 2);
+            sockets++;
+        }
+        mine = 0;
     }
-    fclose(f);
-    return drops;
+    int st = pclose(f);
+    if (st != 0 && sockets == 0)
+        return -ENOENT;
+    return sockets ? drops : -ENOENT;
 }

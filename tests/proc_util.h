@@ -45,10 +45,11 @@ int test_proc_stop(test_proc_t *p, int grace_ms);
 int test_puma_emu_start(test_proc_t *p, const char *path, int realtime, char *pty, size_t len);
 
 /* What the kernel dropped, so far, on the UDP sockets process `pid` has
- * bound to `port` (the drops column of /proc/net/udp, this network
- * namespace): an independent count of what a socket buffer overflowed by.
- * >= 0, or -errno. */
-long test_proc_udp_drops(pid_t pid, int port);
+ * bound to `port` whose receive buffer is at most max_rcvbuf bytes (as the
+ * kernel reports it: twice what was asked), from ss(8)'s socket memory
+ * report: an independent count of what a socket overflowed by. >= 0;
+ * -ENOENT when no such socket is found. */
+long test_proc_udp_drops(pid_t pid, int port, long max_rcvbuf);
 
 #ifdef __cplusplus
 }

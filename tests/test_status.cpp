@@ -122,6 +122,7 @@ END_TEST
 struct MasterWatch {
     long samples = 0, seq_breaks = 0, seq_backwards = 0, statuses = 0, master_ok = 0;
     int64_t last_seq = -1;
+    int64_t back_from = 0, back_to = 0, back_sample_us = 0; // the first backward step
     int joints = 0;
     void on_master(const lcm::ReceiveBuffer *, const std::string &, const tars::master_arm_t *m)
     {
@@ -129,8 +130,11 @@ struct MasterWatch {
         // board's seq, and the board may skip one meanwhile; it never goes back.
         if (last_seq >= 0 && m->seq > last_seq + 1)
             seq_breaks++;
-        if (last_seq >= 0 && m->seq < last_seq)
-            seq_backwards++;
+        if (last_seq >= 0 && m->seq < last_seq && seq_backwards++ == 0) {
+            back_from = last_seq;
+            back_to = m->seq;
+            back_sample_us = m->sample_us;
+        }
         last_seq = m->seq;
         joints = m->num_joints;
         samples++;
@@ -171,7 +175,10 @@ START_TEST(master_arm_published_by_the_server)
     ck_assert_int_eq(rc, 0);
     ck_assert_int_eq(w.joints, 6);
     ck_assert_int_ge(in_window, 200);
-    ck_assert_int_eq(w.seq_backwards, 0);
+    ck_assert_msg(w.seq_backwards == 0,
+                  "%ld backward steps of seq, the first %lld -> %lld (sample_us %lld)",
+                  w.seq_backwards, (long long)w.back_from, (long long)w.back_to,
+                  (long long)w.back_sample_us);
     ck_assert_int_le(w.seq_breaks, in_window / 20);
     ck_assert_int_ge(w.statuses, 2);
     ck_assert_int_eq(w.master_ok, w.statuses);

@@ -831,7 +831,7 @@ START_TEST(a_flood_beyond_the_buffer_stops_the_session_and_says_why)
         return;
     ck_assert_int_eq(status.state, TARS_PLAN_STATUS_T_EXECUTING);
     /* Whether the burst outran the server's reader depends on who got the
-     * CPU: the kernel's own drop count on the server's sockets says whether
+     * CPU: the kernel's own drop count on the control socket says whether
      * it did, and another burst follows until it has (the test is of what
      * the server does with a loss, not of winning the race). */
     long drops = 0;
@@ -843,13 +843,15 @@ START_TEST(a_flood_beyond_the_buffer_stops_the_session_and_says_why)
         memcpy(from, q2, sizeof from);
         move_master(from, 0.05, 500, true, q2);
         flood_wait();
-        drops = test_proc_udp_drops(srv.pid, 7771);
-        ck_assert_int_ge(drops, 0);
-        printf("burst %d: the kernel dropped %ld datagrams on the server's sockets\n", burst + 1,
-               drops);
+        /* The control socket: the one with the 4096-byte buffer asked for
+         * (the kernel doubles it), not LCM's own. */
+        drops = test_proc_udp_drops(srv.pid, 7771, 16384);
+        ck_assert_msg(drops >= 0, "no control socket of tars-server on port 7771 (%ld)", drops);
+        printf("burst %d: the kernel dropped %ld datagrams on the server's control socket\n",
+               burst + 1, drops);
     }
     ck_assert_msg(drops > 0 || status.lost_reason[0],
-                  "8 back-to-back bursts and the kernel dropped nothing on the server's sockets");
+                  "8 back-to-back bursts and the kernel dropped nothing on the control socket");
     /* What the operator sees: the session's ABORTED (COMMANDS_LOST) status
      * (kept, though later refusals follow it), or, when the flood took that
      * status too (this test's own socket overflows as well), the refusals of

@@ -101,7 +101,8 @@ typedef struct server {
     _Atomic(const char *) robot_gone_op; /* that failure's step (a static string) */
     master_pub_t *master;                /* master-arm thread, NULL = none */
     lcm_t *clock_lcm;                    /* its own handle: receiving never touches s->lcm */
-    clock_pong_t *clock;                 /* answers TARS_CLOCK_PING (main thread) */
+    lcm_t *ctl_lcm;      /* the real-time threads' publishing handle (joint state, plan status) */
+    clock_pong_t *clock; /* answers TARS_CLOCK_PING (main thread) */
     atomic_llong published;
     pthread_t publisher_thread, robot_thread;
     int publisher_started, robot_started;
@@ -197,7 +198,7 @@ static void *robot_main(void *arg)
             fprintf(stderr, "%s: robot %s: read: %s\n", prog, s->cfg.robot, strerror(-rc));
         for (int i = 0; i < got; i++) {
             robot_history_push(s->history, &states[i]);
-            publish_joint_state(s->lcm, &states[i], link);
+            publish_joint_state(s->ctl_lcm, &states[i], link);
         }
         control_flush(s->control, &pend);
         if (link != last_link) {
@@ -286,7 +287,14 @@ static int open_devices(server_t *s)
         return route;
     }
     s->lcm = lcm_create(url);
-    if (!s->lcm) {
+    /* What the SCHED_FIFO robot and control threads publish (TARS_JOINT_STATE,
+     * TARS_PLAN_STATUS) goes through a handle of its own. An LCM handle sends
+     * under one lock, which the normal-priority stereo publisher holds for
+     * all of a pair's fragments: sharing it, the robot thread waited 15-22 ms
+     * on it (perf sched_switch, under load), long enough, with the tty's own
+     * delays, to miss the controller's states for the 50 ms link limit. */
+    s->ctl_lcm = s->lcm ? lcm_create(url) : NULL;
+    if (!s->lcm || !s->ctl_lcm) {
         fprintf(stderr,
                 "%s: LCM URL '%s': cannot create (check the scheme, address, port "
                 "and options)\n",
@@ -324,7 +332,7 @@ static int open_devices(server_t *s)
         if (s->cfg.following_error_rad > 0)
             ec.following_error_rad = s->cfg.following_error_rad;
         ec.rules.reduced_speed = s->cfg.reduced_speed != 0;
-        s->control = control_create(s->lcm, s->cfg.lcm, s->robot, &ec, err, sizeof err);
+        s->control = control_create(s->ctl_lcm, s->cfg.lcm, s->robot, &ec, err, sizeof err);
         if (!s->control) {
             fprintf(stderr, "%s: %s\n", prog, err);
             return -EINVAL;
@@ -458,6 +466,8 @@ static void shutdown_server(server_t *s)
         lcm_destroy(s->clock_lcm);
     if (s->robot_stop_fd >= 0)
         close(s->robot_stop_fd);
+    if (s->ctl_lcm)
+        lcm_destroy(s->ctl_lcm);
     if (s->lcm)
         lcm_destroy(s->lcm);
 }
