@@ -79,15 +79,26 @@ public:
         char err[300];
         ring_ = tars_truth_ring_create(truth_name().c_str(), err, sizeof err);
         ck_assert_msg(ring_, "%s", err);
+        // The trajectory is a function of time, so the samples are written
+        // up to kAheadUs ahead of the clock, a millisecond apart: the scene
+        // then always finds the truth of a frame's stamp, however late this
+        // (ordinary, on a loaded machine starved) thread runs. Written only
+        // at the time, a 20 ms stall left the renderer extrapolating pose A
+        // past the switch to B, and the test blamed the emulator.
         thread_ = std::thread([this] {
+            constexpr int64_t kAheadUs = 100000, kStepUs = 1000;
+            int64_t next = tars_mono_us();
             while (!stop_) {
-                tars_truth_sample s{};
-                s.t_us = tars_mono_us();
-                tars::kin::JointVector q = traj_(s.t_us);
-                for (int j = 0; j < 6; j++)
-                    s.q[j] = q[j];
-                s.gripper = 0.5;
-                tars_truth_ring_write(ring_, &s);
+                for (const int64_t until = tars_mono_us() + kAheadUs; next <= until;
+                     next += kStepUs) {
+                    tars_truth_sample s{};
+                    s.t_us = next;
+                    tars::kin::JointVector q = traj_(s.t_us);
+                    for (int j = 0; j < 6; j++)
+                        s.q[j] = q[j];
+                    s.gripper = 0.5;
+                    tars_truth_ring_write(ring_, &s);
+                }
                 timespec ts{0, 1000000};
                 nanosleep(&ts, nullptr);
             }
@@ -378,7 +389,13 @@ START_TEST(frames_show_the_pose_at_their_timestamp)
     Capture c("/dev/video40");
     // Half a period off the frame grid: a frame stamped exactly at the step
     // would rightly show the interpolation between the poses.
-    t_switch = c.next().t_us + 316667;
+    // And well ahead of what the fake controller has already written (it
+    // runs up to 100 ms ahead of the clock): whole periods later if the
+    // capture was late.
+    int64_t base = c.next().t_us;
+    while (base + 316667 < tars_mono_us() + 200000)
+        base += 333333;
+    t_switch = base + 316667;
     int seen_a = 0, seen_b = 0;
     for (int i = 0; i < 45 && (seen_b < 5 || seen_a < 5); i++) {
         Frame f = c.next();
@@ -403,9 +420,13 @@ END_TEST
 // later): a picture that lagged its stamp would match the earlier one.
 START_TEST(moving_arm_matches_its_stamp_not_its_neighbours)
 {
-    const int64_t t0 = tars_mono_us();
-    auto traj = [t0](int64_t t) {
-        double s = static_cast<double>(t - t0) * 1e-6;
+    // The swing starts 200 ms after the first frame came (past what the
+    // fake controller has written ahead), so the frames judged are those of its
+    // first second however late a loaded machine starts the capture: later
+    // on, the arm turns towards the camera and neighbouring frames look alike.
+    std::atomic<int64_t> t0{INT64_MAX};
+    auto traj = [&t0](int64_t t) {
+        double s = t < t0.load() ? 0.0 : static_cast<double>(t - t0.load()) * 1e-6;
         // Constant speed (0.7 rad/s at the base, about 9 px per frame at
         // the wrist): no turning point where neighbours look alike.
         return joints(-0.7 + 0.7 * s, -0.4, 0.3, 0.0, 0.5, 0.0);
@@ -415,21 +436,26 @@ START_TEST(moving_arm_matches_its_stamp_not_its_neighbours)
     tars::render::Renderer r(gl_context());
     Capture c("/dev/video41");
     const int64_t period = 33333;
-    for (int i = 0; i < 12; i++) {
+    c.next();                        // the stream runs
+    t0 = tars_mono_us() + 200000; // beyond the 100 ms already written ahead
+    int judged = 0;
+    for (int i = 0; i < 150 && judged < 10; i++) {
         Frame f = c.next();
-        if (i < 2)
-            continue; // let the stream settle
+        if (f.t_us < t0.load() + period)
+            continue; // not yet moving on both sides of the stamp
+        judged++;
         cv::Mat seg = segment_arm(f.rgb);
         double now = iou(seg, overlay_mask(r, cam, traj(f.t_us)));
         double before = iou(seg, overlay_mask(r, cam, traj(f.t_us - period)));
         double after = iou(seg, overlay_mask(r, cam, traj(f.t_us + period)));
-        std::printf("test_lab_scene: moving frame %u: IoU at stamp %.3f, -1 period %.3f, "
-                    "+1 period %.3f\n",
-                    f.sequence, now, before, after);
+        std::printf("test_lab_scene: moving frame %u (%.2f s into the swing): IoU at stamp %.3f, "
+                    "-1 period %.3f, +1 period %.3f\n",
+                    f.sequence, (f.t_us - t0.load()) * 1e-6, now, before, after);
         ck_assert_msg(now > 0.85 && now > before && now > after,
                       "frame %u: IoU %.3f at its stamp, %.3f one period before, %.3f after",
                       f.sequence, now, before, after);
     }
+    ck_assert_int_eq(judged, 10);
 }
 END_TEST
 
