@@ -546,8 +546,15 @@ START_TEST(stereo_pairs_within_tolerance)
     ck_assert_int_le(st.skew_us_max, st.tolerance_us);
     ck_assert_int_ge(st.copy.count, 80);
     ck_assert_int_ge(st.dequeue_to_ready.count, 40);
-    /* a frame of each camera at most is left over when streaming starts */
-    ck_assert_int_le(st.unpaired[0] + st.unpaired[1], 2);
+    /* a frame of each camera at most is left over when streaming starts;
+     * beyond that, only the partners of frames the driver skipped (a
+     * capture thread starved past the queue's depth on a loaded machine:
+     * the sequence gaps say so) */
+    ck_assert_msg(st.unpaired[0] + st.unpaired[1] <=
+                      2 + st.left.sequence_gaps + st.right.sequence_gaps,
+                  "%lld + %lld unpaired, sequence gaps %lld + %lld", (long long)st.unpaired[0],
+                  (long long)st.unpaired[1], (long long)st.left.sequence_gaps,
+                  (long long)st.right.sequence_gaps);
     ck_assert_int_eq(st.left.error_frames + st.right.error_frames, 0);
     /* over > 1 s of streaming the measured rate is the configured one */
     ck_assert_msg(st.left.fps > 24 && st.left.fps < 36, "left fps %.1f", st.left.fps);
