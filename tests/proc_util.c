@@ -139,3 +139,34 @@ int test_puma_emu_start(test_proc_t *p, const char *path, int realtime, char *pt
     snprintf(pty, len, "%s", name);
     return 0;
 }
+
+long test_proc_udp_drops(pid_t pid, int port, long max_rcvbuf)
+{
+    /* ss(8) (iproute2, beside ip(8)) pairs each socket with its owner and
+     * its skmem: "users:((\"name\",pid=P,fd=F))" then "skmem:(r0,rbN,...,dM)". */
+    FILE *f = popen("ss -u -a -m -n -p 2>/dev/null", "r");
+    if (!f)
+        return -errno;
+    char line[1024], want_port[16], want_pid[32];
+    snprintf(want_port, sizeof want_port, ":%d ", port);
+    snprintf(want_pid, sizeof want_pid, "pid=%d,", (int)pid);
+    long drops = 0;
+    int mine = 0, sockets = 0;
+    while (fgets(line, sizeof line, f)) {
+        const char *sk = strstr(line, "skmem:(");
+        if (!sk) {
+            mine = strstr(line, want_port) && strstr(line, want_pid);
+            continue;
+        }
+        const char *rb = strstr(sk, ",rb"), *d = strstr(sk, ",d");
+        if (mine && rb && d && atol(rb + 3) <= max_rcvbuf) {
+            drops += atol(d + 2);
+            sockets++;
+        }
+        mine = 0;
+    }
+    int st = pclose(f);
+    if (st != 0 && sockets == 0)
+        return -ENOENT;
+    return sockets ? drops : -ENOENT;
+}
