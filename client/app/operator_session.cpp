@@ -186,6 +186,7 @@ bool OperatorSession::before_pair(LcmInput &in, FramePipeline &p)
     update_view(in, now);
     if (state_.confirm_pending() && !pending_) {
         pending_ = state_.plan();
+        pending_revision_ = state_.plan_revision();
         if (pending_->plan_id == 0) // one the operator can tell apart in logs and statuses
             pending_->plan_id = static_cast<int64_t>(std::time(nullptr));
     }
@@ -212,8 +213,9 @@ void OperatorSession::refresh_plan(FramePipeline &p, int64_t now)
     last_check_ = now;
     // While our plan runs the arm leaves the plan's start by design: the
     // start-state rule is the server's at acceptance, not during the run.
+    // Nor once it has COMPLETED, unchanged: the arm is at its end then.
     std::optional<tars::kin::JointVector> measured;
-    if (!view_.plan_active)
+    if (!view_.plan_active && !plan_has_run())
         measured = state_.measured_q();
     // Unknown obstacles seen by stereo (--obstacles): the client's own
     // warning, never the server's business. Until the map has its pairs
@@ -268,7 +270,7 @@ void OperatorSession::report_check()
     reported_summary_ = check_.summary;
     reported_ok_ = check_.ok;
     if (check_.ok) {
-        if (was_bad)
+        if (was_bad && !plan_has_run()) // not news once the plan has run
             log("plan check passes again: " + check_.summary);
         return;
     }
@@ -326,6 +328,8 @@ void OperatorSession::update_view(const LcmInput &in, int64_t now)
         why = "emergency stop active";
     else if (v.plan_active)
         why = "a plan is running";
+    else if (plan_has_run())
+        why = "this plan has run (COMPLETED); Ctrl+N starts a new one at the arm's pose";
     else if (v.lease_other)
         why = "the control lease is held by '" + in.last_status.lease_holder +
               "' (the server would refuse our plan: LEASE_HELD)";
@@ -377,6 +381,8 @@ void OperatorSession::follow_status(int64_t now)
         view_.plan_state = b;
         view_.plan_progress = st.progress;
         view_.plan_active = active;
+        if (st.state == TARS_PLAN_STATUS_T_COMPLETED)
+            completed_revision_ = sent_revision_;
         state_.set_plan_running(active && st.state != TARS_PLAN_STATUS_T_RECEIVED,
                                 st.state == TARS_PLAN_STATUS_T_PAUSED);
     }
@@ -402,6 +408,8 @@ void OperatorSession::send_plan(int64_t now)
         return;
     }
     sent_ = true;
+    sent_revision_ = pending_ ? pending_revision_ : state_.plan_revision();
+    completed_revision_ = -1;
     sent_plan_id_ = doc.plan_id;
     last_status_us_ = now;
     next_heartbeat_ = now;

@@ -116,6 +116,10 @@ class OperatorSession : public LoopHook
     OperatorSession(const char *prog, const Options &o, const PipelineSetup &setup);
     void run_commands(FramePipeline &p, int64_t now);
     void refresh_plan(FramePipeline &p, int64_t now);
+    bool plan_has_run() const
+    {
+        return completed_revision_ >= 0 && completed_revision_ == state_.plan_revision();
+    }
     void report_check();
     void update_view(const LcmInput &in, int64_t now);
     void follow_status(int64_t now);
@@ -148,6 +152,10 @@ class OperatorSession : public LoopHook
     // our plan on the server
     bool sent_ = false;
     uint8_t sent_hash_[32]{};
+    // The plan's revision as sent (as confirmed), and, once the server says
+    // it COMPLETED, that revision: the arm then stands at the plan's end by
+    // design, so the plan is shown as run, not as starting in the wrong place.
+    int pending_revision_ = -1, sent_revision_ = -1, completed_revision_ = -1;
     int64_t sent_plan_id_ = 0, last_status_us_ = 0, next_heartbeat_ = 0;
     int stops_pending_ = 0;
     long stops_sent_ = 0;
