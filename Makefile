@@ -15,7 +15,8 @@ DEB_PACKAGES := build-essential cmake ninja-build pkg-config iproute2 util-linux
 	libyaml-cpp-dev libsodium-dev umockdev libumockdev-dev liburdfdom-dev libtinyxml-dev \
 	libegl-dev libegl-mesa0 libgl1-mesa-dri clang libclang-rt-14-dev \
 	clang-format libsdl2-dev libimgui-dev xvfb xauth xdotool x11-utils imagemagick fonts-dejavu-core \
-	gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm udev
+	gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm udev \
+	libopencv-contrib-dev opencv-doc
 
 # LCM 1.5.3 from the registry's wheel, not Debian's 1.3.1 (whose fragment
 # check wraps in 32 bits: two datagrams overwrite the heap). Pinned by

@@ -4,6 +4,7 @@ add_subdirectory(render)    # GL context, camera model, meshes, compositing, tar
 add_subdirectory(depth)     # stereo depth, occlusion, 3D pointer, voxel obstacles, tars-point
 add_subdirectory(plan)      # plan files and plan sending, shared by tars-plan and the window
 add_subdirectory(tools)     # tars-plan
+add_subdirectory(calib)     # tars-calib: stereo calibration, registration, imports
 add_subdirectory(operator)  # the operator's input state machine, plan authoring, scripts
 add_subdirectory(app)       # frame pipeline, headless sink, tars-client main
 add_subdirectory(ui)        # the operator's window: SDL2 + Dear ImGui

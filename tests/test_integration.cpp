@@ -174,7 +174,7 @@ std::vector<std::vector<std::string>> read_csv(const std::string &path)
         std::string cell;
         while (std::getline(ss, cell, ','))
             cols.push_back(cell);
-        ck_assert_msg(cols.size() == 18, "%s: %zu columns in '%s'", path.c_str(), cols.size(),
+        ck_assert_msg(cols.size() == 20, "%s: %zu columns in '%s'", path.c_str(), cols.size(),
                       line.c_str());
         if (cols.back() == "1")
             rows.push_back(cols);
@@ -241,7 +241,7 @@ START_TEST(lab_to_client_wrist_centre_on_drawn_arm)
     std::vector<Joints> qs;
     double worst_gap = 0;
     for (const auto &r : rows) {
-        ck_assert_uint_eq(r.size(), 18);
+        ck_assert_uint_eq(r.size(), 20); // with reg_left_px, reg_right_px
         ck_assert_msg(!r[10].empty(), "pair %s has no joint state", r[0].c_str());
         long long cap_l = std::stoll(r[1]), cap_r = std::stoll(r[2]);
         long long paired = std::stoll(r[6]), publish = std::stoll(r[7]),
@@ -329,7 +329,7 @@ START_TEST(lab_to_client_side_by_side_with_scene)
     Camera cams[2] = {load_camera("left"), load_camera("right")};
     const char *eyes[2] = {"left", "right"};
     for (const auto &r : rows) {
-        ck_assert_uint_eq(r.size(), 18);
+        ck_assert_uint_eq(r.size(), 20); // with reg_left_px, reg_right_px
         ck_assert_msg(!r[10].empty(), "pair %s has no joint state", r[0].c_str());
         Eigen::Vector3d wrist = dh_origin(truth.at(std::stoll(r[1])), 4);
         char name[96];

@@ -1,4 +1,5 @@
 #include "client_setup.hpp"
+#include "registration_hook.hpp"
 
 #include <cmath>
 #include <cstdio>
@@ -68,6 +69,12 @@ bool build_pipeline_setup(const char *prog, Options &o, PipelineSetup *setup, st
     if (!tars::render::load_camera(o.left_camera, o.left_pose, &setup->cam[0], err) ||
         !tars::render::load_camera(o.right_camera, o.right_pose, &setup->cam[1], err))
         return false;
+    // The live registration error's marker: flange_marker.yaml beside the
+    // left pose (tars-calib register writes it there), else the lab's mount.
+    tars::calib::FlangeMarker marker;
+    if (!load_registration_marker(o.left_pose, &marker, err))
+        return false;
+    setup->marker = marker;
     return true;
 }
 

@@ -9,6 +9,7 @@
 #include "frame_decode.hpp"
 #include "kin/arm_geometry.hpp"
 #include "lcm_input.hpp"
+#include "registration_hook.hpp"
 
 namespace tars::client
 {
@@ -56,9 +57,22 @@ std::unique_ptr<FramePipeline> FramePipeline::create(const PipelineSetup &setup,
         return nullptr;
     for (int e = 0; e < 2; e++)
         p->fitted_[e] = cv::Size(p->cam_[e].width, p->cam_[e].height);
+    p->remake_monitor();
     if (p->depth_wanted() && !p->setup_depth(err))
         return nullptr;
     return p;
+}
+
+void FramePipeline::remake_monitor()
+{
+    monitor_.reset();
+    if (!setup_.marker)
+        return;
+    tars::render::CameraModel c[2] = {cam_[0], cam_[1]};
+    for (int e = 0; e < 2; e++)
+        c[e].T_camera_base = cam_[e].T_camera_base * T_offset_;
+    monitor_ = std::make_unique<tars::calib::RegistrationMonitor>(setup_.robot, c[0], c[1],
+                                                                  *setup_.marker);
 }
 
 bool FramePipeline::setup_depth(std::string *err)
@@ -273,6 +287,7 @@ bool FramePipeline::fit_size(PairWork &w, std::string *err)
         setup_.depth.points.clear();
         setup_.depth.always = false;
     }
+    remake_monitor();
     return true;
 }
 
@@ -311,6 +326,9 @@ bool FramePipeline::overlay(PairWork &w, std::string *err)
         tars::kin::JointVector q;
         for (int i = 0; i < 6; i++)
             q[i] = w.js->q[i];
+        // On the video as received (rectified if asked), before the overlay.
+        if (monitor_)
+            w.reg = monitor_->measure(w.img[0], w.img[1], q);
         int64_t rendered_us = 0;
         overlay_->set_occlusion(setup_.depth.occlusion && depth_ ? &occ_ : nullptr,
                                 last_depth_.get());
@@ -366,6 +384,7 @@ tars::render::HudState FramePipeline::hud_state(const PairWork &w) const
             s.phantom_q[static_cast<size_t>(i)] = (*phantom_)[i];
         s.phantom_out = joints_out_of_limits(setup_.robot, *phantom_);
     }
+    registration_to_hud(w.reg, &s);
     return s;
 }
 
@@ -456,6 +475,7 @@ void FramePipeline::set_registration(const Eigen::Isometry3d &T_offset)
 {
     T_offset_ = T_offset;
     overlay_->set_camera_poses(cam_[0].T_camera_base * T_offset, cam_[1].T_camera_base * T_offset);
+    remake_monitor();
 }
 
 } // namespace tars::client

@@ -20,6 +20,7 @@
 #include "depth/pointer.hpp"
 #include "depth/pointer_tool.hpp"
 #include "depth/voxel_map.hpp"
+#include "calib/registration_error.hpp"
 #include "latency_stats.hpp"
 #include "rectify.hpp"
 #include "render/hud.hpp"
@@ -50,6 +51,9 @@ struct PipelineSetup {
     tars::render::Layout layout = tars::render::Layout::Separate;
     bool hud = true;
     DepthSetup depth;
+    // The flange marker the live registration error looks for
+    // (client/calib/registration_error.hpp); none: not measured.
+    std::optional<tars::calib::FlangeMarker> marker;
 };
 
 // One pair on its way through the stages.
@@ -64,6 +68,9 @@ struct PairWork {
     int64_t composited_us = 0;
     double age_ms = 0; // composition time minus the older image's capture time
     long index = 0;    // 0-based count of pairs rendered so far
+    // The live registration error of this pair (measured before the overlay
+    // is drawn); eye[e].seen false = not measured in that eye.
+    tars::calib::RegistrationError reg;
 };
 
 class FrameSink
@@ -276,11 +283,15 @@ class FramePipeline
     }
     // The newest depth pair into the obstacle map (rate-limited).
     void map_obstacles();
+    // The registration monitor for the cameras the overlay draws with now
+    // (scaled, rectified, nudged by T_offset_).
+    void remake_monitor();
 
     PipelineSetup setup_;
     tars::render::CameraModel cam_[2]; // what the overlay draws with
     Rectifier rect_[2];
     std::unique_ptr<StereoOverlay> overlay_;
+    std::unique_ptr<tars::calib::RegistrationMonitor> monitor_;
     std::optional<tars::kin::JointVector> phantom_;
     long rendered_ = 0, dropped_ = 0, no_joints_ = 0, bad_size_ = 0;
     long skipped_bad_ = 0, bad_frames_ = 0;

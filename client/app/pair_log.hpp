@@ -23,9 +23,11 @@ class PairLog
     // Creates (truncates) the file and writes the header line.
     bool open(const std::string &path, std::string *err);
     // js may be null (no joint state known: the q columns are empty); png
-    // says whether this pair's PNG files were written.
+    // says whether this pair's PNG files were written. reg_px: the live
+    // registration error per eye (mean px), NaN or null = not measured
+    // (empty columns).
     bool append(const tars::stereo_frame_t &f, const tars::joint_state_t *js, int64_t composited_us,
-                bool png, std::string *err);
+                bool png, std::string *err, const double *reg_px = nullptr);
 
   private:
     std::FILE *f_ = nullptr;

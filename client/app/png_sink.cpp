@@ -1,4 +1,5 @@
 #include "png_sink.hpp"
+#include "registration_hook.hpp"
 
 #include <opencv2/imgcodecs.hpp>
 
@@ -38,9 +39,11 @@ bool PngSink::open(const std::string &dir, long every, bool save_raw, std::strin
 bool PngSink::consume(const PairWork &w, bool pixels, std::string *err)
 {
     const tars::joint_state_t *js = w.js ? &*w.js : nullptr;
+    double reg_px[2];
+    registration_columns(w.reg, reg_px);
     // Logged all the same when not written: latency statistics want every pair.
     if (!pixels)
-        return log_.append(*w.msg, js, w.composited_us, false, err);
+        return log_.append(*w.msg, js, w.composited_us, false, err, reg_px);
     const long long id = static_cast<long long>(w.msg->pair_id);
     char name[96];
     bool ok = true;
@@ -59,7 +62,7 @@ bool PngSink::consume(const PairWork &w, bool pixels, std::string *err)
         }
     }
     if (ok)
-        ok = log_.append(*w.msg, js, w.composited_us, true, err);
+        ok = log_.append(*w.msg, js, w.composited_us, true, err, reg_px);
     if (ok)
         written_++;
     return ok;

@@ -153,56 +153,13 @@ void stop_burst(PlanLink &l, int n)
 
 } // namespace
 
-int cmd_send(int argc, char **argv)
+namespace
 {
-    Common c;
-    c.sender = default_sender("tars-plan");
-    const char *file = nullptr;
-    bool reduced = false, bad = false;
-    for (int i = 0; i < argc && !bad; ++i) {
-        std::string a = argv[i];
-        if (common_option(argc, argv, i, c, &bad))
-            continue;
-        if (a == "--reduced-speed") {
-            reduced = true;
-        } else if (a == "--help" || a == "-h") {
-            std::printf("usage: tars-plan send --key KEYFILE [--lcm URL] [--sender NAME] "
-                        "[--timeout S] [--reduced-speed] PLAN.yaml\n"
-                        "  Validates PLAN.yaml locally, signs it, publishes it on TARS_PLAN,\n"
-                        "  sends HEARTBEAT at 20 Hz while it runs and prints its status lines.\n"
-                        "  The first waypoint must be the robot's current pose (tars-plan here).\n"
-                        "  Ctrl-C sends STOP. Exit: 0 COMPLETED, 1 REJECTED/ABORTED/STOPPED,\n"
-                        "  2 usage/file/key error, 3 no status for S s (default 5), 130 Ctrl-C.\n");
-            return 0;
-        } else if (!a.empty() && a[0] == '-') {
-            std::fprintf(stderr, "tars-plan: send: unknown option '%s'\n", a.c_str());
-            return 2;
-        } else if (file) {
-            std::fprintf(stderr, "tars-plan: send: one plan file only (got '%s')\n", a.c_str());
-            return 2;
-        } else {
-            file = argv[i];
-        }
-    }
-    if (bad)
-        return 2;
-    if (!file) {
-        std::fprintf(stderr, "tars-plan: send: no plan file (see tars-plan send --help)\n");
-        return 2;
-    }
-    std::string err;
-    plan_t *plan = load_plan_file(file, &err);
-    if (!plan) {
-        std::fprintf(stderr, "tars-plan: %s\n", err.c_str());
-        return 2;
-    }
-    struct PlanGuard {
-        plan_t *p;
-        ~PlanGuard()
-        {
-            plan_destroy(p);
-        }
-    } guard{plan};
+
+// Validates with the server's rules, signs, publishes, heartbeats and
+// follows the plan until a final status (cmd_send after its file is read).
+int send_plan(const Common &c, plan_t *plan, bool reduced, const char *what)
+{
     plan_rules_t rules;
     plan_rules_default(&rules);
     rules.reduced_speed = reduced;
@@ -210,7 +167,7 @@ int cmd_send(int argc, char **argv)
     robot_model_puma560(&model);
     plan_verdict_t v;
     if (plan_validate(&rules, &model, plan, nullptr, &v) != PLAN_OK) {
-        std::printf("%s: rejected locally (code %d %s): %s\n", file, int(v.code),
+        std::printf("%s: rejected locally (code %d %s): %s\n", what, int(v.code),
                     plan_code_name(v.code), v.reason);
         return 1;
     }
@@ -298,6 +255,71 @@ int cmd_send(int argc, char **argv)
             return 3;
         }
     }
+}
+
+} // namespace
+
+int cmd_send(int argc, char **argv)
+{
+    Common c;
+    c.sender = default_sender("tars-plan");
+    const char *file = nullptr;
+    bool reduced = false, bad = false;
+    for (int i = 0; i < argc && !bad; ++i) {
+        std::string a = argv[i];
+        if (common_option(argc, argv, i, c, &bad))
+            continue;
+        if (a == "--reduced-speed") {
+            reduced = true;
+        } else if (a == "--help" || a == "-h") {
+            std::printf("usage: tars-plan send --key KEYFILE [--lcm URL] [--sender NAME] "
+                        "[--timeout S] [--reduced-speed] PLAN.yaml\n"
+                        "  Validates PLAN.yaml locally, signs it, publishes it on TARS_PLAN,\n"
+                        "  sends HEARTBEAT at 20 Hz while it runs and prints its status lines.\n"
+                        "  The first waypoint must be the robot's current pose (tars-plan here).\n"
+                        "  Ctrl-C sends STOP. Exit: 0 COMPLETED, 1 REJECTED/ABORTED/STOPPED,\n"
+                        "  2 usage/file/key error, 3 no status for S s (default 5), 130 Ctrl-C.\n");
+            return 0;
+        } else if (!a.empty() && a[0] == '-') {
+            std::fprintf(stderr, "tars-plan: send: unknown option '%s'\n", a.c_str());
+            return 2;
+        } else if (file) {
+            std::fprintf(stderr, "tars-plan: send: one plan file only (got '%s')\n", a.c_str());
+            return 2;
+        } else {
+            file = argv[i];
+        }
+    }
+    if (bad)
+        return 2;
+    if (!file) {
+        std::fprintf(stderr, "tars-plan: send: no plan file (see tars-plan send --help)\n");
+        return 2;
+    }
+    std::string err;
+    plan_t *plan = load_plan_file(file, &err);
+    if (!plan) {
+        std::fprintf(stderr, "tars-plan: %s\n", err.c_str());
+        return 2;
+    }
+    struct PlanGuard {
+        plan_t *p;
+        ~PlanGuard()
+        {
+            plan_destroy(p);
+        }
+    } guard{plan};
+    return send_plan(c, plan, reduced, file);
+}
+
+int send_plan(const PlanSendOptions &o, plan_t *plan)
+{
+    Common c;
+    c.key_file = o.key_file.c_str();
+    c.url = o.url.empty() ? nullptr : o.url.c_str();
+    c.sender = o.sender.empty() ? default_sender("tars-plan") : o.sender;
+    c.timeout_s = o.timeout_s;
+    return send_plan(c, plan, o.reduced_speed, "plan");
 }
 
 int cmd_stop(int argc, char **argv)

@@ -95,6 +95,18 @@ std::vector<HudLine> hud_lines(const HudState &s)
                       s.bad_total);
         lines.push_back({buf, s.skipped_bad > 0 || s.joints_stale ? kAmber : kWhite});
     }
+    if (s.reg_measured[0] || s.reg_measured[1]) {
+        std::string eyes;
+        for (int e = 0; e < 2; ++e) {
+            if (s.reg_measured[e])
+                std::snprintf(buf, sizeof buf, "  %s %.2f px", e ? "R" : "L", s.reg_px[e]);
+            else
+                std::snprintf(buf, sizeof buf, "  %s -", e ? "R" : "L");
+            eyes += buf;
+        }
+        lines.push_back({"registration" + eyes + (s.reg_untrusted ? "  OVERLAY NOT TRUSTED" : ""),
+                         s.reg_untrusted ? kRed : kWhite});
+    }
     return lines;
 }
 

@@ -38,6 +38,12 @@ struct HudState {
     HudLink link = HudLink::Unknown;
     bool enabled = false; // drives powered
     bool estop = false;   // emergency stop input active
+    // The live registration error (client/calib/registration_error.hpp):
+    // mean px per eye where the flange marker was measured this pair. No
+    // line when neither eye measured; red with a warning when untrusted.
+    std::array<bool, 2> reg_measured{};
+    std::array<double, 2> reg_px{};
+    bool reg_untrusted = false;
     // Frames skipped since the last one shown (undecodable, non-finite
     // joints, a size the calibration does not fit): > 0 means what is shown
     // is older than what arrived, and the HUD says STALE. bad_total counts all.

@@ -28,6 +28,7 @@ typedef struct lab_options {
     const char *lcm, *motion, *format, *encoding, *jpeg_quality, *bindir, *libdir, *emu_config;
     const char *video, *calib, *key, *objects, *robot_log;
     int width, height, fps;
+    int no_marker;
 } lab_options_t;
 
 static void usage(FILE *out)
@@ -36,7 +37,7 @@ static void usage(FILE *out)
             "usage: %s [--lcm URL] [--motion demo|hold] [--width W] [--height H] [--fps F]\n"
             "       [--format YUYV|RGB24|GREY|MJPEG] [--encoding raw|jpeg] [--jpeg-quality Q]\n"
             "       [--cameras SPECS] [--video scene|pattern] [--calib DIR] [--key FILE]\n"
-            "       [--objects FILE|none] [--robot-log PATH] [--bindir DIR] [--libdir DIR]\n"
+            "       [--objects FILE|none] [--no-marker] [--robot-log PATH] [--bindir DIR] [--libdir DIR]\n"
             "\n"
             "Starts the emulated robot site: tars-puma-emu on a pseudo-terminal, two emulated\n"
             "V4L2 cameras (/dev/video0 left, /dev/video1 right, via LD_PRELOAD of\n"
@@ -62,6 +63,8 @@ static void usage(FILE *out)
             "                   (scene file, docs/lab_scene.md; default: DIR/lab_objects.yaml\n"
             "                   of --calib when it exists: a table, a box on it and a post);\n"
             "                   none: only the arm and the room\n"
+            "  --no-marker      film the gripper without its registration marker plate\n"
+            "                   (a chessboard, tars-calib register; docs/calibration.md)\n"
             "  --robot-log PATH the emulated arm's ground-truth log (tars-puma-emu --log:\n"
             "                   its true joint angles at 50 Hz on CLOCK_MONOTONIC, every\n"
             "                   setpoint it applied), the oracle of tests and of a lab's\n"
@@ -185,6 +188,7 @@ int main(int argc, char **argv)
         {"libdir", required_argument, 0, 'L'}, {"help", no_argument, 0, 'H'},
         {"video", required_argument, 0, 'V'},  {"calib", required_argument, 0, 'C'},
         {"key", required_argument, 0, 'k'},    {"objects", required_argument, 0, 'O'},
+        {"no-marker", no_argument, 0, 'M'},
         {"robot-log", required_argument, 0, 'R'},
         {0, 0, 0, 0}};
     int c;
@@ -221,6 +225,7 @@ int main(int argc, char **argv)
         case 'C': o.calib = optarg; break;
         case 'k': o.key = optarg; break;
         case 'O': o.objects = optarg; break;
+        case 'M': o.no_marker = 1; break;
         case 'R': o.robot_log = optarg; break;
         case 'h':
         case 'H': usage(stdout); return 0;
@@ -348,8 +353,8 @@ int main(int argc, char **argv)
     for (int i = 0; film && i < 2; i++) {
         const char *eye = i ? "right" : "left";
         snprintf(scene[i], sizeof scene[i],
-                 "&source=scene&calib=%s/%s.yaml&pose=%s/%s_pose.yaml&truth=%s%s", o.calib, eye,
-                 o.calib, eye, truth_name, objects);
+                 "&source=scene&calib=%s/%s.yaml&pose=%s/%s_pose.yaml&truth=%s%s&marker=%d",
+                 o.calib, eye, o.calib, eye, truth_name, objects, !o.no_marker);
     }
     if (o.emu_config)
         snprintf(cams, sizeof cams, "%s", o.emu_config);

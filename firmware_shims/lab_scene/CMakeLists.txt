@@ -13,5 +13,6 @@ add_library(tars_lab_scene SHARED lab_scene.cpp lab_background.cpp)
 set_target_properties(tars_lab_scene PROPERTIES
   C_VISIBILITY_PRESET hidden CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
 target_include_directories(tars_lab_scene PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(tars_lab_scene PRIVATE tars_truth_ring tars_depth tars_render tars_kin tars_base opencv_calib3d)
+target_link_libraries(tars_lab_scene PRIVATE tars_truth_ring tars_depth tars_render tars_kin tars_base tars_calib_target
+  opencv_calib3d)
 target_link_options(tars_lab_scene PRIVATE LINKER:--exclude-libs,ALL LINKER:--no-undefined)

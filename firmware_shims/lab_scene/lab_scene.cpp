@@ -12,7 +12,10 @@
 #include "truth_ring.h"
 
 #include "depth/raycast.hpp"
+#include "calib/flange_marker.hpp"
+#include "calib/target_render.hpp"
 #include "kin/arm_geometry.hpp"
+#include "kin/forward.hpp"
 #include "kin/robot_model.hpp"
 #include "render/camera_model.hpp"
 #include "render/gl_context.hpp"
@@ -47,6 +50,10 @@ constexpr int64_t kReopenEveryUs = 250000;
 // writer (the emulator was restarted and made a new ring under the name).
 constexpr int64_t kStaleUs = 1000000;
 constexpr size_t kNoiseSlack = 8192; // per-frame offsets into the noise table
+// The marker plate's mask id: above the scene files' usual ids, below 255.
+constexpr uint8_t kMaskMarker = 253;
+// The printed marker's black and white, in grey levels before vignetting.
+constexpr double kInkBlack = 28, kInkWhite = 226;
 
 uint64_t splitmix64(uint64_t *x)
 {
@@ -91,6 +98,13 @@ struct tars_lab_scene {
     tars::SceneGeometry arm;
     tars::depth::PixelRays rays; // pixel centres, full size: the arm's exact depth
     tars::depth::ModelDepth arm_depth;
+    // The flange marker (cfg->marker): its definition, its printed face and
+    // the lens's rays, 3x3 per pixel, computed once.
+    bool marker = false;
+    tars::calib::FlangeMarker fm;
+    std::unique_ptr<tars::calib::TargetFace> face;
+    tars::calib::RayMap marker_rays;
+    std::vector<tars::calib::TargetSample> samples;
 
     ~tars_lab_scene()
     {
@@ -216,6 +230,44 @@ void add_noise(const tars_lab_scene *s, uint32_t sequence, uint8_t *rgb, size_t 
     }
 }
 
+// Paints the printed chessboard over the pixels where the plate is the
+// nearest surface (mask id kMaskMarker): ray cast through the lens onto the
+// plate's plane, 3x3 samples per pixel, vignetted like the rest. Where the
+// arm hides the plate the mask says so and nothing is painted.
+void paint_marker(tars_lab_scene *s, const Eigen::Isometry3d &T_base_flange, uint8_t *rgb)
+{
+    const cv::Mat &mask = s->ov.mask;
+    cv::Rect roi = s->ov.roi & cv::Rect(0, 0, s->bg.width, s->bg.height);
+    int x0 = roi.x + roi.width, y0 = roi.y + roi.height, x1 = -1, y1 = -1;
+    for (int v = roi.y; v < roi.y + roi.height; v++) {
+        const uint8_t *m = mask.ptr<uint8_t>(v);
+        for (int u = roi.x; u < roi.x + roi.width; u++)
+            if (m[u] == kMaskMarker)
+                x0 = std::min(x0, u), x1 = std::max(x1, u), y0 = std::min(y0, v), y1 = std::max(y1, v);
+    }
+    if (x1 < 0)
+        return;
+    const Eigen::Isometry3d T_cam_marker = s->cam.T_camera_base * T_base_flange * s->fm.T_flange_marker;
+    cv::Rect box(x0, y0, x1 - x0 + 1, y1 - y0 + 1);
+    if (!tars::calib::sample_target(s->marker_rays, *s->face, T_cam_marker, box, &s->samples))
+        return;
+    for (int v = box.y; v < box.y + box.height; v++) {
+        const uint8_t *m = mask.ptr<uint8_t>(v);
+        for (int u = box.x; u < box.x + box.width; u++) {
+            if (m[u] != kMaskMarker)
+                continue;
+            const auto &t = s->samples[static_cast<size_t>(v) * s->bg.width + u];
+            if (t.coverage <= 0)
+                continue;
+            double g = s->bg.gain[static_cast<size_t>(v) * s->bg.width + u] / 256.0;
+            double lit = (kInkBlack + (kInkWhite - kInkBlack) * t.reflectance) * g;
+            uint8_t *d = rgb + (static_cast<size_t>(v) * s->bg.width + u) * 3;
+            for (int c = 0; c < 3; c++)
+                d[c] = static_cast<uint8_t>(std::lround(t.coverage * lit + (1 - t.coverage) * d[c]));
+        }
+    }
+}
+
 } // namespace
 
 extern "C" {
@@ -263,6 +315,13 @@ tars_lab_scene_create(const tars_lab_scene_cfg *cfg, char *err, size_t errlen)
         tars::render::DrawStyle steel;
         steel.r = 178, steel.g = 181, steel.b = 186, steel.alpha = 1.0, steel.segments = 50;
         s->items.push_back({&s->arm, steel});
+        if (cfg->marker) {
+            s->marker = true;
+            s->fm = tars::calib::default_flange_marker();
+            s->face = std::make_unique<tars::calib::TargetFace>(s->fm.board, s->fm.margin_squares);
+            s->marker_rays =
+                tars::calib::make_ray_map(s->cam.K, s->cam.dist, s->cam.width, s->cam.height, 3);
+        }
         try_open_truth(s.get(), tars_mono_us());
         return s.release();
     } catch (const std::exception &e) {
@@ -285,14 +344,24 @@ __attribute__((visibility("default"))) int tars_lab_scene_render(tars_lab_scene 
             for (int j = 0; j < 6; j++)
                 q[j] = st.q[j];
             s->arm = tars::kin::arm_geometry(s->robot, q, st.gripper);
+            if (s->marker)
+                s->arm.boxes.push_back(tars::calib::marker_plate_box(
+                    s->fm, tars::kin::flange_pose(s->robot, q), kMaskMarker));
         }
         std::string why;
         if (rc != 2) {
             s->arm_depth.set(s->arm, s->cam.T_camera_base);
-            if (!s->renderer->draw(s->cam, s->items, &s->ov, &why))
+            if (!s->renderer->draw(s->cam, s->items, &s->ov, &why)) {
                 rc = -EIO;
-            else
+            } else {
                 composite_rgb(s->ov, s->bg, s->rays, s->arm_depth, rgb);
+                if (s->marker) {
+                    tars::kin::JointVector q;
+                    for (int j = 0; j < 6; j++)
+                        q[j] = st.q[j];
+                    paint_marker(s, tars::kin::flange_pose(s->robot, q), rgb);
+                }
+            }
         }
     } catch (const std::exception &) {
         rc = -ENOMEM; // a bad_alloc in geometry or rendering: film the room only

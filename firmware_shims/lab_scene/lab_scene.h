@@ -29,8 +29,10 @@ struct tars_lab_scene_cfg {
     const char *truth;      /* truth ring name, "/tars-truth" (required) */
     const char *scene;      /* scene objects YAML, or NULL/"" for none */
     uint32_t width, height; /* output size; the calibration is scaled to it */
-    double noise_sigma;     /* sensor noise, grey levels (std dev); 0 = none */
-    uint64_t seed;          /* noise seed: same seed + sequence = same noise */
+    double noise_sigma; /* sensor noise, grey levels (std dev); 0 = none */
+    uint64_t seed;      /* noise seed: same seed + sequence = same noise */
+    int marker;         /* 1: the registration marker plate on the gripper
+                         * (client/calib/flange_marker.hpp), a chessboard */
 };
 
 struct tars_lab_scene;

@@ -346,6 +346,17 @@ static int key_noise(struct emu_dev_cfg *d, const char *v, char *err, size_t err
     return 0;
 }
 
+/* marker=0|1: the registration marker plate on the gripper (lab_scene.h). */
+static int key_marker(struct emu_dev_cfg *d, const char *v, char *err, size_t errlen)
+{
+    if (strcmp(v, "0") && strcmp(v, "1")) {
+        snprintf(err, errlen, "expected 0 or 1, got \"%s\"", v);
+        return -1;
+    }
+    d->marker = v[0] == '1';
+    return 0;
+}
+
 static int key_caps(struct emu_dev_cfg *d, const char *v, char *err, size_t errlen)
 {
     static const char *const names[] = {"capture", "output", "m2m", "meta"};
@@ -456,7 +467,7 @@ static const struct {
     {"caps", key_caps},
     /* source=scene */
     {"calib", key_calib}, {"pose", key_pose}, {"truth", key_truth}, {"scene", key_scene},
-    {"noise", key_noise},
+    {"noise", key_noise}, {"marker", key_marker},
     /* fault injection */
     {"drop", key_drop}, {"drop_every", key_drop_every}, {"late_us", key_late_us},
     {"jitter_us", key_jitter_us}, {"seed", key_seed}, {"error_every", key_error_every},
@@ -607,8 +618,8 @@ int emu_config_parse_spec(const char *spec, size_t len, int index, struct emu_de
     /* The scene source's files are all or nothing: a camera that cannot
      * film is a configuration error now, not a silent black stream later. */
     unsigned scene_keys = 0;
-    static const char *const scene_names[] = {"calib", "pose", "truth", "scene", "noise"};
-    for (int i = 0; i < 5; i++)
+    static const char *const scene_names[] = {"calib", "pose", "truth", "scene", "noise", "marker"};
+    for (int i = 0; i < 6; i++)
         scene_keys |= 1u << key_index(scene_names[i]);
     if (strcmp(out->source, "scene") == 0) {
         for (int i = 0; i < 3; i++)
@@ -617,7 +628,7 @@ int emu_config_parse_spec(const char *spec, size_t len, int index, struct emu_de
                 return -EINVAL;
             }
     } else if (seen & scene_keys) {
-        for (int i = 0; i < 5; i++)
+        for (int i = 0; i < 6; i++)
             if (seen & (1u << key_index(scene_names[i]))) {
                 snprintf(err, errlen, "key \"%s\": only with source=scene", scene_names[i]);
                 return -EINVAL;

@@ -58,6 +58,7 @@ struct emu_dev_cfg {
      * file (each "" when not given) and the sensor noise (grey levels). */
     char calib[EMU_SOURCE_MAX], pose[EMU_SOURCE_MAX], truth[EMU_SOURCE_MAX], scene[EMU_SOURCE_MAX];
     double noise;
+    int marker;                  /* marker=1: the flange marker plate is filmed */
     enum emu_kind kind;          /* what QUERYCAP says the node is (caps=) */
 
     /* Fault injection (docs/v4l2emu.md, "Faults"); 0 = off unless noted. */

@@ -98,6 +98,7 @@ static int scene_start(void **self, const struct emu_dev_cfg *cfg, uint32_t widt
         .width = width,
         .height = height,
         .noise_sigma = cfg->noise,
+        .marker = cfg->marker,
         /* Each camera its own noise, as two sensors have. */
         .seed = cfg->seed * 1000003u + (uint64_t)cfg->index,
     };
