@@ -29,7 +29,8 @@
 using namespace tars::calib;
 using calib_test::make_tmpdir;
 
-namespace {
+namespace
+{
 
 const std::string kLab = TARS_LAB_CALIB;
 const std::string kData = TARS_TEST_DATA;
@@ -39,7 +40,8 @@ tars::render::CameraModel lab_cam(int e)
     tars::render::CameraModel c;
     std::string err;
     const char *s = e ? "right" : "left";
-    ck_assert_msg(tars::render::load_camera(kLab + "/" + s + ".yaml", kLab + "/" + s + "_pose.yaml", &c, &err),
+    ck_assert_msg(tars::render::load_camera(kLab + "/" + s + ".yaml", kLab + "/" + s + "_pose.yaml",
+                                            &c, &err),
                   "%s", err.c_str());
     return c;
 }
@@ -58,8 +60,9 @@ double rot_deg(const Eigen::Isometry3d &a, const Eigen::Isometry3d &b)
 
 // Observations of the stops with corners projected through the truth plus
 // Gaussian noise.
-std::vector<RegObservation> observe(const std::vector<tars::kin::JointVector> &qs, const RegCamera cams[2],
-                                    const Eigen::Isometry3d X[2], const FlangeMarker &m, double sigma)
+std::vector<RegObservation> observe(const std::vector<tars::kin::JointVector> &qs,
+                                    const RegCamera cams[2], const Eigen::Isometry3d X[2],
+                                    const FlangeMarker &m, double sigma)
 {
     std::mt19937 rng(5);
     std::normal_distribution<double> n(0, sigma);
@@ -91,8 +94,8 @@ std::vector<tars::kin::JointVector> planned_stops(int n, double tilt, double rol
     std::string err;
     tars::kin::JointVector start;
     start << 0, 0.6, -2.4, 0, 0.4, 0;
-    ck_assert_msg(plan_registration(tars::kin::RobotModel::puma560(), start, default_flange_marker(), cams,
-                                    est, n, po, &pp, &err),
+    ck_assert_msg(plan_registration(tars::kin::RobotModel::puma560(), start,
+                                    default_flange_marker(), cams, est, n, po, &pp, &err),
                   "%s", err.c_str());
     ck_assert_uint_eq(pp.q.size(), size_t(n));
     return pp.q;
@@ -107,12 +110,14 @@ START_TEST(solve_recovers_synthetic_truth)
     Eigen::Isometry3d X[2] = {c[0].T_camera_base, c[1].T_camera_base};
     FlangeMarker truth = default_flange_marker();
     // The marker is not where the nominal mount says: 3 mm and 1 degree off.
-    truth.T_flange_marker = truth.T_flange_marker * Eigen::AngleAxisd(0.017, Eigen::Vector3d::UnitY());
+    truth.T_flange_marker =
+        truth.T_flange_marker * Eigen::AngleAxisd(0.017, Eigen::Vector3d::UnitY());
     truth.T_flange_marker.translation() += Eigen::Vector3d(0.003, -0.002, 0.001);
     auto obs = observe(planned_stops(10, 25, 60), cams, X, truth, 0.1);
     RegResult r;
     std::string err;
-    ck_assert_msg(solve_registration(obs, cams, default_flange_marker(), &r, &err), "%s", err.c_str());
+    ck_assert_msg(solve_registration(obs, cams, default_flange_marker(), &r, &err), "%s",
+                  err.c_str());
     for (int e = 0; e < 2; ++e) {
         double dt = (r.T_camera_base[e].translation() - X[e].translation()).norm() * 1e3;
         double dr = rot_deg(r.T_camera_base[e], X[e]);
@@ -121,7 +126,8 @@ START_TEST(solve_recovers_synthetic_truth)
         ck_assert_msg(dt < 1.5 && dr < 0.08, "eye %d off by %.3f mm %.4f deg", e, dt, dr);
         ck_assert_msg(r.rms_px[e] < 0.2, "rms %.3f", r.rms_px[e]);
     }
-    double dy = (r.T_flange_marker.translation() - truth.T_flange_marker.translation()).norm() * 1e3;
+    double dy =
+        (r.T_flange_marker.translation() - truth.T_flange_marker.translation()).norm() * 1e3;
     ck_assert_msg(dy < 1.0, "T_flange_marker off by %.3f mm", dy);
 }
 END_TEST
@@ -210,14 +216,77 @@ START_TEST(plans_are_gentle)
 }
 END_TEST
 
-namespace {
+namespace
+{
+
+// A camera at centre c looking at `at` (world z up), OpenCV axes.
+Eigen::Isometry3d look_at(const Eigen::Vector3d &c, const Eigen::Vector3d &at)
+{
+    Eigen::Vector3d z = (at - c).normalized(), x = z.cross(Eigen::Vector3d::UnitZ()).normalized(),
+                    y = z.cross(x);
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    T.linear().row(0) = x, T.linear().row(1) = y, T.linear().row(2) = z;
+    T.translation() = -T.linear() * c;
+    return T;
+}
+
+} // namespace
+
+// The registration plan itself is well conditioned: the flange turns by
+// 15-30 deg about at least two axes between its stops, for the lab's
+// default cameras and for the pair test_calib_lab moves elsewhere, with
+// every stop's marker predicted in view of both cameras. (The first lab
+// runs planned stops whose rotations spread < 3 deg and were refused.)
+START_TEST(registration_plan_is_well_conditioned)
+{
+    const tars::kin::RobotModel robot = tars::kin::RobotModel::puma560();
+    tars::render::CameraModel c[2] = {lab_cam(0), lab_cam(1)};
+    RegCamera cams[2] = {reg_cam(c[0]), reg_cam(c[1])};
+    Eigen::Isometry3d rigs[2][2] = {{c[0].T_camera_base, c[1].T_camera_base}, {}};
+    rigs[1][0] = look_at({1.70, -1.15, 1.30}, {0.40, 0.05, 0.70});
+    Eigen::Vector3d right = rigs[1][0].linear().row(0).transpose();
+    rigs[1][1] = look_at(Eigen::Vector3d(1.70, -1.15, 1.30) + 0.12 * right,
+                         Eigen::Vector3d(0.40, 0.05, 0.70) + 0.12 * right);
+    tars::kin::JointVector start;
+    start << 0, 0.6, -2.4, 0, 0.4, 0;
+    for (int k = 0; k < 2; ++k) {
+        for (unsigned seed : {1u, 2u, 3u}) {
+            PlanOptions po;
+            po.seed = seed;
+            PlannedPoses pp;
+            std::string err;
+            ck_assert_msg(plan_registration(robot, start, default_flange_marker(), cams, rigs[k],
+                                            15, po, &pp, &err),
+                          "%s", err.c_str());
+            std::vector<RegObservation> obs =
+                observe(pp.q, cams, rigs[k], default_flange_marker(), 0);
+            RotationSpread sp = rotation_spread(obs);
+            std::printf("  %s cameras, seed %u: %zu stops, rotation spread %.1f %.1f %.1f deg\n",
+                        k ? "moved" : "default", seed, pp.q.size(), sp.deg[0], sp.deg[1],
+                        sp.deg[2]);
+            ck_assert_msg(sp.second() >= 12, "rotation spread %.1f %.1f %.1f deg", sp.deg[0],
+                          sp.deg[1], sp.deg[2]);
+            for (const RegObservation &o : obs)
+                for (int e = 0; e < 2; ++e)
+                    for (const cv::Point2f &p : o.corners[e])
+                        ck_assert_msg(p.x > 0 && p.y > 0 && p.x < cams[e].width &&
+                                          p.y < cams[e].height,
+                                      "%s: corner outside the image", o.label.c_str());
+        }
+    }
+}
+END_TEST
+
+namespace
+{
 
 // The lab's left camera filming the marker plate at q: grey image.
 cv::Mat film_marker(const tars::render::CameraModel &c, const tars::kin::JointVector &q,
                     const FlangeMarker &m, const RayMap &rays)
 {
     TargetFace face(m.board, m.margin_squares);
-    Eigen::Isometry3d T = c.T_camera_base * tars::kin::flange_pose(tars::kin::RobotModel::puma560(), q) *
+    Eigen::Isometry3d T = c.T_camera_base *
+                          tars::kin::flange_pose(tars::kin::RobotModel::puma560(), q) *
                           m.T_flange_marker;
     return render_target_image(rays, face, T, 120);
 }
@@ -246,12 +315,14 @@ START_TEST(marker_corner_order_and_live_error)
         cv::cvtColor(g, bgr, cv::COLOR_GRAY2BGR);
         RegistrationError e = mon.measure(bgr, bgr, q);
         ck_assert(e.eye[0].predicted && e.eye[0].seen);
-        ck_assert_msg(e.eye[0].mean_px < 0.3, "%.3f px with the true calibration", e.eye[0].mean_px);
+        ck_assert_msg(e.eye[0].mean_px < 0.3, "%.3f px with the true calibration",
+                      e.eye[0].mean_px);
         ck_assert(!e.untrusted || e.eye[1].mean_px > kRegistrationWarnPx);
         ++measured;
         // A camera pose 0.5 degree off: the error shows and the HUD warns.
         tars::render::CameraModel off = c[0];
-        off.T_camera_base = Eigen::AngleAxisd(0.5 * M_PI / 180, Eigen::Vector3d::UnitY()) * off.T_camera_base;
+        off.T_camera_base =
+            Eigen::AngleAxisd(0.5 * M_PI / 180, Eigen::Vector3d::UnitY()) * off.T_camera_base;
         RegistrationMonitor bad(tars::kin::RobotModel::puma560(), off, c[1], m);
         RegistrationError eb = bad.measure(bgr, bgr, q);
         ck_assert(eb.eye[0].seen);
@@ -274,8 +345,8 @@ START_TEST(marker_corner_order_and_live_error)
             ck_assert_msg(line->text.find(want) != std::string::npos, "%s", line->text.c_str());
             bool warned = line->text.find("OVERLAY NOT TRUSTED") != std::string::npos;
             bool red = line->bgr[2] > 200 && line->bgr[1] < 100;
-            ck_assert_msg(warned == r.untrusted && red == r.untrusted, "%s: '%s'", k ? "bad" : "true",
-                          line->text.c_str());
+            ck_assert_msg(warned == r.untrusted && red == r.untrusted, "%s: '%s'",
+                          k ? "bad" : "true", line->text.c_str());
             double px[2];
             tars::client::registration_columns(r, px);
             ck_assert(std::abs(px[0] - r.eye[0].mean_px) < 1e-12);
@@ -315,17 +386,19 @@ START_TEST(imports_opencv)
         fe << "R" << R << "T" << T;
     }
     std::string out = d + "/out", text;
-    int rc = calib_test::run({TARS_CALIB_BIN, "import", "opencv", d + "/intrinsics.yml", d + "/extrinsics.xml",
-                              "--size", "640x480", "--out", out},
+    int rc = calib_test::run({TARS_CALIB_BIN, "import", "opencv", d + "/intrinsics.yml",
+                              d + "/extrinsics.xml", "--size", "640x480", "--out", out},
                              &text);
     ck_assert_msg(rc == 0, "exit %d: %s", rc, text.c_str());
     tars::render::CameraModel c;
     std::string err;
     ck_assert_msg(tars::render::load_camera_info(out + "/right.yaml", &c, &err), "%s", err.c_str());
-    ck_assert(std::abs(c.K(0, 0) - 537.4) < 1e-9 && c.width == 640 && std::abs(c.dist[4] - 0.01) < 1e-12);
+    ck_assert(std::abs(c.K(0, 0) - 537.4) < 1e-9 && c.width == 640 &&
+              std::abs(c.dist[4] - 0.01) < 1e-12);
     ck_assert_msg(std::abs(c.P(0, 3)) > 100, "P has no baseline term: %g", c.P(0, 3));
     std::string st = calib_test::slurp(out + "/stereo.yaml");
-    ck_assert_msg(st.find("T_right_left") != std::string::npos && st.find("-3.33") != std::string::npos,
+    ck_assert_msg(st.find("T_right_left") != std::string::npos &&
+                      st.find("-3.33") != std::string::npos,
                   "%s", st.c_str());
     // A rational-model term cannot be carried: refused, nothing written.
     D1.at<double>(5) = 0.2;
@@ -333,14 +406,14 @@ START_TEST(imports_opencv)
         cv::FileStorage fs(d + "/intrinsics.yml", cv::FileStorage::WRITE);
         fs << "M1" << M1 << "D1" << D1 << "M2" << M2 << "D2" << D2;
     }
-    rc = calib_test::run({TARS_CALIB_BIN, "import", "opencv", d + "/intrinsics.yml", d + "/extrinsics.xml",
-                          "--size", "640x480", "--out", d + "/out2"},
+    rc = calib_test::run({TARS_CALIB_BIN, "import", "opencv", d + "/intrinsics.yml",
+                          d + "/extrinsics.xml", "--size", "640x480", "--out", d + "/out2"},
                          &text);
-    ck_assert_msg(rc == 1 && text.find("D1: coefficient 5 is non-zero") != std::string::npos, "%d %s", rc,
-                  text.c_str());
+    ck_assert_msg(rc == 1 && text.find("D1: coefficient 5 is non-zero") != std::string::npos,
+                  "%d %s", rc, text.c_str());
     ck_assert(!calib_test::exists(d + "/out2"));
-    rc = calib_test::run({TARS_CALIB_BIN, "import", "opencv", d + "/missing.yml", d + "/extrinsics.xml",
-                          "--size", "640x480", "--out", d + "/out3"},
+    rc = calib_test::run({TARS_CALIB_BIN, "import", "opencv", d + "/missing.yml",
+                          d + "/extrinsics.xml", "--size", "640x480", "--out", d + "/out3"},
                          &text);
     ck_assert_msg(rc == 1 && text.find("missing.yml") != std::string::npos, "%s", text.c_str());
 }
@@ -349,8 +422,9 @@ END_TEST
 START_TEST(imports_kalibr)
 {
     std::string d = make_tmpdir(), text;
-    int rc = calib_test::run({TARS_CALIB_BIN, "import", "kalibr", kData + "/calib/camchain.yaml", "--out", d + "/k"},
-                             &text);
+    int rc = calib_test::run(
+        {TARS_CALIB_BIN, "import", "kalibr", kData + "/calib/camchain.yaml", "--out", d + "/k"},
+        &text);
     ck_assert_msg(rc == 0, "exit %d: %s", rc, text.c_str());
     tars::render::CameraModel c0, c1;
     std::string err;
@@ -361,11 +435,11 @@ START_TEST(imports_kalibr)
     ck_assert(std::abs(c1.dist[0] + 0.2837) < 1e-12 && c1.dist[4] == 0.0);
     std::string st = calib_test::slurp(d + "/k/stereo.yaml");
     ck_assert_msg(st.find("-0.1101") != std::string::npos, "%s", st.c_str());
-    rc = calib_test::run({TARS_CALIB_BIN, "import", "kalibr", kData + "/calib/camchain_equidistant.yaml",
-                          "--out", d + "/e"},
+    rc = calib_test::run({TARS_CALIB_BIN, "import", "kalibr",
+                          kData + "/calib/camchain_equidistant.yaml", "--out", d + "/e"},
                          &text);
-    ck_assert_msg(rc == 1 && text.find("cam0.distortion_model: 'equidistant'") != std::string::npos, "%s",
-                  text.c_str());
+    ck_assert_msg(rc == 1 && text.find("cam0.distortion_model: 'equidistant'") != std::string::npos,
+                  "%s", text.c_str());
     ck_assert(!calib_test::exists(d + "/e"));
     ck_assert_int_eq(calib_test::run({TARS_CALIB_BIN, "import", "kalibr"}, &text), 2);
 }
@@ -379,6 +453,7 @@ int main()
     tcase_add_test(t, solve_recovers_synthetic_truth);
     tcase_add_test(t, solve_refuses_ill_conditioned);
     tcase_add_test(t, plans_are_gentle);
+    tcase_add_test(t, registration_plan_is_well_conditioned);
     tcase_add_test(t, marker_corner_order_and_live_error);
     suite_add_tcase(s, t);
     TCase *i = tcase_create("import");
