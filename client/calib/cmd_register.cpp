@@ -143,17 +143,19 @@ std::string q_text(const std::array<double, 6> &q)
 }
 
 std::string report_json(const std::vector<RegObservation> &obs, const RegResult &r,
-                        const RotationSpread &sp)
+                        const RotationSpread sp[2])
 {
-    char b[512];
+    char b[640];
     std::string j = "{\n";
     std::snprintf(b, sizeof b,
                   "  \"rms_px\": {\"left\": %.4f, \"right\": %.4f},\n"
                   "  \"mean_mm\": {\"left\": %.4f, \"right\": %.4f},\n"
                   "  \"max_mm\": {\"left\": %.4f, \"right\": %.4f},\n"
-                  "  \"rotation_spread_deg\": [%.2f, %.2f, %.2f],\n  \"iterations\": %d,\n",
+                  "  \"rotation_spread_deg\": {\"left\": [%.2f, %.2f, %.2f], \"right\": [%.2f, "
+                  "%.2f, %.2f]},\n  \"iterations\": %d,\n",
                   r.rms_px[0], r.rms_px[1], r.mean_mm[0], r.mean_mm[1], r.max_mm[0], r.max_mm[1],
-                  sp.deg[0], sp.deg[1], sp.deg[2], r.iterations);
+                  sp[0].deg[0], sp[0].deg[1], sp[0].deg[2], sp[1].deg[0], sp[1].deg[1],
+                  sp[1].deg[2], r.iterations);
     j += b;
     j += "  \"poses\": [\n";
     for (size_t i = 0; i < obs.size(); ++i) {
@@ -376,7 +378,10 @@ int cmd_register(int argc, char **argv)
         std::fprintf(stderr, "tars-calib: %s; nothing written to %s\n", err.c_str(), out.c_str());
         return 1;
     }
-    RotationSpread sp = rotation_spread(obs);
+    RotationSpread sp[2] = {rotation_spread(obs, 0), rotation_spread(obs, 1)};
+    std::printf("tars-calib: rotation spread %.1f, %.1f, %.1f deg (left), %.1f, %.1f, %.1f deg "
+                "(right)\n",
+                sp[0].deg[0], sp[0].deg[1], sp[0].deg[2], sp[1].deg[0], sp[1].deg[1], sp[1].deg[2]);
     OutputDir od(out);
     const char *side[2] = {"left", "right"};
     for (int e = 0; e < 2; ++e) {

@@ -194,13 +194,16 @@ Eigen::Isometry3d snap(Eigen::Isometry3d T)
 
 } // namespace
 
-RotationSpread rotation_spread(const std::vector<RegObservation> &obs)
+RotationSpread rotation_spread(const std::vector<RegObservation> &obs, int eye)
 {
     RotationSpread s;
     Eigen::Matrix3d M = Eigen::Matrix3d::Zero();
     int n = 0;
+    auto counts = [&](size_t i) { return eye < 0 || obs[i].seen[eye]; };
     for (size_t i = 0; i < obs.size(); ++i)
         for (size_t j = i + 1; j < obs.size(); ++j) {
+            if (!counts(i) || !counts(j))
+                continue;
             Eigen::AngleAxisd aa(obs[i].T_base_flange.linear().transpose() *
                                  obs[j].T_base_flange.linear());
             // In the base frame, so the advice names base axes.
@@ -248,22 +251,31 @@ bool solve_registration(const std::vector<RegObservation> &obs, const RegCamera 
             return false;
         }
     }
-    RotationSpread sp = rotation_spread(obs);
-    if (sp.second() < kMinRotationSpreadDeg) {
-        char b[512];
+    // Each eye's hand-eye solve has only the poses that eye saw: each set
+    // must turn about two axes.
+    for (int e = 0; e < 2; ++e) {
+        RotationSpread sp = rotation_spread(obs, e);
+        if (sp.second() >= kMinRotationSpreadDeg)
+            continue;
+        char b[600];
         const Eigen::Vector3d &a = sp.main_axis;
+        int n = 0;
+        for (const RegObservation &o : obs)
+            n += o.seen[e];
         if (sp.largest() < kMinRotationSpreadDeg)
             std::snprintf(b, sizeof b,
-                          "ill-conditioned: the flange hardly turns between the poses (rotation "
-                          "spread %.1f, %.1f, %.1f deg, need >= %.0f about two axes): add poses "
-                          "tilted by 15-30 deg about two different axes, e.g. base x and base y",
-                          sp.deg[0], sp.deg[1], sp.deg[2], kMinRotationSpreadDeg);
+                          "ill-conditioned: the flange hardly turns between the %d poses the %s "
+                          "camera saw (rotation spread %.1f, %.1f, %.1f deg, need >= %.0f about "
+                          "two axes): add poses tilted by 15-30 deg about two different axes, "
+                          "e.g. base x and base y",
+                          n, eye[e], sp.deg[0], sp.deg[1], sp.deg[2], kMinRotationSpreadDeg);
         else
             std::snprintf(b, sizeof b,
-                          "ill-conditioned: the poses turn about one axis only (%.1f deg about "
-                          "base [%.2f %.2f %.2f], %.1f deg about any other, need >= %.0f): add "
-                          "poses tilted by 15-30 deg about an axis perpendicular to it",
-                          sp.deg[2], tidy(a.x()), tidy(a.y()), tidy(a.z()), sp.deg[1],
+                          "ill-conditioned: the %d poses the %s camera saw turn about one axis "
+                          "only (%.1f deg about base [%.2f %.2f %.2f], %.1f deg about any other, "
+                          "need >= %.0f): add poses tilted by 15-30 deg about an axis "
+                          "perpendicular to it",
+                          n, eye[e], sp.deg[2], tidy(a.x()), tidy(a.y()), tidy(a.z()), sp.deg[1],
                           kMinRotationSpreadDeg);
         *err = b;
         return false;

@@ -55,6 +55,8 @@ struct RegResult {
 // frame) that the poses turn most about. A hand-eye solve needs turns about
 // two non-parallel axes: second() small means the poses turn about one
 // axis only (main_axis), largest() small that they hardly turn at all.
+// With eye 0 or 1, only the poses where that eye found the marker count
+// (those are the ones its hand-eye solve has); -1 counts every pose.
 struct RotationSpread {
     Eigen::Vector3d deg = Eigen::Vector3d::Zero();
     Eigen::Vector3d main_axis = Eigen::Vector3d::UnitZ();
@@ -67,7 +69,7 @@ struct RotationSpread {
         return deg[2];
     }
 };
-RotationSpread rotation_spread(const std::vector<RegObservation> &obs);
+RotationSpread rotation_spread(const std::vector<RegObservation> &obs, int eye = -1);
 
 // Below these the solve is ill-conditioned (docs/calibration.md).
 constexpr double kMinRotationSpreadDeg = 8.0;
