@@ -157,6 +157,10 @@ std::string report_json(const std::vector<RegObservation> &obs, const RegResult 
                   sp[0].deg[0], sp[0].deg[1], sp[0].deg[2], sp[1].deg[0], sp[1].deg[1],
                   sp[1].deg[2], r.iterations);
     j += b;
+    j += "  \"notes\": [";
+    for (size_t i = 0; i < r.notes.size(); ++i)
+        j += (i ? ", " : "") + json_str(r.notes[i]);
+    j += "],\n";
     j += "  \"poses\": [\n";
     for (size_t i = 0; i < obs.size(); ++i) {
         std::snprintf(b, sizeof b,
@@ -378,6 +382,8 @@ int cmd_register(int argc, char **argv)
         std::fprintf(stderr, "tars-calib: %s; nothing written to %s\n", err.c_str(), out.c_str());
         return 1;
     }
+    for (const std::string &n : r.notes)
+        std::printf("tars-calib: %s\n", n.c_str());
     RotationSpread sp[2] = {rotation_spread(obs, 0), rotation_spread(obs, 1)};
     std::printf("tars-calib: rotation spread %.1f, %.1f, %.1f deg (left), %.1f, %.1f, %.1f deg "
                 "(right)\n",

@@ -3,6 +3,7 @@
 #include <Eigen/Dense>
 #include <opencv2/calib3d.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -236,8 +237,13 @@ std::vector<cv::Point2f> project_marker(const RegCamera &cam, const Eigen::Isome
     return out;
 }
 
-bool solve_registration(const std::vector<RegObservation> &obs, const RegCamera cams[2],
-                        const FlangeMarker &marker, RegResult *out, std::string *err)
+namespace
+{
+
+// One solve over every corner set marked seen: the checks, the hand-eye
+// initial values and the joint refinement.
+bool solve_once(const std::vector<RegObservation> &obs, const RegCamera cams[2],
+                const FlangeMarker &marker, RegResult *out, std::string *err)
 {
     const char *eye[2] = {"left", "right"};
     Problem p{obs, cams, board_points(marker)};
@@ -359,6 +365,82 @@ bool solve_registration(const std::vector<RegObservation> &obs, const RegCamera 
     }
     *out = r;
     return true;
+}
+
+// RMS px of one eye's corners against the marker projected from a solve.
+double corner_rms(const RegCamera &cam, const RegResult &r, int e, const RegObservation &o,
+                  const std::vector<cv::Point2f> &corners, const std::vector<Eigen::Vector3d> &pts)
+{
+    Eigen::Isometry3d T = r.T_camera_base[e] * o.T_base_flange * r.T_flange_marker;
+    double s2 = 0;
+    for (size_t i = 0; i < pts.size(); ++i) {
+        cv::Point2d q = project(cam, T * pts[i]);
+        s2 += std::pow(q.x - corners[i].x, 2) + std::pow(q.y - corners[i].y, 2);
+    }
+    return std::sqrt(s2 / double(pts.size()));
+}
+
+} // namespace
+
+bool solve_registration(const std::vector<RegObservation> &obs, const RegCamera cams[2],
+                        const FlangeMarker &marker, RegResult *out, std::string *err)
+{
+    // One corner set far off the solve pulls every unknown (least squares):
+    // in the filmed lab one pose's plate, read in the reverse order by the
+    // detector, was 8.7 px off and moved the left camera 13 mm. Such a set
+    // is read back to front when that fits, else left out of the solve; both
+    // are said in the result's notes, and the solve runs again without it.
+    const char *eye[2] = {"left", "right"};
+    const std::vector<Eigen::Vector3d> pts = board_points(marker);
+    std::vector<RegObservation> work = obs;
+    std::vector<std::string> notes;
+    for (int round = 0;; ++round) {
+        RegResult r;
+        if (!solve_once(work, cams, marker, &r, err)) {
+            if (!notes.empty())
+                *err += " (after " + notes.back() + ")";
+            return false;
+        }
+        bool changed = false;
+        for (int e = 0; e < 2 && round < 3; ++e) {
+            std::vector<double> px;
+            for (size_t i = 0; i < work.size(); ++i)
+                if (work[i].seen[e])
+                    px.push_back(r.per_pose[i].px[e]);
+            std::nth_element(px.begin(), px.begin() + long(px.size() / 2), px.end());
+            const double median = px[px.size() / 2];
+            const double limit = std::max(kOutlierMinPx, kOutlierTimesMedian * median);
+            for (size_t i = 0; i < work.size(); ++i) {
+                RegObservation &o = work[i];
+                const double was = r.per_pose[i].px[e];
+                if (!o.seen[e] || was <= limit)
+                    continue;
+                std::vector<cv::Point2f> rev(o.corners[e].rbegin(), o.corners[e].rend());
+                const double now = corner_rms(cams[e], r, e, o, rev, pts);
+                char b[200];
+                if (now <= limit) {
+                    o.corners[e] = rev;
+                    std::snprintf(b, sizeof b,
+                                  "%s, %s camera: corners read in reverse order (%.2f px from "
+                                  "the solve, %.2f px reversed)",
+                                  o.label.c_str(), eye[e], was, now);
+                } else {
+                    o.seen[e] = false;
+                    std::snprintf(b, sizeof b,
+                                  "%s, %s camera: left out, %.2f px from the solve (median "
+                                  "%.2f px)",
+                                  o.label.c_str(), eye[e], was, median);
+                }
+                notes.push_back(b);
+                changed = true;
+            }
+        }
+        if (!changed) {
+            r.notes = notes;
+            *out = r;
+            return true;
+        }
+    }
 }
 
 } // namespace tars::calib

@@ -48,6 +48,8 @@ struct RegResult {
     double max_mm[2] = {0, 0};
     std::vector<RegPoseError> per_pose;
     int iterations = 0;
+    // Corner sets read in reverse or left out as outliers, by pose and eye.
+    std::vector<std::string> notes;
 };
 
 // How much the flange turned between the poses: the eigenvalues (deg,
@@ -74,6 +76,10 @@ RotationSpread rotation_spread(const std::vector<RegObservation> &obs, int eye =
 // Below these the solve is ill-conditioned (docs/calibration.md).
 constexpr double kMinRotationSpreadDeg = 8.0;
 constexpr int kMinPosesPerEye = 4;
+// A pose's corners in one eye are an outlier when their RMS against the
+// solve is above both of these (px; times that eye's median).
+constexpr double kOutlierMinPx = 1.5;
+constexpr double kOutlierTimesMedian = 4.0;
 
 // Returns false with *err a reason (ill-conditioned: which rotations to add).
 bool solve_registration(const std::vector<RegObservation> &obs, const RegCamera cams[2],
