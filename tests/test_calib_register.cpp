@@ -19,6 +19,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <random>
@@ -129,6 +130,38 @@ START_TEST(solve_recovers_synthetic_truth)
     double dy =
         (r.T_flange_marker.translation() - truth.T_flange_marker.translation()).norm() * 1e3;
     ck_assert_msg(dy < 1.0, "T_flange_marker off by %.3f mm", dy);
+}
+END_TEST
+
+// A corner set read back to front (the detector's half-turn ambiguity, seen
+// in the filmed lab) is put right, a set that fits no order is left out,
+// both are named in the notes, and the truth is still recovered.
+START_TEST(solve_survives_outlier_corner_sets)
+{
+    tars::render::CameraModel c[2] = {lab_cam(0), lab_cam(1)};
+    RegCamera cams[2] = {reg_cam(c[0]), reg_cam(c[1])};
+    Eigen::Isometry3d X[2] = {c[0].T_camera_base, c[1].T_camera_base};
+    auto obs = observe(planned_stops(12, 25, 60), cams, X, default_flange_marker(), 0.1);
+    std::reverse(obs[3].corners[0].begin(), obs[3].corners[0].end());
+    for (size_t i = 0; i < obs[7].corners[1].size(); i += 2)
+        obs[7].corners[1][i] += cv::Point2f(9, -7);
+    RegResult r;
+    std::string err;
+    ck_assert_msg(solve_registration(obs, cams, default_flange_marker(), &r, &err), "%s",
+                  err.c_str());
+    for (const std::string &n : r.notes)
+        std::printf("  note: %s\n", n.c_str());
+    ck_assert_uint_eq(r.notes.size(), 2);
+    ck_assert_msg(r.notes[0].find("pose 4, left camera: corners read in reverse order") == 0, "%s",
+                  r.notes[0].c_str());
+    ck_assert_msg(r.notes[1].find("pose 8, right camera: left out") == 0, "%s", r.notes[1].c_str());
+    for (int e = 0; e < 2; ++e) {
+        double dt = (r.T_camera_base[e].translation() - X[e].translation()).norm() * 1e3;
+        double dr = rot_deg(r.T_camera_base[e], X[e]);
+        std::printf("  eye %d: %.3f mm, %.4f deg; rms %.3f px\n", e, dt, dr, r.rms_px[e]);
+        ck_assert_msg(dt < 1.5 && dr < 0.08, "eye %d off by %.3f mm %.4f deg", e, dt, dr);
+        ck_assert_msg(r.rms_px[e] < 0.2, "rms %.3f", r.rms_px[e]);
+    }
 }
 END_TEST
 
@@ -452,6 +485,7 @@ int main()
     tcase_set_timeout(t, 120);
     tcase_add_test(t, solve_recovers_synthetic_truth);
     tcase_add_test(t, solve_refuses_ill_conditioned);
+    tcase_add_test(t, solve_survives_outlier_corner_sets);
     tcase_add_test(t, plans_are_gentle);
     tcase_add_test(t, registration_plan_is_well_conditioned);
     tcase_add_test(t, marker_corner_order_and_live_error);

@@ -325,36 +325,48 @@ int cmd_register(int argc, char **argv)
         std::vector<RegObservation> so_obs;
         if (int rc = run(sv, 1, "survey", &so_obs))
             return rc;
-        // The best view: seen by both, biggest on screen.
-        int best = -1;
-        double best_area = 0;
-        for (size_t i = 0; i < so_obs.size(); ++i) {
-            if (!so_obs[i].seen[0] || !so_obs[i].seen[1])
-                continue;
-            double area = std::abs(cv::contourArea(so_obs[i].corners[0]));
-            if (area > best_area)
-                best = int(i), best_area = area;
-        }
-        if (best < 0) {
-            std::fprintf(stderr, "tars-calib: survey: no pose showed the marker to both cameras; "
-                                 "move --centre into their view or give --toward\n");
-            return 1;
-        }
-        // Camera poses from the nominal marker mount: good enough to plan.
+        // Each view the survey has of the marker gives a rough pose of the
+        // camera (solvePnP with the nominal mount); one view can be far
+        // off (in one filmed-lab run the biggest view put the left camera
+        // 1 m from where it was), so each eye takes the view whose camera
+        // centre is nearest all the others' (the medoid).
         for (int e = 0; e < 2; ++e) {
             std::vector<cv::Point3f> objp;
             for (int i = 0; i < marker.board.corner_count(); ++i)
                 objp.push_back(marker.board.corner(i));
-            cv::Mat K(3, 3, CV_64F), D(1, 5, CV_64F), rvec, tvec, R;
+            cv::Mat K(3, 3, CV_64F), D(1, 5, CV_64F);
             for (int r = 0; r < 3; ++r)
                 for (int c = 0; c < 3; ++c)
                     K.at<double>(r, c) = cams[e].K(r, c);
             for (int k = 0; k < 5; ++k)
                 D.at<double>(k) = cams[e].dist[size_t(k)];
-            cv::solvePnP(objp, so_obs[size_t(best)].corners[e], K, D, rvec, tvec);
-            cv::Rodrigues(rvec, R);
-            est[e] = to_isometry(R, tvec) *
-                     (so_obs[size_t(best)].T_base_flange * marker.T_flange_marker).inverse();
+            std::vector<Eigen::Isometry3d> cand;
+            for (const RegObservation &o : so_obs) {
+                if (!o.seen[e])
+                    continue;
+                cv::Mat rvec, tvec, R;
+                if (!cv::solvePnP(objp, o.corners[e], K, D, rvec, tvec, false, cv::SOLVEPNP_IPPE))
+                    continue;
+                cv::solvePnPRefineLM(objp, o.corners[e], K, D, rvec, tvec);
+                cv::Rodrigues(rvec, R);
+                cand.push_back(to_isometry(R, tvec) *
+                               (o.T_base_flange * marker.T_flange_marker).inverse());
+            }
+            if (cand.empty()) {
+                std::fprintf(stderr,
+                             "tars-calib: survey: no pose showed the marker to the %s camera; "
+                             "move --centre into its view or give --toward\n",
+                             e ? "right" : "left");
+                return 1;
+            }
+            double best = 1e300;
+            for (const Eigen::Isometry3d &a : cand) {
+                double sum = 0;
+                for (const Eigen::Isometry3d &b : cand)
+                    sum += (a.inverse().translation() - b.inverse().translation()).norm();
+                if (sum < best)
+                    best = sum, est[e] = a;
+            }
         }
     } else {
         // Only a direction is known: cameras at `toward`, looking at the centre.

@@ -394,7 +394,7 @@ bool solve_registration(const std::vector<RegObservation> &obs, const RegCamera 
     const std::vector<Eigen::Vector3d> pts = board_points(marker);
     std::vector<RegObservation> work = obs;
     std::vector<std::string> notes;
-    for (int round = 0;; ++round) {
+    for (int round = 0;; ++round) { // at most 3 rounds of outliers
         RegResult r;
         if (!solve_once(work, cams, marker, &r, err)) {
             if (!notes.empty())
@@ -418,7 +418,10 @@ bool solve_registration(const std::vector<RegObservation> &obs, const RegCamera 
                 std::vector<cv::Point2f> rev(o.corners[e].rbegin(), o.corners[e].rend());
                 const double now = corner_rms(cams[e], r, e, o, rev, pts);
                 char b[200];
-                if (now <= limit) {
+                // Against a solve the outlier still pulls, the right order
+                // fits far better but maybe not within the limit yet; the
+                // next round judges it again.
+                if (now < 0.25 * was) {
                     o.corners[e] = rev;
                     std::snprintf(b, sizeof b,
                                   "%s, %s camera: corners read in reverse order (%.2f px from "
