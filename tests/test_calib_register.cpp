@@ -299,6 +299,10 @@ START_TEST(registration_plan_is_well_conditioned)
                         sp.deg[2]);
             ck_assert_msg(sp.second() >= 12, "rotation spread %.1f %.1f %.1f deg", sp.deg[0],
                           sp.deg[1], sp.deg[2]);
+            // On one branch of the arm: no elbow or shoulder swing between stops.
+            for (size_t i = 1; i < pp.q.size(); ++i)
+                ck_assert_msg((pp.q[i] - pp.q[i - 1]).head<3>().cwiseAbs().maxCoeff() <= 0.6,
+                              "stop %zu: the arm swings to another branch", i + 1);
             for (const RegObservation &o : obs)
                 for (int e = 0; e < 2; ++e)
                     for (const cv::Point2f &p : o.corners[e])

@@ -15,6 +15,10 @@ namespace
 {
 
 constexpr double kDeg = M_PI / 180;
+// The most a joint moves between two registration stops (rad): J1-J3 and
+// the wrist. The tilts and rolls need the wrist, the positions little of
+// the arm.
+constexpr double kMaxArmStepRad = 0.6, kMaxWristStepRad = 1.6;
 
 // A segment time at which no joint exceeds `fraction` of its speed and
 // acceleration limits: a cubic Hermite with zero end slopes (every segment
@@ -211,6 +215,14 @@ bool plan_registration(const kin::RobotModel &robot, const kin::JointVector &sta
         Eigen::Isometry3d T = facing_pose(m, p, eye, tilt, a, roll);
         kin::JointVector q;
         if (!flange_ik(robot, T, ref, &q))
+            continue;
+        // Stay on the arm's branch: the nearest IK solution can still be
+        // the other elbow or shoulder (one lab plan swung J3 by 3.8 rad
+        // between stops, 112 s for 15 stops, and a loaded machine's late
+        // state then tripped the following-error watchdog on the way).
+        // (The first stop is wherever the branch nearest the start is.)
+        if (!stops.empty() && ((q - ref).head<3>().cwiseAbs().maxCoeff() > kMaxArmStepRad ||
+                               (q - ref).tail<3>().cwiseAbs().maxCoeff() > kMaxWristStepRad))
             continue;
         bool vis = true;
         for (int e = 0; e < 2 && vis; ++e)

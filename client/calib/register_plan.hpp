@@ -29,7 +29,9 @@ struct PlanOptions {
     double dwell_s = 1.5;     // held at each pose for capture
     // Every joint's peak speed and acceleration, as a fraction of its limit
     // (register_plan.cpp's segment_time says why the survey is this slow).
-    double speed_fraction = 0.25;
+    // 0.12: in the filmed lab at load 7, 25 % still saw FOLLOWING_ERROR
+    // (a late state: J4 0.157 rad behind) on a loaded 2-core machine.
+    double speed_fraction = 0.12;
     unsigned seed = 1;
 };
 
