@@ -30,7 +30,8 @@
 
 using namespace calib_test;
 
-namespace {
+namespace
+{
 
 const char *kUrl = "udpm://239.255.76.67:7719?ttl=0&recv_buf_size=4194304";
 const std::string kBin = TARS_BIN_DIR;
@@ -93,18 +94,32 @@ std::string calibrate_lab_lenses(const std::string &truth)
     tars::calib::Board b;
     b.cols = 9, b.rows = 6, b.square = 0.03;
     std::string shots = make_tmpdir(), out = make_tmpdir() + "/intrinsics", text;
-    render_pairs(rig, b, board_poses(b, 14, 21, rig), shots, 3.0, 21);
+    // The set docs/calibration.md tells a lab to capture, two tilts per
+    // position. 14 random views left fx 0.33 % (2.4 sd) and cx 1 px off,
+    // which moved the registered camera 6.5 mm along its axis and 0.16 deg:
+    // registration is only as good as the lenses' calibration.
+    render_pairs(rig, b, capture_poses(b, rig, 2), shots, 3.0, 21);
     int rc = run({kBin + "/tars-calib", "stereo", "--left", shots + "/left*.png", "--right",
                   shots + "/right*.png", "--board", "9x6", "--square", "0.03", "--out", out},
                  &text);
     ck_assert_msg(rc == 0, "stereo: exit %d: %s", rc, text.c_str());
     std::printf("  %s", text.substr(text.rfind("tars-calib: wrote")).c_str());
+    const char *eye[2] = {"left", "right"};
+    for (int e = 0; e < 2; ++e) {
+        auto est = load(out + "/" + eye[e] + ".yaml", truth + "/" + eye[e] + "_pose.yaml");
+        std::printf("  %s lens: fx %.2f fy %.2f cx %.2f cy %.2f (truth %.2f %.2f %.2f %.2f)\n",
+                    eye[e], est.K(0, 0), est.K(1, 1), est.K(0, 2), est.K(1, 2), c[e].K(0, 0),
+                    c[e].K(1, 1), c[e].K(0, 2), c[e].K(1, 2));
+    }
     return out;
 }
 
 struct Lab {
     test_proc_t p;
-    ~Lab() { test_proc_stop(&p, 5000); }
+    ~Lab()
+    {
+        test_proc_stop(&p, 5000);
+    }
 };
 
 void start_lab(Lab *lab, const std::string &calib, const std::string &key)
@@ -113,8 +128,9 @@ void start_lab(Lab *lab, const std::string &calib, const std::string &key)
     // tars-server, and at 30 fps on a loaded 2-core machine that starved the
     // robot thread into LINK_FAULT aborts; the stops are held 1.5 s, and
     // register keeps 3 frames of each.
-    std::vector<std::string> a = {kBin + "/tars-lab", "--lcm", kUrl, "--video", "scene", "--fps", "10",
-                                  "--calib", calib, "--key", key};
+    std::vector<std::string> a = {
+        kBin + "/tars-lab", "--lcm", kUrl,    "--video", "scene", "--fps", "10",
+        "--calib",          calib,   "--key", key};
     std::vector<char *> argv;
     for (auto &s : a)
         argv.push_back(s.data());
@@ -140,8 +156,8 @@ double rot_deg(const Eigen::Isometry3d &a, const Eigen::Isometry3d &b)
 // Mean px distance between the arm's points projected with the estimate
 // and with the truth: joint origins, flange, gripper tip, over random poses
 // in the limits, where the truth sees them.
-double overlay_error_px(const tars::render::CameraModel &est, const tars::render::CameraModel &truth,
-                        double *max_px)
+double overlay_error_px(const tars::render::CameraModel &est,
+                        const tars::render::CameraModel &truth, double *max_px)
 {
     const tars::kin::RobotModel robot = tars::kin::RobotModel::puma560();
     std::mt19937 rng(3);
@@ -196,8 +212,8 @@ START_TEST(calibrate_and_register_from_scratch)
     Lab lab;
     start_lab(&lab, truth, key);
     std::string out = make_tmpdir() + "/reg", text;
-    int rc = run({kBin + "/tars-calib", "register", "--lcm", kUrl, "--intrinsics", intr, "--key", key,
-                  "--out", out, "--timeout", kFirstFrameTimeout},
+    int rc = run({kBin + "/tars-calib", "register", "--lcm", kUrl, "--intrinsics", intr, "--key",
+                  key, "--out", out, "--timeout", kFirstFrameTimeout},
                  &text, 400000);
     std::printf("%s", text.c_str());
     std::fflush(stdout); // a failed check ends the forked test without flushing
@@ -207,7 +223,8 @@ START_TEST(calibrate_and_register_from_scratch)
         auto est = load(intr + "/" + eye[e] + ".yaml", out + "/" + eye[e] + "_pose.yaml");
         auto tru = load(truth + "/" + eye[e] + ".yaml", truth + "/" + eye[e] + "_pose.yaml");
         // T_camera_base is what the overlay uses: compare it directly.
-        double dt = (est.T_camera_base.translation() - tru.T_camera_base.translation()).norm() * 1e3;
+        double dt =
+            (est.T_camera_base.translation() - tru.T_camera_base.translation()).norm() * 1e3;
         double dr = rot_deg(est.T_camera_base, tru.T_camera_base);
         double mx, mean = overlay_error_px(est, tru, &mx);
         std::printf("  %s: T_camera_base %.3f mm, %.4f deg from the truth; overlay %.3f px mean, "
@@ -241,9 +258,28 @@ START_TEST(register_refuses_poses_without_rotation)
     Lab lab;
     start_lab(&lab, truth, key);
     std::string out = make_tmpdir() + "/reg", text;
-    int rc = run({kBin + "/tars-calib", "register", "--lcm", kUrl, "--intrinsics", truth, "--key", key,
-                  "--out", out, "--poses", "5", "--toward", "1.7,-1.1,1.3", "--max-tilt", "0",
-                  "--max-roll", "0", "--spread", "0.1,0.1,0.05", "--timeout", kFirstFrameTimeout},
+    int rc = run({kBin + "/tars-calib",
+                  "register",
+                  "--lcm",
+                  kUrl,
+                  "--intrinsics",
+                  truth,
+                  "--key",
+                  key,
+                  "--out",
+                  out,
+                  "--poses",
+                  "5",
+                  "--toward",
+                  "1.7,-1.1,1.3",
+                  "--max-tilt",
+                  "0",
+                  "--max-roll",
+                  "0",
+                  "--spread",
+                  "0.1,0.1,0.05",
+                  "--timeout",
+                  kFirstFrameTimeout},
                  &text, 300000);
     std::printf("%s", text.c_str());
     ck_assert_msg(rc == 1, "exit %d", rc);
@@ -253,8 +289,8 @@ START_TEST(register_refuses_poses_without_rotation)
     ck_assert(!exists(out));
     // Usage errors: 2, before any motion.
     ck_assert_int_eq(run({kBin + "/tars-calib", "register", "--lcm", kUrl}, &text), 2);
-    ck_assert_int_eq(run({kBin + "/tars-calib", "register", "--lcm", kUrl, "--intrinsics", "/nonexistent",
-                          "--key", key, "--out", out},
+    ck_assert_int_eq(run({kBin + "/tars-calib", "register", "--lcm", kUrl, "--intrinsics",
+                          "/nonexistent", "--key", key, "--out", out},
                          &text),
                      2);
     ck_assert_msg(text.find("/nonexistent/left.yaml") != std::string::npos, "%s", text.c_str());
