@@ -17,6 +17,8 @@
 #include <opencv2/imgproc.hpp>
 
 #include <atomic>
+#include <pthread.h>
+#include <sched.h>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -80,11 +82,19 @@ bool load_cam(const std::string &path, RegCamera *c, std::string *err)
 // Sends the plan on its own thread (heartbeats) while this one captures.
 struct PlanRun {
     std::atomic<bool> done{false};
+    std::atomic<bool> realtime{false};
     int rc = -1;
     std::thread th;
     void start(const plan::PlanSendOptions &o, plan_t *p)
     {
         th = std::thread([this, o, p] {
+            // The heartbeats keep the plan alive (the server stops it after
+            // 200 ms without one): above the capture's decoding and, when
+            // allowed, above the machine's other work. In the filmed lab at
+            // load 5 this thread was once starved for 218 ms.
+            sched_param sp{};
+            sp.sched_priority = 10;
+            realtime = pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp) == 0;
             rc = plan::send_plan(o, p);
             done = true;
         });
