@@ -13,8 +13,9 @@ void usage(FILE *f)
     std::fprintf(
         f,
         "usage: tars-calib stereo --left GLOB --right GLOB --board CxR --square M --out DIR\n"
-        "  stereo calibration from board photographs -> left.yaml, right.yaml,\n"
-        "  stereo.yaml, report.json, report.png\n"
+        "       tars-calib stereo --lcm URL --board CxR --square M --out DIR [--views N]\n"
+        "  stereo calibration from board photographs, or live from TARS_STEREO ->\n"
+        "  left.yaml, right.yaml, stereo.yaml, report.json, report.png\n"
         "usage: tars-calib register --lcm URL --intrinsics DIR --key FILE --out DIR [--poses N]\n"
         "  the robot base in each camera from a marker on the gripper -> left_pose.yaml,\n"
         "  right_pose.yaml, flange_marker.yaml\n"
