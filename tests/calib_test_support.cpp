@@ -186,4 +186,23 @@ std::string slurp(const std::string &path)
     return ss.str();
 }
 
+Eigen::Isometry3d look_at(const Eigen::Vector3d &c, const Eigen::Vector3d &at)
+{
+    Eigen::Vector3d z = (at - c).normalized(), x = z.cross(Eigen::Vector3d::UnitZ()).normalized(),
+                    y = z.cross(x);
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    T.linear().row(0) = x, T.linear().row(1) = y, T.linear().row(2) = z;
+    T.translation() = -T.linear() * c;
+    return T;
+}
+
+
+void moved_lab_cameras(Eigen::Isometry3d T[2])
+{
+    const Eigen::Vector3d c(1.70, -1.15, 1.30), at(0.40, 0.05, 0.70);
+    T[0] = look_at(c, at);
+    const Eigen::Vector3d right = T[0].linear().row(0).transpose();
+    T[1] = look_at(c + 0.12 * right, at + 0.12 * right);
+}
+
 } // namespace calib_test

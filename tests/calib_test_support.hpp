@@ -57,4 +57,13 @@ int run(const std::vector<std::string> &argv, std::string *out, int timeout_ms =
 
 std::string slurp(const std::string &path);
 
+// The pose of a camera at centre c looking at `at` (world z up, OpenCV
+// axes): T_camera_world.
+Eigen::Isometry3d look_at(const Eigen::Vector3d &c, const Eigen::Vector3d &at);
+
+// The lab's two cameras moved elsewhere (test_calib_lab's truth, and a rig
+// the registration planner must serve): T_camera_base of left and right,
+// 0.12 m apart along the left camera's x.
+void moved_lab_cameras(Eigen::Isometry3d T[2]);
+
 } // namespace calib_test

@@ -41,17 +41,6 @@ const std::string kBin = TARS_BIN_DIR;
 const char *kFirstFrameTimeout = "120";
 const std::string kLab = TARS_LAB_CALIB;
 
-// A camera at centre c looking at `at` (world z up), OpenCV axes.
-Eigen::Isometry3d look_at(const Eigen::Vector3d &c, const Eigen::Vector3d &at)
-{
-    Eigen::Vector3d z = (at - c).normalized(), x = z.cross(Eigen::Vector3d::UnitZ()).normalized(),
-                    y = z.cross(x);
-    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-    T.linear().row(0) = x, T.linear().row(1) = y, T.linear().row(2) = z;
-    T.translation() = -T.linear() * c;
-    return T;
-}
-
 void copy(const std::string &a, const std::string &b)
 {
     std::ofstream(b) << slurp(a);
@@ -63,10 +52,7 @@ std::string truth_dir(Eigen::Isometry3d T[2])
     std::string d = make_tmpdir();
     copy(kLab + "/left.yaml", d + "/left.yaml");
     copy(kLab + "/right.yaml", d + "/right.yaml");
-    T[0] = look_at({1.70, -1.15, 1.30}, {0.40, 0.05, 0.70});
-    Eigen::Vector3d right = T[0].linear().row(0).transpose();
-    T[1] = look_at(Eigen::Vector3d(1.70, -1.15, 1.30) + 0.12 * right,
-                   Eigen::Vector3d(0.40, 0.05, 0.70) + 0.12 * right);
+    moved_lab_cameras(T);
     for (int e = 0; e < 2; ++e)
         std::ofstream(d + (e ? "/right_pose.yaml" : "/left_pose.yaml"))
             << tars::calib::transform_yaml("T_camera_base", T[e], "test truth");

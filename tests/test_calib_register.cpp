@@ -249,21 +249,6 @@ START_TEST(plans_are_gentle)
 }
 END_TEST
 
-namespace
-{
-
-// A camera at centre c looking at `at` (world z up), OpenCV axes.
-Eigen::Isometry3d look_at(const Eigen::Vector3d &c, const Eigen::Vector3d &at)
-{
-    Eigen::Vector3d z = (at - c).normalized(), x = z.cross(Eigen::Vector3d::UnitZ()).normalized(),
-                    y = z.cross(x);
-    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-    T.linear().row(0) = x, T.linear().row(1) = y, T.linear().row(2) = z;
-    T.translation() = -T.linear() * c;
-    return T;
-}
-
-} // namespace
 
 // The registration plan itself is well conditioned: the flange turns by
 // 15-30 deg about at least two axes between its stops, for the lab's
@@ -276,10 +261,7 @@ START_TEST(registration_plan_is_well_conditioned)
     tars::render::CameraModel c[2] = {lab_cam(0), lab_cam(1)};
     RegCamera cams[2] = {reg_cam(c[0]), reg_cam(c[1])};
     Eigen::Isometry3d rigs[2][2] = {{c[0].T_camera_base, c[1].T_camera_base}, {}};
-    rigs[1][0] = look_at({1.70, -1.15, 1.30}, {0.40, 0.05, 0.70});
-    Eigen::Vector3d right = rigs[1][0].linear().row(0).transpose();
-    rigs[1][1] = look_at(Eigen::Vector3d(1.70, -1.15, 1.30) + 0.12 * right,
-                         Eigen::Vector3d(0.40, 0.05, 0.70) + 0.12 * right);
+    calib_test::moved_lab_cameras(rigs[1]);
     tars::kin::JointVector start;
     start << 0, 0.6, -2.4, 0, 0.4, 0;
     for (int k = 0; k < 2; ++k) {
