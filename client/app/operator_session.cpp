@@ -382,7 +382,7 @@ void OperatorSession::follow_status(int64_t now)
         view_.plan_progress = st.progress;
         view_.plan_active = active;
         if (st.state == TARS_PLAN_STATUS_T_COMPLETED)
-            completed_revision_ = sent_revision_;
+            sent_completed_ = true;
         state_.set_plan_running(active && st.state != TARS_PLAN_STATUS_T_RECEIVED,
                                 st.state == TARS_PLAN_STATUS_T_PAUSED);
     }
@@ -409,7 +409,7 @@ void OperatorSession::send_plan(int64_t now)
     }
     sent_ = true;
     sent_revision_ = pending_ ? pending_revision_ : state_.plan_revision();
-    completed_revision_ = -1;
+    sent_completed_ = false;
     sent_plan_id_ = doc.plan_id;
     last_status_us_ = now;
     next_heartbeat_ = now;

@@ -118,7 +118,7 @@ class OperatorSession : public LoopHook
     void refresh_plan(FramePipeline &p, int64_t now);
     bool plan_has_run() const
     {
-        return completed_revision_ >= 0 && completed_revision_ == state_.plan_revision();
+        return sent_completed_ && sent_revision_ == state_.plan_revision();
     }
     void report_check();
     void update_view(const LcmInput &in, int64_t now);
@@ -152,10 +152,11 @@ class OperatorSession : public LoopHook
     // our plan on the server
     bool sent_ = false;
     uint8_t sent_hash_[32]{};
-    // The plan's revision as sent (as confirmed), and, once the server says
-    // it COMPLETED, that revision: the arm then stands at the plan's end by
-    // design, so the plan is shown as run, not as starting in the wrong place.
-    int pending_revision_ = -1, sent_revision_ = -1, completed_revision_ = -1;
+    // The plan's revision as confirmed and as sent, and whether the server
+    // said it COMPLETED: the arm then stands at the plan's end by design, so
+    // while unchanged it is shown as run, not as starting in the wrong place.
+    int pending_revision_ = -1, sent_revision_ = -1;
+    bool sent_completed_ = false;
     int64_t sent_plan_id_ = 0, last_status_us_ = 0, next_heartbeat_ = 0;
     int stops_pending_ = 0;
     long stops_sent_ = 0;
