@@ -43,7 +43,7 @@ export TARS_BUILD="$build"
 # A check that could not run here (no EGL driver, ...) passes in Check's
 # count but prints a line starting "SKIP " (docs/conventions.md): those are
 # counted as skipped, not passed, and named in the summary.
-checks=0 bad=0 skipped=0 failed_names=() skip_lines=() fail_lines=()
+checks=0 bad=0 skipped=0 failed_names=() skip_lines=() fail_lines=() times=()
 log=$(mktemp)
 trap 'rm -f "$log"' EXIT
 # TARS_SUITES="a b" runs only those suites (make soak-transport, make test-asan).
@@ -55,9 +55,12 @@ while read -r suite; do
     name=${suite#lint:}; name=$(basename "$name" .sh)
     if [ -n "${TARS_SUITES:-}" ] && ! grep -qw -- "$name" <<<"$TARS_SUITES"; then continue; fi
     echo "=== $name"
+    t0=$SECONDS
     if [ "${suite#lint:}" != "$suite" ]; then "${suite#lint:}" "$build" 2>&1 | tee "$log"
     else "$build/tests/$suite" 2>&1 | tee "$log"; fi
     rc=${PIPESTATUS[0]}
+    times+=("$((SECONDS - t0)) $name")
+    echo "=== $name took $((SECONDS - t0)) s"
     line=$(grep -E '^[0-9]+%: Checks: [0-9]+, Failures: [0-9]+, Errors: [0-9]+' "$log" | tail -n 1)
     if [ -n "$line" ]; then
         c=$(sed -E 's/.*Checks: ([0-9]+).*/\1/' <<<"$line")
@@ -80,6 +83,9 @@ while read -r suite; do
     fi
 done < <(cat "$list"; for l in "$here"/lint_*.sh "$here"/selftest_*.sh; do [ -x "$l" ] && echo "lint:$l"; done)
 echo
+# Where the run's time went (CI has 45 minutes for all of .ci/run).
+[ ${#times[@]} -eq 0 ] || echo "slowest: $(printf '%s\n' "${times[@]}" | sort -rn | head -n 6 |
+    awk '{printf "%s%s %d s", (NR > 1 ? ", " : ""), $2, $1}'); all $SECONDS s"
 for s in "${fail_lines[@]}"; do echo "failed: $s"; done
 [ ${#failed_names[@]} -eq 0 ] || echo "failed suites: ${failed_names[*]}"
 for s in "${skip_lines[@]}"; do echo "skipped: $s"; done

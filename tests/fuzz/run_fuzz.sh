@@ -12,20 +12,33 @@ secs=${2:-60}
 src=$(cd "$(dirname "$0")" && pwd)
 list="$dir/tests/fuzzers.txt"
 [ -s "$list" ] || { echo "run_fuzz: $list lists no fuzz targets"; exit 2; }
-bad=0 n=0 json="{"
-while read -r t; do
-    [ -n "$t" ] || continue
-    n=$((n + 1))
-    seeds="$src/corpus/$t" work="$dir/corpus/$t" crashes="$dir/crashes/$t"
+# Targets run FUZZ_JOBS at a time (default: one per core), each for the
+# full SECONDS: on CI's 2 cores this halves the wall time for the same fuzzing.
+jobs=${FUZZ_JOBS:-$(nproc)}
+run_one() {
+    local t=$1 seeds="$src/corpus/$1" work="$dir/corpus/$1" crashes="$dir/crashes/$1"
     mkdir -p "$work" "$crashes" "$seeds"
-    log="$dir/$t.log"
-    dict=()
+    local dict=()
     [ -f "$src/dict/$t.dict" ] && dict=(-dict="$src/dict/$t.dict")
     # -rss_limit_mb: a decoder that allocates what a message claims (2.2 GB
     # for size 0x7fffffff) fails; ASan and OpenCV alone stay near 500 MB.
     "$dir/tests/$t" -max_total_time="$secs" -rss_limit_mb=2048 -timeout=10 \
-        -print_final_stats=1 -artifact_prefix="$crashes/" "${dict[@]}" "$work" "$seeds" >"$log" 2>&1
-    rc=$?
+        -print_final_stats=1 -artifact_prefix="$crashes/" "${dict[@]}" "$work" "$seeds" >"$dir/$t.log" 2>&1
+    echo $? > "$dir/$t.rc"
+}
+targets=()
+while read -r t; do [ -n "$t" ] && targets+=("$t"); done < "$list"
+for t in "${targets[@]}"; do
+    while [ "$(jobs -rp | wc -l)" -ge "$jobs" ]; do wait -n; done
+    rm -f "$dir/$t.rc"
+    run_one "$t" &
+done
+wait
+bad=0 n=0 json="{"
+for t in "${targets[@]}"; do
+    n=$((n + 1))
+    log="$dir/$t.log" crashes="$dir/crashes/$t"
+    rc=$(cat "$dir/$t.rc" 2>/dev/null || echo 99)
     execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -n 1)
     rate=$(sed -n 's/^stat::average_exec_per_sec: *//p' "$log" | tail -n 1)
     cov=$(grep -oE 'cov: [0-9]+' "$log" | tail -n 1 | cut -d' ' -f2)
@@ -37,7 +50,7 @@ while read -r t; do
         tail -n 30 "$log"
     fi
     json="$json\"${t}_execs\": ${execs:-0}, \"${t}_execs_per_s\": ${rate:-0}, \"${t}_cov\": ${cov:-0}, "
-done < "$list"
+done
 echo "${json%, }}" > "$dir/results.json"
 # Not "N passed, N failed": .ci/run's closing test line stays make test's.
 if [ "$bad" -eq 0 ]; then echo "fuzz: all $n targets ran clean"; else echo "fuzz: $bad of $n targets failed"; fi
