@@ -123,7 +123,7 @@ soak: all
 
 # The transport test for 10 minutes instead of 30 s (DESIGN.md: 0 lost in 10 min).
 soak-transport: all
-	TARS_TRANSPORT_SECONDS=600 TARS_SUITES=test_transport tests/run_all.sh $(BUILD)
+	TARS_TRANSPORT_SECONDS=600 TARS_TRANSPORT_ZERO=1 TARS_SUITES=test_transport tests/run_all.sh $(BUILD)
 
 asan:
 	$(MAKE) --no-print-directory all BUILD=$(ASAN_DIR) CMAKE_OPT="-DCMAKE_BUILD_TYPE=Debug -DTARS_ASAN=ON"

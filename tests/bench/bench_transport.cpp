@@ -34,6 +34,9 @@ int main()
     }
     put("transport_raw_vga30_pairs_per_s", r.received / r.seconds);
     put("transport_raw_vga30_lost", static_cast<double>(r.total_lost()));
+    put("transport_raw_vga30_lost_in_transport", static_cast<double>(r.lost_in_transport));
+    put("transport_raw_vga30_server_replaced", static_cast<double>(r.server_dropped));
+    put("transport_raw_vga30_camera_gaps", static_cast<double>(r.sequence_gaps));
     put("transport_raw_vga30_p50_ms", percentile(r.capture_to_receive_ms, 50));
     put("transport_raw_vga30_p99_ms", percentile(r.capture_to_receive_ms, 99));
     put("transport_raw_vga30_publish_p50_ms", percentile(r.capture_to_publish_ms, 50));
