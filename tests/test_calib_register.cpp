@@ -12,6 +12,7 @@
 #include "calib/target_render.hpp"
 #include "kin/forward.hpp"
 #include "registration_hook.hpp"
+#include "registration_worker.hpp"
 #include "render/camera_model.hpp"
 #include "render/hud.hpp"
 
@@ -23,6 +24,7 @@
 #include <cmath>
 #include <cstdio>
 #include <random>
+#include <thread>
 
 #include <check.h>
 #include "check_main.h"
@@ -389,6 +391,77 @@ START_TEST(marker_corner_order_and_live_error)
 }
 END_TEST
 
+namespace
+{
+
+// Waits until the worker has made n measurements (10 s at most).
+bool wait_measured(const tars::client::RegistrationWorker &w, long n)
+{
+    for (int i = 0; i < 1000 && w.measured() < n; ++i)
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    return w.measured() >= n;
+}
+
+} // namespace
+
+// The window's registration error, measured off its UI thread: the same
+// figure as in line, only from the newest calibration (a nudge drops what
+// the older one measured), and no more often than asked.
+START_TEST(registration_worker_shows_newest_calibration)
+{
+    tars::render::CameraModel c[2] = {lab_cam(0), lab_cam(1)};
+    FlangeMarker m = default_flange_marker();
+    RayMap rays = make_ray_map(c[0].K, c[0].dist, c[0].width, c[0].height, 3);
+    const tars::kin::JointVector q = planned_stops(6, 25, 80)[0];
+    cv::Mat bgr;
+    cv::cvtColor(film_marker(c[0], q, m, rays), bgr, cv::COLOR_GRAY2BGR);
+    const cv::Mat blank(bgr.size(), CV_8UC3, cv::Scalar(90, 90, 90)); // the right eye: no marker
+    auto good = std::make_shared<const RegistrationMonitor>(tars::kin::RobotModel::puma560(),
+                                                            c[0], c[1], m);
+    tars::render::CameraModel off = c[0];
+    off.T_camera_base =
+        Eigen::AngleAxisd(0.5 * M_PI / 180, Eigen::Vector3d::UnitY()) * off.T_camera_base;
+    auto bad = std::make_shared<const RegistrationMonitor>(tars::kin::RobotModel::puma560(), off,
+                                                           c[1], m);
+    const RegistrationError want = good->measure(bgr, blank, q);
+    ck_assert(want.eye[0].seen && !want.untrusted);
+
+    tars::client::RegistrationWorker w(0);
+    ck_assert(!w.latest().eye[0].seen); // nothing measured yet: nothing shown
+    ck_assert(w.offer(good, bgr, blank, q));
+    ck_assert(wait_measured(w, 1));
+    RegistrationError got = w.latest();
+    ck_assert(got.eye[0].seen && !got.untrusted);
+    ck_assert_msg(std::abs(got.eye[0].mean_px - want.eye[0].mean_px) < 1e-9, "%.4f against %.4f",
+                  got.eye[0].mean_px, want.eye[0].mean_px);
+    // The images are copied: the caller draws its overlay into its own.
+    cv::Mat mine = bgr.clone();
+    ck_assert(w.offer(good, mine, blank, q));
+    mine.setTo(cv::Scalar(0, 0, 0));
+    ck_assert(wait_measured(w, 2));
+    ck_assert(w.latest().eye[0].seen);
+
+    // A nudged calibration: the old figure is gone at once, the new one
+    // follows (and warns).
+    ck_assert(w.offer(bad, bgr, blank, q));
+    ck_assert(!w.latest().eye[0].seen);
+    ck_assert(wait_measured(w, 3));
+    ck_assert(w.latest().eye[0].seen && w.latest().untrusted);
+    // A measurement still running when the calibration changes is not shown.
+    ck_assert(w.offer(good, bgr, blank, q));
+    ck_assert(!w.offer(bad, bgr, blank, q)); // busy: not taken, but now the newest
+    ck_assert(wait_measured(w, 4));
+    ck_assert(!w.latest().eye[0].seen && !w.latest().untrusted);
+
+    // At most one measurement per interval.
+    tars::client::RegistrationWorker slow(3600LL * 1000000);
+    ck_assert(slow.offer(good, bgr, blank, q));
+    ck_assert(wait_measured(slow, 1));
+    ck_assert(!slow.offer(good, bgr, blank, q));
+    ck_assert_int_eq(slow.measured(), 1);
+}
+END_TEST
+
 START_TEST(imports_opencv)
 {
     std::string d = make_tmpdir();
@@ -475,6 +548,7 @@ int main()
     tcase_add_test(t, plans_are_gentle);
     tcase_add_test(t, registration_plan_is_well_conditioned);
     tcase_add_test(t, marker_corner_order_and_live_error);
+    tcase_add_test(t, registration_worker_shows_newest_calibration);
     suite_add_tcase(s, t);
     TCase *i = tcase_create("import");
     tcase_set_timeout(i, 60);

@@ -75,6 +75,9 @@ bool build_pipeline_setup(const char *prog, Options &o, PipelineSetup *setup, st
     if (!load_registration_marker(o.left_pose, &marker, err))
         return false;
     setup->marker = marker;
+    // The window shows the newest measurement (off its UI thread); headless
+    // runs log one per pair.
+    setup->registration_async = !o.headless;
     return true;
 }
 

@@ -71,8 +71,10 @@ void FramePipeline::remake_monitor()
     tars::render::CameraModel c[2] = {cam_[0], cam_[1]};
     for (int e = 0; e < 2; e++)
         c[e].T_camera_base = cam_[e].T_camera_base * T_offset_;
-    monitor_ = std::make_unique<tars::calib::RegistrationMonitor>(setup_.robot, c[0], c[1],
-                                                                  *setup_.marker);
+    monitor_ = std::make_shared<const tars::calib::RegistrationMonitor>(setup_.robot, c[0], c[1],
+                                                                        *setup_.marker);
+    if (setup_.registration_async && !reg_worker_)
+        reg_worker_ = std::make_unique<RegistrationWorker>(kRegistrationEveryUs);
 }
 
 bool FramePipeline::setup_depth(std::string *err)
@@ -327,8 +329,12 @@ bool FramePipeline::overlay(PairWork &w, std::string *err)
         for (int i = 0; i < 6; i++)
             q[i] = w.js->q[i];
         // On the video as received (rectified if asked), before the overlay.
-        if (monitor_)
+        if (monitor_ && reg_worker_) {
+            reg_worker_->offer(monitor_, w.img[0], w.img[1], q);
+            w.reg = reg_worker_->latest();
+        } else if (monitor_) {
             w.reg = monitor_->measure(w.img[0], w.img[1], q);
+        }
         int64_t rendered_us = 0;
         overlay_->set_occlusion(setup_.depth.occlusion && depth_ ? &occ_ : nullptr,
                                 last_depth_.get());

@@ -21,6 +21,7 @@
 #include "depth/pointer_tool.hpp"
 #include "depth/voxel_map.hpp"
 #include "calib/registration_error.hpp"
+#include "registration_worker.hpp"
 #include "latency_stats.hpp"
 #include "rectify.hpp"
 #include "render/hud.hpp"
@@ -54,6 +55,10 @@ struct PipelineSetup {
     // The flange marker the live registration error looks for
     // (client/calib/registration_error.hpp); none: not measured.
     std::optional<tars::calib::FlangeMarker> marker;
+    // Measure it on a thread of its own, at most every 200 ms, and show the
+    // newest (the window: registration_worker.hpp); false: every pair, in
+    // line (headless: pairs.csv has a value per pair).
+    bool registration_async = false;
 };
 
 // One pair on its way through the stages.
@@ -151,6 +156,8 @@ class FramePipeline
     // counted only when it was seen in at least kObstacleMinFrames.
     static constexpr int kObstacleFrames = 3, kObstacleMinFrames = 2;
     static constexpr int64_t kObstacleEveryUs = 200000;
+    // PipelineSetup::registration_async: at most one measurement this often.
+    static constexpr int64_t kRegistrationEveryUs = 200000;
     static tars::depth::VoxelOptions obstacle_options()
     {
         tars::depth::VoxelOptions o;
@@ -291,7 +298,8 @@ class FramePipeline
     tars::render::CameraModel cam_[2]; // what the overlay draws with
     Rectifier rect_[2];
     std::unique_ptr<StereoOverlay> overlay_;
-    std::unique_ptr<tars::calib::RegistrationMonitor> monitor_;
+    std::shared_ptr<const tars::calib::RegistrationMonitor> monitor_;
+    std::unique_ptr<RegistrationWorker> reg_worker_; // registration_async only
     std::optional<tars::kin::JointVector> phantom_;
     long rendered_ = 0, dropped_ = 0, no_joints_ = 0, bad_size_ = 0;
     long skipped_bad_ = 0, bad_frames_ = 0;
