@@ -64,29 +64,45 @@ cv::Ptr<cv::aruco::CharucoBoard> make_charuco(const Board &b)
                                            dict);
 }
 
-Detection detect_chessboard(const cv::Mat &gray, const Board &b)
+// cornerSubPix with a window inside one square: half the smallest distance
+// between neighbouring corners, at most 11 px (OpenCV's sample uses 11 on
+// 640x480 boards).
+void refine_corners(const cv::Mat &gray, const Board &b, std::vector<cv::Point2f> *pts)
+{
+    double min_d = 1e9;
+    for (int r = 0; r < b.rows; ++r)
+        for (int c = 0; c + 1 < b.cols; ++c)
+            min_d = std::min(min_d,
+                             double(cv::norm((*pts)[r * b.cols + c] - (*pts)[r * b.cols + c + 1])));
+    int win = std::clamp(int(min_d / 2), 2, 11);
+    cv::cornerSubPix(gray, *pts, cv::Size(win, win), cv::Size(-1, -1),
+                     cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 60, 1e-4));
+}
+
+Detection detect_chessboard(const cv::Mat &gray, const Board &b, DetectEffort effort)
 {
     Detection d;
     cv::Size pattern(b.cols, b.rows);
     std::vector<cv::Point2f> pts;
-    if (cv::findChessboardCornersSB(gray, pattern, pts,
-                                    cv::CALIB_CB_EXHAUSTIVE | cv::CALIB_CB_ACCURACY)) {
+    if (effort == DetectEffort::live) {
+        // Bounded: the classic detector on a plain threshold (under a
+        // millisecond on the flange marker's region), else SB with no flags
+        // (tens of ms); never the adaptive classic search, which takes
+        // hundreds of ms on a region it finds nothing in.
+        if (cv::findChessboardCorners(gray, pattern, pts, 0))
+            d.method = "classic";
+        else if (cv::findChessboardCornersSB(gray, pattern, pts, 0))
+            d.method = "sb";
+        else
+            return d;
+        refine_corners(gray, b, &pts);
+    } else if (cv::findChessboardCornersSB(gray, pattern, pts,
+                                           cv::CALIB_CB_EXHAUSTIVE | cv::CALIB_CB_ACCURACY)) {
         d.method = "sb";
     } else if (cv::findChessboardCorners(gray, pattern, pts,
                                          cv::CALIB_CB_ADAPTIVE_THRESH |
                                              cv::CALIB_CB_NORMALIZE_IMAGE)) {
-        // The window must stay inside one square: half the smallest
-        // distance between neighbouring corners, at most 11 px (OpenCV's
-        // sample uses 11 on 640x480 boards).
-        double min_d = 1e9;
-        for (int r = 0; r < b.rows; ++r)
-            for (int c = 0; c + 1 < b.cols; ++c)
-                min_d = std::min(min_d,
-                                 double(cv::norm(pts[r * b.cols + c] - pts[r * b.cols + c + 1])));
-        int win = std::clamp(int(min_d / 2), 2, 11);
-        cv::cornerSubPix(
-            gray, pts, cv::Size(win, win), cv::Size(-1, -1),
-            cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 60, 1e-4));
+        refine_corners(gray, b, &pts);
         d.method = "classic";
     } else {
         return d;
@@ -211,11 +227,11 @@ bool canonical_corner_order(const cv::Mat &gray, const Board &b, std::vector<cv:
     return true;
 }
 
-Detection detect_board(const cv::Mat &gray, const Board &b)
+Detection detect_board(const cv::Mat &gray, const Board &b, DetectEffort effort)
 {
     try {
         return b.kind == Board::Kind::charuco ? detect_charuco(gray, b)
-                                              : detect_chessboard(gray, b);
+                                              : detect_chessboard(gray, b, effort);
     } catch (const cv::Exception &) {
         return Detection{}; // a detector that throws on an odd image found nothing
     }

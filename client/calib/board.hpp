@@ -45,10 +45,21 @@ struct Detection {
     std::string method; // "sb", "classic", "charuco"
 };
 
-// Chessboard: cv::findChessboardCornersSB (EXHAUSTIVE | ACCURACY), else the
-// classic detector refined with cornerSubPix. ChArUco: markers, then
-// interpolated corners (at least 6). gray is CV_8U.
-Detection detect_board(const cv::Mat &gray, const Board &b);
+// How hard detect_board looks for a chessboard. calibration: as thoroughly
+// as OpenCV can (a failed search on a cluttered 640x480 image can take
+// seconds). live: a bounded search of a small region several times a
+// second (the live registration error): under 1 ms when the classic
+// detector finds the board, ~25 ms at worst on this VM where calibration's
+// takes 100-300 ms (docs/performance.md).
+enum class DetectEffort { calibration, live };
+
+// Chessboard, calibration: cv::findChessboardCornersSB (EXHAUSTIVE |
+// ACCURACY), else the classic detector (adaptive threshold) refined with
+// cornerSubPix. live: the classic detector on a plain threshold, else SB
+// with no flags, either refined with cornerSubPix. ChArUco (either effort):
+// markers, then interpolated corners (at least 6). gray is CV_8U.
+Detection detect_board(const cv::Mat &gray, const Board &b,
+                       DetectEffort effort = DetectEffort::calibration);
 
 // Chessboards: the detectors may read the grid from either end (and
 // mirrored). Puts the corners in one order: the board's x (along a row)

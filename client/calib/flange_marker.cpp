@@ -56,9 +56,9 @@ bool order_marker_corners(const cv::Mat &gray, const Board &b, std::vector<cv::P
 }
 
 bool detect_flange_marker(const cv::Mat &gray, const FlangeMarker &m,
-                          std::vector<cv::Point2f> *corners)
+                          std::vector<cv::Point2f> *corners, DetectEffort effort)
 {
-    Detection d = detect_board(gray, m.board);
+    Detection d = detect_board(gray, m.board, effort);
     if (!d.found || int(d.corners.size()) != m.board.corner_count())
         return false;
     *corners = d.corners;

@@ -45,7 +45,9 @@ std::vector<Eigen::Vector3d> marker_corners_in_flange(const FlangeMarker &m);
 bool order_marker_corners(const cv::Mat &gray, const Board &b, std::vector<cv::Point2f> *corners);
 
 // Finds the marker in a grey image: detect_board + order_marker_corners.
+// live: the bounded search of the live registration error (board.hpp).
 bool detect_flange_marker(const cv::Mat &gray, const FlangeMarker &m,
-                          std::vector<cv::Point2f> *corners);
+                          std::vector<cv::Point2f> *corners,
+                          DetectEffort effort = DetectEffort::calibration);
 
 } // namespace tars::calib

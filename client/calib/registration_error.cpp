@@ -78,7 +78,7 @@ EyeRegistration RegistrationMonitor::measure_eye(int e, const cv::Mat &bgr,
     cv::Mat grey;
     cv::cvtColor(bgr(roi), grey, cv::COLOR_BGR2GRAY);
     std::vector<cv::Point2f> found;
-    if (!detect_flange_marker(grey, marker_, &found))
+    if (!detect_flange_marker(grey, marker_, &found, DetectEffort::live))
         return r;
     r.seen = true;
     double sum = 0;
