@@ -17,6 +17,18 @@ set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
 
 option(TARS_ASAN "Build with AddressSanitizer and UBSan" OFF)
 
+# Debug info: full (-g, the default) or lines (-g1: files, lines and
+# function names, enough for backtraces, perf and sanitizer reports, not
+# for local variables in gdb). The Eigen- and OpenCV-heavy files compile
+# about a third faster with lines; CI builds with it (.ci/run).
+set(TARS_DEBUG_INFO full CACHE STRING "Debug info of Debug/RelWithDebInfo builds: full or lines")
+set_property(CACHE TARS_DEBUG_INFO PROPERTY STRINGS full lines)
+if(TARS_DEBUG_INFO STREQUAL "lines")
+  add_compile_options($<$<CONFIG:RelWithDebInfo,Debug>:-g1>)
+elseif(NOT TARS_DEBUG_INFO STREQUAL "full")
+  message(FATAL_ERROR "TARS_DEBUG_INFO=${TARS_DEBUG_INFO}: want full or lines")
+endif()
+
 # Our own code: warnings are errors. Generated LCM code gets the same flags.
 set(TARS_WARNINGS -Wall -Wextra -Werror -Wshadow -Wformat=2 -Wno-unused-parameter)
 add_compile_options(${TARS_WARNINGS})

@@ -144,7 +144,7 @@ ASAN_SAFETY_SUITES := test_plan test_auth test_auth_log test_exec test_stream te
 test-asan-safety: deps
 	@[ -f $(ASAN_DIR)/build.ninja ] || cmake -S . -B $(ASAN_DIR) -G Ninja \
 		-DTARS_LCM_ROOT=$(abspath $(LCM_ROOT)) -DCMAKE_BUILD_TYPE=Debug -DTARS_ASAN=ON \
-		$(filter -DCMAKE_%_LAUNCHER=%,$(CMAKE_OPT))
+		$(filter -DCMAKE_%_LAUNCHER=% -DTARS_DEBUG_INFO=%,$(CMAKE_OPT))
 	ninja -C $(ASAN_DIR) $(NINJA_OPT) $(ASAN_SAFETY_SUITES)
 	TARS_SUITES="$(ASAN_SAFETY_SUITES)" tests/run_all.sh $(ASAN_DIR)
 
@@ -153,7 +153,7 @@ test-asan-safety: deps
 fuzz: deps
 	@[ -f $(FUZZ_DIR)/build.ninja ] || CC=clang CXX=clang++ cmake -S . -B $(FUZZ_DIR) -G Ninja \
 		-DCMAKE_BUILD_TYPE=RelWithDebInfo -DTARS_FUZZ=ON -DTARS_LCM_ROOT=$(abspath $(LCM_ROOT)) \
-		$(filter -DCMAKE_%_LAUNCHER=%,$(CMAKE_OPT))
+		$(filter -DCMAKE_%_LAUNCHER=% -DTARS_DEBUG_INFO=%,$(CMAKE_OPT))
 	ninja -C $(FUZZ_DIR) $(NINJA_OPT) $$(cat $(FUZZ_DIR)/tests/fuzzers.txt)
 	tests/fuzz/run_fuzz.sh $(FUZZ_DIR) $(FUZZ_SECONDS)
 
