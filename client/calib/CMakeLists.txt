@@ -14,7 +14,7 @@ target_link_libraries(tars_calib_target PUBLIC PkgConfig::EIGEN opencv_core open
 add_library(tars_calib STATIC stereo_calib.cpp stereo_report.cpp calib_files.cpp calib_import.cpp
   register_solve.cpp register_plan.cpp)
 target_link_libraries(tars_calib PUBLIC tars_calib_target tars_render tars_kin tars_plan
-  opencv_imgcodecs)
+  opencv_imgcodecs Threads::Threads)
 
 add_executable(tars-calib tars_calib_main.cpp cli_args.cpp cmd_stereo.cpp cmd_import.cpp
   cmd_register.cpp register_capture.cpp stereo_live.cpp)

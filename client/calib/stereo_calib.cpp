@@ -9,8 +9,12 @@
 #include <glob.h>
 
 #include <algorithm>
+#include <atomic>
+#include <condition_variable>
 #include <cstdarg>
 #include <cstdio>
+#include <mutex>
+#include <thread>
 
 namespace tars::calib
 {
@@ -108,6 +112,57 @@ int load_images(const StereoOptions &o, StereoResult *out, std::vector<cv::Mat> 
     return 0;
 }
 
+// detect_board on every image of both eyes, on one thread per core;
+// take() waits for one result. The destructor joins the threads.
+class ImageSearch
+{
+  public:
+    ImageSearch(std::vector<cv::Mat> imgs[2], size_t pairs, const Board &b)
+        : imgs_(imgs), board_(b), det_(2 * pairs), done_(2 * pairs, 0)
+    {
+        const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
+        for (size_t t = 0; t < std::min<size_t>(cores, det_.size()); ++t)
+            pool_.emplace_back([this] { work(); });
+    }
+    ~ImageSearch()
+    {
+        next_ = det_.size(); // an early return: no new image is started
+        for (std::thread &t : pool_)
+            t.join();
+    }
+    ImageSearch(const ImageSearch &) = delete;
+    ImageSearch &operator=(const ImageSearch &) = delete;
+
+    Detection take(size_t pair, int eye)
+    {
+        const size_t k = 2 * pair + size_t(eye);
+        std::unique_lock<std::mutex> l(mu_);
+        cv_.wait(l, [&] { return done_[k] != 0; });
+        return std::move(det_[k]);
+    }
+
+  private:
+    void work()
+    {
+        for (size_t k; (k = next_++) < det_.size();) {
+            Detection d = detect_board(imgs_[k % 2][k / 2], board_);
+            std::lock_guard<std::mutex> l(mu_);
+            det_[k] = std::move(d);
+            done_[k] = 1;
+            cv_.notify_all();
+        }
+    }
+
+    std::vector<cv::Mat> *imgs_;
+    const Board &board_;
+    std::vector<Detection> det_;
+    std::vector<char> done_;
+    std::atomic<size_t> next_{0};
+    std::mutex mu_;
+    std::condition_variable cv_;
+    std::vector<std::thread> pool_;
+};
+
 int detect_all(const StereoOptions &o, StereoResult *out, std::vector<cv::Mat> imgs[2],
                std::string *err, const Progress &progress)
 {
@@ -118,12 +173,17 @@ int detect_all(const StereoOptions &o, StereoResult *out, std::vector<cv::Mat> i
         return 2;
     }
     const size_t n = out->left.size();
+    // The search is nearly all of the time this command takes (~0.8 s per
+    // 640x480 image on the 2-core VM, one thread inside OpenCV): the images
+    // are searched on one thread per core, and the pairs reported in order
+    // as they complete.
+    ImageSearch search(imgs, n, o.board);
     std::vector<std::string> missing_pairs;
     int found_any = 0;
     for (size_t i = 0; i < n; ++i) {
         for (int s = 0; s < 2; ++s) {
             ImageView &v = s ? out->right[i] : out->left[i];
-            v.det = detect_board(imgs[s][i], o.board);
+            v.det = search.take(i, s);
             found_any += v.det.found;
         }
         const Detection &l = out->left[i].det, &r = out->right[i].det;

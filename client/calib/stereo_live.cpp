@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <future>
 #include <map>
 #include <memory>
 
@@ -221,7 +222,10 @@ int collect_live(const LiveOptions &o, const Board &b, const std::atomic<bool> &
             status("pair skipped: its images are not the first pair's size", false);
             continue;
         }
-        Detection d[2] = {detect_board(grey[0], b), detect_board(grey[1], b)};
+        // Both eyes at once (one search is ~0.8 s of a core at 640x480).
+        std::future<Detection> right_search =
+            std::async(std::launch::async, [&] { return detect_board(grey[1], b); });
+        Detection d[2] = {detect_board(grey[0], b), right_search.get()};
         if (!d[0].found || !d[1].found) {
             prev[0].clear(), prev[1].clear();
             status(std::string("board not in ") + (!d[0].found && !d[1].found ? "either eye"
