@@ -323,20 +323,51 @@ START_TEST(scaled_limits_are_the_limits)
 }
 END_TEST
 
+/* 500 targets/s on average (min_interval_us 2 ms), STREAM_RATE_BURST back
+ * to back after a pause: a server thread descheduled for a few ms reads its
+ * queued targets together, and they are not the sender's fault. */
 START_TEST(stream_is_rate_limited)
 {
     start_session(1);
     tick_dt(TICK_US);
     double q[6];
     memcpy(q, QN, sizeof q);
-    q[0] = 0.01;
-    R.now += 3 * MS;
-    ck_assert_int_eq(send_q(q), 0);
-    q[0] = 0.02;
-    R.now += 1 * MS; /* 1 ms later: over the 500 Hz cap */
+    /* After a pause, the burst arrives at one instant: all taken. */
+    R.now += 20 * MS;
+    for (int i = 0; i < STREAM_RATE_BURST; i++) {
+        q[0] = 0.001 * (i + 1);
+        ck_assert_msg(send_q(q) == 0, "target %d of the burst refused: %s", i, R.last.note);
+    }
+    ck_assert_uint_eq(stream_refused(R.s, EXEC_ERR_STREAM_RATE), 0);
+    q[0] = 0.02; /* one more at the same instant: over the cap */
     ck_assert_int_eq(send_q(q), EXEC_ERR_STREAM_RATE);
     ck_assert_ptr_nonnull(strstr(R.last.note, "STREAM_RATE"));
+    ck_assert_ptr_nonnull(strstr(R.last.note, "over 500 targets/s"));
     ck_assert_uint_eq(stream_refused(R.s, EXEC_ERR_STREAM_RATE), 1);
+    /* Sustained at 1000/s for 200 ms, after the burst: half get through. */
+    int taken = 0;
+    for (int i = 0; i < 200; i++) {
+        R.now += 1 * MS;
+        q[0] = 0.004 + 0.00001 * i;
+        taken += send_q(q) == 0;
+    }
+    ck_assert_msg(taken >= 99 && taken <= 101, "%d of 200 targets at 1 kHz taken", taken);
+    ck_assert_uint_eq(stream_refused(R.s, EXEC_ERR_STREAM_RATE), 1 + 200 - taken);
+    /* At 500/s every one is taken. */
+    for (int i = 0; i < 50; i++) {
+        R.now += 2 * MS;
+        q[0] = 0.006 + 0.00001 * i;
+        ck_assert_msg(send_q(q) == 0, "target %d at 500 Hz refused: %s", i, R.last.note);
+    }
+    /* No larger a burst after a longer pause (50 ms, under the hold's
+     * 100 ms): the credit does not pile up. */
+    R.now += 50 * MS;
+    for (int i = 0; i < STREAM_RATE_BURST; i++) {
+        q[0] = 0.01;
+        ck_assert_int_eq(send_q(q), 0);
+    }
+    q[0] = 0.02;
+    ck_assert_int_eq(send_q(q), EXEC_ERR_STREAM_RATE);
     /* The refused target is not the target: the arm settles at 0.01. */
     q[0] = 0.01;
     for (int i = 0; i < 40; i++) {

@@ -31,12 +31,13 @@ struct stream {
     int64_t lease_until_us;
     int64_t last_heartbeat_us;
 
-    /* The last good target, when it arrived, and when the last one (good or
-     * refused for its content) arrived for the rate limit. */
+    /* The last good target and when it arrived; the rate limit's last
+     * arrival (a target good or refused for its content) and its credit. */
     double r[PLAN_JOINTS];
     double gripper;
     int64_t target_us;
     int64_t rate_us;
+    int64_t rate_credit_us;
 
     /* The smoothed setpoint: position and velocity per joint. */
     double p[PLAN_JOINTS], v[PLAN_JOINTS];
@@ -325,6 +326,28 @@ static double worst_distance(const double *a, const double *b, int *joint)
 
 /* ------------------------------------------------------------ targets */
 
+/* The rate limit: a credit of time that grows with the time between
+ * arrivals, up to STREAM_RATE_BURST targets' worth, and pays
+ * min_interval_us per target. A sender may average one target per
+ * min_interval_us (500 Hz); targets the server reads together because its
+ * thread was descheduled (up to the burst) are not refused for that. */
+static bool rate_take(stream_t *s, int64_t now_us)
+{
+    const int64_t interval = s->cfg.min_interval_us;
+    if (interval <= 0)
+        return true;
+    int64_t credit = s->rate_credit_us + (now_us > s->rate_us ? now_us - s->rate_us : 0);
+    if (credit > STREAM_RATE_BURST * interval)
+        credit = STREAM_RATE_BURST * interval;
+    s->rate_us = now_us;
+    if (credit < interval) {
+        s->rate_credit_us = credit;
+        return false;
+    }
+    s->rate_credit_us = credit - interval;
+    return true;
+}
+
 /* Refusal reason if the target is older than max_age_us (signed at
  * sign_utime, the sender's wall clock, against ours), else NULL. */
 static const char *too_old(const stream_t *s, const tars_teleop_t *msg, int64_t wall_us, char *buf,
@@ -412,6 +435,7 @@ static int start_session(stream_t *s, const tars_teleop_t *msg, int64_t now_us, 
     memcpy(s->r, msg->q, sizeof s->r);
     s->gripper = msg->gripper;
     s->target_us = s->rate_us = now_us;
+    s->rate_credit_us = (STREAM_RATE_BURST - 1) * s->cfg.min_interval_us; /* this one paid */
     /* Smoothing starts from the measured pose at rest: the first setpoint
      * is where the arm is, never where the old session left off. */
     memcpy(s->p, latest->q, sizeof s->p);
@@ -503,12 +527,13 @@ int stream_on_target(stream_t *s, const tars_teleop_t *msg, int64_t now_us, int6
     /* A late target is refused like a missing one: hold, then STALE. */
     if (too_old(s, msg, wall_us, buf, sizeof buf))
         return refuse(s, out, msg, EXEC_ERR_STREAM_STALE, buf, now_us);
-    if (now_us - s->rate_us < s->cfg.min_interval_us) {
-        snprintf(why, sizeof why, "%.2f ms after the last target (limit %.2f ms)",
-                 (now_us - s->rate_us) / 1000.0, s->cfg.min_interval_us / 1000.0);
+    const int64_t since_us = now_us - s->rate_us;
+    if (!rate_take(s, now_us)) {
+        snprintf(why, sizeof why,
+                 "%.2f ms after the last target: over %.0f targets/s (at most %d back to back)",
+                 since_us / 1000.0, 1e6 / (double)s->cfg.min_interval_us, STREAM_RATE_BURST);
         return refuse(s, out, msg, EXEC_ERR_STREAM_RATE, why, now_us);
     }
-    s->rate_us = now_us;
     int code = envelope(s, msg->q, msg->gripper, buf, sizeof buf);
     if (code != PLAN_OK)
         return refuse(s, out, msg, code, buf, now_us);

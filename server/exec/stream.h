@@ -36,6 +36,10 @@
 extern "C" {
 #endif
 
+/* The rate limit's burst: targets that may arrive back to back (a server
+ * thread descheduled for a few ms reads its queue at once) after a pause. */
+#define STREAM_RATE_BURST 4
+
 typedef struct {
     robot_model_t model;     /* joint limits, vel_max, acc_max (robot_model_puma560) */
     double workspace_min[3]; /* flange box, base frame, m (plan_rules_default's) */
@@ -46,7 +50,8 @@ typedef struct {
     int64_t state_timeout_us;     /* 50 ms: measured state older -> STOP (link fault) */
     int64_t hold_after_us;        /* 100 ms without a target -> decelerate and hold */
     int64_t stop_after_us;        /* 1 s without a target -> STOP (STREAM_STALE) */
-    int64_t min_interval_us;      /* 2 ms: targets closer in time are dropped (500 Hz cap) */
+    int64_t min_interval_us;      /* 2 ms: at most one target per this on average (500 Hz),
+                                   * STREAM_RATE_BURST back to back; more are dropped */
     double start_tolerance_rad;   /* 0.05: first target vs measured, per joint */
     double jump_max_rad;          /* 0.2: target vs the previous target, per joint */
     int64_t lease_grace_us;       /* 2 s: lease kept after a session ends */
