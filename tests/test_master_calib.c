@@ -338,6 +338,36 @@ START_TEST(sm_transport_fault_holds)
 }
 END_TEST
 
+/* A held sample repeats the board's newest seq, also when a timeout is what
+ * is published: the held pose's own seq (that of the packet it was taken
+ * from, 189 packets back in the run where test_status saw it) would make
+ * the stream go backwards. */
+START_TEST(sm_fault_repeats_the_newest_seq)
+{
+    master_sample_t s = feed(MASTER_BTN_ENABLE, 0); /* held at connect: the first pose held */
+    const uint64_t first = s.seq;
+    for (int i = 0; i < 20; i++)
+        s = feed(MASTER_BTN_ENABLE, 0);
+    ck_assert(s.holding);
+    const uint64_t newest = s.seq;
+    const int64_t newest_dev = s.device_us;
+    ck_assert_uint_eq(newest, first + 20);
+    master_sm_on_fault(&sm, MASTER_FAULT_TIMEOUT, 9, &s);
+    ck_assert(s.holding);
+    ck_assert_uint_eq(s.seq, newest);
+    ck_assert_int_eq(s.device_us, newest_dev);
+    /* Live, then a timeout: the same. */
+    feed(0, 0);
+    s = feed(MASTER_BTN_ENABLE, 5);
+    ck_assert(!s.holding);
+    for (int i = 0; i < 3; i++)
+        s = feed(MASTER_BTN_ENABLE, 5);
+    master_sample_t f;
+    master_sm_on_fault(&sm, MASTER_FAULT_TIMEOUT, 10, &f);
+    ck_assert_uint_eq(f.seq, s.seq);
+}
+END_TEST
+
 static Suite *suite(void)
 {
     Suite *s = suite_create("master_calib");
@@ -361,6 +391,7 @@ static Suite *suite(void)
     tcase_add_test(t, sm_seq_gap_and_repeat);
     tcase_add_test(t, sm_range_and_encoder);
     tcase_add_test(t, sm_transport_fault_holds);
+    tcase_add_test(t, sm_fault_repeats_the_newest_seq);
     suite_add_tcase(s, t);
     return s;
 }

@@ -39,6 +39,10 @@ static void held_output(const master_sm_t *sm, int64_t now_us, master_sample_t *
         memset(out, 0, sizeof(*out));
     out->num_joints = MASTER_JOINTS;
     out->sample_us = now_us;
+    /* The board's newest seq and clock, not the held pose's: a held
+     * sample repeats them, and the stream never goes back. */
+    out->seq = sm->seq;
+    out->device_us = sm->device_us;
     out->link_state = sm->link;
     out->holding = true;
     out->latched = sm->latched;
@@ -141,8 +145,6 @@ void master_sm_on_packet(master_sm_t *sm, const master_packet_t *p, int64_t now_
         sm->have_held = true;
     }
     held_output(sm, now_us, out);
-    out->seq = sm->seq;
-    out->device_us = sm->device_us;
     out->buttons = p->buttons;
     out->fault = f;
 }
