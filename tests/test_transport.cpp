@@ -67,7 +67,8 @@ START_TEST(raw_vga30_stereo_zero_loss)
     // make soak-transport's (TARS_TRANSPORT_ZERO=1: none at all, for a quiet
     // machine). Here they must stay rare: a double buffer that replaced
     // every other pair, or a capture that skipped, shows as 50 %.
-    long allowed = seconds_from_env("TARS_TRANSPORT_ZERO", 0) != 0 ? 0 : r.received / 20;
+    const char *zero = std::getenv("TARS_TRANSPORT_ZERO");
+    long allowed = zero && *zero && std::string(zero) != "0" ? 0 : r.received / 20;
     ck_assert_msg(r.server_dropped + r.sequence_gaps <= allowed,
                   "%ld pairs replaced by the server and %ld camera frames skipped, of %ld pairs",
                   r.server_dropped, r.sequence_gaps, r.received);

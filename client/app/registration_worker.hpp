@@ -10,8 +10,8 @@
 // that fails): measured on the UI thread it was over half of the window's
 // CPU (docs/performance.md). The error it reports changes with the
 // calibration, not from pair to pair, so the window shows the newest
-// measurement, a few pairs old. Headless runs measure every pair on their
-// own thread instead (pairs.csv has a value per pair).
+// measurement, a few pairs old. Headless runs measure every pair in line
+// instead (pairs.csv has a value per pair).
 //
 // A measurement is made with the monitor it was offered with; one offered
 // before a newer monitor (a registration nudge) is dropped, not shown.

@@ -126,7 +126,7 @@ class ImageSearch
     }
     ~ImageSearch()
     {
-        next_ = det_.size(); // an early return: no new image is started
+        next_ = det_.size(); // left early (an exception): no new image is started
         for (std::thread &t : pool_)
             t.join();
     }
