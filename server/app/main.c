@@ -150,7 +150,8 @@ static void *robot_main(void *arg)
     struct pollfd fds[2] = {{.fd = -1, .events = POLLIN},
                             {.fd = s->robot_stop_fd, .events = POLLIN}};
     robot_state_t states[32];
-    int last_link = -1;
+    int last_link = -1, ticked_link = -1;
+    int64_t ticked_us = 0;
     control_pending_t pend = {0};
     /* The 10 ms poll timeout is also the executor's slowest tick: its
      * heartbeat and stale-state checks run even when no state arrives. */
@@ -179,7 +180,18 @@ static void *robot_main(void *arg)
         robot_link_stats_t lst;
         robot_link_stats(s->robot, &lst);
         atomic_store(&s->robot_link, link);
-        control_robot_locked(s->control, states, got, link, now, &pend);
+        /* The executor ticks (and sends a setpoint) once per read that
+         * completed a STATE frame, on a link change, or after 10 ms without
+         * either: not on every wake. A tty that hands a frame over in
+         * pieces (an emulated USART a byte at a time, a USB-serial
+         * adapter's short reads) woke this loop several times per frame,
+         * and a setpoint per wake came to twice the controller's rate:
+         * more than a 115200-baud link carries (docs/serial_protocol.md). */
+        if (got > 0 || ev || link != ticked_link || now - ticked_us >= 10000) {
+            control_robot_locked(s->control, states, got, link, now, &pend);
+            ticked_link = link;
+            ticked_us = now;
+        }
         control_unlock(s->control);
         atomic_store(&s->robot_reopens, (long long)lst.reopens);
         atomic_store(&s->robot_gone_op, lst.last_error_op);
