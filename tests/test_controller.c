@@ -123,11 +123,11 @@ static void on_joints(const lcm_recv_buf_t *rb, const char *ch, const tars_joint
 
 /* The controller started by argv (it prints `marker` then its pty's path
  * on one line; merged stderr), tars-server --key on that pty, and a signed
- * plan of `seconds` from the emulators' start pose: the link must come up at that
- * pose and the plan complete with the arm at its last waypoint (seconds 0:
- * the link only). */
+ * plan of `seconds` from the emulators' start pose, sent settle_ms after the
+ * link is up: the link must come up at that pose and the plan complete
+ * with the arm at its last waypoint. */
 static void plan_completes_on(char *const argv[], const char *marker, const char *who,
-                              double seconds)
+                              double seconds, int settle_ms)
 {
     char dir[] = "/tmp/tars-ctrl-XXXXXX";
     ck_assert_ptr_nonnull(mkdtemp(dir));
@@ -167,20 +167,25 @@ static void plan_completes_on(char *const argv[], const char *marker, const char
         lcm_handle_timeout(lcm, 100);
     ck_assert_msg(!isnan(last_q0), "no TARS_JOINT_STATE with link ok from %s", who);
     ck_assert_double_lt(fabs(last_q0), 1e-5);
-    if (seconds <= 0) { /* the link only */
-        test_proc_stop(&srv, 3000);
-        test_proc_stop(&host, 3000);
-        lcm_destroy(lcm);
-        snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
-        if (system(cmd)) { /* leftover temp dir */
-        }
-        return;
-    }
+    for (int64_t end = mono_ms() + settle_ms; mono_ms() < end;)
+        lcm_handle_timeout(lcm, 50);
     char *op_argv[] = {
         TARS_BIN_DIR "/tars-plan", "send", "--key", key, "--lcm", (char *)url, plan, NULL};
     ck_assert_int_eq(test_proc_start(&op, op_argv, NULL, TEST_PROC_STDOUT | TEST_PROC_MERGE_STDERR),
                      0);
-    int completed = test_proc_wait_line(&op, "COMPLETED", 30000, line, sizeof line) == 0;
+    /* Until its end state; `line` keeps the last status line for the message. */
+    int completed = 0;
+    snprintf(line, sizeof line, "(no status line)");
+    for (int64_t end = mono_ms() + 30000; mono_ms() < end;) {
+        char l[512];
+        if (test_proc_wait_line(&op, "plan ", (int)(end - mono_ms()), l, sizeof l) != 0)
+            break;
+        snprintf(line, sizeof line, "%s", l);
+        if (strstr(l, "COMPLETED"))
+            completed = 1;
+        if (completed || strstr(l, "ABORTED") || strstr(l, "REJECTED"))
+            break;
+    }
     int op_rc = test_proc_wait(&op, 10000);
     /* Joint states queued while we waited are old: drain for 1.5 s so the
      * last one read is from after the plan. */
@@ -200,41 +205,39 @@ static void plan_completes_on(char *const argv[], const char *marker, const char
 START_TEST(plan_completes_on_the_firmware_sources)
 {
     char *argv[] = {TARS_BIN_DIR "/tars-ctrl-host", NULL};
-    plan_completes_on(argv, "pty ", "tars-ctrl-host", 1.5);
+    plan_completes_on(argv, "pty ", "tars-ctrl-host", 1.5, 0);
 }
 END_TEST
 
 /* The reference firmware itself, the ARM binary, on an emulated Cortex-M4
  * (QEMU's netduinoplus2, an STM32F405 like the reference board's F411 at
- * these addresses): its USART2 on a pty, its SysTick servo loop, its
- * interrupt-driven UART, against the real server. */
-START_TEST(firmware_in_qemu_links_with_the_server)
+ * these addresses): its USART2 on a pty, its TIM2 servo clock, its
+ * interrupt-driven UART, against the real server and a signed plan.
+ * QEMU's USART hands the firmware its bytes one at a time and sends its
+ * STATE frames a byte per write: until the server ticked once per frame
+ * instead of once per wake, this plan aborted (FOLLOWING_ERROR) even on
+ * an idle host. QEMU runs at SCHED_FIFO where the test may (root): it
+ * stands in for a chip of its own, which no other process can starve. */
+START_TEST(firmware_in_qemu_runs_a_plan)
 {
     static char elf[512];
     snprintf(elf, sizeof elf, "%s/tars_ctrl_fw_qemu.elf", TARS_FIRMWARE_DIR);
     ck_assert_msg(access(elf, R_OK) == 0, "%s missing: run `make firmware` (make test does)", elf);
     ck_assert_msg(system("command -v qemu-system-arm >/dev/null") == 0,
                   "qemu-system-arm not found: apt-get install qemu-system-arm (make deps)");
-    char *argv[] = {"/usr/bin/env",
-                    "qemu-system-arm",
-                    "-M",
-                    "netduinoplus2",
-                    "-nographic",
-                    "-monitor",
-                    "none",
-                    "-serial",
-                    "null",
-                    "-serial",
-                    "pty",
-                    "-kernel",
-                    elf,
-                    NULL};
-    /* The link only (STATE at the start pose reaches the server, which
-     * says link ok), no plan: on a host at load ~30 the emulated MCU gets
-     * its bytes in bursts, its own 100 ms setpoint watchdog holds the arm
-     * and the server aborts the plan (FOLLOWING_ERROR), which is QEMU's
-     * scheduling, not the firmware (docs/controller.md). */
-    plan_completes_on(argv, "(label serial1)", "the firmware in qemu-system-arm", 0);
+    char *argv[] = {"/usr/bin/env", "chrt", "-f", "10", "qemu-system-arm", "-M", "netduinoplus2",
+                    "-nographic", "-monitor", "none", "-serial", "null", "-serial", "pty",
+                    "-kernel", elf, NULL};
+    int first = system("chrt -f 10 true 2>/dev/null") == 0 ? 0 : 3; /* else without chrt */
+    if (first)
+        argv[first] = argv[0];
+    /* QEMU's pty backend looks for the other end once a second and reads
+     * nothing before it has seen it: the firmware's STATE reaches the server
+     * at once, but the server's STOP and ENABLE waited 0.7 s in the pty and
+     * the plan's first setpoints behind them (FOLLOWING_ERROR with the arm
+     * at rest). A lab's UART has no such second; the test waits it out. */
+    plan_completes_on(argv + first, "(label serial1)", "the firmware in qemu-system-arm", 1.5,
+                      1500);
 }
 END_TEST
 
@@ -247,7 +250,7 @@ int main(void)
     TCase *e2e = tcase_create("host");
     tcase_set_timeout(e2e, 90);
     tcase_add_test(e2e, plan_completes_on_the_firmware_sources);
-    tcase_add_test(e2e, firmware_in_qemu_links_with_the_server);
+    tcase_add_test(e2e, firmware_in_qemu_runs_a_plan);
     suite_add_tcase(s, e2e);
     return tars_check_run(s);
 }
