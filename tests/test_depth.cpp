@@ -483,7 +483,11 @@ START_TEST(lab_depth_and_pointer_against_the_truth)
     LabEye left("left", arm.name(), kObjects), right("right", arm.name(), kObjects);
     LabEye small("left", arm.name(), kObjects, 320, 240); // the truth on the depth grid
     tars::depth::StereoRectification r = lab_rect();
-    tars::depth::StereoDepth sd(r, {});
+    // _i: 0 the default matcher (StereoBM), 1 StereoSGBM (--depth-matcher sgbm).
+    tars::depth::DepthOptions dopt;
+    dopt.matcher = _i ? tars::depth::Matcher::kSGBM : tars::depth::Matcher::kBM;
+    const char *mname = _i ? "sgbm" : "bm";
+    tars::depth::StereoDepth sd(r, dopt);
     tars::depth::DepthFrame f;
     std::string err;
     cv::Mat L = left.frame(5), R = right.frame(5);
@@ -532,9 +536,9 @@ START_TEST(lab_depth_and_pointer_against_the_truth)
             (object ? rel_obj : rel_floor).push_back(std::fabs(z - z0) / z0);
         }
     const double mo = median(rel_obj), mf = median(rel_floor);
-    std::printf("test_depth: lab depth: objects %.1f %% with depth, median error %.3f %% of "
+    std::printf("test_depth: lab depth (%s): objects %.1f %% with depth, median error %.3f %% of "
                 "range; floor median error %.3f %% (%zu px); %.1f ms per pair\n",
-                100.0 * valid_obj / std::max(1L, on_obj), 100 * mo, 100 * mf, rel_floor.size(),
+                mname, 100.0 * valid_obj / std::max(1L, on_obj), 100 * mo, 100 * mf, rel_floor.size(),
                 f.compute_ms);
     ck_assert_msg(mo <= 0.01 && mf <= 0.01, "median error objects %.3f %%, floor %.3f %%", 100 * mo,
                   100 * mf);
@@ -575,10 +579,10 @@ START_TEST(lab_depth_and_pointer_against_the_truth)
         const double range = (cam.T_camera_base * want).norm();
         const double e = (p.p_base - want).norm();
         worst = std::max(worst, e / range);
-        std::printf("test_depth: pointer on the %s at (%.0f, %.0f): error %.1f mm at %.2f m "
+        std::printf("test_depth: pointer (%s) on the %s at (%.0f, %.0f): error %.1f mm at %.2f m "
                     "(%.3f %%), disparity %.3f px (map %.2f), correlation %.3f, right px "
                     "(%.2f, %.2f)\n",
-                    s.what, s.px.x, s.px.y, 1000 * e, range, 100 * e / range, p.disparity,
+                    mname, s.what, s.px.x, s.px.y, 1000 * e, range, 100 * e / range, p.disparity,
                     p.coarse_disparity, p.score, p.px[1].x, p.px[1].y);
         // The target, 0.5 % of the range, on the objects' faces; the floor far
         // away at a grazing angle is held to 1 % (docs/stereo.md says so).
@@ -747,7 +751,11 @@ START_TEST(real_objects_hide_the_phantom_iou_and_stability)
     StaticArm arm(&kQn);
     LabEye left("left", arm.name(), kObjects), right("right", arm.name(), kObjects);
     tars::depth::StereoRectification r = lab_rect();
-    tars::depth::StereoDepth sd(r, {});
+    // _i: 0 the default matcher (StereoBM), 1 StereoSGBM (--depth-matcher sgbm).
+    tars::depth::DepthOptions dopt;
+    dopt.matcher = _i ? tars::depth::Matcher::kSGBM : tars::depth::Matcher::kBM;
+    const char *mname = _i ? "sgbm" : "bm";
+    tars::depth::StereoDepth sd(r, dopt);
     const tars::kin::RobotModel robot = tars::kin::RobotModel::puma560();
     const tars::SceneGeometry phantom = tars::kin::arm_geometry(robot, kBehindBox, 0.5);
     const tars::SceneGeometry actual = tars::kin::arm_geometry(robot, kQn, 0.5);
@@ -792,9 +800,9 @@ START_TEST(real_objects_hide_the_phantom_iou_and_stability)
             const double iou = inter / std::max(1.0, uni);
             iou_min = std::min(iou_min, iou);
             if (seq == 1)
-                std::printf("test_depth: occlusion %s eye: IoU %.3f (%d px hidden in truth, %d "
-                            "ours)\n",
-                            e ? "right" : "left", iou, cv::countNonZero(hidden[e]),
+                std::printf("test_depth: occlusion (%s) %s eye: IoU %.3f (%d px hidden in "
+                            "truth, %d ours)\n",
+                            mname, e ? "right" : "left", iou, cv::countNonZero(hidden[e]),
                             cv::countNonZero(ours));
             if (!prev[e].empty()) {
                 flips += cv::countNonZero(ours != prev[e]);
@@ -845,12 +853,12 @@ START_TEST(real_objects_hide_the_phantom_iou_and_stability)
         }
     }
     const double rate = static_cast<double>(flips) / std::max(1L, hidden_px);
-    std::printf("test_depth: occlusion stability: %ld mask pixels changed over 7 frame pairs "
-                "(%.3f %% of the hidden area per frame); without hysteresis %ld\n",
-                flips, 100 * rate, flips_fresh);
+    std::printf("test_depth: occlusion stability (%s): %ld mask pixels changed over 7 frame "
+                "pairs (%.3f %% of the hidden area per frame); without hysteresis %ld\n",
+                mname, flips, 100 * rate, flips_fresh);
     // The target: IoU >= 0.9 against the truth, in both eyes and
     // every frame.
-    std::printf("test_depth: occlusion IoU, worst eye and frame: %.3f\n", iou_min);
+    std::printf("test_depth: occlusion IoU (%s), worst eye and frame: %.3f\n", mname, iou_min);
     ck_assert_msg(iou_min >= 0.9, "IoU %.3f", iou_min);
     ck_assert_msg(rate < 0.03, "%.3f %% of the hidden pixels flip per frame", 100 * rate);
     ck_assert_msg(flips * 3 < flips_fresh, "hysteresis: %ld flips, %ld without", flips,
@@ -900,8 +908,13 @@ START_TEST(a_box_in_the_plans_path_is_flagged)
         ck_assert_msg(without.ok, "without the box the plan must be clear: %s",
                       without.summary.c_str());
     }
-    uint8_t hit_with = 0, hit_without = 0;
+    uint8_t hit_with = 0, hit_without = 0, seen[2] = {0, 0};
     size_t vox[2] = {0, 0};
+    // The box's upper part (lab_objects.yaml's id 33, 0.35-0.57 m high):
+    // 10 cm above the table top, so only the box itself can fill it.
+    tars::SceneGeometry box_top;
+    box_top.boxes.push_back({Eigen::Isometry3d(Eigen::Translation3d(0.86, -0.28, 0.51)),
+                             Eigen::Vector3d(0.16, 0.20, 0.12), 33});
     for (int pass = 0; pass < 2; pass++) {
         StaticArm arm(&kQn);
         const std::string objects = pass == 0 ? kObjects : no_box;
@@ -923,6 +936,7 @@ START_TEST(a_box_in_the_plans_path_is_flagged)
         ck_assert(win.map());
         const tars::depth::VoxelMap &vm = *win.map();
         vox[pass] = vm.occupied();
+        seen[pass] = vm.collides(box_top, 0.0);
         for (const auto &pt : doc.points) {
             Eigen::Vector3d at;
             const uint8_t id = vm.collides(tars::kin::arm_geometry(robot, pt.q, 0.5), 0.01, &at);
@@ -935,8 +949,10 @@ START_TEST(a_box_in_the_plans_path_is_flagged)
         ck_assert_int_eq(vm.collides(arm_geo, 0.0), 0);
         auto obstacles = [&](const tars::SceneGeometry &g) { return vm.collides(g, 0.01); };
         tars::op::PlanCheck pc = tars::op::check_plan(doc, robot, cc, {}, std::nullopt, obstacles);
-        std::printf("test_depth: voxel map %s the box: %zu voxels; plan: %s\n",
-                    pass == 0 ? "with" : "without", vox[pass], pc.summary.c_str());
+        std::printf("test_depth: voxel map %s the box: %zu voxels, %s where the box stands; "
+                    "plan: %s\n",
+                    pass == 0 ? "with" : "without", vox[pass], seen[pass] ? "some" : "none",
+                    pc.summary.c_str());
         uint8_t flagged = 0;
         for (const auto &s : pc.segments)
             if (!s.ok && s.problem.find("obstacle seen by stereo") != std::string::npos)
@@ -945,7 +961,8 @@ START_TEST(a_box_in_the_plans_path_is_flagged)
     }
     unlink(no_box.c_str());
     ck_assert_msg(hit_with, "the box in the path was not flagged");
-    ck_assert(vox[0] > vox[1]);
+    ck_assert_msg(seen[0], "the stereo map holds no voxel where the box stands");
+    ck_assert_msg(!seen[1], "without the box the stereo map holds voxels where it stood");
     ck_assert_msg(!hit_without, "without the box the plan is flagged: a false obstacle");
 }
 END_TEST
@@ -964,9 +981,9 @@ static Suite *suite()
     TCase *lab = tcase_create("lab");
     tcase_set_timeout(lab, 300);
     tcase_add_test(lab, lab_truth_depth_is_the_geometry);
-    tcase_add_test(lab, lab_depth_and_pointer_against_the_truth);
+    tcase_add_loop_test(lab, lab_depth_and_pointer_against_the_truth, 0, 2);
     tcase_add_test(lab, move_tool_there_puts_the_phantoms_tool_on_the_point);
-    tcase_add_test(lab, real_objects_hide_the_phantom_iou_and_stability);
+    tcase_add_loop_test(lab, real_objects_hide_the_phantom_iou_and_stability, 0, 2);
     tcase_add_test(lab, a_box_in_the_plans_path_is_flagged);
     suite_add_tcase(s, lab);
     return s;

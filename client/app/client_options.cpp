@@ -83,7 +83,7 @@ void usage(FILE *out)
         "  --point U,V     the 3D point under left pixel U,V from stereo, printed once\n"
         "                  (m, base frame) and marked in both eyes; twice: a tape measure\n"
         "  --depth-scale S disparity resolution / image resolution (default 0.5)\n"
-        "  --depth-matcher M  sgbm (default) or bm (docs/stereo.md)\n"
+        "  --depth-matcher M  bm (default) or sgbm (docs/stereo.md)\n"
         "  --obstacles on|off  unknown obstacles in the plan check: a voxel map of the\n"
         "                  stereo depth (the arm removed); a plan segment whose arm passes\n"
         "                  through it is flagged and Send stays disabled (default off)\n"
@@ -362,7 +362,7 @@ int parse_client_args(int argc, char **argv, Options *o)
         }
         case DEPTH_MATCHER:
             if (!tars::depth::parse_matcher(optarg, &o->depth.options.matcher)) {
-                std::fprintf(stderr, "%s: --depth-matcher: '%s' is not sgbm or bm\n", prog, optarg);
+                std::fprintf(stderr, "%s: --depth-matcher: '%s' is not bm or sgbm\n", prog, optarg);
                 return 2;
             }
             break;

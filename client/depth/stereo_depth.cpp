@@ -5,6 +5,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <future>
 
 namespace tars::depth
 {
@@ -20,24 +21,37 @@ bool parse_matcher(const std::string &s, Matcher *m)
     return true;
 }
 
-StereoDepth::StereoDepth(const StereoRectification &rect, const DepthOptions &opt)
-    : rect_(rect), opt_(opt)
+namespace
+{
+
+cv::Ptr<cv::StereoMatcher> make_matcher(const DepthOptions &opt)
 {
     const int nd = std::max(16, (opt.num_disparities + 15) / 16 * 16);
-    const int bs = opt.block_size | 1;
     if (opt.matcher == Matcher::kBM) {
-        auto bm = cv::StereoBM::create(nd, std::max(5, bs + 4));
-        bm->setTextureThreshold(10);
-        bm->setUniquenessRatio(10);
+        // Measured on the filmed lab (docs/stereo.md): a 11 px window with
+        // low texture (5) and uniqueness (5) thresholds; the flat-image
+        // rule and the left-right check below do the pruning.
+        auto bm = cv::StereoBM::create(nd, std::max(5, opt.bm_block | 1));
+        bm->setTextureThreshold(5);
+        bm->setUniquenessRatio(5);
         bm->setSpeckleWindowSize(50);
         bm->setSpeckleRange(2);
-        matcher_ = bm;
-    } else {
-        // P1/P2 as OpenCV's stereo_match sample; 3-way: the fastest mode,
-        // within noise of the full 8-path one on the lab.
-        matcher_ = cv::StereoSGBM::create(0, nd, bs, 8 * bs * bs, 32 * bs * bs, -1, 31, 10, 80, 2,
-                                          cv::StereoSGBM::MODE_SGBM_3WAY);
+        return bm;
     }
+    // P1/P2 as OpenCV's stereo_match sample; 3-way: the fastest mode,
+    // within noise of the full 8-path one on the lab.
+    const int bs = opt.block_size | 1;
+    return cv::StereoSGBM::create(0, nd, bs, 8 * bs * bs, 32 * bs * bs, -1, 31, 10, 80, 2,
+                                  cv::StereoSGBM::MODE_SGBM_3WAY);
+}
+
+} // namespace
+
+StereoDepth::StereoDepth(const StereoRectification &rect, const DepthOptions &opt)
+    : rect_(rect),
+      opt_(opt), matcher_{make_matcher(opt), make_matcher(opt)}, lut_{depth_lookup(rect, 0),
+                                                                      depth_lookup(rect, 1)}
+{
 }
 
 void left_right_check(cv::Mat1f *left, cv::Mat1f *right, double max_diff)
@@ -80,32 +94,48 @@ void drop_untextured(const cv::Mat1b &gray, int win, double min_sd, cv::Mat1f *d
     }
 }
 
-void depth_from_disparity(const StereoRectification &rect, int eye, const cv::Mat1f &disp,
-                          cv::Mat1f *z)
+DepthLookup depth_lookup(const StereoRectification &rect, int eye)
 {
     const cv::Size ws = rect.work;
-    z->create(ws);
+    DepthLookup lut{cv::Mat1i(ws, -1), cv::Mat1f(ws, 0.0f)};
     const cv::Matx33d Rt = rect.R[eye].t();
     const double f = rect.f_work, cx = rect.cx_work[eye], cy = rect.cy_work;
     for (int j = 0; j < ws.height; j++) {
         const cv::Vec2f *m = rect.raw_to_rect[eye].ptr<cv::Vec2f>(j);
-        float *zo = z->ptr<float>(j);
         for (int i = 0; i < ws.width; i++) {
-            zo[i] = 0;
             const int x = static_cast<int>(std::lround(m[i][0]));
             const int y = static_cast<int>(std::lround(m[i][1]));
-            if (x < 0 || y < 0 || x >= disp.cols || y >= disp.rows)
+            if (x < 0 || y < 0 || x >= ws.width || y >= ws.height)
                 continue;
-            const float d = disp(y, x);
-            if (!(d > 0))
-                continue;
-            // The raw pixel's own rectified position (sub-pixel) on the
-            // matched surface at that disparity, back into the camera frame.
-            const double Z = f * rect.baseline / d;
-            const cv::Vec3d Xr((m[i][0] - cx) * Z / f, (m[i][1] - cy) * Z / f, Z);
-            zo[i] = static_cast<float>((Rt * Xr)[2]);
+            lut.offset(j, i) = y * ws.width + x;
+            lut.k(j, i) = static_cast<float>(
+                f * rect.baseline *
+                (Rt(2, 0) * (m[i][0] - cx) / f + Rt(2, 1) * (m[i][1] - cy) / f + Rt(2, 2)));
         }
     }
+    return lut;
+}
+
+void depth_from_disparity(const DepthLookup &lut, const cv::Mat1f &disp, cv::Mat1f *z)
+{
+    z->create(lut.offset.size());
+    CV_Assert(disp.isContinuous() && disp.size() == lut.offset.size());
+    const float *d = disp.ptr<float>(0);
+    for (int j = 0; j < z->rows; j++) {
+        const int *o = lut.offset.ptr<int>(j);
+        const float *k = lut.k.ptr<float>(j);
+        float *zo = z->ptr<float>(j);
+        for (int i = 0; i < z->cols; i++) {
+            const float di = o[i] >= 0 ? d[o[i]] : 0.0f;
+            zo[i] = di > 0 ? k[i] / di : 0.0f;
+        }
+    }
+}
+
+void depth_from_disparity(const StereoRectification &rect, int eye, const cv::Mat1f &disp,
+                          cv::Mat1f *z)
+{
+    depth_from_disparity(depth_lookup(rect, eye), disp, z);
 }
 
 bool StereoDepth::compute(const cv::Mat &left, const cv::Mat &right, DepthFrame *out,
@@ -130,21 +160,34 @@ bool StereoDepth::compute(const cv::Mat &left, const cv::Mat &right, DepthFrame 
                   cv::BORDER_CONSTANT, 0);
     }
     // Left disparity as usual; the right one by matching the mirrored pair
-    // (mirrored right as the reference), mirrored back.
-    matcher_->compute(out->rect_gray[0], out->rect_gray[1], disp16_[0]);
-    cv::flip(out->rect_gray[1], flip_[0], 1);
-    cv::flip(out->rect_gray[0], flip_[1], 1);
-    matcher_->compute(flip_[0], flip_[1], disp16_[1]);
-    cv::flip(disp16_[1], disp16_[1], 1);
-    for (int e = 0; e < 2; e++) {
+    // (mirrored right as the reference), mirrored back. StereoBM runs on
+    // one thread, so with it the eyes are matched at once (one matcher
+    // each); StereoSGBM spreads itself over the cores already.
+    auto match = [this, out](int e) {
+        if (e == 0) {
+            matcher_[0]->compute(out->rect_gray[0], out->rect_gray[1], disp16_[0]);
+        } else {
+            cv::flip(out->rect_gray[1], flip_[0], 1);
+            cv::flip(out->rect_gray[0], flip_[1], 1);
+            matcher_[1]->compute(flip_[0], flip_[1], disp16_[1]);
+            cv::flip(disp16_[1], disp16_[1], 1);
+        }
         disp16_[e].convertTo(out->disp[e], CV_32F, 1.0 / 16);
         // Invalid matches come out negative (minDisparity - 1).
         cv::threshold(out->disp[e], out->disp[e], 0.0, 0.0, cv::THRESH_TOZERO);
         drop_untextured(out->rect_gray[e], opt_.texture_win, opt_.texture_min, &out->disp[e]);
+    };
+    if (opt_.matcher == Matcher::kBM) {
+        auto other = std::async(std::launch::async, match, 1);
+        match(0);
+        other.get();
+    } else {
+        match(0);
+        match(1);
     }
     left_right_check(&out->disp[0], &out->disp[1], opt_.lr_max_diff);
     for (int e = 0; e < 2; e++)
-        depth_from_disparity(rect_, e, out->disp[e], &out->z[e]);
+        depth_from_disparity(lut_[e], out->disp[e], &out->z[e]);
     out->compute_ms =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     return true;

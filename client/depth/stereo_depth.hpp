@@ -1,5 +1,5 @@
 // Depth from one stereo pair: rectify at the reduced size, match (OpenCV
-// StereoSGBM, or StereoBM), check left against right, and give the depth of
+// StereoBM, or StereoSGBM), check left against right, and give the depth of
 // every pixel of each eye's raw image grid (at the reduced size).
 //
 //   StereoDepth sd(rect, DepthOptions{});
@@ -24,9 +24,12 @@ enum class Matcher { kSGBM, kBM };
 
 struct DepthOptions {
     double scale = 0.5; // disparity size / image size (0.5: 320x240 at VGA)
-    Matcher matcher = Matcher::kSGBM;
+    // StereoBM measured better on the filmed lab (occlusion IoU, stability,
+    // the floor's depth) at half SGBM's cost (docs/stereo.md).
+    Matcher matcher = Matcher::kBM;
     int num_disparities = 64; // at the reduced size, multiple of 16
-    int block_size = 5;       // odd
+    int block_size = 5;       // SGBM's block, odd
+    int bm_block = 11;        // StereoBM's window, odd
     double lr_max_diff = 1.0; // px (reduced size): left-right consistency
     // No depth where the rectified image is flat: the grey levels' standard
     // deviation in a texture_win x texture_win window (reduced size) under
@@ -56,6 +59,16 @@ struct DepthFrame {
     double compute_ms = 0; // wall time of compute()
 };
 
+// For every pixel of eye e's raw work grid: where its disparity is read in
+// the rectified image (row-major offset, -1 outside) and the constant k
+// with camera z = k / d there. The rotation back into the camera frame
+// and Z = f B / d in one factor: z = Z (r20 (u - cx) / f + r21 (v - cy) / f
+// + r22), with (u, v) the pixel's own sub-pixel rectified position. Built
+// once per rectification; applying it is one division per pixel.
+struct DepthLookup {
+    cv::Mat1i offset;
+    cv::Mat1f k;
+};
 class StereoDepth
 {
   public:
@@ -75,12 +88,15 @@ class StereoDepth
   private:
     StereoRectification rect_;
     DepthOptions opt_;
-    cv::Ptr<cv::StereoMatcher> matcher_;
+    cv::Ptr<cv::StereoMatcher> matcher_[2]; // one per eye: they may run at once
+    DepthLookup lut_[2];
     cv::Mat gray_, small_, disp16_[2], flip_[2];
 };
 
-// The depth of eye e from its rectified disparity, on the raw work grid
-// (used by compute(); exposed for tests with synthetic disparities).
+DepthLookup depth_lookup(const StereoRectification &rect, int eye);
+void depth_from_disparity(const DepthLookup &lut, const cv::Mat1f &disp, cv::Mat1f *z);
+
+// The same in one call (exposed for tests with synthetic disparities).
 void depth_from_disparity(const StereoRectification &rect, int eye, const cv::Mat1f &disp,
                           cv::Mat1f *z);
 

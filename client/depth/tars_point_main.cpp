@@ -29,7 +29,7 @@ void usage(FILE *f)
 {
     std::fprintf(f,
                  "usage: %s --lcm URL --calib DIR --pixel U,V [--right] [--timeout S]\n"
-                 "          [--scale S] [--matcher sgbm|bm] [--verbose]\n"
+                 "          [--scale S] [--matcher bm|sgbm] [--verbose]\n"
                  "Takes the next stereo pair from TARS_STEREO, computes its depth and prints the\n"
                  "3D point under pixel U,V of the left image as one line \"x y z\" (metres, robot\n"
                  "base frame), refined by matching along the epipolar line at full resolution.\n"
@@ -40,7 +40,7 @@ void usage(FILE *f)
                  "  --right        U,V is a pixel of the right image instead\n"
                  "  --timeout S    wait at most S seconds for a pair (default 5)\n"
                  "  --scale S      disparity resolution / image resolution (default 0.5)\n"
-                 "  --matcher M    sgbm (default) or bm\n"
+                 "  --matcher M    bm (default) or sgbm\n"
                  "  --verbose      also print, on stderr, the match in the other image, the\n"
                  "                 disparity and the correlation\n"
                  "  -h, --help     this text\n"
@@ -101,7 +101,7 @@ int main(int argc, char **argv)
             break;
         case 'm':
             if (!tars::depth::parse_matcher(optarg, &dopt.matcher)) {
-                std::fprintf(stderr, "%s: --matcher: '%s' is not sgbm or bm\n", prog, optarg);
+                std::fprintf(stderr, "%s: --matcher: '%s' is not bm or sgbm\n", prog, optarg);
                 return 2;
             }
             break;

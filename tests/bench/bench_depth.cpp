@@ -1,8 +1,8 @@
 // bench_depth: the stereo depth pipeline on the filmed lab (640x480 per eye,
 // its objects, the arm at qn): cost per pair of rectify + match + left-right
-// check + depth in both eyes, per matcher (StereoSGBM 3-way, StereoBM, and
-// SGBM with 48 instead of 64 disparities) at the default 320x240; the occlusion step per eye; one
-// pointer query; and the depth thread fed at 30 fps for 4 s: how many pairs it computed, how many
+// check + depth in both eyes, per matcher (StereoBM, the default; StereoSGBM
+// 3-way; and SGBM with 48 instead of 64 disparities) at the default 320x240;
+// the occlusion step per eye; one pointer query; and the depth thread fed at 30 fps for 4 s: how many pairs it computed, how many
 // it skipped, and how far behind the newest submitted pair its result ever was (the client waits
 // for at least the previous pair's depth, so "behind" is at most 1 by construction; skipped > 0
 // means it cannot keep up). Each matcher's median is also given as a share of the 30 fps budget
@@ -137,15 +137,15 @@ int main()
         baseline_ms = pct(ms, 0.5);
         std::printf("\"depth_baseline_prep_ms_p50\": %.4f, ", baseline_ms);
     }
-    // sgbm48: the default matcher with 48 disparities instead of 64 (the
+    // bm (the default), sgbm; sgbm48: SGBM with 48 disparities instead of 64 (the
     // nearest surface then 0.78 m from the lab's cameras; the lab's nearest
     // object, the post, is 1.0 m away): what a range narrowed to the known
     // workspace saves.
-    const char *names[3] = {"sgbm", "bm", "sgbm48"};
+    const char *names[3] = {"bm", "sgbm", "sgbm48"};
     tars::depth::DepthFrame frame;
     for (int m = 0; m < 3; m++) {
         tars::depth::DepthOptions o;
-        o.matcher = m == 1 ? tars::depth::Matcher::kBM : tars::depth::Matcher::kSGBM;
+        o.matcher = m == 0 ? tars::depth::Matcher::kBM : tars::depth::Matcher::kSGBM;
         if (m == 2)
             o.num_disparities = 48;
         tars::depth::StereoDepth sd(rect, o);
