@@ -306,6 +306,34 @@ START_TEST(ray_casts_hit_primitives_where_geometry_says)
 }
 END_TEST
 
+// The occlusion step casts the actual arm only around the phantom: a cast
+// restricted to a rectangle is the full cast there and nothing elsewhere.
+START_TEST(model_depth_in_a_roi_is_the_full_cast_there)
+{
+    tars::depth::PixelRays rays;
+    std::string err;
+    ck_assert_msg(tars::depth::make_pixel_rays(lab_camera("left"), 320, 240, &rays, &err), "%s",
+                  err.c_str());
+    tars::depth::ModelDepth md;
+    md.set(tars::kin::arm_geometry(tars::kin::RobotModel::puma560(), kQn, 0.5),
+           lab_camera("left").T_camera_base);
+    cv::Mat1f all, part;
+    cv::Mat1b ids_all, ids_part;
+    md.render(rays, &all, &ids_all);
+    ck_assert_int_gt(cv::countNonZero(ids_all), 1000); // the arm is in view
+    const cv::Rect roi(100, 60, 120, 100);
+    md.render(rays, &part, &ids_part, roi);
+    for (int j = 0; j < 240; j++)
+        for (int i = 0; i < 320; i++) {
+            const bool in = roi.contains({i, j});
+            ck_assert(in ? part(j, i) == all(j, i) || (std::isinf(part(j, i)) && std::isinf(all(j, i)))
+                         : std::isinf(part(j, i)));
+            ck_assert_int_eq(ids_part(j, i), in ? ids_all(j, i) : 0);
+        }
+    ck_assert_int_gt(cv::countNonZero(ids_part), 0); // the roi holds some of the arm
+}
+END_TEST
+
 START_TEST(synthetic_rectified_pair_gives_the_known_depth)
 {
     Synthetic s = synthetic_pair();
@@ -973,6 +1001,7 @@ static Suite *suite()
     TCase *unit = tcase_create("geometry");
     tcase_set_timeout(unit, 120);
     tcase_add_test(unit, ray_casts_hit_primitives_where_geometry_says);
+    tcase_add_test(unit, model_depth_in_a_roi_is_the_full_cast_there);
     tcase_add_test(unit, synthetic_rectified_pair_gives_the_known_depth);
     tcase_add_test(unit, depth_from_a_known_disparity_is_f_b_over_d);
     tcase_add_test(unit, left_right_check_keeps_only_consistent_matches);

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <future>
 #include <vector>
 
 namespace tars::client
@@ -265,11 +266,16 @@ bool StereoOverlay::compose(const tars::kin::JointVector &q, double gripper, cv:
             m.arm_at_depth = tars::kin::arm_geometry(m.robot, qd, gripper);
             at_depth = &m.arm_at_depth;
         }
-        for (int e = 0; e < 2; e++) {
+        // The two eyes at once (Occlusion keeps its state per eye): the
+        // ray casts are most of it, 11-17 ms an eye (docs/stereo.md).
+        auto occlude = [&](int e) {
             m.occ->update(e, m.cam[e], m.phantom_all, m.opt.phantom ? &m.actual : nullptr,
                           m.depth ? &m.depth->z[e] : nullptr, at_depth, frames[e]);
             m.occ->apply(e, &m.overlay[e]);
-        }
+        };
+        auto right = std::async(std::launch::async, occlude, 1);
+        occlude(0);
+        right.get();
     }
     // Both eyes rendered before either is blended, so the render and the
     // composite stages can be timed apart (docs/latency.md).

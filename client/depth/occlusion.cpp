@@ -121,11 +121,19 @@ void Occlusion::update(int eye, const tars::render::CameraModel &cam,
                        const cv::Mat *video)
 {
     const PixelRays &rays = rays_[eye];
-    md_.set(phantom, cam.T_camera_base);
-    md_.render(rays, &phantom_z_[eye]);
+    ModelDepth &md = md_[eye];
+    md.set(phantom, cam.T_camera_base);
+    md.render(rays, &phantom_z_[eye]);
+    // Everything below matters only where the phantom is: the other models
+    // are cast there alone (the arm's grown by its min filter's reach).
+    const cv::Rect front = cv::boundingRect(cv::Mat1b(phantom_z_[eye] < INFINITY));
+    const int reach = opt_.robot_dilate_px;
+    const cv::Rect near_front(front.x - reach, front.y - reach, front.width + 2 * reach,
+                              front.height + 2 * reach);
+    const cv::Rect none(0, 0, 1, 1); // an empty phantom: one pixel, not the whole grid
     if (actual) {
-        md_.set(*actual, cam.T_camera_base);
-        md_.render(rays, &actual_z_[eye]);
+        md.set(*actual, cam.T_camera_base);
+        md.render(rays, &actual_z_[eye], nullptr, front.empty() ? none : front);
         // Only where the phantom is the front model surface.
         cv::Mat1b behind = actual_z_[eye] <= phantom_z_[eye];
         phantom_z_[eye].setTo(INFINITY, behind);
@@ -133,8 +141,8 @@ void Occlusion::update(int eye, const tars::render::CameraModel &cam,
     cv::Mat1b &st = state_[eye];
     if (stereo_z) {
         const tars::SceneGeometry *arm = arm_at_depth ? arm_at_depth : actual ? actual : &phantom;
-        md_.set(*arm, cam.T_camera_base);
-        md_.render(rays, &arm_z_[eye]);
+        md.set(*arm, cam.T_camera_base);
+        md.render(rays, &arm_z_[eye], nullptr, front.empty() ? none : near_front);
         // The nearest arm surface within robot_dilate_px: min filter.
         const int k = 2 * opt_.robot_dilate_px + 1;
         cv::erode(arm_z_[eye], arm_z_[eye], cv::getStructuringElement(cv::MORPH_RECT, {k, k}));

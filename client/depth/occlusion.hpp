@@ -90,7 +90,7 @@ class Occlusion
     cv::Mat1b state_[2];
     cv::Mat1b side_[2]; // full size: the refined hidden side of the last frame
     cv::Mat1f phantom_z_[2], actual_z_[2], arm_z_[2], weight_small_[2], weight_[2];
-    ModelDepth md_;
+    ModelDepth md_[2]; // per eye: update() and apply() of the two eyes may run at once
 };
 
 } // namespace tars::depth

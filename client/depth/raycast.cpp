@@ -252,16 +252,23 @@ float ModelDepth::depth(float x, float y, uint8_t *id) const
     return static_cast<float>(best); // d.z == 1: t is the camera z
 }
 
-void ModelDepth::render(const PixelRays &rays, cv::Mat1f *z, cv::Mat1b *ids) const
+void ModelDepth::render(const PixelRays &rays, cv::Mat1f *z, cv::Mat1b *ids, cv::Rect roi) const
 {
     z->create(rays.height, rays.width);
     if (ids)
         ids->create(rays.height, rays.width);
-    for (int j = 0; j < rays.height; j++) {
+    const cv::Rect all(0, 0, rays.width, rays.height);
+    roi = roi.empty() ? all : roi & all;
+    if (roi != all) {
+        z->setTo(INFINITY);
+        if (ids)
+            ids->setTo(0);
+    }
+    for (int j = roi.y; j < roi.y + roi.height; j++) {
         float *zr = z->ptr<float>(j);
         uint8_t *ir = ids ? ids->ptr<uint8_t>(j) : nullptr;
         const cv::Point2f *p = &rays.xy[static_cast<size_t>(j) * rays.width];
-        for (int i = 0; i < rays.width; i++) {
+        for (int i = roi.x; i < roi.x + roi.width; i++) {
             uint8_t id;
             zr[i] = depth(p[i].x, p[i].y, &id);
             if (ir)
