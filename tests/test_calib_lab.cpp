@@ -279,10 +279,16 @@ START_TEST(register_refuses_poses_without_rotation)
                   kFirstFrameTimeout},
                  &text, 300000);
     std::printf("%s", text.c_str());
-    ck_assert_msg(rc == 1, "exit %d", rc);
+    // Refused from the planned stops, before the arm is moved through them:
+    // a configuration error (2), and no plan reached the server.
+    ck_assert_msg(rc == 2, "exit %d", rc);
     ck_assert_msg(text.find("ill-conditioned") != std::string::npos &&
-                      text.find("add poses tilted") != std::string::npos,
+                      text.find("poses planned") != std::string::npos &&
+                      text.find("add poses tilted") != std::string::npos &&
+                      text.find("not moved through them") != std::string::npos,
                   "%s", text.c_str());
+    ck_assert_msg(text.find("s of motion") == std::string::npos, "a plan was run: %s",
+                  text.c_str());
     ck_assert(!exists(out));
     // Usage errors: 2, before any motion.
     ck_assert_int_eq(run({kBin + "/tars-calib", "register", "--lcm", kUrl}, &text), 2);

@@ -50,7 +50,8 @@ void usage(FILE *f)
         "  right_pose.yaml (T_camera_base), flange_marker.yaml (T_flange_marker) and\n"
         "  report.json with px and mm residuals; nothing when the solve fails.\n"
         "  Exit: 0 done, 1 runtime failure (no state/frames, plan rejected or not\n"
-        "  completed, marker not found, ill-conditioned poses), 2 usage or file error,\n"
+        "  completed, marker not found, ill-conditioned poses), 2 usage or file error\n"
+        "  or planned poses that cannot turn the marker enough (before any motion),\n"
         "  130 interrupted (STOP sent).\n");
 }
 
@@ -395,6 +396,22 @@ int cmd_register(int argc, char **argv)
     if (!plan_registration(robot, q0, marker, cams, est, poses, po, &mp, &err)) {
         std::fprintf(stderr, "tars-calib: %s\n", err.c_str());
         return 1;
+    }
+    {
+        // The planned stops must turn the flange enough for the solve, or
+        // the arm would be moved through them for nothing.
+        std::vector<RegObservation> planned(mp.q.size());
+        for (size_t i = 0; i < mp.q.size(); ++i) {
+            planned[i].T_base_flange = kin::flange_pose(robot, mp.q[i]);
+            planned[i].seen[0] = planned[i].seen[1] = true;
+        }
+        if (!rotation_spread_ok(planned, -1, "planned", &err)) {
+            std::fprintf(stderr,
+                         "tars-calib: %s (raise --max-tilt or --max-roll); the arm was not moved "
+                         "through them, nothing written to %s\n",
+                         err.c_str(), out.c_str());
+            return 2;
+        }
     }
     std::vector<RegObservation> obs;
     if (int rc = run(mp, 3, "register", &obs))

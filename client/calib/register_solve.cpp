@@ -226,6 +226,34 @@ RotationSpread rotation_spread(const std::vector<RegObservation> &obs, int eye)
     return s;
 }
 
+bool rotation_spread_ok(const std::vector<RegObservation> &obs, int eye, const std::string &which,
+                        std::string *err)
+{
+    const RotationSpread sp = rotation_spread(obs, eye);
+    if (sp.second() >= kMinRotationSpreadDeg)
+        return true;
+    char b[600];
+    const Eigen::Vector3d &a = sp.main_axis;
+    int n = 0;
+    for (const RegObservation &o : obs)
+        n += eye < 0 || o.seen[eye];
+    if (sp.largest() < kMinRotationSpreadDeg)
+        std::snprintf(b, sizeof b,
+                      "ill-conditioned: the flange hardly turns between the %d poses %s "
+                      "(rotation spread %.1f, %.1f, %.1f deg, need >= %.0f about two axes): add "
+                      "poses tilted by 15-30 deg about two different axes, e.g. base x and base y",
+                      n, which.c_str(), sp.deg[0], sp.deg[1], sp.deg[2], kMinRotationSpreadDeg);
+    else
+        std::snprintf(b, sizeof b,
+                      "ill-conditioned: the %d poses %s turn about one axis only (%.1f deg about "
+                      "base [%.2f %.2f %.2f], %.1f deg about any other, need >= %.0f): add poses "
+                      "tilted by 15-30 deg about an axis perpendicular to it",
+                      n, which.c_str(), sp.deg[2], tidy(a.x()), tidy(a.y()), tidy(a.z()), sp.deg[1],
+                      kMinRotationSpreadDeg);
+    *err = b;
+    return false;
+}
+
 std::vector<cv::Point2f> project_marker(const RegCamera &cam, const Eigen::Isometry3d &X,
                                         const Eigen::Isometry3d &B, const FlangeMarker &m)
 {
@@ -259,33 +287,9 @@ bool solve_once(const std::vector<RegObservation> &obs, const RegCamera cams[2],
     }
     // Each eye's hand-eye solve has only the poses that eye saw: each set
     // must turn about two axes.
-    for (int e = 0; e < 2; ++e) {
-        RotationSpread sp = rotation_spread(obs, e);
-        if (sp.second() >= kMinRotationSpreadDeg)
-            continue;
-        char b[600];
-        const Eigen::Vector3d &a = sp.main_axis;
-        int n = 0;
-        for (const RegObservation &o : obs)
-            n += o.seen[e];
-        if (sp.largest() < kMinRotationSpreadDeg)
-            std::snprintf(b, sizeof b,
-                          "ill-conditioned: the flange hardly turns between the %d poses the %s "
-                          "camera saw (rotation spread %.1f, %.1f, %.1f deg, need >= %.0f about "
-                          "two axes): add poses tilted by 15-30 deg about two different axes, "
-                          "e.g. base x and base y",
-                          n, eye[e], sp.deg[0], sp.deg[1], sp.deg[2], kMinRotationSpreadDeg);
-        else
-            std::snprintf(b, sizeof b,
-                          "ill-conditioned: the %d poses the %s camera saw turn about one axis "
-                          "only (%.1f deg about base [%.2f %.2f %.2f], %.1f deg about any other, "
-                          "need >= %.0f): add poses tilted by 15-30 deg about an axis "
-                          "perpendicular to it",
-                          n, eye[e], sp.deg[2], tidy(a.x()), tidy(a.y()), tidy(a.z()), sp.deg[1],
-                          kMinRotationSpreadDeg);
-        *err = b;
-        return false;
-    }
+    for (int e = 0; e < 2; ++e)
+        if (!rotation_spread_ok(obs, e, std::string("the ") + eye[e] + " camera saw", err))
+            return false;
     // Initial values per eye: the marker in the camera by solvePnP, then
     // OpenCV's robot-world/hand-eye solve. Mapped onto its names with our
     // camera as its "world" and our marker as its "camera" (a camera

@@ -75,6 +75,13 @@ RotationSpread rotation_spread(const std::vector<RegObservation> &obs, int eye =
 
 // Below these the solve is ill-conditioned (docs/calibration.md).
 constexpr double kMinRotationSpreadDeg = 8.0;
+
+// False + *err (what is wrong and which poses to add) when the poses that
+// count for `eye` (as rotation_spread) do not turn by kMinRotationSpreadDeg
+// about two axes. `which` names them in the message ("the left camera saw",
+// "planned").
+bool rotation_spread_ok(const std::vector<RegObservation> &obs, int eye, const std::string &which,
+                        std::string *err);
 constexpr int kMinPosesPerEye = 4;
 // A pose's corners in one eye are an outlier when their RMS against the
 // solve is above both of these (px; times that eye's median).
