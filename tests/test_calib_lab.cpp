@@ -236,14 +236,43 @@ START_TEST(calibrate_and_register_from_scratch)
         copy(intr + "/" + f, cal + "/" + f);
     for (const char *f : {"left_pose.yaml", "right_pose.yaml", "flange_marker.yaml"})
         copy(out + "/" + f, cal + "/" + f);
-    std::string cout_dir = make_tmpdir() + "/client";
-    rc = run({kBin + "/tars-client", "--headless", "--lcm", kUrl, "--calib", cal, "--out", cout_dir,
-              "--count", "3"},
-             &text, 60000);
-    ck_assert_msg(rc == 0, "tars-client exit %d: %s", rc, text.c_str());
-    std::string csv = slurp(cout_dir + "/pairs.csv");
-    ck_assert_msg(csv.find("reg_left_px,reg_right_px") != std::string::npos, "%s", csv.c_str());
-    std::printf("  pairs.csv:\n%s", csv.c_str());
+    // --registration every: measured on each pair, the arm at rest with the
+    // marker in view of both cameras; the default (newest, off the
+    // pipeline's thread) logs what the HUD shows: some rows have it.
+    for (const char *mode : {"every", "newest"}) {
+        std::string cout_dir = make_tmpdir() + "/client";
+        const bool every = std::string(mode) == "every";
+        rc = run({kBin + "/tars-client", "--headless", "--lcm", kUrl, "--calib", cal, "--out",
+                  cout_dir, "--count", every ? "3" : "20", "--registration", mode},
+                 &text, 60000);
+        ck_assert_msg(rc == 0, "tars-client exit %d: %s", rc, text.c_str());
+        std::string csv = slurp(cout_dir + "/pairs.csv");
+        ck_assert_msg(csv.find("reg_left_px,reg_right_px,png") != std::string::npos, "%s",
+                      csv.c_str());
+        std::printf("  pairs.csv (--registration %s):\n%s", mode, csv.c_str());
+        std::istringstream rows(csv);
+        std::string row;
+        std::getline(rows, row); // the header
+        int n = 0, with = 0;
+        while (std::getline(rows, row)) {
+            std::vector<std::string> c;
+            std::stringstream ss(row);
+            std::string cell;
+            while (std::getline(ss, cell, ','))
+                c.push_back(cell);
+            ck_assert_uint_eq(c.size(), 20);
+            ++n;
+            if (c[17].empty() || c[18].empty())
+                continue;
+            ++with;
+            ck_assert_msg(std::stod(c[17]) < 1.0 && std::stod(c[18]) < 1.0, "%s", row.c_str());
+        }
+        ck_assert_int_eq(n, every ? 3 : 20);
+        if (every)
+            ck_assert_msg(with == n, "%d of %d pairs measured", with, n);
+        else
+            ck_assert_msg(with > 0, "no pair shows a measurement");
+    }
 }
 END_TEST
 

@@ -31,7 +31,7 @@ void usage(FILE *out)
         "       [--hud | --no-hud] [--script FILE] [--key FILE] [--sender NAME]\n"
         "       [--fullscreen] [--display N] [--log FILE [--seek S]] [--no-stamps]\n"
         "       [--occlusion on|off] [--point U,V]... [--depth-scale S] [--depth-matcher M]\n"
-        "       [--obstacles on|off]\n"
+        "       [--obstacles on|off] [--registration newest|every|off]\n"
         "\n"
         "Receives stereo pairs on TARS_STEREO and draws the arm at the joint state sampled\n"
         "at each pair's capture time into both images. Without --headless: the operator's\n"
@@ -87,6 +87,11 @@ void usage(FILE *out)
         "  --obstacles on|off  unknown obstacles in the plan check: a voxel map of the\n"
         "                  stereo depth (the arm removed); a plan segment whose arm passes\n"
         "                  through it is flagged and Send stays disabled (default off)\n"
+        "  --registration R  the live registration error from the flange marker\n"
+        "                  (docs/calibration.md): newest (default: measured on its own\n"
+        "                  thread at most every 200 ms; the HUD and pairs.csv show the\n"
+        "                  newest), every (in line on every pair, exact per pair but it\n"
+        "                  delays each pair by the marker search), off\n"
         "With --plan FILE the window loads FILE at start and Ctrl+S writes it.\n"
         "DIR/pairs.csv gets one line per rendered pair: its id, stage timestamps (us),\n"
         "the joint state drawn, and png=1 when its PNG files were written.\n"
@@ -159,6 +164,7 @@ int parse_client_args(int argc, char **argv, Options *o)
         POINT,
         DEPTH_SCALE,
         DEPTH_MATCHER,
+        REGISTRATION,
         HELP
     };
     static const option opts[] = {{"headless", no_argument, nullptr, HEADLESS},
@@ -198,6 +204,7 @@ int parse_client_args(int argc, char **argv, Options *o)
                                   {"point", required_argument, nullptr, POINT},
                                   {"depth-scale", required_argument, nullptr, DEPTH_SCALE},
                                   {"depth-matcher", required_argument, nullptr, DEPTH_MATCHER},
+                                  {"registration", required_argument, nullptr, REGISTRATION},
                                   {"help", no_argument, nullptr, HELP},
                                   {nullptr, 0, nullptr, 0}};
     int c;
@@ -366,6 +373,22 @@ int parse_client_args(int argc, char **argv, Options *o)
                 return 2;
             }
             break;
+        case REGISTRATION: {
+            using R = Options::Registration;
+            const std::string r = optarg;
+            if (r == "newest")
+                o->registration = R::Newest;
+            else if (r == "every")
+                o->registration = R::Every;
+            else if (r == "off")
+                o->registration = R::Off;
+            else {
+                std::fprintf(stderr, "%s: --registration: '%s' is not newest, every or off\n", prog,
+                             optarg);
+                return 2;
+            }
+            break;
+        }
         case NO_HUD:
             o->hud = false;
             break;

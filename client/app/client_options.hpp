@@ -40,6 +40,11 @@ struct Options {
     double seek_s = 0;          // --seek: start this far into --log
     bool stamps = true;         // publish TARS_LATENCY stage stamps (live only; --no-stamps)
     DepthSetup depth;           // --occlusion, --point, --depth-scale, --depth-matcher
+    // --registration: the live registration error measured on its own
+    // thread, at most every 200 ms, the newest shown and logged (Newest);
+    // in line on every pair (Every: exact per pair, at the pipeline's
+    // cost); or not at all (Off).
+    enum class Registration { Newest, Every, Off } registration = Registration::Newest;
 };
 
 // Parses argv into *o. 0 when the client should run; 2 (usage error, the

@@ -71,13 +71,16 @@ bool build_pipeline_setup(const char *prog, Options &o, PipelineSetup *setup, st
         return false;
     // The live registration error's marker: flange_marker.yaml beside the
     // left pose (tars-calib register writes it there), else the lab's mount.
+    if (o.registration == Options::Registration::Off)
+        return true;
     tars::calib::FlangeMarker marker;
     if (!load_registration_marker(o.left_pose, &marker, err))
         return false;
     setup->marker = marker;
-    // The window shows the newest measurement (off its UI thread); headless
-    // runs log one per pair.
-    setup->registration_async = !o.headless;
+    // Off the pipeline's thread unless every pair is asked for: in line the
+    // marker search delayed every headless pair (capture -> composited p50
+    // 68 ms against 27 ms, 21 against 30 pairs/s; bench_client).
+    setup->registration_async = o.registration == Options::Registration::Newest;
     return true;
 }
 
