@@ -221,7 +221,16 @@ static int plan_send(const char *plan, char *out, size_t outlen)
     return test_proc_wait(&p, 5000);
 }
 
+static void setup_port_emu(int port, char *const emu_extra[]);
+
 static void setup_port(int port)
+{
+    setup_port_emu(port, NULL);
+}
+
+/* The emulator, tars-server --key on it and this test's LCM observers;
+ * emu_extra: more tars-puma-emu flags (NULL-terminated) or NULL. */
+static void setup_port_emu(int port, char *const emu_extra[])
 {
     snprintf(dir, sizeof dir, "/tmp/tars-exec-e2e-XXXXXX");
     ck_assert_ptr_nonnull(mkdtemp(dir));
@@ -233,7 +242,9 @@ static void setup_port(int port)
     snprintf(url, sizeof url, "udpm://239.255.76.67:%d?ttl=0&recv_buf_size=4194304", port);
 
     snprintf(ctl_path, sizeof ctl_path, "/tmp/tars-exec-e2e-ctl-%d-%d", (int)getpid(), port);
-    char *eargv[] = {TARS_PUMA_EMU, "--control", ctl_path, NULL};
+    char *eargv[8] = {TARS_PUMA_EMU, "--control", ctl_path, NULL};
+    for (int i = 0, at = 3; emu_extra && emu_extra[i] && at < 7; i++)
+        eargv[at++] = emu_extra[i];
     char line[256];
     ck_assert_int_eq(test_proc_start(&emu, eargv, NULL, TEST_PROC_STDOUT), 0);
     ck_assert_int_eq(test_proc_wait_line(&emu, "pty ", 5000, line, sizeof line), 0);
@@ -320,6 +331,32 @@ START_TEST(plan_completes_at_the_final_waypoint)
     ck_assert_int_gt(status.n, 3);
     ck_assert_int_eq(status.out_of_order, 0);
     ck_assert_int_eq(status.executing_early, 0);
+}
+END_TEST
+
+/* A controller whose STATE frames reach the server in pieces (a UART a
+ * byte at a time, a USB-serial adapter's short reads; QEMU's USART does
+ * this): the server must still send one setpoint per STATE, not one per
+ * piece. It sent one per wake of its robot thread, 2-3x the controller's
+ * rate, more than a 115200-baud line carries (docs/serial_protocol.md). */
+START_TEST(setpoints_keep_the_controllers_rate_when_frames_come_in_pieces)
+{
+    char *extra[] = {"--tx-pieces", "3", NULL};
+    setup_port_emu(7729, extra);
+    write_plan("p.yaml", 9, QN, QA, 2.0);
+    pump(100);
+    long long sp0 = emu_setpoints(), st0 = puma_ctl_stat(ctl_fd, "tx_frames");
+    char out[4096];
+    int rc = plan_send("p.yaml", out, sizeof out);
+    long long sp = emu_setpoints() - sp0, st = puma_ctl_stat(ctl_fd, "tx_frames") - st0;
+    ck_assert_msg(rc == 0 && strstr(out, "COMPLETED"), "tars-plan send exit %d:\n%s", rc, out);
+    /* About 2 s of plan in the window: ~400 STATE frames at 200 Hz. */
+    ck_assert_int_gt(sp, 200);
+    printf("test_exec_e2e: STATE in 3 pieces: %lld setpoints for %lld STATE frames\n", sp, st);
+    ck_assert_msg(sp <= st * 11 / 10, "%lld setpoints for %lld STATE frames", sp, st);
+    pump(300);
+    ck_assert_msg(dist(joints.q, QA) < 0.01, "arm %.4f rad from the final waypoint",
+                  dist(joints.q, QA));
 }
 END_TEST
 
@@ -611,6 +648,7 @@ int main(void)
     tcase_add_checked_fixture(t, NULL, teardown);
     tcase_set_timeout(t, 60);
     tcase_add_test(t, plan_completes_at_the_final_waypoint);
+    tcase_add_test(t, setpoints_keep_the_controllers_rate_when_frames_come_in_pieces);
     tcase_add_test(t, another_senders_rejection_does_not_end_a_running_send);
     tcase_add_test(t, rejected_plan_exits_1_with_the_reason);
     tcase_add_test(t, replayed_and_cross_channel_bytes_are_rejected);

@@ -46,6 +46,7 @@ typedef struct {
     bool cut;          /* cable cut: nothing in, nothing out */
     bool unplugged;    /* the "adapter" is out: no pty at all (master < 0) */
     int64_t cut_after_us; /* --cut-after-ms, from start; < 0: not armed */
+    int tx_pieces;        /* --tx-pieces: each frame to the host in this many writes */
     uint64_t seed;
 
     /* ---- the controller ---------------------------------------------- */

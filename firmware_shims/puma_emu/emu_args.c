@@ -29,6 +29,9 @@ static void usage(FILE *f)
             "  --ber P            flip each bit with probability P (e.g. 1e-4)\n"
             "  --drop-bytes P     lose each byte with probability P\n"
             "  --latency-ms L     deliver every byte L ms late (0..10000)\n"
+            "  --tx-pieces N      write each frame to the host in N pieces 0.3 ms apart\n"
+            "                     (1..8; default 1): a UART handing bytes over one at a\n"
+            "                     time, a USB-serial adapter's short reads\n"
             "  --seed S           seed of the noise generators (default 1)\n"
             "  --stuck-joint J    joint J (1..6) does not follow: following error grows\n"
             "                     until the controller faults\n"
@@ -83,7 +86,7 @@ int emu_parse_args(emu_t *e, int argc, char **argv)
         {"seed", required_argument, 0, 'S'},       {"stuck-joint", required_argument, 0, 'j'},
         {"cut-after-ms", required_argument, 0, 'c'}, {"control", required_argument, 0, 'C'},
         {"log", required_argument, 0, 'g'},        {"help", no_argument, 0, 'h'},
-        {"truth", required_argument, 0, 'T'},
+        {"truth", required_argument, 0, 'T'},       {"tx-pieces", required_argument, 0, 'P'},
         {0, 0, 0, 0}};
     static const double qn_deg[SERVO_JOINTS] = {0, 45, -180, 0, 45, 0};
     int c;
@@ -96,6 +99,7 @@ int emu_parse_args(emu_t *e, int argc, char **argv)
     e->enabled = true;
     e->seed = 1;
     e->cut_after_us = -1;
+    e->tx_pieces = 1;
     argv[0] = (char *)PROG; /* getopt's messages name the tool, not its path */
     while ((c = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
         switch (c) {
@@ -171,6 +175,11 @@ int emu_parse_args(emu_t *e, int argc, char **argv)
             break;
         case 'T':
             e->truth_name = optarg;
+            break;
+        case 'P':
+            if (parse_long("--tx-pieces", optarg, 1, 8, &v) < 0)
+                return -1;
+            e->tx_pieces = (int)v;
             break;
         case 'h':
             usage(stdout);

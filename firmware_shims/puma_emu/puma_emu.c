@@ -66,10 +66,18 @@ void emu_send(emu_t *e, wire_msg_t *m)
         return;
     }
     n = line_mangle(&e->tx, frame, n);
-    if (e->tx.latency_us > 0)
+    if (e->tx_pieces > 1) {
+        /* Pieces 0.3 ms apart; the delay line is a FIFO, so the bytes
+         * keep their order whatever the frame rate. */
+        size_t per = (n + (size_t)e->tx_pieces - 1) / (size_t)e->tx_pieces;
+        for (size_t off = 0, k = 0; off < n; off += per, k++)
+            line_push(&e->tx, e->now_us + e->tx.latency_us + (int64_t)k * 300, frame + off,
+                      n - off < per ? n - off : per);
+    } else if (e->tx.latency_us > 0) {
         line_push(&e->tx, e->now_us + e->tx.latency_us, frame, n);
-    else
+    } else {
         line_write(e, frame, n);
+    }
 }
 
 /* ---- the line: bytes in ---------------------------------------------------- */
