@@ -185,7 +185,7 @@ static void *robot_main(void *arg)
          * either: not on every wake. A tty that hands a frame over in
          * pieces (an emulated USART a byte at a time, a USB-serial
          * adapter's short reads) woke this loop several times per frame,
-         * and a setpoint per wake came to twice the controller's rate:
+         * and a setpoint per wake came to 2-3x the controller's rate:
          * more than a 115200-baud link carries (docs/serial_protocol.md). */
         if (got > 0 || ev || link != ticked_link || now - ticked_us >= 10000) {
             control_robot_locked(s->control, states, got, link, now, &pend);
