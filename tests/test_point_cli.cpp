@@ -165,7 +165,9 @@ START_TEST(headless_client_points_and_hides_the_phantom_behind_the_box)
         std::sscanf(out.c_str() + at, "tars-client: point 346,413: %lf %lf %lf", &x, &y, &z) == 3);
     double range;
     const Eigen::Vector3d want = truth_point(346, 413, &range);
-    ck_assert_double_lt((Eigen::Vector3d(x, y, z) - want).norm(), 0.005 * range);
+    const double miss = (Eigen::Vector3d(x, y, z) - want).norm();
+    ck_assert_msg(miss < 0.005 * range, "point 346,413: %.4f %.4f %.4f, truth %.4f %.4f %.4f: %.1f mm at %.2f m\n%s",
+                  x, y, z, want.x(), want.y(), want.z(), 1000 * miss, range, out.c_str());
     // The written pair against its raw video (--save-raw): where the truth
     // puts the box in front of the phantom, the phantom is faint (the
     // composite stays near the video); where it is in front, it is drawn.

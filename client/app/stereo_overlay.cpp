@@ -263,8 +263,14 @@ bool StereoOverlay::compose(const tars::kin::JointVector &q, double gripper, cv:
             tars::kin::JointVector qd;
             for (int i = 0; i < 6; i++)
                 qd[i] = m.depth->joints[i];
-            m.arm_at_depth = tars::kin::arm_geometry(m.robot, qd, gripper);
-            at_depth = &m.arm_at_depth;
+            if (m.opt.phantom && qd == q) {
+                // The arm has not moved since the depth pair: the same
+                // geometry, and Occlusion casts it once for both uses.
+                at_depth = &m.actual;
+            } else {
+                m.arm_at_depth = tars::kin::arm_geometry(m.robot, qd, gripper);
+                at_depth = &m.arm_at_depth;
+            }
         }
         // The two eyes at once (Occlusion keeps its state per eye): the
         // ray casts are most of it, 11-17 ms an eye (docs/stereo.md).

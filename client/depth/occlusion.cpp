@@ -131,9 +131,17 @@ void Occlusion::update(int eye, const tars::render::CameraModel &cam,
     const cv::Rect near_front(front.x - reach, front.y - reach, front.width + 2 * reach,
                               front.height + 2 * reach);
     const cv::Rect none(0, 0, 1, 1); // an empty phantom: one pixel, not the whole grid
+    // The arm at the depth pair's time is often the actual arm itself (it
+    // stood still): then one cast, over the larger rectangle, serves both.
+    const bool arm_is_actual = stereo_z && actual && arm_at_depth == actual;
     if (actual) {
         md.set(*actual, cam.T_camera_base);
-        md.render(rays, &actual_z_[eye], nullptr, front.empty() ? none : front);
+        md.render(rays, &actual_z_[eye], nullptr,
+                  front.empty()   ? none
+                  : arm_is_actual ? near_front
+                                  : front);
+        if (arm_is_actual)
+            actual_z_[eye].copyTo(arm_z_[eye]);
         // Only where the phantom is the front model surface.
         cv::Mat1b behind = actual_z_[eye] <= phantom_z_[eye];
         phantom_z_[eye].setTo(INFINITY, behind);
@@ -141,8 +149,10 @@ void Occlusion::update(int eye, const tars::render::CameraModel &cam,
     cv::Mat1b &st = state_[eye];
     if (stereo_z) {
         const tars::SceneGeometry *arm = arm_at_depth ? arm_at_depth : actual ? actual : &phantom;
-        md.set(*arm, cam.T_camera_base);
-        md.render(rays, &arm_z_[eye], nullptr, front.empty() ? none : near_front);
+        if (!arm_is_actual) {
+            md.set(*arm, cam.T_camera_base);
+            md.render(rays, &arm_z_[eye], nullptr, front.empty() ? none : near_front);
+        }
         // The nearest arm surface within robot_dilate_px: min filter.
         const int k = 2 * opt_.robot_dilate_px + 1;
         cv::erode(arm_z_[eye], arm_z_[eye], cv::getStructuringElement(cv::MORPH_RECT, {k, k}));
