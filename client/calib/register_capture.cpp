@@ -104,16 +104,20 @@ std::vector<StopFrames> RegCapture::collect(const std::vector<kin::JointVector> 
     std::vector<StopFrames> out(stops.size());
     size_t at = 0;
     bool prev_at = false;
-    double last_frame = now_s();
+    double done_at = -1;
     while (at < stops.size() && !stop) {
+        // The plan over (completed, or aborted before the last stop): the
+        // frames already on their way for 1 s, then no more. The cameras go
+        // on streaming, so waiting for a gap in them never ended after an
+        // abort (test_calib_lab hung to its timeout after HEARTBEAT_LOST).
+        if (done && done_at < 0)
+            done_at = now_s();
+        if (done_at >= 0 && now_s() - done_at > 1.0)
+            break;
         impl_->have_frame = false;
         lcm_->handleTimeout(50);
-        if (!impl_->have_frame) {
-            if (done && now_s() - last_frame > 1.0)
-                break;
+        if (!impl_->have_frame)
             continue;
-        }
-        last_frame = now_s();
         const tars::stereo_frame_t &f = impl_->frame;
         if (f.joints.num_joints != 6)
             continue;

@@ -29,9 +29,10 @@ class RegCapture
     bool joint_state(double timeout_s, kin::JointVector *q);
     // One frame pair's size within timeout_s (to check the intrinsics).
     bool frame_size(double timeout_s, cv::Size *size, std::string *err);
-    // Follows the arm through `stops` (in order) until `done` is set and no
-    // further frame arrives for 1 s: at each stop keeps `per_stop` pairs
-    // whose joint state (and the one before) is within tol of the stop.
+    // Follows the arm through `stops` (in order) until the last stop has its
+    // pairs, or 1 s after `done` is set (the plan ended, perhaps before the
+    // last stop): at each stop keeps `per_stop` pairs whose joint state (and
+    // the one before) is within tol of the stop.
     std::vector<StopFrames> collect(const std::vector<kin::JointVector> &stops, int per_stop,
                                     const std::atomic<bool> &done, const std::atomic<bool> &stop);
     std::string last_error() const
