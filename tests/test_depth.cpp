@@ -322,7 +322,7 @@ START_TEST(model_depth_in_a_roi_is_the_full_cast_there)
     md.render(rays, &all, &ids_all);
     ck_assert_int_gt(cv::countNonZero(ids_all), 1000); // the arm is in view
     const cv::Rect roi(100, 60, 120, 100);
-    md.render(rays, &part, &ids_part, roi);
+    md.render(rays, &part, &ids_part, &roi);
     for (int j = 0; j < 240; j++)
         for (int i = 0; i < 320; i++) {
             const bool in = roi.contains({i, j});
@@ -331,6 +331,10 @@ START_TEST(model_depth_in_a_roi_is_the_full_cast_there)
             ck_assert_int_eq(ids_part(j, i), in ? ids_all(j, i) : 0);
         }
     ck_assert_int_gt(cv::countNonZero(ids_part), 0); // the roi holds some of the arm
+    const cv::Rect nothing;
+    md.render(rays, &part, &ids_part, &nothing); // an empty rectangle: nothing cast
+    ck_assert_int_eq(cv::countNonZero(ids_part), 0);
+    ck_assert_int_eq(cv::countNonZero(part < INFINITY), 0);
 }
 END_TEST
 

@@ -130,16 +130,12 @@ void Occlusion::update(int eye, const tars::render::CameraModel &cam,
     const int reach = opt_.robot_dilate_px;
     const cv::Rect near_front(front.x - reach, front.y - reach, front.width + 2 * reach,
                               front.height + 2 * reach);
-    const cv::Rect none(0, 0, 1, 1); // an empty phantom: one pixel, not the whole grid
     // The arm at the depth pair's time is often the actual arm itself (it
     // stood still): then one cast, over the larger rectangle, serves both.
     const bool arm_is_actual = stereo_z && actual && arm_at_depth == actual;
     if (actual) {
         md.set(*actual, cam.T_camera_base);
-        md.render(rays, &actual_z_[eye], nullptr,
-                  front.empty()   ? none
-                  : arm_is_actual ? near_front
-                                  : front);
+        md.render(rays, &actual_z_[eye], nullptr, arm_is_actual ? &near_front : &front);
         if (arm_is_actual)
             actual_z_[eye].copyTo(arm_z_[eye]);
         // Only where the phantom is the front model surface.
@@ -151,7 +147,7 @@ void Occlusion::update(int eye, const tars::render::CameraModel &cam,
         const tars::SceneGeometry *arm = arm_at_depth ? arm_at_depth : actual ? actual : &phantom;
         if (!arm_is_actual) {
             md.set(*arm, cam.T_camera_base);
-            md.render(rays, &arm_z_[eye], nullptr, front.empty() ? none : near_front);
+            md.render(rays, &arm_z_[eye], nullptr, &near_front);
         }
         // The nearest arm surface within robot_dilate_px: min filter.
         const int k = 2 * opt_.robot_dilate_px + 1;

@@ -61,7 +61,8 @@ class Occlusion
     // is drawn apart from the phantom (else null); stereo_z: this eye's
     // depth (DepthFrame::z, null: none this time, the state is kept);
     // arm_at_depth: the arm at the depth pair's capture (null: use actual,
-    // else the phantom, which then is the actual arm).
+    // else the phantom, which then is the actual arm); it may be `actual`
+    // itself when the arm stood still, and is then cast once for both.
     // video (optional): this eye's full-size BGR image being composited,
     // for the edges (OcclusionOptions::edge_px).
     void update(int eye, const tars::render::CameraModel &cam, const tars::SceneGeometry &phantom,

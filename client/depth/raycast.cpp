@@ -252,13 +252,14 @@ float ModelDepth::depth(float x, float y, uint8_t *id) const
     return static_cast<float>(best); // d.z == 1: t is the camera z
 }
 
-void ModelDepth::render(const PixelRays &rays, cv::Mat1f *z, cv::Mat1b *ids, cv::Rect roi) const
+void ModelDepth::render(const PixelRays &rays, cv::Mat1f *z, cv::Mat1b *ids,
+                        const cv::Rect *within) const
 {
     z->create(rays.height, rays.width);
     if (ids)
         ids->create(rays.height, rays.width);
     const cv::Rect all(0, 0, rays.width, rays.height);
-    roi = roi.empty() ? all : roi & all;
+    const cv::Rect roi = within ? *within & all : all;
     if (roi != all) {
         z->setTo(INFINITY);
         if (ids)

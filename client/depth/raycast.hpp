@@ -70,10 +70,11 @@ class ModelDepth
     // The camera z of the nearest surface on the ray (x, y, 1); +inf when it
     // misses. *id (optional) gets the primitive's mask id (0: none).
     float depth(float x, float y, uint8_t *id = nullptr) const;
-    // Every grid pixel: *z (CV_32F) and, optionally, *ids (CV_8U). With a
-    // non-empty roi, only the pixels in it are cast; the rest get +inf / 0.
+    // Every grid pixel: *z (CV_32F) and, optionally, *ids (CV_8U). With
+    // roi, only the pixels in it are cast (none for an empty one); the rest
+    // get +inf / 0.
     void render(const PixelRays &rays, cv::Mat1f *z, cv::Mat1b *ids = nullptr,
-                cv::Rect roi = cv::Rect()) const;
+                const cv::Rect *roi = nullptr) const;
 
   private:
     tars::SceneGeometry geom_; // camera frame
