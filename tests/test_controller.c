@@ -225,18 +225,17 @@ START_TEST(firmware_in_qemu_runs_a_plan)
     ck_assert_msg(access(elf, R_OK) == 0, "%s missing: run `make firmware` (make test does)", elf);
     ck_assert_msg(system("command -v qemu-system-arm >/dev/null") == 0,
                   "qemu-system-arm not found: apt-get install qemu-system-arm (make deps)");
-    char *argv[] = {"/usr/bin/env", "chrt", "-f", "10", "qemu-system-arm", "-M", "netduinoplus2",
-                    "-nographic", "-monitor", "none", "-serial", "null", "-serial", "pty",
-                    "-kernel", elf, NULL};
-    int first = system("chrt -f 10 true 2>/dev/null") == 0 ? 0 : 3; /* else without chrt */
-    if (first)
-        argv[first] = argv[0];
+    /* As test_puma_emu_start: through chrt when it may, else from argv + 3. */
+    char *rt[] = {"/usr/bin/chrt", "-f", "10", "/usr/bin/env", "qemu-system-arm", "-M",
+                  "netduinoplus2", "-nographic", "-monitor", "none", "-serial", "null",
+                  "-serial", "pty", "-kernel", elf, NULL};
+    char **argv = system("chrt -f 10 true 2>/dev/null") == 0 ? rt : rt + 3;
     /* QEMU's pty backend looks for the other end once a second and reads
      * nothing before it has seen it: the firmware's STATE reaches the server
      * at once, but the server's STOP and ENABLE waited 0.7 s in the pty and
      * the plan's first setpoints behind them (FOLLOWING_ERROR with the arm
      * at rest). A lab's UART has no such second; the test waits it out. */
-    plan_completes_on(argv + first, "(label serial1)", "the firmware in qemu-system-arm", 1.5,
+    plan_completes_on(argv, "(label serial1)", "the firmware in qemu-system-arm", 1.5,
                       1500);
 }
 END_TEST
