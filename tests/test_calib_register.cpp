@@ -459,6 +459,20 @@ START_TEST(registration_worker_shows_newest_calibration)
     ck_assert(wait_measured(slow, 1));
     ck_assert(!slow.offer(good, bgr, blank, q));
     ck_assert_int_eq(slow.measured(), 1);
+
+    // A marker in view but found in neither eye: looked for again only after
+    // the miss interval, at once with a new calibration, and at the normal
+    // rate once it is seen.
+    tars::client::RegistrationWorker misses(0, 3600LL * 1000000);
+    ck_assert(misses.offer(good, blank, blank, q));
+    ck_assert(wait_measured(misses, 1));
+    ck_assert(misses.latest().eye[0].predicted && !misses.latest().eye[0].seen);
+    ck_assert(!misses.offer(good, bgr, blank, q)); // within the miss interval
+    ck_assert(misses.offer(bad, bgr, blank, q));   // a nudge looks at once
+    ck_assert(wait_measured(misses, 2));
+    ck_assert(misses.latest().eye[0].seen);
+    ck_assert(misses.offer(bad, bgr, blank, q)); // seen: the normal interval (0)
+    ck_assert(wait_measured(misses, 3));
 }
 END_TEST
 

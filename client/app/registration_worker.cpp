@@ -7,8 +7,10 @@
 namespace tars::client
 {
 
-RegistrationWorker::RegistrationWorker(int64_t min_interval_us)
-    : min_interval_us_(min_interval_us), thread_([this] { run(); })
+RegistrationWorker::RegistrationWorker(int64_t min_interval_us, int64_t miss_interval_us)
+    : min_interval_us_(min_interval_us),
+      miss_interval_us_(miss_interval_us >= 0 ? miss_interval_us : 5 * min_interval_us),
+      thread_([this] { run(); })
 {
 }
 
@@ -30,8 +32,9 @@ bool RegistrationWorker::offer(std::shared_ptr<const calib::RegistrationMonitor>
     if (monitor != newest_monitor_) {
         newest_monitor_ = monitor; // results of an older one are not shown
         latest_ = calib::RegistrationError{};
+        missed_ = false; // a new calibration: look at once
     }
-    if (busy_ || job_ || now - last_start_us_ < min_interval_us_)
+    if (busy_ || job_ || now - last_start_us_ < (missed_ ? miss_interval_us_ : min_interval_us_))
         return false;
     auto j = std::make_unique<Job>();
     j->monitor = std::move(monitor);
@@ -71,8 +74,11 @@ void RegistrationWorker::run()
         l.lock();
         busy_ = false;
         measured_++;
-        if (j->monitor == newest_monitor_)
+        if (j->monitor == newest_monitor_) {
             latest_ = e;
+            missed_ =
+                (e.eye[0].predicted || e.eye[1].predicted) && !e.eye[0].seen && !e.eye[1].seen;
+        }
     }
 }
 

@@ -15,6 +15,12 @@
 //
 // A measurement is made with the monitor it was offered with; one offered
 // before a newer monitor (a registration nudge) is dropped, not shown.
+//
+// A search that found the marker in neither eye although it should be in
+// view (hidden, or no marker on this arm) is the costliest (SB runs after
+// the classic detector fails) and is made again only after miss_interval_us:
+// by default 5x the interval (1 s in the window). A new monitor looks at
+// once.
 #pragma once
 
 #include "calib/registration_error.hpp"
@@ -31,13 +37,14 @@ namespace tars::client
 class RegistrationWorker
 {
   public:
-    explicit RegistrationWorker(int64_t min_interval_us);
+    explicit RegistrationWorker(int64_t min_interval_us, int64_t miss_interval_us = -1);
     ~RegistrationWorker(); // stops and joins the thread
     RegistrationWorker(const RegistrationWorker &) = delete;
     RegistrationWorker &operator=(const RegistrationWorker &) = delete;
 
     // Starts measuring this pair when the thread is idle and min_interval_us
-    // has passed since the last start; otherwise does nothing. False: not taken.
+    // (after a miss: miss_interval_us) has passed since the last start;
+    // otherwise does nothing. False: not taken.
     bool offer(std::shared_ptr<const calib::RegistrationMonitor> monitor, const cv::Mat &left,
                const cv::Mat &right, const kin::JointVector &q);
     // The newest measurement made with the newest monitor offered (none
@@ -48,7 +55,8 @@ class RegistrationWorker
   private:
     void run();
 
-    const int64_t min_interval_us_;
+    const int64_t min_interval_us_, miss_interval_us_;
+    bool missed_ = false; // the last measurement searched and found nothing
     mutable std::mutex mu_;
     std::condition_variable cv_;
     struct Job {
