@@ -105,6 +105,12 @@ struct tars_lab_scene {
     std::unique_ptr<tars::calib::TargetFace> face;
     tars::calib::RayMap marker_rays;
     std::vector<tars::calib::TargetSample> samples;
+    // The last frame drawn with the arm, before its noise, and the state it
+    // was drawn at: an arm at rest (a registration stop, a rehearsal) is
+    // filmed again from it instead of rendered again. last_rc -1: none.
+    std::vector<uint8_t> last_clean;
+    double last_q[6] = {0, 0, 0, 0, 0, 0}, last_gripper = 0;
+    int last_rc = -1;
 
     ~tars_lab_scene()
     {
@@ -333,11 +339,20 @@ __attribute__((visibility("default"))) int tars_lab_scene_render(tars_lab_scene 
                                                                  uint32_t sequence, uint8_t *rgb)
 {
     const size_t n = s->bg.rgb.size();
-    std::memcpy(rgb, s->bg.rgb.data(), n);
     int rc = 0;
     try {
         tars_truth_sample st{};
         rc = truth_at(s, t_us, &st);
+        if (rc != 2 && s->last_rc == rc && st.gripper == s->last_gripper &&
+            std::equal(st.q, st.q + 6, s->last_q)) {
+            // The same state as the last frame: the same pixels before the
+            // noise, which is the frame's own.
+            std::memcpy(rgb, s->last_clean.data(), n);
+            add_noise(s, sequence, rgb, n);
+            return rc;
+        }
+        s->last_rc = -1;
+        std::memcpy(rgb, s->bg.rgb.data(), n);
         s->arm = tars::SceneGeometry{};
         if (rc != 2) {
             tars::kin::JointVector q;
@@ -361,10 +376,15 @@ __attribute__((visibility("default"))) int tars_lab_scene_render(tars_lab_scene 
                         q[j] = st.q[j];
                     paint_marker(s, tars::kin::flange_pose(s->robot, q), rgb);
                 }
+                s->last_clean.assign(rgb, rgb + n);
+                std::copy(st.q, st.q + 6, s->last_q);
+                s->last_gripper = st.gripper;
+                s->last_rc = rc;
             }
         }
     } catch (const std::exception &) {
         rc = -ENOMEM; // a bad_alloc in geometry or rendering: film the room only
+        s->last_rc = -1;
     }
     add_noise(s, sequence, rgb, n);
     return rc;
