@@ -13,6 +13,7 @@ int main()
     srunner_add_suite(sr, overlay_collision_suite());
     srunner_add_suite(sr, overlay_rectify_suite());
     srunner_add_suite(sr, overlay_limits_suite());
+    srunner_add_suite(sr, overlay_reuse_suite());
     srunner_run_all(sr, CK_NORMAL);
     int failed = srunner_ntests_failed(sr);
     srunner_free(sr);

@@ -33,3 +33,4 @@ Suite *overlay_plan_suite();
 Suite *overlay_collision_suite();
 Suite *overlay_rectify_suite();
 Suite *overlay_limits_suite();
+Suite *overlay_reuse_suite();

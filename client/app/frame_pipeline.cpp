@@ -400,6 +400,8 @@ bool FramePipeline::hud(PairWork &w, std::string *err)
         return true;
     tars::render::HudState s = hud_state(w);
     for (int e = 0; e < 2; e++) {
+        if (!setup_.overlay.eyes[size_t(e)])
+            continue;
         if (!tars::render::draw_hud(w.img[e], s, nullptr, err)) {
             *err = pair_name(w) + ": " + *err;
             return false;

@@ -135,6 +135,15 @@ class FramePipeline
     {
         setup_.layout = l;
     }
+    // The eyes the sink shows (OverlayOptions::eyes; the window's one-eye
+    // views show one): the others are still decoded (the registration error
+    // and depth use both) but get no overlay and no HUD.
+    void set_eyes(const std::array<bool, 2> &eyes)
+    {
+        setup_.overlay.eyes = eyes;
+        if (overlay_)
+            overlay_->set_eyes(eyes);
+    }
     tars::render::Layout layout_mode() const
     {
         return setup_.layout;
@@ -256,6 +265,12 @@ class FramePipeline
     long rendered() const
     {
         return rendered_;
+    }
+    // Pairs whose overlay was the previous pair's, blended again
+    // (StereoOverlay::reused: the arm at rest, nothing else changed).
+    long overlays_reused() const
+    {
+        return overlay_ ? overlay_->reused() : 0;
     }
     long dropped() const
     {

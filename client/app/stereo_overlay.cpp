@@ -76,6 +76,7 @@ void split_violating_links(tars::SceneGeometry *g, const std::array<bool, 6> &ou
 }
 
 struct StereoOverlay::Impl {
+    explicit Impl(const tars::kin::RobotModel &r) : robot(r) {}
     tars::kin::RobotModel robot;
     tars::render::CameraModel cam[2];
     OverlayOptions opt;
@@ -95,6 +96,14 @@ struct StereoOverlay::Impl {
     // The right eye's own thread and renderer (OverlayOptions::parallel_eyes);
     // null: `renderer` draws both eyes on the calling thread.
     std::unique_ptr<EyeWorker> right;
+    // The overlays of the last compose(), reusable while nothing they were
+    // drawn from has changed: the same q and gripper, and no setter called
+    // since (`drawn` false after any). Occlusion, which follows the video's
+    // depth, is never reused.
+    bool drawn = false;
+    tars::kin::JointVector drawn_q = tars::kin::JointVector::Zero();
+    double drawn_gripper = 0;
+    long reused = 0;
 };
 
 StereoOverlay::StereoOverlay(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -113,9 +122,10 @@ std::unique_ptr<StereoOverlay> StereoOverlay::create(const tars::kin::RobotModel
             }
         }
     }
-    auto impl = std::make_unique<Impl>(Impl{
-        robot, {left, right}, opt, {}, {}, {}, {},      {},      {}, nullptr, {},     {}, {}, {},
-        {},    nullptr,       {},  {}, {}, {}, nullptr, nullptr, {}, {},      nullptr});
+    auto impl = std::make_unique<Impl>(robot);
+    impl->cam[0] = left;
+    impl->cam[1] = right;
+    impl->opt = opt;
     auto styled = [&](tars::render::DrawStyle s) {
         s.segments = opt.segments;
         s.mode = opt.wireframe ? tars::render::DrawMode::Wire : tars::render::DrawMode::Solid;
@@ -161,6 +171,21 @@ std::unique_ptr<StereoOverlay> StereoOverlay::create(const tars::kin::RobotModel
     return std::unique_ptr<StereoOverlay>(new StereoOverlay(std::move(impl)));
 }
 
+namespace
+{
+
+// Blends each shown eye's overlay into its frame.
+bool composite_shown(const std::array<bool, 2> &eyes, cv::Mat *const frames[2],
+                     const tars::render::Overlay overlay[2], std::string *err)
+{
+    for (int e = 0; e < 2; e++)
+        if (eyes[size_t(e)] && !tars::render::composite(*frames[e], overlay[e], err))
+            return false;
+    return true;
+}
+
+} // namespace
+
 bool StereoOverlay::compose(const tars::kin::JointVector &q, double gripper, cv::Mat &left_bgr,
                             cv::Mat &right_bgr, std::string *err, int64_t *rendered_us)
 {
@@ -171,6 +196,33 @@ bool StereoOverlay::compose(const tars::kin::JointVector &q, double gripper, cv:
         }
     }
     Impl &m = *impl_;
+    cv::Mat *frames[2] = {&left_bgr, &right_bgr};
+    static const char *eye[2] = {"left", "right"};
+    for (int e = 0; e < 2; e++) {
+        const auto &c = m.cam[e];
+        if (frames[e]->cols != c.width || frames[e]->rows != c.height) {
+            *err = std::string(eye[e]) + " image is " + std::to_string(frames[e]->cols) + "x" +
+                   std::to_string(frames[e]->rows) + " but its calibration " + c.info_path +
+                   " is " + std::to_string(c.width) + "x" + std::to_string(c.height);
+            return false;
+        }
+    }
+    const std::array<bool, 2> &draw = m.opt.eyes;
+    if (m.drawn && !m.occ && q == m.drawn_q && gripper == m.drawn_gripper) {
+        // The arm at rest and nothing else changed (the operator rehearsing
+        // while the real arm holds still): the same overlay pixels, blended
+        // into the new video. The collision result is the last one's too.
+        m.reused++;
+        if (rendered_us)
+            *rendered_us = tars_mono_us();
+        return composite_shown(draw, frames, m.overlay, err);
+    }
+    m.drawn = false;
+    auto remember = [&](bool reusable) { // what the overlays were drawn from
+        m.drawn = reusable;
+        m.drawn_q = q;
+        m.drawn_gripper = gripper;
+    };
     // The phantom is the fixed one, or else the actual state itself. Either
     // way it is drawn where its joints say, in or out of the limits; links
     // out of them change colour instead.
@@ -211,18 +263,7 @@ bool StereoOverlay::compose(const tars::kin::JointVector &q, double gripper, cv:
     add(m.opt.plan_trail, m.trail_style);
     add(m.opt.plan_trail_hot, m.trail_hot_style);
 
-    cv::Mat *frames[2] = {&left_bgr, &right_bgr};
-    static const char *eye[2] = {"left", "right"};
-    for (int e = 0; e < 2; e++) {
-        const auto &c = m.cam[e];
-        if (frames[e]->cols != c.width || frames[e]->rows != c.height) {
-            *err = std::string(eye[e]) + " image is " + std::to_string(frames[e]->cols) + "x" +
-                   std::to_string(frames[e]->rows) + " but its calibration " + c.info_path +
-                   " is " + std::to_string(c.width) + "x" + std::to_string(c.height);
-            return false;
-        }
-    }
-    if (m.right && !m.occ) {
+    if (m.right && !m.occ && draw[0] && draw[1]) {
         // Both eyes at once: the render is most of a pair's time, and the
         // two are independent (the same items, read only until wait()
         // returns). Not with occlusion, which needs both eyes' overlays
@@ -243,10 +284,11 @@ bool StereoOverlay::compose(const tars::kin::JointVector &q, double gripper, cv:
         }
         if (rendered_us)
             *rendered_us = std::max(left_us, right_us);
+        remember(true);
         return true;
     }
     for (int e = 0; e < 2; e++)
-        if (!m.renderer->draw(m.cam[e], m.items, &m.overlay[e], err))
+        if (draw[size_t(e)] && !m.renderer->draw(m.cam[e], m.items, &m.overlay[e], err))
             return false;
     if (m.occ) {
         // The whole phantom (its highlighted links too) against real depth;
@@ -279,18 +321,27 @@ bool StereoOverlay::compose(const tars::kin::JointVector &q, double gripper, cv:
                           m.depth ? &m.depth->z[e] : nullptr, at_depth, frames[e]);
             m.occ->apply(e, &m.overlay[e]);
         };
-        auto right = std::async(std::launch::async, occlude, 1);
-        occlude(0);
-        right.get();
+        if (draw[0] && draw[1]) {
+            auto right = std::async(std::launch::async, occlude, 1);
+            occlude(0);
+            right.get();
+        } else if (draw[0] || draw[1]) {
+            occlude(draw[0] ? 0 : 1);
+        }
     }
     // Both eyes rendered before either is blended, so the render and the
     // composite stages can be timed apart (docs/latency.md).
     if (rendered_us)
         *rendered_us = tars_mono_us();
-    for (int e = 0; e < 2; e++)
-        if (!tars::render::composite(*frames[e], m.overlay[e], err))
-            return false;
+    if (!composite_shown(draw, frames, m.overlay, err))
+        return false;
+    remember(!m.occ);
     return true;
+}
+
+long StereoOverlay::reused() const
+{
+    return impl_->reused;
 }
 
 const tars::kin::CollisionResult &StereoOverlay::last_collision() const
@@ -309,6 +360,10 @@ bool StereoOverlay::set_phantom(const std::optional<tars::kin::JointVector> &q,
         *err = "phantom gripper opening is not a finite number";
         return false;
     }
+    const bool same_q =
+        q.has_value() == impl_->opt.phantom.has_value() && (!q || *q == *impl_->opt.phantom);
+    if (!same_q || gripper != impl_->phantom_gripper)
+        impl_->drawn = false; // called every pair by the window: only a change redraws
     impl_->opt.phantom = q;
     impl_->phantom_gripper = gripper;
     return true;
@@ -317,14 +372,23 @@ bool StereoOverlay::set_phantom(const std::optional<tars::kin::JointVector> &q,
 void StereoOverlay::set_plan(tars::SceneGeometry ghosts, tars::SceneGeometry ghosts_hot,
                              tars::SceneGeometry trail, tars::SceneGeometry trail_hot)
 {
+    impl_->drawn = false;
     impl_->opt.plan_trail_hot = std::move(trail_hot);
     impl_->opt.plan_ghosts = std::move(ghosts);
     impl_->opt.plan_ghosts_hot = std::move(ghosts_hot);
     impl_->opt.plan_trail = std::move(trail);
 }
 
+void StereoOverlay::set_eyes(const std::array<bool, 2> &eyes)
+{
+    impl_->drawn = false;
+    impl_->opt.eyes = eyes;
+}
+
 void StereoOverlay::set_occlusion(tars::depth::Occlusion *occ, const tars::depth::DepthFrame *depth)
 {
+    if (occ != impl_->occ)
+        impl_->drawn = false;
     impl_->occ = occ;
     impl_->depth = depth;
 }
@@ -332,6 +396,7 @@ void StereoOverlay::set_occlusion(tars::depth::Occlusion *occ, const tars::depth
 void StereoOverlay::set_camera_poses(const Eigen::Isometry3d &left_T_camera_base,
                                      const Eigen::Isometry3d &right_T_camera_base)
 {
+    impl_->drawn = false;
     impl_->cam[0].T_camera_base = left_T_camera_base;
     impl_->cam[1].T_camera_base = right_T_camera_base;
 }

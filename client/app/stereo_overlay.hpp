@@ -52,6 +52,11 @@ struct OverlayOptions {
     // half the time of a pair on 2 cores (docs/performance.md). false: both
     // on the calling thread, one after the other (one GL context less).
     bool parallel_eyes = true;
+    // The eyes drawn: {left, right}. An eye not drawn keeps its video as
+    // decoded (no render, no blend): the window's one-eye views show one
+    // image, and the other eye's overlay would be half the client's render
+    // time for nothing (docs/performance.md).
+    std::array<bool, 2> eyes{true, true};
 };
 
 // Per joint: true when q_i is outside [min_i, max_i] or not finite.
@@ -118,6 +123,13 @@ class StereoOverlay
     // T_camera_base of each eye (the calibration times a registration offset).
     void set_camera_poses(const Eigen::Isometry3d &left_T_camera_base,
                           const Eigen::Isometry3d &right_T_camera_base);
+    // OverlayOptions::eyes, from the next compose() on.
+    void set_eyes(const std::array<bool, 2> &eyes);
+    // compose() calls that blended the previous overlays again instead of
+    // rendering: the same q and gripper as the call before, no setter called
+    // in between, occlusion off (the arm at rest while the operator works
+    // on the phantom).
+    long reused() const;
 
   private:
     struct Impl;

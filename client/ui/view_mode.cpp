@@ -59,6 +59,15 @@ tars::render::Layout view_layout(View v)
     }
 }
 
+std::array<bool, 2> view_eyes(View v)
+{
+    if (v == View::kLeftEye)
+        return {true, false};
+    if (v == View::kRightEye)
+        return {false, true};
+    return {true, true};
+}
+
 bool parse_view(const char *name, View *out)
 {
     for (View v : {View::kLeftEye, View::kRightEye, View::kSideBySide, View::kAboveBelow,
