@@ -8,3 +8,9 @@ target_compile_definitions(test_window PRIVATE
   TARS_LAB_CALIB="${CMAKE_SOURCE_DIR}/firmware_shims/lab"
   TARS_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
 add_dependencies(test_window tars-lab tars-client tars-keygen tars-plan)
+
+# The window's kept picture against a whole redraw, pixel for pixel (SDL's
+# software renderer on a surface: no X server).
+tars_check_test(test_frame_cache SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/test_frame_cache.cpp
+                LIBS tars_ui)
+target_include_directories(test_frame_cache PRIVATE ${CMAKE_SOURCE_DIR}/client/ui)

@@ -64,9 +64,9 @@ float draw_hud_bar(tars::client::OperatorSession &s, const FrameInfo &f, int64_t
                  ImGuiWindowFlags_NoDecoration | ImGuiWindowFlags_NoMove |
                      ImGuiWindowFlags_NoSavedSettings | ImGuiWindowFlags_NoBringToFrontOnFocus);
     const auto &v = s.view();
-    if (std::isfinite(v.video_age_ms))
+    if (std::isfinite(f.video_age_ms))
         item("data age", v.video_stale ? kRed : kGreen, v.video_stale ? "%.0f ms STALE" : "%.0f ms",
-             v.video_age_ms);
+             f.video_age_ms);
     else
         item("data age", kRed, "no video");
     if (v.cameras_streaming >= 0)
@@ -131,7 +131,8 @@ void draw_messages(const tars::client::OperatorSession &s, float x0, float y0, f
         const ImVec4 c = m.level == tars::op::MessageLevel::kInfo      ? kGrey
                          : m.level == tars::op::MessageLevel::kWarning ? kAmber
                                                                        : kRed;
-        ImGui::TextColored(c, "%5.1f s ago  %s", (now - m.at_us) / 1e6, m.text.c_str());
+        // Whole seconds: the panels are redrawn only when they change.
+        ImGui::TextColored(c, "%3.0f s ago  %s", std::floor((now - m.at_us) / 1e6), m.text.c_str());
     }
     ImGui::End();
 }

@@ -3,6 +3,7 @@
 // in them goes back to the state machine as events (operator/input_event.hpp).
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 #include <string>
 
@@ -11,7 +12,36 @@
 namespace tars::ui
 {
 
+// A number a panel shows, changed at most every period_us: a figure that
+// changes every frame cannot be read, and it would make the panels differ
+// every frame (frame_cache.hpp redraws them only when they change). A
+// change of its alarm state (stale data) shows at once.
+class HeldNumber
+{
+  public:
+    explicit HeldNumber(int64_t period_us) : period_us_(period_us) {}
+    double update(double v, bool alarm, int64_t now_us)
+    {
+        if (!started_ || alarm != alarm_ || now_us - at_us_ >= period_us_ ||
+            std::isfinite(v) != std::isfinite(shown_)) {
+            started_ = true;
+            shown_ = v;
+            alarm_ = alarm;
+            at_us_ = now_us;
+        }
+        return shown_;
+    }
+
+  private:
+    int64_t period_us_;
+    bool started_ = false, alarm_ = false;
+    double shown_ = 0;
+    int64_t at_us_ = 0;
+};
+
 struct FrameInfo {
+    // The data age the HUD bar shows (the session's, held by a HeldNumber).
+    double video_age_ms = 0;
     const char *view = "";
     const char *renderer = "";
     double ui_fps = 0;

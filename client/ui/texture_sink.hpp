@@ -3,6 +3,11 @@
 // when its size changes. The window draws the texture and, after
 // SDL_RenderPresent, calls presented() so capture -> presented latency is
 // measured on what the operator actually saw.
+//
+// The texture has the window's own 32-bit pixel format when it has one
+// (window_pixel_format): the BGR image is converted on upload by OpenCV
+// (vectorized), and SDL's software renderer then copies and scales it
+// without converting every pixel again through its generic blitter.
 #pragma once
 
 #include <SDL.h>
@@ -14,6 +19,11 @@
 
 namespace tars::ui
 {
+
+// The renderer's window's pixel format when it is a 32-bit one OpenCV can
+// write (ARGB8888/RGB888: bytes B G R A; ABGR8888/BGR888: R G B A), else
+// SDL_PIXELFORMAT_BGR24 (uploaded as it is).
+Uint32 window_pixel_format(SDL_Renderer *r);
 
 class TextureSink : public tars::client::FrameSink
 {
@@ -60,8 +70,14 @@ class TextureSink : public tars::client::FrameSink
         return uploads_;
     }
 
+    Uint32 format() const
+    {
+        return format_;
+    }
+
   private:
     SDL_Renderer *renderer_;
+    Uint32 format_ = 0; // of tex_
     SDL_Texture *tex_ = nullptr;
     int w_ = 0, h_ = 0, eye_ = 0;
     int64_t pair_id_ = -1, pending_capture_us_ = 0;

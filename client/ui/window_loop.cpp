@@ -12,6 +12,7 @@
 #include "imgui_impl_sdlrenderer.h"
 #include "panels.hpp"
 #include "sdl_keys.hpp"
+#include "frame_cache.hpp"
 #include "sdl_window.hpp"
 #include "texture_sink.hpp"
 #include "view_mode.hpp"
@@ -65,11 +66,21 @@ int run_window(const char *prog, const tars::client::Options &o, lcm::LCM &lcm,
     std::signal(SIGINT, on_signal);
     std::signal(SIGTERM, on_signal);
     TextureSink sink(win->renderer());
+    FrameCache cache(win->renderer());
+    HeldNumber shown_age(250000); // the HUD bar's data age, 4 times a second
+    bool cache_failed = false;
     View view = View::kLeftEye;
-    pipeline.set_layout(view_layout(view));
+    auto show = [&](View v) { // what the pipeline draws and the sink uploads
+        pipeline.set_layout(view_layout(v));
+        pipeline.set_eyes(view_eyes(v));
+        sink.set_eye(v == View::kRightEye ? 1 : 0);
+    };
+    show(view);
     std::fprintf(stderr, "%s: window open (%s renderer); waiting for TARS_STEREO on %s\n", prog,
                  win->renderer_name(), o.lcm_url.empty() ? "LCM's default URL" : o.lcm_url.c_str());
-    tars::client::LatencyStats ui_frame;
+    // One UI frame, and its parts: the pipeline (decode to upload), the
+    // panels built (ImGui), the picture drawn (FrameCache) and presented.
+    tars::client::LatencyStats ui_frame, st_pipeline, st_build, st_draw, st_present;
     int64_t last_frame = tars_mono_us(), fps_t0 = last_frame, last_report = last_frame;
     long frames = 0, fps_frames = 0;
     double fps = 0;
@@ -95,6 +106,8 @@ int run_window(const char *prog, const tars::client::Options &o, lcm::LCM &lcm,
         while (SDL_PollEvent(&ev)) {
             input = true;
             ImGui_ImplSDL2_ProcessEvent(&ev);
+            if (ev.type == SDL_RENDER_TARGETS_RESET || ev.type == SDL_RENDER_DEVICE_RESET)
+                cache.invalidate();
             if (ev.type == SDL_QUIT ||
                 (ev.type == SDL_WINDOWEVENT && ev.window.event == SDL_WINDOWEVENT_CLOSE))
                 quit = true;
@@ -134,14 +147,14 @@ int run_window(const char *prog, const tars::client::Options &o, lcm::LCM &lcm,
             input = true;
             if (c == tars::op::Command::kCycleView) {
                 view = next_view(view);
-                pipeline.set_layout(view_layout(view));
-                sink.set_eye(view == View::kRightEye ? 1 : 0);
+                show(view);
                 std::fprintf(stderr, "%s: view %s\n", prog, view_name(view));
             } else if (c == tars::op::Command::kFullscreen && !win->toggle_fullscreen(&err)) {
                 std::fprintf(stderr, "%s: %s\n", prog, err.c_str());
             }
         }
         bool uploaded = false;
+        const int64_t t_pipe0 = tars_mono_us();
         if (in.latest) {
             tars::client::log_bad_datagrams(prog, in);
             pipeline.set_input_health(in.bad_since_good, in.bad_frames());
@@ -164,11 +177,16 @@ int run_window(const char *prog, const tars::client::Options &o, lcm::LCM &lcm,
         // are handled above, whether or not this frame is drawn).
         if (!uploaded && !input && t_frame0 - last_frame < kIdleRedrawUs)
             continue;
+        const int64_t t_build0 = tars_mono_us();
+        if (uploaded)
+            st_pipeline.add((t_build0 - t_pipe0) / 1000.0);
         // Draw: video, then the panels over it.
         int ww = 0, wh = 0;
         SDL_GetRendererOutputSize(win->renderer(), &ww, &wh);
         win->begin_frame();
         FrameInfo fi;
+        fi.video_age_ms =
+            shown_age.update(session.view().video_age_ms, session.view().video_stale, t_frame0);
         fi.view = view_name(view);
         fi.renderer = win->renderer_name();
         fi.ui_fps = fps;
@@ -216,13 +234,18 @@ int run_window(const char *prog, const tars::client::Options &o, lcm::LCM &lcm,
                         msg);
         }
         ImGui::Render();
-        SDL_SetRenderDrawColor(win->renderer(), 20, 20, 24, 255);
-        SDL_RenderClear(win->renderer());
-        if (sink.texture())
-            SDL_RenderCopy(win->renderer(), sink.texture(), nullptr, &vr);
-        ImGui_ImplSDLRenderer_RenderDrawData(ImGui::GetDrawData());
+        const int64_t t_draw0 = tars_mono_us();
+        if (!cache.draw(ImGui::GetDrawData(), sink.texture(), vr, uploaded, &err) &&
+            !cache_failed) {
+            cache_failed = true; // drawn whole instead; said once
+            std::fprintf(stderr, "%s: %s\n", prog, err.c_str());
+        }
+        const int64_t t_present0 = tars_mono_us();
         SDL_RenderPresent(win->renderer());
         const int64_t t_end = tars_mono_us();
+        st_build.add((t_draw0 - t_build0) / 1000.0);
+        st_draw.add((t_present0 - t_draw0) / 1000.0);
+        st_present.add((t_end - t_present0) / 1000.0);
         if (uploaded)
             sink.presented(t_end);
         // tars-latency's last stage: the pair is on the screen.
@@ -254,6 +277,13 @@ int run_window(const char *prog, const tars::client::Options &o, lcm::LCM &lcm,
                  prog, frames, ui_frame.quantile_ms(0.5), ui_frame.quantile_ms(0.99), in.received,
                  sink.uploads(), sink.capture_to_presented().quantile_ms(0.5),
                  sink.capture_to_presented().quantile_ms(0.99));
+    std::fprintf(stderr,
+                 "%s: ui frame p50 parts: pipeline %.1f ms (frames with a new pair), panels "
+                 "built %.1f ms, picture drawn %.1f ms, presented %.1f ms; pictures drawn whole "
+                 "%ld, in parts %ld, kept %ld; overlays reused %ld of %ld\n",
+                 prog, st_pipeline.quantile_ms(0.5), st_build.quantile_ms(0.5),
+                 st_draw.quantile_ms(0.5), st_present.quantile_ms(0.5), cache.whole(),
+                 cache.parts(), cache.kept(), pipeline.overlays_reused(), pipeline.rendered());
     return rc;
 }
 
