@@ -40,34 +40,56 @@ int sh(const std::string &cmd, std::string *out)
     return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
 }
 
+namespace
+{
+
+// test_proc_start with the arguments as strings (environment inherited).
+int start_args(test_proc_t *p, std::vector<std::string> &args, int capture)
+{
+    std::vector<char *> argv;
+    for (auto &a : args)
+        argv.push_back(a.data());
+    argv.push_back(nullptr);
+    return test_proc_start(p, argv.data(), nullptr, capture);
+}
+
+} // namespace
+
 bool Xvfb::start()
 {
-    for (int n = 90 + getpid() % 40; n < 200; n++) {
-        struct stat st;
-        if (stat(("/tmp/.X" + std::to_string(n) + "-lock").c_str(), &st) == 0)
-            continue;
-        std::string d = ":" + std::to_string(n);
-        std::vector<std::string> args = {"/usr/bin/Xvfb", d};
-        for (size_t k = 0; k < screens.size(); k++)
-            args.insert(args.end(), {"-screen", std::to_string(k), screens[k]});
-        args.insert(args.end(), {"-nolisten", "tcp"});
-        std::vector<char *> argv;
-        for (auto &a : args)
-            argv.push_back(a.data());
-        argv.push_back(nullptr);
-        if (test_proc_start(&proc, argv.data(), nullptr, 0) != 0)
-            return false;
-        for (int i = 0; i < 100; i++) {
-            if (sh("xdpyinfo -display " + d + " >/dev/null 2>&1") == 0) {
-                display = n;
-                return true;
-            }
-            if (test_proc_wait(&proc, 100) != -ETIMEDOUT)
-                break; // it died (display taken): try the next one
-        }
+    // Xvfb picks a free display itself (its own lock files, atomic) and
+    // writes the number on stdout once it accepts clients (-displayfd).
+    // Choosing the number here raced: a rig's new server took the number of
+    // one still shutting down, and its client met the old server's screens.
+    std::vector<std::string> args = {"/usr/bin/Xvfb", "-displayfd", "1"};
+    for (size_t k = 0; k < screens.size(); k++)
+        args.insert(args.end(), {"-screen", std::to_string(k), screens[k]});
+    args.insert(args.end(), {"-nolisten", "tcp"});
+    if (start_args(&proc, args, TEST_PROC_STDOUT) != 0)
+        return false;
+    char line[64];
+    int n = -1;
+    if (test_proc_wait_line(&proc, "", 20000, line, sizeof line) != 0 ||
+        std::sscanf(line, "%d", &n) != 1 || n < 0) {
         test_proc_stop(&proc, 1000);
+        return false;
     }
-    return false;
+    display = n;
+    // The server answering is ours: its screens are the ones asked for.
+    std::string info;
+    if (sh("xdpyinfo -display " + name() + " 2>/dev/null | grep dimensions:", &info) != 0)
+        return false;
+    size_t at = 0;
+    for (const std::string &sc : screens) {
+        const std::string wh = sc.substr(0, sc.rfind('x')) + " pixels";
+        at = info.find(wh, at);
+        if (at == std::string::npos) {
+            std::fprintf(stderr, "Xvfb %s: screens '%s', not the %zu asked for\n", name().c_str(),
+                         info.c_str(), screens.size());
+            return false;
+        }
+    }
+    return true;
 }
 
 void Xvfb::stop()
@@ -88,11 +110,7 @@ bool Lab::start(const char *url, const std::vector<std::string> &extra)
         args.push_back("--video");
         args.push_back("scene");
     }
-    std::vector<char *> argv;
-    for (auto &a : args)
-        argv.push_back(a.data());
-    argv.push_back(nullptr);
-    if (test_proc_start(&proc, argv.data(), nullptr, TEST_PROC_STDOUT) != 0)
+    if (start_args(&proc, args, TEST_PROC_STDOUT) != 0)
         return false;
     char line[512];
     if (test_proc_wait_line(&proc, "ready", 20000, line, sizeof line) != 0) {
