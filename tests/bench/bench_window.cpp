@@ -1,10 +1,22 @@
-// The operator's window's budget (DESIGN.md): tars-lab (filmed lab, arm
-// moving, 640x480 at 30 fps) -> LCM -> tars-client in its SDL window on an
-// Xvfb of our own (software renderer), panels open, for 20 s. Reports
-//   client_capture_to_presented_p99_ms  capture -> the frame showing it presented
-//   ui_frame_ms_p99                     one UI frame (events, session, pipeline, panels, present)
-//   client_cpu_percent_vga30            the client's CPU time / wall time, seconds 5..20
-// from the client's closing line and /proc/PID/stat. One flat JSON object.
+// The operator's window's budget (DESIGN.md): tars-lab (640x480 at 30 fps)
+// -> LCM -> tars-client in its SDL window on an Xvfb of our own (software
+// renderer), panels open, 5 s warm-up then 15 s measured, in three runs:
+//   moving  the test-pattern cameras, the arm moving (tars-lab --motion demo):
+//             client_capture_to_presented_p99_ms / _p50_ms (capture -> the
+//             frame showing that pair presented), client_cpu_percent_vga30
+//             (the client's CPU time / wall time), client_window_pairs_shown,
+//             ui_frame_ms_moving_p99 / _p50
+//   idle    the same cameras, the arm at rest ("idle video, panels open"):
+//             ui_frame_ms_p99 / _p50 (one UI frame: events, session,
+//             pipeline, panels, present), client_cpu_percent_vga30_idle,
+//             client_capture_to_presented_idle_p99_ms
+//   scene   the filmed lab (--video scene: the arm in the video, its scene
+//             rendered by tars-lab on the same two cores), the arm moving:
+//             client_window_scene_* (capture -> presented, UI frame, CPU)
+// The pattern cameras keep the emulator's own rendering (10-20 ms a frame
+// a camera, on the client's cores) out of the client's figures, as
+// bench_client does; the scene run shows what make demo's operator sees.
+// From the client's closing line and /proc/PID/stat. One flat JSON object.
 #include <unistd.h>
 
 #include <chrono>
@@ -13,6 +25,7 @@
 #include <fstream>
 #include <sstream>
 #include <thread>
+#include <vector>
 
 #include "window_test_support.hpp"
 
@@ -35,30 +48,34 @@ double cpu_seconds(pid_t pid)
     return double(utime + stime) / double(sysconf(_SC_CLK_TCK));
 }
 
-} // namespace
+struct Run {
+    double p50 = 0, p99 = 0, ui50 = 0, ui99 = 0, cpu = 0;
+    long shown = 0;
+};
 
-int main()
+// One run: lab (with `lab_args`) and client for 5 + 15 s. False: said why.
+bool run(const char *name, const std::vector<std::string> &lab_args, Run *out)
 {
     const char *url = "udpm://239.255.76.68:7742?ttl=0&recv_buf_size=4194304";
     wt::Xvfb x;
     if (!x.start()) {
-        std::fprintf(stderr, "bench_window: Xvfb did not start\n");
-        return 1;
+        std::fprintf(stderr, "bench_window: %s: Xvfb did not start\n", name);
+        return false;
     }
     wt::Lab lab;
-    if (!lab.start(url, {"--motion", "demo"})) {
-        std::fprintf(stderr, "bench_window: tars-lab did not start\n");
+    if (!lab.start(url, lab_args)) {
+        std::fprintf(stderr, "bench_window: %s: tars-lab did not start\n", name);
         x.stop();
-        return 1;
+        return false;
     }
     wt::Client c;
     c.start({wt::bin("tars-client"), "--lcm", url, "--calib", TARS_LAB_CALIB}, x.name());
     if (!c.wait_for("first pair shown", 30000)) {
-        std::fprintf(stderr, "bench_window: no video in the window: %s\n", c.log.c_str());
+        std::fprintf(stderr, "bench_window: %s: no video in the window: %s\n", name, c.log.c_str());
         c.stop();
         lab.stop();
         x.stop();
-        return 1;
+        return false;
     }
     std::this_thread::sleep_for(std::chrono::seconds(5));
     const auto t0 = std::chrono::steady_clock::now();
@@ -67,23 +84,54 @@ int main()
     const double cpu1 = cpu_seconds(c.proc.pid);
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     c.stop();
-    c.wait_for("window closed", 1000);
+    c.wait_for("ui frame p50 parts", 1000);
     lab.stop();
     x.stop();
     const size_t at = c.log.find("window closed:");
-    long frames = 0, received = 0, shown = 0;
-    double ui50 = 0, ui99 = 0, p50 = 0, p99 = 0;
+    long frames = 0, received = 0;
     if (at == std::string::npos ||
         std::sscanf(c.log.c_str() + at,
                     "window closed: %ld ui frames (p50 %lf ms, p99 %lf ms); received %ld pairs, "
                     "shown %ld; capture->presented p50 %lf ms, p99 %lf ms",
-                    &frames, &ui50, &ui99, &received, &shown, &p50, &p99) != 7 || shown < 30) {
-        std::fprintf(stderr, "bench_window: no usable closing line: %s\n", c.log.c_str());
-        return 1;
+                    &frames, &out->ui50, &out->ui99, &received, &out->shown, &out->p50,
+                    &out->p99) != 7 ||
+        out->shown < 30) {
+        std::fprintf(stderr, "bench_window: %s: no usable closing line: %s\n", name, c.log.c_str());
+        return false;
     }
-    std::printf("{\"client_capture_to_presented_p99_ms\": %.3f, \"client_capture_to_presented_p50_ms\": "
-                "%.3f, \"ui_frame_ms_p99\": %.3f, \"ui_frame_ms_p50\": %.3f, "
-                "\"client_cpu_percent_vga30\": %.2f, \"client_window_pairs_shown\": %ld}\n",
-                p99, p50, ui99, ui50, 100.0 * (cpu1 - cpu0) / wall, shown);
+    out->cpu = 100.0 * (cpu1 - cpu0) / wall;
+    const size_t parts = c.log.find("ui frame p50 parts:");
+    std::fprintf(stderr, "bench_window: %s: %s", name,
+                 c.log.substr(at, c.log.find('\n', at) - at + 1).c_str());
+    if (parts != std::string::npos)
+        std::fprintf(stderr, "bench_window: %s: %s", name,
+                     c.log.substr(parts, c.log.find('\n', parts) - parts + 1).c_str());
+    return true;
+}
+
+} // namespace
+
+int main()
+{
+    Run moving, idle, scene;
+    if (!run("moving", {"--motion", "demo", "--video", "pattern"}, &moving) ||
+        !run("idle", {"--video", "pattern"}, &idle) ||
+        !run("scene", {"--motion", "demo", "--video", "scene"}, &scene))
+        return 1;
+    std::printf("{\"client_capture_to_presented_p99_ms\": %.3f, "
+                "\"client_capture_to_presented_p50_ms\": %.3f, \"client_cpu_percent_vga30\": %.2f, "
+                "\"client_window_pairs_shown\": %ld, \"ui_frame_ms_moving_p99\": %.3f, "
+                "\"ui_frame_ms_moving_p50\": %.3f, "
+                "\"ui_frame_ms_p99\": %.3f, \"ui_frame_ms_p50\": %.3f, "
+                "\"client_cpu_percent_vga30_idle\": %.2f, "
+                "\"client_capture_to_presented_idle_p99_ms\": %.3f, "
+                "\"client_window_scene_capture_to_presented_p99_ms\": %.3f, "
+                "\"client_window_scene_capture_to_presented_p50_ms\": %.3f, "
+                "\"client_window_scene_ui_frame_ms_p99\": %.3f, "
+                "\"client_window_scene_cpu_percent\": %.2f, "
+                "\"client_window_scene_pairs_shown\": %ld}\n",
+                moving.p99, moving.p50, moving.cpu, moving.shown, moving.ui99, moving.ui50,
+                idle.ui99, idle.ui50, idle.cpu, idle.p99, scene.p99, scene.p50, scene.ui99, scene.cpu,
+                scene.shown);
     return 0;
 }
