@@ -14,3 +14,8 @@ add_dependencies(test_window tars-lab tars-client tars-keygen tars-plan)
 tars_check_test(test_frame_cache SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/test_frame_cache.cpp
                 LIBS tars_ui)
 target_include_directories(test_frame_cache PRIVATE ${CMAKE_SOURCE_DIR}/client/ui)
+
+# Where the window's parts go at any size (pure: no SDL, no ImGui).
+tars_check_test(test_window_layout SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/test_window_layout.cpp
+                LIBS tars_ui)
+target_include_directories(test_window_layout PRIVATE ${CMAKE_SOURCE_DIR}/client/ui)

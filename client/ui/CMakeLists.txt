@@ -11,6 +11,7 @@ target_include_directories(tars_imgui_backends PUBLIC /usr/include/imgui/backend
 target_link_libraries(tars_imgui_backends PUBLIC PkgConfig::IMGUI PkgConfig::SDL2)
 
 add_library(tars_ui STATIC sdl_keys.cpp view_mode.cpp texture_sink.cpp sdl_window.cpp
-            hud_bar.cpp plan_panel.cpp send_panel.cpp depth_panel.cpp frame_cache.cpp window_loop.cpp)
+            hud_bar.cpp plan_panel.cpp send_panel.cpp depth_panel.cpp frame_cache.cpp panel_layout.cpp
+            window_loop.cpp)
 target_include_directories(tars_ui PUBLIC ${CMAKE_SOURCE_DIR}/client ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(tars_ui PUBLIC tars_client_app tars_imgui_backends)

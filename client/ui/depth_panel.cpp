@@ -14,12 +14,14 @@ using tars::op::Action;
 using tars::op::Event;
 
 void draw_depth_panel(DepthUi &ui, tars::client::FramePipeline &p, tars::client::OperatorSession &s,
-                      float x, float y, int64_t now)
+                      float x, float bottom, int64_t now)
 {
-    ImGui::SetNextWindowPos(ImVec2(x, y), ImGuiCond_FirstUseEver);
+    // Anchored, not movable: a panel left where the window's old size put
+    // it lay over the messages (or mid-video) after a resize.
+    ImGui::SetNextWindowPos(ImVec2(x, bottom), ImGuiCond_Always, ImVec2(0, 1));
     ImGui::SetNextWindowSize(ImVec2(300, 0), ImGuiCond_FirstUseEver);
     ImGui::SetNextWindowCollapsed(true, ImGuiCond_FirstUseEver);
-    if (!ImGui::Begin("Depth (stereo)")) {
+    if (!ImGui::Begin("Depth (stereo)", nullptr, ImGuiWindowFlags_NoMove)) {
         ImGui::End();
         return;
     }

@@ -75,13 +75,15 @@ void draw_messages(const tars::client::OperatorSession &s, float x0, float y0, f
                    int64_t now, size_t lines = 4, float alpha = 0.75f);
 // The Depth panel (docs/stereo.md): occlusion on/off, the 3D pointer
 // (with `pointing`, a click on a one-eye view points that pixel), the tape
-// measure and "move tool there". At (x, y) when first shown, collapsed.
+// measure and "move tool there". Collapsed when first shown; its bottom-left
+// corner at (x, bottom) in every frame, so it grows upwards from there
+// (panel_layout: just above the messages, whatever the window's size).
 struct DepthUi {
     bool pointing = false;
     std::string message; // the last refusal
 };
 void draw_depth_panel(DepthUi &ui, tars::client::FramePipeline &p, tars::client::OperatorSession &s,
-                      float x, float y, int64_t now);
+                      float x, float bottom, int64_t now);
 // The red STOP button (also inside the confirmation dialog, which blocks the rest).
 bool stop_button(const char *id, float width, float height);
 

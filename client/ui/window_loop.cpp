@@ -13,6 +13,7 @@
 #include "panels.hpp"
 #include "sdl_keys.hpp"
 #include "frame_cache.hpp"
+#include "panel_layout.hpp"
 #include "sdl_window.hpp"
 #include "texture_sink.hpp"
 #include "view_mode.hpp"
@@ -28,7 +29,6 @@ void on_signal(int)
     g_quit = true;
 }
 
-constexpr float kPanelWidth = 430;
 // With no new pair and no input, the screen is redrawn at most this often
 // (the HUD's ages and the messages' fading): LCM's joint states arrive at
 // >= 100 Hz, and a software redraw per message would cost a core.
@@ -203,12 +203,14 @@ int run_window(const char *prog, const tars::client::Options &o, lcm::LCM &lcm,
             draw_fullscreen_overlay(session, static_cast<float>(ww), static_cast<float>(wh), now);
         } else {
             bar = draw_hud_bar(session, fi, now);
-            const float panel_w = std::min(kPanelWidth, ww * 0.45f);
-            const float vid_w = ww - panel_w, vid_h = wh - bar - 92;
-            draw_plan_panel(session, vid_w, bar, panel_w, wh - bar, now);
-            draw_messages(session, 0, wh - 90.0f, vid_w, now);
-            vr = video_rect(sink.width(), sink.height(), 0, bar, vid_w, vid_h);
-            draw_depth_panel(depth_ui, pipeline, session, 10.0f, wh - 90.0f - 200.0f, now);
+            const PanelLayout pl =
+                panel_layout(static_cast<float>(ww), static_cast<float>(wh), bar);
+            draw_plan_panel(session, pl.plan.x, pl.plan.y, pl.plan.w, pl.plan.h, now);
+            draw_messages(session, pl.messages.x, pl.messages.y, pl.messages.w, now,
+                          kMessageLines);
+            vr = video_rect(sink.width(), sink.height(), pl.video.x, pl.video.y, pl.video.w,
+                            pl.video.h);
+            draw_depth_panel(depth_ui, pipeline, session, pl.depth_x, pl.depth_bottom, now);
         }
         last_vr = vr;
         if (vr.w != shown.w || vr.h != shown.h || vr.x != shown.x || vr.y != shown.y) {
