@@ -7,8 +7,8 @@
 
 #include "check_main.h"
 
-using tars::ui::PanelLayout;
 using tars::ui::panel_layout;
+using tars::ui::PanelLayout;
 
 START_TEST(layout_default_window)
 {
@@ -39,8 +39,8 @@ START_TEST(layout_no_overlap_at_any_size)
             ck_assert_msg(l.video.y >= 30 && l.video.h >= 0 &&
                               (l.video.h == 0 || l.video.y + l.video.h <= l.messages.y) &&
                               l.video.x + l.video.w <= l.plan.x,
-                          "%gx%g: video %g,%g %gx%g; messages at %g; plan at %g", ww, wh,
-                          l.video.x, l.video.y, l.video.w, l.video.h, l.messages.y, l.plan.x);
+                          "%gx%g: video %g,%g %gx%g; messages at %g; plan at %g", ww, wh, l.video.x,
+                          l.video.y, l.video.w, l.video.h, l.messages.y, l.plan.x);
             // The messages beside the plan panel, the plan inside the window.
             ck_assert(l.messages.x + l.messages.w <= l.plan.x);
             ck_assert(l.plan.x >= 0 && l.plan.x + l.plan.w <= ww + 1e-3f);

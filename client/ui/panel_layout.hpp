@@ -14,9 +14,9 @@ struct PanelRect {
 };
 
 struct PanelLayout {
-    PanelRect plan;     // the Plan panel
-    PanelRect messages; // the newest messages
-    PanelRect video;    // the area the video is fitted into (its aspect kept)
+    PanelRect plan;                      // the Plan panel
+    PanelRect messages;                  // the newest messages
+    PanelRect video;                     // the area the video is fitted into (its aspect kept)
     float depth_x = 0, depth_bottom = 0; // the Depth panel's bottom-left corner
 };
 

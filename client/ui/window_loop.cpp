@@ -206,8 +206,7 @@ int run_window(const char *prog, const tars::client::Options &o, lcm::LCM &lcm,
             const PanelLayout pl =
                 panel_layout(static_cast<float>(ww), static_cast<float>(wh), bar);
             draw_plan_panel(session, pl.plan.x, pl.plan.y, pl.plan.w, pl.plan.h, now);
-            draw_messages(session, pl.messages.x, pl.messages.y, pl.messages.w, now,
-                          kMessageLines);
+            draw_messages(session, pl.messages.x, pl.messages.y, pl.messages.w, now, kMessageLines);
             vr = video_rect(sink.width(), sink.height(), pl.video.x, pl.video.y, pl.video.w,
                             pl.video.h);
             draw_depth_panel(depth_ui, pipeline, session, pl.depth_x, pl.depth_bottom, now);
