@@ -5,6 +5,8 @@
 // default 1280x800 the places the screenshots in docs/operator.md show.
 #include "panel_layout.hpp"
 
+#include <vector>
+
 #include "check_main.h"
 
 using tars::ui::panel_layout;
@@ -66,6 +68,38 @@ START_TEST(layout_follows_a_resize)
 }
 END_TEST
 
+START_TEST(hud_rows_stay_clear_of_stop)
+{
+    // The HUD bar's two groups (6 and 6 items) at 1280 px: two rows; at
+    // 900 px each group's tail wraps (four rows), every row left of STOP.
+    const std::vector<float> w = {95, 160, 90, 110, 90, 120, 90, 160, 330, 130, 130, 150};
+    std::vector<bool> nr(w.size(), false);
+    nr[6] = true;
+    auto check = [&](float limit, int want_rows) {
+        const std::vector<int> rows = tars::ui::flow_rows(w, nr, 8, limit, 18);
+        ck_assert_int_eq(rows.back() + 1, want_rows);
+        ck_assert_int_eq(rows[0], 0);
+        ck_assert_int_gt(rows[6], rows[5]); // the second group starts a row
+        float x = 8;
+        for (size_t i = 0; i < w.size(); i++) {
+            if (i > 0 && rows[i] != rows[i - 1]) {
+                ck_assert_int_eq(rows[i], rows[i - 1] + 1);
+                x = 8;
+            }
+            ck_assert_msg(x + w[i] <= limit || x == 8, "item %zu ends at %g past %g", i, x + w[i],
+                          limit);
+            x += w[i] + 18;
+        }
+    };
+    check(1280 - 140, 2);
+    check(900 - 140, 4);
+    check(340 - 140, 12); // one item a row (the 330 px one wider than it)
+    // An item wider than the row gets a row of its own, and the flow goes on.
+    const std::vector<int> r = tars::ui::flow_rows({50, 500, 50}, {}, 0, 200, 10);
+    ck_assert(r == std::vector<int>({0, 1, 2}));
+}
+END_TEST
+
 int main()
 {
     Suite *s = suite_create("window_layout");
@@ -73,6 +107,7 @@ int main()
     tcase_add_test(t, layout_default_window);
     tcase_add_test(t, layout_no_overlap_at_any_size);
     tcase_add_test(t, layout_follows_a_resize);
+    tcase_add_test(t, hud_rows_stay_clear_of_stop);
     suite_add_tcase(s, t);
     return tars_check_run(s);
 }

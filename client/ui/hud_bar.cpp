@@ -1,8 +1,12 @@
+#include <algorithm>
 #include <cmath>
 #include <cstdarg>
 #include <cstdio>
+#include <string>
+#include <vector>
 
 #include "imgui.h"
+#include "panel_layout.hpp"
 #include "panels.hpp"
 #include "operator/phantom_jog.hpp"
 
@@ -14,19 +18,61 @@ namespace
 const ImVec4 kRed(1.0f, 0.25f, 0.25f, 1.0f), kGreen(0.35f, 0.9f, 0.35f, 1.0f),
     kAmber(1.0f, 0.75f, 0.2f, 1.0f), kGrey(0.7f, 0.7f, 0.7f, 1.0f);
 
-__attribute__((format(printf, 3, 4))) void item(const char *label, const ImVec4 &colour,
-                                                const char *fmt, ...)
+// The bar's items, collected first so that they can be flowed into rows
+// that stay clear of the STOP button (flow_rows) at any window width.
+struct HudItem {
+    const char *label;
+    ImVec4 colour;
+    std::string value;
+    bool new_row; // the second group starts a row of its own
+};
+
+class HudItems
 {
-    ImGui::TextColored(kGrey, "%s", label);
-    ImGui::SameLine(0, 4);
-    char b[256];
-    va_list ap;
-    va_start(ap, fmt);
-    std::vsnprintf(b, sizeof b, fmt, ap);
-    va_end(ap);
-    ImGui::TextColored(colour, "%s", b);
-    ImGui::SameLine(0, 18);
-}
+  public:
+    __attribute__((format(printf, 4, 5))) void add(const char *label, const ImVec4 &colour,
+                                                   const char *fmt, ...)
+    {
+        char b[256];
+        va_list ap;
+        va_start(ap, fmt);
+        std::vsnprintf(b, sizeof b, fmt, ap);
+        va_end(ap);
+        items_.push_back({label, colour, b, next_new_row_});
+        next_new_row_ = false;
+    }
+    void new_row()
+    {
+        next_new_row_ = true;
+    }
+    // Draws them from the window's cursor, rows kept left of `limit`
+    // (window coordinates); returns the rows used.
+    int draw(float limit) const
+    {
+        constexpr float kLabelGap = 4, kItemGap = 18;
+        std::vector<float> w;
+        std::vector<bool> nr;
+        for (const HudItem &it : items_) {
+            w.push_back(ImGui::CalcTextSize(it.label).x + kLabelGap +
+                        ImGui::CalcTextSize(it.value.c_str()).x);
+            nr.push_back(it.new_row);
+        }
+        const float x0 = ImGui::GetCursorPosX();
+        const std::vector<int> rows = flow_rows(w, nr, x0, limit, kItemGap);
+        for (size_t i = 0; i < items_.size(); i++) {
+            if (i > 0 && rows[i] == rows[i - 1])
+                ImGui::SameLine(0, kItemGap);
+            ImGui::TextColored(kGrey, "%s", items_[i].label);
+            ImGui::SameLine(0, kLabelGap);
+            ImGui::TextColored(items_[i].colour, "%s", items_[i].value.c_str());
+        }
+        return rows.empty() ? 0 : rows.back() + 1;
+    }
+
+  private:
+    std::vector<HudItem> items_;
+    bool next_new_row_ = false;
+};
 
 const char *link_name(int8_t l)
 {
@@ -57,43 +103,51 @@ bool stop_button(const char *id, float width, float height)
 float draw_hud_bar(tars::client::OperatorSession &s, const FrameInfo &f, int64_t now)
 {
     const ImGuiIO &io = ImGui::GetIO();
-    const float h = 64;
+    // Two rows at the usual widths, more when the window is narrow: the
+    // height the rows took in the last frame (one frame late after a resize).
+    static float h = 64;
     ImGui::SetNextWindowPos(ImVec2(0, 0));
     ImGui::SetNextWindowSize(ImVec2(io.DisplaySize.x, h));
     ImGui::Begin("HUD", nullptr,
                  ImGuiWindowFlags_NoDecoration | ImGuiWindowFlags_NoMove |
                      ImGuiWindowFlags_NoSavedSettings | ImGuiWindowFlags_NoBringToFrontOnFocus);
     const auto &v = s.view();
+    HudItems bar;
     if (std::isfinite(f.video_age_ms))
-        item("data age", v.video_stale ? kRed : kGreen, v.video_stale ? "%.0f ms STALE" : "%.0f ms",
-             f.video_age_ms);
+        bar.add("data age", v.video_stale ? kRed : kGreen,
+                v.video_stale ? "%.0f ms STALE" : "%.0f ms", f.video_age_ms);
     else
-        item("data age", kRed, "no video");
+        bar.add("data age", kRed, "no video");
     if (v.cameras_streaming >= 0)
-        item("cameras", v.cameras_streaming == v.cameras && !v.status_stale ? kGreen : kAmber,
-             "%d/%d streaming%s", v.cameras_streaming, v.cameras, v.status_stale ? " (old)" : "");
+        bar.add("cameras", v.cameras_streaming == v.cameras && !v.status_stale ? kGreen : kAmber,
+                "%d/%d streaming%s", v.cameras_streaming, v.cameras,
+                v.status_stale ? " (old)" : "");
     else
-        item("cameras", kAmber, "no TARS_STATUS");
-    item("robot", v.robot_link == 1 && !v.joints_stale ? kGreen : kRed, "%s%s",
-         link_name(v.robot_link), v.joints_stale ? " (stale)" : "");
-    item("e-stop", v.estop ? kRed : kGreen, "%s", v.estop ? "ACTIVE" : "clear");
-    item("lease", v.lease_other ? kAmber : kGrey, "%s", v.lease.c_str());
-    item("plan", v.plan_active ? kAmber : kGrey, "%s",
-         v.plan_state.empty() ? "not sent" : v.plan_state.c_str());
-    ImGui::NewLine();
+        bar.add("cameras", kAmber, "no TARS_STATUS");
+    bar.add("robot", v.robot_link == 1 && !v.joints_stale ? kGreen : kRed, "%s%s",
+            link_name(v.robot_link), v.joints_stale ? " (stale)" : "");
+    bar.add("e-stop", v.estop ? kRed : kGreen, "%s", v.estop ? "ACTIVE" : "clear");
+    bar.add("lease", v.lease_other ? kAmber : kGrey, "%s", v.lease.c_str());
+    bar.add("plan", v.plan_active ? kAmber : kGrey, "%s",
+            v.plan_state.empty() ? "not sent" : v.plan_state.c_str());
+    bar.new_row();
     const auto &st = s.state();
-    item("frame", kGreen, "%s", tars::op::frame_name(st.frame()));
-    item("branch", kGreen, "%s", st.branch().c_str());
-    item("steps", kGrey, "%.1f deg, %.1f mm, %.1f deg, speed %.0f%%",
-         st.steps().joint_rad * 180 / M_PI, st.steps().linear_m * 1000,
-         st.steps().angle_rad * 180 / M_PI, st.steps().speed_pct);
-    item("master", st.master_engaged() ? kGreen : kGrey, "%s",
-         st.master_engaged() ? "ENGAGED"
-         : v.master_seen     ? "not engaged"
-                             : "no data");
-    item("view", kGrey, "%s%s (V)", f.view, f.fullscreen ? ", fullscreen" : "");
-    item("ui", kGrey, "%.0f fps, %s", f.ui_fps, f.renderer);
-    ImGui::SetCursorPos(ImVec2(io.DisplaySize.x - 130, 8));
+    bar.add("frame", kGreen, "%s", tars::op::frame_name(st.frame()));
+    bar.add("branch", kGreen, "%s", st.branch().c_str());
+    bar.add("steps", kGrey, "%.1f deg, %.1f mm, %.1f deg, speed %.0f%%",
+            st.steps().joint_rad * 180 / M_PI, st.steps().linear_m * 1000,
+            st.steps().angle_rad * 180 / M_PI, st.steps().speed_pct);
+    bar.add("master", st.master_engaged() ? kGreen : kGrey, "%s",
+            st.master_engaged() ? "ENGAGED"
+            : v.master_seen     ? "not engaged"
+                                : "no data");
+    bar.add("view", kGrey, "%s%s (V)", f.view, f.fullscreen ? ", fullscreen" : "");
+    bar.add("ui", kGrey, "%.0f fps, %s", f.ui_fps, f.renderer);
+    const float stop_x = io.DisplaySize.x - 130;
+    const int rows = bar.draw(stop_x - 10);
+    h = std::max(64.0f, 2 * ImGui::GetStyle().WindowPadding.y +
+                            rows * ImGui::GetTextLineHeightWithSpacing());
+    ImGui::SetCursorPos(ImVec2(stop_x, 8));
     if (stop_button("STOP (Esc)", 120, 48))
         s.push(tars::op::Event::act(tars::op::Action::kStop, now));
     ImGui::End();

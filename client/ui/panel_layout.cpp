@@ -23,4 +23,22 @@ PanelLayout panel_layout(float ww, float wh, float bar)
     return l;
 }
 
+std::vector<int> flow_rows(const std::vector<float> &widths, const std::vector<bool> &new_row,
+                           float x0, float limit, float gap)
+{
+    std::vector<int> rows(widths.size(), 0);
+    int row = 0;
+    float x = x0; // where the next item would start
+    for (size_t i = 0; i < widths.size(); i++) {
+        const bool first_in_row = x == x0;
+        if (!first_in_row && ((i < new_row.size() && new_row[i]) || x + widths[i] > limit)) {
+            row++;
+            x = x0;
+        }
+        rows[i] = row;
+        x += widths[i] + gap;
+    }
+    return rows;
+}
+
 } // namespace tars::ui

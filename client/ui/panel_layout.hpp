@@ -6,6 +6,8 @@
 // bar px in, rectangles out (test_window_layout).
 #pragma once
 
+#include <vector>
+
 namespace tars::ui
 {
 
@@ -24,5 +26,12 @@ constexpr float kPlanPanelWidth = 430; // at most 45 % of the window's width
 constexpr int kMessageLines = 4;
 
 PanelLayout panel_layout(float ww, float wh, float bar);
+
+// The HUD bar's items laid out left to right from x0, `gap` apart: an item
+// starts a new row where new_row says so, or when it would pass `limit`
+// (the STOP button's left edge); an item wider than the whole row gets one
+// of its own. Returns each item's row (0-based).
+std::vector<int> flow_rows(const std::vector<float> &widths, const std::vector<bool> &new_row,
+                           float x0, float limit, float gap);
 
 } // namespace tars::ui
