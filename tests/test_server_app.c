@@ -281,6 +281,66 @@ START_TEST(jpeg_encoder_refuses_bad_input)
 }
 END_TEST
 
+/* A pair through encoder_encode_pair (the right eye on the encoder's
+ * worker): each eye's bytes are what encoder_encode gives that image, pair
+ * after pair (the worker reused, no eye's output overwritten by the
+ * other's), and an eye it cannot encode fails the pair with its error. */
+START_TEST(jpeg_encoder_pair_matches_single)
+{
+    enum { W = 320, H = 240 };
+    unsigned char *rgb = malloc(W * H * 3), *yuyv = malloc(W * H * 2), *yuyv2 = malloc(W * H * 2);
+    make_picture(W, H, rgb, yuyv);
+    for (size_t i = 0; i < (size_t)W * H * 2; i++) /* a different right eye */
+        yuyv2[i] = (unsigned char)(yuyv[i] ^ (i % 7 == 0 ? 0x20 : 0));
+    char err[256];
+    encoder_t *one = encoder_create(ENCODING_JPEG, 85, err, sizeof err),
+              *two = encoder_create(ENCODING_JPEG, 85, err, sizeof err);
+    ck_assert_msg(one && two, "%s", err);
+    encoded_image_t ref[2];
+    ck_assert_int_eq(
+        encoder_encode(one, 0, yuyv, W * H * 2, W, H, W * 2, V4L2_PIX_FMT_YUYV, &ref[0]), 0);
+    ck_assert_int_eq(
+        encoder_encode(one, 1, yuyv2, W * H * 2, W, H, W * 2, V4L2_PIX_FMT_YUYV, &ref[1]), 0);
+    ck_assert(ref[0].size != ref[1].size || memcmp(ref[0].data, ref[1].data, ref[0].size) != 0);
+    const encoder_input_t in[2] = {{yuyv, W * H * 2, W, H, W * 2, V4L2_PIX_FMT_YUYV},
+                                   {yuyv2, W * H * 2, W, H, W * 2, V4L2_PIX_FMT_YUYV}};
+    for (int k = 0; k < 50; k++) {
+        encoded_image_t out[2];
+        ck_assert_int_eq(encoder_encode_pair(two, in, out), 0);
+        for (int e = 0; e < 2; e++) {
+            ck_assert(out[e].jpeg);
+            ck_assert_msg(out[e].size == ref[e].size &&
+                              memcmp(out[e].data, ref[e].data, ref[e].size) == 0,
+                          "pair %d eye %d: %zu bytes, not the %zu of one encode", k, e, out[e].size,
+                          ref[e].size);
+        }
+    }
+    /* An eye the encoder cannot take fails the pair, with its error. */
+    encoder_input_t bad[2] = {in[0], in[1]};
+    bad[1].fourcc = v4l2_fourcc('H', '2', '6', '4');
+    encoded_image_t out[2];
+    ck_assert_int_eq(encoder_encode_pair(two, bad, out), -ENOTSUP);
+    bad[1] = in[1];
+    bad[0].stride = W * 4; /* stride * height past the data */
+    ck_assert_int_eq(encoder_encode_pair(two, bad, out), -EINVAL);
+    ck_assert_int_eq(encoder_encode_pair(two, in, out), 0); /* and on it goes */
+    /* MJPEG and raw pass through, as one at a time. */
+    const encoder_input_t mj[2] = {{ref[0].data, ref[0].size, W, H, 0, V4L2_PIX_FMT_MJPEG},
+                                   {ref[1].data, ref[1].size, W, H, 0, V4L2_PIX_FMT_MJPEG}};
+    ck_assert_int_eq(encoder_encode_pair(two, mj, out), 0);
+    ck_assert(out[0].data == ref[0].data && out[1].data == ref[1].data);
+    encoder_destroy(one);
+    encoder_destroy(two);
+    encoder_t *raw = encoder_create(ENCODING_RAW, 0, err, sizeof err);
+    ck_assert_int_eq(encoder_encode_pair(raw, in, out), 0);
+    ck_assert(out[0].data == yuyv && out[1].data == yuyv2 && !out[0].jpeg && !out[1].jpeg);
+    encoder_destroy(raw);
+    free(rgb);
+    free(yuyv);
+    free(yuyv2);
+}
+END_TEST
+
 int main(void)
 {
     Suite *s = suite_create("server_app");
@@ -295,6 +355,7 @@ int main(void)
     TCase *enc = tcase_create("encode");
     tcase_add_test(enc, jpeg_encoder_yuyv_and_rgb);
     tcase_add_test(enc, jpeg_encoder_refuses_bad_input);
+    tcase_add_test(enc, jpeg_encoder_pair_matches_single);
     suite_add_tcase(s, enc);
     return tars_check_run(s);
 }

@@ -1,24 +1,52 @@
 /* JPEG encoding with TurboJPEG. YUYV is compressed straight from its planes
- * (4:2:2 subsampling, no colour conversion), RGB24 and GREY directly. */
+ * (4:2:2 subsampling, no colour conversion), RGB24 and GREY directly.
+ * Each slot (eye) has its own TurboJPEG handle and buffers, so the two eyes
+ * of a pair can be compressed at once: encoder_encode_pair gives the right
+ * eye to a worker thread of the encoder's own while the caller does the
+ * left (a 1080p eye is ~12 ms of TurboJPEG here; one after the other they
+ * were most of a pair's capture -> publish time). */
 #include "encode.h"
 
 #include <errno.h>
 #include <linux/videodev2.h>
+#include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <turbojpeg.h>
 
+typedef struct slot {
+    tjhandle tj;
+    unsigned char *out; /* tjAlloc'd for the worst case of the image size */
+    unsigned long out_cap, out_size;
+    uint8_t *planes; /* Y, U, V planes for YUYV input */
+    size_t planes_size;
+} slot_t;
+
+/* One image to encode on the worker (slot 1). */
+typedef struct job {
+    const uint8_t *src;
+    size_t size;
+    uint32_t width, height, stride, fourcc;
+    encoded_image_t *out;
+    int rc;
+} job_t;
+
 struct encoder {
     encoding_t enc;
     int quality;
-    tjhandle tj;
-    unsigned char *out[2]; /* tjAlloc'd for the worst case of the image size */
-    unsigned long out_cap[2];
-    unsigned long out_size[2];
-    uint8_t *planes; /* Y, U, V planes for YUYV input */
-    size_t planes_size;
+    slot_t slot[2];
+    /* The worker, started at the first pair that needs it. */
+    pthread_t thread;
+    int started;
+    pthread_mutex_t mu;
+    pthread_cond_t cv;
+    int pending, done, quit; /* under mu */
+    job_t job;
 };
+
+static int encode_slot(encoder_t *e, int slot, const uint8_t *src, size_t size, uint32_t width,
+                       uint32_t height, uint32_t stride, uint32_t fourcc, encoded_image_t *out);
 
 encoder_t *encoder_create(encoding_t enc, int quality, char *err, size_t errlen)
 {
@@ -33,11 +61,13 @@ encoder_t *encoder_create(encoding_t enc, int quality, char *err, size_t errlen)
     }
     e->enc = enc;
     e->quality = quality;
-    if (enc == ENCODING_JPEG) {
-        e->tj = tjInitCompress();
-        if (!e->tj) {
+    pthread_mutex_init(&e->mu, NULL);
+    pthread_cond_init(&e->cv, NULL);
+    for (int i = 0; enc == ENCODING_JPEG && i < 2; i++) {
+        e->slot[i].tj = tjInitCompress();
+        if (!e->slot[i].tj) {
             snprintf(err, errlen, "TurboJPEG: %s", tjGetErrorStr2(NULL));
-            free(e);
+            encoder_destroy(e);
             return NULL;
         }
     }
@@ -48,16 +78,48 @@ void encoder_destroy(encoder_t *e)
 {
     if (!e)
         return;
-    if (e->tj)
-        tjDestroy(e->tj);
-    for (int i = 0; i < 2; i++)
-        tjFree(e->out[i]);
-    free(e->planes);
+    if (e->started) {
+        pthread_mutex_lock(&e->mu);
+        e->quit = 1;
+        pthread_cond_broadcast(&e->cv);
+        pthread_mutex_unlock(&e->mu);
+        pthread_join(e->thread, NULL);
+    }
+    for (int i = 0; i < 2; i++) {
+        if (e->slot[i].tj)
+            tjDestroy(e->slot[i].tj);
+        tjFree(e->slot[i].out);
+        free(e->slot[i].planes);
+    }
+    pthread_cond_destroy(&e->cv);
+    pthread_mutex_destroy(&e->mu);
     free(e);
 }
 
+static void *worker(void *arg)
+{
+    encoder_t *e = arg;
+    pthread_mutex_lock(&e->mu);
+    for (;;) {
+        while (!e->pending && !e->quit)
+            pthread_cond_wait(&e->cv, &e->mu);
+        if (e->quit)
+            break;
+        e->pending = 0;
+        job_t j = e->job;
+        pthread_mutex_unlock(&e->mu);
+        j.rc = encode_slot(e, 1, j.src, j.size, j.width, j.height, j.stride, j.fourcc, j.out);
+        pthread_mutex_lock(&e->mu);
+        e->job.rc = j.rc;
+        e->done = 1;
+        pthread_cond_broadcast(&e->cv);
+    }
+    pthread_mutex_unlock(&e->mu);
+    return NULL;
+}
+
 /* YUYV (Y0 U Y1 V) -> planar Y (w*h), U and V (w/2*h each). */
-static int split_yuyv(encoder_t *e, const uint8_t *src, uint32_t w, uint32_t h, uint32_t stride)
+static int split_yuyv(slot_t *e, const uint8_t *src, uint32_t w, uint32_t h, uint32_t stride)
 {
     size_t need = (size_t)w * h * 2;
     if (need > e->planes_size) {
@@ -83,6 +145,12 @@ static int split_yuyv(encoder_t *e, const uint8_t *src, uint32_t w, uint32_t h, 
 int encoder_encode(encoder_t *e, int slot, const uint8_t *src, size_t size, uint32_t width,
                    uint32_t height, uint32_t stride, uint32_t fourcc, encoded_image_t *out)
 {
+    return encode_slot(e, slot, src, size, width, height, stride, fourcc, out);
+}
+
+static int encode_slot(encoder_t *e, int slot, const uint8_t *src, size_t size, uint32_t width,
+                       uint32_t height, uint32_t stride, uint32_t fourcc, encoded_image_t *out)
+{
     int compressed = fourcc == V4L2_PIX_FMT_MJPEG || fourcc == V4L2_PIX_FMT_JPEG;
     if (e->enc == ENCODING_RAW || compressed) {
         /* Camera MJPEG goes out as the camera made it: re-encoding would cost
@@ -94,45 +162,80 @@ int encoder_encode(encoder_t *e, int slot, const uint8_t *src, size_t size, uint
     }
     if (slot < 0 || slot > 1)
         return -EINVAL;
+    slot_t *sl = &e->slot[slot];
     int rc;
     /* Worst-case output buffers, allocated once per size: TurboJPEG never
      * reallocates them (TJFLAG_NOREALLOC), so nothing is allocated per frame. */
     unsigned long cap = tjBufSize((int)width, (int)height, TJSAMP_422);
     if (cap == (unsigned long)-1)
         return -EINVAL;
-    if (e->out_cap[slot] < cap) {
-        tjFree(e->out[slot]);
-        e->out[slot] = tjAlloc((int)cap);
-        e->out_cap[slot] = e->out[slot] ? cap : 0;
-        if (!e->out[slot])
+    if (sl->out_cap < cap) {
+        tjFree(sl->out);
+        sl->out = tjAlloc((int)cap);
+        sl->out_cap = sl->out ? cap : 0;
+        if (!sl->out)
             return -ENOMEM;
     }
-    e->out_size[slot] = e->out_cap[slot];
+    sl->out_size = sl->out_cap;
     const int flags = TJFLAG_FASTDCT | TJFLAG_NOREALLOC;
     if (fourcc == V4L2_PIX_FMT_YUYV) {
         if (width % 2 || (size_t)stride * height > size)
             return -EINVAL;
-        if ((rc = split_yuyv(e, src, width, height, stride)) < 0)
+        if ((rc = split_yuyv(sl, src, width, height, stride)) < 0)
             return rc;
-        const unsigned char *planes[3] = {e->planes, e->planes + (size_t)width * height,
-                                          e->planes + (size_t)width * height * 3 / 2};
+        const unsigned char *planes[3] = {sl->planes, sl->planes + (size_t)width * height,
+                                          sl->planes + (size_t)width * height * 3 / 2};
         int strides[3] = {(int)width, (int)width / 2, (int)width / 2};
-        rc = tjCompressFromYUVPlanes(e->tj, planes, (int)width, strides, (int)height, TJSAMP_422,
-                                     &e->out[slot], &e->out_size[slot], e->quality, flags);
+        rc = tjCompressFromYUVPlanes(sl->tj, planes, (int)width, strides, (int)height, TJSAMP_422,
+                                     &sl->out, &sl->out_size, e->quality, flags);
     } else if (fourcc == V4L2_PIX_FMT_RGB24 || fourcc == V4L2_PIX_FMT_GREY) {
         int grey = fourcc == V4L2_PIX_FMT_GREY;
         if ((size_t)stride * height > size)
             return -EINVAL;
-        rc = tjCompress2(e->tj, src, (int)width, (int)stride, (int)height,
-                         grey ? TJPF_GRAY : TJPF_RGB, &e->out[slot], &e->out_size[slot],
+        rc = tjCompress2(sl->tj, src, (int)width, (int)stride, (int)height,
+                         grey ? TJPF_GRAY : TJPF_RGB, &sl->out, &sl->out_size,
                          grey ? TJSAMP_GRAY : TJSAMP_420, e->quality, flags);
     } else {
         return -ENOTSUP;
     }
     if (rc != 0)
         return -EIO;
-    out->data = e->out[slot];
-    out->size = e->out_size[slot];
+    out->data = sl->out;
+    out->size = sl->out_size;
     out->jpeg = 1;
     return 0;
+}
+
+int encoder_encode_pair(encoder_t *e, const encoder_input_t in[2], encoded_image_t out[2])
+{
+    const int both = e->enc == ENCODING_JPEG &&
+                     !(in[0].fourcc == V4L2_PIX_FMT_MJPEG || in[0].fourcc == V4L2_PIX_FMT_JPEG) &&
+                     !(in[1].fourcc == V4L2_PIX_FMT_MJPEG || in[1].fourcc == V4L2_PIX_FMT_JPEG);
+    if (both && !e->started) {
+        /* A worker that cannot start: the two eyes one after the other. */
+        e->started = pthread_create(&e->thread, NULL, worker, e) == 0;
+    }
+    if (!both || !e->started) {
+        int rc = encode_slot(e, 0, in[0].data, in[0].size, in[0].width, in[0].height, in[0].stride,
+                             in[0].fourcc, &out[0]);
+        if (rc < 0)
+            return rc;
+        return encode_slot(e, 1, in[1].data, in[1].size, in[1].width, in[1].height, in[1].stride,
+                           in[1].fourcc, &out[1]);
+    }
+    pthread_mutex_lock(&e->mu);
+    e->job = (job_t){in[1].data,   in[1].size,   in[1].width, in[1].height,
+                     in[1].stride, in[1].fourcc, &out[1],     0};
+    e->done = 0;
+    e->pending = 1;
+    pthread_cond_broadcast(&e->cv);
+    pthread_mutex_unlock(&e->mu);
+    const int rc0 = encode_slot(e, 0, in[0].data, in[0].size, in[0].width, in[0].height,
+                                in[0].stride, in[0].fourcc, &out[0]);
+    pthread_mutex_lock(&e->mu);
+    while (!e->done)
+        pthread_cond_wait(&e->cv, &e->mu);
+    const int rc1 = e->job.rc;
+    pthread_mutex_unlock(&e->mu);
+    return rc0 < 0 ? rc0 : rc1;
 }

@@ -1,6 +1,7 @@
 /* Encoding of camera images for the wire: raw pass-through, JPEG through
  * TurboJPEG, and camera MJPEG passed through untouched. Runs on the
- * publisher thread, never on the capture path. */
+ * publisher thread (and, for a pair's right eye, the encoder's own worker),
+ * never on the capture path. */
 #ifndef TARS_SERVER_ENCODE_H
 #define TARS_SERVER_ENCODE_H
 
@@ -27,5 +28,18 @@ typedef struct encoded_image {
  * valid together. 0 or -errno (-ENOTSUP for a format JPEG cannot take). */
 int encoder_encode(encoder_t *e, int slot, const uint8_t *src, size_t size, uint32_t width,
                    uint32_t height, uint32_t stride, uint32_t fourcc, encoded_image_t *out);
+
+/* One eye's image, as encoder_encode takes it. */
+typedef struct encoder_input {
+    const uint8_t *data;
+    size_t size;
+    uint32_t width, height, stride, fourcc;
+} encoder_input_t;
+
+/* Both eyes of a pair, into slots 0 and 1: with JPEG the right eye is
+ * compressed on the encoder's own thread while the caller compresses the
+ * left (both done on return). 0, or the first eye's -errno. Not to be
+ * called from two threads at once on one encoder. */
+int encoder_encode_pair(encoder_t *e, const encoder_input_t in[2], encoded_image_t out[2]);
 
 #endif

@@ -31,13 +31,8 @@ static int8_t lcm_format(uint32_t fourcc)
     }
 }
 
-static int fill_image(tars_image_t *im, const stereo_image_t *src, encoder_t *enc, int slot)
+static void fill_image(tars_image_t *im, const stereo_image_t *src, const encoded_image_t out)
 {
-    encoded_image_t out;
-    int rc = encoder_encode(enc, slot, src->data, src->size, src->width, src->height, src->stride,
-                            src->fourcc, &out);
-    if (rc < 0)
-        return rc;
     im->capture_us = src->capture_us;
     im->dequeue_us = src->dequeue_us;
     im->sequence = (int32_t)src->sequence;
@@ -47,7 +42,6 @@ static int fill_image(tars_image_t *im, const stereo_image_t *src, encoder_t *en
     im->stride = out.jpeg ? 0 : (int32_t)src->stride;
     im->size = (int32_t)out.size;
     im->data = (uint8_t *)out.data;
-    return 0;
 }
 
 static void fill_joint_state(tars_joint_state_t *js, const robot_state_t *st, int link_state,
@@ -77,10 +71,17 @@ int publish_stereo_pair(lcm_t *lcm, const stereo_pair_t *pair, const robot_histo
     f.paired_us = pair->paired_us;
     f.skew_us = (int32_t)pair->skew_us;
     f.dropped_pairs = (int32_t)pair->dropped;
-    int rc;
-    if ((rc = fill_image(&f.left, &pair->left, enc, 0)) < 0 ||
-        (rc = fill_image(&f.right, &pair->right, enc, 1)) < 0)
+    const stereo_image_t *eye[2] = {&pair->left, &pair->right};
+    encoder_input_t in[2];
+    for (int i = 0; i < 2; i++)
+        in[i] = (encoder_input_t){eye[i]->data,   eye[i]->size,   eye[i]->width,
+                                  eye[i]->height, eye[i]->stride, eye[i]->fourcc};
+    encoded_image_t out[2];
+    int rc = encoder_encode_pair(enc, in, out);
+    if (rc < 0)
         return rc;
+    fill_image(&f.left, &pair->left, out[0]);
+    fill_image(&f.right, &pair->right, out[1]);
     robot_state_t st;
     if (history && robot_history_sample(history, pair->left.capture_us, &st) == 0) {
         fill_joint_state(&f.joints, &st, TARS_JOINT_STATE_T_LINK_OK, q, qd);
