@@ -38,7 +38,7 @@ struct encoder {
     slot_t slot[2];
     /* The worker, started at the first pair that needs it. */
     pthread_t thread;
-    int started;
+    int started, start_failed; /* publisher thread only */
     pthread_mutex_t mu;
     pthread_cond_t cv;
     int pending, done, quit; /* under mu */
@@ -211,9 +211,11 @@ int encoder_encode_pair(encoder_t *e, const encoder_input_t in[2], encoded_image
     const int both = e->enc == ENCODING_JPEG &&
                      !(in[0].fourcc == V4L2_PIX_FMT_MJPEG || in[0].fourcc == V4L2_PIX_FMT_JPEG) &&
                      !(in[1].fourcc == V4L2_PIX_FMT_MJPEG || in[1].fourcc == V4L2_PIX_FMT_JPEG);
-    if (both && !e->started) {
-        /* A worker that cannot start: the two eyes one after the other. */
+    if (both && !e->started && !e->start_failed) {
+        /* A worker that cannot start: the two eyes one after the other,
+         * from then on (not tried again every pair). */
         e->started = pthread_create(&e->thread, NULL, worker, e) == 0;
+        e->start_failed = !e->started;
     }
     if (!both || !e->started) {
         int rc = encode_slot(e, 0, in[0].data, in[0].size, in[0].width, in[0].height, in[0].stride,
