@@ -45,11 +45,11 @@ class HudItems
     {
         next_new_row_ = true;
     }
-    // Draws them from the window's cursor, rows kept left of `limit`
-    // (window coordinates); returns the rows used.
-    int draw(float limit) const
+    // Flows them into rows from x0, kept left of `limit` (window
+    // coordinates); returns the rows used. Before the window is begun, so
+    // that its height can be the rows'.
+    int layout(float x0, float limit)
     {
-        constexpr float kLabelGap = 4, kItemGap = 18;
         std::vector<float> w;
         std::vector<bool> nr;
         for (const HudItem &it : items_) {
@@ -57,20 +57,25 @@ class HudItems
                         ImGui::CalcTextSize(it.value.c_str()).x);
             nr.push_back(it.new_row);
         }
-        const float x0 = ImGui::GetCursorPosX();
-        const std::vector<int> rows = flow_rows(w, nr, x0, limit, kItemGap);
+        rows_ = flow_rows(w, nr, x0, limit, kItemGap);
+        return rows_.empty() ? 0 : rows_.back() + 1;
+    }
+    // Draws them, in the rows layout() gave, from the window's cursor.
+    void draw() const
+    {
         for (size_t i = 0; i < items_.size(); i++) {
-            if (i > 0 && rows[i] == rows[i - 1])
+            if (i > 0 && rows_[i] == rows_[i - 1])
                 ImGui::SameLine(0, kItemGap);
             ImGui::TextColored(kGrey, "%s", items_[i].label);
             ImGui::SameLine(0, kLabelGap);
             ImGui::TextColored(items_[i].colour, "%s", items_[i].value.c_str());
         }
-        return rows.empty() ? 0 : rows.back() + 1;
     }
 
   private:
+    static constexpr float kLabelGap = 4, kItemGap = 18;
     std::vector<HudItem> items_;
+    std::vector<int> rows_;
     bool next_new_row_ = false;
 };
 
@@ -103,14 +108,6 @@ bool stop_button(const char *id, float width, float height)
 float draw_hud_bar(tars::client::OperatorSession &s, const FrameInfo &f, int64_t now)
 {
     const ImGuiIO &io = ImGui::GetIO();
-    // Two rows at the usual widths, more when the window is narrow: the
-    // height the rows took in the last frame (one frame late after a resize).
-    static float h = 64;
-    ImGui::SetNextWindowPos(ImVec2(0, 0));
-    ImGui::SetNextWindowSize(ImVec2(io.DisplaySize.x, h));
-    ImGui::Begin("HUD", nullptr,
-                 ImGuiWindowFlags_NoDecoration | ImGuiWindowFlags_NoMove |
-                     ImGuiWindowFlags_NoSavedSettings | ImGuiWindowFlags_NoBringToFrontOnFocus);
     const auto &v = s.view();
     HudItems bar;
     if (std::isfinite(f.video_age_ms))
@@ -143,10 +140,16 @@ float draw_hud_bar(tars::client::OperatorSession &s, const FrameInfo &f, int64_t
                                 : "no data");
     bar.add("view", kGrey, "%s%s (V)", f.view, f.fullscreen ? ", fullscreen" : "");
     bar.add("ui", kGrey, "%.0f fps, %s", f.ui_fps, f.renderer);
-    const float stop_x = io.DisplaySize.x - 130;
-    const int rows = bar.draw(stop_x - 10);
-    h = std::max(64.0f, 2 * ImGui::GetStyle().WindowPadding.y +
-                            rows * ImGui::GetTextLineHeightWithSpacing());
+    // Two rows at the usual widths, more when the window is narrow.
+    const float stop_x = io.DisplaySize.x - 130, pad = ImGui::GetStyle().WindowPadding.y;
+    const int rows = bar.layout(ImGui::GetStyle().WindowPadding.x, stop_x - 10);
+    const float h = std::max(64.0f, 2 * pad + rows * ImGui::GetTextLineHeightWithSpacing());
+    ImGui::SetNextWindowPos(ImVec2(0, 0));
+    ImGui::SetNextWindowSize(ImVec2(io.DisplaySize.x, h));
+    ImGui::Begin("HUD", nullptr,
+                 ImGuiWindowFlags_NoDecoration | ImGuiWindowFlags_NoMove |
+                     ImGuiWindowFlags_NoSavedSettings | ImGuiWindowFlags_NoBringToFrontOnFocus);
+    bar.draw();
     ImGui::SetCursorPos(ImVec2(stop_x, 8));
     if (stop_button("STOP (Esc)", 120, 48))
         s.push(tars::op::Event::act(tars::op::Action::kStop, now));
