@@ -876,21 +876,21 @@ START_TEST(a_flood_beyond_the_buffer_stops_the_session_and_says_why)
      * ABORTED status this test's socket lost (then it stops sending, so no
      * refusal follows to tell this test; session 8 caught exactly that, the
      * server's log showing the abort). */
+    const bool status_said =
+        status.lost_reason[0] ||
+        strstr(status.reason, "was ABORTED (COMMANDS_LOST); start a new session") != NULL;
     bool teleop_saw = false;
     char tline[512];
-    if (!status.lost_reason[0] &&
-        !strstr(status.reason, "was ABORTED (COMMANDS_LOST); start a new session"))
+    if (!status_said)
         teleop_saw = test_proc_wait_line(&tele, "ABORTED COMMANDS_LOST", 2000, tline,
                                          sizeof tline) == 0;
-    if (!status.lost_reason[0] &&
-        !strstr(status.reason, "was ABORTED (COMMANDS_LOST); start a new session") && !teleop_saw) {
+    if (!status_said && !teleop_saw) {
         /* Failing: what the server said, whether it saw the drops. */
         char l2[512];
         while (test_proc_wait_line(&srv, "", 1000, l2, sizeof l2) == 0)
             fprintf(stderr, "tars-server said: %s\n", l2);
     }
-    ck_assert_msg(status.lost_reason[0] || teleop_saw ||
-                      strstr(status.reason, "was ABORTED (COMMANDS_LOST); start a new session"),
+    ck_assert_msg(status_said || teleop_saw,
                   "no ABORTED (COMMANDS_LOST) in the statuses or tars-teleop's output: the first "
                   "abort was code %d: %s; the last status state %d code %d: %s",
                   status.first_abort, status.abort_reason, status.state, status.code,
