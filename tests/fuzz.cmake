@@ -52,6 +52,13 @@ if(TARS_FUZZ)
   tars_fuzz(fuzz_plan SOURCES ${CMAKE_CURRENT_LIST_DIR}/fuzz/fuzz_plan.cpp LIBS tars_plan_file)
   target_include_directories(fuzz_plan PRIVATE ${CMAKE_CURRENT_LIST_DIR}/fuzz)
 
+  # The server's inbound socket: LC03 reassembly and the clock ping's
+  # checks, before anything is verified.
+  tars_fuzz(fuzz_inbound SOURCES ${CMAKE_CURRENT_LIST_DIR}/fuzz/fuzz_inbound.c
+            ${PROJECT_SOURCE_DIR}/server/app/lcm_frag.c ${PROJECT_SOURCE_DIR}/server/app/clock_pong.c
+            LIBS tars_proto)
+  target_include_directories(fuzz_inbound PRIVATE ${PROJECT_SOURCE_DIR}/server/app)
+
   tars_fuzz(fuzz_server_config SOURCES ${CMAKE_CURRENT_LIST_DIR}/fuzz/fuzz_server_config.c
             ${PROJECT_SOURCE_DIR}/server/app/config.c LIBS tars_base)
   target_include_directories(fuzz_server_config PRIVATE ${PROJECT_SOURCE_DIR}/server/app
