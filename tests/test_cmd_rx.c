@@ -6,6 +6,8 @@
  * handed over plus what the kernel says it dropped is exactly what was
  * sent, and the loss is reported before the first datagram after it. */
 #include <check.h>
+#include <errno.h>
+#include <lcm/lcm.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -252,6 +254,132 @@ START_TEST(overflow_is_counted_exactly)
 }
 END_TEST
 
+/* ------------------------------------------- long messages (TARS_PLAN) */
+
+#define PLAN "TARS_PLAN"
+static const char *const THREE[] = {CH, TELE, PLAN};
+static struct {
+    int n;
+    int channel[16];
+    size_t len[16];
+    int exact[16]; /* the bytes were the ones sent */
+} big;
+static uint8_t sent_big[300000];
+
+static void on_big(int channel, const uint8_t *p, size_t len, void *user)
+{
+    (void)user;
+    if (big.n < 16) {
+        big.channel[big.n] = channel;
+        big.len[big.n] = len;
+        big.exact[big.n] = len <= sizeof sent_big && memcmp(p, sent_big, len) == 0;
+    }
+    big.n++;
+}
+
+static int drain_big(cmd_rx_t *r, int want_messages)
+{
+    for (int i = 0; i < 200 && big.n < want_messages; i++) {
+        ck_assert_int_ge(cmd_rx_drain(r, 4096, on_big, NULL, NULL), 0);
+        if (big.n < want_messages)
+            usleep(5000);
+    }
+    usleep(20000);
+    ck_assert_int_ge(cmd_rx_drain(r, 4096, on_big, NULL, NULL), 0); /* and nothing more */
+    return big.n;
+}
+
+/* What a real LCM handle (LCM 1.5.3) publishes: a 250 KB message on a
+ * channel that takes long ones comes back whole from its fragments, a 5 KB
+ * one as one datagram, in order with the commands around them; a message
+ * longer than the channel's limit is refused, and so is a long one on a
+ * command channel. */
+START_TEST(long_messages_come_back_whole)
+{
+    char err[256];
+    cmd_rx_t *r = cmd_rx_open(URL, THREE, 3, err, sizeof err);
+    ck_assert_msg(r, "%s", err);
+    ck_assert_int_eq(cmd_rx_allow_large(r, 5, 1000), -EINVAL);
+    ck_assert_int_eq(cmd_rx_allow_large(r, 2, 0), -EINVAL);
+    ck_assert_int_eq(cmd_rx_allow_large(r, 2, 260000), 0);
+    lcm_t *lcm = lcm_create(URL);
+    ck_assert_ptr_nonnull(lcm);
+    for (size_t i = 0; i < sizeof sent_big; i++)
+        sent_big[i] = (uint8_t)(i * 251u + (i >> 8));
+    memset(&big, 0, sizeof big);
+    ck_assert_int_eq(lcm_publish(lcm, CH, sent_big, 100), 0);
+    ck_assert_int_eq(lcm_publish(lcm, PLAN, sent_big, 250000), 0); /* 4 fragments */
+    ck_assert_int_eq(lcm_publish(lcm, PLAN, sent_big, 5000), 0);   /* one LC02 */
+    ck_assert_int_eq(lcm_publish(lcm, "TARS_STEREO", sent_big, 200000), 0);
+    ck_assert_int_eq(lcm_publish(lcm, PLAN, sent_big, 270000), 0); /* over the limit */
+    ck_assert_int_eq(lcm_publish(lcm, CH, sent_big, 90000), 0);    /* no command is */
+    ck_assert_int_eq(lcm_publish(lcm, TELE, sent_big, 200), 0);
+    ck_assert_int_eq(drain_big(r, 4), 4);
+    ck_assert_int_eq(big.channel[0], 0);
+    ck_assert_uint_eq(big.len[0], 100);
+    ck_assert_int_eq(big.channel[1], 2);
+    ck_assert_uint_eq(big.len[1], 250000);
+    ck_assert_msg(big.exact[1], "the reassembled 250 KB differ from what was sent");
+    ck_assert_int_eq(big.channel[2], 2);
+    ck_assert_uint_eq(big.len[2], 5000);
+    ck_assert(big.exact[2]);
+    ck_assert_int_eq(big.channel[3], 1);
+    ck_assert_uint_eq(big.len[3], 200);
+    cmd_rx_stats_t st;
+    cmd_rx_stats(r, &st);
+    ck_assert_uint_eq(st.messages_on[2], 2);
+    ck_assert_uint_eq(st.malformed, 2); /* the over-long plan's and the command's fragment 0 */
+    ck_assert_uint_eq(st.incomplete, 0);
+    ck_assert_uint_eq(st.kernel_drops, 0);
+    lcm_destroy(lcm);
+    cmd_rx_close(r);
+}
+END_TEST
+
+/* lcm_attack's whole catalogue (LCM 1.3.1's fragment-offset overflow and
+ * its variants, bad sizes and counts) on the long channel: nothing is
+ * handed over, the socket goes on, and an honest long message after it
+ * still comes back whole. */
+START_TEST(the_fragment_attacks_hand_over_nothing)
+{
+    char err[256];
+    cmd_rx_t *r = cmd_rx_open(URL, THREE, 3, err, sizeof err);
+    ck_assert_msg(r, "%s", err);
+    ck_assert_int_eq(cmd_rx_allow_large(r, 2, 260000), 0);
+    lcm_attack_t *a = lcm_attack_create(URL, err, sizeof err);
+    ck_assert_msg(a, "%s", err);
+    memset(&big, 0, sizeof big);
+    int sent = lcm_attack_barrage(a, PLAN, 1000);
+    ck_assert_int_gt(sent, 10);
+    usleep(50000);
+    int read = 0;
+    for (int i = 0; i < 20; i++) {
+        int got = cmd_rx_drain(r, 4096, on_big, NULL, NULL);
+        ck_assert_int_ge(got, 0);
+        read += got;
+        usleep(5000);
+    }
+    cmd_rx_stats_t st;
+    cmd_rx_stats(r, &st);
+    ck_assert_int_eq(read, sent);
+    ck_assert_uint_gt(st.malformed + st.incomplete, 0);
+    /* LC02 garbage on the channel is handed over (the verifier refuses it);
+     * nothing reassembled from the fragments is */
+    for (int i = 0; i < big.n && i < 16; i++)
+        ck_assert_msg(big.len[i] < 65536, "message %d: %zu bytes from the barrage", i, big.len[i]);
+    int before = big.n;
+    lcm_t *lcm = lcm_create(URL);
+    ck_assert_ptr_nonnull(lcm);
+    ck_assert_int_eq(lcm_publish(lcm, PLAN, sent_big, 200000), 0);
+    ck_assert_int_eq(drain_big(r, before + 1), before + 1);
+    ck_assert_uint_eq(big.len[before], 200000);
+    ck_assert(big.exact[before]);
+    lcm_destroy(lcm);
+    lcm_attack_destroy(a);
+    cmd_rx_close(r);
+}
+END_TEST
+
 int main(void)
 {
     Suite *s = suite_create("cmd_rx");
@@ -265,6 +393,8 @@ int main(void)
     tcase_add_test(net, socket_hands_over_the_channel_in_order);
     tcase_add_test(net, socket_hands_over_both_channels);
     tcase_add_test(net, overflow_is_counted_exactly);
+    tcase_add_test(net, long_messages_come_back_whole);
+    tcase_add_test(net, the_fragment_attacks_hand_over_nothing);
     suite_add_tcase(s, net);
     return tars_check_run(s);
 }

@@ -1,4 +1,5 @@
-/* The control channels' own socket (TARS_COMMAND, TARS_TELEOP): cmd_rx.h. */
+/* The server's inbound socket (TARS_COMMAND, TARS_TELEOP, TARS_PLAN,
+ * TARS_CLOCK_PING): cmd_rx.h. */
 #include "cmd_rx.h"
 
 #include <arpa/inet.h>
@@ -12,6 +13,8 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include "lcm_frag.h"
+
 #define LC02 0x4c433032u
 #define LC03 0x4c433033u
 #define NAME_MAX_LEN 63 /* LCM_MAX_CHANNEL_NAME_LENGTH */
@@ -21,6 +24,10 @@
  * longer on a channel is not one, and only this much of any other datagram
  * is copied (MSG_TRUNC says the rest was there). */
 #define DGRAM_MAX 1024
+/* With a channel that takes long messages (cmd_rx_allow_large): a whole
+ * UDP datagram, so an LC02 plan or an LC03 fragment is read in one piece. */
+#define DGRAM_LARGE 65536
+#define FRAG_SLOTS 8 /* senders whose long messages are reassembled at once */
 /* Asked for; the kernel caps SO_RCVBUF at net.core.rmem_max (SO_RCVBUFFORCE,
  * for CAP_NET_ADMIN, does not). 16 MB holds ~0.1 s of a 1e5/s flood. */
 #define RCVBUF_WANT (16 * 1024 * 1024)
@@ -29,13 +36,17 @@ struct cmd_rx {
     int fd;
     char channel[CMD_RX_MAX_CHANNELS][NAME_MAX_LEN + 1];
     const char *names[CMD_RX_MAX_CHANNELS]; /* = channel[i], for cmd_rx_parse */
+    size_t max_msg[CMD_RX_MAX_CHANNELS];    /* 0: one short datagram (a command) */
     int n_channels;
+    lcm_frag_t *frag;   /* LC03 reassembly, once a channel takes long messages */
     uint32_t last_ovfl; /* the kernel's cumulative drop count, last seen */
     int have_ovfl;
     _Atomic uint64_t datagrams, messages, malformed, kernel_drops;
     _Atomic uint64_t messages_on[CMD_RX_MAX_CHANNELS];
     int rcvbuf;
-    uint8_t buf[BATCH][DGRAM_MAX];
+    uint8_t *buf; /* BATCH slots of slot_len bytes */
+    size_t slot_len;
+    struct sockaddr_in from[BATCH]; /* who sent each: fragments are reassembled per sender */
     /* Ancillary data must be aligned for struct cmsghdr (UBSan under
      * make test-asan-safety: after buf it was not). */
     union {
@@ -73,6 +84,22 @@ static int parse_udpm(const char *url, struct in_addr *group, int *port)
         *port = (int)v;
     }
     return 1;
+}
+
+static int set_slots(cmd_rx_t *r, size_t len)
+{
+    uint8_t *buf = malloc((size_t)BATCH * len);
+    if (!buf)
+        return -ENOMEM;
+    free(r->buf);
+    r->buf = buf;
+    r->slot_len = len;
+    for (int i = 0; i < BATCH; i++) {
+        r->iov[i] = (struct iovec){.iov_base = r->buf + (size_t)i * len, .iov_len = len};
+        r->msgs[i].msg_hdr.msg_iov = &r->iov[i];
+        r->msgs[i].msg_hdr.msg_iovlen = 1;
+    }
+    return 0;
 }
 
 cmd_rx_t *cmd_rx_open(const char *url, const char *const *channels, int n_channels, char *err,
@@ -136,17 +163,37 @@ cmd_rx_t *cmd_rx_open(const char *url, const char *const *channels, int n_channe
     step = "IP_ADD_MEMBERSHIP";
     if (setsockopt(r->fd, IPPROTO_IP, IP_ADD_MEMBERSHIP, &mr, sizeof mr) < 0)
         goto fail;
-    for (int i = 0; i < BATCH; i++) {
-        r->iov[i] = (struct iovec){.iov_base = r->buf[i], .iov_len = DGRAM_MAX};
-        r->msgs[i].msg_hdr.msg_iov = &r->iov[i];
-        r->msgs[i].msg_hdr.msg_iovlen = 1;
-    }
+    step = "buffers";
+    errno = ENOMEM;
+    if (set_slots(r, DGRAM_MAX) < 0)
+        goto fail;
     return r;
 fail:
     snprintf(err, errlen, "%s socket on %s:%d: %s: %s", label, inet_ntoa(group), port, step,
              strerror(errno));
     cmd_rx_close(r);
     return NULL;
+}
+
+int cmd_rx_allow_large(cmd_rx_t *r, int channel, size_t max_msg)
+{
+    if (channel < 0 || channel >= r->n_channels || max_msg < 1 || max_msg > CMD_RX_LARGE_MAX)
+        return -EINVAL;
+    size_t want = max_msg;
+    for (int i = 0; i < r->n_channels; i++)
+        if (r->max_msg[i] > want)
+            want = r->max_msg[i];
+    lcm_frag_t *f = lcm_frag_create(want, FRAG_SLOTS);
+    if (!f)
+        return -ENOMEM;
+    if (r->slot_len < DGRAM_LARGE && set_slots(r, DGRAM_LARGE) < 0) {
+        lcm_frag_destroy(f);
+        return -ENOMEM;
+    }
+    lcm_frag_destroy(r->frag);
+    r->frag = f;
+    r->max_msg[channel] = max_msg;
+    return 0;
 }
 
 int cmd_rx_set_rcvbuf(cmd_rx_t *r, int bytes)
@@ -167,6 +214,8 @@ void cmd_rx_close(cmd_rx_t *r)
         return;
     if (r->fd >= 0)
         close(r->fd);
+    lcm_frag_destroy(r->frag);
+    free(r->buf);
     free(r);
 }
 
@@ -217,6 +266,81 @@ int cmd_rx_parse(const uint8_t *d, size_t n, const char *const *channels, int n_
     return 0;
 }
 
+/* A fragment, with a channel that takes long messages: 1 = a message
+ * completed (*k, *payload, *len), 0 = nothing to hand over, -1 = malformed. */
+static int take_fragment(cmd_rx_t *r, const uint8_t *d, size_t n, const struct sockaddr_in *from,
+                         int *k, const uint8_t **payload, size_t *len)
+{
+    lcm_frag_piece_t p;
+    if (lcm_frag_parse(d, n, &p) < 0)
+        return 0; /* no name LCM would send: no message on a channel */
+    uint64_t sender = (uint64_t)ntohl(from->sin_addr.s_addr) << 16 | ntohs(from->sin_port);
+    lcm_frag_msg_t m;
+    int tag = -1;
+    if (p.name) {
+        for (int i = 0; i < r->n_channels; i++)
+            if (strcmp(p.name, r->names[i]) == 0)
+                tag = i;
+        /* A command or target is never fragmented, and no message is
+         * longer than its channel's longest: refused, and the sender's
+         * unfinished message (if any) ends here. */
+        if (tag >= 0 && (r->max_msg[tag] == 0 || p.msg_size > r->max_msg[tag])) {
+            lcm_frag_add(r->frag, sender, -1, &p, &m);
+            return -1;
+        }
+    }
+    int rc = lcm_frag_add(r->frag, sender, tag, &p, &m);
+    if (rc == LCM_FRAG_BAD)
+        return -1;
+    if (rc != LCM_FRAG_DONE)
+        return 0;
+    *k = m.tag + 1;
+    *payload = m.data;
+    *len = m.len;
+    return 1;
+}
+
+/* What datagram i of the batch holds: k >= 1 a message on channel k - 1,
+ * 0 nothing for us, -1 malformed. */
+static int classify(cmd_rx_t *r, int i, const uint8_t **payload, size_t *len)
+{
+    const uint8_t *d = r->buf + (size_t)i * r->slot_len;
+    size_t n = r->msgs[i].msg_len;
+    if (r->frag && n >= 4 && be32(d) == LC03) {
+        int k = 0;
+        int rc = take_fragment(r, d, n, &r->from[i], &k, payload, len);
+        return rc > 0 ? k : rc;
+    }
+    int k = cmd_rx_parse(d, n, r->names, r->n_channels, payload, len);
+    /* longer than any command or target (or cut short by the slot) */
+    if (k >= 1 &&
+        ((r->msgs[i].msg_hdr.msg_flags & MSG_TRUNC) || (r->max_msg[k - 1] == 0 && n > DGRAM_MAX)))
+        k = -1;
+    return k;
+}
+
+/* The kernel's drop count on datagram i, told before the datagram. */
+static void note_overflow(cmd_rx_t *r, int i, cmd_rx_lost_fn lost, void *user)
+{
+    struct msghdr *h = &r->msgs[i].msg_hdr;
+    for (struct cmsghdr *c = CMSG_FIRSTHDR(h); c; c = CMSG_NXTHDR(h, c)) {
+        if (c->cmsg_level != SOL_SOCKET || c->cmsg_type != SO_RXQ_OVFL)
+            continue;
+        uint32_t v;
+        memcpy(&v, CMSG_DATA(c), sizeof v);
+        /* The kernel's counter is cumulative (and wraps at 2^32); what
+         * grew was dropped before this datagram arrived. */
+        uint32_t n_lost = r->have_ovfl ? (uint32_t)(v - r->last_ovfl) : v;
+        r->last_ovfl = v;
+        r->have_ovfl = 1;
+        if (n_lost) {
+            atomic_fetch_add(&r->kernel_drops, n_lost);
+            if (lost)
+                lost(n_lost, user);
+        }
+    }
+}
+
 int cmd_rx_drain(cmd_rx_t *r, int max, cmd_rx_fn fn, cmd_rx_lost_fn lost, void *user)
 {
     int total = 0;
@@ -224,8 +348,8 @@ int cmd_rx_drain(cmd_rx_t *r, int max, cmd_rx_fn fn, cmd_rx_lost_fn lost, void *
         int want = max - total < BATCH ? max - total : BATCH;
         for (int i = 0; i < want; i++) {
             struct msghdr *h = &r->msgs[i].msg_hdr;
-            h->msg_name = NULL;
-            h->msg_namelen = 0;
+            h->msg_name = &r->from[i];
+            h->msg_namelen = sizeof r->from[i];
             h->msg_control = r->ctl[i].bytes;
             h->msg_controllen = sizeof r->ctl[i].bytes;
             h->msg_flags = 0;
@@ -240,29 +364,10 @@ int cmd_rx_drain(cmd_rx_t *r, int max, cmd_rx_fn fn, cmd_rx_lost_fn lost, void *
         }
         uint64_t msgs = 0, bad = 0;
         for (int i = 0; i < got; i++) {
-            struct msghdr *h = &r->msgs[i].msg_hdr;
-            for (struct cmsghdr *c = CMSG_FIRSTHDR(h); c; c = CMSG_NXTHDR(h, c)) {
-                if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SO_RXQ_OVFL) {
-                    uint32_t v;
-                    memcpy(&v, CMSG_DATA(c), sizeof v);
-                    /* The kernel's counter is cumulative (and wraps at 2^32);
-                     * what grew was dropped before this datagram arrived. */
-                    uint32_t n_lost = r->have_ovfl ? (uint32_t)(v - r->last_ovfl) : v;
-                    r->last_ovfl = v;
-                    r->have_ovfl = 1;
-                    if (n_lost) {
-                        atomic_fetch_add(&r->kernel_drops, n_lost);
-                        if (lost)
-                            lost(n_lost, user);
-                    }
-                }
-            }
-            size_t n = r->msgs[i].msg_len;
+            note_overflow(r, i, lost, user);
             const uint8_t *payload;
             size_t len;
-            int kind = cmd_rx_parse(r->buf[i], n, r->names, r->n_channels, &payload, &len);
-            if (kind >= 1 && (h->msg_flags & MSG_TRUNC))
-                kind = -1; /* longer than any command or target */
+            int kind = classify(r, i, &payload, &len);
             if (kind < 0) {
                 bad++;
             } else if (kind >= 1) {
@@ -293,4 +398,7 @@ void cmd_rx_stats(const cmd_rx_t *r, cmd_rx_stats_t *out)
     for (int i = 0; i < CMD_RX_MAX_CHANNELS; i++)
         out->messages_on[i] = atomic_load(&r->messages_on[i]);
     out->rcvbuf_bytes = r->rcvbuf;
+    lcm_frag_stats_t fs;
+    lcm_frag_stats(r->frag, &fs);
+    out->incomplete = fs.abandoned;
 }

@@ -1,6 +1,6 @@
-/* The control channels' own receive socket: TARS_COMMAND and TARS_TELEOP
- * read straight off UDP, not through LCM (issue 14, floods; docs/safety.md
- * "Floods").
+/* The server's inbound socket: TARS_COMMAND, TARS_TELEOP, TARS_PLAN and
+ * TARS_CLOCK_PING read straight off UDP, not through LCM (issue 14,
+ * floods; docs/safety.md "Floods").
  *
  * Why: through LCM, a command waits in the subscription's queue (30
  * messages) behind whatever garbage arrived first, and LCM drops the newest
@@ -16,6 +16,14 @@
  * is reported in arrival order, before the next datagram is handed over, so
  * the server knows that a command may have been lost (and stops the arm)
  * before it acts on anything that came after it.
+ *
+ * Every datagram on the group and port reaches every socket joined to it,
+ * so each LCM handle that subscribes costs the server a read (and a thread
+ * woken) per garbage datagram. One socket for everything the server takes
+ * in makes that one batched copy: a channel whose messages can be long
+ * (TARS_PLAN, up to AUTH_PLAN_MAX_POINTS points) is given a limit with
+ * cmd_rx_allow_large, and its LC03 fragments are reassembled here, every
+ * size bounded (lcm_frag.h).
  *
  * The socket is an ordinary LCM receiver on the URL's group and port (an
  * LCM sender needs nothing new). Only udpm:// URLs have one; for memq:// and
@@ -42,8 +50,10 @@ typedef struct {
     uint64_t datagrams; /* read from the socket, any channel */
     uint64_t messages;  /* ... of them LC02 on one of the channels: handed over */
     uint64_t messages_on[CMD_RX_MAX_CHANNELS]; /* ... per channel, in the order given */
-    uint64_t malformed;    /* on a channel but not a whole LC02 datagram (fragments,
-                            * longer than any command or target, no NUL after the name) */
+    uint64_t malformed;    /* on a channel but not a message: an LC02 datagram longer than
+                            * any command or target, a fragment on a channel that takes
+                            * none, a fragment refused by lcm_frag.h (sizes, numbers) */
+    uint64_t incomplete;   /* long messages begun (fragment 0) and never completed */
     uint64_t kernel_drops; /* dropped by the kernel, buffer full (SO_RXQ_OVFL) */
     int rcvbuf_bytes;      /* the receive buffer the kernel granted */
 } cmd_rx_stats_t;
@@ -65,6 +75,13 @@ void cmd_rx_close(cmd_rx_t *r); /* NULL ok */
  * past net.core.rmem_max when the process may (CAP_NET_ADMIN). Returns
  * what the kernel granted (it doubles the request for its overhead). */
 int cmd_rx_set_rcvbuf(cmd_rx_t *r, int bytes);
+
+/* channel (an index into open's list) takes messages of up to max_msg
+ * bytes: LC02 datagrams of any length and LC03 fragments, reassembled. The
+ * socket then reads whole datagrams (64 KB slots, not 1 KB). Call before
+ * the first drain. 0, or -EINVAL / -ENOMEM. */
+#define CMD_RX_LARGE_MAX (16u * 1024u * 1024u)
+int cmd_rx_allow_large(cmd_rx_t *r, int channel, size_t max_msg);
 
 int cmd_rx_fd(const cmd_rx_t *r);
 
