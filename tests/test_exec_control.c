@@ -19,6 +19,9 @@
 #include "auth.h"
 #include "check_main.h"
 #include "exec_control.h"
+#include "clock_pong.h"
+#include "tars_clock_ping_t.h"
+#include "tars_clock_pong_t.h"
 #include "tars_command_t.h"
 #include "tars_plan_status_t.h"
 #include "tars_plan_t.h"
@@ -167,11 +170,17 @@ END_TEST
 /* ------------------------------------------------- motion behind a STOP */
 
 static int g_executing; /* TARS_PLAN_STATUS EXECUTING of plan 7 seen */
+static int g_state_of_8 = -1; /* plan 8's last state */
+static char g_reason_of_8[256];
 static void on_status(const lcm_recv_buf_t *rb, const char *ch, const tars_plan_status_t *m,
                       void *u)
 {
     if (m->plan_id == 7 && m->state == TARS_PLAN_STATUS_T_EXECUTING)
         g_executing = 1;
+    if (m->plan_id == 8) {
+        g_state_of_8 = m->state;
+        snprintf(g_reason_of_8, sizeof g_reason_of_8, "%s", m->reason ? m->reason : "");
+    }
 }
 
 /* The controller's side of the pty: it still sends its STATE (q = 0,
@@ -230,6 +239,58 @@ static void command(lcm_t *pub, const auth_key_t *k, int8_t what)
     ck_assert_int_eq(tars_command_t_publish(pub, "TARS_COMMAND", &cmd), 0);
 }
 
+/* A control on a real pty link and real multicast (run_all.sh's
+ * namespace), with alice's key: what tars-server's main sets up. */
+typedef struct {
+    char dir[40], keyfile[96];
+    auth_key_t k;
+    int master;
+    robot_link_t *link;
+    lcm_t *pub;
+    control_t *c;
+} rig_t;
+
+static void rig_open(rig_t *R, clock_pong_t *(*clock)(lcm_t *pub))
+{
+    char err[256];
+    snprintf(R->dir, sizeof R->dir, "/tmp/tars-exec-control-XXXXXX");
+    ck_assert_ptr_nonnull(mkdtemp(R->dir));
+    snprintf(R->keyfile, sizeof R->keyfile, "%s/key", R->dir);
+    ck_assert_int_eq(tars_key_generate(1, &R->k), 0);
+    ck_assert_msg(tars_key_save(R->keyfile, &R->k, false, err, sizeof err) == 0, "%s", err);
+    R->master = posix_openpt(O_RDWR | O_NOCTTY | O_NONBLOCK);
+    ck_assert_int_ge(R->master, 0);
+    ck_assert_int_eq(grantpt(R->master), 0);
+    ck_assert_int_eq(unlockpt(R->master), 0);
+    char spec[128];
+    snprintf(spec, sizeof spec, "serial:%s", ptsname(R->master));
+    R->link = robot_link_create(spec, err, sizeof err);
+    ck_assert_msg(R->link, "%s", err);
+    const char *url = "udpm://239.255.76.67:7797?ttl=0&recv_buf_size=4194304";
+    R->pub = lcm_create(url);
+    ck_assert_msg(R->pub, "LCM %s (multicast route? run via tests/run_all.sh)", url);
+    tars_plan_status_t_subscribe(R->pub, "TARS_PLAN_STATUS", on_status, NULL);
+    exec_config_t cfg;
+    exec_config_default(&cfg);
+    R->c = control_create(R->pub, url, R->link, &cfg, err, sizeof err);
+    ck_assert_msg(R->c, "%s", err);
+    ck_assert_msg(control_add_key(R->c, R->keyfile, err, sizeof err) == 0, "%s", err);
+    if (clock)
+        ck_assert_int_eq(control_take_clock(R->c, clock(R->pub)), 1);
+    ck_assert_int_eq(control_start(R->c), 0);
+    stop_frames_in(R->master); /* the link's HELLO */
+}
+
+static void rig_close(rig_t *R)
+{
+    control_destroy(R->c);
+    lcm_destroy(R->pub);
+    robot_link_destroy(R->link);
+    close(R->master);
+    unlink(R->keyfile);
+    rmdir(R->dir);
+}
+
 /* A STOP still outstanding is not overtaken by motion (exec_control.c's
  * apply_out: STOP, DISABLE, ENABLE, setpoint). The controller stops reading,
  * so the operator's STOP is refused by the tty and kept; a signed plan then
@@ -246,33 +307,13 @@ static void command(lcm_t *pub, const auth_key_t *k, int8_t what)
  * retry, or lets motion go before it on the first call, fails here. */
 START_TEST(a_plan_accepted_behind_a_refused_stop_moves_only_after_it)
 {
-    char dir[] = "/tmp/tars-exec-control-XXXXXX", keyfile[96], err[256];
-    ck_assert_ptr_nonnull(mkdtemp(dir));
-    snprintf(keyfile, sizeof keyfile, "%s/key", dir);
-    auth_key_t k;
-    ck_assert_int_eq(tars_key_generate(1, &k), 0);
-    ck_assert_msg(tars_key_save(keyfile, &k, false, err, sizeof err) == 0, "%s", err);
-
-    int master = posix_openpt(O_RDWR | O_NOCTTY | O_NONBLOCK);
-    ck_assert_int_ge(master, 0);
-    ck_assert_int_eq(grantpt(master), 0);
-    ck_assert_int_eq(unlockpt(master), 0);
-    char spec[128];
-    snprintf(spec, sizeof spec, "serial:%s", ptsname(master));
-    robot_link_t *link = robot_link_create(spec, err, sizeof err);
-    ck_assert_msg(link, "%s", err);
-    /* Real multicast (run_all.sh's namespace): the plan comes as it would. */
-    const char *url = "udpm://239.255.76.67:7797?ttl=0&recv_buf_size=4194304";
-    lcm_t *pub = lcm_create(url);
-    ck_assert_msg(pub, "LCM %s (multicast route? run via tests/run_all.sh)", url);
-    tars_plan_status_t_subscribe(pub, "TARS_PLAN_STATUS", on_status, NULL);
-    exec_config_t cfg;
-    exec_config_default(&cfg);
-    control_t *c = control_create(pub, url, link, &cfg, err, sizeof err);
-    ck_assert_msg(c, "%s", err);
-    ck_assert_msg(control_add_key(c, keyfile, err, sizeof err) == 0, "%s", err);
-    ck_assert_int_eq(control_start(c), 0);
-    stop_frames_in(master); /* the link's HELLO */
+    rig_t R;
+    rig_open(&R, NULL);
+    control_t *c = R.c;
+    robot_link_t *link = R.link;
+    lcm_t *pub = R.pub;
+    int master = R.master;
+    const auth_key_t k = R.k;
 
     /* The link comes up with the tty empty: its reconnect STOP and the
      * executor's link-up STOP both go out. */
@@ -361,12 +402,108 @@ START_TEST(a_plan_accepted_behind_a_refused_stop_moves_only_after_it)
                   "%d setpoints, the first at %d, the ENABLE at %d", setpoints, first_setpoint,
                   first_enable);
 
-    control_destroy(c);
-    lcm_destroy(pub);
-    robot_link_destroy(link);
-    close(master);
-    unlink(keyfile);
-    rmdir(dir);
+    rig_close(&R);
+}
+END_TEST
+
+/* ------------------------------------------- the inbound socket's others */
+
+static clock_pong_t *g_pong;
+static clock_pong_t *make_pong(lcm_t *pub)
+{
+    g_pong = clock_pong_create(pub, NULL);
+    ck_assert_ptr_nonnull(g_pong);
+    return g_pong;
+}
+
+static int64_t g_pong_seq = -1;
+static void on_pong(const lcm_recv_buf_t *rb, const char *ch, const tars_clock_pong_t *m, void *u)
+{
+    if (strcmp(m->sender, "test:1") == 0)
+        g_pong_seq = m->seq;
+}
+
+/* Everything tars-server takes in now comes off the control's one socket
+ * (cmd_rx.h): a signed 3000-point plan, 192 KB, that LCM sends in three
+ * fragments, is reassembled, verified and executed; the same plan with one
+ * joint value changed after signing is refused (its MAC), and a clock ping
+ * is answered by the control's thread while a lying one (a string length
+ * the bytes do not hold) is refused, not decoded. */
+START_TEST(a_long_plan_and_the_clock_come_off_the_same_socket)
+{
+    rig_t R;
+    rig_open(&R, make_pong);
+    tars_clock_pong_t_subscribe(R.pub, "TARS_CLOCK_PONG", on_pong, NULL);
+    for (int i = 0; i < 5; i++)
+        tick(R.c, R.link, R.master);
+
+    enum { N = 3000 };
+    static double t[N], q[N][6], grip[N];
+    static double *rows[N];
+    for (int i = 0; i < N; i++) {
+        t[i] = i * 0.005;
+        memset(q[i], 0, sizeof q[i]);
+        q[i][0] = 0.05 * i / (N - 1);
+        grip[i] = 1;
+        rows[i] = q[i];
+    }
+    tars_plan_t m;
+    memset(&m, 0, sizeof m);
+    m.counter = ++g_counter;
+    m.sign_utime = tars_wall_us();
+    m.sender = "alice";
+    m.plan_id = 8;
+    m.robot = "puma560";
+    m.num_joints = 6;
+    m.num_points = N;
+    m.t = t;
+    m.q = rows;
+    m.gripper = grip;
+    ck_assert_int_eq(auth_sign_plan(&R.k, "TARS_PLAN", &m), 0);
+    ck_assert_int_gt(tars_plan_t_encoded_size(&m), 2 * 65536); /* three fragments */
+    /* First the forgery: signed, then a joint changed. */
+    q[N / 2][0] += 0.01;
+    g_state_of_8 = -1;
+    ck_assert_int_eq(tars_plan_t_publish(R.pub, "TARS_PLAN", &m), 0);
+    uint64_t counts[AUTH_NUM_CODES];
+    for (int i = 0; i < 200; i++) {
+        control_counts(R.c, counts);
+        if (counts[AUTH_BAD_MAC] > 0)
+            break;
+        tick(R.c, R.link, R.master);
+    }
+    ck_assert_uint_eq(counts[AUTH_BAD_MAC], 1);
+    ck_assert_int_eq(g_state_of_8, -1); /* refused unheard of: no status */
+    q[N / 2][0] -= 0.01;
+    m.counter = ++g_counter;
+    ck_assert_int_eq(auth_sign_plan(&R.k, "TARS_PLAN", &m), 0);
+    ck_assert_int_eq(tars_plan_t_publish(R.pub, "TARS_PLAN", &m), 0);
+    for (int i = 0; i < 300 && g_state_of_8 != TARS_PLAN_STATUS_T_EXECUTING; i++) {
+        tick(R.c, R.link, R.master);
+        if (i % 5 == 0)
+            command(R.pub, &R.k, TARS_COMMAND_T_HEARTBEAT);
+        lcm_handle_timeout(R.pub, 5);
+    }
+    ck_assert_msg(g_state_of_8 == TARS_PLAN_STATUS_T_EXECUTING,
+                  "the 3000-point plan: state %d (%s)", g_state_of_8, g_reason_of_8);
+    command(R.pub, &R.k, TARS_COMMAND_T_STOP);
+
+    /* The clock: an honest ping is answered, a lying one is refused. */
+    tars_clock_ping_t ping = {.utime = tars_wall_us(), .sender = "test:1", .seq = 41,
+                              .t1_us = tars_mono_us()};
+    uint8_t lie[64];
+    int n = tars_clock_ping_t_encode(lie, 0, sizeof lie, &ping);
+    ck_assert_int_gt(n, 20);
+    lie[16] = 0x7f; /* the sender's length: 2 GB */
+    ck_assert_int_eq(lcm_publish(R.pub, "TARS_CLOCK_PING", lie, (unsigned)n), 0);
+    ck_assert_int_eq(tars_clock_ping_t_publish(R.pub, "TARS_CLOCK_PING", &ping), 0);
+    for (int i = 0; i < 200 && g_pong_seq != 41; i++)
+        lcm_handle_timeout(R.pub, 10);
+    ck_assert_int_eq(g_pong_seq, 41);
+    ck_assert_int_eq(clock_pong_answered(g_pong), 1);
+    ck_assert_int_eq(clock_pong_malformed(g_pong), 1);
+    rig_close(&R);
+    clock_pong_destroy(g_pong);
 }
 END_TEST
 
@@ -377,6 +514,7 @@ int main(void)
     tcase_set_timeout(t, 30);
     tcase_add_test(t, a_refused_stop_is_retried_until_it_is_on_the_wire);
     tcase_add_test(t, a_plan_accepted_behind_a_refused_stop_moves_only_after_it);
+    tcase_add_test(t, a_long_plan_and_the_clock_come_off_the_same_socket);
     suite_add_tcase(s, t);
     return tars_check_run(s);
 }

@@ -126,15 +126,23 @@ static void send_plan(test_proc_t *p, const char *name)
 /* Garbage with the command type's fingerprint (each one costs the server a
  * verification), alternating TARS_COMMAND and TARS_PLAN, at `rate`/s for
  * `ms`; 0 = as fast as possible. Returns the number sent. */
+/* Garbage with the command fingerprint on TARS_COMMAND and TARS_PLAN, at
+ * `rate` datagrams/s for ms, or (rate 0) back to back: then 900 bytes each,
+ * 64 to a system call (sendmmsg), so that a 4 KB buffer (a few of them)
+ * overflows however quickly the server reads. */
 static long flood(lcm_attack_t *a, double rate, int ms)
 {
-    uint8_t junk[100];
+    static uint8_t junk[900];
     for (size_t i = 0; i < sizeof junk; i++)
         junk[i] = (uint8_t)(i * 37u + 11u);
     int64_t fp = auth_fingerprint_command();
     for (int i = 0; i < 8; i++)
         junk[i] = (uint8_t)((uint64_t)fp >> (56 - 8 * i));
+    const size_t len = rate > 0 ? 100 : sizeof junk;
     static uint32_t seq = 1;
+    static uint8_t dg[64][1000];
+    const void *bytes[64];
+    size_t lens[64];
     long sent = 0;
     int64_t t0 = mono_us();
     for (;;) {
@@ -142,11 +150,18 @@ static long flood(lcm_attack_t *a, double rate, int ms)
         if (t >= (int64_t)ms * 1000)
             break;
         long due = rate > 0 ? (long)(rate * (double)t / 1e6) : sent + 64;
-        for (; sent < due; sent++)
-            ck_assert_int_eq(lcm_attack_send_lc02(a, seq++,
-                                                  (sent & 1) ? "TARS_PLAN" : "TARS_COMMAND", junk,
-                                                  sizeof junk),
-                             0);
+        int n = 0;
+        for (; sent < due; sent++) {
+            lens[n] = lcm_attack_make_lc02(dg[n], seq++, (sent & 1) ? "TARS_PLAN" : "TARS_COMMAND",
+                                           junk, len);
+            bytes[n] = dg[n];
+            if (++n == 64) {
+                ck_assert_int_eq(lcm_attack_send_batch(a, bytes, lens, n), 0);
+                n = 0;
+            }
+        }
+        if (n)
+            ck_assert_int_eq(lcm_attack_send_batch(a, bytes, lens, n), 0);
         if (rate > 0)
             usleep(1000);
     }

@@ -74,6 +74,7 @@ struct FakeServer {
         ck_assert_ptr_nonnull(lcm);
         pong = clock_pong_create(lcm, skewed_now_us);
         ck_assert_ptr_nonnull(pong);
+        ck_assert_int_eq(clock_pong_subscribe(pong, lcm), 0);
         t = std::thread([this] {
             while (!stop)
                 lcm_handle_timeout(lcm, 20);

@@ -338,11 +338,12 @@ static pid_t flooder; /* a process of its own: garbage from another host */
  * process: TARS_PLAN, TARS_COMMAND and TARS_TELEOP junk with their types'
  * fingerprints (each costs the server a verification) and 1000-byte
  * "TARS_STEREO" datagrams, at `rate`/s for ms (0: back to back, as fast as
- * sendmmsg goes). The test goes on driving the master meanwhile. */
+ * sendmmsg goes, every datagram 1000 bytes). The test goes on driving the
+ * master meanwhile. */
 static void flood_start(double rate, int ms)
 {
     flooder = fork();
-    ck_assert_int_ge(flooder, 0);
+    ck_assert_msg(flooder >= 0, "fork for the flood's sender: %s", strerror(errno));
     if (flooder > 0)
         return;
     char err[256];
@@ -370,7 +371,10 @@ static void flood_start(double rate, int ms)
             int n = due - sent < 64 ? (int)(due - sent) : 64;
             for (int i = 0; i < n; i++) {
                 int k = (int)((sent + i) % 4);
-                lens[i] = lcm_attack_make_lc02(dg[i], seq++, ch[k], junk[k], k == 3 ? 1000 : 100);
+                /* back to back: all 1000 bytes, so a small buffer holds a
+                 * few however fast the server reads (it reads one socket) */
+                const size_t len = k == 3 || rate <= 0 ? 1000 : 100;
+                lens[i] = lcm_attack_make_lc02(dg[i], seq++, ch[k], junk[k], len);
                 bytes[i] = dg[i];
             }
             if (lcm_attack_send_batch(a, bytes, lens, n) < 0)

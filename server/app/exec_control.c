@@ -18,13 +18,20 @@
 #include "stream.h"
 #include "tars_plan_status_t.h"
 
-#define COALESCE_AT 64      /* datagrams in one drain: a flood (receive_main) */
+#define COALESCE_AT 64 /* datagrams in one drain: a flood (receive_main) */
+/* The longest TARS_PLAN the inbound socket reassembles: AUTH_PLAN_MAX_POINTS
+ * points of up to 16 joints (a time, the joints and the gripper, 8 bytes
+ * each), with room for the signature and header. A longer one could only
+ * be refused by the executor (no arm here has more joints). */
+#define PLAN_MAX_JOINTS 16
+#define PLAN_MAX_BYTES ((size_t)AUTH_PLAN_MAX_POINTS * 8u * (2u + PLAN_MAX_JOINTS) + 1024u)
 #define NOTES_PER_SECOND 20 /* log lines of the executor; the rest are counted */
 
 struct control {
     lcm_t *pub;
-    lcm_t *rx;     /* TARS_PLAN (and TARS_COMMAND, TARS_TELEOP when there is no cmd socket) */
-    cmd_rx_t *cmd; /* TARS_COMMAND and TARS_TELEOP's own socket (udpm:// URLs): cmd_rx.h */
+    lcm_t *rx;           /* only without an inbound socket (memq://): every channel through LCM */
+    cmd_rx_t *cmd;       /* the inbound socket (udpm:// URLs): cmd_rx.h, rx_channels */
+    clock_pong_t *clock; /* answers the TARS_CLOCK_PING the socket reads (control_take_clock) */
     uint64_t cmd_drops_seen; /* receive thread: kernel drops already acted on */
     int64_t rate_window_us;  /* receive thread: the arrival rate's window */
     uint64_t rate_window_n;
@@ -80,10 +87,11 @@ void control_counts(control_t *c, uint64_t out[AUTH_NUM_CODES])
     for (int i = 0; i < AUTH_NUM_CODES; i++)
         out[i] = c ? atomic_load_explicit(&c->counts[i], memory_order_relaxed) : 0;
     if (c && c->cmd) {
-        /* fragments and oversize datagrams on TARS_COMMAND never reach the verifier */
+        /* what the inbound socket refused (oversize, fragments, unfinished
+         * plans) never reached the verifier */
         cmd_rx_stats_t st;
         cmd_rx_stats(c->cmd, &st);
-        out[AUTH_MALFORMED] += st.malformed;
+        out[AUTH_MALFORMED] += st.malformed + st.incomplete;
     }
 }
 
@@ -284,12 +292,11 @@ static void log_auth(control_t *c, const auth_result_t *why)
 
 /* Raw handlers: the bytes are verified before anything decodes them (the
  * generated typed subscribe would decode first, trusting sizes in them). */
-static void on_plan(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+static void handle_plan(control_t *c, const char *channel, const void *data, size_t len)
 {
-    control_t *c = user;
     tars_plan_t msg;
     auth_result_t why;
-    auth_code_t code = auth_open_plan(c->ver, channel, rbuf->data, rbuf->data_size, &msg, &why);
+    auth_code_t code = auth_open_plan(c->ver, channel, data, len, &msg, &why);
     copy_counts(c);
     if (code != AUTH_OK) {
         log_auth(c, &why);
@@ -309,6 +316,11 @@ static void on_plan(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
     pthread_mutex_unlock(&c->mu);
     tars_plan_t_decode_cleanup(&msg);
     control_flush(c, &pend);
+}
+
+static void on_plan(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+{
+    handle_plan(user, channel, rbuf->data, rbuf->data_size);
 }
 
 static void handle_command(control_t *c, const char *channel, const void *data, size_t len)
@@ -406,15 +418,30 @@ static void on_command(const lcm_recv_buf_t *rbuf, const char *channel, void *us
     copy_counts(c);
 }
 
-/* The control socket's channels, in cmd_rx_open's order. */
-static const char *const rx_channels[] = {TARS_CHANNEL_COMMAND, TARS_CHANNEL_TELEOP};
+/* The inbound socket's channels, in cmd_rx_open's order: everything the
+ * server takes in, so that each datagram on the group is read once. */
+enum { RX_COMMAND, RX_TELEOP, RX_PLAN, RX_CLOCK_PING, RX_CHANNELS };
+static const char *const rx_channels[RX_CHANNELS] = {TARS_CHANNEL_COMMAND, TARS_CHANNEL_TELEOP,
+                                                     TARS_CHANNEL_PLAN, TARS_CHANNEL_CLOCK_PING};
 
 static void on_rx_bytes(int channel, const uint8_t *payload, size_t len, void *user)
 {
-    if (channel == 0)
-        handle_command(user, TARS_CHANNEL_COMMAND, payload, len);
-    else
-        handle_teleop(user, TARS_CHANNEL_TELEOP, payload, len);
+    control_t *c = user;
+    switch (channel) {
+    case RX_COMMAND:
+        handle_command(c, TARS_CHANNEL_COMMAND, payload, len);
+        break;
+    case RX_TELEOP:
+        handle_teleop(c, TARS_CHANNEL_TELEOP, payload, len);
+        break;
+    case RX_PLAN:
+        handle_plan(c, TARS_CHANNEL_PLAN, payload, len);
+        break;
+    default:
+        if (c->clock)
+            clock_pong_on_bytes(c->clock, payload, len);
+        break;
+    }
 }
 
 static void check_commands_lost(control_t *c, int64_t now);
@@ -448,9 +475,9 @@ static void check_commands_lost(control_t *c, int64_t now)
     c->cmd_drops_seen = st.kernel_drops;
     char why[320];
     snprintf(why, sizeof why,
-             "the kernel dropped %llu datagrams on " TARS_CHANNEL_COMMAND "/" TARS_CHANNEL_TELEOP
-             "'s socket (receive buffer %d bytes full; %llu datagrams/s arriving): a STOP may "
-             "be among them",
+             "the kernel dropped %llu datagrams on the inbound socket (" TARS_CHANNEL_COMMAND
+             ", " TARS_CHANNEL_TELEOP ", " TARS_CHANNEL_PLAN "; receive buffer %d bytes full; "
+             "%llu datagrams/s arriving): a STOP may be among them",
              (unsigned long long)lost, st.rcvbuf_bytes,
              (unsigned long long)atomic_load(&c->cmd_rate));
     control_pending_t pend = {0};
@@ -464,9 +491,8 @@ static void check_commands_lost(control_t *c, int64_t now)
     control_flush(c, &pend);
 }
 
-/* Commands and teleoperation targets first: the control socket is emptied
- * (up to a bound, so a plan still gets read under a flood) before LCM hands
- * over the queued TARS_PLAN messages. */
+/* Reads the inbound socket (everything in arrival order) or, without one,
+ * LCM's queues, until told to quit. */
 static void *receive_main(void *arg)
 {
     control_t *c = arg;
@@ -480,27 +506,20 @@ static void *receive_main(void *arg)
         char line[384];
         while (auth_log_flush(&c->auth_log, tars_mono_us(), line, sizeof line))
             fprintf(stderr, "tars-server: %s\n", line);
-        int lcm_rc = 0;
         if (c->cmd) {
-            struct pollfd fds[2] = {{.fd = cmd_rx_fd(c->cmd), .events = POLLIN},
-                                    {.fd = lcm_get_fileno(c->rx), .events = POLLIN}};
-            int n = poll(fds, 2, 100);
+            struct pollfd fd = {.fd = cmd_rx_fd(c->cmd), .events = POLLIN};
+            (void)poll(&fd, 1, 100);
             int got = cmd_rx_drain(c->cmd, 4096, on_rx_bytes, on_rx_lost, c);
             if (got < 0 && tars_mono_us() - last_err > 1000000) {
                 fprintf(stderr,
-                        "tars-server: " TARS_CHANNEL_COMMAND "/" TARS_CHANNEL_TELEOP
-                        " socket: %s\n",
+                        "tars-server: inbound socket (" TARS_CHANNEL_COMMAND
+                        ", " TARS_CHANNEL_TELEOP ", " TARS_CHANNEL_PLAN "): %s\n",
                         strerror(-got));
                 last_err = tars_mono_us();
             }
             if (got > 0)
                 copy_counts(c);
             check_commands_lost(c, tars_mono_us());
-            /* Then what LCM has queued (30 a subscription; it drops the
-             * newest when full, so take them all, up to a bound). */
-            for (int k = 0; n > 0 && (fds[1].revents & POLLIN) && k < 64; k++)
-                if ((lcm_rc = lcm_handle_timeout(c->rx, 0)) <= 0)
-                    break;
             /* A full batch means a flood: let 1 ms of it gather in the
              * buffer rather than wake (and, at real-time priority, preempt
              * everyone) per datagram. A STOP waits at most that long. */
@@ -508,14 +527,11 @@ static void *receive_main(void *arg)
                 struct timespec ts = {0, 1000 * 1000};
                 nanosleep(&ts, NULL);
             }
-        } else {
-            lcm_rc = lcm_handle_timeout(c->rx, 100);
-        }
-        if (lcm_rc < 0) {
+        } else if (lcm_handle_timeout(c->rx, 100) < 0) {
             int64_t now = tars_mono_us();
             if (now - last_err > 1000000) {
-                fprintf(stderr, "tars-server: LCM receive (TARS_PLAN%s): lcm_handle failed\n",
-                        c->cmd ? "" : ", TARS_COMMAND, TARS_TELEOP");
+                fprintf(stderr, "tars-server: LCM receive (TARS_PLAN, TARS_COMMAND, "
+                                "TARS_TELEOP): lcm_handle failed\n");
                 last_err = now;
             }
             struct timespec ts = {0, 10 * 1000 * 1000};
@@ -546,17 +562,22 @@ control_t *control_create(lcm_t *pub, const char *lcm_url, robot_link_t *link,
     pthread_cond_init(&c->pub_cv, &ca);
     pthread_condattr_destroy(&ca);
     auth_log_init(&c->auth_log);
-    c->rx = lcm_create(lcm_url && lcm_url[0] ? lcm_url : NULL);
-    if (!c->rx) {
+    /* Everything the server takes in off one socket when the URL has one
+     * (cmd_rx.h): commands not behind frames, plans and garbage in LCM's
+     * queue, and each datagram on the group read once, not once per LCM
+     * handle. Otherwise (memq://) through an LCM handle. */
+    c->cmd = cmd_rx_open(lcm_url, rx_channels, RX_CHANNELS, err, errlen);
+    if (!c->cmd && err[0])
+        goto fail;
+    if (c->cmd && cmd_rx_allow_large(c->cmd, RX_PLAN, PLAN_MAX_BYTES) < 0) {
+        snprintf(err, errlen, "control: no memory for the " TARS_CHANNEL_PLAN " buffers");
+        goto fail;
+    }
+    if (!c->cmd && !(c->rx = lcm_create(lcm_url && lcm_url[0] ? lcm_url : NULL))) {
         snprintf(err, errlen, "LCM URL '%s': cannot create the receiving handle",
                  lcm_url && lcm_url[0] ? lcm_url : "(default)");
         goto fail;
     }
-    /* TARS_COMMAND and TARS_TELEOP off their own socket when the URL has
-     * one (cmd_rx.h): not behind frames, plans and garbage in LCM's queue. */
-    c->cmd = cmd_rx_open(lcm_url, rx_channels, 2, err, errlen);
-    if (!c->cmd && err[0])
-        goto fail;
     c->ver = auth_verifier_create(NULL);
     c->x = exec_create(cfg);
     /* The stream obeys the server's own envelope: the same robot model,
@@ -614,6 +635,14 @@ int control_add_key(control_t *c, const char *path, char *err, size_t errlen)
     return rc;
 }
 
+int control_take_clock(control_t *c, clock_pong_t *p)
+{
+    if (!c->cmd)
+        return 0;
+    c->clock = p;
+    return 1;
+}
+
 int control_set_command_rcvbuf(control_t *c, int bytes)
 {
     return c->cmd ? cmd_rx_set_rcvbuf(c->cmd, bytes) : 0;
@@ -637,9 +666,9 @@ int control_set_teleop_max_age_ms(control_t *c, int ms)
 
 int control_start(control_t *c)
 {
-    if (!lcm_subscribe(c->rx, TARS_CHANNEL_PLAN, on_plan, c) ||
-        (!c->cmd && !lcm_subscribe(c->rx, TARS_CHANNEL_COMMAND, on_command, c)) ||
-        (!c->cmd && !lcm_subscribe(c->rx, TARS_CHANNEL_TELEOP, on_teleop, c)))
+    if (c->rx && (!lcm_subscribe(c->rx, TARS_CHANNEL_PLAN, on_plan, c) ||
+                  !lcm_subscribe(c->rx, TARS_CHANNEL_COMMAND, on_command, c) ||
+                  !lcm_subscribe(c->rx, TARS_CHANNEL_TELEOP, on_teleop, c)))
         return -ENOMEM;
     int rc = pthread_create(&c->thread, NULL, receive_main, c);
     if (rc)

@@ -3,10 +3,11 @@
  * TARS_PLAN_STATUS out. docs/safety.md ("Execution") has the rules.
  *
  * Threads and locking:
- *   receive thread  (control_start): its own LCM handle, RAW lcm_subscribe
- *                   on TARS_PLAN, and TARS_COMMAND and TARS_TELEOP off
- *                   their own socket (cmd_rx.h; through LCM too when the
- *                   URL is not udpm), read first; auth_open_* before
+ *   receive thread  (control_start): TARS_COMMAND, TARS_TELEOP, TARS_PLAN
+ *                   and TARS_CLOCK_PING off the server's one inbound
+ *                   socket (cmd_rx.h), in arrival order (when the URL is
+ *                   not udpm: its own LCM handle, RAW lcm_subscribe on the
+ *                   first three); auth_open_* before
  *                   anything else (the verifier belongs to this thread),
  *                   then the executors under the control lock. A STOP goes
  *                   to the controller from this thread, at once. Datagrams
@@ -28,6 +29,7 @@
 #include <stdint.h>
 
 #include "auth.h"
+#include "clock_pong.h"
 #include "exec.h"
 #include "robot/robot_link.h"
 
@@ -58,7 +60,11 @@ control_t *control_create(lcm_t *pub, const char *lcm_url, robot_link_t *link,
 /* Loads a key file (tars_key_load's checks: missing, wrong size, readable by
  * others...); err names the file. 0 or -errno. Before control_start. */
 int control_add_key(control_t *c, const char *path, char *err, size_t errlen);
-/* TARS_COMMAND/TARS_TELEOP's socket buffer (cmd_rx_set_rcvbuf; 0 = default); returns
+/* The inbound socket reads TARS_CLOCK_PING too: p answers them (on the
+ * receive thread) when this returns 1; 0 = no socket (memq://), the caller
+ * subscribes itself. Before start. */
+int control_take_clock(control_t *c, clock_pong_t *p);
+/* The inbound socket's buffer (cmd_rx_set_rcvbuf; 0 = default); returns
  * the bytes granted, or 0 when commands come through LCM. Before start. */
 int control_set_command_rcvbuf(control_t *c, int bytes);
 /* Direct teleoperation's age window (stream.h max_age_us), 1..5000 ms;
@@ -88,7 +94,7 @@ void control_lease(control_t *c, exec_lease_t *out);
  * all zero). */
 void control_counts(control_t *c, uint64_t out[AUTH_NUM_CODES]);
 
-/* TARS_COMMAND and TARS_TELEOP's own socket (cmd_rx.h), for TARS_STATUS (any thread). */
+/* The inbound socket (cmd_rx.h), for TARS_STATUS (any thread). */
 typedef struct {
     int have_socket;       /* 0: commands come through LCM (not a udpm:// URL) */
     uint64_t datagrams;    /* read off it, any channel */

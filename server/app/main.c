@@ -32,6 +32,7 @@
 #include "tars_time.h"
 #include "exec_control.h"
 #include "clock_pong.h"
+#include "cmd_rx.h"
 #include "lcm_buffers.h"
 #include "master_pub.h"
 #include "tars_joint_state_t.h"
@@ -67,8 +68,9 @@ static void usage(FILE *out)
             "execution on --robot: signed TARS_PLAN / TARS_COMMAND in, TARS_PLAN_STATUS out\n"
             "(docs/safety.md). --following-error-rad R aborts a plan when a joint is\n"
             "more than R from its recent setpoints (default 0.05); --reduced-speed also\n"
-            "limits the flange to 250 mm/s. TARS_COMMAND and TARS_TELEOP are read off\n"
-            "their own socket; --command-rcvbuf BYTES sizes its buffer (default 16 MiB):\n"
+            "limits the flange to 250 mm/s. TARS_COMMAND, TARS_TELEOP and TARS_PLAN are\n"
+            "read off one socket of the server's own; --command-rcvbuf BYTES sizes its\n"
+            "buffer (default 16 MiB):\n"
             "a datagram the kernel drops there aborts a running plan or teleoperation\n"
             "session (COMMANDS_LOST). Config keys: key,\n"
             "following_error_rad, reduced_speed (0/1), command_rcvbuf.\n"
@@ -100,9 +102,11 @@ typedef struct server {
     atomic_bool robot_reopening;         /* ... and is being reopened */
     _Atomic(const char *) robot_gone_op; /* that failure's step (a static string) */
     master_pub_t *master;                /* master-arm thread, NULL = none */
-    lcm_t *clock_lcm;                    /* its own handle: receiving never touches s->lcm */
+    lcm_t *clock_lcm;                    /* the clock answers' own publishing handle */
     lcm_t *ctl_lcm;      /* the real-time threads' publishing handle (joint state, plan status) */
-    clock_pong_t *clock; /* answers TARS_CLOCK_PING (main thread) */
+    clock_pong_t *clock; /* answers TARS_CLOCK_PING: wire_clock says where they are read */
+    cmd_rx_t *clock_rx;  /* without control's inbound socket: one for the pings (main thread) */
+    int clock_via_lcm;   /* neither socket (memq://): clock_lcm subscribes (main thread) */
     atomic_llong published;
     pthread_t publisher_thread, robot_thread;
     int publisher_started, robot_started;
@@ -313,14 +317,12 @@ static int open_devices(server_t *s)
                 prog, url ? url : "(default)");
         return -EINVAL;
     }
-    /* The clock answers get their own LCM handle: its receive socket and
-     * thread then never share anything with the handle every publisher
-     * uses (a barrage of bad datagrams must not slow TARS_STEREO or the
-     * plan statuses). */
+    /* The clock answers get a publishing handle of their own: never
+     * waiting on the lock of the handle TARS_STEREO goes out on. */
     s->clock_lcm = lcm_create(url);
     s->clock = s->clock_lcm ? clock_pong_create(s->clock_lcm, NULL) : NULL;
     if (!s->clock) {
-        fprintf(stderr, "%s: LCM: cannot subscribe to %s\n", prog, TARS_CHANNEL_CLOCK_PING);
+        fprintf(stderr, "%s: LCM: cannot create the %s handle\n", prog, TARS_CHANNEL_CLOCK_PONG);
         return -EINVAL;
     }
     if (s->cfg.robot[0]) {
@@ -367,15 +369,16 @@ static int open_devices(server_t *s)
         int granted = control_set_command_rcvbuf(s->control, s->cfg.command_rcvbuf);
         if (granted > 0)
             fprintf(stderr,
-                    "%s: " TARS_CHANNEL_COMMAND " and " TARS_CHANNEL_TELEOP
-                    " on their own socket, receive buffer %d bytes\n",
+                    "%s: " TARS_CHANNEL_COMMAND ", " TARS_CHANNEL_TELEOP ", " TARS_CHANNEL_PLAN
+                    " and " TARS_CHANNEL_CLOCK_PING
+                    " on one inbound socket, receive buffer %d bytes\n",
                     prog, granted);
         /* Every datagram on the group lands in it (video too), and one the
          * kernel drops aborts a running plan: say when it is small. */
         if (granted > 0 && granted < 4 * 1024 * 1024)
             fprintf(stderr,
-                    "%s: warning: " TARS_CHANNEL_COMMAND "/" TARS_CHANNEL_TELEOP
-                    "'s receive buffer is only %d bytes; a stall of the control thread under "
+                    "%s: warning: the inbound socket's receive buffer is only %d bytes; a stall of "
+                    "the control thread under "
                     "video or a flood aborts plans and teleoperation sessions "
                     "(COMMANDS_LOST): as root, sysctl -w net.core.rmem_max=8388608\n",
                     prog, granted);
@@ -451,6 +454,39 @@ static int start_threads(server_t *s)
     return 0;
 }
 
+/* Where the clock pings are read: off control's inbound socket (its
+ * receive thread answers them), else off a socket of the main thread's own
+ * (no LCM handle: it would read every datagram on the group in a thread
+ * of its own), else (memq://) through LCM. */
+static int wire_clock(server_t *s)
+{
+    if (s->control && control_take_clock(s->control, s->clock))
+        return 0;
+    static const char *const ch[] = {TARS_CHANNEL_CLOCK_PING};
+    char err[256];
+    s->clock_rx = cmd_rx_open(s->cfg.lcm[0] ? s->cfg.lcm : NULL, ch, 1, err, sizeof err);
+    if (s->clock_rx) {
+        cmd_rx_set_rcvbuf(s->clock_rx, 2 * 1024 * 1024); /* a lost ping is only a ping */
+        return 0;
+    }
+    if (err[0]) {
+        fprintf(stderr, "%s: %s\n", prog, err);
+        return -EINVAL;
+    }
+    if (clock_pong_subscribe(s->clock, s->clock_lcm) < 0) {
+        fprintf(stderr, "%s: LCM: cannot subscribe to %s\n", prog, TARS_CHANNEL_CLOCK_PING);
+        return -EINVAL;
+    }
+    s->clock_via_lcm = 1;
+    return 0;
+}
+
+static void on_clock_bytes(int channel, const uint8_t *payload, size_t len, void *user)
+{
+    (void)channel;
+    clock_pong_on_bytes(user, payload, len);
+}
+
 static void shutdown_server(server_t *s)
 {
     atomic_store(&s->stop, 1);
@@ -473,6 +509,7 @@ static void shutdown_server(server_t *s)
     master_pub_destroy(s->master);
     robot_history_destroy(s->history);
     encoder_destroy(s->encoder);
+    cmd_rx_close(s->clock_rx);
     clock_pong_destroy(s->clock);
     if (s->clock_lcm)
         lcm_destroy(s->clock_lcm);
@@ -523,7 +560,10 @@ static int run(server_t *s, int sig_fd)
     struct pollfd fds[4] = {{.fd = sig_fd, .events = POLLIN},
                             {.fd = tfd, .events = POLLIN},
                             {.fd = wfd, .events = POLLIN},
-                            {.fd = lcm_get_fileno(s->clock_lcm), .events = POLLIN}};
+                            {.fd = s->clock_rx        ? cmd_rx_fd(s->clock_rx)
+                                   : s->clock_via_lcm ? lcm_get_fileno(s->clock_lcm)
+                                                      : -1,
+                             .events = POLLIN}};
     sd_notify_send("READY=1");
     status_state_t st;
     status_state_init(&st);
@@ -546,7 +586,10 @@ static int run(server_t *s, int sig_fd)
             }
             sd_notify_send("WATCHDOG=1");
         }
-        if ((fds[3].revents & POLLIN) && lcm_handle(s->clock_lcm) < 0)
+        if ((fds[3].revents & POLLIN) && s->clock_rx &&
+            cmd_rx_drain(s->clock_rx, 256, on_clock_bytes, NULL, s->clock) < 0)
+            fprintf(stderr, "%s: receiving clock pings failed\n", prog);
+        if ((fds[3].revents & POLLIN) && s->clock_via_lcm && lcm_handle(s->clock_lcm) < 0)
             fprintf(stderr, "%s: LCM: receiving clock pings failed\n", prog);
         if (fds[1].revents) {
             uint64_t ticks;
@@ -604,6 +647,8 @@ int main(int argc, char **argv)
     }
 
     int rc = open_devices(&s);
+    if (rc == 0)
+        rc = wire_clock(&s);
     if (rc == 0 && (rc = start_threads(&s)) < 0)
         fprintf(stderr, "%s: threads: %s\n", prog, strerror(-rc));
     if (rc == 0) {
