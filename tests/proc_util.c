@@ -56,6 +56,7 @@ int test_proc_wait_line(test_proc_t *p, const char *needle, int timeout_ms, char
                         size_t linelen)
 {
     long long deadline = mono_ms() + timeout_ms;
+    int polled = 0; /* timeout 0: what has arrived, one look without waiting */
     for (;;) {
         char *nl;
         while ((nl = memchr(p->buf, '\n', p->len)) != NULL) {
@@ -72,10 +73,11 @@ int test_proc_wait_line(test_proc_t *p, const char *needle, int timeout_ms, char
         if (p->len == sizeof p->buf)
             p->len = 0; /* an over-long line: drop it */
         long long left = deadline - mono_ms();
-        if (left <= 0)
+        if (left <= 0 && (timeout_ms > 0 || polled))
             return -ETIMEDOUT;
+        polled = 1;
         struct pollfd pfd = {.fd = p->out_fd, .events = POLLIN};
-        int n = poll(&pfd, 1, (int)left);
+        int n = poll(&pfd, 1, left > 0 ? (int)left : 0);
         if (n < 0 && errno != EINTR)
             return -errno;
         if (n <= 0)

@@ -26,7 +26,8 @@ typedef struct test_proc {
 int test_proc_start(test_proc_t *p, char *const argv[], char *const envp[], int capture);
 
 /* Reads stdout until a line containing `needle` (copied to line), or the
- * deadline. 0, -ETIMEDOUT, or -EPIPE when the child closed stdout. */
+ * deadline (0: one look at what has arrived, without waiting). 0, -ETIMEDOUT,
+ * or -EPIPE when the child closed stdout. */
 int test_proc_wait_line(test_proc_t *p, const char *needle, int timeout_ms, char *line,
                         size_t linelen);
 

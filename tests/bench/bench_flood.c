@@ -22,6 +22,18 @@
  *   flood_failsafe_code           that abort's reason code (119 COMMANDS_LOST)
  *   flood_kernel_drops            the server's UDP receive-buffer drops, from
  *                                 its last TARS_STATUS
+ *   flood_server_cpu_us_per_datagram  tars-server's CPU time (user + system, from
+ *                                 /proc) during the flood at the highest rate
+ *                                 survived, per datagram sent: the cost of
+ *                                 rejecting garbage (the kernel's delivery to
+ *                                 its socket is charged to the sender)
+ *   flood_alone_sent_rate, flood_alone_plan_completed, flood_alone_cpu_us_per_datagram
+ *                                 the same at the highest offered rate with
+ *                                 this process as the plan's operator (no
+ *                                 tars-plan reading the garbage too) and two
+ *                                 sending processes: what
+ *                                 was sent, whether the plan completed, the
+ *                                 server's CPU a datagram
  *   flood_load_aborts             plans ended by LINK_FAULT / FOLLOWING_ERROR (the
  *                                 machine's load, not the command path) and run
  *                                 again at the same rate (up to 3 tries a rate) */
@@ -31,6 +43,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/socket.h>
+#include <sys/wait.h>
 #include <time.h>
 #include <unistd.h>
 
@@ -41,7 +54,7 @@
 #include "lcm_attack.h"
 #include "proc_util.h"
 #include "tars_command_t.h"
-#include "tars_plan_status_t.h"
+#include "tars_plan_t.h"
 #include "tars_server_status_t.h"
 
 #ifndef TARS_BIN_DIR
@@ -70,17 +83,39 @@ static char dir[128], key_path[192];
 static int64_t stopped_at, aborted_at, completed_at, kernel_drops = -1;
 static char abort_line[512];
 
-static void on_status(const lcm_recv_buf_t *rb, const char *ch, const tars_plan_status_t *m,
-                      void *u)
-{
-    if (m->state == TARS_PLAN_STATUS_T_STOPPED && !stopped_at)
-        stopped_at = now_us();
-}
-
 static void on_server(const lcm_recv_buf_t *rb, const char *ch, const tars_server_status_t *m,
                       void *u)
 {
     kernel_drops = m->rx_kernel_drops;
+}
+
+/* CPU time (user + system) process pid has used, in microseconds
+ * (/proc/PID/stat fields 14 and 15, in clock ticks); -1 if unreadable. */
+static double cpu_us(pid_t pid)
+{
+    char path[64], buf[1024];
+    snprintf(path, sizeof path, "/proc/%d/stat", (int)pid);
+    FILE *f = fopen(path, "r");
+    if (!f)
+        return -1;
+    size_t n = fread(buf, 1, sizeof buf - 1, f);
+    fclose(f);
+    buf[n] = '\0';
+    const char *p = strrchr(buf, ')'); /* the name may hold spaces */
+    unsigned long long ut, st;
+    if (!p || sscanf(p + 2, "%*c %*d %*d %*d %*d %*d %*u %*u %*u %*u %*u %llu %llu", &ut, &st) != 2)
+        return -1;
+    return (double)(ut + st) * 1e6 / (double)sysconf(_SC_CLK_TCK);
+}
+
+/* The bench's own signed commands, as "bench-flood" (one counter). */
+static auth_clock_t g_clk;
+static void publish_command(lcm_t *l, const auth_key_t *key, int8_t what, int64_t plan_id)
+{
+    tars_command_t c = {.sender = "bench-flood", .command = what, .plan_id = plan_id};
+    auth_stamp(&g_clk, &c.counter, &c.sign_utime);
+    if (auth_sign_command(key, "TARS_COMMAND", &c) == 0)
+        tars_command_t_publish(l, "TARS_COMMAND", &c);
 }
 
 /* The arm's pose (tars-plan here) into q. */
@@ -173,8 +208,10 @@ static int abort_code(const char *line)
  * batches (sendmmsg); returns the rate actually sent. If stop_after_us >= 0,
  * publishes a signed STOP then. */
 static double flood(lcm_attack_t *a, double rate, int64_t us, lcm_t *l, const auth_key_t *key,
-                    int64_t stop_after_us, int64_t *stop_sent, test_proc_t *srv)
+                    int64_t stop_after_us, int64_t *stop_sent, test_proc_t *srv,
+                    int64_t heartbeat_plan)
 {
+    int64_t next_hb = 0;
     char line[512];
     uint8_t junk[100];
     for (size_t i = 0; i < sizeof junk; i++)
@@ -211,23 +248,96 @@ static double flood(lcm_attack_t *a, double rate, int64_t us, lcm_t *l, const au
                 skipped += due - sent - (int64_t)(rate / 100);
         }
         if (stop_after_us >= 0 && !*stop_sent && t >= stop_after_us) {
-            static auth_clock_t clk;
-            tars_command_t c = {.sender = "bench-flood", .command = TARS_COMMAND_T_STOP};
-            auth_stamp(&clk, &c.counter, &c.sign_utime);
-            if (auth_sign_command(key, "TARS_COMMAND", &c) == 0) {
-                *stop_sent = now_us();
-                tars_command_t_publish(l, "TARS_COMMAND", &c);
-            }
+            *stop_sent = now_us();
+            publish_command(l, key, TARS_COMMAND_T_STOP, 0);
+        }
+        /* The plan's operator is this process (server_alone): 20 Hz. */
+        if (heartbeat_plan >= 0 && t >= next_hb) {
+            publish_command(l, key, TARS_COMMAND_T_HEARTBEAT, heartbeat_plan);
+            next_hb = t + 50000;
         }
         /* The server says what it did on its log (our own socket drowns in
-         * the flood like everyone's: TARS_PLAN_STATUS may be lost here). */
-        while (srv && test_proc_wait_line(srv, "exec: plan", 1, line, sizeof line) == 0)
+         * the flood like everyone's: TARS_PLAN_STATUS may be lost here).
+         * A look without waiting: a 1 ms wait here every turn was what
+         * held this sender below ~9e4/s (session 10). */
+        while (srv && test_proc_wait_line(srv, "exec: plan", 0, line, sizeof line) == 0)
             server_said(line, *stop_sent);
         struct timespec ts = {0, 200000};
         if (sent >= (int64_t)(rate * (double)(now_us() - t0) / 1e6) - skipped)
             nanosleep(&ts, NULL); /* caught up: wait for the next datagrams' time */
     }
     return (double)sent * 1e6 / (double)(now_us() - t0);
+}
+
+/* The server alone: this process is the plan's operator (the plan and its
+ * heartbeats signed here, no tars-plan), so no other process reads the
+ * garbage and the sender gets all the CPU the server leaves. 1 if the
+ * server logged the plan COMPLETED; the rate sent and the server's CPU a
+ * datagram out. */
+static int server_alone(lcm_attack_t *a, lcm_t *l, const auth_key_t *key, test_proc_t *srv,
+                        double rate, double *sent, double *us_per)
+{
+    char line[512];
+    settle();
+    double q0[6], q1[6], t[2] = {0.0, 3.0}, grip[2] = {1, 1};
+    here(q0);
+    memcpy(q1, q0, sizeof q1);
+    q1[0] += q0[0] > 0 ? -0.3 : 0.3;
+    double *rows[2] = {q0, q1};
+    tars_plan_t m = {.sender = "bench-flood", .plan_id = 1700, .robot = "puma560",
+                     .num_joints = 6, .num_points = 2, .t = t, .q = rows, .gripper = grip};
+    auth_stamp(&g_clk, &m.counter, &m.sign_utime);
+    while (test_proc_wait_line(srv, "", 1, line, sizeof line) == 0) {
+    }
+    if (auth_sign_plan(key, "TARS_PLAN", &m) < 0 || tars_plan_t_publish(l, "TARS_PLAN", &m) < 0)
+        die("cannot sign or publish the server-alone plan");
+    int executing = 0;
+    for (int64_t end = now_us() + 5000000; !executing && now_us() < end;) {
+        publish_command(l, key, TARS_COMMAND_T_HEARTBEAT, 1700);
+        if (test_proc_wait_line(srv, "exec: plan 1700", 50, line, sizeof line) == 0)
+            executing = strstr(line, "EXECUTING") != NULL;
+    }
+    if (!executing) {
+        fprintf(stderr, "bench_flood: server alone: plan 1700 did not start executing\n");
+        return 0;
+    }
+    aborted_at = completed_at = 0;
+    int64_t unused = 0;
+    /* Two sending processes, half the rate each: one process tops out
+     * below 1e5/s here (sendmmsg, and the kernel's loopback delivery,
+     * charged to the sender). The second one's rate comes back on a pipe. */
+    int pfd[2];
+    if (pipe(pfd) < 0)
+        die("pipe");
+    const double cpu0 = cpu_us(srv->pid);
+    const int64_t f0 = now_us();
+    pid_t kid = fork();
+    if (kid < 0)
+        die("fork");
+    if (kid == 0) {
+        char err[256];
+        lcm_attack_t *a2 = lcm_attack_create(URL, err, sizeof err);
+        double r2 = a2 ? flood(a2, rate / 2, 4000000, NULL, key, -1, &unused, NULL, -1) : 0;
+        _exit(write(pfd[1], &r2, sizeof r2) == sizeof r2 ? 0 : 1);
+    }
+    *sent = flood(a, rate / 2, 4000000, l, key, -1, &unused, srv, 1700);
+    double r2 = 0;
+    if (read(pfd[0], &r2, sizeof r2) != sizeof r2)
+        r2 = 0;
+    waitpid(kid, NULL, 0);
+    close(pfd[0]);
+    close(pfd[1]);
+    *sent += r2;
+    *us_per = (cpu_us(srv->pid) - cpu0) / (*sent * (double)(now_us() - f0) / 1e6);
+    while (!aborted_at && !completed_at &&
+           test_proc_wait_line(srv, "exec: plan", 2000, line, sizeof line) == 0)
+        server_said(line, 0);
+    fprintf(stderr,
+            "bench_flood: server alone: %.0f datagrams/s offered (%.0f sent; tars-server %.2f us "
+            "of CPU a datagram): plan 1700 %s\n",
+            rate, *sent, *us_per,
+            completed_at ? "COMPLETED" : aborted_at ? abort_line : "no outcome logged");
+    return completed_at != 0;
 }
 
 int main(void)
@@ -255,16 +365,19 @@ int main(void)
         test_proc_wait_line(&srv, "link ok", 5000, line, sizeof line) < 0)
         die("tars-server did not reach the emulator");
     lcm_attack_t *a = lcm_attack_create(URL, err, sizeof err);
+    /* Publishing only (the STOPs): a handle that subscribes reads every
+     * datagram on the group in a thread of its own, and on this 2-core
+     * machine that thread took CPU from the sender, not from the server
+     * under test. The server's log decides; TARS_STATUS is read at the end. */
     lcm_t *l = lcm_create(URL);
     if (!a || !l)
         die("cannot open the flood sender or LCM");
-    tars_plan_status_t_subscribe(l, "TARS_PLAN_STATUS", on_status, NULL);
-    tars_server_status_t_subscribe(l, "TARS_STATUS", on_server, NULL);
 
     /* Rising rates until a plan does not complete; that one says how the
      * server failed safe (which abort, how long after the flood began). */
     const double rates[] = {1e3, 1e4, 3e4, 1e5, 2e5, 4e5};
     double best = 0, best_client = 0, best_sent = 0, fail_rate = 0, fail_sent = 0, fail_ms = -1;
+    double best_us_per = -1;
     int fail_code = 0;
     char plan[256];
     snprintf(plan, sizeof plan, "%s/plan.yaml", dir);
@@ -285,7 +398,10 @@ int main(void)
         int64_t unused = 0, t0 = now_us();
         aborted_at = completed_at = 0;
         abort_line[0] = 0;
-        double got = flood(a, rates[r], 4000000, l, &key, -1, &unused, &srv);
+        const double cpu0 = cpu_us(srv.pid);
+        const int64_t f0 = now_us();
+        double got = flood(a, rates[r], 4000000, l, &key, -1, &unused, &srv, -1);
+        const double us_per = (cpu_us(srv.pid) - cpu0) / (got * (double)(now_us() - f0) / 1e6);
         /* its final status line: COMPLETED, or why it stopped (fail-safe) */
         char last[512] = "";
         while (test_proc_wait_line(&send, "plan ", 10000, line, sizeof line) == 0)
@@ -294,8 +410,10 @@ int main(void)
         while (!aborted_at && !completed_at &&
                test_proc_wait_line(&srv, "exec: plan", 2000, line, sizeof line) == 0)
             server_said(line, 0);
-        fprintf(stderr, "bench_flood: %.0f datagrams/s offered (%.0f sent): %s\n", rates[r], got,
-                last);
+        fprintf(stderr,
+                "bench_flood: %.0f datagrams/s offered (%.0f sent; tars-server %.2f us of CPU "
+                "a datagram): %s\n",
+                rates[r], got, us_per, last);
         /* The server's word decides (its log): the plan ran to the end.
          * tars-plan's exit says whether the operator's client heard it. */
         if (rc == 0 && best_client == best)
@@ -326,6 +444,7 @@ int main(void)
         }
         best = rates[r];
         best_sent = got;
+        best_us_per = us_per;
     }
 
     /* STOP under the highest rate a plan survived, three times: a plan, the
@@ -348,7 +467,8 @@ int main(void)
         /* what the server logged before the STOP is not the answer */
         while (test_proc_wait_line(&srv, "", 1, line, sizeof line) == 0) {
         }
-        flood(a, best > 0 ? best : rates[0], 2000000, l, &key, 1000000, &stop_sent, &srv);
+        const double stop_rate =
+            flood(a, best > 0 ? best : rates[0], 2000000, l, &key, 1000000, &stop_sent, &srv, -1);
         while (!stopped_at && test_proc_wait_line(&srv, "exec: plan", 1000, line, sizeof line) == 0)
             server_said(line, stop_sent);
         if (stopped_at && stop_sent) {
@@ -357,22 +477,34 @@ int main(void)
             stops_seen++;
         }
         int rc = test_proc_wait(&send, 5000);
-        fprintf(stderr, "bench_flood: STOP %d under the flood: %s, tars-plan send exit %d\n", k + 1,
-                stopped_at ? "STOPPED logged" : "no STOPPED logged", rc);
+        fprintf(stderr,
+                "bench_flood: STOP %d under the flood (%.0f datagrams/s sent): %s, tars-plan send "
+                "exit %d\n",
+                k + 1, stop_rate, stopped_at ? "STOPPED logged" : "no STOPPED logged", rc);
         if (rc < 0)
             test_proc_stop(&send, 2000);
     }
     if (stops_seen < 3)
         stop_ms = -1;            /* a STOP that never took effect is no latency */
-    for (int i = 0; i < 20; i++) /* a TARS_STATUS with the drops */
-        lcm_handle_timeout(l, 100);
+    double alone_sent = 0, alone_us = -1;
+    int alone_done = server_alone(a, l, &key, &srv, rates[sizeof rates / sizeof rates[0] - 1],
+                                  &alone_sent, &alone_us);
+    lcm_t *ls = lcm_create(URL);
+    if (ls) {
+        tars_server_status_t_subscribe(ls, "TARS_STATUS", on_server, NULL);
+        for (int i = 0; i < 20 && kernel_drops < 0; i++) /* a TARS_STATUS with the drops */
+            lcm_handle_timeout(ls, 100);
+        lcm_destroy(ls);
+    }
     printf("{\"flood_max_rate_plan_survives\": %.0f, \"flood_sent_rate_at_max\": %.0f, "
            "\"flood_stop_to_stopped_ms\": %.2f, \"flood_kernel_drops\": %lld, "
            "\"flood_failsafe_rate\": %.0f, \"flood_failsafe_sent_rate\": %.0f, "
            "\"flood_failsafe_ms\": %.1f, \"flood_failsafe_code\": %d, "
-           "\"flood_max_rate_client_hears\": %.0f, \"flood_load_aborts\": %d}\n",
+           "\"flood_max_rate_client_hears\": %.0f, \"flood_load_aborts\": %d, "
+           "\"flood_server_cpu_us_per_datagram\": %.2f, \"flood_alone_sent_rate\": %.0f, "
+           "\"flood_alone_plan_completed\": %d, \"flood_alone_cpu_us_per_datagram\": %.2f}\n",
            best, best_sent, stop_ms, (long long)kernel_drops, fail_rate, fail_sent, fail_ms,
-           fail_code, best_client, load_aborts);
+           fail_code, best_client, load_aborts, best_us_per, alone_sent, alone_done, alone_us);
     lcm_destroy(l);
     lcm_attack_destroy(a);
     test_proc_stop(&srv, 3000);
