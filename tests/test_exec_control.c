@@ -291,6 +291,24 @@ static void rig_close(rig_t *R)
     rmdir(R->dir);
 }
 
+/* alice's plan `id` of n points (unsigned; the arrays stay the caller's). */
+static tars_plan_t alice_plan(int64_t id, int n, double *t, double **rows, double *grip)
+{
+    tars_plan_t m;
+    memset(&m, 0, sizeof m);
+    m.counter = ++g_counter;
+    m.sign_utime = tars_wall_us();
+    m.sender = "alice";
+    m.plan_id = id;
+    m.robot = "puma560";
+    m.num_joints = 6;
+    m.num_points = n;
+    m.t = t;
+    m.q = rows;
+    m.gripper = grip;
+    return m;
+}
+
 /* A STOP still outstanding is not overtaken by motion (exec_control.c's
  * apply_out: STOP, DISABLE, ENABLE, setpoint). The controller stops reading,
  * so the operator's STOP is refused by the tty and kept; a signed plan then
@@ -339,18 +357,7 @@ START_TEST(a_plan_accepted_behind_a_refused_stop_moves_only_after_it)
     /* alice's plan: 2 s from q = 0, joint 1 to 0.1 rad. */
     double t[2] = {0.0, 2.0}, q0[6] = {0}, q1[6] = {0.1, 0, 0, 0, 0, 0}, grip[2] = {1, 1};
     double *rows[2] = {q0, q1};
-    tars_plan_t m;
-    memset(&m, 0, sizeof m);
-    m.counter = ++g_counter;
-    m.sign_utime = tars_wall_us();
-    m.sender = "alice";
-    m.plan_id = 7;
-    m.robot = "puma560";
-    m.num_joints = 6;
-    m.num_points = 2;
-    m.t = t;
-    m.q = rows;
-    m.gripper = grip;
+    tars_plan_t m = alice_plan(7, 2, t, rows, grip);
     ck_assert_int_eq(auth_sign_plan(&k, "TARS_PLAN", &m), 0);
     g_executing = 0;
     ck_assert_int_eq(tars_plan_t_publish(pub, "TARS_PLAN", &m), 0);
@@ -447,18 +454,7 @@ START_TEST(a_long_plan_and_the_clock_come_off_the_same_socket)
         grip[i] = 1;
         rows[i] = q[i];
     }
-    tars_plan_t m;
-    memset(&m, 0, sizeof m);
-    m.counter = ++g_counter;
-    m.sign_utime = tars_wall_us();
-    m.sender = "alice";
-    m.plan_id = 8;
-    m.robot = "puma560";
-    m.num_joints = 6;
-    m.num_points = N;
-    m.t = t;
-    m.q = rows;
-    m.gripper = grip;
+    tars_plan_t m = alice_plan(8, N, t, rows, grip);
     ck_assert_int_eq(auth_sign_plan(&R.k, "TARS_PLAN", &m), 0);
     ck_assert_int_gt(tars_plan_t_encoded_size(&m), 2 * 65536); /* three fragments */
     /* First the forgery: signed, then a joint changed. */

@@ -42,6 +42,17 @@ static lcm_frag_piece_t cut(uint32_t seq, uint32_t size, uint16_t k)
     return piece(seq, size, off, k, n, msg + off, len);
 }
 
+static void expect_counts(const lcm_frag_t *f, uint64_t started, uint64_t completed,
+                          uint64_t abandoned, uint64_t bad)
+{
+    lcm_frag_stats_t st;
+    lcm_frag_stats(f, &st);
+    ck_assert_uint_eq(st.started, started);
+    ck_assert_uint_eq(st.completed, completed);
+    ck_assert_uint_eq(st.abandoned, abandoned);
+    ck_assert_uint_eq(st.bad, bad);
+}
+
 START_TEST(parse_reads_the_header_and_the_name)
 {
     uint8_t d[64] = {'L', 'C', '0', '3', 0, 0, 0, 9, 0, 0, 0x0b, 0xb8, 0, 0, 0, 0, 0, 0, 0, 3};
@@ -91,12 +102,7 @@ START_TEST(a_message_comes_back_whole_in_any_order_after_fragment_0)
     ck_assert_int_eq(memcmp(m.data, msg, 5000), 0);
     /* Done means forgotten: the same fragment again is no message's. */
     ck_assert_int_eq(lcm_frag_add(f, 42, -1, &p, &m), LCM_FRAG_IGNORED);
-    lcm_frag_stats_t st;
-    lcm_frag_stats(f, &st);
-    ck_assert_uint_eq(st.started, 1);
-    ck_assert_uint_eq(st.completed, 1);
-    ck_assert_uint_eq(st.abandoned, 0);
-    ck_assert_uint_eq(st.bad, 0);
+    expect_counts(f, 1, 1, 0, 0);
     lcm_frag_destroy(f);
 }
 END_TEST
@@ -114,9 +120,7 @@ START_TEST(fragments_without_their_fragment_0_are_ignored)
     ck_assert_int_eq(lcm_frag_add(f, 42, -1, &p, &m), LCM_FRAG_IGNORED); /* TARS_STEREO's */
     p = cut(1, 3000, 2);
     ck_assert_int_eq(lcm_frag_add(f, 42, -1, &p, &m), LCM_FRAG_IGNORED);
-    lcm_frag_stats_t st;
-    lcm_frag_stats(f, &st);
-    ck_assert_uint_eq(st.started + st.completed + st.abandoned + st.bad, 0);
+    expect_counts(f, 0, 0, 0, 0);
     lcm_frag_destroy(f);
 }
 END_TEST
@@ -201,11 +205,7 @@ START_TEST(a_senders_next_message_ends_its_unfinished_one)
     ck_assert_int_eq(lcm_frag_add(f, 7, -1, &p, &m), LCM_FRAG_IGNORED); /* another channel's */
     p = cut(3, 3000, 1);
     ck_assert_int_eq(lcm_frag_add(f, 7, -1, &p, &m), LCM_FRAG_IGNORED);
-    lcm_frag_stats_t st;
-    lcm_frag_stats(f, &st);
-    ck_assert_uint_eq(st.started, 2);
-    ck_assert_uint_eq(st.abandoned, 2);
-    ck_assert_uint_eq(st.completed, 0);
+    expect_counts(f, 2, 0, 2, 0);
     lcm_frag_destroy(f);
 }
 END_TEST
@@ -228,10 +228,7 @@ START_TEST(more_senders_than_slots)
     ck_assert_int_eq(lcm_frag_add(f, 200, -1, &last, &m), LCM_FRAG_DONE);
     ck_assert_int_eq(m.tag, 1);
     ck_assert_int_eq(memcmp(m.data, msg, 2000), 0);
-    lcm_frag_stats_t st;
-    lcm_frag_stats(f, &st);
-    ck_assert_uint_eq(st.abandoned, 1);
-    ck_assert_uint_eq(st.completed, 2);
+    expect_counts(f, 3, 2, 1, 0);
     lcm_frag_destroy(f);
 }
 END_TEST
