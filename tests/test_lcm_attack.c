@@ -387,9 +387,12 @@ static void on_status(const lcm_recv_buf_t *rb, const char *ch, const tars_serve
 }
 
 /* TARS_STATUS counts what the server refused, by reason: 40 truncated
- * datagrams (MALFORMED), 25 commands signed with another key of the same id
- * (BAD_MAC), 10 with a key id the server does not have (UNKNOWN_KEY). Each
- * count is what was sent, unless the kernel reports drops. */
+ * datagrams on TARS_COMMAND and 20 on TARS_PLAN, and one 100 KB TARS_PLAN
+ * (the plan type's fingerprint, then garbage) that LCM sends in two fragments (the server reassembles it: one
+ * message, MALFORMED once), 61 MALFORMED in all; 25 commands signed with
+ * another key of the same id (BAD_MAC), 10 with a key id the server does
+ * not have (UNKNOWN_KEY). Each count is what was sent, unless the kernel
+ * reports drops. */
 START_TEST(status_counts_rejections_by_reason)
 {
     make_dir_and_key();
@@ -404,6 +407,13 @@ START_TEST(status_counts_rejections_by_reason)
     tars_server_status_t_subscribe(l, "TARS_STATUS", on_status, NULL);
     for (int i = 0; i < 40; i++)
         ck_assert_int_eq(lcm_publish(l, "TARS_COMMAND", "garbage", 7), 0);
+    for (int i = 0; i < 20; i++)
+        ck_assert_int_eq(lcm_publish(l, "TARS_PLAN", "garbage", 7), 0);
+    static uint8_t big[100000];
+    memset(big, 0x5a, sizeof big);
+    for (int i = 0; i < 8; i++) /* a plan's type, then garbage: MALFORMED, not WRONG_CHANNEL */
+        big[i] = (uint8_t)((uint64_t)auth_fingerprint_plan() >> (56 - 8 * i));
+    ck_assert_int_eq(lcm_publish(l, "TARS_PLAN", big, sizeof big), 0);
     auth_key_t other, stranger;
     ck_assert_int_eq(tars_key_generate(1, &other), 0);
     ck_assert_int_eq(tars_key_generate(9, &stranger), 0);
@@ -422,18 +432,18 @@ START_TEST(status_counts_rejections_by_reason)
         struct pollfd p = {.fd = lcm_get_fileno(l), .events = POLLIN};
         if (poll(&p, 1, 100) > 0)
             lcm_handle(l);
-        if (st.malformed + st.bad_mac + st.unknown_key >= 75 && st.n > 0)
+        if (st.malformed + st.bad_mac + st.unknown_key >= 96 && st.n > 0)
             break;
     }
     lcm_destroy(l);
     ck_assert_msg(st.n > 0, "no TARS_STATUS");
     ck_assert_msg(st.kernel_drops >= 0, "kernel drops unreadable");
     if (st.kernel_drops == 0) {
-        ck_assert_int_eq(st.malformed, 40);
+        ck_assert_int_eq(st.malformed, 61);
         ck_assert_int_eq(st.bad_mac, 25);
         ck_assert_int_eq(st.unknown_key, 10);
     } else {
-        ck_assert_int_ge(st.malformed + st.bad_mac + st.unknown_key + st.kernel_drops, 75);
+        ck_assert_int_ge(st.malformed + st.bad_mac + st.unknown_key + st.kernel_drops, 96);
     }
     ck_assert_int_eq(st.accepted, 0);
     ck_assert_int_eq(test_proc_stop(&lab, 5000), 0);
