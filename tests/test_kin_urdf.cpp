@@ -454,6 +454,28 @@ START_TEST(test_urdf_errors)
     ok += "</robot>";
     ck_assert(!load_robot_urdf(ok, "ok.urdf", {}, &err));
     ck_assert_msg(err.find("nested deeper") == std::string::npos, "%s", err.c_str());
+    // fuzz_urdf (CI, session 10): a UTF-8 lead byte at the end made TinyXML
+    // step over the terminating NUL and read past the text (ASan in make
+    // fuzz). Such text is refused before TinyXML sees it, naming the byte;
+    // well-formed UTF-8 (a comment in Greek and a 4-byte character) is not.
+    struct Utf8Case {
+        std::string text;
+        const char *expect;
+    } bad_utf8[] = {
+        {"<robot name=\"r\">\n<link name=\"a\xF1", "r.urdf:2: not UTF-8 text (byte 0xF1 at offset 30)"},
+        {"<robot name=\"\xC0\xAF\"/>", "not UTF-8 text (byte 0xC0 at offset 13)"},   /* overlong */
+        {"<robot name=\"\xED\xA0\x80\"/>", "not UTF-8 text (byte 0xED at offset 13)"}, /* surrogate */
+        {"<robot name=\"\xE2\x82\"/>", "not UTF-8 text (byte 0xE2 at offset 13)"},      /* cut short */
+    };
+    for (const Utf8Case &c : bad_utf8) {
+        ck_assert(!load_robot_urdf(c.text, "r.urdf", {}, &err));
+        ck_assert_msg(err.find(c.expect) != std::string::npos, "error '%s' lacks '%s'", err.c_str(),
+                      c.expect);
+    }
+    const std::string greek = "<!-- \xCE\xB2\xCF\x81\xCE\xB1\xCF\x87\xCE\xAF\xCE\xBF\xCE\xBD "
+                              "\xF0\x9F\xA6\xBE -->\n<robot name=\"x\"/>";
+    ck_assert(!load_robot_urdf(greek, "g.urdf", {}, &err));
+    ck_assert_msg(err.find("UTF-8") == std::string::npos, "%s", err.c_str());
     ck_assert(!load_robot_file(kRobots + "/bad/wrapper_no_tip.yaml", &err));
     ck_assert(err.find("tip_link 'hand': no such link") != std::string::npos);
     // Errors the loader finds after urdfdom accepted the file.

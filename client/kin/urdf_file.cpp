@@ -13,6 +13,7 @@
 
 #include <cctype>
 #include <cmath>
+#include <cstdio>
 #include <map>
 #include <mutex>
 #include <sstream>
@@ -154,6 +155,7 @@ class UrdfReader
         if (text_.size() > kMaxUrdfBytes)
             throw ParseError{source_ + ": " + std::to_string(text_.size()) +
                              " bytes, more than a URDF's " + std::to_string(kMaxUrdfBytes)};
+        check_utf8();
         int depth = 0, line = 1;
         for (size_t i = 0; i < text_.size(); ++i) {
             const char ch = text_[i];
@@ -185,6 +187,40 @@ class UrdfReader
                                      std::to_string(kMaxUrdfDepth) + " (unclosed tags?)"};
                 i = close;
             }
+        }
+    }
+
+    // TinyXML (urdfdom's parser) steps over a UTF-8 character by the length
+    // its first byte announces without looking at the bytes it skips, so a
+    // lead byte near the end (0xF1: "4 bytes") steps over the terminating
+    // NUL and it reads on past the text (ASan, found by fuzz_urdf in CI). A
+    // URDF is UTF-8 XML: anything else is refused here, naming the byte.
+    void check_utf8() const
+    {
+        const auto *b = reinterpret_cast<const unsigned char *>(text_.data());
+        const size_t n = text_.size();
+        int line = 1;
+        for (size_t i = 0; i < n;) {
+            const unsigned c = b[i];
+            size_t len = c < 0x80 ? 1 : c >= 0xC2 && c <= 0xDF ? 2 : c >= 0xE0 && c <= 0xEF ? 3
+                                    : c >= 0xF0 && c <= 0xF4 ? 4 : 0;
+            bool ok = len > 0 && i + len <= n;
+            for (size_t k = 1; ok && k < len; ++k)
+                ok = (b[i + k] & 0xC0) == 0x80;
+            // no overlong forms, no surrogates, nothing past U+10FFFF
+            if (ok && len == 3)
+                ok = !(c == 0xE0 && b[i + 1] < 0xA0) && !(c == 0xED && b[i + 1] > 0x9F);
+            if (ok && len == 4)
+                ok = !(c == 0xF0 && b[i + 1] < 0x90) && !(c == 0xF4 && b[i + 1] > 0x8F);
+            if (!ok) {
+                char hex[8];
+                snprintf(hex, sizeof hex, "0x%02X", c);
+                throw ParseError{source_ + ":" + std::to_string(line) + ": not UTF-8 text (byte " +
+                                 hex + " at offset " + std::to_string(i) +
+                                 "); a URDF is UTF-8 XML"};
+            }
+            line += c == '\n';
+            i += len;
         }
     }
 
