@@ -202,8 +202,11 @@ class UrdfReader
         int line = 1;
         for (size_t i = 0; i < n;) {
             const unsigned c = b[i];
-            size_t len = c < 0x80 ? 1 : c >= 0xC2 && c <= 0xDF ? 2 : c >= 0xE0 && c <= 0xEF ? 3
-                                    : c >= 0xF0 && c <= 0xF4 ? 4 : 0;
+            size_t len = c < 0x80                 ? 1
+                         : c >= 0xC2 && c <= 0xDF ? 2
+                         : c >= 0xE0 && c <= 0xEF ? 3
+                         : c >= 0xF0 && c <= 0xF4 ? 4
+                                                  : 0;
             bool ok = len > 0 && i + len <= n;
             for (size_t k = 1; ok && k < len; ++k)
                 ok = (b[i + k] & 0xC0) == 0x80;
