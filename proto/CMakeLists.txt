@@ -25,7 +25,9 @@ target_link_libraries(tars_proto PUBLIC PkgConfig::LCM tars_base)
 # C++ types are header-only
 add_library(tars_proto_cpp INTERFACE)
 add_dependencies(tars_proto_cpp tars_proto_gen)
-target_include_directories(tars_proto_cpp INTERFACE ${GEN}/cpp)
+# the generated types, and proto/cpp/untrusted_decode.hpp (decoding them from
+# untrusted bytes)
+target_include_directories(tars_proto_cpp INTERFACE ${GEN}/cpp ${CMAKE_CURRENT_SOURCE_DIR}/cpp)
 target_link_libraries(tars_proto_cpp INTERFACE PkgConfig::LCM tars_base)
 
 # The shared protocol core: what the server and its clients must compute

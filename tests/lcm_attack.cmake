@@ -8,4 +8,5 @@ tars_check_test(test_lcm_attack SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_lcm_attac
 target_compile_definitions(test_lcm_attack PRIVATE
   TARS_BIN_DIR="${CMAKE_BINARY_DIR}/bin"
   TARS_LAB_CALIB="${CMAKE_SOURCE_DIR}/firmware_shims/lab")
-add_dependencies(test_lcm_attack tars-lab tars-server tars-puma-emu tars-client tars-plan)
+add_dependencies(test_lcm_attack tars-lab tars-server tars-puma-emu tars-client tars-plan tars-status
+                 tars-latency)

@@ -7,6 +7,9 @@
 // so a decoder that allocates what a message claims fails here.
 #include "frame_decode.hpp"
 #include "frame_rx.hpp"
+#include "lcm_input.hpp"
+#include "untrusted_decode.hpp"
+#include "tars/clock_pong_t.hpp"
 #include "render/hud.hpp"
 
 #include <sys/resource.h>
@@ -276,6 +279,81 @@ START_TEST(calibration_scales_only_at_the_same_aspect_ratio)
 }
 END_TEST
 
+// The window client's TARS_MASTER_ARM and TARS_STATUS (LcmInput) and every
+// other C++ subscriber (untrusted_decode.hpp): before, a typed subscription
+// let the generated decoder resize to a negative int8 count or assign a
+// string of length -1 (std::length_error: tars-status and tars-latency
+// aborted on one datagram, test_lcm_attack), or allocate what an int32
+// count claims. Each lie is counted and dropped; the last good sample stays.
+START_TEST(master_arm_and_status_lies_are_counted_not_kept)
+{
+    limit_memory();
+    tars::client::LcmInput in;
+    tars::master_arm_t ma{};
+    ma.num_joints = 6;
+    ma.counts.assign(6, 1);
+    ma.q.assign(6, 0.25);
+    std::vector<uint8_t> b = encode(ma);
+    lcm::ReceiveBuffer r = rbuf(b);
+    in.on_master(&r, "TARS_MASTER_ARM");
+    ck_assert(in.have_master);
+    for (uint8_t lie : {uint8_t(0xFF), uint8_t(0x80), uint8_t(100)}) {
+        std::vector<uint8_t> c = b;
+        c[8 + 8 + 8 + 4 + 1 + 1 + 4] = lie; // num_joints
+        lcm::ReceiveBuffer rc = rbuf(c);
+        in.on_master(&rc, "TARS_MASTER_ARM");
+    }
+    ma.q[2] = NAN;
+    std::vector<uint8_t> nan_b = encode(ma);
+    lcm::ReceiveBuffer rn = rbuf(nan_b);
+    in.on_master(&rn, "TARS_MASTER_ARM");
+    ck_assert_int_eq(in.bad_master, 4);
+    ck_assert_double_eq(in.last_master.q[2], 0.25);
+
+    tars::server_status_t st{};
+    st.num_faults = 1;
+    st.faults = {"x"};
+    std::vector<uint8_t> sb = encode(st);
+    const size_t faults_at = 8 + 8 + 8 + 1 + 8 + 8 + 8 + 4 + 4 + 1 + 4 + 1; // no camera
+    for (uint32_t lie : {0xFFFFFFFFu, 0x7FFFFFFFu, 0x10000000u}) {
+        std::vector<uint8_t> c = sb;
+        put_be32(c.data() + faults_at, lie);
+        lcm::ReceiveBuffer rc = rbuf(c);
+        in.on_status(&rc, "TARS_STATUS");
+    }
+    std::vector<uint8_t> c = sb;
+    put_be32(c.data() + faults_at + 4, 0); // the fault string's length
+    lcm::ReceiveBuffer rc = rbuf(c);
+    in.on_status(&rc, "TARS_STATUS");
+    ck_assert_int_eq(in.bad_status, 4);
+    ck_assert(!in.have_status);
+    lcm::ReceiveBuffer rs = rbuf(sb);
+    in.on_status(&rs, "TARS_STATUS");
+    ck_assert(in.have_status);
+    ck_assert_str_eq(in.last_status.faults.at(0).c_str(), "x");
+
+    // The same check for any type: strings of length 0 and -5 behind the
+    // fingerprint, and a stereo image claiming 0x7fffffff bytes.
+    tars::clock_pong_t pong{};
+    pong.sender = "x";
+    std::vector<uint8_t> pb = encode(pong);
+    for (uint32_t lie : {0u, 0xFFFFFFFBu}) {
+        std::vector<uint8_t> pc = pb;
+        put_be32(pc.data() + 16, lie);
+        tars::clock_pong_t out;
+        std::string why;
+        ck_assert(!tars::untrusted::decode_untrusted(pc.data(), pc.size(), &out, &why));
+        ck_assert_msg(!why.empty(), "no reason for %u", lie);
+    }
+    std::vector<uint8_t> fb = encode(good_frame());
+    put_be32(fb.data() + kLeftSize, 0x7FFFFFFFu);
+    tars::stereo_frame_t f;
+    std::string why;
+    ck_assert(!tars::untrusted::decode_untrusted(fb.data(), fb.size(), &f, &why));
+    ck_assert_msg(why.find("left.size 2147483647") != std::string::npos, "%s", why.c_str());
+}
+END_TEST
+
 int main()
 {
     Suite *s = suite_create("frame_rx");
@@ -286,6 +364,7 @@ int main()
     tcase_add_test(tc, non_finite_joints_are_counted_not_kept);
     tcase_add_test(tc, jpeg_header_is_read_before_pixels);
     tcase_add_test(tc, calibration_scales_only_at_the_same_aspect_ratio);
+    tcase_add_test(tc, master_arm_and_status_lies_are_counted_not_kept);
     suite_add_tcase(s, tc);
     return tars_check_run(s);
 }

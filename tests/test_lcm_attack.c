@@ -26,7 +26,10 @@
 #include "auth.h"
 #include "lcm_attack.h"
 #include "proc_util.h"
+#include "tars_clock_pong_t.h"
 #include "tars_joint_state_t.h"
+#include "tars_latency_stamps_t.h"
+#include "tars_master_arm_t.h"
 #include "tars_command_t.h"
 #include "tars_server_status_t.h"
 #include "tars_stereo_frame_t.h"
@@ -38,6 +41,7 @@
 #define URL_A "udpm://239.255.76.67:7761?ttl=0&recv_buf_size=4194304"
 #define URL_B "udpm://239.255.76.67:7762?ttl=0"
 #define URL_C "udpm://239.255.76.67:7763?ttl=0"
+#define URL_D "udpm://239.255.76.67:7764?ttl=0&recv_buf_size=4194304"
 
 static const char *const kChannels[] = {"TARS_PLAN",        "TARS_COMMAND",  "TARS_STEREO",
                                         "TARS_JOINT_STATE", "TARS_PLAN_STATUS", "TARS_STATUS",
@@ -366,6 +370,134 @@ START_TEST(client_survives_lying_frames_and_counts_them)
 }
 END_TEST
 
+/* One message of each type the C++ programs subscribe to, well-formed but
+ * for one count or string length, patched at `at` to `v` (4 bytes, or 1
+ * when one is set). The generated C++ decoders alone would resize to it
+ * (std::length_error) or assign a string of length -1 and end the process. */
+static void publish_patched(lcm_t *l, const char *channel, uint8_t *buf, int n, size_t at,
+                            uint32_t v, int one)
+{
+    uint8_t *c = malloc((size_t)n);
+    memcpy(c, buf, (size_t)n);
+    if (one)
+        c[at] = (uint8_t)v;
+    else
+        put_be32(c + at, v);
+    ck_assert_int_eq(lcm_publish(l, channel, c, (unsigned)n), 0);
+    free(c);
+}
+
+/* Every C++ process that subscribes decodes typed messages through
+ * untrusted_decode.hpp: lying TARS_MASTER_ARM (num_joints -1, -128),
+ * TARS_STATUS (num_faults -1 and 0x7fffffff, a fault string of length 0),
+ * TARS_CLOCK_PONG and TARS_LATENCY (the string's length 0 and -5) and a
+ * TARS_STEREO whose image claims 0x7fffffff bytes end none of tars-client,
+ * tars-status and tars-latency: the client goes on writing pairs, tars-status
+ * keeps printing, tars-latency finishes its measurement and says how many it
+ * skipped. */
+START_TEST(cpp_subscribers_survive_lying_typed_messages)
+{
+    make_dir_and_key();
+    char line[512];
+    test_proc_t lab, client, status, latency;
+    char *lab_argv[] = {TARS_BIN_DIR "/tars-lab", "--lcm", URL_D, "--fps", "5", NULL};
+    ck_assert_int_eq(test_proc_start(&lab, lab_argv, NULL, TEST_PROC_STDOUT), 0);
+    ck_assert_msg(test_proc_wait_line(&lab, "ready", 20000, line, sizeof line) == 0,
+                  "tars-lab did not become ready");
+    char client_out[192], json[192];
+    snprintf(client_out, sizeof client_out, "%s/client", dir);
+    snprintf(json, sizeof json, "%s/latency.json", dir);
+    char *client_argv[] = {TARS_BIN_DIR "/tars-client", "--headless", "--lcm", URL_D,
+                           "--calib", TARS_LAB_CALIB, "--out", client_out, "--timeout", "30",
+                           NULL};
+    char *status_argv[] = {TARS_BIN_DIR "/tars-status", "--lcm", URL_D, "--interval", "0.5", NULL};
+    char *latency_argv[] = {TARS_BIN_DIR "/tars-latency", "--lcm", URL_D, "--duration", "8",
+                            "--json", json, "--quiet", NULL};
+    ck_assert_int_eq(test_proc_start(&client, client_argv, NULL,
+                                     TEST_PROC_STDOUT | TEST_PROC_MERGE_STDERR),
+                     0);
+    ck_assert_int_eq(test_proc_start(&status, status_argv, NULL,
+                                     TEST_PROC_STDOUT | TEST_PROC_MERGE_STDERR),
+                     0);
+    ck_assert_int_eq(test_proc_start(&latency, latency_argv, NULL,
+                                     TEST_PROC_STDOUT | TEST_PROC_MERGE_STDERR),
+                     0);
+    ck_assert_msg(test_proc_wait_line(&client, "wrote", 30000, line, sizeof line) == 0,
+                  "tars-client wrote no pair before the attack");
+
+    lcm_t *pub = lcm_create(URL_D);
+    ck_assert_ptr_nonnull(pub);
+    uint8_t buf[4096];
+    int32_t counts[6] = {0};
+    double q[6] = {0};
+    tars_master_arm_t ma = {.num_joints = 6, .counts = counts, .q = q};
+    int n_ma = tars_master_arm_t_encode(buf, 0, sizeof buf, &ma);
+    ck_assert_int_gt(n_ma, 34);
+    uint8_t ma_bytes[4096];
+    memcpy(ma_bytes, buf, (size_t)n_ma);
+    char *no_faults[1] = {"x"};
+    tars_server_status_t ss = {.num_faults = 1, .faults = no_faults, .lease_holder = ""};
+    int n_ss = tars_server_status_t_encode(buf, 0, sizeof buf, &ss);
+    ck_assert_int_gt(n_ss, 67);
+    uint8_t ss_bytes[4096];
+    memcpy(ss_bytes, buf, (size_t)n_ss);
+    tars_clock_pong_t cp = {.sender = "x"};
+    int n_cp = tars_clock_pong_t_encode(buf, 0, sizeof buf, &cp);
+    uint8_t cp_bytes[256];
+    memcpy(cp_bytes, buf, (size_t)n_cp);
+    tars_latency_stamps_t ls = {.client = "x"};
+    int n_ls = tars_latency_stamps_t_encode(buf, 0, sizeof buf, &ls);
+    uint8_t ls_bytes[512];
+    memcpy(ls_bytes, buf, (size_t)n_ls);
+    int n_fr;
+    uint8_t *frame = encode_frame(64, 48, 0.1, &n_fr);
+    for (int round = 0; round < 3; round++) {
+        /* master_arm_t: fingerprint, utime, sample_us, seq, link_state,
+         * holding, buttons, then num_joints at 34 */
+        publish_patched(pub, "TARS_MASTER_ARM", ma_bytes, n_ma, 34, 0xFF, 1);
+        publish_patched(pub, "TARS_MASTER_ARM", ma_bytes, n_ma, 34, 0x80, 1);
+        /* server_status_t with no camera: num_faults at 63, its first
+         * string's length at 67 */
+        publish_patched(pub, "TARS_STATUS", ss_bytes, n_ss, 63, 0xFFFFFFFFu, 0);
+        publish_patched(pub, "TARS_STATUS", ss_bytes, n_ss, 63, 0x7FFFFFFFu, 0);
+        publish_patched(pub, "TARS_STATUS", ss_bytes, n_ss, 67, 0, 0);
+        /* clock_pong_t and latency_stamps_t: the string's length at 16 */
+        publish_patched(pub, "TARS_CLOCK_PONG", cp_bytes, n_cp, 16, 0, 0);
+        publish_patched(pub, "TARS_CLOCK_PONG", cp_bytes, n_cp, 16, 0xFFFFFFFBu, 0);
+        publish_patched(pub, "TARS_LATENCY", ls_bytes, n_ls, 16, 0, 0);
+        publish_patched(pub, "TARS_LATENCY", ls_bytes, n_ls, 16, 0xFFFFFFFBu, 0);
+        publish_patched(pub, "TARS_STEREO", frame, n_fr, 8 + 40 + 29, 0x7FFFFFFFu, 0);
+        usleep(300000);
+    }
+    free(frame);
+    lcm_destroy(pub);
+    assert_alive(&client, "tars-client");
+    assert_alive(&status, "tars-status");
+    assert_alive(&lab, "tars-lab (tars-server)");
+    /* Still working: a new pair written, a new snapshot printed. */
+    while (test_proc_wait_line(&client, "wrote", 50, line, sizeof line) == 0) {
+    }
+    ck_assert_msg(test_proc_wait_line(&client, "wrote", 10000, line, sizeof line) == 0,
+                  "tars-client wrote nothing after the lies");
+    while (test_proc_wait_line(&status, "", 50, line, sizeof line) == 0) {
+    }
+    ck_assert_msg(test_proc_wait_line(&status, "", 5000, line, sizeof line) == 0,
+                  "tars-status printed nothing after the lies");
+    char said[4096] = "";
+    ck_assert_msg(test_proc_wait_line(&latency, "did not decode", 20000, said, sizeof said) == 0,
+                  "tars-latency did not say it skipped the lies");
+    ck_assert_int_eq(test_proc_wait(&latency, 10000), 0);
+    ck_assert_int_eq(kill(status.pid, SIGINT), 0);
+    ck_assert_int_eq(test_proc_wait(&status, 5000), 0);
+    ck_assert_int_eq(kill(client.pid, SIGTERM), 0);
+    ck_assert_int_eq(test_proc_wait(&client, 10000), 0);
+    ck_assert_int_eq(test_proc_stop(&lab, 5000), 0);
+    snprintf(line, sizeof line, "rm -rf '%s'", dir);
+    if (system(line)) { /* best effort */
+    }
+}
+END_TEST
+
 static struct {
     int64_t n, malformed, bad_mac, unknown_key, accepted, kernel_drops;
 } st;
@@ -388,8 +520,9 @@ static void on_status(const lcm_recv_buf_t *rb, const char *ch, const tars_serve
 
 /* TARS_STATUS counts what the server refused, by reason: 40 truncated
  * datagrams on TARS_COMMAND and 20 on TARS_PLAN, and one 100 KB TARS_PLAN
- * (the plan type's fingerprint, then garbage) that LCM sends in two fragments (the server reassembles it: one
- * message, MALFORMED once), 61 MALFORMED in all; 25 commands signed with
+ * (the plan type's fingerprint, then garbage) that LCM sends in two
+ * fragments (the server reassembles it: one message, MALFORMED once), 61
+ * MALFORMED in all; 25 commands signed with
  * another key of the same id (BAD_MAC), 10 with a key id the server does
  * not have (UNKNOWN_KEY). Each count is what was sent, unless the kernel
  * reports drops. */
@@ -460,6 +593,7 @@ int main(void)
     tcase_set_timeout(tc, 120);
     tcase_add_test(tc, every_subscriber_survives_malformed_lcm_and_still_works);
     tcase_add_test(tc, client_survives_lying_frames_and_counts_them);
+    tcase_add_test(tc, cpp_subscribers_survive_lying_typed_messages);
     tcase_add_test(tc, status_counts_rejections_by_reason);
     suite_add_tcase(s, tc);
     SRunner *sr = srunner_create(s);

@@ -23,8 +23,8 @@ namespace tars::client
 
 // TARS_STEREO and TARS_JOINT_STATE are decoded as untrusted bytes
 // (FrameReceiver, frame_rx.hpp: raw subscriptions, sizes checked, bad
-// messages counted and dropped); the master arm and the server status too
-// keep only their newest sample.
+// messages counted and dropped), and so are the master arm and the server
+// status (untrusted_decode.hpp); each keeps only its newest sample.
 struct LcmInput : FrameReceiver {
     tars::master_arm_t last_master;
     bool have_master = false;
@@ -39,8 +39,12 @@ struct LcmInput : FrameReceiver {
     // False when LCM's receive failed.
     bool drain(lcm::LCM &lcm, int wait_ms);
 
-    void on_master(const lcm::ReceiveBuffer *, const std::string &, const tars::master_arm_t *m);
-    void on_status(const lcm::ReceiveBuffer *, const std::string &, const tars::server_status_t *m);
+    // Raw handlers (untrusted_decode.hpp): a lying datagram is counted in
+    // bad_master / bad_status and dropped; the last good sample stays.
+    long bad_master = 0, bad_status = 0;
+    std::string last_other_error;
+    void on_master(const lcm::ReceiveBuffer *rb, const std::string &channel);
+    void on_status(const lcm::ReceiveBuffer *rb, const std::string &channel);
 };
 
 // Prints the reason of each new bad TARS_STEREO datagram, the first five

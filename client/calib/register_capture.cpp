@@ -1,6 +1,7 @@
 #include "calib/register_capture.hpp"
 
 #include "frame_decode.hpp"
+#include "frame_rx.hpp"
 #include "tars/joint_state_t.hpp"
 #include "tars/stereo_frame_t.hpp"
 
@@ -38,17 +39,26 @@ struct RegCapture::Impl {
     tars::stereo_frame_t frame;
     int64_t frames = 0;
 
-    void on_joints(const lcm::ReceiveBuffer *, const std::string &, const tars::joint_state_t *m)
+    // Raw, decoded as tars-client does (frame_rx.hpp: sizes checked against
+    // the datagram, exceptions caught, joints finite); a bad one is skipped.
+    void on_joints(const lcm::ReceiveBuffer *rb, const std::string &)
     {
-        if (m->num_joints != 6)
+        tars::joint_state_t m;
+        if (!client::decode_joint_state(static_cast<const uint8_t *>(rb->data), rb->data_size, &m,
+                                        nullptr) ||
+            m.num_joints != 6)
             return;
         for (int j = 0; j < 6; ++j)
-            joints[j] = m->q[size_t(j)];
+            joints[j] = m.q[size_t(j)];
         have_joints = true;
     }
-    void on_stereo(const lcm::ReceiveBuffer *, const std::string &, const tars::stereo_frame_t *m)
+    void on_stereo(const lcm::ReceiveBuffer *rb, const std::string &)
     {
-        frame = *m;
+        tars::stereo_frame_t m;
+        if (!client::decode_stereo(static_cast<const uint8_t *>(rb->data), rb->data_size, &m,
+                                   nullptr))
+            return;
+        frame = std::move(m);
         have_frame = true;
         ++frames;
     }

@@ -5,6 +5,7 @@
 #include <algorithm>
 
 #include "tars/clock_ping_t.hpp"
+#include "untrusted_decode.hpp"
 #include "tars_time.h"
 
 namespace tars::latency
@@ -76,14 +77,18 @@ void ClockPinger::tick()
     lcm_->publish(kPingChannel, &p);
 }
 
-void ClockPinger::on_pong(const lcm::ReceiveBuffer *, const std::string &,
-                          const tars::clock_pong_t *m)
+void ClockPinger::on_pong(const lcm::ReceiveBuffer *rb, const std::string &)
 {
     int64_t t4 = now_();
-    if (m->sender != sender_ || m->seq < 1 || m->seq > seq_)
+    tars::clock_pong_t m;
+    if (!untrusted::decode_untrusted(rb->data, rb->data_size, &m)) {
+        bad_++;
+        return;
+    }
+    if (m.sender != sender_ || m.seq < 1 || m.seq > seq_)
         return;
     pongs_++;
-    est_.add(m->t1_us, m->t2_us, m->t3_us, t4);
+    est_.add(m.t1_us, m.t2_us, m.t3_us, t4);
 }
 
 } // namespace tars::latency

@@ -65,20 +65,25 @@ class ClockPinger
     {
         return pongs_;
     }
+    // TARS_CLOCK_PONG datagrams that did not decode (skipped).
+    long bad() const
+    {
+        return bad_;
+    }
     const std::string &sender() const
     {
         return sender_;
     }
 
   private:
-    void on_pong(const lcm::ReceiveBuffer *, const std::string &, const tars::clock_pong_t *m);
+    void on_pong(const lcm::ReceiveBuffer *rb, const std::string &channel); // raw: untrusted
     lcm::LCM *lcm_;
     lcm::Subscription *sub_ = nullptr;
     int64_t period_us_;
     std::function<int64_t()> now_;
     std::string sender_;
     int64_t seq_ = 0, next_us_ = 0;
-    long pongs_ = 0;
+    long pongs_ = 0, bad_ = 0;
     OffsetEstimator est_;
 };
 

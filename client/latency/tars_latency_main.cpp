@@ -13,6 +13,8 @@
 #include <cstring>
 #include <lcm/lcm-cpp.hpp>
 #include <memory>
+
+#include "untrusted_decode.hpp"
 #include <string>
 
 #include "clock_sync.hpp"
@@ -182,14 +184,23 @@ int run_live(const Options &o, tars::latency::StageStats *st, tars::latency::Off
     }
     struct Sink {
         tars::latency::StageStats *st;
-        void frame(const lcm::ReceiveBuffer *, const std::string &, const tars::stereo_frame_t *m)
+        long bad = 0; // datagrams that did not decode (untrusted_decode.hpp)
+        // Raw: the generated decoders trust the bytes' counts (issue 14).
+        void frame(const lcm::ReceiveBuffer *rb, const std::string &)
         {
-            st->add_frame(*m);
+            tars::stereo_frame_t m;
+            if (tars::untrusted::decode_untrusted(rb->data, rb->data_size, &m))
+                st->add_frame(m);
+            else
+                bad++;
         }
-        void stamps(const lcm::ReceiveBuffer *, const std::string &,
-                    const tars::latency_stamps_t *m)
+        void stamps(const lcm::ReceiveBuffer *rb, const std::string &)
         {
-            st->add_stamps(*m);
+            tars::latency_stamps_t m;
+            if (tars::untrusted::decode_untrusted(rb->data, rb->data_size, &m))
+                st->add_stamps(m);
+            else
+                bad++;
         }
     } sink{st};
     if (o.frames)
@@ -209,6 +220,9 @@ int run_live(const Options &o, tars::latency::StageStats *st, tars::latency::Off
         bar.update((tars_mono_us() - t0) / 1e6, st->frames(), st->stamps());
     }
     bar.update((tars_mono_us() - t0) / 1e6, st->frames(), st->stamps(), true);
+    if (sink.bad || pinger.bad())
+        std::fprintf(stderr, "%s: %ld datagrams did not decode and were skipped\n", prog,
+                     sink.bad + pinger.bad());
     *own = pinger.estimate();
     return 0;
 }

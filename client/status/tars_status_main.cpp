@@ -12,6 +12,7 @@
 #include <string>
 #include <unistd.h>
 
+#include "untrusted_decode.hpp"
 #include "host_check.h"
 #include "tars_time.h"
 #include "status_view.hpp"
@@ -63,9 +64,11 @@ bool parse_seconds(const char *flag, const char *v, double *out)
 
 struct Feed {
     tars::status::StatusView view;
+    // Untrusted bytes: the generated decoders alone throw on a negative
+    // count and allocate what an int32 count claims (issue 14).
     template <class T> static bool decode(const lcm::ReceiveBuffer *rb, T *m)
     {
-        return m->decode(rb->data, 0, rb->data_size) >= 0;
+        return tars::untrusted::decode_untrusted(rb->data, rb->data_size, m);
     }
     void on_any(const lcm::ReceiveBuffer *rb, const std::string &channel)
     {

@@ -285,6 +285,11 @@ int run_window(const char *prog, const tars::client::Options &o, lcm::LCM &lcm,
                  prog, st_pipeline.quantile_ms(0.5), st_build.quantile_ms(0.5),
                  st_draw.quantile_ms(0.5), st_present.quantile_ms(0.5), cache.whole(),
                  cache.parts(), cache.kept(), pipeline.overlays_reused(), pipeline.rendered());
+    if (in.bad_master || in.bad_status)
+        std::fprintf(stderr,
+                     "%s: skipped %ld TARS_MASTER_ARM and %ld TARS_STATUS datagrams that did not "
+                     "decode (the last: %s)\n",
+                     prog, in.bad_master, in.bad_status, in.last_other_error.c_str());
     return rc;
 }
 
