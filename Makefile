@@ -140,7 +140,7 @@ test-asan: asan
 # at load 10, 2-3x slower (the link's 50 ms state timeout, heartbeats): they
 # stay in the full test-asan.
 ASAN_SAFETY_SUITES := test_plan test_auth test_auth_log test_exec test_stream test_exec_control \
-	test_cmd_rx test_wire test_serial test_robot_link test_proto_golden
+	test_cmd_rx test_wire test_serial test_robot_link test_proto_golden test_checked_sub test_lcm_frag
 test-asan-safety: deps
 	@[ -f $(ASAN_DIR)/build.ninja ] || cmake -S . -B $(ASAN_DIR) -G Ninja \
 		-DTARS_LCM_ROOT=$(abspath $(LCM_ROOT)) -DCMAKE_BUILD_TYPE=Debug -DTARS_ASAN=ON \

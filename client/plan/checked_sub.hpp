@@ -4,7 +4,10 @@
 // for every datagram that does not decode: anybody on the multicast group
 // can fill the operator's terminal that way. CheckedSub subscribes raw,
 // decodes with the generated decoder, counts what does not decode and hands
-// only whole messages to the handler.
+// only whole messages to the handler. Msg must hold no array of strings (a
+// failed decode leaves such an array's pointers unset, and the cleanup after
+// it would free them); the types used here (plan_status_t, joint_state_t,
+// master_arm_t) hold none.
 #pragma once
 
 #include <lcm/lcm.h>
@@ -57,6 +60,11 @@ class CheckedSub
         auto *self = static_cast<CheckedSub *>(self_);
         Msg m{};
         if (rb->data_size > INT_MAX || Decode(rb->data, 0, int(rb->data_size), &m) < 0) {
+            // The generated decoder returns without freeing the arrays it
+            // allocated before it failed (a count larger than the datagram:
+            // up to ~2 KB a datagram, so a flood leaked without bound).
+            // Cleanup frees what is set; m started zeroed.
+            Cleanup(&m);
             ++self->bad_;
             return;
         }

@@ -12,6 +12,7 @@
 // release is sent three times, 20 ms apart (one lost datagram must not
 // leave the arm streaming), and master samples older than --max-age-ms
 // (their utime against our wall clock) are never streamed.
+#include "checked_sub.hpp"
 #include "plan_link.hpp"
 #include "tars_time.h"
 
@@ -208,7 +209,15 @@ int main(int argc, char **argv)
         return err.find("LCM") != std::string::npos ? 1 : 2;
     }
     lcm_t *lcm = t.link.lcm();
-    tars_master_arm_t_subscribe(lcm, channel, on_master, &t);
+    // Raw and counted (checked_sub.hpp): the typed subscription leaked what a
+    // lying datagram made the generated decoder allocate.
+    tars::plan::CheckedSub<tars_master_arm_t, tars_master_arm_t_decode,
+                           tars_master_arm_t_decode_cleanup>
+        master_sub;
+    if (!master_sub.subscribe(lcm, channel, on_master, &t)) {
+        std::fprintf(stderr, "tars-teleop: LCM: cannot subscribe to %s\n", channel);
+        return 1;
+    }
     std::signal(SIGINT, on_signal);
     std::signal(SIGTERM, on_signal);
     std::printf("tars-teleop: following %s as '%s', up to %.0f targets/s\n", channel,
