@@ -34,6 +34,12 @@
  *                                 sending processes: what
  *                                 was sent, whether the plan completed, the
  *                                 server's CPU a datagram
+ *   flood_beyond_failsafe_ms, flood_beyond_failsafe_code, flood_beyond_sent_rate
+ *                                 beyond what the server can read (a server
+ *                                 with a 4 KB inbound buffer, the same two
+ *                                 senders): flood start -> the server's
+ *                                 ABORTED (-1: it did not), its code (119
+ *                                 COMMANDS_LOST), the rate sent
  *   flood_load_aborts             plans ended by LINK_FAULT / FOLLOWING_ERROR (the
  *                                 machine's load, not the command path) and run
  *                                 again at the same rate (up to 3 tries a rate) */
@@ -275,7 +281,8 @@ static double flood(lcm_attack_t *a, double rate, int64_t us, lcm_t *l, const au
  * server logged the plan COMPLETED; the rate sent and the server's CPU a
  * datagram out. */
 static int server_alone(lcm_attack_t *a, lcm_t *l, const auth_key_t *key, test_proc_t *srv,
-                        double rate, double *sent, double *us_per)
+                        double rate, int64_t plan_id, double *sent, double *us_per,
+                        int64_t *flood_t0)
 {
     char line[512];
     settle();
@@ -284,7 +291,7 @@ static int server_alone(lcm_attack_t *a, lcm_t *l, const auth_key_t *key, test_p
     memcpy(q1, q0, sizeof q1);
     q1[0] += q0[0] > 0 ? -0.3 : 0.3;
     double *rows[2] = {q0, q1};
-    tars_plan_t m = {.sender = "bench-flood", .plan_id = 1700, .robot = "puma560",
+    tars_plan_t m = {.sender = "bench-flood", .plan_id = plan_id, .robot = "puma560",
                      .num_joints = 6, .num_points = 2, .t = t, .q = rows, .gripper = grip};
     auth_stamp(&g_clk, &m.counter, &m.sign_utime);
     while (test_proc_wait_line(srv, "", 1, line, sizeof line) == 0) {
@@ -292,13 +299,15 @@ static int server_alone(lcm_attack_t *a, lcm_t *l, const auth_key_t *key, test_p
     if (auth_sign_plan(key, "TARS_PLAN", &m) < 0 || tars_plan_t_publish(l, "TARS_PLAN", &m) < 0)
         die("cannot sign or publish the server-alone plan");
     int executing = 0;
+    char want[64];
+    snprintf(want, sizeof want, "exec: plan %lld ", (long long)plan_id);
     for (int64_t end = now_us() + 5000000; !executing && now_us() < end;) {
-        publish_command(l, key, TARS_COMMAND_T_HEARTBEAT, 1700);
-        if (test_proc_wait_line(srv, "exec: plan 1700", 50, line, sizeof line) == 0)
+        publish_command(l, key, TARS_COMMAND_T_HEARTBEAT, plan_id);
+        if (test_proc_wait_line(srv, want, 50, line, sizeof line) == 0)
             executing = strstr(line, "EXECUTING") != NULL;
     }
     if (!executing) {
-        fprintf(stderr, "bench_flood: server alone: plan 1700 did not start executing\n");
+        fprintf(stderr, "bench_flood: plan %lld did not start executing\n", (long long)plan_id);
         return 0;
     }
     aborted_at = completed_at = 0;
@@ -311,6 +320,7 @@ static int server_alone(lcm_attack_t *a, lcm_t *l, const auth_key_t *key, test_p
         die("pipe");
     const double cpu0 = cpu_us(srv->pid);
     const int64_t f0 = now_us();
+    *flood_t0 = f0;
     pid_t kid = fork();
     if (kid < 0)
         die("fork");
@@ -320,7 +330,7 @@ static int server_alone(lcm_attack_t *a, lcm_t *l, const auth_key_t *key, test_p
         double r2 = a2 ? flood(a2, rate / 2, 4000000, NULL, key, -1, &unused, NULL, -1) : 0;
         _exit(write(pfd[1], &r2, sizeof r2) == sizeof r2 ? 0 : 1);
     }
-    *sent = flood(a, rate / 2, 4000000, l, key, -1, &unused, srv, 1700);
+    *sent = flood(a, rate / 2, 4000000, l, key, -1, &unused, srv, plan_id);
     double r2 = 0;
     if (read(pfd[0], &r2, sizeof r2) != sizeof r2)
         r2 = 0;
@@ -334,8 +344,8 @@ static int server_alone(lcm_attack_t *a, lcm_t *l, const auth_key_t *key, test_p
         server_said(line, 0);
     fprintf(stderr,
             "bench_flood: server alone: %.0f datagrams/s offered (%.0f sent; tars-server %.2f us "
-            "of CPU a datagram): plan 1700 %s\n",
-            rate, *sent, *us_per,
+            "of CPU a datagram): plan %lld %s\n",
+            rate, *sent, *us_per, (long long)plan_id,
             completed_at ? "COMPLETED" : aborted_at ? abort_line : "no outcome logged");
     return completed_at != 0;
 }
@@ -487,8 +497,35 @@ int main(void)
     if (stops_seen < 3)
         stop_ms = -1;            /* a STOP that never took effect is no latency */
     double alone_sent = 0, alone_us = -1;
-    int alone_done = server_alone(a, l, &key, &srv, rates[sizeof rates / sizeof rates[0] - 1],
-                                  &alone_sent, &alone_us);
+    int64_t alone_t0 = 0;
+    const double top = rates[sizeof rates / sizeof rates[0] - 1];
+    int alone_done =
+        server_alone(a, l, &key, &srv, top, 1700, &alone_sent, &alone_us, &alone_t0);
+
+    /* Beyond what the server can read. On this machine the senders cannot
+     * outrun it (above), so a server whose inbound socket holds only a few
+     * datagrams (--command-rcvbuf 4096) stands for one whose reader falls
+     * behind: the kernel must drop, and the running plan must end ABORTED
+     * (COMMANDS_LOST) with the reason, STOP sent. flood_beyond_ms: the
+     * flood's start to that ABORTED in the server's log. */
+    test_proc_stop(&srv, 3000);
+    char *small_argv[] = {TARS_BIN_DIR "/tars-server", "--robot", spec, "--lcm", URL, "--key",
+                          key_path, "--command-rcvbuf", "4096", NULL};
+    double beyond_ms = -1, beyond_sent = 0, beyond_us = -1;
+    int beyond_code = 0;
+    if (test_proc_start(&srv, small_argv, NULL, TEST_PROC_STDOUT | TEST_PROC_MERGE_STDERR) == 0 &&
+        test_proc_wait_line(&srv, "link ok", 5000, line, sizeof line) == 0) {
+        int64_t t0 = 0;
+        if (!server_alone(a, l, &key, &srv, top, 1800, &beyond_sent, &beyond_us, &t0) &&
+            aborted_at) {
+            beyond_ms = (double)(aborted_at - t0) / 1000.0;
+            beyond_code = abort_code(abort_line);
+            fprintf(stderr, "bench_flood: beyond the buffer: failed safe %.1f ms into the flood\n",
+                    beyond_ms);
+        }
+    } else {
+        fprintf(stderr, "bench_flood: the small-buffer tars-server did not reach the emulator\n");
+    }
     lcm_t *ls = lcm_create(URL);
     if (ls) {
         tars_server_status_t_subscribe(ls, "TARS_STATUS", on_server, NULL);
@@ -502,9 +539,12 @@ int main(void)
            "\"flood_failsafe_ms\": %.1f, \"flood_failsafe_code\": %d, "
            "\"flood_max_rate_client_hears\": %.0f, \"flood_load_aborts\": %d, "
            "\"flood_server_cpu_us_per_datagram\": %.2f, \"flood_alone_sent_rate\": %.0f, "
-           "\"flood_alone_plan_completed\": %d, \"flood_alone_cpu_us_per_datagram\": %.2f}\n",
+           "\"flood_alone_plan_completed\": %d, \"flood_alone_cpu_us_per_datagram\": %.2f, "
+           "\"flood_beyond_failsafe_ms\": %.1f, \"flood_beyond_failsafe_code\": %d, "
+           "\"flood_beyond_sent_rate\": %.0f}\n",
            best, best_sent, stop_ms, (long long)kernel_drops, fail_rate, fail_sent, fail_ms,
-           fail_code, best_client, load_aborts, best_us_per, alone_sent, alone_done, alone_us);
+           fail_code, best_client, load_aborts, best_us_per, alone_sent, alone_done, alone_us,
+           beyond_ms, beyond_code, beyond_sent);
     lcm_destroy(l);
     lcm_attack_destroy(a);
     test_proc_stop(&srv, 3000);
