@@ -473,13 +473,21 @@ static void check_commands_lost(control_t *c, int64_t now)
         return;
     uint64_t lost = st.kernel_drops - c->cmd_drops_seen;
     c->cmd_drops_seen = st.kernel_drops;
+    /* The rate the reason names: the last full second's, or this part of a
+     * second's when it is higher (a flood that began within the second). */
+    uint64_t rate = atomic_load(&c->cmd_rate);
+    if (now - c->rate_window_us >= 20000) {
+        uint64_t partial = (uint64_t)((double)(st.datagrams + st.kernel_drops - c->rate_window_n) *
+                                      1e6 / (double)(now - c->rate_window_us));
+        if (partial > rate)
+            rate = partial;
+    }
     char why[320];
     snprintf(why, sizeof why,
              "the kernel dropped %llu datagrams on the inbound socket (" TARS_CHANNEL_COMMAND
              ", " TARS_CHANNEL_TELEOP ", " TARS_CHANNEL_PLAN "; receive buffer %d bytes full; "
              "%llu datagrams/s arriving): a STOP may be among them",
-             (unsigned long long)lost, st.rcvbuf_bytes,
-             (unsigned long long)atomic_load(&c->cmd_rate));
+             (unsigned long long)lost, st.rcvbuf_bytes, (unsigned long long)rate);
     control_pending_t pend = {0};
     exec_out_t out;
     pthread_mutex_lock(&c->mu);

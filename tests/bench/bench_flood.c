@@ -502,6 +502,15 @@ int main(void)
     int alone_done =
         server_alone(a, l, &key, &srv, top, 1700, &alone_sent, &alone_us, &alone_t0);
 
+    /* The server's drops over all of the above, from its TARS_STATUS. */
+    lcm_t *ls = lcm_create(URL);
+    if (ls) {
+        tars_server_status_t_subscribe(ls, "TARS_STATUS", on_server, NULL);
+        for (int i = 0; i < 20 && kernel_drops < 0; i++)
+            lcm_handle_timeout(ls, 100);
+        lcm_destroy(ls);
+    }
+
     /* Beyond what the server can read. On this machine the senders cannot
      * outrun it (above), so a server whose inbound socket holds only a few
      * datagrams (--command-rcvbuf 4096) stands for one whose reader falls
@@ -526,13 +535,7 @@ int main(void)
     } else {
         fprintf(stderr, "bench_flood: the small-buffer tars-server did not reach the emulator\n");
     }
-    lcm_t *ls = lcm_create(URL);
-    if (ls) {
-        tars_server_status_t_subscribe(ls, "TARS_STATUS", on_server, NULL);
-        for (int i = 0; i < 20 && kernel_drops < 0; i++) /* a TARS_STATUS with the drops */
-            lcm_handle_timeout(ls, 100);
-        lcm_destroy(ls);
-    }
+
     printf("{\"flood_max_rate_plan_survives\": %.0f, \"flood_sent_rate_at_max\": %.0f, "
            "\"flood_stop_to_stopped_ms\": %.2f, \"flood_kernel_drops\": %lld, "
            "\"flood_failsafe_rate\": %.0f, \"flood_failsafe_sent_rate\": %.0f, "
