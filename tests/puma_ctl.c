@@ -50,3 +50,12 @@ long long puma_ctl_stat(int fd, const char *key)
     ck_assert_msg(p != NULL, "no %s in '%s'", key, reply);
     return atoll(p + strlen(pat));
 }
+
+void puma_ctl_pose(int fd, double q[6])
+{
+    char reply[256];
+    puma_ctl(fd, "pose", reply, sizeof(reply));
+    ck_assert_msg(sscanf(reply, "ok q=%lf,%lf,%lf,%lf,%lf,%lf", &q[0], &q[1], &q[2], &q[3], &q[4],
+                         &q[5]) == 6,
+                  "pose: '%s'", reply);
+}

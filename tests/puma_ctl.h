@@ -13,5 +13,7 @@ int puma_ctl_connect(const char *path);
 void puma_ctl(int fd, const char *cmd, char *reply, size_t cap);
 /* A counter of the "stats" reply, e.g. "setpoints_applied". */
 long long puma_ctl_stat(int fd, const char *key);
+/* The arm's true joint angles ("pose"), rad. */
+void puma_ctl_pose(int fd, double q[6]);
 
 #endif

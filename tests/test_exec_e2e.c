@@ -290,8 +290,10 @@ static void teardown(void)
     }
 }
 
-/* The arm stops moving: two readings 300 ms apart agree, and new samples
- * did arrive in between (a server that stopped publishing must not pass). */
+/* The arm stops moving: two readings 300 ms apart agree, both the server's
+ * TARS_JOINT_STATE (and new samples did arrive in between: a server that
+ * stopped publishing must not pass) and the emulator's own true pose (its
+ * --control "pose": not the server's word for it). */
 static bool arm_still(void)
 {
     return arm_still_ms(600);
@@ -299,13 +301,15 @@ static bool arm_still(void)
 
 static bool arm_still_ms(int ms)
 {
-    double a[6];
+    double a[6], truth_a[6], truth_b[6];
     pump(ms / 2);
     memcpy(a, joints.q, sizeof a);
+    puma_ctl_pose(ctl_fd, truth_a);
     int64_t n = joints.n;
     pump(ms / 2);
+    puma_ctl_pose(ctl_fd, truth_b);
     ck_assert_msg(joints.n > n, "no new TARS_JOINT_STATE in %d ms", ms / 2);
-    return dist(a, joints.q) < 1e-4;
+    return dist(a, joints.q) < 1e-4 && dist(truth_a, truth_b) < 1e-4;
 }
 
 /* ------------------------------------------------------------ tests */

@@ -425,10 +425,16 @@ void emu_control_cmd(void *arg, const char *line, char *reply, size_t cap)
         snprintf(reply, cap, "ok latency %d", atoi(val));
     } else if (strcmp(cmd, "stats") == 0 && n == 1) {
         stats_reply(e, reply, cap);
+    } else if (strcmp(cmd, "pose") == 0 && n == 1) {
+        /* the arm's true joint angles (the servo's), in rad: what a test
+         * calls "nothing moved" without taking the server's word for it */
+        const double *q = e->servo.q;
+        snprintf(reply, cap, "ok q=%.9f,%.9f,%.9f,%.9f,%.9f,%.9f", q[0], q[1], q[2], q[3], q[4],
+                 q[5]);
     } else if (strcmp(cmd, "help") == 0) {
         snprintf(reply, cap,
                  "ok commands: estop on|off, cut on|off, unplug on|off, stuck J (1-6, 0 none), ber P, "
-                 "drop P, latency MS, stats");
+                 "drop P, latency MS, stats, pose");
     } else {
         snprintf(reply, cap, "error: bad command '%.60s' (try help)", line);
     }
