@@ -252,6 +252,9 @@ START_TEST(tars_render_gl_option)
     if (tars::render::make_egl_context(16, 16, &why)) {
         ck_assert_int_eq(std::system((base + " --gl egl --out " + out + " 2>/dev/null").c_str()), 0);
     } else {
+        const char *req = std::getenv("TARS_REQUIRE_EGL");
+        ck_assert_msg(!(req && std::string(req) == "1"),
+                      "tars-render --gl egl: EGL required but: %s", why.c_str());
         std::fprintf(stderr, "SKIP tars-render --gl egl: %s\n", why.c_str());
     }
     std::remove(out.c_str());
