@@ -364,9 +364,8 @@ START_TEST(the_fragment_attacks_hand_over_nothing)
     ck_assert_int_eq(read, sent);
     ck_assert_uint_gt(st.malformed + st.incomplete, 0);
     /* LC02 garbage on the channel is handed over (the verifier refuses it);
-     * nothing reassembled from the fragments is */
-    for (int i = 0; i < big.n && i < 16; i++)
-        ck_assert_msg(big.len[i] < 65536, "message %d: %zu bytes from the barrage", i, big.len[i]);
+     * nothing is reassembled from the barrage's fragments */
+    ck_assert_uint_eq(st.reassembled, 0);
     int before = big.n;
     lcm_t *lcm = lcm_create(URL);
     ck_assert_ptr_nonnull(lcm);
@@ -374,6 +373,8 @@ START_TEST(the_fragment_attacks_hand_over_nothing)
     ck_assert_int_eq(drain_big(r, before + 1), before + 1);
     ck_assert_uint_eq(big.len[before], 200000);
     ck_assert(big.exact[before]);
+    cmd_rx_stats(r, &st);
+    ck_assert_uint_eq(st.reassembled, 1);
     lcm_destroy(lcm);
     lcm_attack_destroy(a);
     cmd_rx_close(r);

@@ -1,8 +1,8 @@
 #include "frame_rx.hpp"
 #include "tars_time.h"
+#include "untrusted_decode.hpp"
 
 #include <cmath>
-#include <exception>
 
 namespace tars::client
 {
@@ -89,18 +89,6 @@ bool exact_end(size_t off, size_t len, const char *type, std::string *why)
     return true;
 }
 
-template <class T>
-bool decode_checked(const uint8_t *data, size_t len, T *out, const char *type, std::string *why)
-{
-    try {
-        if (out->decode(data, 0, static_cast<int>(len)) != static_cast<int>(len))
-            return fail(why, std::string(type) + ": the generated decoder refused it");
-    } catch (const std::exception &e) {
-        return fail(why, std::string(type) + ": decoding threw " + e.what());
-    }
-    return true;
-}
-
 } // namespace
 
 bool check_stereo_wire(const uint8_t *data, size_t len, std::string *why)
@@ -138,8 +126,7 @@ bool joints_finite(const tars::joint_state_t &js)
 
 bool decode_stereo(const uint8_t *data, size_t len, tars::stereo_frame_t *out, std::string *why)
 {
-    if (!check_stereo_wire(data, len, why) ||
-        !decode_checked(data, len, out, "stereo_frame_t", why))
+    if (!check_stereo_wire(data, len, why) || !untrusted::decode_whole(data, len, out, why))
         return false;
     if (!joints_finite(out->joints))
         return fail(why, "stereo_frame_t: joints are not finite numbers");
@@ -148,8 +135,7 @@ bool decode_stereo(const uint8_t *data, size_t len, tars::stereo_frame_t *out, s
 
 bool decode_joint_state(const uint8_t *data, size_t len, tars::joint_state_t *out, std::string *why)
 {
-    if (!check_joint_state_wire(data, len, why) ||
-        !decode_checked(data, len, out, "joint_state_t", why))
+    if (!check_joint_state_wire(data, len, why) || !untrusted::decode_whole(data, len, out, why))
         return false;
     if (!joints_finite(*out))
         return fail(why, "joint_state_t: joints are not finite numbers");
@@ -169,7 +155,7 @@ void FrameReceiver::on_stereo(const lcm::ReceiveBuffer *rb, const std::string &)
     std::string why;
     const auto *data = static_cast<const uint8_t *>(rb->data);
     if (!check_stereo_wire(data, rb->data_size, &why) ||
-        !decode_checked(data, rb->data_size, f.get(), "stereo_frame_t", &why)) {
+        !untrusted::decode_whole(data, rb->data_size, f.get(), &why)) {
         undecodable++;
         bad_since_good++;
         last_error = why;

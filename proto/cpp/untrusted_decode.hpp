@@ -129,20 +129,20 @@ inline bool counts_fit<tars::stereo_frame_t>(const uint8_t *b, size_t n, std::st
     return stereo_counts_fit(b, n, why);
 }
 
-template <class T>
-bool decode_untrusted(const void *data, size_t len, T *out, std::string *why = nullptr)
+// The generated decoder on bytes whose counts were already checked (by
+// counts_fit below, or by a full layout walk such as the client's
+// check_stereo_wire): exceptions caught, the message must be the whole
+// datagram. False with *why.
+template <class T> bool decode_whole(const void *data, size_t len, T *out, std::string *why)
 {
     static_assert(std::is_class_v<T>, "a generated LCM type");
-    const auto *b = static_cast<const uint8_t *>(data);
     if (len > size_t(INT32_MAX)) {
         if (why)
             *why = "longer than any LCM message";
         return false;
     }
-    if (!counts_fit<T>(b, len, why))
-        return false;
     try {
-        if (out->decode(b, 0, int(len)) == int(len))
+        if (out->decode(data, 0, int(len)) == int(len))
             return true;
         if (why)
             *why = std::string(T::getTypeName()) + ": the generated decoder refused it";
@@ -151,6 +151,13 @@ bool decode_untrusted(const void *data, size_t len, T *out, std::string *why = n
             *why = std::string(T::getTypeName()) + ": decoding threw " + e.what();
     }
     return false;
+}
+
+template <class T>
+bool decode_untrusted(const void *data, size_t len, T *out, std::string *why = nullptr)
+{
+    return counts_fit<T>(static_cast<const uint8_t *>(data), len, why) &&
+           decode_whole(data, len, out, why);
 }
 
 } // namespace tars::untrusted

@@ -401,4 +401,5 @@ void cmd_rx_stats(const cmd_rx_t *r, cmd_rx_stats_t *out)
     lcm_frag_stats_t fs;
     lcm_frag_stats(r->frag, &fs);
     out->incomplete = fs.abandoned;
+    out->reassembled = fs.completed;
 }

@@ -54,6 +54,7 @@ typedef struct {
                             * any command or target, a fragment on a channel that takes
                             * none, a fragment refused by lcm_frag.h (sizes, numbers) */
     uint64_t incomplete;   /* long messages begun (fragment 0) and never completed */
+    uint64_t reassembled;  /* long messages completed from fragments (in messages) */
     uint64_t kernel_drops; /* dropped by the kernel, buffer full (SO_RXQ_OVFL) */
     int rcvbuf_bytes;      /* the receive buffer the kernel granted */
 } cmd_rx_stats_t;
