@@ -261,8 +261,12 @@ int cmd_rx_parse(const uint8_t *d, size_t n, const char *const *channels, int n_
     }
     /* A command or target is never fragmented: fragment 0 of a message "on
      * a channel" is garbage, counted. Later fragments carry no name. */
-    if (magic == LC03 && n >= 20 && d[16] == 0 && d[17] == 0)
-        return name_index(d + 20, n - 20, channels, n_channels, &name_len) ? -1 : 0;
+    lcm_frag_piece_t p;
+    if (magic == LC03 && lcm_frag_parse(d, n, &p) == 0 && p.name)
+        return name_index((const uint8_t *)p.name, n - (size_t)((const uint8_t *)p.name - d),
+                          channels, n_channels, &name_len)
+                   ? -1
+                   : 0;
     return 0;
 }
 
