@@ -340,6 +340,61 @@ START_TEST(one_renderer_serves_both_eyes)
 }
 END_TEST
 
+// Cylinders get as many facets as their size on screen needs (silhouette
+// within 0.25 px): fewer far away, more near, never more than `segments`,
+// and the picture is the exact 50-facet one but for its 1-px rim.
+START_TEST(cylinder_facets_follow_their_size_on_screen)
+{
+    CameraModel cam = camera("left.yaml");
+    auto cyl_at = [&](double z, double radius) {
+        tars::SceneGeometry g;
+        const Eigen::Isometry3d T_bc = cam.T_camera_base.inverse();
+        g.cylinders.push_back({T_bc * Eigen::Vector3d(-0.3 * z / 2, 0.02, z),
+                               T_bc * Eigen::Vector3d(0.3 * z / 2, -0.03, z), radius, 4});
+        return g;
+    };
+    auto r = renderer();
+    std::string err;
+    auto vertices = [&](const tars::SceneGeometry &g, const DrawStyle &st, Overlay *ov) {
+        ck_assert_msg(r->draw(cam, g, st, ov, &err), "%s", err.c_str());
+        return r->last_stats().vertices_recomputed + r->last_stats().vertices_reused;
+    };
+    DrawStyle adaptive, exact;
+    exact.facet_tol_px = 0;
+    Overlay oa, oe;
+    const tars::SceneGeometry far_g = cyl_at(2.0, 0.04), near_g = cyl_at(0.4, 0.04);
+    const long far_adaptive = vertices(far_g, adaptive, &oa);
+    const long far_exact = vertices(far_g, exact, &oe);
+    const long near_adaptive = vertices(near_g, adaptive, &oa);
+    std::printf("cylinder vertices: 2 m %ld (exactly 50 facets: %ld), 0.4 m %ld\n", far_adaptive,
+                far_exact, near_adaptive);
+    ck_assert_int_lt(2 * far_adaptive, far_exact); // ~12 px radius: 20 facets, not 50
+    ck_assert_int_gt(near_adaptive, far_adaptive);
+    ck_assert_int_le(near_adaptive, far_exact);
+    // At most `segments`: asking 8 gives 8 either way.
+    DrawStyle a8 = adaptive, e8 = exact;
+    a8.segments = e8.segments = 8;
+    Overlay o8;
+    ck_assert_int_eq(vertices(far_g, a8, &o8), vertices(far_g, e8, &o8));
+    // The same pixels but for the rim: every mask pixel that differs from
+    // the 50-facet render lies on its 1-px boundary band.
+    vertices(far_g, adaptive, &oa);
+    vertices(far_g, exact, &oe);
+    cv::Mat in_e = oe.mask > 0, in_a = oa.mask > 0, diff, band, dil, ero;
+    cv::bitwise_xor(in_e, in_a, diff);
+    cv::dilate(in_e, dil, cv::Mat());
+    cv::erode(in_e, ero, cv::Mat());
+    cv::bitwise_xor(dil, ero, band);
+    cv::Mat outside;
+    cv::bitwise_and(diff, ~band, outside);
+    std::printf("cylinder mask: %d of %d pixels differ, %d off the rim\n", cv::countNonZero(diff),
+                cv::countNonZero(in_e), cv::countNonZero(outside));
+    ck_assert_int_gt(cv::countNonZero(in_e), 2000);
+    ck_assert_int_eq(cv::countNonZero(outside), 0);
+    ck_assert_int_lt(cv::countNonZero(diff), cv::countNonZero(in_e) / 50);
+}
+END_TEST
+
 START_TEST(composite_blends_and_checks_size)
 {
     Overlay ov;
@@ -521,6 +576,7 @@ int main(void)
     tcase_add_test(draw, two_items_nearest_wins);
     tcase_add_test(draw, draw_rejects_bad_geometry);
     tcase_add_test(draw, one_renderer_serves_both_eyes);
+    tcase_add_test(draw, cylinder_facets_follow_their_size_on_screen);
     tcase_add_test(draw, composite_blends_and_checks_size);
     suite_add_tcase(s, draw);
 

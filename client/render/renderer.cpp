@@ -206,6 +206,34 @@ int sphere_slices(const Eigen::Matrix3d &K, const Eigen::Matrix4d &T_cb, const J
     return std::clamp(n, std::min(8, cap), cap);
 }
 
+// Facets for a cylinder: as many of `segments` as keep the polygon's
+// silhouette within tol_px of the circle (side on or end on) where the
+// cylinder is nearest the camera, in steps of 4, at least 8. The arm's
+// links at 1-2 m are 10-40 px across: 16-24 of the 50 default facets, and
+// llvmpipe pays for every triangle (Table 5.2 cases: seg8 1.9, seg50 3.5 ms a pair).
+template <typename Job>
+int cylinder_segments(const Eigen::Matrix3d &K, const Eigen::Matrix4d &T_cb, const Job &j,
+                      int segments, double tol_px)
+{
+    if (!(tol_px > 0))
+        return segments;
+    // Depth of the nearest point of the bounding sphere, and the radius
+    // (the unit cylinder's x axis is scaled by it, see place_cylinder).
+    const double z = (T_cb.block<1, 3>(2, 0) * j.centre_base)(0) + T_cb(2, 3) - j.bound_radius;
+    const double R = j.M_base.template block<3, 1>(0, 0).norm();
+    if (!(z > 0.05) || !(R > 0))
+        return segments; // reaching the camera: no cheap bound on its size
+    const double f = std::max(std::hypot(K(0, 0), K(0, 1)), K(1, 1));
+    const double r_px = f * R / z;
+    int n = segments;
+    if (r_px > tol_px)
+        n = static_cast<int>(std::ceil(M_PI / std::acos(1.0 - tol_px / r_px)));
+    else
+        n = 0;
+    n = (n + 3) / 4 * 4;
+    return std::clamp(n, std::min(8, segments), segments);
+}
+
 // Premultiplied BGRA for every lighting intensity of one item.
 void build_lut(const DrawStyle &s, uint32_t lut[256])
 {
@@ -505,7 +533,10 @@ bool Renderer::render_pinhole(const CameraModel &cam, const DistortionMap &map,
             if (slots.size() <= n_prim)
                 slots.emplace_back();
             append_job(j, T_cb, k, wire,
-                       j.kind == 2 ? sphere_slices(map.K_pinhole, T_cb, j, segs) : segs,
+                       j.kind == 2 ? sphere_slices(map.K_pinhole, T_cb, j, segs)
+                       : j.kind == 0
+                           ? cylinder_segments(map.K_pinhole, T_cb, j, segs, st.facet_tol_px)
+                           : segs,
                        slots[n_prim++]);
         }
         if (batch_index_.empty())

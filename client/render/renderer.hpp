@@ -44,8 +44,13 @@ struct DrawStyle {
     DrawMode mode = DrawMode::Solid;
     uint8_t r = 200, g = 200, b = 200; // RGB, 0..255
     double alpha = 1.0;                // 0 transparent .. 1 opaque
-    int segments = 50;                 // facets per cylinder / sphere slices
-    float line_width = 1.0f;           // wire mode, in pixels
+    int segments = 50;                 // facets per cylinder / sphere slices (at most)
+    // Cylinders get only as many of the `segments` facets as keep their
+    // silhouette within this many pixels of the true circle at their size
+    // on screen (multiples of 4, at least 8); 0 = exactly `segments`, as the
+    // thesis's Table 5.2 measured. Spheres always follow the 0.25 px rule.
+    double facet_tol_px = 0.25;
+    float line_width = 1.0f; // wire mode, in pixels
 
     // Role colours used by the client (docs/rendering.md).
     static DrawStyle actual();  // the real arm at image time: opaque-ish blue

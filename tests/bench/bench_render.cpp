@@ -1,14 +1,17 @@
 // bench_render: render + composite one 640x480 stereo pair (both eyes) of
 // the PUMA at a fixed pose, per segment count and mode (thesis Table 5.2:
-// 8/50/100 segments x solid/wire). Median over many pairs, after warm-up
-// (first-use map and display-list builds excluded, as in the client's
-// steady state). Baselines in the same run: the empty-scene pair and the
-// GL floor (a 1 cm sphere); ratios are against the GL floor. Per stage medians (clear, GL submit, rasterize + read back,
-// warp, composite) say where the time goes; render_context_bytes is the
-// resident-memory growth of creating one context + Renderer and drawing a
-// first frame (maps, meshes, scratch). Both eyes share one Renderer, as in
-// the client; seg50_solid_context_per_eye is the one-context-per-eye case.
-// Prints one flat JSON object of numbers (make bench merges them).
+// 8/50/100 segments x solid/wire, exactly that many facets;
+// seg50_solid_adaptive is the client's default, as many as a 0.25 px
+// silhouette needs). Median over many pairs, after warm-up (first-use map
+// and display-list builds excluded, as in the client's steady state).
+// Baselines in the same run: the empty-scene pair and the GL floor (a 1 cm
+// sphere); ratios are against the GL floor. Per stage medians (clear, GL
+// submit, rasterize + read back, warp, composite) say where the time goes;
+// render_context_bytes is the resident-memory growth of creating one
+// context + Renderer and drawing a first frame (maps, meshes, scratch).
+// Both eyes share one Renderer, as in the client;
+// seg50_solid_context_per_eye is the one-context-per-eye case. Prints one
+// flat JSON object of numbers (make bench merges them).
 #include "kin/arm_geometry.hpp"
 #include "kin/robot_model.hpp"
 #include "render/camera_model.hpp"
@@ -228,12 +231,15 @@ int main(int argc, char **argv)
         for (int seg : {8, 50, 100}) {
             DrawStyle st = DrawStyle::actual();
             st.segments = seg;
+            st.facet_tol_px = 0; // Table 5.2: exactly seg facets
             st.mode = std::strcmp(mode, "wire") ? DrawMode::Solid : DrawMode::Wire;
             char name[64];
             std::snprintf(name, sizeof name, "seg%d_%s", seg, mode);
             print(name, run(eyes, {{&arm, st}}, n), base.pair_ms);
         }
     }
+    // The client's default: up to 50 facets, as many as 0.25 px needs.
+    print("seg50_solid_adaptive", run(eyes, {{&arm, DrawStyle::actual()}}, n), base.pair_ms);
     // The client's case: actual arm + phantom in one overlay per eye.
     tars::kin::JointVector q2 = q;
     q2[1] += 0.3;
@@ -241,6 +247,14 @@ int main(int argc, char **argv)
     const Result both =
         run(eyes, {{&arm, DrawStyle::actual()}, {&phantom, DrawStyle::phantom()}}, n);
     print("actual_phantom_seg50_solid", both, base.pair_ms);
+    {
+        // The same with every cylinder at its full 50 facets (before the
+        // adaptive count): the in-process baseline of the saving.
+        DrawStyle a = DrawStyle::actual(), ph = DrawStyle::phantom();
+        a.facet_tol_px = ph.facet_tol_px = 0;
+        print("actual_phantom_seg50_solid_exact", run(eyes, {{&arm, a}, {&phantom, ph}}, n),
+              base.pair_ms);
+    }
     const double shared = run(eyes, {{&arm, DrawStyle::actual()}}, n).pair_ms;
     // Per-link vertex reuse (thesis Table 5.4, s = 50): vertices recomputed
     // in one eye's draw when only joint k moved since the last draw, and
