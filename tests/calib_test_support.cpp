@@ -33,19 +33,22 @@ Rig default_rig()
 
 namespace {
 
-// Every corner of the plate inside both images, 30 px from the edges
-// (pinhole, which errs inwards for barrel distortion).
-bool in_both(const Rig &rig, const tars::calib::Board &b, const Eigen::Isometry3d &T_left_board)
+// The board and `border` squares of its white margin beyond the outer
+// inner corners (2: the whole plate) inside both images, margin_px from the
+// edges (pinhole, which errs inwards for barrel distortion).
+bool in_both(const Rig &rig, const tars::calib::Board &b, const Eigen::Isometry3d &T_left_board,
+             double border = 2.0, double margin_px = 30.0)
 {
     const double s = b.square;
-    for (double x : {-2 * s, (b.cols + 1) * s})
-        for (double y : {-2 * s, (b.rows + 1) * s})
+    for (double x : {-border * s, (b.cols - 1 + border) * s})
+        for (double y : {-border * s, (b.rows - 1 + border) * s})
             for (int e = 0; e < 2; ++e) {
                 Eigen::Vector3d X = (e ? rig.T_right_left * T_left_board : T_left_board) * Eigen::Vector3d(x, y, 0);
                 if (X.z() <= 0.1)
                     return false;
                 Eigen::Vector3d p = rig.cam[e].K * (X / X.z());
-                if (p.x() < 30 || p.y() < 30 || p.x() > rig.cam[e].w - 30 || p.y() > rig.cam[e].h - 30)
+                if (p.x() < margin_px || p.y() < margin_px || p.x() > rig.cam[e].w - margin_px ||
+                    p.y() > rig.cam[e].h - margin_px)
                     return false;
             }
     return true;
@@ -82,7 +85,11 @@ std::vector<Eigen::Isometry3d> capture_poses(const tars::calib::Board &b, const 
                                              int tilts_per_position)
 {
     const Eigen::Vector3d centre(0.5 * (b.cols - 1) * b.square, 0.5 * (b.rows - 1) * b.square, 0);
-    const double t = 0.6, d = 0.42; // rad: about one axis, about both
+    // rad: about one axis (~45 deg), about both (~32 deg each). ~35 deg
+    // (0.6) left the principal point ~1 px off, repeatably over noise
+    // seeds and 144 views: the detector's small per-corner error grows with
+    // the tilt, and only steeper views outweigh it (docs/calibration.md).
+    const double t = 0.8, d = 0.56;
     const double tilt[6][2] = {{t, 0}, {0, t}, {-t, 0}, {0, -t}, {d, d}, {-d, d}};
     std::vector<Eigen::Isometry3d> out;
     int k = 0;
@@ -101,7 +108,10 @@ std::vector<Eigen::Isometry3d> capture_poses(const tars::calib::Board &b, const 
                         Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
                         T.linear() = R;
                         T.translation() = Eigen::Vector3d(0.4 * gx * f * z, 0.32 * gy * f * z, z) - R * centre;
-                        if (in_both(rig, b, T)) {
+                        // Near the edges: the plate's outer half-square
+                        // of white may reach within 10 px of them (the
+                        // distortion is strongest there).
+                        if (in_both(rig, b, T, 1.5, 10.0)) {
                             out.push_back(T);
                             break;
                         }

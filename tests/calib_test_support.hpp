@@ -34,9 +34,10 @@ std::vector<Eigen::Isometry3d> board_poses(const tars::calib::Board &b, int n, u
                                            const Rig &rig = default_rig());
 
 // The set a lab is told to capture (docs/calibration.md): the board at each
-// of 3x3 image positions at 3 distances, tilted ~35 deg about x, about y and
-// about both, facing the camera; each whole in both eyes of rig (moved
-// toward the image centre until it is; dropped if it never is). Up to 27
+// of 3x3 image positions at 3 distances, tilted ~45 deg about x, about y or
+// ~32 deg about both, facing the camera; each whole in both eyes of rig, with
+// half its white border, to 10 px from the edges (moved toward the image
+// centre until it is; dropped if it never is). Up to 27
 // poses per tilt at each position (tilts_per_position 1 or 2: a board with
 // few corners needs more views), deterministic.
 std::vector<Eigen::Isometry3d> capture_poses(const tars::calib::Board &b,

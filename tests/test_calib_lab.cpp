@@ -81,7 +81,7 @@ std::string calibrate_lab_lenses(const std::string &truth)
     b.cols = 9, b.rows = 6, b.square = 0.03;
     std::string shots = make_tmpdir(), out = make_tmpdir() + "/intrinsics", text;
     // The set docs/calibration.md tells a lab to capture, two tilts per
-    // position. 14 random views left fx 0.33 % (2.4 sd) and cx 1 px off,
+    // position, ~45 deg. 14 random views left fx 0.33 % (2.4 sd) and cx 1 px off,
     // which moved the registered camera 6.5 mm along its axis and 0.16 deg:
     // registration is only as good as the lenses' calibration.
     render_pairs(rig, b, capture_poses(b, rig, 2), shots, 3.0, 21);
@@ -221,12 +221,13 @@ START_TEST(calibrate_and_register_from_scratch)
         dts[e] = dt, drs[e] = dr, means[e] = mean;
     }
     // The targets: overlay <= 0.5 px mean, T_camera_base within
-    // 0.1 deg and 2 mm. NOT MET for the 2 mm: measured 2.9 mm (left, 17 Dec
-    // 2026) with 0.035 deg and 0.17 px: the lenses' principal point (0.9 px
-    // off) is taken up partly by the base's position. Held at 4 mm until the
-    // lens error is separated (docs/calibration.md); 6.5 and 13 mm failed.
+    // 0.1 deg and 2 mm. NOT MET for the 2 mm: measured 0.59-0.69 mm left and
+    // 2.00-2.08 mm right (18 Dec 2026, two runs, ~45 deg board tilts; 2.9 mm
+    // left with ~35 deg), 0.04 deg, 0.19 px: the right lens's principal point (0.6 px
+    // off) is taken up partly by the base's position. Held at 3 mm until
+    // the lens error is separated (docs/calibration.md); 6.5 and 13 mm failed.
     for (int e = 0; e < 2; ++e) {
-        ck_assert_msg(dts[e] < 4.0 && drs[e] < 0.1, "%s camera off by %.3f mm, %.4f deg", eye[e],
+        ck_assert_msg(dts[e] < 3.0 && drs[e] < 0.1, "%s camera off by %.3f mm, %.4f deg", eye[e],
                       dts[e], drs[e]);
         ck_assert_msg(means[e] <= 0.5, "%s overlay %.3f px mean", eye[e], means[e]);
     }
