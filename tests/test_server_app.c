@@ -246,6 +246,28 @@ START_TEST(jpeg_encoder_yuyv_and_rgb)
     double ea = jpeg_error(a.data, a.size, rgb, W, H), eb = jpeg_error(b.data, b.size, rgb, W, H);
     ck_assert_msg(ea < 4.0, "YUYV->JPEG mean error %.2f", ea);
     ck_assert_msg(eb < 3.0, "RGB->JPEG mean error %.2f", eb);
+    /* YUYV goes out 4:2:0 (its chroma rows averaged in pairs), as RGB does. */
+    tjhandle d = tjInitDecompress();
+    int jw, jh, sub, cs;
+    ck_assert_int_eq(tjDecompressHeader3(d, a.data, a.size, &jw, &jh, &sub, &cs), 0);
+    ck_assert_int_eq(sub, TJSAMP_420);
+    tjDestroy(d);
+    /* An odd height: the last row's chroma is its own, nothing read past it. */
+    {
+        enum { HO = H - 1 };
+        unsigned char *rgb_o = malloc(W * HO * 3), *yuyv_o = malloc(W * HO * 2);
+        make_picture(W, HO, rgb_o, yuyv_o);
+        encoded_image_t o;
+        ck_assert_int_eq(
+            encoder_encode(e, 0, yuyv_o, W * HO * 2, W, HO, W * 2, V4L2_PIX_FMT_YUYV, &o), 0);
+        double eo = jpeg_error(o.data, o.size, rgb_o, W, HO);
+        ck_assert_msg(eo < 4.0, "YUYV->JPEG mean error %.2f at height %d", eo, HO);
+        free(rgb_o);
+        free(yuyv_o);
+        /* slot 0 again for the 240-row picture below: a's bytes are gone */
+        ck_assert_int_eq(encoder_encode(e, 0, yuyv, W * H * 2, W, H, W * 2, V4L2_PIX_FMT_YUYV, &a),
+                         0);
+    }
     /* MJPEG from the camera and raw encoding pass the bytes through untouched. */
     encoded_image_t c;
     ck_assert_int_eq(encoder_encode(e, 0, b.data, b.size, W, H, 0, V4L2_PIX_FMT_MJPEG, &c), 0);

@@ -1,5 +1,8 @@
 /* JPEG encoding with TurboJPEG. YUYV is compressed straight from its planes
- * (4:2:2 subsampling, no colour conversion), RGB24 and GREY directly.
+ * (no colour conversion) at 4:2:0, each chroma sample the mean of two rows'
+ * (4:2:2 kept every row's: a third more samples to transform and code;
+ * 4:2:0 is JPEG's usual choice and what the RGB24 path already used);
+ * RGB24 and GREY directly.
  * Each slot (eye) has its own TurboJPEG handle and buffers, so the two eyes
  * of a pair can be compressed at once: encoder_encode_pair gives the right
  * eye to a worker thread of the encoder's own while the caller does the
@@ -118,10 +121,13 @@ static void *worker(void *arg)
     return NULL;
 }
 
-/* YUYV (Y0 U Y1 V) -> planar Y (w*h), U and V (w/2*h each). */
+/* YUYV (Y0 U Y1 V) -> planar Y (w*h), U and V (w/2 * ceil(h/2) each):
+ * 4:2:0, a chroma sample the rounded mean of rows 2k and 2k+1 (row 2k alone
+ * for the last of an odd height). */
 static int split_yuyv(slot_t *e, const uint8_t *src, uint32_t w, uint32_t h, uint32_t stride)
 {
-    size_t need = (size_t)w * h * 2;
+    const size_t cw = w / 2, ch = (h + 1) / 2;
+    size_t need = (size_t)w * h + 2 * cw * ch;
     if (need > e->planes_size) {
         uint8_t *p = realloc(e->planes, need);
         if (!p)
@@ -129,14 +135,20 @@ static int split_yuyv(slot_t *e, const uint8_t *src, uint32_t w, uint32_t h, uin
         e->planes = p;
         e->planes_size = need;
     }
-    uint8_t *y = e->planes, *u = y + (size_t)w * h, *v = u + (size_t)w / 2 * h;
-    for (uint32_t r = 0; r < h; r++) {
-        const uint8_t *s = src + (size_t)r * stride;
-        for (uint32_t c = 0; c < w / 2; c++, s += 4) {
-            *y++ = s[0];
-            *u++ = s[1];
-            *y++ = s[2];
-            *v++ = s[3];
+    uint8_t *y = e->planes, *u = y + (size_t)w * h, *v = u + cw * ch;
+    for (uint32_t r = 0; r < h; r += 2) {
+        const uint8_t *s0 = src + (size_t)r * stride;
+        const uint8_t *s1 = r + 1 < h ? s0 + stride : s0;
+        uint8_t *y0 = y + (size_t)r * w, *y1 = y0 + w;
+        for (uint32_t c = 0; c < cw; c++, s0 += 4, s1 += 4) {
+            y0[2 * c] = s0[0];
+            y0[2 * c + 1] = s0[2];
+            if (r + 1 < h) {
+                y1[2 * c] = s1[0];
+                y1[2 * c + 1] = s1[2];
+            }
+            *u++ = (uint8_t)((s0[1] + s1[1] + 1) >> 1);
+            *v++ = (uint8_t)((s0[3] + s1[3] + 1) >> 1);
         }
     }
     return 0;
@@ -166,7 +178,7 @@ static int encode_slot(encoder_t *e, int slot, const uint8_t *src, size_t size, 
     int rc;
     /* Worst-case output buffers, allocated once per size: TurboJPEG never
      * reallocates them (TJFLAG_NOREALLOC), so nothing is allocated per frame. */
-    unsigned long cap = tjBufSize((int)width, (int)height, TJSAMP_422);
+    unsigned long cap = tjBufSize((int)width, (int)height, TJSAMP_420);
     if (cap == (unsigned long)-1)
         return -EINVAL;
     if (sl->out_cap < cap) {
@@ -183,10 +195,11 @@ static int encode_slot(encoder_t *e, int slot, const uint8_t *src, size_t size, 
             return -EINVAL;
         if ((rc = split_yuyv(sl, src, width, height, stride)) < 0)
             return rc;
-        const unsigned char *planes[3] = {sl->planes, sl->planes + (size_t)width * height,
-                                          sl->planes + (size_t)width * height * 3 / 2};
+        const size_t luma = (size_t)width * height, chroma = (size_t)width / 2 * ((height + 1) / 2);
+        const unsigned char *planes[3] = {sl->planes, sl->planes + luma,
+                                          sl->planes + luma + chroma};
         int strides[3] = {(int)width, (int)width / 2, (int)width / 2};
-        rc = tjCompressFromYUVPlanes(sl->tj, planes, (int)width, strides, (int)height, TJSAMP_422,
+        rc = tjCompressFromYUVPlanes(sl->tj, planes, (int)width, strides, (int)height, TJSAMP_420,
                                      &sl->out, &sl->out_size, e->quality, flags);
     } else if (fourcc == V4L2_PIX_FMT_RGB24 || fourcc == V4L2_PIX_FMT_GREY) {
         int grey = fourcc == V4L2_PIX_FMT_GREY;
