@@ -145,10 +145,40 @@ START_TEST(synthetic_stereo_recovers_truth)
     std::string rep = slurp(out + "/report.json");
     ck_assert_msg(rep.find("\"views_used\": " + all) != std::string::npos, "%s", rep.c_str());
     ck_assert_msg(rep.find("\"rms_left_px\"") != std::string::npos, "no per-view errors");
+    // Tilted ~45 deg: nothing to advise.
+    ck_assert_msg(rep.find("\"notes\": []") != std::string::npos &&
+                      text.find("note:") == std::string::npos,
+                  "%s", text.c_str());
     cv::Mat png = cv::imread(out + "/report.png");
     ck_assert_msg(png.cols == 1280 && png.rows == 900, "report.png missing or wrong size");
     // Stereo RMS of a 2-grey-level-noise set stays well below a pixel.
     ck_assert_msg(rep.find("\"stereo\": {\"rms_px\": 0.") != std::string::npos, "%s", rep.c_str());
+}
+END_TEST
+
+// A set of flat views (all tilted under 25 deg) calibrates, and the tool
+// says which views to add: the principal point needs steep ones.
+START_TEST(flat_views_get_a_note)
+{
+    Rig rig = default_rig();
+    Board b = chessboard(9, 6, 0.025);
+    std::vector<Eigen::Isometry3d> flat;
+    for (const auto &T : board_poses(b, 60, 3, rig))
+        if (std::acos(std::abs(T.linear()(2, 2))) * 180 / M_PI < 25 && flat.size() < 10)
+            flat.push_back(T);
+    ck_assert_int_eq(flat.size(), 10);
+    std::string dir = make_tmpdir(), out = make_tmpdir() + "/calib";
+    render_pairs(rig, b, flat, dir, 2.0, 9);
+    int rc;
+    std::string text = stereo(dir, out, {}, &rc);
+    ck_assert_msg(rc == 0, "exit %d: %s", rc, text.c_str());
+    ck_assert_msg(text.find("note: 0 of 10 views are tilted 40 deg or more") != std::string::npos &&
+                      text.find("add about 4 more tilted ~45 deg") != std::string::npos,
+                  "%s", text.c_str());
+    std::string rep = slurp(out + "/report.json");
+    ck_assert_msg(rep.find("\"notes\": [\"0 of 10 views are tilted") != std::string::npos &&
+                      rep.find("\"tilt_deg\"") != std::string::npos,
+                  "%s", rep.c_str());
 }
 END_TEST
 
@@ -401,6 +431,7 @@ Suite *calib_suite()
     tcase_set_timeout(t, 300);
     tcase_add_test(t, synthetic_stereo_recovers_truth);
     tcase_add_test(t, synthetic_charuco);
+    tcase_add_test(t, flat_views_get_a_note);
     tcase_add_test(t, outlier_reported_and_dropped_only_when_asked);
     tcase_add_test(t, real_photos_opencv_sample_set);
     suite_add_tcase(s, t);

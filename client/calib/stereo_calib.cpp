@@ -9,6 +9,7 @@
 #include <glob.h>
 
 #include <algorithm>
+#include <cmath>
 #include <atomic>
 #include <condition_variable>
 #include <cstdarg>
@@ -341,6 +342,7 @@ int solve(const StereoOptions &o, StereoResult *r, const std::vector<int> &pairs
         cv::Mat Rr2 = r->R * Rl, Tr2 = r->R * tvec + r->T, rvec_r;
         cv::Rodrigues(Rr2, rvec_r);
         ViewError &e = r->view_error[v];
+        e.tilt_deg = std::acos(std::min(1.0, std::abs(Rl.at<double>(2, 2)))) * 180.0 / M_PI;
         e.left = view_rms(vs.obj[v], vs.img[0][v], rvec, tvec, r->cam[0].K, r->cam[0].D,
                           &r->residual_left);
         e.right = view_rms(vs.obj[v], vs.img[1][v], rvec_r, Tr2, r->cam[1].K, r->cam[1].D,
@@ -353,6 +355,24 @@ int solve(const StereoOptions &o, StereoResult *r, const std::vector<int> &pairs
                       R2, P1, P2, Q, cv::CALIB_ZERO_DISPARITY, 0);
     r->cam[0].R_rect = R1, r->cam[0].P = P1;
     r->cam[1].R_rect = R2, r->cam[1].P = P2;
+    // Steep views: in the emulated lab a set tilted ~35 deg left the
+    // principal point ~1 px off however many views it had, ~45 deg a
+    // third of that (docs/calibration.md, "What to photograph").
+    int steep = 0;
+    double steepest = 0;
+    for (const ViewError &e : r->view_error) {
+        steep += e.tilt_deg >= kSteepTiltDeg;
+        steepest = std::max(steepest, e.tilt_deg);
+    }
+    const int want = std::max(kMinSteepViews, int(r->view_error.size() + 3) / 4);
+    if (steep < want)
+        r->notes.push_back(
+            fmt("%d of %zu views are tilted %.0f deg or more (the steepest %.0f deg): add about "
+                "%d more tilted ~45 deg about the board's rows and about its columns: flatter "
+                "views leave the principal point poorly fixed (docs/calibration.md)",
+                steep, r->view_error.size(), kSteepTiltDeg, steepest, want - steep));
+    for (const std::string &n : r->notes)
+        progress("note: " + n);
     return 0;
 }
 

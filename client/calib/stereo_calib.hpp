@@ -41,7 +41,13 @@ struct ImageView {
 
 struct ViewError {
     double left = 0, right = 0, stereo = 0; // RMS px
+    double tilt_deg = 0;                    // the board's normal against the left camera's axis
 };
+
+// Views tilted at least this much (deg) fix the principal point; a set with
+// fewer than max(kMinSteepViews, a quarter of the views) gets a note.
+constexpr double kSteepTiltDeg = 40.0;
+constexpr int kMinSteepViews = 4;
 
 struct CameraResult {
     cv::Mat K, D;   // 3x3, 1x5 (k1 k2 p1 p2 k3), CV_64F
@@ -70,6 +76,8 @@ struct StereoResult {
     double rms_fixed = 0, rms_refined = 0; // both stereoCalibrate modes
     bool fixed_written = false;
     double baseline_m = 0;
+    // Advice on the set (printed, and report.json's "notes"): what to add.
+    std::vector<std::string> notes;
 };
 
 using Progress = std::function<void(const std::string &)>;

@@ -154,11 +154,14 @@ std::string stereo_report_json(const StereoResult &r)
              ", \"right\": " + json_str(r.right[p].name) + ", \"detector\": [" +
              json_str(r.left[p].det.method) + ", " + json_str(r.right[p].det.method) +
              "], \"rms_left_px\": " + num(e.left) + ", \"rms_right_px\": " + num(e.right) +
-             ", \"rms_stereo_px\": " + num(e.stereo) +
+             ", \"rms_stereo_px\": " + num(e.stereo) + ", \"tilt_deg\": " + num(e.tilt_deg) +
              ", \"outlier\": " + (is_in(r.outliers, p) ? "true" : "false") + "}" +
              (i + 1 < r.used.size() ? "," : "") + "\n";
     }
-    j += "  ],\n  \"not_used\": [";
+    j += "  ],\n  \"notes\": [";
+    for (size_t i = 0; i < r.notes.size(); ++i)
+        j += (i ? ", " : "") + json_str(r.notes[i]);
+    j += "],\n  \"not_used\": [";
     bool first = true;
     for (size_t p = 0; p < r.left.size(); ++p)
         if (!is_in(r.used, int(p))) {
