@@ -185,32 +185,47 @@ Eigen::Matrix4d projection(const Eigen::Matrix3d &K, int W, int H, double n, dou
 // single saving in a frame.
 constexpr double kSphereTolPx = 0.25;
 
-template <typename Job>
-int sphere_slices(const Eigen::Matrix3d &K, const Eigen::Matrix4d &T_cb, const Job &j, int segments)
+// Facets of a regular polygon that stays within tol_px of a circle of
+// radius r_px on screen, r (1 - cos(pi / n)) <= tol: in steps of 4 (few
+// distinct meshes), at least min(8, cap), at most cap.
+int facets_within(double r_px, double tol_px, int cap)
 {
-    const int cap = std::min(segments, kMaxSphereSlices);
-    // Depth of the centre: the third row of T_camera_base applied to it.
-    const double z = (T_cb.block<1, 3>(2, 0) * j.centre_base)(0) + T_cb(2, 3);
-    if (!(z > 1.5 * j.bound_radius))
-        return cap; // near or around the camera: no cheap bound on its size
-    // Radius on screen (upper bound: the limb of a sphere at distance z
-    // projects at most R / sqrt(z^2 - R^2) in normalized units).
-    const double f = std::max(std::hypot(K(0, 0), K(0, 1)), K(1, 1));
-    const double R = j.bound_radius;
-    const double r_px = f * R / std::sqrt(z * z - R * R);
-    // Polygon vs circle: r (1 - cos(pi / n)) <= tol.
-    int n = cap;
-    if (r_px > kSphereTolPx)
-        n = static_cast<int>(std::ceil(M_PI / std::acos(1.0 - kSphereTolPx / r_px)));
+    int n = 0;
+    if (r_px > tol_px)
+        n = static_cast<int>(std::ceil(M_PI / std::acos(1.0 - tol_px / r_px)));
     n = (n + 3) / 4 * 4;
     return std::clamp(n, std::min(8, cap), cap);
 }
 
+// The focal length that bounds a length's size on screen, and a base-frame
+// point's depth (the third row of T_camera_base applied to it).
+double screen_focal(const Eigen::Matrix3d &K)
+{
+    return std::max(std::hypot(K(0, 0), K(0, 1)), K(1, 1));
+}
+double depth(const Eigen::Matrix4d &T_cb, const Eigen::Vector3d &p_base)
+{
+    return (T_cb.block<1, 3>(2, 0) * p_base)(0) + T_cb(2, 3);
+}
+
+template <typename Job>
+int sphere_slices(const Eigen::Matrix3d &K, const Eigen::Matrix4d &T_cb, const Job &j, int segments)
+{
+    const int cap = std::min(segments, kMaxSphereSlices);
+    const double z = depth(T_cb, j.centre_base), R = j.bound_radius;
+    if (!(z > 1.5 * R))
+        return cap; // near or around the camera: no cheap bound on its size
+    // Radius on screen (upper bound: the limb of a sphere at distance z
+    // projects at most R / sqrt(z^2 - R^2) in normalized units).
+    return facets_within(screen_focal(K) * R / std::sqrt(z * z - R * R), kSphereTolPx, cap);
+}
+
 // Facets for a cylinder: as many of `segments` as keep the polygon's
 // silhouette within tol_px of the circle (side on or end on) where the
-// cylinder is nearest the camera, in steps of 4, at least 8. The arm's
-// links at 1-2 m are 10-40 px across: 16-24 of the 50 default facets, and
-// llvmpipe pays for every triangle (Table 5.2 cases: seg8 1.9, seg50 3.5 ms a pair).
+// cylinder is nearest the camera. bench_render's PUMA at ~1.5-2 m: links
+// of 12-21 px radius (as bounded here) get 16-24 of the 50 default facets,
+// and llvmpipe pays for every triangle (Table 5.2 cases: seg8 1.9, seg50
+// 3.5 ms a pair).
 template <typename Job>
 int cylinder_segments(const Eigen::Matrix3d &K, const Eigen::Matrix4d &T_cb, const Job &j,
                       int segments, double tol_px)
@@ -219,19 +234,11 @@ int cylinder_segments(const Eigen::Matrix3d &K, const Eigen::Matrix4d &T_cb, con
         return segments;
     // Depth of the nearest point of the bounding sphere, and the radius
     // (the unit cylinder's x axis is scaled by it, see place_cylinder).
-    const double z = (T_cb.block<1, 3>(2, 0) * j.centre_base)(0) + T_cb(2, 3) - j.bound_radius;
+    const double z = depth(T_cb, j.centre_base) - j.bound_radius;
     const double R = j.M_base.template block<3, 1>(0, 0).norm();
     if (!(z > 0.05) || !(R > 0))
         return segments; // reaching the camera: no cheap bound on its size
-    const double f = std::max(std::hypot(K(0, 0), K(0, 1)), K(1, 1));
-    const double r_px = f * R / z;
-    int n = segments;
-    if (r_px > tol_px)
-        n = static_cast<int>(std::ceil(M_PI / std::acos(1.0 - tol_px / r_px)));
-    else
-        n = 0;
-    n = (n + 3) / 4 * 4;
-    return std::clamp(n, std::min(8, segments), segments);
+    return facets_within(screen_focal(K) * R / z, tol_px, segments);
 }
 
 // Premultiplied BGRA for every lighting intensity of one item.

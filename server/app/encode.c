@@ -123,8 +123,10 @@ static void *worker(void *arg)
 
 /* YUYV (Y0 U Y1 V) -> planar Y (w*h), U and V (w/2 * ceil(h/2) each):
  * 4:2:0, a chroma sample the rounded mean of rows 2k and 2k+1 (row 2k alone
- * for the last of an odd height). */
-static int split_yuyv(slot_t *e, const uint8_t *src, uint32_t w, uint32_t h, uint32_t stride)
+ * for the last of an odd height, whose Y row is then written twice). The
+ * three planes' starts go to planes[]. */
+static int split_yuyv(slot_t *e, const uint8_t *src, uint32_t w, uint32_t h, uint32_t stride,
+                      const unsigned char *planes[3])
 {
     const size_t cw = w / 2, ch = (h + 1) / 2;
     size_t need = (size_t)w * h + 2 * cw * ch;
@@ -136,17 +138,16 @@ static int split_yuyv(slot_t *e, const uint8_t *src, uint32_t w, uint32_t h, uin
         e->planes_size = need;
     }
     uint8_t *y = e->planes, *u = y + (size_t)w * h, *v = u + cw * ch;
+    planes[0] = y, planes[1] = u, planes[2] = v;
     for (uint32_t r = 0; r < h; r += 2) {
-        const uint8_t *s0 = src + (size_t)r * stride;
-        const uint8_t *s1 = r + 1 < h ? s0 + stride : s0;
-        uint8_t *y0 = y + (size_t)r * w, *y1 = y0 + w;
+        const int pair = r + 1 < h;
+        const uint8_t *s0 = src + (size_t)r * stride, *s1 = pair ? s0 + stride : s0;
+        uint8_t *y0 = y + (size_t)r * w, *y1 = pair ? y0 + w : y0;
         for (uint32_t c = 0; c < cw; c++, s0 += 4, s1 += 4) {
             y0[2 * c] = s0[0];
             y0[2 * c + 1] = s0[2];
-            if (r + 1 < h) {
-                y1[2 * c] = s1[0];
-                y1[2 * c + 1] = s1[2];
-            }
+            y1[2 * c] = s1[0];
+            y1[2 * c + 1] = s1[2];
             *u++ = (uint8_t)((s0[1] + s1[1] + 1) >> 1);
             *v++ = (uint8_t)((s0[3] + s1[3] + 1) >> 1);
         }
@@ -193,11 +194,9 @@ static int encode_slot(encoder_t *e, int slot, const uint8_t *src, size_t size, 
     if (fourcc == V4L2_PIX_FMT_YUYV) {
         if (width % 2 || (size_t)stride * height > size)
             return -EINVAL;
-        if ((rc = split_yuyv(sl, src, width, height, stride)) < 0)
+        const unsigned char *planes[3];
+        if ((rc = split_yuyv(sl, src, width, height, stride, planes)) < 0)
             return rc;
-        const size_t luma = (size_t)width * height, chroma = (size_t)width / 2 * ((height + 1) / 2);
-        const unsigned char *planes[3] = {sl->planes, sl->planes + luma,
-                                          sl->planes + luma + chroma};
         int strides[3] = {(int)width, (int)width / 2, (int)width / 2};
         rc = tjCompressFromYUVPlanes(sl->tj, planes, (int)width, strides, (int)height, TJSAMP_420,
                                      &sl->out, &sl->out_size, e->quality, flags);
